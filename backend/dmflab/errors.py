@@ -1,0 +1,69 @@
+"""Errors raised by the DMF Lab core.
+
+Every error a user can cause names the offending parameter (or row/column) and the rule it broke,
+so the CLI, the API and the dashboard can show it next to the input that caused it.
+"""
+
+from __future__ import annotations
+
+
+class DMFLabError(Exception):
+    """Base class of all DMF Lab errors."""
+
+
+class ParameterError(DMFLabError, ValueError):
+    """A parameter value breaks a rule (non-positive inertia, NaN, unknown name, ...).
+
+    `parameter` is the dotted name of the offending input (``"inertia.primary.J"``,
+    ``"k2a"``), `rule` a short human sentence of what is required.
+    """
+
+    def __init__(self, parameter: str, rule: str, value: object = None):
+        self.parameter = parameter
+        self.rule = rule
+        self.value = value
+        shown = "" if value is None else f" (got {value!r})"
+        super().__init__(f"{parameter}: {rule}{shown}")
+
+
+class ModelError(DMFLabError, ValueError):
+    """The model as a whole is inconsistent (unknown node, duplicate names, gear loop, ...)."""
+
+
+class SimulationError(DMFLabError, RuntimeError):
+    """A simulation could not be completed."""
+
+
+class SimulationDiverged(SimulationError):
+    """The state left the finite/physical range: the result is not returned as numbers.
+
+    `time` is the simulated time [s] at which it happened and `detail` names the state.
+    """
+
+    def __init__(self, time: float, detail: str):
+        self.time = time
+        self.detail = detail
+        super().__init__(f"simulation diverged at t = {time:.6g} s: {detail}")
+
+
+class StepSizeTooSmall(SimulationError):
+    """The adaptive integrator could not meet the tolerance with a usable step."""
+
+
+class Cancelled(DMFLabError):
+    """The computation was cancelled by its caller (progress callback or cancel token)."""
+
+
+class MeasurementError(DMFLabError, ValueError):
+    """A measurement file is malformed; names the row and column where possible."""
+
+    def __init__(self, message: str, *, row: int | None = None, column: str | None = None):
+        self.row = row
+        self.column = column
+        where = []
+        if row is not None:
+            where.append(f"row {row}")
+        if column is not None:
+            where.append(f"column {column!r}")
+        prefix = (", ".join(where) + ": ") if where else ""
+        super().__init__(prefix + message)

@@ -1,0 +1,866 @@
+"""The compiled right-hand side of an assembled torsional network.
+
+One numba function evaluates every element type from the flat arrays built by assembly.py; no Python
+runs per step. The equations are those of the element docstrings (models/elements.py). The state is
+    y = [φ_free (n_f), φ̇_free (n_f), extra element states]
+with φ the deviation of each node from its mean rotation n·θ_ref(t) (a rotating frame: relative
+angles stay exact and the tolerances act on the vibration, not on hundreds of radians of rotation).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .layout import (
+    ELEM_ISTRIDE, ET_ABSORBER, ET_ARCEND, ET_BACKLASH, ET_CARDAN, ET_CONTACT, ET_COULOMB, ET_ENDSTOP,
+    ET_FRACTIONAL, ET_JENKINS, ET_LUGRE, ET_RIGID, ET_SPRING, ET_STAGED, ET_TABLE, ET_VISCOUS, F_ALPHA,
+    F_NODE_OFF, F_OMEGA0, F_THETA0, H_ELEM_OFF, H_NCOULOMB0, H_MOTION_OFF, H_NELEM, H_NFREE, H_NMOTION, H_NNODE,
+    H_NODE_OFF, H_NPASS1, H_NTORQUE, H_TORQUE_OFF, MC_CARDAN, MC_HARMONIC, MC_ORDER, MC_SERIES,
+    MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
+    TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
+)
+
+_PI = math.pi
+
+
+@njit(cache=True, inline="always")
+def _sign(x):
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True)
+def cardan_error(theta, beta):
+    """Output-angle error e(θ) of a rigid Cardan joint and its first two derivatives in θ."""
+    s = math.sin(theta)
+    c = math.cos(theta)
+    cb = math.cos(beta)
+    sb2 = 1.0 - cb * cb
+    e = math.atan2(s * c * (1.0 - cb), cb * c * c + s * s)
+    den = 1.0 - sb2 * c * c
+    e1 = cb / den - 1.0
+    e2 = -2.0 * cb * sb2 * s * c / (den * den)
+    return e, e1, e2
+
+
+@njit(cache=True)
+def _hermite(t, ts, ys, vs, n):
+    """Cubic Hermite interpolation of (ts, ys, slopes vs): value, slope, curvature; held beyond."""
+    if t <= ts[0]:
+        return ys[0] + vs[0] * (t - ts[0]), vs[0], 0.0
+    if t >= ts[n - 1]:
+        return ys[n - 1] + vs[n - 1] * (t - ts[n - 1]), vs[n - 1], 0.0
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if ts[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    h = ts[hi] - ts[lo]
+    s = (t - ts[lo]) / h
+    y0 = ys[lo]
+    y1 = ys[hi]
+    m0 = vs[lo] * h
+    m1 = vs[hi] * h
+    s2 = s * s
+    s3 = s2 * s
+    val = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * m1
+    d1 = ((6 * s2 - 6 * s) * y0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * y1 + (3 * s2 - 2 * s) * m1) / h
+    d2 = ((12 * s - 6) * y0 + (6 * s - 4) * m0 + (-12 * s + 6) * y1 + (6 * s - 2) * m1) / (h * h)
+    return val, d1, d2
+
+
+@njit(cache=True)
+def _linear(t, ts, ys, n):
+    if t <= ts[0]:
+        return ys[0]
+    if t >= ts[n - 1]:
+        return ys[n - 1]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if ts[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    w = (t - ts[lo]) / (ts[hi] - ts[lo])
+    return ys[lo] + w * (ys[hi] - ys[lo])
+
+
+@njit(cache=True)
+def _motion(fp, foff, ncomp, t, theta_ref, omega, alpha, ratio):
+    """Prescribed deviation φ, φ̇, φ̈ of a node: offset + Σ components."""
+    phi = fp[foff]
+    dphi = 0.0
+    ddphi = 0.0
+    p = foff + 1
+    for _ in range(ncomp):
+        kind = int(fp[p])
+        if kind == MC_HARMONIC:
+            a = fp[p + 1]
+            w = fp[p + 2]
+            arg = w * t + fp[p + 3]
+            s = math.sin(arg)
+            phi += a * s
+            dphi += a * w * math.cos(arg)
+            ddphi -= a * w * w * s
+            p += 4
+        elif kind == MC_ORDER:
+            q = fp[p + 1]
+            a = fp[p + 2]
+            arg = q * theta_ref + fp[p + 3]
+            s = math.sin(arg)
+            c = math.cos(arg)
+            phi += a * c
+            dphi -= a * q * omega * s
+            ddphi -= a * (q * omega) * (q * omega) * c + a * q * alpha * s
+            p += 4
+        elif kind == MC_CARDAN:
+            th = ratio * theta_ref + fp[p + 2]
+            e, e1, e2 = cardan_error(th, fp[p + 1])
+            w_in = ratio * omega
+            phi += e
+            dphi += e1 * w_in
+            ddphi += e2 * w_in * w_in + e1 * ratio * alpha
+            p += 3
+        else:  # MC_SERIES
+            n = int(fp[p + 1])
+            ts = fp[p + 2:p + 2 + n]
+            ys = fp[p + 2 + n:p + 2 + 2 * n]
+            vs = fp[p + 2 + 2 * n:p + 2 + 3 * n]
+            val, d1, d2 = _hermite(t, ts, ys, vs, n)
+            phi += val
+            dphi += d1
+            ddphi += d2
+            p += 2 + 3 * n
+    return phi, dphi, ddphi
+
+
+@njit(cache=True)
+def _normal_force(fp, off, work, o_et, o_ed, omega_node):
+    """F_n = |F0 + m·r·Ω² + Σ taps| (elements.NormalForce); returns the index after the block too."""
+    f = fp[off] + fp[off + 1] * omega_node * omega_node
+    nt = int(fp[off + 2])
+    base = off + 3
+    for _ in range(nt):
+        k = int(fp[base])
+        kind = int(fp[base + 1])
+        w = fp[base + 2]
+        torque = work[o_et + k]
+        if kind == 0:
+            f += w * torque
+        else:
+            r = fp[base + 3]
+            nw = fp[base + 4]
+            span = -work[o_ed + k]
+            f += w * (torque / r) * 2.0 * nw * math.sin(span / (2.0 * nw))
+        base += 5
+    return abs(f)
+
+
+@njit(cache=True, inline="always")
+def _abs_acc(ip, fp, work, node_i, node_f, i, alpha, o_acc):
+    """Absolute acceleration of a prescribed node (deviation + n·α)."""
+    return work[o_acc + i] + fp[node_f + NODE_FSTRIDE * i + 1] * alpha
+
+
+@njit(cache=True)
+def _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_T, o_acc):
+    """Torque a friction contact a→b must carry for equal accelerations, from the other torques on a
+    and b only (exact for an isolated pair)."""
+    pa = ip[node_i + NODE_ISTRIDE * na] < 0
+    ja = fp[node_f + NODE_FSTRIDE * na]
+    fa = work[o_T + na]
+    if nb >= 0:
+        pb = ip[node_i + NODE_ISTRIDE * nb] < 0
+        jb = fp[node_f + NODE_FSTRIDE * nb]
+        fb = work[o_T + nb]
+    else:
+        pb = True
+        jb = 1.0
+        fb = 0.0
+    if pa and pb:
+        return 0.0
+    if pa:
+        return jb * _abs_acc(ip, fp, work, node_i, node_f, na, alpha, o_acc) - fb
+    if pb:
+        ab = _abs_acc(ip, fp, work, node_i, node_f, nb, alpha, o_acc) if nb >= 0 else 0.0
+        return fa - ja * ab
+    return (jb * fa - ja * fb) / (ja + jb)
+
+
+@njit(cache=True)
+def _find(work, o_par, i):
+    while True:
+        p = int(work[o_par + i])
+        if p == i:
+            return i
+        gp = int(work[o_par + p])
+        work[o_par + i] = gp
+        i = gp
+
+
+@njit(cache=True)
+def _j_eff(ip, fp, node_i, node_f, na, nb):
+    pa = ip[node_i + NODE_ISTRIDE * na] < 0
+    ja = fp[node_f + NODE_FSTRIDE * na]
+    if nb >= 0:
+        pb = ip[node_i + NODE_ISTRIDE * nb] < 0
+        jb = fp[node_f + NODE_FSTRIDE * nb]
+    else:
+        pb = True
+        jb = 1.0
+    if pa and pb:
+        return 0.0
+    if pa:
+        return jb
+    if pb:
+        return ja
+    return ja * jb / (ja + jb)
+
+
+@njit(cache=True)
+def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alpha):
+    """Karnopp friction (elements.CoulombFriction) and rigid contacts (elements.ContactSpring, rigid)
+    solved together as constraints on the relative acceleration.
+
+    Candidates: Coulomb contacts with |v| < Φ̇_min (stick), rigid contacts with δ ≥ g − ε (closed).
+    Each candidate demands a relative acceleration δ̈* that also removes drift: −δ̇/τ for stuck
+    friction (the continuous form of 001's velocity reset), −(2δ̇/τ + (δ − g)/τ²) for contacts
+    (critically damped; closing impacts become perfectly inelastic within a few τ). Candidates join
+    bodies into clusters. Along a spanning tree of each cluster the targets fix every body's
+    acceleration relative to the cluster root; the root's follows from the cluster's momentum balance
+    (or is imposed by a prescribed or ground member). Peeling the tree from its leaves gives each
+    candidate's torque. A friction torque beyond the capacity breaks away at the capacity (Karnopp's
+    second case), a contact that would pull opens, and the clusters are solved again. Loop-closing
+    candidates are statically indeterminate: friction carries nothing (admissible), a contact keeps
+    its pairwise stabilisation. Solving contacts one at a time instead would mis-estimate the
+    acceleration of a body shared by several (001: five spring masses on one primary) and leave stuck
+    masses creeping or caps between two lugs catapulted.
+    Status per element: 0 sliding/open, 1 candidate, 2/3 broken away (±capacity), 4 released contact.
+    """
+    o_phi = 0
+    o_w = nn
+    o_acc = 2 * nn
+    o_T = 3 * nn
+    o_et = 4 * nn
+    o_ed = o_et + ne
+    o_edd = o_ed + ne
+    o_aux = o_edd + ne
+    o_flag = o_aux + ne
+    o_s = o_flag + ne
+    n1 = nn + 1
+    o_F = o_s            # effective torque on each body
+    o_par = o_s + n1     # union-find parent
+    o_deg = o_s + 2 * n1  # tree degree
+    o_off = o_s + 3 * n1  # acceleration offset from the cluster root
+    o_kn = o_s + 4 * n1  # offset known
+    o_ac = o_s + 5 * n1  # acceleration target
+    o_rt = o_s + 6 * n1  # 1 = cluster root
+    o_st = o_s + 7 * n1  # element status
+    o_tg = o_st + ne     # element: tree edge (1), chord (2); relative-acceleration target kept in aux of rigid
+    frozen = work[o_tg + ne] > 0.5
+    n_cand = 0
+    for e in range(ncoul0, ne):
+        rec = el_i + ELEM_ISTRIDE * e
+        typ = ip[rec]
+        na = ip[rec + 1]
+        nb = ip[rec + 2]
+        off = ip[rec + 4]
+        ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
+        if nb >= 0:
+            d = work[o_phi + na] - work[o_phi + nb]
+            dd = work[o_w + na] - work[o_w + nb]
+            pb = ip[node_i + NODE_ISTRIDE * nb] < 0
+        else:
+            d = work[o_phi + na]
+            dd = ratio_a * omega + work[o_w + na]
+            pb = True
+        pa = ip[node_i + NODE_ISTRIDE * na] < 0
+        work[o_ed + e] = d
+        work[o_edd + e] = dd
+        if typ == ET_COULOMB:
+            work[o_aux + e] = fp[off + 1] * _normal_force(fp, off + 4, work, o_et, o_ed, ratio_a * omega)
+        else:
+            work[o_aux + e] = 0.0
+        if frozen:
+            if work[o_st + e] == 1.0:
+                n_cand += 1
+            continue
+        if typ == ET_COULOMB:
+            cand = abs(dd) < fp[off + 2] and not (pa and pb)
+        else:
+            cand = d - fp[off + 1] >= -fp[off + 3] and not (pa and pb)
+        if cand:
+            work[o_st + e] = 1.0
+            n_cand += 1
+        else:
+            work[o_st + e] = 0.0
+
+    for _ in range(ne - ncoul0 + 1):
+        for i in range(nn):
+            work[o_F + i] = work[o_T + i]
+        work[o_F + nn] = 0.0
+        # sliding friction and broken-away contacts at their capacity; open contacts carry nothing
+        for e in range(ncoul0, ne):
+            st = work[o_st + e]
+            if st == 1.0:
+                continue
+            rec = el_i + ELEM_ISTRIDE * e
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            off = ip[rec + 4]
+            if ip[rec] == ET_RIGID:
+                work[o_et + e] = 0.0
+                continue
+            cap = work[o_aux + e]
+            dd = work[o_edd + e]
+            if st == 0.0:
+                vmin = fp[off + 2]
+                if abs(dd) < vmin:
+                    tq = cap * dd / vmin   # both sides prescribed: the motion is imposed anyway
+                else:
+                    tq = cap * _sign(dd)
+            elif st == 2.0:
+                tq = cap
+            else:
+                tq = -cap
+            work[o_et + e] = tq
+            work[o_F + na] -= tq
+            if nb >= 0:
+                work[o_F + nb] += tq
+        if n_cand == 0:
+            break
+        # spanning forest of the candidates (index nn = ground)
+        for i in range(n1):
+            work[o_par + i] = i
+            work[o_deg + i] = 0.0
+            work[o_off + i] = 0.0
+            work[o_kn + i] = 0.0
+            work[o_rt + i] = 0.0
+        for e in range(ncoul0, ne):
+            work[o_tg + e] = 0.0
+            if work[o_st + e] != 1.0:
+                continue
+            rec = el_i + ELEM_ISTRIDE * e
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            bi = nb if nb >= 0 else nn
+            ra = _find(work, o_par, na)
+            rb = _find(work, o_par, bi)
+            if ra != rb:
+                work[o_par + ra] = rb
+                work[o_deg + na] += 1.0
+                work[o_deg + bi] += 1.0
+                work[o_tg + e] = 1.0
+            else:
+                work[o_tg + e] = 2.0
+        # cluster roots: a prescribed member (ground first), else the union-find representative
+        for i in range(n1):
+            if work[o_deg + i] == 0.0:
+                continue
+            r = _find(work, o_par, i)
+            presc = i == nn or ip[node_i + NODE_ISTRIDE * i] < 0
+            if presc and work[o_rt + r] < 1.5:
+                work[o_rt + r] = 2.0 + i      # remember the prescribed member
+            elif work[o_rt + r] == 0.0:
+                work[o_rt + r] = 1.0
+        for i in range(n1):
+            if work[o_deg + i] == 0.0:
+                continue
+            r = _find(work, o_par, i)
+            tag = work[o_rt + r]
+            start = int(tag - 2.0) if tag >= 2.0 else r
+            if start == i:
+                work[o_kn + i] = 1.0
+        # propagate acceleration offsets along tree edges: a_b = a_a − δ̈*
+        changed = True
+        while changed:
+            changed = False
+            for e in range(ncoul0, ne):
+                if work[o_tg + e] != 1.0:
+                    continue
+                rec = el_i + ELEM_ISTRIDE * e
+                na = ip[rec + 1]
+                nb = ip[rec + 2]
+                bi = nb if nb >= 0 else nn
+                ka = work[o_kn + na] > 0.5
+                kb = work[o_kn + bi] > 0.5
+                if ka == kb:
+                    continue
+                off = ip[rec + 4]
+                if ip[rec] == ET_COULOMB:
+                    target = -work[o_edd + e] / fp[off + 3]
+                else:
+                    tau = fp[off + 2]
+                    target = -(2.0 * work[o_edd + e] / tau + (work[o_ed + e] - fp[off + 1]) / (tau * tau))
+                if ka:
+                    work[o_off + bi] = work[o_off + na] - target
+                    work[o_kn + bi] = 1.0
+                else:
+                    work[o_off + na] = work[o_off + bi] + target
+                    work[o_kn + na] = 1.0
+                changed = True
+        # root accelerations: imposed, or from the cluster's momentum balance
+        for i in range(n1):
+            work[o_ac + i] = 0.0
+        for i in range(n1):
+            if work[o_deg + i] == 0.0:
+                continue
+            r = _find(work, o_par, i)
+            if work[o_rt + r] >= 2.0:
+                continue
+            if i < nn:
+                ji = fp[node_f + NODE_FSTRIDE * i]
+                work[o_ac + r] += work[o_F + i] - ji * work[o_off + i]
+        # total inertia per free cluster (second pass keeps the scratch small)
+        for i in range(n1):
+            if work[o_deg + i] == 0.0 or work[o_rt + i] == 0.0:
+                continue
+            if work[o_rt + i] >= 2.0:
+                m = int(work[o_rt + i] - 2.0)
+                work[o_ac + i] = 0.0 if m == nn else _abs_acc(ip, fp, work, node_i, node_f, m, alpha, o_acc)
+                work[o_ac + i] -= work[o_off + m]
+            else:
+                jt = 0.0
+                for k in range(nn):
+                    if work[o_deg + k] > 0.0 and _find(work, o_par, k) == i:
+                        jt += fp[node_f + NODE_FSTRIDE * k]
+                work[o_ac + i] = work[o_ac + i] / jt
+        # peel leaves: leaf body k must reach a_root + offset_k
+        progress = True
+        while progress:
+            progress = False
+            for k in range(nn):
+                if work[o_deg + k] != 1.0 or ip[node_i + NODE_ISTRIDE * k] < 0:
+                    continue
+                for e in range(ncoul0, ne):
+                    if work[o_tg + e] != 1.0:
+                        continue
+                    rec = el_i + ELEM_ISTRIDE * e
+                    na = ip[rec + 1]
+                    nb = ip[rec + 2]
+                    bi = nb if nb >= 0 else nn
+                    if na != k and bi != k:
+                        continue
+                    a_k = work[o_ac + _find(work, o_par, k)] + work[o_off + k]
+                    resid = work[o_F + k] - fp[node_f + NODE_FSTRIDE * k] * a_k
+                    if na == k:
+                        tq = resid
+                        other = bi
+                        work[o_F + bi] += tq
+                    else:
+                        tq = -resid
+                        other = na
+                        work[o_F + na] += resid
+                    work[o_F + k] -= resid
+                    work[o_et + e] = tq
+                    work[o_tg + e] = 3.0   # solved
+                    work[o_deg + k] = 0.0
+                    work[o_deg + other] -= 1.0
+                    progress = True
+                    break
+        changed = False
+        for e in range(ncoul0, ne):
+            if work[o_st + e] != 1.0:
+                continue
+            rec = el_i + ELEM_ISTRIDE * e
+            typ = ip[rec]
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            off = ip[rec + 4]
+            tg = work[o_tg + e]
+            if tg == 1.0:  # tree edge between two prescribed bodies: isolated-pair estimate
+                ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
+                work[o_et + e] = _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_F, o_acc)
+            elif tg == 2.0:  # chord
+                if typ == ET_RIGID:
+                    tau = fp[off + 2]
+                    je = _j_eff(ip, fp, node_i, node_f, na, nb)
+                    tq = je * (2.0 * work[o_edd + e] / tau + (work[o_ed + e] - fp[off + 1]) / (tau * tau))
+                    work[o_et + e] = tq if tq > 0.0 else 0.0
+                else:
+                    work[o_et + e] = 0.0
+            if frozen:
+                continue
+            tq = work[o_et + e]
+            if typ == ET_RIGID:
+                if tq < 0.0:
+                    work[o_st + e] = 4.0
+                    n_cand -= 1
+                    changed = True
+            elif abs(tq) > work[o_aux + e]:
+                work[o_st + e] = 2.0 if tq > 0 else 3.0
+                n_cand -= 1
+                changed = True
+        if not changed or frozen:
+            break
+
+    for e in range(ncoul0, ne):
+        rec = el_i + ELEM_ISTRIDE * e
+        na = ip[rec + 1]
+        nb = ip[rec + 2]
+        tq = work[o_et + e]
+        st = work[o_st + e]
+        if ip[rec] == ET_RIGID and tq < 0.0:
+            tq = 0.0
+        work[o_et + e] = tq
+        work[o_flag + e] = 1.0 if st == 1.0 else 0.0
+        work[o_T + na] -= tq
+        if nb >= 0:
+            work[o_T + nb] += tq
+
+
+@njit(cache=True)
+def rhs(t, y, ip, fp, work, dy):
+    """dy = f(t, y) for the assembled model; fills `work` with node/element quantities on the way."""
+    nn = ip[H_NNODE]
+    nf = ip[H_NFREE]
+    ne = ip[H_NELEM]
+    npass1 = ip[H_NPASS1]
+    ncoul0 = ip[H_NCOULOMB0]
+    node_i = ip[H_NODE_OFF]
+    node_f = int(fp[F_NODE_OFF])
+    o_phi = 0
+    o_w = nn
+    o_acc = 2 * nn
+    o_T = 3 * nn
+    o_et = 4 * nn
+    o_ed = o_et + ne
+    o_edd = o_ed + ne
+    o_aux = o_edd + ne
+    o_flag = o_aux + ne
+
+    omega0 = fp[F_OMEGA0]
+    alpha = fp[F_ALPHA]
+    omega = omega0 + alpha * t
+    theta_ref = fp[F_THETA0] + omega0 * t + 0.5 * alpha * t * t
+
+    # ---- node kinematics
+    mot_i = ip[H_MOTION_OFF]
+    for i in range(nn):
+        fi = ip[node_i + NODE_ISTRIDE * i]
+        if fi >= 0:
+            work[o_phi + i] = y[fi]
+            work[o_w + i] = y[nf + fi]
+            work[o_acc + i] = 0.0
+        else:
+            mi = ip[node_i + NODE_ISTRIDE * i + 1]
+            rec = mot_i + MOTION_ISTRIDE * mi
+            ratio = fp[node_f + NODE_FSTRIDE * i + 1]
+            phi, dphi, ddphi = _motion(fp, ip[rec + 2], ip[rec + 1], t, theta_ref, omega, alpha, ratio)
+            work[o_phi + i] = phi
+            work[o_w + i] = dphi
+            work[o_acc + i] = ddphi
+        work[o_T + i] = 0.0
+
+    # ---- applied torques
+    tq_i = ip[H_TORQUE_OFF]
+    for j in range(ip[H_NTORQUE]):
+        rec = tq_i + TORQUE_ISTRIDE * j
+        kind = ip[rec]
+        node = ip[rec + 1]
+        off = ip[rec + 2]
+        ratio = fp[node_f + NODE_FSTRIDE * node + 1]
+        phi = work[o_phi + node]
+        w_abs = ratio * omega + work[o_w + node]
+        if kind == TQ_CONST:
+            tq = fp[off]
+        elif kind == TQ_ORDERS:
+            theta = ratio * theta_ref + phi
+            tq = fp[off]
+            nq = int(fp[off + 1])
+            for q in range(nq):
+                b = off + 2 + 3 * q
+                tq += fp[b + 1] * math.cos(fp[b] * theta + fp[b + 2])
+        elif kind == TQ_SPEEDLOAD:
+            tq = -(fp[off] * _sign(w_abs) + fp[off + 1] * w_abs + fp[off + 2] * w_abs * abs(w_abs))
+        elif kind == TQ_SPEEDCTRL:
+            tq = fp[off + 2] - fp[off] * work[o_w + node] - fp[off + 1] * (phi - fp[off + 3])
+        elif kind == TQ_SERIES:
+            n = int(fp[off])
+            tq = _linear(t, fp[off + 1:off + 1 + n], fp[off + 1 + n:off + 1 + 2 * n], n)
+        else:  # TQ_ENGINE: half-order Fourier series, gas part + ω²·mass part
+            theta = ratio * theta_ref + phi
+            nk = int(fp[off])
+            a = off + 1
+            half = 0.5 * theta
+            c1 = math.cos(half)
+            s1 = math.sin(half)
+            ck = 1.0
+            sk = 0.0
+            w2 = w_abs * w_abs
+            tq = 0.0
+            for k in range(nk):
+                tq += (fp[a + k] + w2 * fp[a + 2 * nk + k]) * ck + (fp[a + nk + k] + w2 * fp[a + 3 * nk + k]) * sk
+                ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+        work[o_T + node] += tq
+
+    # ---- elements
+    el_i = ip[H_ELEM_OFF]
+    for e in range(ne):
+        rec = el_i + ELEM_ISTRIDE * e
+        typ = ip[rec]
+        na = ip[rec + 1]
+        nb = ip[rec + 2]
+        off = ip[rec + 4]
+        soff = ip[rec + 5]
+        flag = 0.0
+        aux = 0.0
+        if typ == ET_ARCEND:
+            nc = ip[rec + 3]
+            c = fp[off]
+            L = fp[off + 1]
+            side = fp[off + 2]
+            pm = work[o_phi + na]
+            ea = work[o_phi + nb] + fp[off + 3]
+            eb = work[o_phi + nc] + fp[off + 4]
+            if side > 0:
+                if ea >= eb:
+                    edge = ea
+                    act = nb
+                    flag = 1.0
+                else:
+                    edge = eb
+                    act = nc
+                    flag = 2.0
+                span = pm - edge
+            else:
+                if ea <= eb:
+                    edge = ea
+                    act = nb
+                    flag = 1.0
+                else:
+                    edge = eb
+                    act = nc
+                    flag = 2.0
+                span = edge - pm
+            if span < L:
+                tq = c * (L - span)
+                work[o_T + na] += side * tq
+                work[o_T + act] -= side * tq
+            else:
+                tq = 0.0
+                span = L
+                flag = 0.0
+            work[o_et + e] = tq
+            work[o_ed + e] = -span
+            work[o_edd + e] = 0.0
+            work[o_aux + e] = 0.0
+            work[o_flag + e] = flag
+            continue
+
+        # two-node kinematics: δ = φ_a/r − φ_b (ground: absolute angle 0)
+        ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
+        if typ == ET_CARDAN:
+            r = 1.0
+        else:
+            r = fp[off]
+        if nb >= 0:
+            d = work[o_phi + na] / r - work[o_phi + nb]
+            dd = work[o_w + na] / r - work[o_w + nb]
+        else:
+            d = (ratio_a * theta_ref + work[o_phi + na]) / r
+            dd = (ratio_a * omega + work[o_w + na]) / r
+        ta_factor = 1.0 / r   # torque on a is −T·ta_factor
+
+        if e < npass1:
+            if typ == ET_SPRING:
+                tq = fp[off + 1] * (d - fp[off + 2])
+            elif typ == ET_VISCOUS:
+                tq = fp[off + 1] * dd
+            elif typ == ET_STAGED:
+                comp_only = fp[off + 1]
+                ns = int(fp[off + 2])
+                tq = 0.0
+                if comp_only > 0.5:
+                    for j in range(ns):
+                        x = d - fp[off + 3 + 2 * j]
+                        if x > 0.0:
+                            tq += fp[off + 4 + 2 * j] * x
+                else:
+                    ad = abs(d)
+                    for j in range(ns):
+                        x = ad - fp[off + 3 + 2 * j]
+                        if x > 0.0:
+                            tq += fp[off + 4 + 2 * j] * x
+                    tq *= _sign(d)
+            elif typ == ET_CONTACT:
+                x = d - fp[off + 2]
+                if x > 0.0:
+                    tq = fp[off + 1] * x + fp[off + 3] * dd
+                    if tq < 0.0:
+                        tq = 0.0
+                    flag = 1.0
+                else:
+                    tq = 0.0
+            elif typ == ET_ENDSTOP:
+                th = fp[off + 1]
+                if d > th:
+                    tq = fp[off + 2] * (d - th) + fp[off + 3] * dd
+                    if tq < 0.0:
+                        tq = 0.0
+                    flag = 1.0
+                elif d < -th:
+                    tq = fp[off + 2] * (d + th) + fp[off + 3] * dd
+                    if tq > 0.0:
+                        tq = 0.0
+                    flag = -1.0
+                else:
+                    tq = 0.0
+            elif typ == ET_BACKLASH:
+                k = fp[off + 1]
+                g = fp[off + 2]
+                s = fp[off + 3]
+                x1 = d - g
+                x2 = -d - g
+                r1 = x1 * (0.5 + math.atan(s * x1 / g) / _PI)
+                r2 = x2 * (0.5 + math.atan(s * x2 / g) / _PI)
+                engage = 0.5 + math.atan(s * (abs(d) - g) / g) / _PI
+                tq = k * (r1 - r2) + fp[off + 4] * dd * engage
+                flag = engage
+            elif typ == ET_TABLE:
+                n = int(fp[off + 1])
+                xs = fp[off + 2:off + 2 + n]
+                ys = fp[off + 2 + n:off + 2 + 2 * n]
+                if d <= xs[0]:
+                    tq = ys[0] + (ys[1] - ys[0]) / (xs[1] - xs[0]) * (d - xs[0])
+                elif d >= xs[n - 1]:
+                    tq = ys[n - 1] + (ys[n - 1] - ys[n - 2]) / (xs[n - 1] - xs[n - 2]) * (d - xs[n - 1])
+                else:
+                    lo = 0
+                    hi = n - 1
+                    while hi - lo > 1:
+                        mid = (lo + hi) >> 1
+                        if xs[mid] <= d:
+                            lo = mid
+                        else:
+                            hi = mid
+                    tq = ys[lo] + (ys[hi] - ys[lo]) * (d - xs[lo]) / (xs[hi] - xs[lo])
+            elif typ == ET_FRACTIONAL:
+                b = fp[off + 1]
+                u = dd if fp[off + 2] > 0.5 else d
+                nt = int(fp[off + 3])
+                acc = 0.0
+                for k in range(nt):
+                    wk = fp[off + 4 + k]
+                    pk = fp[off + 4 + nt + k]
+                    xk = y[soff + k]
+                    rate = u - pk * xk
+                    acc += wk * rate
+                    dy[soff + k] = rate
+                tq = b * acc
+            elif typ == ET_CARDAN:
+                th = ratio_a * theta_ref + work[o_phi + na] + fp[off + 3]
+                err, e1, _ = cardan_error(th, fp[off + 2])
+                w_in = ratio_a * omega + work[o_w + na]
+                d = work[o_phi + na] + err - (work[o_phi + nb] if nb >= 0 else -ratio_a * theta_ref)
+                dd = (1.0 + e1) * w_in - ratio_a * omega - (work[o_w + nb] if nb >= 0 else -ratio_a * omega)
+                tq = fp[off] * d + fp[off + 1] * dd
+                ta_factor = 1.0 + e1
+            else:  # ET_ABSORBER
+                w_a = ratio_a * omega + work[o_w + na]
+                tq = fp[off + 1] * w_a * w_a * d + fp[off + 2] * dd
+        elif e < ncoul0:
+            # ---- pass 2a: state-based friction (LuGre, Jenkins); T_need only caps LuGre's F_s
+            t_need = _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_T, o_acc)
+            omega_node = ratio_a * omega
+            if typ == ET_LUGRE:
+                s0 = fp[off + 1]
+                s1 = fp[off + 2]
+                s2 = fp[off + 3]
+                rf = fp[off + 7]
+                fn = _normal_force(fp, off + 8, work, o_et, o_ed, omega_node)
+                fc = fp[off + 4] * fn
+                ft = abs(t_need) / rf
+                fs = fp[off + 5] * fn
+                if ft < fs:
+                    fs = ft
+                vt = rf * dd
+                vr = vt / fp[off + 6]
+                g = fc + (fs - fc) * math.exp(-vr * vr)
+                gmin = 1e-3 * fc + s0 * 1e-6   # bristle deflection floor 1 µm
+                if g < gmin:
+                    g = gmin
+                z = y[soff]
+                zdot = vt - s0 * abs(vt) * z / g
+                dy[soff] = zdot
+                tq = rf * (s0 * z + s1 * zdot + s2 * vt)
+                aux = fc * rf
+                flag = 1.0 if abs(s0 * z) < 0.99 * g else 0.0
+            else:  # ET_JENKINS
+                kj = fp[off + 1]
+                t_cap = fp[off + 2] * _normal_force(fp, off + 4, work, o_et, o_ed, omega_node)
+                ej = y[soff]
+                tel = kj * ej
+                if abs(tel) >= t_cap and ej * dd >= 0.0:
+                    rate = 0.0
+                else:
+                    rate = dd
+                    flag = 1.0
+                if abs(tel) > t_cap:
+                    excess = tel - t_cap * _sign(tel)
+                    rate -= excess / (kj * fp[off + 3])
+                    tq = t_cap * _sign(tel)
+                else:
+                    tq = tel
+                dy[soff] = rate
+                aux = t_cap
+        else:
+            break  # constraint elements (Karnopp friction, rigid contacts) are solved together below
+
+        work[o_et + e] = tq
+        work[o_ed + e] = d
+        work[o_edd + e] = dd
+        work[o_aux + e] = aux
+        work[o_flag + e] = flag
+        work[o_T + na] -= tq * ta_factor
+        if nb >= 0:
+            work[o_T + nb] += tq
+
+    if ncoul0 < ne:
+        _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alpha)
+
+    # ---- accelerations of the free nodes (rotating frame: −n·α)
+    for i in range(nn):
+        fi = ip[node_i + NODE_ISTRIDE * i]
+        if fi >= 0:
+            ratio = fp[node_f + NODE_FSTRIDE * i + 1]
+            acc = work[o_T + i] / fp[node_f + NODE_FSTRIDE * i] - ratio * alpha
+            work[o_acc + i] = acc
+            dy[fi] = y[nf + fi]
+            dy[nf + fi] = acc
+
+
+@njit(cache=True)
+def evaluate_samples(ts, ys, ip, fp, work, out):
+    """Re-evaluate the RHS at each sample and record everything an analysis may ask for.
+
+    out[:, :] columns: node φ (n), node absolute speed n·Ω+φ̇ (n), node φ̈ (n), node net torque (n),
+    element T, δ, δ̇, aux, flag (e each), then the state derivatives are discarded.
+    """
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    node_f = int(fp[F_NODE_OFF])
+    dy = np.empty(ys.shape[1])
+    for s in range(ts.size):
+        t = ts[s]
+        rhs(t, ys[s], ip, fp, work, dy)
+        omega = fp[F_OMEGA0] + fp[F_ALPHA] * t
+        for i in range(nn):
+            out[s, i] = work[i]
+            out[s, nn + i] = fp[node_f + NODE_FSTRIDE * i + 1] * omega + work[nn + i]
+            out[s, 2 * nn + i] = work[2 * nn + i]
+            out[s, 3 * nn + i] = work[3 * nn + i]
+        base = 4 * nn
+        for k in range(5 * ne):
+            out[s, base + k] = work[base + k]
