@@ -305,11 +305,12 @@ class FractionalDamper(TwoNode):
     Realised with a diffusive (sum-of-exponentials) representation fitted to (iω)^α on a band:
         D^α u ≈ Σ_k w_k·(u − p_k·x_k),   ẋ_k = u − p_k·x_k
     with u = δ and α = β for β ≤ 1, u = δ̇ and α = β − 1 for β > 1 (so D^β δ = D^(β−1) δ̇).
-    The N poles p_k are log-spaced over [band_low/10, band_high·10]·2π; the weights w_k ≥ 0 are a
-    least-squares fit of (iω)^α over [band_low, band_high]. The memory length is ~1/(2π·band_low/10):
-    history older than that is forgotten (D^α of a constant tends to 0 as it should). The fitted
-    accuracy is reported by `fractional_fit_error` (solvers/assembly.py) and is below 0.3 % in
-    magnitude and 0.2° in phase on the band for the default settings.
+    The N poles p_k are log-spaced over [band_low/30, band_high·300]·2π; the weights w_k ≥ 0 are a
+    least-squares fit of (iω)^α over [band_low, band_high]. The memory length is ~1/(2π·band_low/30)
+    (≈ 100 s for the default band): history older than that is forgotten (D^α of a constant tends to
+    0 as it should). The fitted accuracy is reported by `fractional_fit_error` (solvers/assembly.py):
+    for the defaults below 0.1 % in magnitude and 0.05° in phase on the band for 0.2 ≤ β ≤ 1.95.
+    The fastest poles make the model stiff; method="auto" then integrates it with rodas4.
     b [N·m·s^β/rad], β [-], band [Hz].
     """
 
@@ -318,7 +319,7 @@ class FractionalDamper(TwoNode):
     order: float              # β
     band_low: float = 0.05    # [Hz]
     band_high: float = 500.0  # [Hz]
-    n_terms: int = 14
+    n_terms: int = 24
 
     @property
     def n_states(self) -> int:  # type: ignore[override]

@@ -40,7 +40,9 @@ def fractional_fit(alpha: float, band_low: float, band_high: float, n_terms: int
     """Poles p_k [rad/s] and weights w_k ≥ 0 with Σ w_k·iω/(iω + p_k) ≈ (iω)^α on the band [Hz].
 
     See elements.FractionalDamper. Least squares in the relative error, non-negative weights."""
-    poles = 2 * np.pi * np.logspace(np.log10(band_low / 10), np.log10(band_high * 10), n_terms)
+    # poles well beyond the band on both sides: the representation of (iω)^α degrades near the
+    # outermost poles, most for α near 0 or 1 (measured: 2 % error at α = 0.9 with a ×10 margin)
+    poles = 2 * np.pi * np.logspace(np.log10(band_low / 30), np.log10(band_high * 300), n_terms)
     w = 2 * np.pi * np.logspace(np.log10(band_low), np.log10(band_high), 40 * n_terms)
     s = 1j * w
     target = s ** alpha

@@ -8,8 +8,10 @@ rodas4  — linearly implicit Rosenbrock method RODAS (Hairer & Wanner, Solving 
           contact mode of 000's b1/b5 springs), LuGre's fast bristle relaxation and the diffusive states
           of the fractional damper are integrated without the step following them.
 Both run adaptive (error per step ≤ rtol·|y| + atol, RMS norm) or with a fixed step (`fixed=True`:
-every step of size h0 is accepted). Output is sampled at the requested times by dense output, so the
-step never has to land on them.
+every step of size h0 is accepted). Output is sampled at the requested times by dense output, or, with
+`land=True`, the steps land on the output times: the dense output of stiff components (the fast
+diffusive states of a fractional damper) is not accurate enough between steps, and those states
+enter the torque multiplied by their large rates.
 
 Status codes and stats layout are in layout.py. A step that produces a non-finite or out-of-range
 state stops the run with ST_DIVERGED and the index of the offending state.
@@ -116,7 +118,7 @@ def _initial_step(ip, fp, work, t, y, f0, rtol, atol, hmax, tmp, f1):
 
 
 @njit(cache=True)
-def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim):
+def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land):
     """Integrate from t0 to t_end; y_out[j] = y(t_out[j]). Returns (status, y(t_reached))."""
     n = y0.size
     y = y0.copy()
@@ -159,6 +161,8 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             break
         if t + h >= t_end or t + 1.01 * h >= t_end:
             h = t_end - t
+        if land and iout < nout and t + 1.01 * h >= t_out[iout] > t:
+            h = t_out[iout] - t   # land on the output: stiff states are exact only at step ends
         for i in range(n):
             tmp[i] = y[i] + h * _A21 * k1[i]
         rhs(t + _C2 * h, tmp, ip, fp, work, k2)
@@ -201,8 +205,12 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 while iout < nout and t_out[iout] <= tnew:
                     th = (t_out[iout] - t) / h
                     th1 = 1.0 - th
-                    for i in range(n):
-                        y_out[iout, i] = r1[i] + th * (r2[i] + th1 * (r3[i] + th * (r4[i] + th1 * r5[i])))
+                    if th >= 1.0:
+                        for i in range(n):
+                            y_out[iout, i] = ynew[i]
+                    else:
+                        for i in range(n):
+                            y_out[iout, i] = r1[i] + th * (r2[i] + th1 * (r3[i] + th * (r4[i] + th1 * r5[i])))
                     iout += 1
             t = tnew
             for i in range(n):
@@ -306,7 +314,7 @@ def jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, ftmp):
 
 
 @njit(cache=True)
-def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim):
+def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land):
     """Integrate with RODAS from t0 to t_end; same contract as dopri5."""
     n = y0.size
     y = y0.copy()
@@ -357,6 +365,8 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             break
         if t + h >= t_end or t + 1.01 * h >= t_end:
             h = t_end - t
+        if land and iout < nout and t + 1.01 * h >= t_out[iout] > t:
+            h = t_out[iout] - t   # land on the output: stiff states are exact only at step ends
         if need_jac:
             jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, fu)
             dt = math.sqrt(_UROUND) * max(abs(t), 1e-5)
@@ -439,8 +449,12 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 while iout < nout and t_out[iout] <= tnew:
                     th = (t_out[iout] - t) / h
                     th1 = 1.0 - th
-                    for i in range(n):
-                        y_out[iout, i] = th1 * y[i] + th * (ynew[i] + th1 * (c3[i] + th * c4[i]))
+                    if th >= 1.0:
+                        for i in range(n):
+                            y_out[iout, i] = ynew[i]
+                    else:
+                        for i in range(n):
+                            y_out[iout, i] = th1 * y[i] + th * (ynew[i] + th1 * (c3[i] + th * c4[i]))
                     iout += 1
             t = tnew
             for i in range(n):

@@ -113,7 +113,7 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
               method: str = "auto", rtol: float = 1e-6, atol: np.ndarray | float | None = None,
               max_step: float | None = None, fixed_step: float | None = None, max_steps: int = 50_000_000,
               h0: float = 0.0, progress: ProgressFn | None = None, cancel=None, chunks: int | None = None,
-              work: np.ndarray | None = None):
+              work: np.ndarray | None = None, land_on_output: bool | None = None):
     """Low-level integration of an assembled model: returns (y_out, y_final, stats, h_last).
 
     Raises SimulationDiverged / StepSizeTooSmall / Cancelled; never returns non-finite numbers."""
@@ -131,12 +131,16 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
         atol_v = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
     t_out = np.ascontiguousarray(t_out, dtype=float)
     y_out = np.zeros((t_out.size, n))
+    if n == 0:  # everything prescribed: nothing to integrate
+        st = IntegrationStats(method=method, steps=0, rejected=0, rhs_evaluations=0, jacobians=0, wall_time=0.0)
+        return y_out, y0, st, 0.0
     hmax = float(max_step) if max_step else float(t_end - t0)
     fixed = fixed_step is not None
     h = float(fixed_step) if fixed else float(h0)
     stats = np.zeros(L.N_STATS)
     work = asm.work() if work is None else work
     kernel = dopri5 if method == "dopri5" else rodas4
+    land = (method == "rodas4" and not fixed) if land_on_output is None else bool(land_on_output)
     want_chunks = chunks if chunks is not None else (40 if (progress is not None or cancel is not None) else 1)
     want_chunks = max(1, int(want_chunks))
     edges = np.linspace(t0, t_end, want_chunks + 1)
@@ -149,7 +153,7 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
         sub_t = t_out[lo:hi]
         sub_y = np.zeros((sub_t.size, n))
         status, y = kernel(asm.ip, asm.fp, work, ta, tb, y, sub_t, rtol, atol_v, h, hmax, max_steps, fixed,
-                           sub_y, stats, asm.state_limit)
+                           sub_y, stats, asm.state_limit, land)
         if sub_t.size:
             y_out[lo:hi] = sub_y
         lo = hi
@@ -221,7 +225,7 @@ def output_times(t0: float, t_end: float, output_step: float | None, n_output: i
     n = int(math.floor((t_end - t0) / output_step + 1e-9)) + 1
     if n > 10_000_000:
         raise ParameterError("output_step", "gives more than 1e7 output samples", output_step)
-    return t0 + output_step * np.arange(n)
+    return np.minimum(t0 + output_step * np.arange(n), t_end)  # rounding must not pass t_end
 
 
 def sample_signals(asm: AssembledModel, t: np.ndarray, y: np.ndarray) -> np.ndarray:

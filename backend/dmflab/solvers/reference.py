@@ -1,0 +1,417 @@
+"""Reference path: the same equations in plain Python, integrated by scipy.integrate.solve_ivp.
+
+Written independently of the compiled kernel: it walks the Model's element objects (not the flat
+arrays), evaluates each element from its docstring equation, and solves the constraint elements
+(Karnopp stick, rigid contacts) as one KKT system with numpy (least-norm torques in loops) instead of
+the kernel's tree peeling. Agreement between the two paths is a test of the kernel, its assembly and
+its integrators (tests/solvers/test_reference.py); the speed ratio is quoted in BENCHMARKS.md.
+Only the state layout (which node is which state) is shared with assembly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..models.elements import (
+    GROUND, ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
+    JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring, TabulatedSpring,
+    ViscousDamper,
+)
+from ..models.excitations import (
+    CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque, SpeedControl,
+    SpeedLoad, TorqueSeries,
+)
+from ..models.network import Model
+from .assembly import RIGID_CONTACT_RATE, AssembledModel, assemble, fractional_fit
+
+
+def _cardan(theta, beta):
+    s, c, cb = math.sin(theta), math.cos(theta), math.cos(beta)
+    sb2 = math.sin(beta) ** 2
+    e = math.atan2(s * c * (1 - cb), cb * c * c + s * s)
+    den = 1 - sb2 * c * c
+    return e, cb / den - 1, -2 * cb * sb2 * s * c / den ** 2
+
+
+def _ramp(x):
+    return x if x > 0 else 0.0
+
+
+class ReferenceRHS:
+    """f(t, y) of `model` in plain Python. Also records element torques of the last call."""
+
+    def __init__(self, model: Model, asm: AssembledModel | None = None):
+        self.model = model
+        self.asm = asm or assemble(model)
+        self.nodes = list(model.node_names)
+        self.J = {i.name: i.inertia for i in model.inertias}
+        self.angle0 = {i.name: i.angle0 for i in model.inertias}
+        self.ratio = model.speed_ratios()
+        self.motion = {m.node: m for m in model.motions}
+        self.free = list(self.asm.free_nodes)
+        self.nf = len(self.free)
+        # extra-state offsets by element name, from the shared layout
+        self.soff = {}
+        for i, name in enumerate(self.asm.state_names[2 * self.nf:]):
+            el = name.rsplit(".", 1)[0]
+            self.soff.setdefault(el, 2 * self.nf + i)
+        self.elements = list(model.elements)
+        self.frac = {}
+        for e in self.elements:
+            if isinstance(e, FractionalDamper):
+                alpha = e.order - 1 if e.order > 1 else e.order
+                self.frac[e.name] = fractional_fit(alpha, e.band_low, e.band_high, e.n_terms)
+        self.engine = {id(t): t.fourier_series() for t in model.torques if isinstance(t, EngineTorque)}
+        self.rigid = {e.name for e in self.elements if isinstance(e, ContactSpring) and self._is_rigid(e)}
+        self.last_torque = {}
+
+    def _is_rigid(self, e):
+        if e.ratio != 1.0:
+            return False
+        if e.rigid is not None:
+            return e.rigid
+        inv = sum(0.0 if (n == GROUND or n in self.motion) else 1.0 / self.J[n] for n in (e.a, e.b))
+        return math.sqrt(e.stiffness * inv) > RIGID_CONTACT_RATE
+
+    # ----------------------------------------------------------------- kinematics
+    def _motion(self, m, t, th_ref, om, al, ratio):
+        phi, dphi, ddphi = m.offset + self.angle0[m.node], 0.0, 0.0
+        for c in m.components:
+            if isinstance(c, Harmonic):
+                w = 2 * math.pi * c.frequency
+                arg = w * t + c.phase
+                phi += c.amplitude * math.sin(arg)
+                dphi += c.amplitude * w * math.cos(arg)
+                ddphi -= c.amplitude * w * w * math.sin(arg)
+            elif isinstance(c, OrderMotion):
+                arg = c.order * th_ref + c.phase
+                phi += c.amplitude * math.cos(arg)
+                dphi -= c.amplitude * c.order * om * math.sin(arg)
+                ddphi -= c.amplitude * ((c.order * om) ** 2 * math.cos(arg) + c.order * al * math.sin(arg))
+            elif isinstance(c, CardanMotion):
+                e, e1, e2 = _cardan(ratio * th_ref + c.phase, c.joint_angle)
+                phi += e
+                dphi += e1 * ratio * om
+                ddphi += e2 * (ratio * om) ** 2 + e1 * ratio * al
+            elif isinstance(c, MotionSeries):
+                ts, ys, vs = np.asarray(c.time), np.asarray(c.angle), np.asarray(c.speed)
+                if t <= ts[0] or t >= ts[-1]:
+                    k = 0 if t <= ts[0] else -1
+                    phi += ys[k] + vs[k] * (t - ts[k])
+                    dphi += vs[k]
+                else:
+                    j = int(np.searchsorted(ts, t, side="right")) - 1
+                    h = ts[j + 1] - ts[j]
+                    s = (t - ts[j]) / h
+                    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+                    phi += h00 * ys[j] + h10 * h * vs[j] + h01 * ys[j + 1] + h11 * h * vs[j + 1]
+                    d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+                    dphi += (d00 * ys[j] + d10 * h * vs[j] + d01 * ys[j + 1] + d11 * h * vs[j + 1]) / h
+                    e00, e10, e01, e11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
+                    ddphi += (e00 * ys[j] + e10 * h * vs[j] + e01 * ys[j + 1] + e11 * h * vs[j + 1]) / h**2
+        return phi, dphi, ddphi
+
+    def __call__(self, t, y):
+        m = self.model
+        om = m.speed + m.speed_ramp * t
+        al = m.speed_ramp
+        th = m.speed * t + 0.5 * al * t * t
+        phi, w, acc = {}, {}, {}
+        for k, n in enumerate(self.free):
+            phi[n], w[n] = y[k], y[self.nf + k]
+        for n, mo in self.motion.items():
+            phi[n], w[n], acc[n] = self._motion(mo, t, th, om, al, self.ratio[n])
+        torque = {n: 0.0 for n in self.nodes}
+        dy = np.zeros_like(y)
+        self.last_torque = {}
+
+        # ---- applied torques
+        for tq in m.torques:
+            n = tq.node
+            r = self.ratio[n]
+            w_abs = r * om + w[n]
+            if isinstance(tq, ConstantTorque):
+                val = tq.torque
+            elif isinstance(tq, OrderTorque):
+                theta = r * th + phi[n]
+                val = tq.mean + sum(a * math.cos(q * theta + p) for q, a, p in zip(tq.orders, tq.amplitudes, tq.phases))
+            elif isinstance(tq, SpeedLoad):
+                val = -(tq.c0 * np.sign(w_abs) + tq.c1 * w_abs + tq.c2 * w_abs * abs(w_abs))
+            elif isinstance(tq, SpeedControl):
+                val = tq.feedforward - tq.kp * w[n] - tq.ki * (phi[n] - self.angle0[n])
+            elif isinstance(tq, TorqueSeries):
+                val = float(np.interp(t, tq.time, tq.torque))
+            elif isinstance(tq, EngineTorque):
+                k, ga, gb, ma, mb = self.engine[id(tq)]
+                theta = r * th + phi[n]
+                c, s = np.cos(k * theta / 2), np.sin(k * theta / 2)
+                val = float(np.dot(ga + w_abs ** 2 * ma, c) + np.dot(gb + w_abs ** 2 * mb, s))
+            else:
+                raise TypeError(type(tq))
+            torque[n] += val
+
+        # ---- springs, dampers, couplings
+        spring_T, spring_d = {}, {}
+        for e in self.elements:
+            if e.is_friction or e.name in self.rigid:
+                continue
+            if isinstance(e, ArcSpringEnd):
+                pm = phi[e.mass]
+                ea = phi[e.body_a] + e.stop_a
+                eb = phi[e.body_b] + e.stop_b
+                if e.side > 0:
+                    edge, act = (ea, e.body_a) if ea >= eb else (eb, e.body_b)
+                    span = pm - edge
+                else:
+                    edge, act = (ea, e.body_a) if ea <= eb else (eb, e.body_b)
+                    span = edge - pm
+                val = e.stiffness * (e.free_length - span) if span < e.free_length else 0.0
+                torque[e.mass] += e.side * val
+                torque[act] -= e.side * val
+                spring_T[e.name] = val
+                spring_d[e.name] = -min(span, e.free_length)
+                continue
+            a, b, r = e.a, e.b, e.ratio
+            if b == GROUND:
+                d = (self.ratio[a] * th + phi[a]) / r
+                dd = (self.ratio[a] * om + w[a]) / r
+            else:
+                d = phi[a] / r - phi[b]
+                dd = w[a] / r - w[b]
+            fa = 1.0 / r
+            if isinstance(e, Spring):
+                val = e.stiffness * (d - e.offset)
+            elif isinstance(e, ViscousDamper):
+                val = e.damping * dd
+            elif isinstance(e, StagedSpring):
+                if e.compression_only:
+                    val = sum(k * _ramp(d - g) for k, g in zip(e.stiffnesses, e.gaps))
+                else:
+                    val = np.sign(d) * sum(k * _ramp(abs(d) - g) for k, g in zip(e.stiffnesses, e.gaps))
+            elif isinstance(e, ContactSpring):
+                val = max(0.0, e.stiffness * (d - e.gap) + e.damping * dd) if d > e.gap else 0.0
+            elif isinstance(e, EndStop):
+                if d > e.stop_angle:
+                    val = max(0.0, e.stiffness * (d - e.stop_angle) + e.damping * dd)
+                elif d < -e.stop_angle:
+                    val = min(0.0, e.stiffness * (d + e.stop_angle) + e.damping * dd)
+                else:
+                    val = 0.0
+            elif isinstance(e, Backlash):
+                g, s = e.half_gap, e.sharpness
+
+                def rho(x):
+                    return x * (0.5 + math.atan(s * x / g) / math.pi)
+
+                val = e.stiffness * (rho(d - g) - rho(-d - g)) + e.damping * dd * (0.5 + math.atan(s * (abs(d) - g) / g) / math.pi)
+            elif isinstance(e, TabulatedSpring):
+                x, yv = e.twist, e.torque
+                if d <= x[0]:
+                    val = yv[0] + (yv[1] - yv[0]) / (x[1] - x[0]) * (d - x[0])
+                elif d >= x[-1]:
+                    val = yv[-1] + (yv[-1] - yv[-2]) / (x[-1] - x[-2]) * (d - x[-1])
+                else:
+                    val = float(np.interp(d, x, yv))
+            elif isinstance(e, FractionalDamper):
+                poles, weights = self.frac[e.name]
+                u = dd if e.order > 1 else d
+                o = self.soff[e.name]
+                acc_d = 0.0
+                for k, (pk, wk) in enumerate(zip(poles, weights)):
+                    rate = u - pk * y[o + k]
+                    dy[o + k] = rate
+                    acc_d += wk * rate
+                val = e.coefficient * acc_d
+            elif isinstance(e, CardanJoint):
+                th_a = self.ratio[a] * th + phi[a] + e.phase
+                err, e1, _ = _cardan(th_a, e.joint_angle)
+                w_in = self.ratio[a] * om + w[a]
+                d = phi[a] + err - phi[b]
+                dd = (1 + e1) * w_in - self.ratio[a] * om - w[b]
+                val = e.stiffness * d + e.damping * dd
+                fa = 1 + e1
+            elif isinstance(e, PendulumAbsorber):
+                w_a = self.ratio[a] * om + w[a]
+                val = self.J[b] * e.order ** 2 * w_a ** 2 * d + e.damping * dd
+            else:
+                raise TypeError(type(e))
+            torque[a] -= val * fa
+            if b != GROUND:
+                torque[b] += val
+            spring_T[e.name] = val
+            spring_d[e.name] = d
+        self.last_torque.update(spring_T)
+
+        def normal_force(nf: NormalForce, node):
+            f = nf.bias + nf.mass * nf.radius * (self.ratio[node] * om) ** 2
+            for tap in nf.taps:
+                T = spring_T[tap.element]
+                if tap.kind == "linear":
+                    f += tap.weight * tap.factor * T
+                else:
+                    span = -spring_d[tap.element]
+                    f += tap.weight * (T / tap.factor) * 2 * tap.coils * math.sin(span / (2 * tap.coils))
+            return abs(f)
+
+        def is_presc(n):
+            return n == GROUND or n in self.motion
+
+        def abs_acc(n):
+            return 0.0 if n == GROUND else acc[n] + self.ratio[n] * al
+
+        def pair_need(a, b):
+            fa_, fb_ = torque[a], (0.0 if b == GROUND else torque[b])
+            if is_presc(a) and is_presc(b):
+                return 0.0
+            if is_presc(a):
+                return self.J[b] * abs_acc(a) - fb_
+            if is_presc(b):
+                return fa_ - self.J[a] * abs_acc(b)
+            ja, jb = self.J[a], self.J[b]
+            return (jb * fa_ - ja * fb_) / (ja + jb)
+
+        def rel(e):
+            if e.b == GROUND:
+                return phi[e.a], self.ratio[e.a] * om + w[e.a]
+            return phi[e.a] - phi[e.b], w[e.a] - w[e.b]
+
+        # ---- state-based friction
+        for e in self.elements:
+            if not e.is_friction or isinstance(e, CoulombFriction):
+                continue
+            d, dd = rel(e)
+            if isinstance(e, LuGreFriction):
+                fn = normal_force(e.normal, e.a)
+                fc = e.mu_c * fn
+                fs = min(e.mu_s * fn, abs(pair_need(e.a, e.b)) / e.radius)
+                vt = e.radius * dd
+                g = max(fc + (fs - fc) * math.exp(-(vt / e.v_s) ** 2), 1e-3 * fc + e.sigma0 * 1e-6)
+                o = self.soff[e.name]
+                z = y[o]
+                zdot = vt - e.sigma0 * abs(vt) * z / g
+                dy[o] = zdot
+                val = e.radius * (e.sigma0 * z + e.sigma1 * zdot + e.sigma2 * vt)
+            else:  # Jenkins
+                cap = e.mu * e.radius * normal_force(e.normal, e.a)
+                o = self.soff[e.name]
+                ej = y[o]
+                tel = e.stiffness * ej
+                rate = 0.0 if (abs(tel) >= cap and ej * dd >= 0) else dd
+                if abs(tel) > cap:
+                    rate -= (tel - cap * np.sign(tel)) / (e.stiffness * e.stick_time)
+                    val = cap * np.sign(tel)
+                else:
+                    val = tel
+                dy[o] = rate
+            torque[e.a] -= val
+            if e.b != GROUND:
+                torque[e.b] += val
+            self.last_torque[e.name] = val
+
+        # ---- constraints: Karnopp stick and rigid contacts as one KKT system
+        cons = [e for e in self.elements if isinstance(e, CoulombFriction) or e.name in self.rigid]
+        state, info = {}, {}
+        for e in cons:
+            d, dd = rel(e)
+            both = is_presc(e.a) and is_presc(e.b)
+            if isinstance(e, CoulombFriction):
+                cap = e.mu * e.radius * normal_force(e.normal, e.a)
+                info[e.name] = (d, dd, cap)
+                state[e.name] = "cand" if (abs(dd) < e.v_min and not both) else "slide"
+            else:
+                info[e.name] = (d, dd, math.inf)
+                state[e.name] = "cand" if (d - e.gap >= -e.capture and not both) else "open"
+        result = {}
+        for _ in range(len(cons) + 1):
+            F = dict(torque)
+            for e in cons:
+                st = state[e.name]
+                d, dd, cap = info[e.name]
+                if st == "cand":
+                    continue
+                if st in ("open", "released"):
+                    val = 0.0
+                elif st == "slide":
+                    val = cap * dd / e.v_min if (is_presc(e.a) and is_presc(e.b) and abs(dd) < e.v_min) else cap * np.sign(dd)
+                else:
+                    val = cap if st == "+cap" else -cap
+                result[e.name] = val
+                F[e.a] -= val
+                if e.b != GROUND:
+                    F[e.b] += val
+            cand = [e for e in cons if state[e.name] == "cand"]
+            if not cand:
+                break
+            bodies = sorted({n for e in cand for n in (e.a, e.b) if not is_presc(n)})
+            bi = {n: k for k, n in enumerate(bodies)}
+            nb, nc = len(bodies), len(cand)
+            K = np.zeros((nb + nc, nb + nc))
+            rhs_v = np.zeros(nb + nc)
+            for n, k in bi.items():
+                K[k, k] = self.J[n]
+                rhs_v[k] = F[n]
+            for c, e in enumerate(cand):
+                d, dd, _ = info[e.name]
+                if isinstance(e, CoulombFriction):
+                    target = -dd / e.stick_time
+                else:
+                    target = -(2 * dd / e.settle_time + (d - e.gap) / e.settle_time ** 2)
+                row = nb + c
+                rhs_v[row] = target
+                # J a = F + Σ G λ; λ acts +on b, −on a;   a_a − a_b = target
+                if e.a in bi:
+                    K[bi[e.a], row] = 1.0    # moved to the left side: J a − G λ = F  ⇒ −(−1) = +1 on a
+                    K[row, bi[e.a]] = 1.0
+                else:
+                    rhs_v[row] -= abs_acc(e.a)
+                if e.b != GROUND and e.b in bi:
+                    K[bi[e.b], row] = -1.0
+                    K[row, bi[e.b]] = -1.0
+                else:
+                    rhs_v[row] += abs_acc(e.b)
+            sol = np.linalg.lstsq(K, rhs_v, rcond=None)[0]
+            changed = False
+            for c, e in enumerate(cand):
+                lam = float(sol[nb + c])
+                result[e.name] = lam
+                cap = info[e.name][2]
+                if e.name in self.rigid:
+                    if lam < 0:
+                        state[e.name] = "released"
+                        changed = True
+                elif abs(lam) > cap:
+                    state[e.name] = "+cap" if lam > 0 else "-cap"
+                    changed = True
+            if not changed:
+                break
+        for e in cons:
+            val = result.get(e.name, 0.0)
+            if e.name in self.rigid and val < 0:
+                val = 0.0
+            torque[e.a] -= val
+            if e.b != GROUND:
+                torque[e.b] += val
+            self.last_torque[e.name] = val
+
+        for k, n in enumerate(self.free):
+            dy[k] = w[n]
+            dy[self.nf + k] = torque[n] / self.J[n] - self.ratio[n] * al
+        return dy
+
+
+def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | None = None, method: str = "RK45",
+                       rtol: float = 1e-6, atol=None, y0=None, max_step: float = np.inf):
+    """Integrate `model` with scipy's solve_ivp on the plain-Python RHS: returns (t, Y[n_t, n_state])."""
+    asm = assemble(model)
+    f = ReferenceRHS(model, asm)
+    y_start = asm.y0 if y0 is None else np.asarray(y0, float)
+    if atol is None:
+        atol = rtol * asm.state_scale
+    sol = solve_ivp(f, (0.0, duration), y_start, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
+                    max_step=max_step)
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp failed: {sol.message}")
+    return sol.t, sol.y.T, sol
