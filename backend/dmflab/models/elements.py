@@ -450,7 +450,8 @@ class LuGreFriction(_FrictionBase):
     Translational at the friction radius r_f: v = r_f·δ̇ [m/s], torque T = r_f·F.
         F = σ0·z + σ1·ż + σ2·v,   ż = v − σ0·|v|·z / g(v),
         g(v) = F_c + (F_s − F_c)·exp(−(v/v_s)²),  F_c = μ_c·F_n,  F_s = min(μ_s·F_n, F_t)
-    F_t is the tangential force the contact must carry to stay stuck, |T_need|/r_f. g is floored at
+    F_t is the tangential force the contact must carry to stay stuck, |T_need|/r_f (when both sides
+    are prescribed F_t is undefined and F_s = μ_s·F_n). g is floored at
     1e-3·F_c + σ0·1 µm so that the bristle equation stays finite when F_t → 0.
     State z [m] (bristle deflection).
     """

@@ -781,10 +781,12 @@ def rhs(t, y, ip, fp, work, dy):
                 rf = fp[off + 7]
                 fn = _normal_force(fp, off + 8, work, o_et, o_ed, omega_node)
                 fc = fp[off + 4] * fn
-                ft = abs(t_need) / rf
                 fs = fp[off + 5] * fn
-                if ft < fs:
-                    fs = ft
+                both_prescribed = ip[node_i + NODE_ISTRIDE * na] < 0 and (nb < 0 or ip[node_i + NODE_ISTRIDE * nb] < 0)
+                if not both_prescribed:   # F_s = min(μ_s·F_n, F_t); F_t is undefined for a driven contact
+                    ft = abs(t_need) / rf
+                    if ft < fs:
+                        fs = ft
                 vt = rf * dd
                 vr = vt / fp[off + 6]
                 g = fc + (fs - fc) * math.exp(-vr * vr)

@@ -286,7 +286,9 @@ class ReferenceRHS:
             if isinstance(e, LuGreFriction):
                 fn = normal_force(e.normal, e.a)
                 fc = e.mu_c * fn
-                fs = min(e.mu_s * fn, abs(pair_need(e.a, e.b)) / e.radius)
+                fs = e.mu_s * fn
+                if not (is_presc(e.a) and is_presc(e.b)):
+                    fs = min(fs, abs(pair_need(e.a, e.b)) / e.radius)
                 vt = e.radius * dd
                 g = max(fc + (fs - fc) * math.exp(-(vt / e.v_s) ** 2), 1e-3 * fc + e.sigma0 * 1e-6)
                 o = self.soff[e.name]
