@@ -148,7 +148,7 @@ class ContactSpring(TwoNode):
     gap: float = 0.0          # g [rad]
     damping: float = 0.0      # c [N·m·s/rad]
     rigid: bool | None = None
-    settle_time: float = 2e-4  # τ [s] (rigid contacts)
+    settle_time: float = 5e-4  # τ [s] (rigid contacts)
     capture: float = 1e-6      # ε [rad] (rigid contacts)
 
     def _validate(self):

@@ -24,9 +24,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernel import rhs
-from .layout import (S_BADSTATE, S_H, S_NFEV, S_NJAC, S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS,
-                     ST_OK, ST_STEPSIZE)
+from .kernel import apply_impacts, clear_locks, rhs, rigid_gaps, set_locks
+from .layout import (ELEM_ISTRIDE, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, S_BADSTATE, S_H, S_NEVENT, S_NFEV, S_NJAC,
+                     S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS, ST_OK, ST_STEPSIZE)
 
 # ---- Dormand–Prince 5(4)
 _C2, _C3, _C4, _C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
@@ -64,6 +64,41 @@ _RH31, _RH32, _RH33, _RH34, _RH35 = (-0.6762803392801253, 6.087714651680015, 16.
                                      24.76722511418386, -6.594389125716872)
 
 _UROUND = 2.220446049250313e-16
+
+
+@njit(cache=True)
+def _n_rigid(ip):
+    n = 0
+    for e in range(ip[H_NELEM]):
+        if ip[ip[H_ELEM_OFF] + ELEM_ISTRIDE * e] == ET_RIGID:
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _closing(ip, work, x1):
+    """True if a rigid contact locked for this step (open at its start) is closed at x1 (x ≥ 0)."""
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
+    for e in range(ne):
+        if work[o_lock + e] > 0.5 and x1[e] >= 0.0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _dense_dopri(r1, r2, r3, r4, r5, th, out):
+    th1 = 1.0 - th
+    for i in range(out.size):
+        out[i] = r1[i] + th * (r2[i] + th1 * (r3[i] + th * (r4[i] + th1 * r5[i])))
+
+
+@njit(cache=True)
+def _dense_rodas(y, ynew, c3, c4, th, out):
+    th1 = 1.0 - th
+    for i in range(out.size):
+        out[i] = th1 * y[i] + th * (ynew[i] + th1 * (c3[i] + th * c4[i]))
 
 
 @njit(cache=True)
@@ -137,9 +172,18 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     r3 = np.empty(n)
     r4 = np.empty(n)
     r5 = np.empty(n)
+    ne = ip[H_NELEM]
+    x0 = np.ones(ne)
+    x1 = np.ones(ne)
+    xt = np.ones(ne)
+    has_rigid = _n_rigid(ip) > 0
+    nevent = 0
     t = t0
     rhs(t, y, ip, fp, work, k1)
     nfev = 1
+    if has_rigid:
+        rigid_gaps(ip, fp, work, x0)
+        set_locks(ip, fp, work, x0)
     nout = t_out.size
     iout = 0
     while iout < nout and t_out[iout] <= t:
@@ -193,7 +237,12 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 t = t + h
                 break
             tnew = t + h
-            if iout < nout and t_out[iout] <= tnew:
+            th_end = 1.0
+            event = False
+            if has_rigid:
+                rigid_gaps(ip, fp, work, x1)   # work still holds the kinematics of k7 = f(t + h, ynew)
+                event = _closing(ip, work, x1)
+            if event or (iout < nout and t_out[iout] <= tnew):
                 for i in range(n):
                     ydiff = ynew[i] - y[i]
                     bspl = h * k1[i] - ydiff
@@ -202,10 +251,30 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                     r3[i] = bspl
                     r4[i] = ydiff - h * k7[i] - bspl
                     r5[i] = h * (_D1 * k1[i] + _D3 * k3[i] + _D4 * k4[i] + _D5 * k5[i] + _D6 * k6[i] + _D7 * k7[i])
+            if event:
+                # locate the first closing on the dense output (bisection on θ ∈ (0, 1])
+                lo = 0.0
+                hi = 1.0
+                for _ in range(40):
+                    if (hi - lo) * h < 1e-12 * max(1.0, abs(t)):
+                        break
+                    mid = 0.5 * (lo + hi)
+                    _dense_dopri(r1, r2, r3, r4, r5, mid, tmp)
+                    rhs(t + mid * h, tmp, ip, fp, work, k2)
+                    nfev += 1
+                    rigid_gaps(ip, fp, work, xt)
+                    if _closing(ip, work, xt):
+                        hi = mid
+                    else:
+                        lo = mid
+                th_end = hi
+                tnew = t + hi * h
+                _dense_dopri(r1, r2, r3, r4, r5, hi, ynew)
+            if iout < nout and t_out[iout] <= tnew:
                 while iout < nout and t_out[iout] <= tnew:
                     th = (t_out[iout] - t) / h
                     th1 = 1.0 - th
-                    if th >= 1.0:
+                    if th >= th_end:
                         for i in range(n):
                             y_out[iout, i] = ynew[i]
                     else:
@@ -216,6 +285,16 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             for i in range(n):
                 y[i] = ynew[i]
                 k1[i] = k7[i]
+            if event:
+                rhs(t, y, ip, fp, work, k1)
+                rigid_gaps(ip, fp, work, xt)
+                apply_impacts(t, y, ip, fp, work, xt, k2)
+                rhs(t, y, ip, fp, work, k1)
+                nfev += 3
+                nevent += 1
+            if has_rigid:
+                rigid_gaps(ip, fp, work, x0)
+                set_locks(ip, fp, work, x0)
             nstep += 1
             if not fixed:
                 fac11 = en ** 0.17 if en > 0 else 0.0
@@ -235,9 +314,12 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             if h < 1e-14 * max(1.0, abs(t)):
                 status = ST_STEPSIZE
                 break
+    if has_rigid:
+        clear_locks(ip, work)
     stats[S_NSTEP] += nstep
     stats[S_NREJ] += nrej
     stats[S_NFEV] += nfev
+    stats[S_NEVENT] += nevent
     stats[S_T] = t
     stats[S_H] = h
     return status, y
@@ -338,9 +420,18 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     scale = np.empty(n)
     for i in range(n):
         scale[i] = max(atol[i] / rtol, 1e-10)
+    ne = ip[H_NELEM]
+    x0 = np.ones(ne)
+    x1 = np.ones(ne)
+    xt = np.ones(ne)
+    has_rigid = _n_rigid(ip) > 0
+    nevent = 0
     t = t0
     rhs(t, y, ip, fp, work, f0)
     nfev = 1
+    if has_rigid:
+        rigid_gaps(ip, fp, work, x0)
+        set_locks(ip, fp, work, x0)
     njac = 0
     nout = t_out.size
     iout = 0
@@ -442,14 +533,42 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 t = t + h
                 break
             tnew = t + h
-            if iout < nout and t_out[iout] <= tnew:
+            th_end = 1.0
+            event = False
+            if has_rigid:
+                rhs(tnew, ynew, ip, fp, work, fu)
+                nfev += 1
+                rigid_gaps(ip, fp, work, x1)
+                event = _closing(ip, work, x1)
+            if event or (iout < nout and t_out[iout] <= tnew):
                 for i in range(n):
                     c3[i] = _RH21 * k1[i] + _RH22 * k2[i] + _RH23 * k3[i] + _RH24 * k4[i] + _RH25 * k5[i]
                     c4[i] = _RH31 * k1[i] + _RH32 * k2[i] + _RH33 * k3[i] + _RH34 * k4[i] + _RH35 * k5[i]
+            if event:
+                lo = 0.0
+                hi = 1.0
+                for _ in range(40):
+                    if (hi - lo) * h < 1e-12 * max(1.0, abs(t)):
+                        break
+                    mid = 0.5 * (lo + hi)
+                    _dense_rodas(y, ynew, c3, c4, mid, tmp)
+                    rhs(t + mid * h, tmp, ip, fp, work, fu)
+                    nfev += 1
+                    rigid_gaps(ip, fp, work, xt)
+                    if _closing(ip, work, xt):
+                        hi = mid
+                    else:
+                        lo = mid
+                th_end = hi
+                tnew = t + hi * h
+                _dense_rodas(y, ynew, c3, c4, hi, u)
+                for i in range(n):
+                    ynew[i] = u[i]
+            if iout < nout and t_out[iout] <= tnew:
                 while iout < nout and t_out[iout] <= tnew:
                     th = (t_out[iout] - t) / h
                     th1 = 1.0 - th
-                    if th >= 1.0:
+                    if th >= th_end:
                         for i in range(n):
                             y_out[iout, i] = ynew[i]
                     else:
@@ -459,8 +578,17 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             t = tnew
             for i in range(n):
                 y[i] = ynew[i]
+            if event:
+                rhs(t, y, ip, fp, work, f0)
+                rigid_gaps(ip, fp, work, xt)
+                apply_impacts(t, y, ip, fp, work, xt, fu)
+                nfev += 2
+                nevent += 1
             rhs(t, y, ip, fp, work, f0)
             nfev += 1
+            if has_rigid:
+                rigid_gaps(ip, fp, work, x0)
+                set_locks(ip, fp, work, x0)
             nstep += 1
             need_jac = True
             if not fixed:
@@ -486,10 +614,13 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             if h < 1e-14 * max(1.0, abs(t)):
                 status = ST_STEPSIZE
                 break
+    if has_rigid:
+        clear_locks(ip, work)
     stats[S_NSTEP] += nstep
     stats[S_NREJ] += nrej
     stats[S_NFEV] += nfev
     stats[S_NJAC] += njac
+    stats[S_NEVENT] += nevent
     stats[S_T] = t
     stats[S_H] = h
     return status, y

@@ -267,8 +267,9 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     o_ac = o_s + 5 * n1  # acceleration target
     o_rt = o_s + 6 * n1  # 1 = cluster root
     o_st = o_s + 7 * n1  # element status
-    o_tg = o_st + ne     # element: tree edge (1), chord (2); relative-acceleration target kept in aux of rigid
-    frozen = work[o_tg + ne] > 0.5
+    o_tg = o_st + ne     # element: tree edge (1), chord (2), solved (3)
+    o_lock = o_tg + ne   # element: 1 = open rigid contact locked for this step
+    frozen = work[o_lock + ne] > 0.5
     n_cand = 0
     for e in range(ncoul0, ne):
         rec = el_i + ELEM_ISTRIDE * e
@@ -299,7 +300,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
         if typ == ET_COULOMB:
             cand = abs(dd) < fp[off + 2] and not (pa and pb)
         else:
-            cand = d - fp[off + 1] >= -fp[off + 3] and not (pa and pb)
+            cand = d - fp[off + 1] >= -fp[off + 3] and not (pa and pb) and work[o_lock + e] < 0.5
         if cand:
             work[o_st + e] = 1.0
             n_cand += 1
@@ -518,6 +519,196 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
         work[o_T + na] -= tq
         if nb >= 0:
             work[o_T + nb] += tq
+
+
+@njit(cache=True)
+def rigid_gaps(ip, fp, work, x):
+    """After an rhs call: x[e] = δ − g + ε for every rigid contact e (≥ 0 means closed), 1.0 otherwise."""
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    el_i = ip[H_ELEM_OFF]
+    o_ed = 4 * nn + ne
+    for e in range(ne):
+        rec = el_i + ELEM_ISTRIDE * e
+        if ip[rec] == ET_RIGID:
+            off = ip[rec + 4]
+            x[e] = work[o_ed + e] - fp[off + 1] + fp[off + 3]
+        else:
+            x[e] = 1.0
+
+
+@njit(cache=True)
+def set_locks(ip, fp, work, x):
+    """Lock, for the coming step, the rigid contacts that are clearly open (δ − g < −2ε, i.e.
+    x < −ε); a contact that just closed (x ≈ 0) must not be locked by rounding noise, or it would
+    re-close in a stream of micro-impacts."""
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    el_i = ip[H_ELEM_OFF]
+    o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
+    for e in range(ne):
+        rec = el_i + ELEM_ISTRIDE * e
+        if ip[rec] == ET_RIGID:
+            work[o_lock + e] = 1.0 if x[e] < -fp[ip[rec + 4] + 3] else 0.0
+        else:
+            work[o_lock + e] = 0.0
+
+
+@njit(cache=True)
+def clear_locks(ip, work):
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
+    for e in range(ne):
+        work[o_lock + e] = 0.0
+
+
+@njit(cache=True)
+def apply_impacts(t, y, ip, fp, work, x, dy):
+    """Perfectly inelastic impact of the rigid contacts closed at (t, y) (x[e] ≥ 0, see rigid_gaps).
+
+    Velocity-level analogue of the constraint solve: closed contacts join bodies into clusters that
+    leave the impact with one common speed (momentum conserved; a prescribed or ground member imposes
+    its speed); the impulses follow from peeling each cluster's tree; a contact whose impulse would
+    pull is released and the clusters are solved again. Friction transmits no impulse. Modifies the
+    speed states of y in place; returns the number of contacts that carry an impulse.
+    """
+    nn = ip[H_NNODE]
+    nf = ip[H_NFREE]
+    ne = ip[H_NELEM]
+    node_i = ip[H_NODE_OFF]
+    node_f = int(fp[F_NODE_OFF])
+    el_i = ip[H_ELEM_OFF]
+    o_w = nn
+    o_imp = 4 * nn + 3 * ne   # aux region: impulses
+    n1 = nn + 1
+    o_s = 4 * nn + 5 * ne
+    o_P = o_s            # momentum of each body
+    o_par = o_s + n1
+    o_deg = o_s + 2 * n1
+    o_in = o_s + 3 * n1   # body belongs to a cluster
+    o_J = o_s + 4 * n1
+    o_v = o_s + 5 * n1    # cluster speed
+    o_pre = o_s + 6 * n1
+    o_st = o_s + 7 * n1
+    o_tg = o_st + ne
+    omega = fp[F_OMEGA0] + fp[F_ALPHA] * t
+    rhs(t, y, ip, fp, work, dy)  # speeds of the prescribed bodies
+    n_cand = 0
+    for e in range(ne):
+        work[o_st + e] = 0.0
+        rec = el_i + ELEM_ISTRIDE * e
+        if ip[rec] == ET_RIGID and x[e] >= 0.0:
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            pa = ip[node_i + NODE_ISTRIDE * na] < 0
+            pb = nb < 0 or ip[node_i + NODE_ISTRIDE * nb] < 0
+            if not (pa and pb):
+                work[o_st + e] = 1.0
+                n_cand += 1
+    for _ in range(ne + 1):
+        if n_cand == 0:
+            return 0
+        for i in range(nn):
+            work[o_P + i] = fp[node_f + NODE_FSTRIDE * i] * work[o_w + i]
+        work[o_P + nn] = 0.0
+        for i in range(n1):
+            work[o_par + i] = i
+            work[o_deg + i] = 0.0
+            work[o_in + i] = 0.0
+            work[o_J + i] = 0.0
+            work[o_v + i] = 0.0
+            work[o_pre + i] = 0.0
+        for e in range(ne):
+            work[o_tg + e] = 0.0
+            work[o_imp + e] = 0.0
+            if work[o_st + e] != 1.0:
+                continue
+            rec = el_i + ELEM_ISTRIDE * e
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            bi = nb if nb >= 0 else nn
+            ra = _find(work, o_par, na)
+            rb = _find(work, o_par, bi)
+            if ra != rb:
+                work[o_par + ra] = rb
+                work[o_deg + na] += 1.0
+                work[o_deg + bi] += 1.0
+                work[o_in + na] = 1.0
+                work[o_in + bi] = 1.0
+                work[o_tg + e] = 1.0
+        # imposed speeds: ground (deviation −n·Ω) and prescribed members
+        for e in range(ne):
+            if work[o_tg + e] == 1.0:
+                rec = el_i + ELEM_ISTRIDE * e
+                if ip[rec + 2] < 0:
+                    r = _find(work, o_par, nn)
+                    work[o_pre + r] = 1.0
+                    work[o_v + r] = -fp[node_f + NODE_FSTRIDE * ip[rec + 1] + 1] * omega
+        for i in range(nn):
+            if work[o_in + i] > 0.0 and ip[node_i + NODE_ISTRIDE * i] < 0:
+                r = _find(work, o_par, i)
+                work[o_pre + r] = 1.0
+                work[o_v + r] = work[o_w + i]
+        for i in range(nn):
+            if work[o_in + i] > 0.0 and ip[node_i + NODE_ISTRIDE * i] >= 0:
+                r = _find(work, o_par, i)
+                if work[o_pre + r] == 0.0:
+                    work[o_J + r] += fp[node_f + NODE_FSTRIDE * i]
+                    work[o_v + r] += work[o_P + i]
+        for i in range(n1):
+            if int(work[o_par + i]) == i and work[o_pre + i] == 0.0 and work[o_J + i] > 0.0:
+                work[o_v + i] = work[o_v + i] / work[o_J + i]
+        # peel leaves: each free leaf leaves the impact at its cluster's speed
+        progress = True
+        while progress:
+            progress = False
+            for k in range(nn):
+                if work[o_deg + k] != 1.0 or ip[node_i + NODE_ISTRIDE * k] < 0:
+                    continue
+                for e in range(ne):
+                    if work[o_tg + e] != 1.0:
+                        continue
+                    rec = el_i + ELEM_ISTRIDE * e
+                    na = ip[rec + 1]
+                    nb = ip[rec + 2]
+                    bi = nb if nb >= 0 else nn
+                    if na != k and bi != k:
+                        continue
+                    v_c = work[o_v + _find(work, o_par, k)]
+                    resid = work[o_P + k] - fp[node_f + NODE_FSTRIDE * k] * v_c
+                    if na == k:
+                        imp = resid          # −imp on a
+                        other = bi
+                        work[o_P + bi] += imp
+                    else:
+                        imp = -resid         # +imp on b
+                        other = na
+                        work[o_P + na] += resid
+                    work[o_P + k] -= resid
+                    work[o_imp + e] = imp
+                    work[o_tg + e] = 3.0
+                    work[o_deg + k] = 0.0
+                    work[o_deg + other] -= 1.0
+                    progress = True
+                    break
+        changed = False
+        for e in range(ne):
+            if work[o_st + e] == 1.0 and work[o_imp + e] < 0.0:
+                work[o_st + e] = 0.0   # would pull: this contact opens
+                n_cand -= 1
+                changed = True
+        if not changed:
+            carried = 0
+            for i in range(nn):
+                fi = ip[node_i + NODE_ISTRIDE * i]
+                if fi >= 0 and work[o_in + i] > 0.0:
+                    y[nf + fi] = work[o_v + _find(work, o_par, i)]
+            for e in range(ne):
+                if work[o_st + e] == 1.0:
+                    carried += 1
+            return carried
+    return 0
 
 
 @njit(cache=True)

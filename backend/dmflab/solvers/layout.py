@@ -36,15 +36,21 @@ TQ_CONST, TQ_ORDERS, TQ_SPEEDLOAD, TQ_SPEEDCTRL, TQ_SERIES, TQ_ENGINE = 1, 2, 3,
 ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4
 
 # ---- stats vector of the integrators
-S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE = 0, 1, 2, 3, 4, 5, 6
+S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE, S_NEVENT = 0, 1, 2, 3, 4, 5, 6, 7
 N_STATS = 8
 
 
 def work_size(n_nodes: int, n_elem: int) -> int:
     """Scratch floats the kernel needs: node φ, φ̇, φ̈, torque; element T, δ, δ̇, aux, flag; then the
-    scratch of the constraint solver (7 per node incl. ground, 2 per element); the last float is the
-    "freeze" flag (1 = reuse the constraint modes of the previous call, for Jacobians)."""
-    return 4 * n_nodes + 5 * n_elem + 7 * (n_nodes + 1) + 2 * n_elem + 1
+    scratch of the constraint solver (7 per node incl. ground, 2 per element); one lock per element
+    (1 = a rigid contact that was open at the start of the step may not close inside it: the
+    integrator handles the closing as an impact event); the last float is the "freeze" flag
+    (1 = reuse the constraint modes of the previous call, for Jacobians)."""
+    return 4 * n_nodes + 5 * n_elem + 7 * (n_nodes + 1) + 3 * n_elem + 1
+
+
+def lock_offset(n_nodes: int, n_elem: int) -> int:
+    return 4 * n_nodes + 5 * n_elem + 7 * (n_nodes + 1) + 2 * n_elem
 
 
 def work_offsets(n_nodes: int, n_elem: int):

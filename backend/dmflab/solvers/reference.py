@@ -66,7 +66,10 @@ class ReferenceRHS:
                 self.frac[e.name] = fractional_fit(alpha, e.band_low, e.band_high, e.n_terms)
         self.engine = {id(t): t.fourier_series() for t in model.torques if isinstance(t, EngineTorque)}
         self.rigid = {e.name for e in self.elements if isinstance(e, ContactSpring) and self._is_rigid(e)}
+        self.locked: set[str] = set()     # rigid contacts open at the segment start (close by event only)
+        self._by_name = {e.name: e for e in self.elements}
         self.last_torque = {}
+        self.last_kin = ({}, {})
 
     def _is_rigid(self, e):
         if e.ratio != 1.0:
@@ -325,7 +328,8 @@ class ReferenceRHS:
                 state[e.name] = "cand" if (abs(dd) < e.v_min and not both) else "slide"
             else:
                 info[e.name] = (d, dd, math.inf)
-                state[e.name] = "cand" if (d - e.gap >= -e.capture and not both) else "open"
+                closed = d - e.gap >= -e.capture and e.name not in self.locked
+                state[e.name] = "cand" if (closed and not both) else "open"
         result = {}
         for _ in range(len(cons) + 1):
             F = dict(torque)
@@ -401,19 +405,130 @@ class ReferenceRHS:
         for k, n in enumerate(self.free):
             dy[k] = w[n]
             dy[self.nf + k] = torque[n] / self.J[n] - self.ratio[n] * al
+        self.last_kin = (phi, w)
         return dy
+
+    # ----------------------------------------------------------------- rigid-contact impacts
+    def _angles(self, t, y):
+        m = self.model
+        om = m.speed + m.speed_ramp * t
+        th = m.speed * t + 0.5 * m.speed_ramp * t * t
+        phi = {n: y[k] for k, n in enumerate(self.free)}
+        for n, mo in self.motion.items():
+            phi[n] = self._motion(mo, t, th, om, m.speed_ramp, self.ratio[n])[0]
+        return phi
+
+    def contact_gap(self, name, t, y):
+        """δ − g + ε of rigid contact `name` at (t, y): ≥ 0 closed."""
+        phi = self._angles(t, y)
+        e = self._by_name[name]
+        d = phi[e.a] - (0.0 if e.b == GROUND else phi[e.b])
+        return d - e.gap + e.capture
+
+    def impact(self, t, y, closing: str | None = None):
+        """Plastic impact of the closed rigid contacts (and of `closing`, located by the event to
+        within the root finder's tolerance): velocity-level KKT, contacts that would pull are
+        released. Returns the new state."""
+        self(t, y)
+        phi, w = self.last_kin
+        om = self.model.speed + self.model.speed_ramp * t
+        rig = [e for e in self.elements if e.name in self.rigid]
+        closed = [e for e in rig if (e.name == closing or phi[e.a] - (0.0 if e.b == GROUND else phi[e.b]) - e.gap
+                                     + e.capture >= 0.0)
+                  and not ((e.b == GROUND or e.b in self.motion) and e.a in self.motion)]
+        y = np.array(y, dtype=float)
+        while closed:
+            bodies = sorted({n for e in closed for n in (e.a, e.b) if n != GROUND and n not in self.motion})
+            bi = {n: k for k, n in enumerate(bodies)}
+            nb, nc = len(bodies), len(closed)
+            K = np.zeros((nb + nc, nb + nc))
+            r = np.zeros(nb + nc)
+            for n, k in bi.items():
+                K[k, k] = self.J[n]
+                r[k] = self.J[n] * w[n]
+            for c, e in enumerate(closed):
+                row = nb + c
+                if e.a in bi:
+                    K[bi[e.a], row] = K[row, bi[e.a]] = 1.0
+                else:
+                    r[row] -= w[e.a]
+                if e.b != GROUND and e.b in bi:
+                    K[bi[e.b], row] = K[row, bi[e.b]] = -1.0
+                else:
+                    r[row] += (-self.ratio[e.a] * om) if e.b == GROUND else w[e.b]
+            sol = np.linalg.lstsq(K, r, rcond=None)[0]
+            imp = sol[nb:]
+            if np.all(imp >= -1e-14):
+                for n, k in bi.items():
+                    y[self.nf + self.free.index(n)] = sol[k]
+                break
+            closed = [e for e, p in zip(closed, imp) if p >= -1e-14]
+        return y
 
 
 def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | None = None, method: str = "RK45",
                        rtol: float = 1e-6, atol=None, y0=None, max_step: float = np.inf):
-    """Integrate `model` with scipy's solve_ivp on the plain-Python RHS: returns (t, Y[n_t, n_state])."""
+    """Integrate `model` with scipy's solve_ivp on the plain-Python RHS: returns (t, Y[n_t, n_state], info).
+
+    Rigid contacts close by events (solve_ivp terminal events on δ − g + ε), each followed by a plastic
+    impact; a contact opening is an event too (from then on it is locked until it closes again)."""
     asm = assemble(model)
     f = ReferenceRHS(model, asm)
-    y_start = asm.y0 if y0 is None else np.asarray(y0, float)
+    y = asm.y0.copy() if y0 is None else np.asarray(y0, float).copy()
     if atol is None:
         atol = rtol * asm.state_scale
-    sol = solve_ivp(f, (0.0, duration), y_start, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
-                    max_step=max_step)
-    if not sol.success:
-        raise RuntimeError(f"solve_ivp failed: {sol.message}")
-    return sol.t, sol.y.T, sol
+    t_eval = np.linspace(0.0, duration, 101) if t_eval is None else np.asarray(t_eval, float)
+    rigid = sorted(f.rigid)
+    t0 = 0.0
+    ts, ys = [], []
+    nfev = 0
+    impacts = 0
+    # same thresholds as the kernel: locked when δ − g < −2ε, closing event at δ − g = −ε; after
+    # that the events toggle the locks (a threshold test at the event time would be undecided)
+    f.locked = {n for n in rigid if f.contact_gap(n, t0, y) < -f._by_name[n].capture}
+    while True:
+        events = []
+        for n in rigid:
+            if n in f.locked:
+                def ev(t, yy, n=n):
+                    return f.contact_gap(n, t, yy)
+                ev.direction = 1.0
+            else:
+                def ev(t, yy, n=n):
+                    return f.contact_gap(n, t, yy) + f._by_name[n].capture
+                ev.direction = -1.0
+            ev.terminal = True
+            events.append(ev)
+        sel = t_eval[(t_eval >= t0) & (t_eval <= duration)]
+        sol = solve_ivp(f, (t0, duration), y, method=method, t_eval=sel, rtol=rtol, atol=atol, max_step=max_step,
+                        events=events or None, dense_output=False)
+        nfev += sol.nfev
+        if sol.status < 0:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
+        sol_y = np.asarray(sol.y, dtype=float).reshape(len(y), -1).T  # solve_ivp gives [] for no samples
+        if sol.status == 0:
+            ts.append(sol_t)
+            ys.append(sol_y)
+            break
+        # an event: keep the samples before it, move to the event time
+        t_ev = min(te[0] for te in sol.t_events if len(te))
+        keep = sol_t < t_ev
+        ts.append(sol_t[keep])
+        ys.append(sol_y[keep])
+        k = next(i for i, te in enumerate(sol.t_events) if len(te) and te[0] == t_ev)
+        y = sol.y_events[k][0].copy()
+        name = rigid[k]
+        if name in f.locked:          # closing: plastic impact
+            f.locked.discard(name)
+            y = f.impact(t_ev, y, closing=name)
+            impacts += 1
+        else:                         # opening: closes again only by an impact event
+            f.locked.add(name)
+        t0 = t_ev
+        if t0 >= duration:
+            break
+    t_all = np.concatenate(ts)
+    y_all = np.vstack(ys)
+    info = {"nfev": nfev, "impacts": impacts}
+    return t_all, y_all, info

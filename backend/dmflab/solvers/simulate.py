@@ -34,10 +34,12 @@ class IntegrationStats:
     rhs_evaluations: int
     jacobians: int
     wall_time: float  # [s]
+    impacts: int = 0  # located closing events of rigid contacts
 
     def as_dict(self):
         return dict(method=self.method, steps=self.steps, rejected=self.rejected,
-                    rhs_evaluations=self.rhs_evaluations, jacobians=self.jacobians, wall_time_s=self.wall_time)
+                    rhs_evaluations=self.rhs_evaluations, jacobians=self.jacobians, wall_time_s=self.wall_time,
+                    impacts=self.impacts)
 
 
 @dataclass(frozen=True)
@@ -169,7 +171,8 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
             raise Cancelled("simulation cancelled")
     wall = _time.perf_counter() - started
     st = IntegrationStats(method=method, steps=int(stats[L.S_NSTEP]), rejected=int(stats[L.S_NREJ]),
-                          rhs_evaluations=int(stats[L.S_NFEV]), jacobians=int(stats[L.S_NJAC]), wall_time=wall)
+                          rhs_evaluations=int(stats[L.S_NFEV]), jacobians=int(stats[L.S_NJAC]), wall_time=wall,
+                          impacts=int(stats[L.S_NEVENT]))
     return y_out, y, st, float(stats[L.S_H])
 
 

@@ -1,0 +1,146 @@
+"""Hysteresis loops (torque against relative twist) and their metrics (issue 3 item 2; 002 §4.2).
+
+Metrics of a loop traversed once:
+    dissipated energy per cycle  E = ∮ T dθ  (the loop area) [J]
+    complex stiffness            |k_T| = T0/θ0 = 2T0/2θ0 (002 eq 25; T0, θ0 the half ranges) [N·m/rad]
+    lag angle                    sin ψ = 2·S1/(π·S2), S1 = E, S2 = ½·(2θ0)(2T0)  (002 eq 26, SAE J1085)
+    dynamic stiffness            k_d = |k_T|·cos ψ  (002 eq 26) [N·m/rad]
+    secant stiffness             (T(θ_max) − T(θ_min))/(θ_max − θ_min) [N·m/rad]
+    torque / width at zero twist the mean and the difference of the two branches at θ = 0 (or at the
+                                 loop centre when 0 is outside the loop) [N·m]
+For a linear viscoelastic element T = K′θ + K″θ̇/ω these give |k_T| = |K*|, ψ = arg K*, k_d = K′.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..models.network import Model
+from ..solvers.assembly import AssembledModel, assemble
+from .rig import rig_sides, torsion_rig
+from .steady_state import SteadyState, periodic_steady_state
+
+
+@dataclass(frozen=True)
+class LoopMetrics:
+    dissipated_energy: float      # [J]
+    complex_stiffness: float      # |k_T| [N·m/rad]
+    dynamic_stiffness: float      # k_d [N·m/rad]
+    lag_angle: float              # ψ [rad]
+    secant_stiffness: float       # [N·m/rad]
+    torque_at_zero: float         # [N·m]
+    width_at_zero: float          # [N·m]
+    zero_reference: float         # twist at which the two above are taken [rad]
+    twist_amplitude: float        # θ0 [rad]
+    torque_amplitude: float       # T0 [N·m]
+
+    def as_dict(self):
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def _branch_value(theta, torque, at):
+    """Torque of a monotonic branch at twist `at` (linear interpolation)."""
+    order = np.argsort(theta)
+    return float(np.interp(at, theta[order], torque[order]))
+
+
+def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
+    """Metrics of one closed loop given as samples over exactly one period (first == last sample)."""
+    th = np.asarray(twist, dtype=float)
+    tq = np.asarray(torque, dtype=float)
+    if th.shape != tq.shape or th.size < 8:
+        raise ParameterError("loop", "needs matching twist and torque arrays with at least 8 samples")
+    # ∮ T dθ with the trapezoid rule over the closed path
+    area = float(np.sum(0.5 * (tq[1:] + tq[:-1]) * np.diff(th)))
+    energy = abs(area)
+    i_max, i_min = int(np.argmax(th)), int(np.argmin(th))
+    th_max, th_min = th[i_max], th[i_min]
+    th0 = 0.5 * (th_max - th_min)
+    t0 = 0.5 * (np.max(tq) - np.min(tq))
+    k_t = t0 / th0 if th0 > 0 else math.nan
+    s2 = 2.0 * th0 * t0
+    sin_psi = min(1.0, 2.0 * energy / (math.pi * s2)) if s2 > 0 else math.nan
+    psi = math.asin(sin_psi) if math.isfinite(sin_psi) else math.nan
+    k_d = k_t * math.cos(psi) if math.isfinite(psi) else math.nan
+    secant = (tq[i_max] - tq[i_min]) / (th_max - th_min) if th_max > th_min else math.nan
+    # the two branches between the extremes
+    n = th.size - 1
+    idx = np.arange(n)
+    a, b = sorted((i_min, i_max))
+    inner = idx[a:b + 1]
+    outer = np.concatenate([idx[b:], idx[:a + 1]])
+    ref = 0.0 if th_min < 0.0 < th_max else 0.5 * (th_max + th_min)
+    v1 = _branch_value(th[inner], tq[inner], ref)
+    v2 = _branch_value(th[outer], tq[outer], ref)
+    # the loading branch (twist increasing) carries the larger torque in a dissipative loop
+    rising_inner = i_min < i_max
+    up, down = (v1, v2) if rising_inner else (v2, v1)
+    return LoopMetrics(dissipated_energy=energy, complex_stiffness=k_t, dynamic_stiffness=k_d, lag_angle=psi,
+                       secant_stiffness=secant, torque_at_zero=0.5 * (up + down), width_at_zero=up - down,
+                       zero_reference=ref, twist_amplitude=th0, torque_amplitude=t0)
+
+
+@dataclass(frozen=True)
+class HysteresisLoop:
+    """A steady-state loop on the torsion rig: twist θ_driven − θ_held [rad] against the torque at the
+    held side [N·m] over one period, with its metrics and how the steady state was reached."""
+
+    twist: np.ndarray
+    torque: np.ndarray
+    time: np.ndarray
+    amplitude: float      # [rad]
+    frequency: float      # [Hz]
+    pretwist: float       # [rad]
+    speed: float          # [rad/s]
+    metrics: LoopMetrics
+    driven_work: float    # ∮ T_driven dθ: the actuator's work per cycle [J]
+    steady_kind: str
+    converged: bool
+    periods: int
+    contraction: float | None
+    final_state: np.ndarray
+
+    def as_dict(self):
+        return dict(twist_rad=self.twist, torque_Nm=self.torque, time_s=self.time, amplitude_rad=self.amplitude,
+                    frequency_Hz=self.frequency, pretwist_rad=self.pretwist, speed_rad_s=self.speed,
+                    metrics=self.metrics.as_dict(), driven_work_J=self.driven_work, steady_kind=self.steady_kind,
+                    converged=self.converged, periods=self.periods, contraction=self.contraction)
+
+
+def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequency, pretwist, speed,
+             y0=None, tol=1e-6, samples=512, method="auto", max_periods=400) -> HysteresisLoop:
+    """Loop of an already assembled rig model (see hysteresis_loop)."""
+    # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs)
+    ss = periodic_steady_state(asm, 1.0 / frequency, y0=y0, tol=tol, samples=samples, method=method,
+                               max_periods=max_periods, observe=[f"{held}.torque"])
+    twist = ss.signal(f"{driven}.angle") - ss.signal(f"{held}.angle")
+    torque = ss.signal(f"{held}.torque")
+    # the driven side's actuator torque is the reaction to the element torques on it
+    driven_torque = -ss.signal(f"{driven}.torque")
+    th_d = ss.signal(f"{driven}.angle")
+    work = float(np.sum(0.5 * (driven_torque[1:] + driven_torque[:-1]) * np.diff(th_d)))
+    metrics = loop_metrics(twist[: samples + 1], torque[: samples + 1])
+    return HysteresisLoop(twist=twist, torque=torque, time=ss.time, amplitude=amplitude, frequency=frequency,
+                          pretwist=pretwist, speed=speed, metrics=metrics, driven_work=work, steady_kind=ss.kind,
+                          converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
+                          final_state=ss.final_state)
+
+
+def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
+                    speed: float | None = None, driven: str | None = None, held: str | None = None,
+                    y0=None, tol: float = 1e-6, samples: int = 512, method: str = "auto") -> HysteresisLoop:
+    """Steady-state torque–twist loop of `model` on the torsion rig [rad, Hz, rad, rad/s].
+
+    One side driven with θ = Θ + θ0·sin ωt, the other held (002 §4.1), at standstill or while the DMF
+    spins at `speed` (001 §III A/B; default: the model's speed).
+    """
+    driven, held = rig_sides(model, driven, held)
+    rig = torsion_rig(model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed,
+                      driven=driven, held=held)
+    asm = assemble(rig)
+    return rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=frequency, pretwist=pretwist,
+                    speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method)
