@@ -539,19 +539,15 @@ def rigid_gaps(ip, fp, work, x):
 
 @njit(cache=True)
 def set_locks(ip, fp, work, x):
-    """Lock, for the coming step, the rigid contacts that are clearly open (δ − g < −2ε, i.e.
-    x < −ε); a contact that just closed (x ≈ 0) must not be locked by rounding noise, or it would
-    re-close in a stream of micro-impacts."""
+    """Lock, for the coming step, the rigid contacts that are open (x < 0): every closing from an open
+    state is then an impact event, wherever the step boundaries fall."""
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
     el_i = ip[H_ELEM_OFF]
     o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
     for e in range(ne):
         rec = el_i + ELEM_ISTRIDE * e
-        if ip[rec] == ET_RIGID:
-            work[o_lock + e] = 1.0 if x[e] < -fp[ip[rec + 4] + 3] else 0.0
-        else:
-            work[o_lock + e] = 0.0
+        work[o_lock + e] = 1.0 if (ip[rec] == ET_RIGID and x[e] < 0.0) else 0.0
 
 
 @njit(cache=True)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..models.elements import (
     GROUND, ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
@@ -468,10 +467,17 @@ class ReferenceRHS:
 
 def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | None = None, method: str = "RK45",
                        rtol: float = 1e-6, atol=None, y0=None, max_step: float = np.inf):
-    """Integrate `model` with scipy's solve_ivp on the plain-Python RHS: returns (t, Y[n_t, n_state], info).
+    """Integrate `model` with one of scipy's solve_ivp solvers (RK45, DOP853, Radau, BDF, LSODA) on
+    the plain-Python RHS, step by step through scipy's OdeSolver interface: returns (t, Y, info).
 
-    Rigid contacts close by events (solve_ivp terminal events on δ − g + ε), each followed by a plastic
-    impact; a contact opening is an event too (from then on it is locked until it closes again)."""
+    Rigid contacts follow the kernel's semantics: a contact open at the start of a step is locked for
+    that step; if it is closed at the step's end, the closing is located on the solver's dense output
+    (bisection), the plastic impact is applied and the solver restarts there."""
+    from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau
+
+    solvers = {"RK45": RK45, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
+    if method not in solvers:
+        raise ValueError(f"method must be one of {', '.join(solvers)}")
     asm = assemble(model)
     f = ReferenceRHS(model, asm)
     y = asm.y0.copy() if y0 is None else np.asarray(y0, float).copy()
@@ -479,56 +485,56 @@ def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | No
         atol = rtol * asm.state_scale
     t_eval = np.linspace(0.0, duration, 101) if t_eval is None else np.asarray(t_eval, float)
     rigid = sorted(f.rigid)
-    t0 = 0.0
-    ts, ys = [], []
+    out_y = np.zeros((t_eval.size, y.size))
+    filled = np.zeros(t_eval.size, dtype=bool)
     nfev = 0
     impacts = 0
-    # same thresholds as the kernel: locked when δ − g < −2ε, closing event at δ − g = −ε; after
-    # that the events toggle the locks (a threshold test at the event time would be undecided)
-    f.locked = {n for n in rigid if f.contact_gap(n, t0, y) < -f._by_name[n].capture}
-    while True:
-        events = []
-        for n in rigid:
-            if n in f.locked:
-                def ev(t, yy, n=n):
-                    return f.contact_gap(n, t, yy)
-                ev.direction = 1.0
-            else:
-                def ev(t, yy, n=n):
-                    return f.contact_gap(n, t, yy) + f._by_name[n].capture
-                ev.direction = -1.0
-            ev.terminal = True
-            events.append(ev)
-        sel = t_eval[(t_eval >= t0) & (t_eval <= duration)]
-        sol = solve_ivp(f, (t0, duration), y, method=method, t_eval=sel, rtol=rtol, atol=atol, max_step=max_step,
-                        events=events or None, dense_output=False)
-        nfev += sol.nfev
-        if sol.status < 0:
-            raise RuntimeError(f"solve_ivp failed: {sol.message}")
-        sol_t = np.asarray(sol.t, dtype=float).reshape(-1)
-        sol_y = np.asarray(sol.y, dtype=float).reshape(len(y), -1).T  # solve_ivp gives [] for no samples
-        if sol.status == 0:
-            ts.append(sol_t)
-            ys.append(sol_y)
-            break
-        # an event: keep the samples before it, move to the event time
-        t_ev = min(te[0] for te in sol.t_events if len(te))
-        keep = sol_t < t_ev
-        ts.append(sol_t[keep])
-        ys.append(sol_y[keep])
-        k = next(i for i, te in enumerate(sol.t_events) if len(te) and te[0] == t_ev)
-        y = sol.y_events[k][0].copy()
-        name = rigid[k]
-        if name in f.locked:          # closing: plastic impact
-            f.locked.discard(name)
-            y = f.impact(t_ev, y, closing=name)
+
+    def emit(dense, t_lo, t_hi):
+        sel = (t_eval >= t_lo) & (t_eval <= t_hi) & ~filled
+        if np.any(sel):
+            out_y[sel] = dense(t_eval[sel]).T
+            filled[sel] = True
+
+    def closed_locked(t, yy):
+        return [n for n in f.locked if f.contact_gap(n, t, yy) >= 0.0]
+
+    t = 0.0
+    if t_eval.size and t_eval[0] <= t:
+        out_y[t_eval <= t] = y
+        filled[t_eval <= t] = True
+    f.locked = {n for n in rigid if f.contact_gap(n, t, y) < 0.0}
+    solver = solvers[method](f, t, y, duration, rtol=rtol, atol=atol, max_step=max_step)
+    while solver.status == "running":
+        msg = solver.step()
+        if solver.status == "failed":
+            raise RuntimeError(f"{method} failed at t = {solver.t}: {msg}")
+        t_old, t_new = solver.t_old, solver.t
+        dense = solver.dense_output()
+        hit = closed_locked(t_new, solver.y) if f.locked else []
+        if hit:
+            lo, hi = t_old, t_new
+            for _ in range(60):
+                if hi - lo < 1e-12 * max(1.0, abs(hi)):
+                    break
+                mid = 0.5 * (lo + hi)
+                if closed_locked(mid, dense(mid)):
+                    hi = mid
+                else:
+                    lo = mid
+            emit(dense, t_old, hi)
+            y_e = dense(hi)
+            names = closed_locked(hi, y_e)
+            f.locked -= set(names)
+            y_e = f.impact(hi, y_e, closing=names[0] if names else None)
             impacts += 1
-        else:                         # opening: closes again only by an impact event
-            f.locked.add(name)
-        t0 = t_ev
-        if t0 >= duration:
-            break
-    t_all = np.concatenate(ts)
-    y_all = np.vstack(ys)
-    info = {"nfev": nfev, "impacts": impacts}
-    return t_all, y_all, info
+            nfev += solver.nfev
+            f.locked = {n for n in rigid if f.contact_gap(n, hi, y_e) < 0.0}
+            solver = solvers[method](f, hi, y_e, duration, rtol=rtol, atol=atol, max_step=max_step)
+            continue
+        emit(dense, t_old, t_new)
+        f.locked = {n for n in rigid if f.contact_gap(n, t_new, solver.y) < 0.0}
+    nfev += solver.nfev
+    if not np.all(filled):
+        raise RuntimeError("reference integration did not reach every output time")
+    return t_eval.copy(), out_y, {"nfev": nfev, "impacts": impacts}
