@@ -112,11 +112,13 @@ class HysteresisLoop:
 
 
 def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequency, pretwist, speed,
-             y0=None, tol=1e-6, samples=512, method="auto", max_periods=400) -> HysteresisLoop:
+             y0=None, tol=1e-6, samples=512, method="auto", max_periods=400, progress=None,
+             cancel=None) -> HysteresisLoop:
     """Loop of an already assembled rig model (see hysteresis_loop)."""
     # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs)
     ss = periodic_steady_state(asm, 1.0 / frequency, y0=y0, tol=tol, samples=samples, method=method,
-                               max_periods=max_periods, observe=[f"{held}.torque"])
+                               max_periods=max_periods, observe=[f"{held}.torque"], progress=progress,
+                               cancel=cancel)
     twist = ss.signal(f"{driven}.angle") - ss.signal(f"{held}.angle")
     torque = ss.signal(f"{held}.torque")
     # the driven side's actuator torque is the reaction to the element torques on it
@@ -132,7 +134,8 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
 
 def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
                     speed: float | None = None, driven: str | None = None, held: str | None = None,
-                    y0=None, tol: float = 1e-6, samples: int = 512, method: str = "auto") -> HysteresisLoop:
+                    y0=None, tol: float = 1e-6, samples: int = 512, method: str = "auto", progress=None,
+                    cancel=None) -> HysteresisLoop:
     """Steady-state torque–twist loop of `model` on the torsion rig [rad, Hz, rad, rad/s].
 
     One side driven with θ = Θ + θ0·sin ωt, the other held (002 §4.1), at standstill or while the DMF
@@ -143,4 +146,5 @@ def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwis
                       driven=driven, held=held)
     asm = assemble(rig)
     return rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=frequency, pretwist=pretwist,
-                    speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method)
+                    speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method, progress=progress,
+                    cancel=cancel)
