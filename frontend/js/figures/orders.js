@@ -1,0 +1,124 @@
+// Order tracks against engine speed (job kind `order-track`) and the Campbell diagram (POST /api/campbell).
+
+import { axisTitle, formatNumber, signalDisplay, signalLabel } from '../units.js';
+import { axis, baseLayout, color, emptyFigure, finiteOnly, MEASURED, stackedDomains } from './common.js';
+
+function amplitudeKey(t) {
+  return Object.keys(t).find((k) => /^amplitude/.test(k) && Array.isArray(t[k]));
+}
+
+/**
+ * Normalise an order-track result to [{signal, order, load, speed_rpm[], amplitude[], unit}] with amplitudes in
+ * the signal's SI unit (as the API gives simulation signals); a shared `speed_rpm` at the top is used for
+ * tracks without their own.
+ */
+export function normalizeOrderTracks(result) {
+  if (!result) return [];
+  const shared = result.speed_rpm || result.speeds_rpm;
+  const tracks = result.tracks || result.order_tracks || [];
+  return tracks.map((t) => {
+    const ak = amplitudeKey(t);
+    let unit = t.unit ?? (result.units && result.units[t.signal]);
+    if (unit === undefined && ak) {
+      const m = /^amplitude_(.+)$/.exec(ak);
+      unit = m ? { rpm: 'rpm', deg: '°', Nm: 'N·m', rad_s: 'rad/s', rad: 'rad' }[m[1]] ?? m[1] : undefined;
+    }
+    return {
+      signal: t.signal, order: t.order, load: t.load ?? t.load_Nm ?? null,
+      speed_rpm: t.speed_rpm || shared || [], amplitude: ak ? t[ak] : [], unit,
+    };
+  });
+}
+
+/** orderTrackFigure(tracks, {measured}) -> one panel per display unit; traces named "S6 torque · order 2". */
+export function orderTrackFigure(tracks, { measured = [], uirevision = 'orders', logY = false } = {}) {
+  const x = axisTitle('engine speed', 'rpm');
+  if (!tracks || tracks.length === 0) return emptyFigure('no order track computed yet', { x, y: 'amplitude', uirevision });
+  const items = tracks.map((t) => {
+    const { unit, factor } = signalDisplay(t.signal, t.unit);
+    return { t, unit, values: t.amplitude.map((v) => v * factor) };
+  });
+  const units = [...new Set(items.map((i) => i.unit))];
+  const domains = stackedDomains(units.length);
+  const layout = baseLayout({ uirevision });
+  units.forEach((u, i) => {
+    layout[i === 0 ? 'yaxis' : `yaxis${i + 1}`] = axis(axisTitle('order amplitude', u), { domain: domains[i], type: logY ? 'log' : 'linear', anchor: 'x' });
+  });
+  layout.xaxis = axis(x, { anchor: units.length === 1 ? 'y' : `y${units.length}` });
+  const loads = new Set(tracks.map((t) => t.load));
+  const data = items.map((it, i) => {
+    const gi = units.indexOf(it.unit);
+    const load = loads.size > 1 && it.t.load !== null ? ` · ${formatNumber(it.t.load, 4)} N·m` : '';
+    return {
+      type: 'scatter', mode: 'lines', name: `${signalLabel(it.t.signal)} · order ${formatNumber(it.t.order, 3)}${load}`,
+      x: it.t.speed_rpm, y: finiteOnly(it.values), yaxis: gi === 0 ? 'y' : `y${gi + 1}`, line: { color: color(i), width: 2 },
+    };
+  });
+  measured.forEach((m) => {
+    const gi = Math.max(0, units.indexOf(m.unit));
+    data.push({ type: 'scatter', mode: 'markers', name: `measured: ${m.name}`, x: m.speed_rpm, y: m.values, yaxis: gi === 0 ? 'y' : `y${gi + 1}`, marker: { color: MEASURED, size: 5 } });
+  });
+  return { data, layout };
+}
+
+/** Normalise a Campbell answer: {speed_rpm[], modes: [{name, frequency_Hz[]}], orders: [k]}. */
+export function normalizeCampbell(result, orders = []) {
+  if (!result) return { speed_rpm: [], modes: [], orders };
+  const speed = result.speed_rpm || result.speeds_rpm || [];
+  const modes = (result.modes || result.natural_frequencies || []).map((m, i) => {
+    if (Array.isArray(m)) return { name: `mode ${i + 1}`, frequency_Hz: m };
+    const f = m.frequency_Hz || m.frequencies_Hz;
+    return { name: m.name || (m.index !== undefined ? `mode ${m.index}` : `mode ${i + 1}`), frequency_Hz: Array.isArray(f) ? f : speed.map(() => f) };
+  });
+  const ord = (result.orders || orders).map((o) => (typeof o === 'object' ? o.order : o));
+  return { speed_rpm: speed, modes, orders: ord, crossings: result.crossings };
+}
+
+/**
+ * Speeds where the order line f = k·n/60 meets a natural-frequency curve (linear interpolation between
+ * speed samples). Returns [{order, mode, speed_rpm, frequency_Hz}].
+ */
+export function campbellCrossings({ speed_rpm: n, modes, orders }) {
+  const out = [];
+  for (const k of orders) {
+    for (const m of modes) {
+      for (let i = 0; i + 1 < n.length; i++) {
+        const d0 = m.frequency_Hz[i] - (k * n[i]) / 60;
+        const d1 = m.frequency_Hz[i + 1] - (k * n[i + 1]) / 60;
+        if (!Number.isFinite(d0) || !Number.isFinite(d1)) continue;
+        if (d0 === 0 || d0 * d1 < 0 || (d1 === 0 && i + 2 === n.length)) {
+          const t = d0 === d1 ? 0 : d0 / (d0 - d1);
+          const s = n[i] + t * (n[i + 1] - n[i]);
+          out.push({ order: k, mode: m.name, speed_rpm: s, frequency_Hz: (k * s) / 60 });
+        }
+      }
+    }
+  }
+  return out;
+}
+
+/** campbellFigure(campbell) -> natural frequencies against speed, order lines dashed, crossings marked. */
+export function campbellFigure(campbell, { uirevision = 'campbell' } = {}) {
+  const x = axisTitle('engine speed', 'rpm');
+  const y = axisTitle('frequency', 'Hz');
+  if (!campbell || campbell.speed_rpm.length === 0) return emptyFigure('no Campbell diagram computed yet', { x, y, uirevision });
+  const n = campbell.speed_rpm;
+  const data = campbell.modes.map((m, i) => ({ type: 'scatter', mode: 'lines', name: m.name, x: n, y: finiteOnly(m.frequency_Hz), line: { color: color(i), width: 2.5 } }));
+  const top = Math.max(...campbell.modes.flatMap((m) => m.frequency_Hz.filter(Number.isFinite)), 1) * 1.15;
+  const nMax = n[n.length - 1];
+  for (const k of campbell.orders) {
+    // order lines clipped to the frequency range of the modes so the plot stays readable
+    const sEnd = Math.min(nMax, (top * 60) / k);
+    data.push({ type: 'scatter', mode: 'lines+text', name: `order ${formatNumber(k, 3)}`, x: [n[0], sEnd], y: [(k * n[0]) / 60, (k * sEnd) / 60],
+      line: { color: '#8a8f98', width: 1, dash: 'dash' }, text: ['', `${formatNumber(k, 3)}.`], textposition: 'top left', showlegend: false, meta: { export: true } });
+  }
+  const crossings = campbell.crossings || campbellCrossings(campbell);
+  if (crossings.length) {
+    data.push({ type: 'scatter', mode: 'markers', name: 'resonance (order × mode)', x: crossings.map((c) => c.speed_rpm), y: crossings.map((c) => c.frequency_Hz),
+      marker: { color: '#c0392b', size: 9, symbol: 'circle-open', line: { width: 2 } },
+      text: crossings.map((c) => `order ${c.order} × ${c.mode}`), hovertemplate: '%{text}<br>%{x:.0f} rpm, %{y:.1f} Hz<extra></extra>' });
+  }
+  const layout = baseLayout({ uirevision, x, y });
+  layout.yaxis.range = [0, top];
+  return { data, layout };
+}

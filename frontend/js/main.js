@@ -1,0 +1,183 @@
+// DMF Lab dashboard: boots the app, binds mount functions to CSS classes, keeps the state in the URL.
+
+import { createClient } from './api.js';
+import { h } from './dom.js';
+import { overridesOf } from './sliders.js';
+import { decodeState, defaultOptions, encodeState } from './state.js';
+import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
+import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
+import { HYSTERESIS_OPTIONS, mountHysteresisView } from './views/hysteresis.js';
+import { mountModelPanel } from './views/modelPanel.js';
+import { MODE_OPTIONS, mountModesView } from './views/modes.js';
+import { mountObserverView, OBSERVER_OPTIONS } from './views/observer.js';
+import { mountOrdersView, ORDER_OPTIONS } from './views/orders.js';
+import { MODEL_OPTIONS, mountOverviewView } from './views/overview.js';
+import { mountStiffnessView, STIFFNESS_OPTIONS } from './views/stiffness.js';
+import { mountTimeView, TIME_OPTIONS } from './views/timeseries.js';
+
+/** view name -> [CSS class of its section, mount function, option schema] */
+const VIEWS = {
+  model: ['view-model', mountOverviewView, MODEL_OPTIONS],
+  time: ['view-time', mountTimeView, TIME_OPTIONS],
+  hysteresis: ['view-hysteresis', mountHysteresisView, HYSTERESIS_OPTIONS],
+  stiffness: ['view-stiffness', mountStiffnessView, STIFFNESS_OPTIONS],
+  orders: ['view-orders', mountOrdersView, ORDER_OPTIONS],
+  modes: ['view-modes', mountModesView, MODE_OPTIONS],
+  calibration: ['view-calibration', mountCalibrationView, CALIBRATION_OPTIONS],
+  diagnosis: ['view-diagnosis', mountDiagnosisView, DIAGNOSIS_OPTIONS],
+  observer: ['view-observer', mountObserverView, OBSERVER_OPTIONS],
+};
+const DEFAULT_VIEW = 'hysteresis';
+const SCHEMAS = Object.fromEntries(Object.entries(VIEWS).map(([k, v]) => [k, v[2]]));
+
+const perf = (globalThis.__dmf = globalThis.__dmf || { timings: [], marks: {} });
+function mark(name) { if (!(name in perf.marks)) { perf.marks[name] = performance.now(); try { performance.mark(`dmf:${name}`); } catch { /* old browsers */ } } }
+
+function boot() {
+  const api = createClient();
+  const initial = decodeState(location.hash, SCHEMAS, DEFAULT_VIEW);
+  const app = {
+    view: initial.view,
+    presets: [],
+    presetName: initial.preset,
+    values: {},
+    options: Object.fromEntries(Object.keys(VIEWS).map((k) => [k, k === initial.view ? initial.options : defaultOptions(SCHEMAS[k])])),
+    pendingParams: initial.params,
+    jobKinds: null,
+    mounted: {},
+  };
+  let lastHash = '';
+
+  const preset = () => app.presets.find((p) => p.name === app.presetName) || null;
+  const writeUrl = (push = false) => {
+    const hash = encodeState({ view: app.view, preset: app.presetName, params: ctx.overrides(), options: app.options[app.view] }, SCHEMAS[app.view]);
+    if (hash === location.hash) return;
+    lastHash = hash;
+    if (push) history.pushState(null, '', hash); else history.replaceState(null, '', hash);
+  };
+  let urlTimer = null;
+  const writeUrlSoon = () => { clearTimeout(urlTimer); urlTimer = setTimeout(() => writeUrl(false), 150); };
+
+  const ctx = {
+    api,
+    preset,
+    presetName: () => app.presetName,
+    value: (name) => (name in app.values ? app.values[name] : (preset()?.parameters.find((p) => p.name === name) || {}).value),
+    overrides: () => (preset() ? overridesOf(preset().parameters, app.values) : {}),
+    model: () => ({ preset: app.presetName, parameters: ctx.overrides() }),
+    setParameter(name, value) {
+      if (app.values[name] === value) return;
+      app.values[name] = value;
+      writeUrlSoon();
+      notifyModel(false);
+    },
+    resetParameters() {
+      app.values = Object.fromEntries((preset()?.parameters || []).map((p) => [p.name, p.value]));
+      writeUrlSoon();
+      notifyModel(false);
+    },
+    options: (view) => app.options[view],
+    setOption(view, key, value) { app.options[view][key] = value; if (view === app.view) writeUrlSoon(); },
+    jobKindMissing: (kind) => Array.isArray(app.jobKinds) && !app.jobKinds.includes(kind),
+    timing(name, ms) { perf.timings.push({ name, ms, at: performance.now() }); if (name === 'hysteresis') mark('first-hysteresis'); },
+    modelPanel: null,
+  };
+
+  function notifyModel(presetChanged) {
+    for (const [name, view] of Object.entries(app.mounted)) view.modelChanged(name === app.view, presetChanged);
+  }
+
+  // ----- layout: tabs and the sections the mount functions bind to
+  const tabs = document.querySelector('.js-tabs');
+  const buttons = {};
+  for (const [name] of Object.entries(VIEWS)) {
+    const btn = tabs.querySelector(`[data-view="${name}"]`);
+    if (!btn) continue;
+    buttons[name] = btn;
+    btn.addEventListener('click', () => show(name, true));
+    btn.addEventListener('keydown', (ev) => {
+      const names = Object.keys(buttons);
+      const i = names.indexOf(name);
+      if (ev.key === 'ArrowRight' || ev.key === 'ArrowLeft') {
+        const next = names[(i + (ev.key === 'ArrowRight' ? 1 : names.length - 1)) % names.length];
+        buttons[next].focus();
+        show(next, true);
+        ev.preventDefault();
+      }
+    });
+  }
+
+  function show(name, push) {
+    if (!VIEWS[name]) name = DEFAULT_VIEW;
+    app.view = name;
+    for (const [n, [cls]] of Object.entries(VIEWS)) {
+      const sec = document.querySelector(`.${cls}`);
+      if (sec) sec.hidden = n !== name;
+      if (buttons[n]) { buttons[n].setAttribute('aria-selected', String(n === name)); buttons[n].tabIndex = n === name ? 0 : -1; }
+    }
+    document.body.dataset.view = name;
+    writeUrl(push);
+    if (app.mounted[name]) app.mounted[name].activate();
+    // plots mounted while hidden have no width yet
+    requestAnimationFrame(() => window.dispatchEvent(new Event('resize')));
+  }
+
+  // ----- preset picker
+  const presetSel = document.querySelector('.js-preset');
+  presetSel.addEventListener('change', () => selectPreset(presetSel.value, {}));
+
+  function selectPreset(name, params) {
+    const changed = name !== app.presetName;
+    app.presetName = name;
+    const p = preset();
+    app.values = Object.fromEntries(p.parameters.map((q) => [q.name, q.value]));
+    for (const [k, v] of Object.entries(params || {})) if (k in app.values) app.values[k] = v;
+    presetSel.value = name;
+    document.querySelector('.js-preset-source').textContent = p.source || '';
+    ctx.modelPanel.render();
+    writeUrl(false);
+    notifyModel(changed);
+  }
+
+  // ----- mount: each section's class selects its mount function
+  ctx.modelPanel = mountModelPanel(document.querySelector('.js-model-panel'), ctx);
+  for (const [name, [cls, mount]] of Object.entries(VIEWS)) {
+    const sec = document.querySelector(`.${cls}`);
+    if (sec) app.mounted[name] = mount(sec, ctx);
+  }
+
+  window.addEventListener('hashchange', () => {
+    if (location.hash === lastHash) return;
+    const s = decodeState(location.hash, SCHEMAS, DEFAULT_VIEW);
+    const sameModel = s.preset === app.presetName && JSON.stringify(s.params) === JSON.stringify(ctx.overrides());
+    const sameOptions = JSON.stringify(s.options) === JSON.stringify(app.options[s.view]);
+    if (sameModel && sameOptions) show(s.view, false);
+    else location.reload(); // a pasted link: start from it
+  });
+
+  // ----- server: health, job kinds, presets
+  const status = document.querySelector('.js-server');
+  api.health().then((hl) => {
+    status.textContent = `server ${hl.version || ''} · ${hl.workers ?? '?'} workers${hl.jobs ? ` · ${hl.jobs.running} running` : ''}`;
+    status.classList.add('ok');
+  }).catch((err) => { status.textContent = err.status ? `server: ${err.message}` : 'server unreachable'; status.classList.add('bad'); });
+  api.jobKinds().then((k) => { app.jobKinds = Array.isArray(k) ? k : (k && (k.kinds || k.items)) || null; const v = app.mounted[app.view]; if (v && v.availability) v.availability(); })
+    .catch(() => { app.jobKinds = null; });
+
+  api.presets().then((list) => {
+    app.presets = Array.isArray(list) ? list : (list.presets || []);
+    presetSel.replaceChildren(...app.presets.map((p) => h('option', { value: p.name, title: p.title }, p.name)));
+    const name = app.presets.some((p) => p.name === app.presetName) ? app.presetName : (app.presets[0] || {}).name;
+    if (!name) throw new Error('the server lists no presets');
+    selectPreset(name, app.pendingParams);
+    mark('ready');
+    show(app.view, false);
+  }).catch((err) => {
+    document.querySelector('.js-boot-error').hidden = false;
+    document.querySelector('.js-boot-error').textContent = `Cannot load the presets from the server: ${err.message}`;
+  });
+
+  globalThis.__dmf.app = { ctx, show, state: () => ({ view: app.view, preset: app.presetName, params: ctx.overrides(), options: app.options[app.view] }) };
+}
+
+boot();

@@ -1,0 +1,120 @@
+// What every analysis view shares: layout scaffold, recompute with debounce and cancellation of superseded
+// requests, the unavailable state, and the measured-data picker with upload.
+
+import { isAbort, RequestSlot } from '../api.js';
+import { MessageBox, selectField, setFieldError, showApiError, unavailableBanner } from '../components.js';
+import { clear, h, nextId } from '../dom.js';
+import { debounce } from '../timing.js';
+
+export const DEBOUNCE_MS = 60;       // quiet time after the last slider event before recomputing
+export const DEBOUNCE_MAX_MS = 250;  // during a continuous drag, recompute at least this often
+
+/**
+ * scaffold(root, ctx, name, {title, help}) -> {controls, body, box, unavailable(on), compute}
+ * `compute(task)` runs task(signal) in this view's request slot: a newer call aborts the older request.
+ */
+export function scaffold(root, ctx, name, { title, help = '' }) {
+  const box = new MessageBox();
+  const controls = h('div.view-controls');
+  const body = h('div.view-body');
+  const banner = h('div.unavailable-slot');
+  root.append(h('div.view-head', {}, h('h2.view-title', { text: title }), help ? h('p.view-help', { text: help }) : null), controls, banner, box.el, body);
+  const slot = new RequestSlot();
+  const view = {
+    name, root, controls, body, box, slot,
+    opts: ctx.options(name),
+    setOpt(key, value) { view.opts[key] = value; ctx.setOption(name, key, value); },
+    unavailable(what) {
+      clear(banner);
+      if (what) banner.append(unavailableBanner(what));
+      root.classList.toggle('is-unavailable', !!what);
+    },
+    /** Show an error next to its input; returns true if it was the "not available" kind. */
+    fail(err, what) {
+      if (isAbort(err)) return false;
+      if (err && err.notAvailable) { view.unavailable(what); box.clear(); return true; }
+      showApiError(err, { root, box, modelPanel: ctx.modelPanel });
+      return false;
+    },
+    ok() { box.clear(); view.unavailable(null); ctx.modelPanel && ctx.modelPanel.clearErrors(); for (const w of root.querySelectorAll('.field.has-error')) setFieldError(w, ''); },
+  };
+  return view;
+}
+
+/** Debounced recompute that follows the hand on a drag (maxWait) and runs immediately on flush(). */
+export function debouncedCompute(fn) {
+  return debounce(fn, DEBOUNCE_MS, { maxWait: DEBOUNCE_MAX_MS });
+}
+
+/**
+ * Measured data: a select of the server's datasets (optionally filtered by kind) plus an upload form
+ * (file, kind, delimiter, decimal, unit row) posting to /api/datasets. onSelect(dataset|null).
+ */
+export class DatasetPicker {
+  constructor(ctx, { kinds = null, defaultKind = 'torsion-rig', label = 'measured data', onSelect = () => {}, selected = '' } = {}) {
+    this.ctx = ctx;
+    this.kinds = kinds;
+    this.onSelect = onSelect;
+    this.datasets = [];
+    this.selectedId = selected || '';
+    const sel = selectField({ label, field: 'dataset', value: '', choices: [['', 'none']], onChange: (v) => this.select(v) });
+    this.select_ = sel.input;
+    this.field = sel.el;
+    const fid = nextId('upload');
+    this.file = h('input.input', { id: fid, type: 'file', accept: '.csv,.txt,.tsv,.mf4', dataset: { field: 'file' } });
+    this.kind = h('select.input', { 'aria-label': 'dataset kind', dataset: { field: 'kind' } },
+      ['torsion-rig', 'dynamic-stiffness', 'order-track', 'time-series'].map((k) => h('option', { value: k, selected: k === defaultKind }, k)));
+    this.delim = h('select.input', { 'aria-label': 'delimiter', dataset: { field: 'delimiter' } }, [[',', 'comma ,'], [';', 'semicolon ;'], ['\t', 'tab']].map(([v, t]) => h('option', { value: v }, t)));
+    this.decimal = h('select.input', { 'aria-label': 'decimal separator', dataset: { field: 'decimal' } }, [['.', 'decimal point .'], [',', 'decimal comma ,']].map(([v, t]) => h('option', { value: v }, t)));
+    this.unitRow = h('input', { type: 'checkbox', 'aria-label': 'second header line has units', dataset: { field: 'unit_row' } });
+    this.uploadBtn = h('button.btn.btn-small', { type: 'button', onclick: () => this.upload() }, 'Upload');
+    this.uploadErr = h('div.field-error', { 'aria-live': 'polite' });
+    this.uploadWrap = h('div.field.upload', { dataset: { field: 'file' } },
+      h('label.field-label', { for: fid }, 'upload a CSV'),
+      h('div.upload-row', {}, this.file, this.kind, this.delim, this.decimal, h('label.check', {}, this.unitRow, ' unit row'), this.uploadBtn),
+      this.uploadErr);
+    this.el = h('div.dataset-picker', {}, this.field, this.uploadWrap);
+  }
+
+  async refresh() {
+    try {
+      const r = await this.ctx.api.datasets();
+      this.datasets = (r && r.datasets) || [];
+    } catch (err) {
+      this.datasets = [];
+      this.uploadErr.textContent = err.notAvailable ? 'datasets are not available on this server' : `could not list datasets: ${err.message}`;
+    }
+    const list = this.kinds ? this.datasets.filter((d) => this.kinds.includes(d.kind)) : this.datasets;
+    clear(this.select_);
+    this.select_.append(h('option', { value: '' }, 'none'));
+    for (const d of list) this.select_.append(h('option', { value: d.id, selected: d.id === this.selectedId }, `${d.name} (${d.kind}, ${d.rows} rows)`));
+    if (this.selectedId && !list.some((d) => d.id === this.selectedId)) this.selectedId = '';
+    this.select_.value = this.selectedId;
+  }
+
+  current() { return this.datasets.find((d) => d.id === this.selectedId) || null; }
+
+  select(id) { this.selectedId = id || ''; this.onSelect(this.current()); }
+
+  async upload() {
+    const f = this.file.files && this.file.files[0];
+    setFieldError(this.uploadWrap, '');
+    if (!f) { setFieldError(this.uploadWrap, 'choose a file first'); return null; }
+    this.uploadBtn.disabled = true;
+    try {
+      const d = await this.ctx.api.uploadDataset(f, { kind: this.kind.value, delimiter: this.delim.value, decimal: this.decimal.value, unit_row: this.unitRow.checked, name: f.name.replace(/\.[^.]+$/, '') });
+      this.selectedId = d.id;
+      await this.refresh();
+      this.select(d.id);
+      return d;
+    } catch (err) {
+      const rules = (err.errors || []).map((e) => (e.field && e.field !== 'file' ? `${e.field}: ${e.rule}` : e.rule));
+      setFieldError(this.uploadWrap, err.notAvailable ? 'uploads are not available on this server' : [err.detail || err.message, ...rules].filter(Boolean).join(' — '));
+      return null;
+    } finally {
+      this.uploadBtn.disabled = false;
+    }
+  }
+}
+
+export function ignoreAbort(err) { if (!isAbort(err)) throw err; }

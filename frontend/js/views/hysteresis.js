@@ -1,0 +1,94 @@
+// Hysteresis view: torsion-rig loops for several speeds and amplitudes, recomputed as the sliders move,
+// with loop metrics and measured loops overlaid.
+
+import { DataTable, numberField, numberListField, PlotPanel } from '../components.js';
+import { exportName } from '../csv.js';
+import { h } from '../dom.js';
+import { hysteresisFigure, hysteresisRequest, loopMetricsRows, measuredLoop, METRIC_COLUMNS } from '../figures/hysteresis.js';
+import { DatasetPicker, debouncedCompute, scaffold } from './common.js';
+
+export const HYSTERESIS_OPTIONS = {
+  speeds: { type: 'nums', default: [0, 2000] },
+  amplitudes: { type: 'nums', default: [40] },
+  frequency: { type: 'num', default: 0.5 },
+  pretwist: { type: 'num', default: 0 },
+  samples: { type: 'num', default: 360 },
+  dataset: { type: 'str', default: '' },
+};
+
+export function mountHysteresisView(root, ctx) {
+  const v = scaffold(root, ctx, 'hysteresis', {
+    title: 'Hysteresis loops',
+    help: 'Torsion rig: one side driven sinusoidally, the other held; steady-state torque against twist. Loops for every speed × amplitude (at most 12).',
+  });
+  const o = v.opts;
+  const plot = new PlotPanel({ title: 'Torque–twist loops', exportName: () => exportName('hysteresis', ctx.presetName(), ''), height: 430, cls: 'plot-hysteresis' });
+  const table = new DataTable({ caption: 'Loop metrics', exportName: () => `${exportName('hysteresis-metrics', ctx.presetName(), '')}`.replace(/\.$/, '') });
+  let loops = [];
+  let measured = [];
+  let stale = true;
+
+  const changed = (key) => (val) => { v.setOpt(key, val); run(); run.flush(); };
+  v.controls.append(
+    numberListField({ label: 'speeds', unit: 'rpm', field: 'speeds_rpm', value: o.speeds, max: 12, help: 'comma-separated', onChange: changed('speeds') }),
+    numberListField({ label: 'amplitudes', unit: '°', field: 'amplitudes_deg', value: o.amplitudes, max: 12, onChange: changed('amplitudes') }),
+    numberField({ label: 'frequency', unit: 'Hz', field: 'frequency_Hz', value: o.frequency, min: 0.001, onChange: changed('frequency') }),
+    numberField({ label: 'pretwist', unit: '°', field: 'pretwist_deg', value: o.pretwist, onChange: changed('pretwist') }),
+    numberField({ label: 'samples per loop', field: 'samples', value: o.samples, min: 32, max: 4096, step: 1, onChange: changed('samples') }),
+  );
+  const picker = new DatasetPicker(ctx, {
+    kinds: ['torsion-rig'], label: 'measured loops (overlay)', selected: o.dataset,
+    onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); },
+  });
+  v.controls.append(picker.el);
+  v.body.append(h('div.plot-grid', {}, plot.el), table.el);
+
+  function draw() {
+    plot.render(hysteresisFigure(loops, { measured }));
+    table.render(METRIC_COLUMNS, loopMetricsRows(loops));
+  }
+
+  async function loadMeasured(d) {
+    if (!d) { measured = []; draw(); return; }
+    try {
+      const r = await ctx.api.datasetData(d.id, { maxRows: 20000 });
+      const m = measuredLoop(r.columns, d.units || {});
+      measured = [{ name: d.name, ...m }];
+      v.box.clear();
+    } catch (err) {
+      measured = [];
+      v.box.show(`measured data ${d.name}: ${err.message}`);
+    }
+    draw();
+  }
+
+  async function compute() {
+    const pairs = o.speeds.length * o.amplitudes.length;
+    if (pairs > 12) { v.box.show(`${pairs} loops requested: at most 12 (speeds × amplitudes)`); return; }
+    plot.setBusy(true);
+    const t0 = performance.now();
+    try {
+      const body = hysteresisRequest(ctx.model(), o);
+      const res = await v.slot.run((signal) => ctx.api.hysteresis(body, { signal }));
+      loops = res.loops || [];
+      stale = false;
+      v.ok();
+      await plot.render(hysteresisFigure(loops, { measured }));
+      table.render(METRIC_COLUMNS, loopMetricsRows(loops));
+      ctx.timing('hysteresis', performance.now() - t0);
+      plot.setBusy(false);
+    } catch (err) {
+      if (err && (err.name === 'AbortError' || err.name === 'Superseded')) return; // a newer request owns the busy state
+      plot.setBusy(false);
+      v.fail(err, 'Hysteresis loops (POST /api/hysteresis)');
+    }
+  }
+  const run = debouncedCompute(compute);
+
+  draw();
+  return {
+    activate() { picker.refresh().then(() => { if (o.dataset && !measured.length) loadMeasured(picker.current()); }); if (stale) { run(); run.flush(); } },
+    modelChanged(active) { stale = true; if (active) run(); },
+    flush() { run.flush(); },
+  };
+}

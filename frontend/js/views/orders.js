@@ -1,0 +1,93 @@
+// Order tracks against engine speed (job kind `order-track`: several orders, signals and loads) and the
+// Campbell diagram (POST /api/campbell, recomputed as the model changes).
+
+import { isAbort } from '../api.js';
+import { JobRunner, numberField, numberListField, optionField, PlotPanel } from '../components.js';
+import { exportName } from '../csv.js';
+import { h } from '../dom.js';
+import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../figures/orders.js';
+import { frequencyGrid } from '../figures/stiffness.js';
+import { debouncedCompute, scaffold } from './common.js';
+
+export const ORDER_OPTIONS = {
+  nmin: { type: 'num', default: 800 },
+  nmax: { type: 'num', default: 6000 },
+  points: { type: 'num', default: 24 },
+  orders: { type: 'nums', default: [1, 2, 4] },
+  signals: { type: 'strs', default: ['secondary.speed'] },
+  loads: { type: 'nums', default: [] },
+};
+
+export function orderTrackRequest(model, o) {
+  const body = { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, o.points, false), orders: o.orders, signals: o.signals };
+  if (o.loads.length) body.loads_Nm = o.loads;
+  return body;
+}
+
+export function campbellRequest(model, o) {
+  return { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, Math.max(o.points, 24), false), orders: o.orders };
+}
+
+export function mountOrdersView(root, ctx) {
+  const v = scaffold(root, ctx, 'orders', { title: 'Order tracks & Campbell diagram', help: 'Engine orders of the chosen signals across a speed range, and the natural frequencies against speed with the order lines.' });
+  const o = v.opts;
+  const tracksPlot = new PlotPanel({ title: 'Order tracks', exportName: () => exportName('orders', ctx.presetName(), '').replace(/\.$/, ''), height: 400 });
+  const campbellPlot = new PlotPanel({ title: 'Campbell diagram', exportName: () => exportName('campbell', ctx.presetName(), '').replace(/\.$/, ''), height: 400 });
+  const job = new JobRunner(ctx.api, { label: 'order track' });
+  const campbellNote = h('div.slot-campbell');
+  let tracks = [];
+  let campbell = null;
+  let stale = true;
+  const set = (k, recompute = true) => (x) => { v.setOpt(k, x); if (recompute) { runCampbell(); runCampbell.flush(); } };
+  v.controls.append(
+    numberField({ label: 'from', unit: 'rpm', field: 'nmin', value: o.nmin, min: 0, onChange: set('nmin') }),
+    numberField({ label: 'to', unit: 'rpm', field: 'nmax', value: o.nmax, min: 1, onChange: set('nmax') }),
+    numberField({ label: 'speed points', field: 'speeds_rpm', value: o.points, min: 2, max: 200, step: 1, onChange: set('points') }),
+    numberListField({ label: 'orders', field: 'orders', value: o.orders, max: 12, onChange: set('orders') }),
+    optionField({ label: 'signals', field: 'signals', value: o.signals.join(', '), help: 'e.g. secondary.speed, S6.torque', parse: (s) => s.split(/[\s,]+/).filter(Boolean), onChange: set('signals', false) }),
+    numberListField({ label: 'loads', unit: 'N·m', field: 'loads_Nm', value: o.loads, help: 'optional, mean engine torques', onChange: set('loads', false) }),
+    h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startTracks() }, 'Run order track')),
+  );
+  v.body.append(job.el, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
+
+  async function startTracks() {
+    v.box.clear();
+    try {
+      const res = await job.run('order-track', orderTrackRequest(ctx.model(), o));
+      if (res) { tracks = normalizeOrderTracks(res); v.box.clear(); tracksPlot.render(orderTrackFigure(tracks)); } else v.box.show('order track cancelled', 'info');
+    } catch (err) {
+      if (err.notAvailable) tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn');
+      else v.fail(err);
+    }
+  }
+
+  async function computeCampbell() {
+    campbellPlot.setBusy(true);
+    try {
+      const body = campbellRequest(ctx.model(), o);
+      const res = await v.slot.run((signal) => ctx.api.campbell(body, { signal }));
+      campbell = normalizeCampbell(res, o.orders);
+      stale = false;
+      campbellPlot.showNote('');
+      await campbellPlot.render(campbellFigure(campbell));
+      campbellPlot.setBusy(false);
+    } catch (err) {
+      if (isAbort(err)) return;
+      campbellPlot.setBusy(false);
+      if (err.notAvailable) { stale = false; campbellPlot.showNote('The Campbell diagram is not available on this server (POST /api/campbell).', 'warn'); } else v.fail(err);
+    }
+  }
+  const runCampbell = debouncedCompute(computeCampbell);
+
+  tracksPlot.render(orderTrackFigure([]));
+  campbellPlot.render(campbellFigure(null));
+  const availability = () => { if (ctx.jobKindMissing('order-track')) tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); };
+  return {
+    availability,
+    activate() {
+      availability();
+      if (stale) { runCampbell(); runCampbell.flush(); }
+    },
+    modelChanged(active) { stale = true; if (active) runCampbell(); },
+  };
+}

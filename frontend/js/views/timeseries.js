@@ -1,0 +1,200 @@
+// Time simulation view: choose any inertia's speed or angle, relative angles between two inertias, element
+// torques and twists; short runs answer synchronously, long ones run as a `simulate` job with progress.
+
+import { isAbort } from '../api.js';
+import { JobRunner, numberField, PlotPanel, selectField } from '../components.js';
+import { exportName } from '../csv.js';
+import { clear, h } from '../dom.js';
+import { relativeName, requiredSignals, signalChoices, timeFigure } from '../figures/timeseries.js';
+import { canonicalUnit, displayUnit, signalLabel } from '../units.js';
+import { DatasetPicker, debouncedCompute, scaffold } from './common.js';
+
+export const TIME_OPTIONS = {
+  signals: { type: 'strs', default: [] },
+  duration: { type: 'num', default: 0.5 },
+  step: { type: 'num', default: 0.0005 },
+  method: { type: 'str', default: 'auto' },
+  dataset: { type: 'str', default: '' },
+  column: { type: 'str', default: '' },
+};
+
+const SYNC_MAX_DURATION = 5;
+const SYNC_MAX_SAMPLES = 20000;
+
+function measuredGroup(unit) {
+  const u = canonicalUnit(unit);
+  if (u === 'rpm' || u === 'rad/s') return 'speed';
+  if (u === 'N·m') return 'torque';
+  if (u === '°' || u === 'rad') return 'angle';
+  return 'measured';
+}
+
+export function mountTimeView(root, ctx) {
+  const v = scaffold(root, ctx, 'time', { title: 'Time simulation', help: 'Signals of the model in time. Speeds in rpm, angles in degrees (deviation from the mean rotation), torques in N·m.' });
+  const o = v.opts;
+  const plot = new PlotPanel({ title: 'Time histories', exportName: () => exportName('time', ctx.presetName(), '').replace(/\.$/, ''), height: 470, cls: 'plot-time' });
+  const job = new JobRunner(ctx.api, { label: 'simulation' });
+  const stats = h('div.stats.muted', { 'aria-live': 'polite' });
+  const picker = h('div.signal-picker', { role: 'group', 'aria-label': 'signals to plot' });
+  const relA = h('select.input', { 'aria-label': 'relative angle: first inertia' });
+  const relB = h('select.input', { 'aria-label': 'relative angle: second inertia' });
+  const chips = h('div.chips');
+  let info = null;
+  let sim = null;
+  let measured = [];
+  let stale = true;
+  let infoFor = null;
+
+  const runBtn = h('button.btn.btn-primary', { type: 'button', onclick: () => start(true) }, 'Run');
+  const mode = h('span.muted.run-mode');
+  v.controls.append(
+    numberField({ label: 'duration', unit: 's', field: 'duration_s', value: o.duration, min: 0.001, onChange: (x) => { v.setOpt('duration', x); updateMode(); start(false); } }),
+    numberField({ label: 'output step', unit: 's', field: 'output_step_s', value: o.step, min: 1e-6, onChange: (x) => { v.setOpt('step', x); updateMode(); start(false); } }),
+    selectField({ label: 'integrator', field: 'method', value: o.method, choices: [['auto', 'auto'], ['dopri5', 'DOPRI5 (explicit)'], ['rodas4', 'RODAS4 (stiff)']], onChange: (x) => { v.setOpt('method', x); start(false); } }).el,
+    h('div.field', {}, h('span.field-label', {}, ' '), h('div.btn-row', {}, runBtn, mode)),
+  );
+  const measuredPicker = new DatasetPicker(ctx, { kinds: ['time-series'], defaultKind: 'time-series', label: 'measured signals (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
+  const columnSel = h('select.input', { 'aria-label': 'measured column to overlay' });
+  columnSel.addEventListener('change', () => { v.setOpt('column', columnSel.value); loadMeasured(measuredPicker.current()); });
+  const addRel = h('button.btn.btn-small', { type: 'button', onclick: () => {
+    if (!relA.value || !relB.value || relA.value === relB.value) return;
+    const n = relativeName(relA.value, relB.value);
+    if (!o.signals.includes(n)) setSignals([...selection(), n]);
+  } }, 'Add θ₁ − θ₂');
+  const side = h('div.signal-side', {},
+    h('h3.plot-title', { text: 'Signals' }), picker,
+    h('div.rel-builder', {}, h('span.field-label', { text: 'relative angle' }), h('div.btn-row', {}, relA, h('span', { text: '−' }), relB, addRel)), chips,
+    measuredPicker.el, h('div.field', {}, h('label.field-label', { text: 'measured column' }), columnSel));
+  v.body.append(h('div.split', {}, h('div.split-main', {}, job.el, plot.el, stats), side));
+
+  function selection() {
+    if (o.signals.length) return o.signals;
+    return (ctx.preset() && ctx.preset().signals) || [];
+  }
+  function setSignals(list) { v.setOpt('signals', list); renderPicker(); start(false); }
+
+  function updateMode() {
+    const n = Math.round(o.duration / o.step) + 1;
+    const asJob = o.duration > SYNC_MAX_DURATION || n > SYNC_MAX_SAMPLES;
+    mode.textContent = asJob ? 'long run: runs as a job (progress, cancel)' : 'recomputes on every change';
+    return asJob;
+  }
+
+  function renderPicker() {
+    clear(picker);
+    const sel = selection();
+    const groups = signalChoices(info || { signals: (ctx.preset() && ctx.preset().signals) || [] });
+    for (const [q, names] of Object.entries(groups)) {
+      const items = names.map((n) => {
+        const cb = h('input', { type: 'checkbox', value: n, checked: sel.includes(n), dataset: { signal: n } });
+        cb.addEventListener('change', () => setSignals(cb.checked ? [...selection(), n] : selection().filter((s) => s !== n)));
+        return h('label.check', {}, cb, ` ${n}`);
+      });
+      picker.append(h('details.signal-group', { open: ['speed', 'torque'].includes(q) || names.some((n) => sel.includes(n)) }, h('summary', {}, q, h('span.muted', { text: ` (${names.length})` })), h('div.signal-list', {}, items)));
+    }
+    clear(chips);
+    for (const s of sel.filter((x) => x.startsWith('rel:'))) {
+      const [, a, b] = s.split(':');
+      chips.append(h('span.chip', {}, `θ ${a} − θ ${b}`, h('button.btn-icon', { type: 'button', 'aria-label': `remove θ ${a} − θ ${b}`, onclick: () => setSignals(selection().filter((x) => x !== s)) }, '×')));
+    }
+    const nodes = (info && info.nodes) || [];
+    for (const s of [relA, relB]) {
+      const keep = s.value;
+      clear(s);
+      nodes.forEach((n, i) => s.append(h('option', { value: n, selected: keep ? keep === n : i === (s === relA ? nodes.length - 1 : 0) }, n)));
+    }
+  }
+
+  async function loadInfo() {
+    const name = ctx.presetName();
+    if (infoFor === name) return;
+    infoFor = name;
+    try { info = await ctx.api.signals(name); } catch { info = null; }
+    renderPicker();
+  }
+
+  async function loadMeasured(d) {
+    clear(columnSel);
+    if (!d) { measured = []; draw(); return; }
+    try {
+      const r = await ctx.api.datasetData(d.id, { maxRows: 20000 });
+      const cols = Object.keys(r.columns);
+      const tcol = cols.find((c) => /^t$|time/i.test(c));
+      const choices = cols.filter((c) => c !== tcol);
+      for (const c of choices) columnSel.append(h('option', { value: c, selected: c === o.column }, c));
+      const c = choices.includes(o.column) ? o.column : choices[0];
+      if (!tcol || !c) throw new Error('needs a time column and a value column');
+      const unit = (d.units || {})[c] || '';
+      const { unit: du, factor } = displayUnit(unit);
+      const tUnit = canonicalUnit((d.units || {})[tcol] || 's');
+      const tf = tUnit === 'ms' ? 1e-3 : 1;
+      measured = [{ name: `${d.name} ${c}`, time_s: r.columns[tcol].map((t) => t * tf), values: r.columns[c].map((x) => x * factor), unit: du, group: measuredGroup(unit) }];
+      v.box.clear();
+    } catch (err) {
+      measured = [];
+      v.box.show(`measured data ${d.name}: ${err.message}`);
+    }
+    draw();
+  }
+
+  function draw() { plot.render(timeFigure(sim, selection(), { measured })); }
+
+  function body() {
+    return { model: ctx.model(), duration_s: o.duration, output_step_s: o.step, signals: requiredSignals(selection()), method: o.method };
+  }
+
+  async function compute() {
+    if (updateMode()) return; // long runs start from the Run button only
+    plot.setBusy(true);
+    try {
+      const b = body();
+      const res = await v.slot.run((signal) => ctx.api.simulate(b, { signal }));
+      sim = res;
+      stale = false;
+      v.ok();
+      await plot.render(timeFigure(sim, selection(), { measured }));
+      showStats(res);
+      plot.setBusy(false);
+    } catch (err) {
+      if (isAbort(err)) return;
+      plot.setBusy(false);
+      v.fail(err, 'Time simulation (POST /api/simulate)');
+    }
+  }
+  const run = debouncedCompute(compute);
+
+  function showStats(res) {
+    const s = res.stats || {};
+    stats.textContent = `${res.model || ''} · ${s.method || ''} · ${s.steps ?? '?'} steps, ${s.rejected ?? 0} rejected, ${s.impacts ?? 0} impacts · ${s.wall_time_s !== undefined ? `${(s.wall_time_s * 1000).toFixed(0)} ms` : ''} · ${(res.time_s || []).length} samples`;
+  }
+
+  async function start(explicit) {
+    if (!updateMode()) { run(); if (explicit) run.flush(); return; }
+    if (!explicit) { stale = true; return; }
+    v.box.clear();
+    try {
+      const res = await job.run('simulate', body());
+      if (res) { sim = res; stale = false; v.ok(); draw(); showStats(res); } else { v.box.show('simulation cancelled', 'info'); }
+    } catch (err) {
+      v.fail(err, 'Long simulations (job kind "simulate")');
+    }
+  }
+
+  updateMode();
+  renderPicker();
+  draw();
+  return {
+    activate() {
+      loadInfo();
+      measuredPicker.refresh().then(() => { if (o.dataset && !measured.length) loadMeasured(measuredPicker.current()); });
+      if (stale) start(false);
+      run.flush();
+    },
+    modelChanged(active, presetChanged) {
+      stale = true;
+      if (presetChanged) { v.setOpt('signals', []); infoFor = null; sim = null; if (active) loadInfo(); }
+      if (active) start(false);
+    },
+    labelOf: signalLabel,
+  };
+}
