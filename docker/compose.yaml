@@ -1,0 +1,77 @@
+# DMF Lab with Docker Compose (or podman-compose). From the repository root:
+#
+#   docker compose -f docker/compose.yaml up                   # the server and dashboard on http://127.0.0.1:8000
+#   DMFLAB_DASK_SCHEDULER=tcp://scheduler:8786 \
+#     docker compose -f docker/compose.yaml --profile cluster up   # + a Dask scheduler and two workers
+#
+# Every service runs the same image, so the workers have exactly the app's dmflab version and its
+# pre-compiled kernels. Variables (all optional): DMFLAB_IMAGE, BASE_IMAGE (build), DMFLAB_BIND,
+# DMFLAB_HOST_PORT, DMFLAB_WORKERS, DMFLAB_DASK_SCHEDULER. See docker/README.md.
+name: dmflab
+
+x-image: &image
+  image: ${DMFLAB_IMAGE:-dmflab:0.1.0}
+
+x-worker: &worker
+  <<: *image
+  profiles: [cluster]
+  depends_on:
+    scheduler:
+      condition: service_healthy
+  environment:
+    DMFLAB_DATA_DIR: /data
+  healthcheck:
+    test: ["CMD", "python", "-c", "import urllib.request as u; u.urlopen('http://127.0.0.1:8789/health', timeout=4)"]
+    interval: 30s
+    timeout: 5s
+    start_period: 20s
+    retries: 3
+  restart: unless-stopped
+  stop_grace_period: 30s
+
+services:
+  app:
+    <<: *image
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+      args:
+        BASE_IMAGE: ${BASE_IMAGE:-docker.io/library/python:3.11-slim}
+    ports:
+      - "${DMFLAB_BIND:-127.0.0.1}:${DMFLAB_HOST_PORT:-8000}:8000"
+    environment:
+      DMFLAB_DATA_DIR: /data
+      DMFLAB_WORKERS: ${DMFLAB_WORKERS:-2}
+      # empty: jobs run in the app's process pool; tcp://scheduler:8786 with the cluster profile
+      DMFLAB_DASK_SCHEDULER: ${DMFLAB_DASK_SCHEDULER:-}
+    volumes:
+      - dmflab-data:/data
+    restart: unless-stopped
+    stop_grace_period: 30s
+
+  scheduler:
+    <<: *image
+    profiles: [cluster]
+    command: ["dask", "scheduler", "--host", "0.0.0.0", "--port", "8786", "--dashboard-address", ":8787"]
+    ports:
+      - "${DMFLAB_BIND:-127.0.0.1}:8787:8787"   # scheduler status page and /health
+    healthcheck:
+      test: ["CMD", "python", "-c", "import urllib.request as u; u.urlopen('http://127.0.0.1:8787/health', timeout=4)"]
+      interval: 10s
+      timeout: 5s
+      start_period: 10s
+      retries: 5
+    restart: unless-stopped
+
+  worker-1:
+    <<: *worker
+    command: ["dask", "worker", "tcp://scheduler:8786", "--name", "worker-1", "--nworkers", "1",
+              "--nthreads", "1", "--dashboard-address", ":8789"]
+
+  worker-2:
+    <<: *worker
+    command: ["dask", "worker", "tcp://scheduler:8786", "--name", "worker-2", "--nworkers", "1",
+              "--nthreads", "1", "--dashboard-address", ":8789"]
+
+volumes:
+  dmflab-data:
