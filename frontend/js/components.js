@@ -71,7 +71,8 @@ export class MessageBox {
   clear() { this.show(''); }
 }
 
-/** A labelled option input with unit, help and an error slot; data-field names the request field. */
+/** A labelled option input with unit, help and an error slot; data-field names the request field.
+ *  Returns the field's element; its `.input` is the input. */
 export function optionField({ label, unit = '', field, value, type = 'text', help = '', attrs = {}, onChange, parse }) {
   const id = nextId(`opt-${field}`);
   const errId = `${id}-err`;
@@ -91,7 +92,8 @@ export function optionField({ label, unit = '', field, value, type = 'text', hel
   };
   input.addEventListener('change', commit);
   input.addEventListener('keydown', (ev) => { if (ev.key === 'Enter') commit(); });
-  return { el: wrap, input, set(v) { input.value = v; } };
+  wrap.input = input;
+  return wrap;
 }
 
 export function numberListField(opts) {
@@ -120,7 +122,8 @@ export function selectField({ label, field, value, choices, onChange, help = '' 
     choices.map(([v, text]) => h('option', { value: v, selected: String(v) === String(value) }, text)));
   sel.addEventListener('change', () => onChange && onChange(sel.value));
   const wrap = h('div.field', { dataset: { field } }, h('label.field-label', { for: id }, label), sel, help ? h('div.field-help', { text: help }) : null, h('div.field-error', { id: errId, 'aria-live': 'polite' }));
-  return { el: wrap, input: sel };
+  wrap.input = sel;
+  return wrap;
 }
 
 export function setFieldError(wrap, text) {

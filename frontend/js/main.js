@@ -161,7 +161,9 @@ function boot() {
     status.textContent = `server ${hl.version || ''} · ${hl.workers ?? '?'} workers${hl.jobs ? ` · ${hl.jobs.running} running` : ''}`;
     status.classList.add('ok');
   }).catch((err) => { status.textContent = err.status ? `server: ${err.message}` : 'server unreachable'; status.classList.add('bad'); });
-  api.jobKinds().then((k) => { app.jobKinds = Array.isArray(k) ? k : (k && (k.kinds || k.items)) || null; const v = app.mounted[app.view]; if (v && v.availability) v.availability(); })
+  api.jobKinds().then((k) => {
+    const list = Array.isArray(k) ? k : (k && (k.kinds || k.items)) || null;
+    app.jobKinds = list ? list.map((x) => (typeof x === 'string' ? x : x.kind)) : null; const v = app.mounted[app.view]; if (v && v.availability) v.availability(); })
     .catch(() => { app.jobKinds = null; });
 
   api.presets().then((list) => {

@@ -61,7 +61,7 @@ export function timeFigure(sim, selection, { measured = [], maxPoints = 4000, ui
   const data = [];
   groups.forEach((g, i) => {
     const ax = i === 0 ? 'yaxis' : `yaxis${i + 1}`;
-    layout[ax] = axis(axisTitle(GROUP_TITLE[g.group] || g.group, g.unit), { domain: domains[i] });
+    layout[ax] = axis(axisTitle(GROUP_TITLE[g.group] || g.group, g.unit), { domain: domains[i], tickformat: '.6~g' });
   });
   const xAnchor = groups.length === 1 ? 'y' : `y${groups.length}`;
   layout.xaxis = axis(xTitle, { anchor: xAnchor });

@@ -59,7 +59,7 @@ export class DatasetPicker {
     this.selectedId = selected || '';
     const sel = selectField({ label, field: 'dataset', value: '', choices: [['', 'none']], onChange: (v) => this.select(v) });
     this.select_ = sel.input;
-    this.field = sel.el;
+    this.field = sel;
     const fid = nextId('upload');
     this.file = h('input.input', { id: fid, type: 'file', accept: '.csv,.txt,.tsv,.mf4', dataset: { field: 'file' } });
     this.kind = h('select.input', { 'aria-label': 'dataset kind', dataset: { field: 'kind' } },

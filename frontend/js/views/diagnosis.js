@@ -27,7 +27,7 @@ export function mountDiagnosisView(root, ctx) {
   const perRegion = new PlotPanel({ title: 'Gap per loop region', exportName: () => exportName('diagnosis-regions', ctx.presetName(), '').replace(/\.$/, ''), height: 300 });
   const testSel = selectField({ label: 'test', field: 'test', value: String(o.test), choices: [['0', '–']], onChange: (x) => { v.setOpt('test', Number(x)); renderRegions(); renderComparison(); } });
   const overlay = new PlotPanel({ title: 'Measured and model, before and after', exportName: () => exportName('diagnosis-overlay', ctx.presetName(), '').replace(/\.$/, ''), height: 380, cls: 'plot-diagnosis' });
-  v.body.append(job.el, effectCard, h('div.plot-grid.two', {}, perTest.el, h('div', {}, testSel.el, perRegion.el)), overlay.el);
+  v.body.append(job.el, effectCard, overlay.el, h('div.plot-grid.two', {}, perTest.el, h('div', {}, testSel, perRegion.el)));
   let report = null;
 
   async function showMeasured(d) {

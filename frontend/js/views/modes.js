@@ -22,7 +22,7 @@ export function mountModesView(root, ctx) {
   let stale = true;
   v.controls.append(
     numberField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, min: 0, onChange: (x) => { v.setOpt('speed', x); run(); run.flush(); } }),
-    selectField({ label: 'rigid-body mode', field: 'rigid', value: o.rigid ? '1' : '0', choices: [['0', 'hidden'], ['1', 'shown']], onChange: (x) => { v.setOpt('rigid', x === '1'); draw(); } }).el,
+    selectField({ label: 'rigid-body mode', field: 'rigid', value: o.rigid ? '1' : '0', choices: [['0', 'hidden'], ['1', 'shown']], onChange: (x) => { v.setOpt('rigid', x === '1'); draw(); } }),
   );
   v.body.append(h('div.plot-grid.two', {}, plot.el, table.el));
 

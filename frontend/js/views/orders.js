@@ -7,7 +7,10 @@ import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../figures/orders.js';
 import { frequencyGrid } from '../figures/stiffness.js';
+import { emptyFigure } from '../figures/common.js';
 import { debouncedCompute, scaffold } from './common.js';
+
+const emptyFigureFor = (x, y = 'order amplitude') => emptyFigure('', { x, y });
 
 export const ORDER_OPTIONS = {
   nmin: { type: 'num', default: 800 },
@@ -56,8 +59,7 @@ export function mountOrdersView(root, ctx) {
       const res = await job.run('order-track', orderTrackRequest(ctx.model(), o));
       if (res) { tracks = normalizeOrderTracks(res); v.box.clear(); tracksPlot.render(orderTrackFigure(tracks)); } else v.box.show('order track cancelled', 'info');
     } catch (err) {
-      if (err.notAvailable) tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn');
-      else v.fail(err);
+      if (err.notAvailable) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } else v.fail(err);
     }
   }
 
@@ -74,14 +76,14 @@ export function mountOrdersView(root, ctx) {
     } catch (err) {
       if (isAbort(err)) return;
       campbellPlot.setBusy(false);
-      if (err.notAvailable) { stale = false; campbellPlot.showNote('The Campbell diagram is not available on this server (POST /api/campbell).', 'warn'); } else v.fail(err);
+      if (err.notAvailable) { stale = false; campbellPlot.render(emptyFigureFor('engine speed [rpm]', 'frequency [Hz]')); campbellPlot.showNote('The Campbell diagram is not available on this server (POST /api/campbell).', 'warn'); } else v.fail(err);
     }
   }
   const runCampbell = debouncedCompute(computeCampbell);
 
   tracksPlot.render(orderTrackFigure([]));
   campbellPlot.render(campbellFigure(null));
-  const availability = () => { if (ctx.jobKindMissing('order-track')) tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); };
+  const availability = () => { if (ctx.jobKindMissing('order-track')) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } };
   return {
     availability,
     activate() {

@@ -43,7 +43,7 @@ export function mountStiffnessView(root, ctx) {
     numberField({ label: 'from', unit: 'Hz', field: 'fmin', value: o.fmin, min: 0.001, onChange: set('fmin') }),
     numberField({ label: 'to', unit: 'Hz', field: 'fmax', value: o.fmax, min: 0.001, onChange: set('fmax') }),
     numberField({ label: 'frequencies', field: 'frequencies_Hz', value: o.points, min: 2, max: 60, step: 1, onChange: set('points') }),
-    selectField({ label: 'spacing', field: 'log', value: o.log ? '1' : '0', choices: [['1', 'logarithmic'], ['0', 'linear']], onChange: (x) => { v.setOpt('log', x === '1'); draw(); } }).el,
+    selectField({ label: 'spacing', field: 'log', value: o.log ? '1' : '0', choices: [['1', 'logarithmic'], ['0', 'linear']], onChange: (x) => { v.setOpt('log', x === '1'); draw(); } }),
     numberField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, min: 0, onChange: set('speed') }),
     h('div.field', {}, h('span.field-label', {}, ' '), runBtn),
   );

@@ -50,7 +50,7 @@ export function mountTimeView(root, ctx) {
   v.controls.append(
     numberField({ label: 'duration', unit: 's', field: 'duration_s', value: o.duration, min: 0.001, onChange: (x) => { v.setOpt('duration', x); updateMode(); start(false); } }),
     numberField({ label: 'output step', unit: 's', field: 'output_step_s', value: o.step, min: 1e-6, onChange: (x) => { v.setOpt('step', x); updateMode(); start(false); } }),
-    selectField({ label: 'integrator', field: 'method', value: o.method, choices: [['auto', 'auto'], ['dopri5', 'DOPRI5 (explicit)'], ['rodas4', 'RODAS4 (stiff)']], onChange: (x) => { v.setOpt('method', x); start(false); } }).el,
+    selectField({ label: 'integrator', field: 'method', value: o.method, choices: [['auto', 'auto'], ['dopri5', 'DOPRI5 (explicit)'], ['rodas4', 'RODAS4 (stiff)']], onChange: (x) => { v.setOpt('method', x); start(false); } }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('div.btn-row', {}, runBtn, mode)),
   );
   const measuredPicker = new DatasetPicker(ctx, { kinds: ['time-series'], defaultKind: 'time-series', label: 'measured signals (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
