@@ -72,7 +72,7 @@ def bench_model(name, signals, repeat, ref_repeat, duration=1.0):
         tk, res = timed(lambda: simulate(model, duration=duration, n_output=t.size, rtol=rtol), repeat)
         err = rel_error(res, truth, signals)
         rows.append(dict(rtol=rtol, wall_ms=tk * 1e3, error=err, steps=res.stats.steps, rejected=res.stats.rejected,
-                         impacts=res.stats.impacts, method=res.stats.method, integrator_ms=res.stats.wall_time * 1e3))
+                         impacts=res.stats.events, method=res.stats.method, integrator_ms=res.stats.wall_time * 1e3))
     # the loosest compiled tolerance at least as accurate as solve_ivp(rtol=1e-6)
     matched = next((r for r in rows if r["error"] <= ref_err), rows[-1])
     same = next(r for r in rows if r["rtol"] == 1e-6)

@@ -32,15 +32,18 @@ def test_tolerance_tightening(name):
 
 
 def test_fixed_step_100us_of_001_checked_against_converged():
-    """001 §V integrated with a 100 µs fixed step. With Karnopp stick–slip the fixed-step error does
-    not fall smoothly with h (switches inside a step): measured 0.15 % at 100 µs, 0.45 % at 50 µs,
-    0.04 % at 25 µs. The adaptive path converges (3.6e-5 at rtol 1e-6); we check the fixed step
-    stays within 1 % of the converged result and that the adaptive one is far better."""
+    """001 §V integrated with a 100 µs fixed step. With stick–slip located as events (switches
+    never fall inside a step) the fixed step converges: measured 1.5e-6 at 100 µs and 1.3e-6 at
+    50 µs against a run at rtol 1e-10 (before events were located: 0.15 %, 0.45 % — not monotone);
+    the adaptive path reaches 9e-6 at rtol 1e-6 with 5× fewer steps."""
     model = build_preset("arc-spring-5-mass")
     names = MAIN["arc-spring-5-mass"]
     ref = simulate(model, duration=0.3, n_output=601, rtol=1e-10)
     fixed = simulate(model, duration=0.3, n_output=601, method="dopri5", fixed_step=1e-4)
+    half = simulate(model, duration=0.3, n_output=601, method="dopri5", fixed_step=5e-5)
     adaptive = simulate(model, duration=0.3, n_output=601, rtol=1e-6)
-    assert rel_change(fixed, ref, names) < 1e-2
+    assert rel_change(fixed, ref, names) < 1e-4
+    assert rel_change(fixed, half, names) < 1e-4
     assert rel_change(adaptive, ref, names) < 1e-4
+    assert fixed.stats.events == ref.stats.events
     assert adaptive.stats.steps < fixed.stats.steps

@@ -56,4 +56,10 @@ def test_trajectories_agree_with_solve_ivp(name):
     names = np.array(res.state_names)[keep]
     assert np.max(p99) < 5e-3, dict(zip(names, p99))
     assert np.max(rel) < 2e-2, dict(zip(names, rel.max(axis=0)))
-    assert abs(info["impacts"] - res.stats.impacts) <= max(2, 0.1 * res.stats.impacts)
+    # the same number of contact impacts on both paths (the kernel also logs friction mode events)
+    from dmflab.solvers.simulate import integrate
+    asm = assemble(model)
+    _, _, st, _ = integrate(asm, asm.y0, 0.0, duration, t, rtol=rtol, event_log=10_000)
+    rigid = {e.name for e in model.elements if type(e).__name__ == "ContactSpring"}
+    impacts = sum(1 for _, name, mode in st.event_log if name in rigid and mode == 0)
+    assert abs(info["impacts"] - impacts) <= max(2, 0.1 * impacts)

@@ -5,6 +5,9 @@ Metrics of a loop traversed once:
     complex stiffness            |k_T| = T0/θ0 = 2T0/2θ0 (002 eq 25; T0, θ0 the half ranges) [N·m/rad]
     lag angle                    sin ψ = 2·S1/(π·S2), S1 = E, S2 = ½·(2θ0)(2T0)  (002 eq 26, SAE J1085)
     dynamic stiffness            k_d = |k_T|·cos ψ  (002 eq 26) [N·m/rad]
+    first harmonic               K1 = T1/θ1 (DFT of one period): storage stiffness Re K1 and phase
+                                 arg K1, which also tells a lag beyond 90° (mass-like response) that
+                                 the area method folds back below 90°
     secant stiffness             (T(θ_max) − T(θ_min))/(θ_max − θ_min) [N·m/rad]
     torque / width at zero twist the mean and the difference of the two branches at θ = 0 (or at the
                                  loop centre when 0 is outside the loop) [N·m]
@@ -37,6 +40,8 @@ class LoopMetrics:
     zero_reference: float         # twist at which the two above are taken [rad]
     twist_amplitude: float        # θ0 [rad]
     torque_amplitude: float       # T0 [N·m]
+    storage_stiffness: float = math.nan   # Re(T1/θ1), first harmonics [N·m/rad]
+    phase: float = math.nan               # arg(T1/θ1) ∈ (−π, π]: beyond 90° the torque leads like a mass [rad]
 
     def as_dict(self):
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -67,8 +72,13 @@ def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
     psi = math.asin(sin_psi) if math.isfinite(sin_psi) else math.nan
     k_d = k_t * math.cos(psi) if math.isfinite(psi) else math.nan
     secant = (tq[i_max] - tq[i_min]) / (th_max - th_min) if th_max > th_min else math.nan
-    # the two branches between the extremes
+    # first-harmonic ratio (uniform samples over one period): distinguishes ψ from 180° − ψ, which
+    # the area method of SAE J1085 cannot
     n = th.size - 1
+    k1 = np.fft.rfft(tq[:n])[1] / np.fft.rfft(th[:n])[1] if n >= 4 and abs(np.fft.rfft(th[:n])[1]) > 0 else math.nan
+    storage = float(np.real(k1)) if np.isfinite(k1) else math.nan
+    phase = float(np.angle(k1)) if np.isfinite(k1) else math.nan
+    # the two branches between the extremes
     idx = np.arange(n)
     a, b = sorted((i_min, i_max))
     inner = idx[a:b + 1]
@@ -81,7 +91,8 @@ def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
     up, down = (v1, v2) if rising_inner else (v2, v1)
     return LoopMetrics(dissipated_energy=energy, complex_stiffness=k_t, dynamic_stiffness=k_d, lag_angle=psi,
                        secant_stiffness=secant, torque_at_zero=0.5 * (up + down), width_at_zero=up - down,
-                       zero_reference=ref, twist_amplitude=th0, torque_amplitude=t0)
+                       zero_reference=ref, twist_amplitude=th0, torque_amplitude=t0, storage_stiffness=storage,
+                       phase=phase)
 
 
 @dataclass(frozen=True)
@@ -112,13 +123,15 @@ class HysteresisLoop:
 
 
 def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequency, pretwist, speed,
-             y0=None, tol=1e-6, samples=512, method="auto", max_periods=400, progress=None,
-             cancel=None) -> HysteresisLoop:
+             y0=None, tol=1e-4, samples=512, method="auto", max_periods=400, progress=None,
+             cancel=None, rtol=None) -> HysteresisLoop:
     """Loop of an already assembled rig model (see hysteresis_loop)."""
     # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs)
+    # loop metrics to ~1e-4 need the integrator at ~tol/10 (measured: rtol 1e-5 gives 1e-5 in the
+    # loop area and 1e-4 in |k_T| for arc-spring-5-mass; rtol 1e-6 costs 50 % more time)
     ss = periodic_steady_state(asm, 1.0 / frequency, y0=y0, tol=tol, samples=samples, method=method,
                                max_periods=max_periods, observe=[f"{held}.torque"], progress=progress,
-                               cancel=cancel)
+                               cancel=cancel, rtol=tol / 10 if rtol is None else rtol)
     twist = ss.signal(f"{driven}.angle") - ss.signal(f"{held}.angle")
     torque = ss.signal(f"{held}.torque")
     # the driven side's actuator torque is the reaction to the element torques on it
@@ -134,7 +147,7 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
 
 def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
                     speed: float | None = None, driven: str | None = None, held: str | None = None,
-                    y0=None, tol: float = 1e-6, samples: int = 512, method: str = "auto", progress=None,
+                    y0=None, tol: float = 1e-4, samples: int = 512, method: str = "auto", progress=None,
                     cancel=None) -> HysteresisLoop:
     """Steady-state torque–twist loop of `model` on the torsion rig [rad, Hz, rad, rad/s].
 

@@ -79,18 +79,54 @@ def _nonsmooth(asm: AssembledModel) -> bool:
     return any(ip[off + L.ELEM_ISTRIDE * e] in (L.ET_RIGID, L.ET_COULOMB) for e in range(ip[L.H_NELEM]))
 
 
+def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: int = 8) -> np.ndarray:
+    """Cold start from the linearised model's steady harmonic response (000 §4.1).
+
+    About the static operating point y_op the model is ė = A·e + f(t, y_op) (A by finite differences
+    with the constraint modes frozen); its periodic solution is E_k = (ikω·I − A)⁺·F_k for the
+    harmonics F_k of f(t, y_op) over one period. Returns y(0) = y_op + e(0)."""
+    from .linear import _jacobian, _constraint_statuses, operating_point, _map_state
+    from ..solvers.assembly import assemble as _assemble
+    from ..solvers.kernel import rhs
+
+    try:
+        y_op = _map_state(_assemble(asm.model), operating_point(asm.model), asm)
+    except Exception:   # no static equilibrium (e.g. free rigid-body mode): start from rest
+        y_op = asm.y0.copy()
+    A = _jacobian(asm, y_op, _constraint_statuses(asm, y_op, "stuck"))
+    nt = 4 * n_harmonics + 4
+    t = np.arange(nt) * period / nt
+    work = asm.work()
+    F = np.zeros((nt, asm.n_state))
+    d = np.zeros(asm.n_state)
+    for j in range(nt):
+        rhs(t[j], y_op, asm.ip, asm.fp, work, d)
+        F[j] = d
+    Fk = np.fft.rfft(F, axis=0) / nt
+    omega = 2 * np.pi / period
+    e0 = np.zeros(asm.n_state, dtype=complex)
+    eye = np.eye(asm.n_state)
+    for k in range(min(n_harmonics + 1, Fk.shape[0])):
+        Ek = np.linalg.lstsq(1j * k * omega * eye - A, Fk[k], rcond=None)[0]
+        e0 += Ek if k == 0 else 2 * Ek
+    y = y_op + e0.real
+    return y if np.all(np.isfinite(y)) else asm.y0.copy()
+
+
 def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray | None = None, tol: float = 1e-6,
                           max_periods: int = 400, samples: int = 256, method: str = "auto", rtol: float | None = None,
-                          integrator: str = "auto", progress=None, cancel=None, min_periods: int = 2,
-                          observe: list[str] | None = None) -> SteadyState:
+                          integrator: str = "auto", progress=None, cancel=None, min_periods: int = 1,
+                          observe: list[str] | None = None, cold_start: str = "linear") -> SteadyState:
     """Periodic steady state of `asm` under forcing of period `period` [s]. See the module docstring.
 
     y0 warm-starts from a neighbouring solution (phase 0 = t multiple of the period). tol is the
     cycle-to-cycle criterion (relative). By default it applies to every state; `observe` names the
     signals that must repeat instead (e.g. a twist and a torque): a model whose internal state creeps
     (zero-preload springs between friction shoes) still has a periodic response in what is measured.
-    rtol of the integrator defaults to tol/100 so that integration error does not masquerade as
-    non-periodicity.
+    Every period is sampled at `samples` points; the period that meets the criterion is the result,
+    so a perfect warm start costs two periods. rtol of the integrator defaults to tol/100 so that
+    integration error does not masquerade as non-periodicity. Without y0, a cold run starts from the
+    linearised harmonic response (cold_start="linear", 000 §4.1) or from rest ("rest").
     """
     if not (math.isfinite(period) and period > 0):
         raise ParameterError("period", "must be > 0", period)
@@ -99,101 +135,97 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     if not 1e-12 < tol < 1:
         raise ParameterError("tol", "must lie in (1e-12, 1)", tol)
     rtol = min(1e-6, tol / 100) if rtol is None else rtol
-    n = asm.n_state
-    y = asm.y0.copy() if y0 is None else np.array(y0, dtype=float)
+    if y0 is None:
+        y = linear_harmonic_start(asm, period) if cold_start == "linear" else asm.y0.copy()
+    else:
+        y = np.array(y0, dtype=float)
+    if method == "shooting":
+        return _shooting(asm, period, y, tol=tol, samples=samples, rtol=rtol, integrator=integrator,
+                         used=0, max_iter=12, work=asm.work())
     work = asm.work()
-    coarse = np.linspace(0.0, period, 17)
+    t_out = np.linspace(0.0, period, samples + 1)
+    names = asm.signal_columns()
+    if observe:
+        try:
+            cols = [names.index(o) for o in observe]
+        except ValueError:
+            raise ParameterError("observe", f"unknown signal in {observe}") from None
+    else:
+        cols = None
     used = 0
-    history: list[float] = []
-    prev_states = [y.copy()]
-    kind = "irregular"
-    converged = False
-    contraction = None
     h_last = 0.0
 
-    def one_period(y_start, t_out=coarse):
+    def one_period(y_start):
         nonlocal used, h_last
-        out, y_end, st, h_last = integrate(asm, y_start, 0.0, period, t_out, method=integrator, rtol=rtol,
-                                           h0=h_last, work=work)
+        out, y_end, _, h_last = integrate(asm, y_start, 0.0, period, t_out, method=integrator, rtol=rtol,
+                                          h0=h_last, work=work)
         used += 1
         return out, y_end
 
-    if n == 0:
-        kind, converged = "periodic", True
-    else:
-        if method == "shooting":
-            return _shooting(asm, period, y, tol=tol, samples=samples, rtol=rtol, integrator=integrator,
-                             used=0, max_iter=12, work=work)
-        cols = None
-        if observe:
-            names = asm.signal_columns()
-            try:
-                cols = [names.index(o) for o in observe]
-            except ValueError:
-                raise ParameterError("observe", f"unknown signal in {observe}") from None
+    def measure(states, sig):
+        return sig[:, cols] if cols is not None else states
 
-        def observed(samp_states):
-            return sample_signals(asm, coarse, samp_states)[:, cols]
-
-        # y: state at the start of the current period; samp: its coarse samples; y_next: its end
-        samp, y_next = one_period(y)
-        scale = _scales(asm, samp)
-        obs_prev = observed(samp) if cols is not None else None
-        obs_scale = np.maximum(np.ptp(obs_prev, axis=0), 1e-12) if cols is not None else None
-        for k in range(max_periods):
-            if cols is not None:
-                samp, y_after = one_period(y_next)
-                obs = observed(samp)
-                obs_scale = np.maximum(obs_scale, np.ptp(obs, axis=0))
-                r1 = float(np.max(np.abs(obs - obs_prev) / obs_scale))
-                obs_prev = obs
-                y, y_next = y_next, y_after
-            else:
-                r1 = float(np.max(np.abs(y_next - y) / scale))
-            history.append(r1)
-            prev_states.append(y_next.copy())
-            if len(prev_states) > 3:
-                prev_states.pop(0)
-            if len(history) >= 4 and history[-2] > 0 and history[-3] > 0:
-                ratios = [history[-i] / history[-i - 1] for i in (1, 2, 3) if history[-i - 1] > 0]
-                contraction = float(np.exp(np.mean(np.log(np.maximum(ratios, 1e-300)))))
-            if r1 < tol and k + 1 >= min_periods:
-                kind, converged = "periodic", True
-                y = y_next
-                break
-            if len(prev_states) == 3 and cols is None:
-                r2 = float(np.max(np.abs(prev_states[2] - prev_states[0]) / scale))
-                if r2 < tol and r1 > 100 * tol and k >= 4:
-                    kind, converged = "period-2", True
-                    y = y_next
-                    break
-            if (method == "auto" and cols is None and contraction is not None and contraction > 0.6 and k >= 5
-                    and r1 > tol and not _nonsmooth(asm)):
-                res = _shooting(asm, period, y_next, tol=tol, samples=samples, rtol=rtol, integrator=integrator,
-                                used=used, max_iter=12, work=work)
-                if res.converged:
-                    return res
-                y = y_next
-                break
-            if progress is not None:
-                progress(min(0.95, (k + 1) / max_periods), f"period {k + 1}: cycle-to-cycle change {r1:.2e}")
-            if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
-                from ..errors import Cancelled
-                raise Cancelled("steady state cancelled")
-            if cols is None:
-                y = y_next
-                samp, y_next = one_period(y)
-                scale = np.maximum(scale, _scales(asm, samp))
-        else:
-            y = y_next
-    residual = history[-1] if history else 0.0
-    n_per = 2 if kind == "period-2" else 1
-    t_out = np.linspace(0.0, n_per * period, n_per * samples + 1)
-    out, y_end, _, _ = integrate(asm, y, 0.0, n_per * period, t_out, method=integrator, rtol=rtol, h0=h_last, work=work)
-    used += n_per
+    if asm.n_state == 0:
+        out, y_end = one_period(y)
+        sig = sample_signals(asm, t_out, out)
+        return SteadyState(period=period, time=t_out, states=out, state_names=asm.state_names, signals=sig,
+                           signal_names=tuple(names), kind="periodic", converged=True, residual=0.0,
+                           periods_integrated=used, contraction=None, multipliers=None, method="integration",
+                           final_state=y_end)
+    history: list[float] = []
+    out, y_end = one_period(y)
     sig = sample_signals(asm, t_out, out)
-    return SteadyState(period=period, time=t_out, states=out, state_names=asm.state_names, signals=sig,
-                       signal_names=tuple(asm.signal_columns()), kind=kind, converged=converged, residual=residual,
+    meas_hist = [measure(out, sig)]
+    scale = np.maximum(np.ptp(meas_hist[0], axis=0), asm.state_scale if cols is None else 1e-12)
+    kind, converged, contraction = "irregular", False, None
+    for k in range(max_periods):
+        out, y_next = one_period(y_end)
+        sig = sample_signals(asm, t_out, out)
+        meas = measure(out, sig)
+        scale = np.maximum(scale, np.ptp(meas, axis=0))
+        r1 = float(np.max(np.abs(meas - meas_hist[-1]) / scale))
+        history.append(r1)
+        meas_hist.append(meas)
+        if len(meas_hist) > 3:
+            meas_hist.pop(0)
+        y_end = y_next
+        if len(history) >= 4 and all(h > 0 for h in history[-4:-1]):
+            ratios = [history[-i] / history[-i - 1] for i in (1, 2, 3)]
+            contraction = float(np.exp(np.mean(np.log(np.maximum(ratios, 1e-300)))))
+        if r1 < tol and k + 1 >= min_periods:
+            kind, converged = "periodic", True
+            break
+        if len(meas_hist) == 3:
+            r2 = float(np.max(np.abs(meas_hist[2] - meas_hist[0]) / scale))
+            if r2 < tol and r1 > 100 * tol and k >= 3:
+                # period-2: return both periods (the previous and this one)
+                kind, converged = "period-2", True
+                break
+        if (method == "auto" and cols is None and contraction is not None and contraction > 0.6 and k >= 5
+                and r1 > tol and not _nonsmooth(asm)):
+            res = _shooting(asm, period, y_end, tol=tol, samples=samples, rtol=rtol, integrator=integrator,
+                            used=used, max_iter=12, work=work)
+            if res.converged:
+                return res
+            break
+        if progress is not None:
+            progress(min(0.95, (k + 1) / max_periods), f"period {k + 1}: cycle-to-cycle change {r1:.2e}")
+        if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
+            from ..errors import Cancelled
+            raise Cancelled("steady state cancelled")
+    residual = history[-1] if history else 0.0
+    n_per = 1
+    if kind == "period-2":
+        # one more period after this one completes the doubled cycle in a single record
+        out2, y_end2 = one_period(y_end)
+        t2 = np.concatenate([t_out, period + t_out[1:]])
+        out = np.vstack([out, out2[1:]])
+        sig = sample_signals(asm, t2, out)
+        t_res, y_end, n_per = t2, y_end2, 2
+    else:
+        t_res = t_out
+    return SteadyState(period=period, time=t_res, states=out, state_names=asm.state_names, signals=sig,
+                       signal_names=tuple(names), kind=kind, converged=converged, residual=residual,
                        periods_integrated=used, contraction=contraction, multipliers=None, method="integration",
                        final_state=y_end, n_periods=n_per)
 

@@ -24,9 +24,9 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernel import apply_impacts, clear_locks, rhs, rigid_gaps, set_locks
-from .layout import (ELEM_ISTRIDE, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, S_BADSTATE, S_H, S_NEVENT, S_NFEV, S_NJAC,
-                     S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS, ST_OK, ST_STEPSIZE)
+from .kernel import apply_impacts, apply_locks, clear_locks, mode_event, natural_modes, rhs, rigid_gaps
+from .layout import (ELEM_ISTRIDE, ET_COULOMB, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, NODE_SCRATCH, S_BADSTATE, S_H, S_NEVENT, S_NFEV, S_NJAC,
+                     S_NLOG, S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS, ST_OK, ST_STEPSIZE)
 
 # ---- Dormand–Prince 5(4)
 _C2, _C3, _C4, _C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
@@ -67,24 +67,37 @@ _UROUND = 2.220446049250313e-16
 
 
 @njit(cache=True)
-def _n_rigid(ip):
+def _n_constraints(ip):
+    """Number of elements with modes (rigid contacts, Coulomb friction) handled by events."""
     n = 0
     for e in range(ip[H_NELEM]):
-        if ip[ip[H_ELEM_OFF] + ELEM_ISTRIDE * e] == ET_RIGID:
+        typ = ip[ip[H_ELEM_OFF] + ELEM_ISTRIDE * e]
+        if typ == ET_RIGID or typ == ET_COULOMB:
             n += 1
     return n
 
 
+@njit(cache=True, inline="always")
+def _stage_violation(work, viol, theta):
+    """Keep the smallest stage θ at which a locked evaluation flagged a mode violation."""
+    if work[work.size - 2] > 0.5:
+        work[work.size - 2] = 0.0
+        if theta < viol:
+            return theta
+    return viol
+
+
 @njit(cache=True)
-def _closing(ip, work, x1):
-    """True if a rigid contact locked for this step (open at its start) is closed at x1 (x ≥ 0)."""
-    nn = ip[H_NNODE]
-    ne = ip[H_NELEM]
-    o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
-    for e in range(ne):
-        if work[o_lock + e] > 0.5 and x1[e] >= 0.0:
-            return True
-    return False
+def _log_events(evlog, stats, t, locked, nat):
+    """Append (t, element, new mode) for every mode that changes at an event (while room is left)."""
+    for e in range(locked.size):
+        if locked[e] != nat[e]:
+            k = int(stats[S_NLOG])
+            if k < evlog.shape[0]:
+                evlog[k, 0] = t
+                evlog[k, 1] = e
+                evlog[k, 2] = nat[e]
+            stats[S_NLOG] = k + 1
 
 
 @njit(cache=True)
@@ -153,7 +166,8 @@ def _initial_step(ip, fp, work, t, y, f0, rtol, atol, hmax, tmp, f1):
 
 
 @njit(cache=True)
-def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land):
+def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land,
+           evlog):
     """Integrate from t0 to t_end; y_out[j] = y(t_out[j]). Returns (status, y(t_reached))."""
     n = y0.size
     y = y0.copy()
@@ -173,17 +187,19 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     r4 = np.empty(n)
     r5 = np.empty(n)
     ne = ip[H_NELEM]
-    x0 = np.ones(ne)
-    x1 = np.ones(ne)
-    xt = np.ones(ne)
-    has_rigid = _n_rigid(ip) > 0
+    locked = np.zeros(ne)   # constraint modes locked for the current step (kernel.natural_modes)
+    nat = np.zeros(ne)
+    xg = np.ones(ne)
+    scratch = np.empty(n)
+    has_modes = _n_constraints(ip) > 0
     nevent = 0
     t = t0
-    rhs(t, y, ip, fp, work, k1)
     nfev = 1
-    if has_rigid:
-        rigid_gaps(ip, fp, work, x0)
-        set_locks(ip, fp, work, x0)
+    if has_modes:
+        natural_modes(t, y, ip, fp, work, scratch, locked)
+        apply_locks(ip, work, locked)
+        nfev += 1
+    rhs(t, y, ip, fp, work, k1)
     nout = t_out.size
     iout = 0
     while iout < nout and t_out[iout] <= t:
@@ -207,24 +223,32 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             h = t_end - t
         if land and iout < nout and t + 1.01 * h >= t_out[iout] > t:
             h = t_out[iout] - t   # land on the output: stiff states are exact only at step ends
+        viol = 2.0   # θ of the first stage whose locked evaluation flagged a mode violation
+        work[work.size - 2] = 0.0
         for i in range(n):
             tmp[i] = y[i] + h * _A21 * k1[i]
         rhs(t + _C2 * h, tmp, ip, fp, work, k2)
+        viol = _stage_violation(work, viol, _C2)
         for i in range(n):
             tmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
         rhs(t + _C3 * h, tmp, ip, fp, work, k3)
+        viol = _stage_violation(work, viol, _C3)
         for i in range(n):
             tmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
         rhs(t + _C4 * h, tmp, ip, fp, work, k4)
+        viol = _stage_violation(work, viol, _C4)
         for i in range(n):
             tmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
         rhs(t + _C5 * h, tmp, ip, fp, work, k5)
+        viol = _stage_violation(work, viol, _C5)
         for i in range(n):
             tmp[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
         rhs(t + h, tmp, ip, fp, work, k6)
+        viol = _stage_violation(work, viol, 1.0)
         for i in range(n):
             ynew[i] = y[i] + h * (_A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i])
         rhs(t + h, ynew, ip, fp, work, k7)
+        viol = _stage_violation(work, viol, 1.0)
         nfev += 6
         for i in range(n):
             err[i] = h * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
@@ -238,11 +262,13 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 break
             tnew = t + h
             th_end = 1.0
-            event = False
-            if has_rigid:
-                rigid_gaps(ip, fp, work, x1)   # work still holds the kinematics of k7 = f(t + h, ynew)
-                event = _closing(ip, work, x1)
-            if event or (iout < nout and t_out[iout] <= tnew):
+            event = 0
+            if has_modes:
+                natural_modes(tnew, ynew, ip, fp, work, scratch, nat)
+                nfev += 1
+                event = mode_event(ip, locked, nat)
+            th_hi = 1.0
+            if event or viol < 1.5 or (iout < nout and t_out[iout] <= tnew):
                 for i in range(n):
                     ydiff = ynew[i] - y[i]
                     bspl = h * k1[i] - ydiff
@@ -251,19 +277,26 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                     r3[i] = bspl
                     r4[i] = ydiff - h * k7[i] - bspl
                     r5[i] = h * (_D1 * k1[i] + _D3 * k3[i] + _D4 * k4[i] + _D5 * k5[i] + _D6 * k6[i] + _D7 * k7[i])
+            if not event and viol < 1.5:
+                # a locked evaluation inside the step left its mode (a brief slip, stick or contact
+                # that is over by the step's end): look at the natural modes there
+                _dense_dopri(r1, r2, r3, r4, r5, viol, tmp)
+                natural_modes(t + viol * h, tmp, ip, fp, work, scratch, nat)
+                nfev += 1
+                event = mode_event(ip, locked, nat)
+                th_hi = viol
             if event:
-                # locate the first closing on the dense output (bisection on θ ∈ (0, 1])
+                # locate the first mode change on the dense output (bisection on θ ∈ (0, θ_hi])
                 lo = 0.0
-                hi = 1.0
+                hi = th_hi
                 for _ in range(40):
                     if (hi - lo) * h < 1e-12 * max(1.0, abs(t)):
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_dopri(r1, r2, r3, r4, r5, mid, tmp)
-                    rhs(t + mid * h, tmp, ip, fp, work, k2)
+                    natural_modes(t + mid * h, tmp, ip, fp, work, scratch, nat)
                     nfev += 1
-                    rigid_gaps(ip, fp, work, xt)
-                    if _closing(ip, work, xt):
+                    if mode_event(ip, locked, nat):
                         hi = mid
                     else:
                         lo = mid
@@ -286,15 +319,24 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 y[i] = ynew[i]
                 k1[i] = k7[i]
             if event:
-                rhs(t, y, ip, fp, work, k1)
-                rigid_gaps(ip, fp, work, xt)
-                apply_impacts(t, y, ip, fp, work, xt, k2)
-                rhs(t, y, ip, fp, work, k1)
-                nfev += 3
                 nevent += 1
-            if has_rigid:
-                rigid_gaps(ip, fp, work, x0)
-                set_locks(ip, fp, work, x0)
+                natural_modes(t, y, ip, fp, work, scratch, nat)
+                if mode_event(ip, locked, nat) == 1:   # a contact closed: plastic impact
+                    rigid_gaps(ip, fp, work, xg)
+                    apply_impacts(t, y, ip, fp, work, xg, k2)
+                    natural_modes(t, y, ip, fp, work, scratch, nat)
+                    nfev += 2
+                _log_events(evlog, stats, t, locked, nat)
+                for e in range(ne):
+                    locked[e] = nat[e]
+                apply_locks(ip, work, locked)
+                rhs(t, y, ip, fp, work, k1)
+                nfev += 2
+            elif has_modes:
+                # no event: the modes at the step end are those locked (a contact may have opened)
+                for e in range(ne):
+                    locked[e] = nat[e]
+                apply_locks(ip, work, locked)
             nstep += 1
             if not fixed:
                 fac11 = en ** 0.17 if en > 0 else 0.0
@@ -314,7 +356,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             if h < 1e-14 * max(1.0, abs(t)):
                 status = ST_STEPSIZE
                 break
-    if has_rigid:
+    if has_modes:
         clear_locks(ip, work)
     stats[S_NSTEP] += nstep
     stats[S_NREJ] += nrej
@@ -396,7 +438,8 @@ def jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, ftmp):
 
 
 @njit(cache=True)
-def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land):
+def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land,
+           evlog):
     """Integrate with RODAS from t0 to t_end; same contract as dopri5."""
     n = y0.size
     y = y0.copy()
@@ -421,17 +464,19 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     for i in range(n):
         scale[i] = max(atol[i] / rtol, 1e-10)
     ne = ip[H_NELEM]
-    x0 = np.ones(ne)
-    x1 = np.ones(ne)
-    xt = np.ones(ne)
-    has_rigid = _n_rigid(ip) > 0
+    locked = np.zeros(ne)   # constraint modes locked for the current step (kernel.natural_modes)
+    nat = np.zeros(ne)
+    xg = np.ones(ne)
+    scratch = np.empty(n)
+    has_modes = _n_constraints(ip) > 0
     nevent = 0
     t = t0
-    rhs(t, y, ip, fp, work, f0)
     nfev = 1
-    if has_rigid:
-        rigid_gaps(ip, fp, work, x0)
-        set_locks(ip, fp, work, x0)
+    if has_modes:
+        natural_modes(t, y, ip, fp, work, scratch, locked)
+        apply_locks(ip, work, locked)
+        nfev += 1
+    rhs(t, y, ip, fp, work, f0)
     njac = 0
     nout = t_out.size
     iout = 0
@@ -483,6 +528,8 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 break
             continue
         # stage 1
+        viol = 2.0
+        work[work.size - 2] = 0.0
         for i in range(n):
             k1[i] = f0[i] + h * _RD1 * ft[i]
         _lu_solve(mat, piv, k1, n)
@@ -490,6 +537,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA21 * k1[i]
         rhs(t + _RCC2 * h, u, ip, fp, work, fu)
+        viol = _stage_violation(work, viol, _RCC2)
         for i in range(n):
             k2[i] = fu[i] + _RC21 * k1[i] / h + h * _RD2 * ft[i]
         _lu_solve(mat, piv, k2, n)
@@ -497,6 +545,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA31 * k1[i] + _RA32 * k2[i]
         rhs(t + _RCC3 * h, u, ip, fp, work, fu)
+        viol = _stage_violation(work, viol, _RCC3)
         for i in range(n):
             k3[i] = fu[i] + (_RC31 * k1[i] + _RC32 * k2[i]) / h + h * _RD3 * ft[i]
         _lu_solve(mat, piv, k3, n)
@@ -504,6 +553,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA41 * k1[i] + _RA42 * k2[i] + _RA43 * k3[i]
         rhs(t + _RCC4 * h, u, ip, fp, work, fu)
+        viol = _stage_violation(work, viol, _RCC4)
         for i in range(n):
             k4[i] = fu[i] + (_RC41 * k1[i] + _RC42 * k2[i] + _RC43 * k3[i]) / h + h * _RD4 * ft[i]
         _lu_solve(mat, piv, k4, n)
@@ -511,6 +561,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA51 * k1[i] + _RA52 * k2[i] + _RA53 * k3[i] + _RA54 * k4[i]
         rhs(t + h, u, ip, fp, work, fu)
+        viol = _stage_violation(work, viol, 1.0)
         for i in range(n):
             k5[i] = fu[i] + (_RC51 * k1[i] + _RC52 * k2[i] + _RC53 * k3[i] + _RC54 * k4[i]) / h
         _lu_solve(mat, piv, k5, n)
@@ -534,28 +585,33 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 break
             tnew = t + h
             th_end = 1.0
-            event = False
-            if has_rigid:
-                rhs(tnew, ynew, ip, fp, work, fu)
+            event = 0
+            if has_modes:
+                natural_modes(tnew, ynew, ip, fp, work, scratch, nat)
                 nfev += 1
-                rigid_gaps(ip, fp, work, x1)
-                event = _closing(ip, work, x1)
-            if event or (iout < nout and t_out[iout] <= tnew):
+                event = mode_event(ip, locked, nat)
+            th_hi = 1.0
+            if event or viol < 1.5 or (iout < nout and t_out[iout] <= tnew):
                 for i in range(n):
                     c3[i] = _RH21 * k1[i] + _RH22 * k2[i] + _RH23 * k3[i] + _RH24 * k4[i] + _RH25 * k5[i]
                     c4[i] = _RH31 * k1[i] + _RH32 * k2[i] + _RH33 * k3[i] + _RH34 * k4[i] + _RH35 * k5[i]
+            if not event and viol < 1.5:
+                _dense_rodas(y, ynew, c3, c4, viol, tmp)
+                natural_modes(t + viol * h, tmp, ip, fp, work, scratch, nat)
+                nfev += 1
+                event = mode_event(ip, locked, nat)
+                th_hi = viol
             if event:
                 lo = 0.0
-                hi = 1.0
+                hi = th_hi
                 for _ in range(40):
                     if (hi - lo) * h < 1e-12 * max(1.0, abs(t)):
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_rodas(y, ynew, c3, c4, mid, tmp)
-                    rhs(t + mid * h, tmp, ip, fp, work, fu)
+                    natural_modes(t + mid * h, tmp, ip, fp, work, scratch, nat)
                     nfev += 1
-                    rigid_gaps(ip, fp, work, xt)
-                    if _closing(ip, work, xt):
+                    if mode_event(ip, locked, nat):
                         hi = mid
                     else:
                         lo = mid
@@ -579,16 +635,20 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             for i in range(n):
                 y[i] = ynew[i]
             if event:
-                rhs(t, y, ip, fp, work, f0)
-                rigid_gaps(ip, fp, work, xt)
-                apply_impacts(t, y, ip, fp, work, xt, fu)
-                nfev += 2
                 nevent += 1
+                natural_modes(t, y, ip, fp, work, scratch, nat)
+                if mode_event(ip, locked, nat) == 1:   # a contact closed: plastic impact
+                    rigid_gaps(ip, fp, work, xg)
+                    apply_impacts(t, y, ip, fp, work, xg, fu)
+                    natural_modes(t, y, ip, fp, work, scratch, nat)
+                    nfev += 2
+                _log_events(evlog, stats, t, locked, nat)
+            if has_modes:
+                for e in range(ne):
+                    locked[e] = nat[e]
+                apply_locks(ip, work, locked)
             rhs(t, y, ip, fp, work, f0)
             nfev += 1
-            if has_rigid:
-                rigid_gaps(ip, fp, work, x0)
-                set_locks(ip, fp, work, x0)
             nstep += 1
             need_jac = True
             if not fixed:
@@ -614,7 +674,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             if h < 1e-14 * max(1.0, abs(t)):
                 status = ST_STEPSIZE
                 break
-    if has_rigid:
+    if has_modes:
         clear_locks(ip, work)
     stats[S_NSTEP] += nstep
     stats[S_NREJ] += nrej

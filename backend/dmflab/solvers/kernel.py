@@ -19,7 +19,7 @@ from .layout import (
     ET_FRACTIONAL, ET_JENKINS, ET_LUGRE, ET_RIGID, ET_SPRING, ET_STAGED, ET_TABLE, ET_VISCOUS, F_ALPHA,
     F_NODE_OFF, F_OMEGA0, F_THETA0, H_ELEM_OFF, H_NCOULOMB0, H_MOTION_OFF, H_NELEM, H_NFREE, H_NMOTION, H_NNODE,
     H_NODE_OFF, H_NPASS1, H_NTORQUE, H_TORQUE_OFF, MC_CARDAN, MC_HARMONIC, MC_ORDER, MC_SERIES,
-    MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
+    MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, NODE_SCRATCH, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
     TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
 )
 
@@ -236,10 +236,10 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     Candidates: Coulomb contacts with |v| < Φ̇_min (stick), rigid contacts with δ ≥ g − ε (closed).
     Each candidate demands a relative acceleration δ̈* that also removes drift: −δ̇/τ for stuck
     friction (the continuous form of 001's velocity reset), −(2δ̇/τ + (δ − g)/τ²) for contacts
-    (critically damped; closing impacts become perfectly inelastic within a few τ). Candidates join
-    bodies into clusters. Along a spanning tree of each cluster the targets fix every body's
-    acceleration relative to the cluster root; the root's follows from the cluster's momentum balance
-    (or is imposed by a prescribed or ground member). Peeling the tree from its leaves gives each
+    (critically damped). Candidates join bodies into clusters. A breadth-first order of each
+    cluster's spanning tree, from its root (a prescribed or ground member if there is one), fixes
+    every body's acceleration relative to the root through the targets; the root's follows from the
+    cluster's momentum balance (or is imposed). Peeling the tree in reverse order gives each
     candidate's torque. A friction torque beyond the capacity breaks away at the capacity (Karnopp's
     second case), a contact that would pull opens, and the clusters are solved again. Loop-closing
     candidates are statically indeterminate: friction carries nothing (admissible), a contact keeps
@@ -247,6 +247,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     acceleration of a body shared by several (001: five spring masses on one primary) and leave stuck
     masses creeping or caps between two lugs catapulted.
     Status per element: 0 sliding/open, 1 candidate, 2/3 broken away (±capacity), 4 released contact.
+    Tree tag per element: 0 not in a tree, 1 tree edge, 2 chord.
     """
     o_phi = 0
     o_w = nn
@@ -256,20 +257,24 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     o_ed = o_et + ne
     o_edd = o_ed + ne
     o_aux = o_edd + ne
-    o_flag = o_aux + ne
-    o_s = o_flag + ne
+    o_s = o_aux + 2 * ne
     n1 = nn + 1
-    o_F = o_s            # effective torque on each body
-    o_par = o_s + n1     # union-find parent
-    o_deg = o_s + 2 * n1  # tree degree
-    o_off = o_s + 3 * n1  # acceleration offset from the cluster root
-    o_kn = o_s + 4 * n1  # offset known
-    o_ac = o_s + 5 * n1  # acceleration target
-    o_rt = o_s + 6 * n1  # 1 = cluster root
-    o_st = o_s + 7 * n1  # element status
-    o_tg = o_st + ne     # element: tree edge (1), chord (2), solved (3)
-    o_lock = o_tg + ne   # element: 1 = open rigid contact locked for this step
-    frozen = work[o_lock + ne] > 0.5
+    o_F = o_s               # effective torque on each body
+    o_par = o_s + n1        # union-find parent
+    o_in = o_s + 2 * n1     # body touched by a tree edge
+    o_off = o_s + 3 * n1    # acceleration offset from the cluster root
+    o_kn = o_s + 4 * n1     # reached by the breadth-first order
+    o_ac = o_s + 5 * n1     # per cluster representative: root acceleration
+    o_rn = o_s + 6 * n1     # per representative: root node + 1 (0: none yet)
+    o_rp = o_s + 7 * n1     # per representative: the root is prescribed/ground
+    o_on = o_s + 8 * n1     # breadth-first order: node
+    o_oe = o_s + 9 * n1     # breadth-first order: edge that reached it
+    o_st = o_s + NODE_SCRATCH * n1
+    o_tg = o_st + ne
+    o_lock = o_tg + ne
+    o_flag = o_aux + ne
+    frozen = work[o_lock + ne + 1] > 0.5
+    o_viol = o_lock + ne
     n_cand = 0
     for e in range(ncoul0, ne):
         rec = el_i + ELEM_ISTRIDE * e
@@ -297,10 +302,25 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             if work[o_st + e] == 1.0:
                 n_cand += 1
             continue
+        lk = work[o_lock + e]
         if typ == ET_COULOMB:
-            cand = abs(dd) < fp[off + 2] and not (pa and pb)
+            if pa and pb:
+                cand = False
+            elif lk == 1.0:
+                cand = True                      # locked stuck for this step
+            elif lk == 2.0 or lk == 3.0:
+                work[o_st + e] = lk              # locked sliding at ±capacity for this step
+                # the state would enter the stick band or reverse: the integrator must look here
+                if abs(dd) < fp[off + 2] or (lk == 2.0 and dd < 0.0) or (lk == 3.0 and dd > 0.0):
+                    work[o_viol] = 1.0
+                continue
+            else:
+                cand = abs(dd) < fp[off + 2]
         else:
-            cand = d - fp[off + 1] >= -fp[off + 3] and not (pa and pb) and work[o_lock + e] < 0.5
+            closed = d - fp[off + 1] >= -fp[off + 3]
+            if lk > 0.5 and closed:
+                work[o_viol] = 1.0               # a locked-open contact closes here
+            cand = closed and not (pa and pb) and lk < 0.5
         if cand:
             work[o_st + e] = 1.0
             n_cand += 1
@@ -317,12 +337,12 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             if st == 1.0:
                 continue
             rec = el_i + ELEM_ISTRIDE * e
-            na = ip[rec + 1]
-            nb = ip[rec + 2]
-            off = ip[rec + 4]
             if ip[rec] == ET_RIGID:
                 work[o_et + e] = 0.0
                 continue
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            off = ip[rec + 4]
             cap = work[o_aux + e]
             dd = work[o_edd + e]
             if st == 0.0:
@@ -344,10 +364,12 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
         # spanning forest of the candidates (index nn = ground)
         for i in range(n1):
             work[o_par + i] = i
-            work[o_deg + i] = 0.0
-            work[o_off + i] = 0.0
+            work[o_in + i] = 0.0
             work[o_kn + i] = 0.0
-            work[o_rt + i] = 0.0
+            work[o_off + i] = 0.0
+            work[o_rn + i] = 0.0
+            work[o_rp + i] = 0.0
+            work[o_ac + i] = 0.0
         for e in range(ncoul0, ne):
             work[o_tg + e] = 0.0
             if work[o_st + e] != 1.0:
@@ -360,33 +382,38 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             rb = _find(work, o_par, bi)
             if ra != rb:
                 work[o_par + ra] = rb
-                work[o_deg + na] += 1.0
-                work[o_deg + bi] += 1.0
+                work[o_in + na] = 1.0
+                work[o_in + bi] = 1.0
                 work[o_tg + e] = 1.0
             else:
+                # closes a loop: statically indeterminate; carrying nothing is an admissible choice
+                # (T = 0 obeys both |T| ≤ capacity and T ≥ 0), the tree carries the load
                 work[o_tg + e] = 2.0
-        # cluster roots: a prescribed member (ground first), else the union-find representative
+                work[o_et + e] = 0.0
+        # roots: ground or a prescribed member if any, else the first member met
         for i in range(n1):
-            if work[o_deg + i] == 0.0:
+            if work[o_in + i] == 0.0:
                 continue
             r = _find(work, o_par, i)
             presc = i == nn or ip[node_i + NODE_ISTRIDE * i] < 0
-            if presc and work[o_rt + r] < 1.5:
-                work[o_rt + r] = 2.0 + i      # remember the prescribed member
-            elif work[o_rt + r] == 0.0:
-                work[o_rt + r] = 1.0
+            if presc and work[o_rp + r] == 0.0:
+                work[o_rn + r] = i + 1.0
+                work[o_rp + r] = 1.0
+            elif work[o_rn + r] == 0.0:
+                work[o_rn + r] = i + 1.0
+        n_order = 0
         for i in range(n1):
-            if work[o_deg + i] == 0.0:
-                continue
-            r = _find(work, o_par, i)
-            tag = work[o_rt + r]
-            start = int(tag - 2.0) if tag >= 2.0 else r
-            if start == i:
-                work[o_kn + i] = 1.0
-        # propagate acceleration offsets along tree edges: a_b = a_a − δ̈*
-        changed = True
-        while changed:
-            changed = False
+            if work[o_in + i] > 0.0 and int(work[o_par + i]) == i:
+                root = int(work[o_rn + i]) - 1
+                work[o_kn + root] = 1.0
+                work[o_on + n_order] = root
+                work[o_oe + n_order] = -1.0
+                n_order += 1
+        # breadth-first discovery along tree edges: a_b = a_a − δ̈*
+        head = 0
+        while head < n_order:
+            k = int(work[o_on + head])
+            head += 1
             for e in range(ncoul0, ne):
                 if work[o_tg + e] != 1.0:
                     continue
@@ -394,9 +421,11 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                 na = ip[rec + 1]
                 nb = ip[rec + 2]
                 bi = nb if nb >= 0 else nn
-                ka = work[o_kn + na] > 0.5
-                kb = work[o_kn + bi] > 0.5
-                if ka == kb:
+                if na == k and work[o_kn + bi] == 0.0:
+                    other = bi
+                elif bi == k and work[o_kn + na] == 0.0:
+                    other = na
+                else:
                     continue
                 off = ip[rec + 4]
                 if ip[rec] == ET_COULOMB:
@@ -404,93 +433,76 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                 else:
                     tau = fp[off + 2]
                     target = -(2.0 * work[o_edd + e] / tau + (work[o_ed + e] - fp[off + 1]) / (tau * tau))
-                if ka:
+                if other == bi:
                     work[o_off + bi] = work[o_off + na] - target
-                    work[o_kn + bi] = 1.0
                 else:
                     work[o_off + na] = work[o_off + bi] + target
-                    work[o_kn + na] = 1.0
-                changed = True
-        # root accelerations: imposed, or from the cluster's momentum balance
-        for i in range(n1):
-            work[o_ac + i] = 0.0
-        for i in range(n1):
-            if work[o_deg + i] == 0.0:
-                continue
+                work[o_kn + other] = 1.0
+                work[o_on + n_order] = other
+                work[o_oe + n_order] = e
+                n_order += 1
+        # root accelerations: imposed, or from the cluster's momentum balance Σ J_i·(a_r + off_i) = Σ F_i
+        # (o_kn is free again after the breadth-first pass: it now collects each cluster's inertia)
+        for j in range(n_order):
+            work[o_kn + _find(work, o_par, int(work[o_on + j]))] = 0.0
+        for j in range(n_order):
+            i = int(work[o_on + j])
             r = _find(work, o_par, i)
-            if work[o_rt + r] >= 2.0:
-                continue
-            if i < nn:
+            if work[o_rp + r] == 1.0:
+                if int(work[o_oe + j]) == -1:
+                    work[o_ac + r] = 0.0 if i == nn else _abs_acc(ip, fp, work, node_i, node_f, i, alpha, o_acc)
+                    work[o_ac + r] -= work[o_off + i]
+            else:
                 ji = fp[node_f + NODE_FSTRIDE * i]
                 work[o_ac + r] += work[o_F + i] - ji * work[o_off + i]
-        # total inertia per free cluster (second pass keeps the scratch small)
-        for i in range(n1):
-            if work[o_deg + i] == 0.0 or work[o_rt + i] == 0.0:
+                work[o_kn + r] += ji
+        for j in range(n_order):
+            if int(work[o_oe + j]) == -1:
+                r = _find(work, o_par, int(work[o_on + j]))
+                if work[o_rp + r] == 0.0 and work[o_kn + r] > 0.0:
+                    work[o_ac + r] = work[o_ac + r] / work[o_kn + r]
+        # peel in reverse order: each body's residual goes through the edge that reached it
+        for j in range(n_order - 1, -1, -1):
+            e = int(work[o_oe + j])
+            if e < 0:
                 continue
-            if work[o_rt + i] >= 2.0:
-                m = int(work[o_rt + i] - 2.0)
-                work[o_ac + i] = 0.0 if m == nn else _abs_acc(ip, fp, work, node_i, node_f, m, alpha, o_acc)
-                work[o_ac + i] -= work[o_off + m]
+            k = int(work[o_on + j])
+            if k == nn or ip[node_i + NODE_ISTRIDE * k] < 0:
+                # a second prescribed body in the cluster: its edge gets the isolated-pair estimate
+                rec = el_i + ELEM_ISTRIDE * e
+                na = ip[rec + 1]
+                nb = ip[rec + 2]
+                work[o_et + e] = _pair_need(ip, fp, work, node_i, node_f, na, nb,
+                                            fp[node_f + NODE_FSTRIDE * na + 1], alpha, o_F, o_acc)
+                continue
+            rec = el_i + ELEM_ISTRIDE * e
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            bi = nb if nb >= 0 else nn
+            a_k = work[o_ac + _find(work, o_par, k)] + work[o_off + k]
+            resid = work[o_F + k] - fp[node_f + NODE_FSTRIDE * k] * a_k
+            if na == k:
+                tq = resid          # −T on a
+                work[o_F + bi] += tq
             else:
-                jt = 0.0
-                for k in range(nn):
-                    if work[o_deg + k] > 0.0 and _find(work, o_par, k) == i:
-                        jt += fp[node_f + NODE_FSTRIDE * k]
-                work[o_ac + i] = work[o_ac + i] / jt
-        # peel leaves: leaf body k must reach a_root + offset_k
-        progress = True
-        while progress:
-            progress = False
-            for k in range(nn):
-                if work[o_deg + k] != 1.0 or ip[node_i + NODE_ISTRIDE * k] < 0:
-                    continue
-                for e in range(ncoul0, ne):
-                    if work[o_tg + e] != 1.0:
-                        continue
-                    rec = el_i + ELEM_ISTRIDE * e
-                    na = ip[rec + 1]
-                    nb = ip[rec + 2]
-                    bi = nb if nb >= 0 else nn
-                    if na != k and bi != k:
-                        continue
-                    a_k = work[o_ac + _find(work, o_par, k)] + work[o_off + k]
-                    resid = work[o_F + k] - fp[node_f + NODE_FSTRIDE * k] * a_k
-                    if na == k:
-                        tq = resid
-                        other = bi
-                        work[o_F + bi] += tq
-                    else:
-                        tq = -resid
-                        other = na
-                        work[o_F + na] += resid
-                    work[o_F + k] -= resid
-                    work[o_et + e] = tq
-                    work[o_tg + e] = 3.0   # solved
-                    work[o_deg + k] = 0.0
-                    work[o_deg + other] -= 1.0
-                    progress = True
-                    break
+                tq = -resid         # +T on b
+                work[o_F + na] += resid
+            work[o_F + k] -= resid
+            work[o_et + e] = tq
         changed = False
         for e in range(ncoul0, ne):
             if work[o_st + e] != 1.0:
                 continue
             rec = el_i + ELEM_ISTRIDE * e
             typ = ip[rec]
-            na = ip[rec + 1]
-            nb = ip[rec + 2]
-            off = ip[rec + 4]
-            tg = work[o_tg + e]
-            if tg == 1.0:  # tree edge between two prescribed bodies: isolated-pair estimate
-                ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
-                work[o_et + e] = _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_F, o_acc)
-            elif tg == 2.0:  # chord
-                if typ == ET_RIGID:
-                    tau = fp[off + 2]
-                    je = _j_eff(ip, fp, node_i, node_f, na, nb)
-                    tq = je * (2.0 * work[o_edd + e] / tau + (work[o_ed + e] - fp[off + 1]) / (tau * tau))
-                    work[o_et + e] = tq if tq > 0.0 else 0.0
-                else:
-                    work[o_et + e] = 0.0
+            if work[o_tg + e] == 2.0 and typ == ET_RIGID:
+                na = ip[rec + 1]
+                nb = ip[rec + 2]
+                off = ip[rec + 4]
+                tau = fp[off + 2]
+                je = _j_eff(ip, fp, node_i, node_f, na, nb)
+                tq = je * (2.0 * work[o_edd + e] / tau + (work[o_ed + e] - fp[off + 1]) / (tau * tau))
+                work[o_et + e] = tq if tq > 0.0 else 0.0
             if frozen:
                 continue
             tq = work[o_et + e]
@@ -500,9 +512,13 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                     n_cand -= 1
                     changed = True
             elif abs(tq) > work[o_aux + e]:
-                work[o_st + e] = 2.0 if tq > 0 else 3.0
-                n_cand -= 1
-                changed = True
+                if work[o_lock + e] == 1.0:
+                    # a contact locked stuck for this step stays stuck; its breakaway is an event
+                    work[o_viol] = 1.0
+                else:
+                    work[o_st + e] = 2.0 if tq > 0 else 3.0
+                    n_cand -= 1
+                    changed = True
         if not changed or frozen:
             break
 
@@ -538,25 +554,79 @@ def rigid_gaps(ip, fp, work, x):
 
 
 @njit(cache=True)
-def set_locks(ip, fp, work, x):
-    """Lock, for the coming step, the rigid contacts that are open (x < 0): every closing from an open
-    state is then an impact event, wherever the step boundaries fall."""
+def natural_modes(t, y, ip, fp, work, dy, modes):
+    """Constraint modes the model takes by itself at (t, y), without locks (the locks are cleared):
+    rigid contact 1 = open (x < 0), 0 = closed; Coulomb friction 1 = stuck, 2 = sliding +,
+    3 = sliding −; 0 for every other element. Leaves `work` holding this unlocked evaluation."""
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
     el_i = ip[H_ELEM_OFF]
-    o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
+    node_i = ip[H_NODE_OFF]
+    o_lock = 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 2 * ne
+    o_st = o_lock - 2 * ne
+    o_ed = 4 * nn + ne
+    o_edd = o_ed + ne
+    for e in range(ne):
+        work[o_lock + e] = 0.0
+    rhs(t, y, ip, fp, work, dy)
     for e in range(ne):
         rec = el_i + ELEM_ISTRIDE * e
-        work[o_lock + e] = 1.0 if (ip[rec] == ET_RIGID and x[e] < 0.0) else 0.0
+        typ = ip[rec]
+        if typ == ET_RIGID:
+            off = ip[rec + 4]
+            modes[e] = 1.0 if work[o_ed + e] - fp[off + 1] + fp[off + 3] < 0.0 else 0.0
+        elif typ == ET_COULOMB:
+            na = ip[rec + 1]
+            nb = ip[rec + 2]
+            pa = ip[node_i + NODE_ISTRIDE * na] < 0
+            pb = nb < 0 or ip[node_i + NODE_ISTRIDE * nb] < 0
+            st = work[o_st + e]
+            if pa and pb:
+                modes[e] = 0.0
+            elif st == 1.0:
+                modes[e] = 1.0
+            elif st == 2.0 or st == 3.0:
+                modes[e] = st
+            else:
+                modes[e] = 2.0 if work[o_edd + e] >= 0.0 else 3.0
+        else:
+            modes[e] = 0.0
+
+
+@njit(cache=True)
+def apply_locks(ip, work, modes):
+    """Lock the constraint modes for the coming step (see natural_modes for the codes)."""
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    o_lock = 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 2 * ne
+    for e in range(ne):
+        work[o_lock + e] = modes[e]
 
 
 @njit(cache=True)
 def clear_locks(ip, work):
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
-    o_lock = 4 * nn + 5 * ne + 7 * (nn + 1) + 2 * ne
+    o_lock = 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 2 * ne
     for e in range(ne):
         work[o_lock + e] = 0.0
+
+
+@njit(cache=True)
+def mode_event(ip, locked, modes):
+    """0: no event; 1: a locked-open rigid contact closed (an impact); 2: a friction mode changed.
+    (A contact opening is no event: the constraint releases smoothly inside the step.)"""
+    ev = 0
+    for e in range(locked.size):
+        rec = ip[H_ELEM_OFF] + ELEM_ISTRIDE * e
+        typ = ip[rec]
+        if typ == ET_RIGID:
+            if locked[e] == 1.0 and modes[e] == 0.0:
+                return 1
+        elif typ == ET_COULOMB:
+            if locked[e] != modes[e]:
+                ev = 2
+    return ev
 
 
 @njit(cache=True)
@@ -586,7 +656,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
     o_J = o_s + 4 * n1
     o_v = o_s + 5 * n1    # cluster speed
     o_pre = o_s + 6 * n1
-    o_st = o_s + 7 * n1
+    o_st = o_s + NODE_SCRATCH * n1
     o_tg = o_st + ne
     omega = fp[F_OMEGA0] + fp[F_ALPHA] * t
     rhs(t, y, ip, fp, work, dy)  # speeds of the prescribed bodies

@@ -36,24 +36,27 @@ TQ_CONST, TQ_ORDERS, TQ_SPEEDLOAD, TQ_SPEEDCTRL, TQ_SERIES, TQ_ENGINE = 1, 2, 3,
 ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4
 
 # ---- stats vector of the integrators
-S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE, S_NEVENT = 0, 1, 2, 3, 4, 5, 6, 7
-N_STATS = 8
+S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE, S_NEVENT, S_NLOG = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_STATS = 9
+
+
+NODE_SCRATCH = 10   # floats of constraint-solver scratch per node (ground included)
 
 
 def work_size(n_nodes: int, n_elem: int) -> int:
-    """Scratch floats the kernel needs: node φ, φ̇, φ̈, torque; element T, δ, δ̇, aux, flag; then the
-    scratch of the constraint solver (7 per node incl. ground, 2 per element); one lock per element
-    (1 = a rigid contact that was open at the start of the step may not close inside it: the
-    integrator handles the closing as an impact event); the last float is the "freeze" flag
-    (1 = reuse the constraint modes of the previous call, for Jacobians)."""
-    return 4 * n_nodes + 5 * n_elem + 7 * (n_nodes + 1) + 3 * n_elem + 1
+    """Scratch floats the kernel needs: node φ, φ̇, φ̈, torque; element T, δ, δ̇, aux, flag; the
+    constraint solver's scratch (NODE_SCRATCH per node incl. ground); per element its constraint
+    status, tree tag and lock (1 = a rigid contact that was open at the start of the step may not
+    close inside it: the integrator handles the closing as an impact event); then the "violation"
+    flag (set by a locked evaluation whose state would leave a locked mode: the integrator then checks
+    the natural modes there) and last the "freeze" flag (1 = reuse the constraint modes of the
+    previous call, for Jacobians)."""
+    return lock_offset(n_nodes, n_elem) + n_elem + 2
+
+
+def status_offset(n_nodes: int, n_elem: int) -> int:
+    return 4 * n_nodes + 5 * n_elem + NODE_SCRATCH * (n_nodes + 1)
 
 
 def lock_offset(n_nodes: int, n_elem: int) -> int:
-    return 4 * n_nodes + 5 * n_elem + 7 * (n_nodes + 1) + 2 * n_elem
-
-
-def work_offsets(n_nodes: int, n_elem: int):
-    """(phi, dphi, ddphi, torque, elem_T, elem_d, elem_dd, elem_aux, elem_flag) offsets in `work`."""
-    n, e = n_nodes, n_elem
-    return (0, n, 2 * n, 3 * n, 4 * n, 4 * n + e, 4 * n + 2 * e, 4 * n + 3 * e, 4 * n + 4 * e)
+    return status_offset(n_nodes, n_elem) + 2 * n_elem

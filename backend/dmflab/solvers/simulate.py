@@ -6,6 +6,7 @@ and a cancel request is honoured, so long runs are observable and stoppable from
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from dataclasses import dataclass, field
@@ -34,12 +35,13 @@ class IntegrationStats:
     rhs_evaluations: int
     jacobians: int
     wall_time: float  # [s]
-    impacts: int = 0  # located closing events of rigid contacts
+    events: int = 0   # located mode events: contact closings (impacts), friction stick/slip changes
+    event_log: tuple = ()  # (time [s], element, new mode) when asked for with event_log=N
 
     def as_dict(self):
         return dict(method=self.method, steps=self.steps, rejected=self.rejected,
                     rhs_evaluations=self.rhs_evaluations, jacobians=self.jacobians, wall_time_s=self.wall_time,
-                    impacts=self.impacts)
+                    events=self.events)
 
 
 @dataclass(frozen=True)
@@ -115,7 +117,7 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
               method: str = "auto", rtol: float = 1e-6, atol: np.ndarray | float | None = None,
               max_step: float | None = None, fixed_step: float | None = None, max_steps: int = 50_000_000,
               h0: float = 0.0, progress: ProgressFn | None = None, cancel=None, chunks: int | None = None,
-              work: np.ndarray | None = None, land_on_output: bool | None = None):
+              work: np.ndarray | None = None, land_on_output: bool | None = None, event_log: int = 0):
     """Low-level integration of an assembled model: returns (y_out, y_final, stats, h_last).
 
     Raises SimulationDiverged / StepSizeTooSmall / Cancelled; never returns non-finite numbers."""
@@ -140,6 +142,7 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
     fixed = fixed_step is not None
     h = float(fixed_step) if fixed else float(h0)
     stats = np.zeros(L.N_STATS)
+    evlog = np.zeros((max(int(event_log), 0), 3))
     work = asm.work() if work is None else work
     kernel = dopri5 if method == "dopri5" else rodas4
     land = (method == "rodas4" and not fixed) if land_on_output is None else bool(land_on_output)
@@ -155,7 +158,7 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
         sub_t = t_out[lo:hi]
         sub_y = np.zeros((sub_t.size, n))
         status, y = kernel(asm.ip, asm.fp, work, ta, tb, y, sub_t, rtol, atol_v, h, hmax, max_steps, fixed,
-                           sub_y, stats, asm.state_limit, land)
+                           sub_y, stats, asm.state_limit, land, evlog)
         if sub_t.size:
             y_out[lo:hi] = sub_y
         lo = hi
@@ -172,7 +175,11 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
     wall = _time.perf_counter() - started
     st = IntegrationStats(method=method, steps=int(stats[L.S_NSTEP]), rejected=int(stats[L.S_NREJ]),
                           rhs_evaluations=int(stats[L.S_NFEV]), jacobians=int(stats[L.S_NJAC]), wall_time=wall,
-                          impacts=int(stats[L.S_NEVENT]))
+                          events=int(stats[L.S_NEVENT]))
+    if event_log:
+        n_log = min(int(stats[L.S_NLOG]), evlog.shape[0])
+        st = dataclasses.replace(st, event_log=tuple(
+            (float(evlog[k, 0]), asm.element_names[int(evlog[k, 1])], int(evlog[k, 2])) for k in range(n_log)))
     return y_out, y, st, float(stats[L.S_H])
 
 

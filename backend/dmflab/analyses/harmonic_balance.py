@@ -1,0 +1,248 @@
+"""Harmonic balance with alternating frequency/time (AFT) for smooth models (issue 3 item 1).
+
+The free nodes' angles are truncated Fourier series of the forcing frequency ω,
+    φ_i(t) = a_i0 + Σ_{k=1..H} a_ik·cos(kωt) + b_ik·sin(kωt),
+their speeds and accelerations follow analytically. The compiled kernel evaluates the non-linear
+torques at N time samples (the "time" half of AFT); a fractional damper's diffusive states, linear in
+the twist, are slaved harmonic by harmonic, x_k = U/(ikω + p_k). The residual of the equations of
+motion J·φ̈ − T(φ, φ̇, t) is projected back on the harmonics (the "frequency" half) and driven to
+zero by a Newton iteration with a finite-difference Jacobian.
+
+Suitable for smooth models (linear, fractional, arctangent backlash, tabulated springs, absorbers);
+friction with stick–slip and impacts are non-smooth and are refused (use integration or shooting).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..errors import ModelError, ParameterError
+from ..solvers import layout as L
+from ..solvers.assembly import AssembledModel, fractional_fit
+from ..solvers.kernel import rhs
+from ..solvers.simulate import sample_signals
+
+SMOOTH_TYPES = {L.ET_SPRING, L.ET_STAGED, L.ET_ENDSTOP, L.ET_BACKLASH, L.ET_TABLE, L.ET_VISCOUS,
+                L.ET_FRACTIONAL, L.ET_CARDAN, L.ET_ABSORBER, L.ET_ARCEND, L.ET_CONTACT}
+
+
+def supports_harmonic_balance(asm: AssembledModel) -> bool:
+    """True when every element is smooth enough for harmonic balance (no friction, no impacts)."""
+    off = asm.ip[L.H_ELEM_OFF]
+    return all(int(asm.ip[off + L.ELEM_ISTRIDE * e]) in SMOOTH_TYPES for e in range(int(asm.ip[L.H_NELEM])))
+
+
+@njit(cache=True)
+def _accelerations(ts, ys, ip, fp, work, out):
+    """out[j, :] = dy(t_j, y_j) for all samples (one compiled call instead of N Python calls)."""
+    dy = np.empty(ys.shape[1])
+    for j in range(ts.size):
+        rhs(ts[j], ys[j], ip, fp, work, dy)
+        for i in range(ys.shape[1]):
+            out[j, i] = dy[i]
+
+
+@dataclass(frozen=True)
+class HarmonicBalanceResult:
+    period: float
+    n_harmonics: int
+    coefficients: np.ndarray   # [n_free, 2H+1]: a0, a1, b1, ..., aH, bH
+    residual: float            # max |residual torque| relative to the torque scale
+    iterations: int
+    converged: bool
+    time: np.ndarray
+    states: np.ndarray
+    signals: np.ndarray
+    signal_names: tuple[str, ...]
+
+    def signal(self, name):
+        return self.signals[:, list(self.signal_names).index(name)]
+
+
+def _basis(n_samples, H, omega):
+    t = np.arange(n_samples) * (2 * np.pi / omega) / n_samples
+    k = np.arange(1, H + 1)
+    c = np.cos(np.outer(t, k) * omega)
+    s = np.sin(np.outer(t, k) * omega)
+    return t, c, s, k
+
+
+def _series(coef, c, s, k, omega):
+    a0 = coef[:, 0]
+    a = coef[:, 1::2]
+    b = coef[:, 2::2]
+    x = a0[None, :] + c @ a.T + s @ b.T
+    v = (-(s * (k * omega)) @ a.T + (c * (k * omega)) @ b.T)
+    acc = (-(c * (k * omega) ** 2) @ a.T - (s * (k * omega) ** 2) @ b.T)
+    return x, v, acc
+
+
+def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 10, guess=None,
+                     tol: float = 1e-9, max_iter: int = 30, samples: int = 256) -> HarmonicBalanceResult:
+    """Periodic solution of a smooth model by harmonic balance (see the module docstring).
+
+    guess: coefficient array [n_free, 2H+1] or a state y(0) to start from (default: rest)."""
+    if not supports_harmonic_balance(asm):
+        raise ModelError("harmonic balance needs a smooth model (no friction, no rigid contacts)")
+    if asm.ip[L.H_NFREE] == 0:
+        raise ModelError("nothing to solve: every node is prescribed")
+    H = int(n_harmonics)
+    if not 1 <= H <= 64:
+        raise ParameterError("n_harmonics", "must be an integer in [1, 64]", n_harmonics)
+    omega = 2 * np.pi / period
+    nf = asm.n_free
+    nt = max(4 * H + 4, 32)
+    t, c, s, k = _basis(nt, H, omega)
+    work = asm.work()
+    # prescribed motions and fractional elements: their kinematics at the samples
+    fracs = _fractional_slaves(asm)
+    J = np.array([asm.model.inertia(n).inertia for n in asm.free_nodes])
+    y_samples = np.zeros((nt, asm.n_state))
+    acc_model = np.zeros((nt, asm.n_state))
+    proj = _projector(nt, H, c, s)
+
+    def states_for(coef):
+        x, v, _ = _series(coef, c, s, k, omega)
+        y_samples[:, :nf] = x
+        y_samples[:, nf:2 * nf] = v
+        for (soff, u_nodes, poles, mode) in fracs:
+            u = _twist_samples(asm, t, y_samples, work, u_nodes, mode, coef, c, s, k, omega)
+            y_samples[:, soff:soff + poles.size] = _slaved(u, poles, omega, H, proj, c, s)
+        return y_samples
+
+    def residual(flat):
+        coef = flat.reshape(nf, 2 * H + 1)
+        ys = states_for(coef)
+        _accelerations(t, ys, asm.ip, asm.fp, work, acc_model)
+        _, _, acc = _series(coef, c, s, k, omega)
+        r = (acc - acc_model[:, nf:2 * nf]) * J[None, :]
+        return (proj @ r).T.reshape(-1)   # harmonic coefficients of the residual torque
+
+    if guess is None:
+        coef = np.zeros((nf, 2 * H + 1))
+        coef[:, 0] = asm.y0[:nf]
+    else:
+        g = np.asarray(guess, float)
+        if g.shape == (nf, 2 * H + 1):
+            coef = g.copy()
+        else:
+            coef = np.zeros((nf, 2 * H + 1))
+            coef[:, 0] = g[:nf]
+    x = coef.reshape(-1)
+    r = residual(x)
+    scale = max(1e-12, float(np.max(np.abs(r))), _torque_scale(asm))
+    it = 0
+    converged = False
+    for it in range(1, max_iter + 1):
+        jac = np.empty((x.size, x.size))
+        for j in range(x.size):
+            h = 1e-7 * max(1.0, abs(x[j])) if j % (2 * H + 1) == 0 else 1e-7 * max(1e-3, abs(x[j]))
+            xp = x.copy()
+            xp[j] += h
+            jac[:, j] = (residual(xp) - r) / h
+        step = np.linalg.lstsq(jac, -r, rcond=None)[0]
+        lam = 1.0
+        r_norm = np.max(np.abs(r))
+        for _ in range(8):
+            x_try = x + lam * step
+            r_try = residual(x_try)
+            if np.max(np.abs(r_try)) < r_norm or lam < 1e-2:
+                break
+            lam *= 0.5
+        x, r = x_try, r_try
+        if np.max(np.abs(r)) < tol * scale and np.max(np.abs(lam * step)) < 1e-9 * max(1.0, np.max(np.abs(x))):
+            converged = True
+            break
+        if np.max(np.abs(r)) < tol * scale * 1e-3:
+            converged = True
+            break
+    coef = x.reshape(nf, 2 * H + 1)
+    # fine output over one period
+    tf = np.linspace(0.0, period, samples + 1)
+    cf = np.cos(np.outer(tf, k) * omega)
+    sf = np.sin(np.outer(tf, k) * omega)
+    xf, vf, _ = _series(coef, cf, sf, k, omega)
+    yf = np.zeros((tf.size, asm.n_state))
+    yf[:, :nf] = xf
+    yf[:, nf:2 * nf] = vf
+    ys = states_for(coef)
+    for (soff, u_nodes, poles, mode) in fracs:
+        u = _twist_samples(asm, t, ys, work, u_nodes, mode, coef, c, s, k, omega)
+        U = _coef_to_complex(proj @ u, H)
+        yf[:, soff:soff + poles.size] = _slaved_eval(U, poles, omega, cf + 1j * sf)
+    sig = sample_signals(asm, tf, yf)
+    return HarmonicBalanceResult(period=period, n_harmonics=H, coefficients=coef,
+                                 residual=float(np.max(np.abs(r)) / scale), iterations=it, converged=converged,
+                                 time=tf, states=yf, signals=sig, signal_names=tuple(asm.signal_columns()))
+
+
+def _torque_scale(asm):
+    """Residual torques are compared with 1 N·m (scale of the smallest torques of interest)."""
+    return 1.0
+
+
+def _projector(nt, H, c, s):
+    """Rows: a0, a1, b1, ..., aH, bH coefficients of a sampled periodic signal (least squares = DFT)."""
+    P = np.zeros((2 * H + 1, nt))
+    P[0] = 1.0 / nt
+    P[1::2] = 2.0 / nt * c.T
+    P[2::2] = 2.0 / nt * s.T
+    return P
+
+
+def _coef_to_complex(cf, H):
+    """Real coefficients (a0, a_k, b_k) → complex amplitudes U_k with u = U0 + 2·Re Σ U_k e^{ikωt}."""
+    U = np.zeros(H + 1, dtype=complex)
+    U[0] = cf[0]
+    U[1:] = 0.5 * (cf[1::2] - 1j * cf[2::2])
+    return U
+
+
+def _slaved_eval(U, poles, omega, e):
+    """Periodic solution of ẋ = u − p·x for each pole at the samples where e = e^{ikωt}, from the
+    complex harmonics U of u (u = U0 + 2·Re Σ U_k e^{ikωt})."""
+    H = U.size - 1
+    k = np.arange(1, H + 1)
+    out = np.empty((e.shape[0], poles.size))
+    for j, p in enumerate(poles):
+        out[:, j] = U[0].real / p + 2 * (e @ (U[1:] / (1j * k * omega + p))).real
+    return out
+
+
+def _slaved(u, poles, omega, H, proj, c, s):
+    return _slaved_eval(_coef_to_complex(proj @ u, H), poles, omega, c + 1j * s)
+
+
+def _fractional_slaves(asm: AssembledModel):
+    """(state offset, (node a, node b), poles, mode) of every fractional element."""
+    out = []
+    off = asm.ip[L.H_ELEM_OFF]
+    for e in range(int(asm.ip[L.H_NELEM])):
+        rec = off + L.ELEM_ISTRIDE * e
+        if int(asm.ip[rec]) != L.ET_FRACTIONAL:
+            continue
+        fo = int(asm.ip[rec + 4])
+        n = int(asm.fp[fo + 3])
+        poles = asm.fp[fo + 4 + n:fo + 4 + 2 * n].copy()
+        out.append((int(asm.ip[rec + 5]), (int(asm.ip[rec + 1]), int(asm.ip[rec + 2])), poles,
+                    int(asm.fp[fo + 2])))
+    return out
+
+
+def _twist_samples(asm, t, ys, work, nodes, mode, coef, c, s, k, omega):
+    """u = δ (mode 0) or δ̇ (mode 1) of a two-node element at the samples (prescribed nodes from the
+    kernel's motion evaluation)."""
+    nn = len(asm.node_names)
+    a, b = nodes
+    dy = np.zeros(asm.n_state)
+    vals = np.empty(t.size)
+    for j in range(t.size):
+        rhs(t[j], ys[j], asm.ip, asm.fp, work, dy)
+        pa, wa = work[a], work[nn + a]
+        pb, wb = (work[b], work[nn + b]) if b >= 0 else (0.0, 0.0)
+        vals[j] = (wa - wb) if mode == 1 else (pa - pb)
+    return vals
