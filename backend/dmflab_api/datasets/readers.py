@@ -1,0 +1,209 @@
+"""Readers of uploaded measurement files → named float columns with units.
+
+Errors are dmflab.errors.MeasurementError naming the row (1-based line of the file) and the column.
+These functions run in worker processes: a 50 MB file must not hold the server's event loop.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from dmflab.errors import MeasurementError
+
+from ..storage.files import write_arrays_atomic
+
+ROLES = ("time", "angle", "torque", "speed")
+#: roles each kind of dataset needs (the analyses that use the data read these columns)
+REQUIRED_ROLES = {"torsion-rig": ("angle", "torque"), "order-track": ("speed",), "time-series": (),
+                  "dynamic-stiffness": ()}
+_ROLE_GUESS = {
+    "time": re.compile(r"^(t|time|zeit|timestamps?)$", re.I),
+    "angle": re.compile(r"(angle|twist|winkel|verdrehung)", re.I),
+    "torque": re.compile(r"(torque|moment)", re.I),
+    "speed": re.compile(r"(speed|drehzahl|rpm|n_)", re.I),
+}
+_UNIT_IN_NAME = re.compile(r"^\s*(.*?)\s*[\[(]\s*([^\])]*)\s*[\])]\s*$")
+
+
+class UnsupportedFormat(Exception):
+    """The file is of a format this server cannot read (e.g. MDF4 without asammdf)."""
+
+
+def _decode(data: bytes) -> str:
+    for enc in ("utf-8-sig", "cp1252"):
+        try:
+            return data.decode(enc)
+        except UnicodeDecodeError:
+            continue
+    raise MeasurementError("the file is neither UTF-8 nor Windows-1252 text", row=1)
+
+
+def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False):
+    """(columns, units, arrays) of a delimited text file. Header line first; with `unit_row` a second
+    line of units; otherwise a unit may be given in the header as `torque [N·m]` or `torque (N·m)`.
+    Empty cells are NaN; 'nan'/'inf' texts are rejected."""
+    if delimiter == decimal:
+        raise MeasurementError(f"delimiter and decimal mark are both {delimiter!r}")
+    text = _decode(data)
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise MeasurementError("the file is empty", row=1) from None
+    except csv.Error as exc:
+        raise MeasurementError(f"unreadable header: {exc}", row=1) from None
+    names, units = [], {}
+    for j, raw in enumerate(header):
+        h = raw.strip()
+        m = _UNIT_IN_NAME.match(h)
+        name, unit = (m.group(1), m.group(2)) if m and m.group(1) else (h, "")
+        if not name:
+            raise MeasurementError(f"column {j + 1} has no name", row=1, column=f"#{j + 1}")
+        if name in units:
+            raise MeasurementError("duplicate column name", row=1, column=name)
+        names.append(name)
+        units[name] = unit
+    ncol = len(names)
+    if ncol == 1 and any(d in header[0] for d in ",;\t" if d != delimiter):
+        raise MeasurementError(f"only one column with delimiter {delimiter!r}; the header looks delimited "
+                               "differently (set the delimiter option)", row=1, column=names[0])
+    start = 2
+    if unit_row:
+        try:
+            urow = next(reader)
+        except StopIteration:
+            raise MeasurementError("unit row expected but the file ends", row=2) from None
+        if len(urow) != ncol:
+            raise MeasurementError(f"unit row has {len(urow)} fields, the header {ncol}", row=2)
+        for n, u in zip(names, urow):
+            units[n] = u.strip().strip("[]()")
+        start = 3
+    cols: list[list[float]] = [[] for _ in names]
+    line = start - 1
+    try:
+        for line, fields in enumerate(reader, start=start):
+            if not fields or all(not f.strip() for f in fields):
+                continue
+            if len(fields) != ncol:
+                raise MeasurementError(f"{len(fields)} fields, the header has {ncol}", row=line,
+                                       column=names[min(len(fields), ncol) - 1] if len(fields) < ncol else None)
+            for j, f in enumerate(fields):
+                s = f.strip()
+                if not s:
+                    cols[j].append(math.nan)
+                    continue
+                if decimal == ",":
+                    if "." in s and "," in s:
+                        s = s.replace(".", "")  # 1.234,5: '.' groups thousands
+                    s = s.replace(",", ".")
+                try:
+                    v = float(s)
+                except ValueError:
+                    raise MeasurementError(f"not a number: {f.strip()!r}" +
+                                           (" (decimal mark is '.', set decimal=',')" if "," in f and decimal == "." else ""),
+                                           row=line, column=names[j]) from None
+                if not math.isfinite(v):
+                    raise MeasurementError(f"not a finite number: {f.strip()!r}", row=line, column=names[j])
+                cols[j].append(v)
+    except csv.Error as exc:
+        raise MeasurementError(f"unreadable line: {exc}", row=line + 1) from None
+    if not cols[0]:
+        raise MeasurementError("no data rows", row=start)
+    arrays = {n: np.asarray(c, dtype=float) for n, c in zip(names, cols)}
+    return names, units, arrays
+
+
+def read_mdf(data: bytes, channels: dict[str, str]):
+    """(columns, units, arrays) of the MDF4 channels named in `channels` (role → channel name),
+    resampled onto the first channel's time raster; the time column is 'time' [s]."""
+    try:
+        from asammdf import MDF
+    except ModuleNotFoundError:
+        raise UnsupportedFormat("reading MDF4 needs the `mdf` extra: pip install 'dmflab[mdf]'") from None
+    if not channels:
+        raise MeasurementError("an MDF4 file needs `channels`: a JSON mapping of roles (angle, torque, speed, "
+                               "time) to channel names")
+    try:
+        mdf = MDF(io.BytesIO(data))
+    except Exception as exc:  # noqa: BLE001 - asammdf raises many kinds on a corrupt file
+        raise MeasurementError(f"not a readable MDF file: {exc}") from None
+    with mdf:
+        wanted = [c for role, c in channels.items() if role != "time"]
+        signals = []
+        for name in wanted:
+            try:
+                signals.append(mdf.get(name))
+            except Exception as exc:  # noqa: BLE001 - unknown or ambiguous channel
+                raise MeasurementError(f"channel not found or ambiguous: {exc}", column=name) from None
+        if not signals:
+            raise MeasurementError("no channel besides time named in `channels`")
+        t = np.asarray(signals[0].timestamps, dtype=float)
+        arrays = {"time": t - t[0] if t.size else t}
+        units = {"time": "s"}
+        for name, sig in zip(wanted, signals):
+            ts = np.asarray(sig.timestamps, dtype=float)
+            vals = np.asarray(sig.samples, dtype=float)
+            arrays[name] = vals if ts.shape == t.shape and np.array_equal(ts, t) else np.interp(t, ts, vals)
+            units[name] = str(getattr(sig, "unit", "") or "")
+        return list(arrays), units, arrays
+
+
+def is_mdf(filename: str | None, head: bytes) -> bool:
+    return head.startswith(b"MDF     ") or (filename or "").lower().endswith((".mf4", ".mdf"))
+
+
+def assign_channels(kind: str, columns: list[str], channels: dict[str, str] | None, fmt: str) -> dict[str, str]:
+    """role → column: the given mapping (checked) or guessed from the column names."""
+    out: dict[str, str] = {}
+    for role, col in (channels or {}).items():
+        if role not in ROLES:
+            raise MeasurementError(f"unknown role {role!r}; roles: {', '.join(ROLES)}", column=str(col))
+        if fmt == "mdf4" and role == "time":
+            out["time"] = "time"
+            continue
+        if col not in columns:
+            raise MeasurementError(f"no such column (role {role!r}); columns: {', '.join(columns)}", column=str(col))
+        out[role] = col
+    for role, pat in _ROLE_GUESS.items():
+        if role not in out:
+            hit = next((c for c in columns if pat.search(c)), None)
+            if hit is not None and hit not in out.values():
+                out[role] = hit
+    missing = [r for r in REQUIRED_ROLES.get(kind, ()) if r not in out]
+    if missing:
+        raise MeasurementError(f"a {kind} dataset needs column(s) for {', '.join(missing)}; map them with "
+                               f"channels={{\"{missing[0]}\": \"<column>\"}}")
+    return out
+
+
+def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: str, decimal: str, unit_row: bool,
+                   channels: dict | None, out_path: str) -> dict | tuple:
+    """Parse an upload and store its columns at `out_path` (.npz, atomically). Returns the metadata, or
+    ("problem", kind, message) for errors that are not MeasurementErrors."""
+    try:
+        if is_mdf(filename, data[:8]):
+            fmt = "mdf4"
+            columns, units, arrays = read_mdf(data, channels or {})
+        else:
+            fmt = "csv"
+            columns, units, arrays = read_csv(data, delimiter=delimiter, decimal=decimal, unit_row=unit_row)
+        roles = assign_channels(kind, columns, channels, fmt)
+    except UnsupportedFormat as exc:
+        return ("unsupported", str(exc))
+    except MeasurementError as exc:
+        return ("measurement", str(exc), exc.row, exc.column)
+    nbytes = write_arrays_atomic(Path(out_path), arrays)
+    rows = int(next(iter(arrays.values())).size)
+    summary = {}
+    for n, v in arrays.items():
+        fin = v[np.isfinite(v)]
+        summary[n] = ({"min": float(fin.min()), "max": float(fin.max()), "mean": float(fin.mean())} if fin.size
+                      else {"min": None, "max": None, "mean": None})
+    return {"format": fmt, "columns": columns, "units": units, "channels": roles, "rows": rows, "bytes": nbytes,
+            "summary": summary}

@@ -1,0 +1,99 @@
+"""The one place where exceptions become HTTP answers: RFC 9457 problem+json for everything."""
+
+from __future__ import annotations
+
+import logging
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from dmflab.errors import DMFLabError
+from dmflab.models.presets import PRESETS
+
+from .problems import PROBLEM_JSON, ApiProblem, from_exception
+
+log = logging.getLogger("dmflab_api")
+
+_SLUGS = {400: "bad-request", 401: "unauthorized", 403: "forbidden", 404: "not-found", 405: "method-not-allowed",
+          406: "not-acceptable", 409: "conflict", 413: "body-too-large", 415: "unsupported-media-type",
+          422: "validation-error", 429: "queue-full", 503: "unavailable"}
+
+_RULES = {
+    "greater_than": "must be > {gt}", "greater_than_equal": "must be >= {ge}", "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}", "finite_number": "must be finite (no NaN or infinity)",
+    "extra_forbidden": "unknown field", "missing": "required", "float_type": "must be a number",
+    "int_type": "must be an integer", "too_short": "must have at least {min_length} item(s)",
+    "too_long": "must have at most {max_length} item(s)", "string_too_long": "must have at most {max_length} characters",
+    "string_pattern_mismatch": "must match {pattern}", "literal_error": "must be one of {expected}",
+    "json_invalid": "invalid JSON: {error}", "model_attributes_type": "must be an object",
+    "dict_type": "must be an object", "list_type": "must be an array", "string_type": "must be a string",
+    "bool_type": "must be a boolean",
+}
+
+
+def problem_response(p: ApiProblem) -> JSONResponse:
+    return JSONResponse(p.to_dict(), status_code=p.status, media_type=PROBLEM_JSON, headers=p.headers or None)
+
+
+def _field(loc) -> str:
+    parts = [str(x) for x in loc]
+    # a discriminated union puts the preset name into the location: body.model.<preset>.parameters...
+    out = [p for i, p in enumerate(parts) if not (i > 0 and parts[i - 1] == "model" and p in PRESETS)]
+    return ".".join(out) if out else "body"
+
+
+def _rule(err: dict) -> str:
+    t = err.get("type", "")
+    ctx = err.get("ctx") or {}
+    tmpl = _RULES.get(t)
+    if tmpl:
+        try:
+            return tmpl.format(**ctx)
+        except (KeyError, IndexError):
+            pass
+    msg = str(err.get("msg", "invalid"))
+    return msg.removeprefix("Value error, ")
+
+
+def validation_problem(errors) -> ApiProblem:
+    items = [{"field": _field(e.get("loc", ())), "rule": _rule(e)} for e in errors]
+    detail = "; ".join(f"{i['field']}: {i['rule']}" for i in items[:5]) or "invalid request"
+    return ApiProblem(422, "validation-error", "Invalid request", detail, errors=items)
+
+
+def install(app: FastAPI) -> None:
+    @app.exception_handler(ApiProblem)
+    async def _problem(request: Request, exc: ApiProblem):
+        return problem_response(exc)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError):
+        return problem_response(validation_problem(exc.errors()))
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException):
+        status = exc.status_code
+        p = ApiProblem(status, _SLUGS.get(status, "error"), _title(status), str(exc.detail),
+                       headers=dict(exc.headers or {}))
+        return problem_response(p)
+
+    @app.exception_handler(DMFLabError)
+    async def _domain(request: Request, exc: DMFLabError):
+        return problem_response(from_exception(exc))
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception):
+        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        return problem_response(ApiProblem(500, "internal-error", "Internal server error",
+                                           f"{type(exc).__name__}: {exc}"))
+
+
+def _title(status: int) -> str:
+    from http import HTTPStatus
+
+    try:
+        return HTTPStatus(status).phrase
+    except ValueError:
+        return "Error"

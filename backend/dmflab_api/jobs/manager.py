@@ -1,0 +1,363 @@
+"""The job manager: a bounded queue in front of the executor, owned by the event loop.
+
+The SQL store holds every job record (the truth after a restart); while a job is queued or running
+the manager also keeps it in memory with its live progress. CPU work happens only in the executor's
+workers. A monitor task reads progress files, enforces the hard timeout and hard-kills a worker that
+did not stop within a grace period after its cancel flag was set.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import math
+import shutil
+import time
+import uuid
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..problems import ApiProblem
+from ..storage.db import FINISHED_STATES, utcnow
+from ..storage.files import write_json_atomic
+from . import worker
+from .executors import BrokenProcessPool
+
+log = logging.getLogger("dmflab_api.jobs")
+
+RESTART_REASON = "server restarted while the job was running"
+SHUTDOWN_REASON = "server shut down while the job was running"
+CANCEL_WAIT_S = 1.5      # DELETE waits this long for the worker to acknowledge
+KILL_GRACE_S = 2.0       # then (or past the timeout) the worker is killed
+MONITOR_S = 0.1
+DB_PROGRESS_S = 1.0      # live progress is persisted at most this often
+MAX_ATTEMPTS = 2         # a job whose worker was lost through no fault of its own runs again once
+
+
+def problem(slug: str, title: str, detail: str, status: int) -> dict:
+    return ApiProblem(status, slug, title, detail).to_dict()
+
+
+@dataclass
+class Active:
+    id: str
+    kind: str
+    payload: dict
+    dir: Path
+    status: str = "queued"           # queued | running | cancelled (cancelled while its worker winds down)
+    progress: float = 0.0
+    message: str = "queued"
+    started: object = None
+    started_mono: float = 0.0
+    attempts: int = 0
+    kill_at: float | None = None     # monotonic time after which the worker is killed
+    kill_reason: str | None = None
+    killed: bool = False
+    progress_mtime: float = 0.0
+    db_progress_at: float = 0.0
+    changed: asyncio.Event = field(default_factory=asyncio.Event)
+    done: asyncio.Event = field(default_factory=asyncio.Event)
+
+
+class JobManager:
+    def __init__(self, settings, store, executor):
+        self.settings = settings
+        self.store = store
+        self.executor = executor
+        self.jobs_dir = Path(settings.data_dir) / "jobs"
+        self.active: dict[str, Active] = {}
+        self.queue: deque[str] = deque()
+        self.closing = False
+        self._db_lock = asyncio.Lock()
+        self._monitor: asyncio.Task | None = None
+        self._tasks: set[asyncio.Task] = set()
+        self._mean_s = 5.0
+
+    # ------------------------------------------------------------------------ life cycle
+    async def start(self) -> list[str]:
+        self.jobs_dir.mkdir(parents=True, exist_ok=True)
+        stale = await asyncio.to_thread(self.store.fail_stale_jobs,
+                                        problem("server-restarted", "Job lost", RESTART_REASON, 503))
+        if stale:
+            log.warning("marked %d job(s) failed: %s", len(stale), RESTART_REASON)
+        self._monitor = asyncio.create_task(self._monitor_loop())
+        return stale
+
+    async def stop(self) -> None:
+        self.closing = True
+        for jid in list(self.queue):
+            await self._finish(jid, "failed", problem("server-shutdown", "Job lost", SHUTDOWN_REASON, 503),
+                               SHUTDOWN_REASON)
+        self.queue.clear()
+        running = [a for a in self.active.values()]
+        for a in running:
+            self._flag(a, "server shutting down")
+        if running:
+            await asyncio.wait([asyncio.create_task(a.done.wait()) for a in running], timeout=KILL_GRACE_S)
+        for a in list(self.active.values()):
+            await self._finish(a.id, "failed", problem("server-shutdown", "Job lost", SHUTDOWN_REASON, 503),
+                               SHUTDOWN_REASON)
+        if self._monitor:
+            self._monitor.cancel()
+        if self._tasks:
+            await asyncio.wait(list(self._tasks), timeout=5)
+
+    # ---------------------------------------------------------------------------- counts
+    @property
+    def n_queued(self) -> int:
+        return len(self.queue)
+
+    @property
+    def n_running(self) -> int:
+        return sum(1 for a in self.active.values() if a.status != "queued")
+
+    @property
+    def capacity(self) -> int:
+        return self.settings.max_queued
+
+    def _retry_after(self) -> int:
+        return int(min(60, max(1, math.ceil(self._mean_s))))
+
+    # -------------------------------------------------------------------------------- API
+    async def submit(self, kind: str, payload: dict):
+        if self.closing:
+            raise ApiProblem(503, "shutting-down", "Server shutting down", "no new jobs are accepted",
+                             headers={"Retry-After": "5"})
+        if len(self.active) >= self.capacity:
+            ra = self._retry_after()
+            raise ApiProblem(429, "queue-full", "Job queue full",
+                             f"{len(self.active)} jobs are queued or running (capacity {self.capacity}); "
+                             f"retry in about {ra} s", headers={"Retry-After": str(ra)})
+        jid = uuid.uuid4().hex
+        a = Active(id=jid, kind=kind, payload=payload, dir=self.jobs_dir / jid)
+        self.active[jid] = a  # reserve the slot before the first await
+        try:
+            await asyncio.to_thread(write_json_atomic, a.dir / "params.json", {"kind": kind, "params": payload})
+            row = await self._db(self.store.insert_job, id=jid, kind=kind, status="queued", progress=0.0,
+                                 message="queued", params=payload, created=utcnow(), attempts=0)
+        except BaseException:
+            self.active.pop(jid, None)
+            raise
+        self.queue.append(jid)
+        self._dispatch()
+        return row
+
+    async def record(self, jid: str):
+        """The job's record: the stored row with the live status and progress of an active job."""
+        row = await asyncio.to_thread(self.store.get_job, jid)
+        if row is None:
+            return None
+        a = self.active.get(jid)
+        if a is not None and a.status in ("queued", "running") and row.status not in FINISHED_STATES:
+            row.status, row.progress, row.message = a.status, a.progress, a.message
+            row.started = a.started or row.started
+        return row
+
+    async def list(self):
+        rows = await asyncio.to_thread(self.store.list_jobs)
+        for row in rows:
+            a = self.active.get(row.id)
+            if a is not None and a.status in ("queued", "running") and row.status not in FINISHED_STATES:
+                row.status, row.progress, row.message = a.status, a.progress, a.message
+        return rows
+
+    async def cancel(self, jid: str):
+        """Cancel a queued/running job (returns its record) or delete a finished one (returns None)."""
+        a = self.active.get(jid)
+        if a is None:
+            row = await asyncio.to_thread(self.store.get_job, jid)
+            if row is None:
+                raise ApiProblem(404, "not-found", "Unknown job", f"no job {jid!r}",
+                                 errors=[{"field": "path.job_id", "rule": "must name an existing job"}])
+            await self._db(self.store.delete_job, jid)
+            await asyncio.to_thread(shutil.rmtree, self.jobs_dir / jid, True)
+            return None
+        if a.status == "queued":
+            try:
+                self.queue.remove(jid)
+            except ValueError:
+                pass
+            await self._finish(jid, "cancelled", None, "cancelled by request")
+        elif a.status == "running":
+            self._flag(a, "cancelled by request")
+            try:
+                await asyncio.wait_for(a.done.wait(), CANCEL_WAIT_S)
+            except asyncio.TimeoutError:
+                # the worker winds down (or is killed) in the background; the job is cancelled now
+                a.status = "cancelled"
+                await self._db(self.store.update_job, jid, status="cancelled", finished=utcnow(),
+                               message="cancelled by request")
+                self._notify(a)
+        return await self.record(jid)
+
+    async def changes(self, jid: str, timeout: float) -> bool:
+        """Wait until the active job changes; False on timeout or when it is not active."""
+        a = self.active.get(jid)
+        if a is None:
+            return False
+        ev = a.changed
+        try:
+            await asyncio.wait_for(ev.wait(), timeout)
+            return True
+        except asyncio.TimeoutError:
+            return False
+
+    def live(self, jid: str) -> Active | None:
+        a = self.active.get(jid)
+        return a if a is not None and a.status in ("queued", "running") else None
+
+    async def result(self, jid: str):
+        return await asyncio.to_thread(self.store.get_result, jid)
+
+    # ------------------------------------------------------------------------- internals
+    async def _db(self, fn, *args, **kw):
+        async with self._db_lock:  # FIFO: record updates land in the order they were made
+            return await asyncio.to_thread(fn, *args, **kw)
+
+    def _spawn(self, coro) -> None:
+        t = asyncio.create_task(coro)
+        self._tasks.add(t)
+        t.add_done_callback(self._tasks.discard)
+
+    def _notify(self, a: Active) -> None:
+        ev, a.changed = a.changed, asyncio.Event()
+        ev.set()
+
+    def _flag(self, a: Active, reason: str) -> None:
+        try:
+            (a.dir / "cancel").write_text(reason)
+        except OSError:
+            pass
+        if a.kill_at is None:
+            a.kill_at = time.monotonic() + KILL_GRACE_S
+            a.kill_reason = reason
+
+    def _dispatch(self) -> None:
+        slots = getattr(self.executor, "max_workers", 1)
+        while self.queue and self.n_running < slots and not self.closing:
+            jid = self.queue.popleft()
+            a = self.active[jid]
+            a.status, a.progress, a.message = "running", 0.0, "starting"
+            a.started, a.started_mono = utcnow(), time.monotonic()
+            a.attempts += 1
+            a.kill_at = a.kill_reason = None
+            a.killed = False
+            for name in ("cancel", "progress.json", "worker.pid"):
+                try:
+                    (a.dir / name).unlink()
+                except OSError:
+                    pass
+            deadline = time.time() + self.settings.job_timeout_s
+            try:
+                fut = asyncio.wrap_future(self.executor.submit(worker.run_job, a.kind, a.payload, str(a.dir), deadline))
+            except Exception as exc:  # noqa: BLE001
+                self._spawn(self._finish(jid, "failed", problem("executor-error", "Job could not start", str(exc), 503),
+                                         "could not start"))
+                continue
+            fut.add_done_callback(lambda f, jid=jid: self._spawn(self._on_done(jid, f)))
+            self._spawn(self._db(self.store.update_job, jid, status="running", started=a.started, progress=0.0,
+                                 message="starting", attempts=a.attempts))
+            self._notify(a)
+
+    async def _on_done(self, jid: str, fut: asyncio.Future) -> None:
+        a = self.active.get(jid)
+        if a is None:
+            return
+        exc = fut.exception() if not fut.cancelled() else asyncio.CancelledError()
+        if exc is None:
+            out = fut.result()
+        elif a.killed or a.kill_reason:
+            out = {"status": "cancelled", "reason": a.kill_reason or "cancelled"}
+        elif isinstance(exc, BrokenProcessPool) and a.attempts < MAX_ATTEMPTS and not self.closing:
+            # another job's worker was killed and took the pool down: run this one again
+            a.status, a.progress, a.message = "queued", 0.0, "requeued: its worker process was lost"
+            self.queue.appendleft(jid)
+            await self._db(self.store.update_job, jid, status="queued", progress=0.0, message=a.message)
+            self._notify(a)
+            self._dispatch()
+            return
+        else:
+            out = {"status": "failed", "problem": problem("worker-lost", "Job failed",
+                                                          f"the worker process failed: {type(exc).__name__}: {exc}", 500)}
+        self._mean_s = 0.7 * self._mean_s + 0.3 * (time.monotonic() - a.started_mono)
+        status = out["status"]
+        if status == "succeeded":
+            path = a.dir / "result.json"
+            await self._db(self.store.put_result, jid, str(path), int(out.get("bytes", 0)))
+            await self._finish(jid, "succeeded", None, "done")
+        elif status == "cancelled":
+            reason = out.get("reason") or "cancelled"
+            if reason == "timeout":
+                await self._finish(jid, "failed", problem("job-timeout", "Job timed out",
+                                                          f"the job exceeded its time limit of "
+                                                          f"{self.settings.job_timeout_s:g} s", 408), "timed out")
+            elif reason in ("server gone", "server shutting down"):
+                await self._finish(jid, "failed", problem("server-shutdown", "Job lost", SHUTDOWN_REASON, 503),
+                                   SHUTDOWN_REASON)
+            else:
+                await self._finish(jid, "cancelled", None, reason)
+        else:
+            p = out.get("problem") or problem("job-failed", "Job failed", "unknown failure", 500)
+            await self._finish(jid, "failed", p, p.get("detail", "failed"))
+        self._dispatch()
+
+    async def _finish(self, jid: str, status: str, error: dict | None, message: str) -> None:
+        a = self.active.pop(jid, None)
+        if a is not None and a.status == "cancelled":
+            status, error, message = "cancelled", None, "cancelled by request"  # already reported to the client
+        fields = dict(status=status, error=error, message=message, finished=utcnow())
+        if status == "succeeded":
+            fields["progress"] = 1.0
+        elif a is not None:
+            fields["progress"] = a.progress
+        await self._db(self.store.update_job, jid, **fields)
+        if a is not None:
+            a.status = status
+            a.done.set()
+            self._notify(a)
+
+    async def _monitor_loop(self) -> None:
+        while True:
+            try:
+                await asyncio.sleep(MONITOR_S)
+                now = time.monotonic()
+                for a in list(self.active.values()):
+                    if a.status not in ("running", "cancelled"):
+                        continue
+                    self._read_progress(a, now)
+                    if now - a.started_mono > self.settings.job_timeout_s and a.kill_reason is None:
+                        self._flag(a, "timeout")
+                    if a.kill_at is not None and now > a.kill_at and not a.killed:
+                        self._kill(a)
+            except asyncio.CancelledError:
+                raise
+            except Exception:  # noqa: BLE001 - the monitor must survive anything
+                log.exception("job monitor")
+
+    def _read_progress(self, a: Active, now: float) -> None:
+        p = a.dir / "progress.json"
+        try:
+            mtime = p.stat().st_mtime
+            if mtime == a.progress_mtime:
+                return
+            data = json.loads(p.read_text())
+        except (OSError, ValueError):
+            return
+        a.progress_mtime = mtime
+        a.progress = min(1.0, max(0.0, float(data.get("progress", 0.0))))
+        a.message = str(data.get("message", ""))
+        self._notify(a)
+        if now - a.db_progress_at > DB_PROGRESS_S and a.status == "running":
+            a.db_progress_at = now
+            self._spawn(self._db(self.store.update_job, a.id, progress=a.progress, message=a.message))
+
+    def _kill(self, a: Active) -> None:
+        a.killed = True
+        try:
+            pid = int((a.dir / "worker.pid").read_text())
+        except (OSError, ValueError):
+            return
+        if self.executor.kill(pid):
+            log.warning("job %s: worker %d killed (%s)", a.id, pid, a.kill_reason)

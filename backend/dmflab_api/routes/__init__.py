@@ -1,0 +1,1 @@
+"""HTTP routes: map → call → map. Each module holds one resource's router."""

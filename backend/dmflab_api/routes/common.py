@@ -1,0 +1,76 @@
+"""What the routers share: the app state, the documented problem responses, running a synchronous
+analysis in the analysis pool."""
+
+from __future__ import annotations
+
+import asyncio
+from dataclasses import dataclass, field
+
+from fastapi import Request
+from fastapi.responses import Response
+
+from ..jobs import worker
+from ..jobs.executors import BrokenProcessPool
+from ..problems import ApiProblem, too_much_work
+from ..schemas.common import Problem
+
+_DESCRIPTIONS = {400: "Malformed request", 404: "Unknown resource", 409: "Conflict (job not finished)",
+                 413: "Request body too large", 415: "Unsupported media type",
+                 422: "Invalid request: the errors name each field and the rule",
+                 429: "Job queue full (see Retry-After)", 503: "Shutting down or a worker was lost"}
+
+
+def problems(*codes: int) -> dict:
+    """OpenAPI responses for these error codes (served as application/problem+json)."""
+    return {c: {"model": Problem, "description": _DESCRIPTIONS.get(c, "Error")} for c in codes}
+
+
+@dataclass
+class AppState:
+    settings: object
+    store: object = None
+    jobs: object = None
+    analysis_pool: object = None
+    kernels_warm: bool = False
+    status: str = "starting"
+    extras: dict = field(default_factory=dict)
+
+
+def state(request: Request) -> AppState:
+    return request.app.state.dmf
+
+
+async def run_sync(request: Request, name: str, req) -> Response:
+    """Run a registered synchronous analysis in the analysis pool; JSON bytes come back ready to send."""
+    st = state(request)
+    limit = st.settings.sync_timeout_s
+    payload = req.model_dump(mode="json", exclude_unset=True)
+    try:
+        fut = st.analysis_pool.submit(worker.run_sync, name, payload, limit)
+    except RuntimeError:
+        raise ApiProblem(503, "shutting-down", "Server shutting down", "no new work is accepted",
+                         headers={"Retry-After": "5"}) from None
+    try:
+        # the worker stops itself at `limit`; the margin covers queueing behind other requests
+        kind, out = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=limit + 20.0)
+    except asyncio.TimeoutError:
+        st.analysis_pool.kill_all()  # a computation that ignored its deadline: free the pool
+        raise too_much_work(limit) from None
+    except BrokenProcessPool:
+        raise ApiProblem(503, "worker-lost", "Worker process lost", "an analysis worker died; retry",
+                         headers={"Retry-After": "1"}) from None
+    if kind == "problem":
+        raise ApiProblem.from_dict(out)
+    return Response(content=out, media_type="application/json")
+
+
+async def require_json(request: Request) -> None:
+    """415 for a body that is declared as something other than JSON."""
+    ct = request.headers.get("content-type")
+    if ct is None:
+        return
+    media = ct.split(";", 1)[0].strip().lower()
+    if media != "application/json" and not media.endswith("+json"):
+        raise ApiProblem(415, "unsupported-media-type", "Unsupported media type",
+                         f"expected application/json, got {media or 'nothing'}",
+                         errors=[{"field": "header.content-type", "rule": "must be application/json"}])

@@ -1,0 +1,146 @@
+"""Jobs: 202 + record, status, SSE progress, result, cancel/delete (docs/api.md, "Jobs")."""
+
+# no `from __future__ import annotations`: the generated endpoints' body types must be real classes
+
+import asyncio
+import json
+
+from fastapi import APIRouter, Depends, Path, Request, Response
+from fastapi.encoders import jsonable_encoder
+from fastapi.responses import FileResponse, StreamingResponse
+
+from .. import mappers
+from ..jobs.kinds import KINDS
+from ..problems import ApiProblem
+from ..schemas.jobs import JobKindsResponse, JobListResponse, JobResponse
+from .common import problems, require_json, state
+
+router = APIRouter(tags=["jobs"])
+
+JobId = Path(..., max_length=64, description="job id")
+PING_S = 15.0
+
+
+def _not_found(job_id: str) -> ApiProblem:
+    return ApiProblem(404, "not-found", "Unknown job", f"no job {job_id!r}",
+                      errors=[{"field": "path.job_id", "rule": "must name an existing job"}])
+
+
+def _make_submit(kind: str, schema):
+    async def submit(body: schema, request: Request, response: Response):
+        payload = body.model_dump(mode="json", exclude_unset=True)
+        row = await state(request).jobs.submit(kind, payload)
+        rec = mappers.job_response(row)
+        response.headers["Location"] = rec["links"]["self"]
+        return rec
+
+    submit.__name__ = f"submit_{kind.replace('-', '_')}_job"
+    return submit
+
+
+def submit_router() -> APIRouter:
+    """POST /api/jobs/<kind> for every registered kind, then the 404 for any other kind."""
+    r = APIRouter(tags=["jobs"])
+    for name, op in KINDS.items():
+        r.add_api_route(
+            f"/api/jobs/{name}", _make_submit(name, op.request), methods=["POST"], status_code=202,
+            response_model=JobResponse, dependencies=[Depends(require_json)],
+            summary=f"Start a {name} job: {op.summary}",
+            responses={**problems(413, 415, 422, 429, 503),
+                       202: {"description": "Accepted: the job record; Location is its URL",
+                             "headers": {"Location": {"schema": {"type": "string"}, "description": "job URL"}}}})
+    r.add_api_route("/api/jobs/{kind}", unknown_kind, methods=["POST"], include_in_schema=False)
+    return r
+
+
+async def unknown_kind(kind: str = Path(..., max_length=100)):
+    raise ApiProblem(404, "not-found", "Unknown job kind", f"no job kind {kind!r}; known: {', '.join(KINDS)}",
+                     errors=[{"field": "path.kind", "rule": f"must be one of {', '.join(KINDS)}"}])
+
+
+@router.get("/api/jobs", response_model=JobListResponse, summary="All jobs, newest first")
+async def list_jobs(request: Request):
+    rows = await state(request).jobs.list()
+    return {"jobs": [mappers.job_response(r) for r in rows]}
+
+
+@router.get("/api/jobs/kinds", response_model=JobKindsResponse, summary="The job kinds this server runs")
+async def job_kinds():
+    return {"kinds": [{"kind": n, "summary": op.summary, "request_schema": op.request.__name__}
+                      for n, op in KINDS.items()]}
+
+
+@router.get("/api/jobs/{job_id}", response_model=JobResponse, responses=problems(404, 422), summary="A job record")
+async def get_job(request: Request, job_id: str = JobId):
+    row = await state(request).jobs.record(job_id)
+    if row is None:
+        raise _not_found(job_id)
+    return mappers.job_response(row)
+
+
+@router.get("/api/jobs/{job_id}/result", responses={**problems(404, 409, 422),
+                                                     200: {"description": "the job's result (JSON; its schema is "
+                                                                          "the kind's sync response)",
+                                                           "content": {"application/json": {"schema": {"type": "object"}}}}},
+            summary="The result of a succeeded job")
+async def get_result(request: Request, job_id: str = JobId):
+    jobs = state(request).jobs
+    row = await jobs.record(job_id)
+    if row is None:
+        raise _not_found(job_id)
+    if row.status != "succeeded":
+        detail = f"job is {row.status}"
+        if row.status == "failed" and row.error:
+            detail += f": {row.error.get('detail', '')}"
+        raise ApiProblem(409, "job-not-finished" if row.status in ("queued", "running") else "no-result",
+                         "No result", detail, status_of_job=row.status)
+    res = await jobs.result(job_id)
+    if res is None:
+        raise ApiProblem(409, "no-result", "No result", "the job has no stored result")
+    return FileResponse(res.path, media_type=res.media_type)
+
+
+@router.delete("/api/jobs/{job_id}", response_model=JobResponse,
+               responses={**problems(404, 422), 204: {"description": "finished job deleted with its result"}},
+               summary="Cancel a queued/running job, or delete a finished one")
+async def delete_job(request: Request, job_id: str = JobId):
+    row = await state(request).jobs.cancel(job_id)
+    if row is None:
+        return Response(status_code=204)
+    return mappers.job_response(row)
+
+
+def _sse(event: str, data) -> str:
+    return f"event: {event}\ndata: {json.dumps(jsonable_encoder(data), allow_nan=False)}\n\n"
+
+
+@router.get("/api/jobs/{job_id}/events", responses={**problems(404, 422),
+                                                     200: {"description": "text/event-stream: `progress` events "
+                                                                          "then one `status` event",
+                                                           "content": {"text/event-stream": {"schema": {"type": "string"}}}}},
+            summary="Server-sent events: progress, then the final status", response_class=StreamingResponse)
+async def job_events(request: Request, job_id: str = JobId):
+    jobs = state(request).jobs
+    row = await jobs.record(job_id)
+    if row is None:
+        raise _not_found(job_id)
+
+    async def stream():
+        last = None
+        while True:
+            live = jobs.live(job_id)
+            if live is None:
+                final = await jobs.record(job_id)
+                if final is not None:
+                    yield _sse("status", mappers.job_response(final))
+                return
+            now = (live.status, round(live.progress, 4), live.message)
+            if now != last:
+                last = now
+                yield _sse("progress", {"progress": live.progress, "message": live.message, "status": live.status})
+            if not await jobs.changes(job_id, PING_S):
+                if jobs.live(job_id) is not None:
+                    yield ": ping\n\n"
+
+    return StreamingResponse(stream(), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})

@@ -1,0 +1,42 @@
+"""Measured datasets (POST/GET/DELETE /api/datasets...)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Literal
+
+from pydantic import Field
+
+from .common import Out, integer
+
+DatasetKind = Literal["torsion-rig", "dynamic-stiffness", "order-track", "time-series"]
+
+
+class ColumnSummary(Out):
+    min: float | None = Field(None, description="smallest value [the column's unit], range any finite value")
+    max: float | None = Field(None, description="largest value [the column's unit], range any finite value")
+    mean: float | None = Field(None, description="mean [the column's unit], range any finite value")
+
+
+class DatasetResponse(Out):
+    id: str
+    name: str
+    kind: DatasetKind
+    format: Literal["csv", "mdf4"]
+    rows: int = integer("data rows", "-", ge=0)
+    columns: list[str]
+    units: dict[str, str] = Field(..., description="column → unit ('' when the file gives none)")
+    channels: dict[str, str] = Field(..., description="role (angle, torque, speed, time) → column")
+    created: datetime
+    summary: dict[str, ColumnSummary] = Field(..., description="column → min/max/mean")
+
+
+class DatasetListResponse(Out):
+    datasets: list[DatasetResponse] = Field(..., description="newest first")
+
+
+class DatasetDataResponse(Out):
+    rows: int = integer("rows returned", "-", ge=0)
+    total_rows: int = integer("rows in the dataset", "-", ge=0)
+    columns: dict[str, list[float | None]] = Field(..., description="column → values [the column's unit, see the dataset's "
+                                                                     "units], range any finite value; null: empty cell")

@@ -1,0 +1,81 @@
+"""POST /api/hysteresis (≤ 12 loops) and the `hysteresis` job (≤ 60 loops)."""
+
+from __future__ import annotations
+
+from typing import Annotated, ClassVar, Literal
+
+from pydantic import Field, model_validator
+
+from ..problems import field_error
+from .common import Integer, ModelSpec, Out, Schema, integer, num, onum
+
+AmplitudeDeg = Annotated[float, Field(gt=0, le=90.0, strict=True, allow_inf_nan=False,
+                                      description="twist amplitude [°], range > 0 and <= 90")]
+SpeedRpm = Annotated[float, Field(ge=0, le=10_000.0, strict=True, allow_inf_nan=False,
+                                  description="DMF speed [rpm], range >= 0 and <= 10000")]
+
+
+class HysteresisRequest(Schema):
+    """Torsion-rig loops: one side driven with pretwist + amplitude·sin(2π f t), the other held, the
+    whole DMF spinning at each speed; one loop per speed × amplitude."""
+
+    MAX_LOOPS: ClassVar[int] = 12
+
+    model: ModelSpec
+    amplitudes_deg: list[AmplitudeDeg] = Field(..., min_length=1, max_length=60,
+                                        description="twist amplitudes [°], each > 0 and <= 90")
+    frequency_Hz: float = num("rig frequency (one period at most 20 s)", "Hz", ge=0.05, le=200.0)
+    pretwist_deg: float = num("mean twist of the driven side", "°", 0.0, ge=-90.0, le=90.0)
+    speeds_rpm: list[SpeedRpm] = Field([0.0], min_length=1, max_length=60,
+                                    description="DMF speeds [rpm], each >= 0 and <= 10000")
+    samples: Integer = integer("samples per loop (one period)", "-", 360, ge=16, le=4096)
+    driven: str | None = Field(None, max_length=64, description="node to drive (default: the preset's rig side)")
+    held: str | None = Field(None, max_length=64, description="node to hold (default: the preset's rig side)")
+
+    @model_validator(mode="after")
+    def _bounded(self):
+        n = len(self.amplitudes_deg) * len(self.speeds_rpm)
+        if n > self.MAX_LOOPS:
+            raise field_error("body.speeds_rpm", f"{len(self.speeds_rpm)} speeds × {len(self.amplitudes_deg)} amplitudes "
+                              f"= {n} loops; at most {self.MAX_LOOPS}"
+                              + ("; more: POST /api/jobs/hysteresis" if self.MAX_LOOPS < 60 else ""))
+        return self
+
+
+class HysteresisJobRequest(HysteresisRequest):
+    """The `hysteresis` job: as POST /api/hysteresis with up to 60 loops."""
+
+    MAX_LOOPS: ClassVar[int] = 60
+
+
+class LoopMetricsOut(Out):
+    dissipated_energy_J: float | None = onum("loop area: energy dissipated per cycle", "J", range=">= 0")
+    complex_stiffness_Nm_per_deg: float | None = onum("|k_T| = T0/θ0", "N·m/°", range=">= 0; null if undefined")
+    dynamic_stiffness_Nm_per_deg: float | None = onum("k_d = |k_T|·cos ψ", "N·m/°", range="any; null if undefined")
+    lag_deg: float | None = onum("lag angle ψ", "°", range="0 … 90; null if undefined")
+    secant_stiffness_Nm_per_deg: float | None = onum("secant stiffness between the twist extremes", "N·m/°",
+                                                     range="any; null if undefined")
+    torque_at_zero_Nm: float | None = onum("mean of both branches at zero twist (or the loop centre)", "N·m")
+    width_at_zero_Nm: float | None = onum("loading minus unloading branch at zero twist", "N·m")
+
+
+class SteadyInfo(Out):
+    kind: Literal["periodic", "period-2", "irregular"]
+    converged: bool
+    periods: int = integer("periods integrated to reach the steady state", "-", ge=0)
+
+
+class LoopOut(Out):
+    speed_rpm: float = onum("DMF speed", "rpm", range=">= 0")
+    amplitude_deg: float = onum("twist amplitude", "°", range="> 0")
+    frequency_Hz: float = onum("rig frequency", "Hz", range="> 0")
+    pretwist_deg: float = onum("mean twist", "°")
+    twist_deg: list[float] = Field(..., description="twist driven − held over one period [°], range any finite value")
+    torque_Nm: list[float] = Field(..., description="torque at the held side [N·m], range any finite value")
+    metrics: LoopMetricsOut
+    steady: SteadyInfo
+
+
+class HysteresisResponse(Out):
+    model: str
+    loops: list[LoopOut]

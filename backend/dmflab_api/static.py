@@ -1,0 +1,28 @@
+"""The dashboard's static files: long cache for versioned file names, revalidation for the rest."""
+
+from __future__ import annotations
+
+import re
+
+from starlette.responses import HTMLResponse
+from starlette.staticfiles import StaticFiles
+
+#: plotly-4.1.0.min.js, app.3f9a2c1b.js, vendor/x-2.0.js: the name changes when the content does
+VERSIONED = re.compile(r"([.-]v?\d+\.\d+(\.\d+)?[.-])|(\.[0-9a-f]{8,}\.)")
+LONG_CACHE = "public, max-age=31536000, immutable"
+
+PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><title>DMF Lab</title></head>
+<body><h1>DMF Lab</h1><p>The dashboard is not built into this checkout. The API is at
+<a href="/docs">/docs</a> (OpenAPI: <a href="/openapi.json">/openapi.json</a>).</p></body></html>"""
+
+
+class DashboardFiles(StaticFiles):
+    def file_response(self, full_path, stat_result, scope, status_code=200):
+        resp = super().file_response(full_path, stat_result, scope, status_code)
+        name = str(full_path).rsplit("/", 1)[-1]
+        resp.headers["Cache-Control"] = LONG_CACHE if VERSIONED.search(name) else "no-cache"
+        return resp
+
+
+def placeholder_index() -> HTMLResponse:
+    return HTMLResponse(PLACEHOLDER, headers={"Cache-Control": "no-cache"})

@@ -1,0 +1,194 @@
+"""SQL store of job records, result metadata and dataset metadata (SQLAlchemy 2, sync engine; the
+server calls it from worker threads). SQLite runs in WAL mode with foreign keys enforced."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any
+
+from sqlalchemy import (JSON, DateTime, Float, ForeignKey, Integer, String, Text, TypeDecorator, create_engine, delete,
+                        event, select, update)
+from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+
+RUNNING_STATES = ("queued", "running")
+FINISHED_STATES = ("succeeded", "failed", "cancelled")
+
+
+def utcnow() -> dt.datetime:
+    return dt.datetime.now(dt.timezone.utc)
+
+
+class UTCDateTime(TypeDecorator):
+    """Timezone-aware UTC datetimes on every backend (SQLite stores them naive)."""
+
+    impl = DateTime(timezone=True)
+    cache_ok = True
+
+    def process_bind_param(self, value, dialect):
+        if value is not None and value.tzinfo is not None:
+            value = value.astimezone(dt.timezone.utc)
+            if dialect.name == "sqlite":
+                value = value.replace(tzinfo=None)
+        return value
+
+    def process_result_value(self, value, dialect):
+        if value is not None and value.tzinfo is None:
+            value = value.replace(tzinfo=dt.timezone.utc)
+        return value
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class JobRow(Base):
+    __tablename__ = "jobs"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    kind: Mapped[str] = mapped_column(String(64), index=True)
+    status: Mapped[str] = mapped_column(String(16), index=True)
+    progress: Mapped[float] = mapped_column(Float, default=0.0)
+    message: Mapped[str] = mapped_column(Text, default="")
+    params: Mapped[Any] = mapped_column(JSON)
+    error: Mapped[Any] = mapped_column(JSON, nullable=True)
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    created: Mapped[dt.datetime] = mapped_column(UTCDateTime, index=True)
+    started: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
+    finished: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
+
+
+class ResultRow(Base):
+    __tablename__ = "results"
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), primary_key=True)
+    path: Mapped[str] = mapped_column(Text)
+    bytes: Mapped[int] = mapped_column(Integer)
+    media_type: Mapped[str] = mapped_column(String(64), default="application/json")
+    created: Mapped[dt.datetime] = mapped_column(UTCDateTime)
+
+
+class DatasetRow(Base):
+    __tablename__ = "datasets"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    name: Mapped[str] = mapped_column(String(256))
+    kind: Mapped[str] = mapped_column(String(32))
+    format: Mapped[str] = mapped_column(String(16))
+    rows: Mapped[int] = mapped_column(Integer)
+    columns: Mapped[Any] = mapped_column(JSON)
+    units: Mapped[Any] = mapped_column(JSON)
+    channels: Mapped[Any] = mapped_column(JSON)
+    summary: Mapped[Any] = mapped_column(JSON)
+    path: Mapped[str] = mapped_column(Text)
+    bytes: Mapped[int] = mapped_column(Integer)
+    created: Mapped[dt.datetime] = mapped_column(UTCDateTime, index=True)
+
+
+class Snapshot:
+    """A detached copy of a row (safe to use after its session closed, from any thread)."""
+
+    def __init__(self, row):
+        for c in row.__table__.columns:
+            setattr(self, c.key, getattr(row, c.key))
+
+    def __repr__(self):
+        return f"Snapshot({self.__dict__!r})"
+
+
+class Store:
+    """Repository of the three tables. Every method is one short transaction."""
+
+    def __init__(self, url: str):
+        self.url = url
+        sqlite = url.startswith("sqlite")
+        kwargs: dict = {"pool_pre_ping": not sqlite}
+        if sqlite:
+            # threads share the file through the pool; a writer waits for a lock instead of failing
+            kwargs["connect_args"] = {"check_same_thread": False, "timeout": 30}
+        self.engine = create_engine(url, **kwargs)
+        if sqlite:
+            @event.listens_for(self.engine, "connect")
+            def _pragmas(dbapi_conn, _record):
+                cur = dbapi_conn.cursor()
+                cur.execute("PRAGMA journal_mode=WAL")
+                cur.execute("PRAGMA foreign_keys=ON")
+                # WAL + NORMAL survives a killed process (only an OS crash may drop the last commits)
+                cur.execute("PRAGMA synchronous=NORMAL")
+                cur.close()
+        self._session = sessionmaker(self.engine, expire_on_commit=False)
+
+    def create_all(self) -> None:
+        Base.metadata.create_all(self.engine)
+
+    def dispose(self) -> None:
+        self.engine.dispose()
+
+    def pragma(self, name: str):
+        with self.engine.connect() as c:
+            return c.exec_driver_sql(f"PRAGMA {name}").scalar()
+
+    # ----------------------------------------------------------------------------- jobs
+    def insert_job(self, **fields) -> Snapshot:
+        with self._session.begin() as s:
+            row = JobRow(**fields)
+            s.add(row)
+            s.flush()
+            return Snapshot(row)
+
+    def update_job(self, job_id: str, **fields) -> None:
+        with self._session.begin() as s:
+            s.execute(update(JobRow).where(JobRow.id == job_id).values(**fields))
+
+    def get_job(self, job_id: str) -> Snapshot | None:
+        with self._session() as s:
+            row = s.get(JobRow, job_id)
+            return Snapshot(row) if row is not None else None
+
+    def list_jobs(self, limit: int = 200) -> list[Snapshot]:
+        with self._session() as s:
+            rows = s.scalars(select(JobRow).order_by(JobRow.created.desc()).limit(limit)).all()
+            return [Snapshot(r) for r in rows]
+
+    def delete_job(self, job_id: str) -> bool:
+        with self._session.begin() as s:
+            return s.execute(delete(JobRow).where(JobRow.id == job_id)).rowcount > 0
+
+    def fail_stale_jobs(self, reason_problem: dict) -> list[str]:
+        """Mark jobs left queued/running by a dead server as failed; returns their ids."""
+        with self._session.begin() as s:
+            ids = list(s.scalars(select(JobRow.id).where(JobRow.status.in_(RUNNING_STATES))).all())
+            if ids:
+                s.execute(update(JobRow).where(JobRow.id.in_(ids)).values(
+                    status="failed", finished=utcnow(), error=reason_problem, message=reason_problem["detail"]))
+            return ids
+
+    def put_result(self, job_id: str, path: str, nbytes: int, media_type: str = "application/json") -> None:
+        with self._session.begin() as s:
+            s.merge(ResultRow(job_id=job_id, path=path, bytes=nbytes, media_type=media_type, created=utcnow()))
+
+    def get_result(self, job_id: str) -> Snapshot | None:
+        with self._session() as s:
+            row = s.get(ResultRow, job_id)
+            return Snapshot(row) if row is not None else None
+
+    # ------------------------------------------------------------------------- datasets
+    def insert_dataset(self, **fields) -> Snapshot:
+        with self._session.begin() as s:
+            row = DatasetRow(**fields)
+            s.add(row)
+            s.flush()
+            return Snapshot(row)
+
+    def get_dataset(self, dataset_id: str) -> Snapshot | None:
+        with self._session() as s:
+            row = s.get(DatasetRow, dataset_id)
+            return Snapshot(row) if row is not None else None
+
+    def list_datasets(self, limit: int = 1000) -> list[Snapshot]:
+        with self._session() as s:
+            rows = s.scalars(select(DatasetRow).order_by(DatasetRow.created.desc()).limit(limit)).all()
+            return [Snapshot(r) for r in rows]
+
+    def delete_dataset(self, dataset_id: str) -> bool:
+        with self._session.begin() as s:
+            return s.execute(delete(DatasetRow).where(DatasetRow.id == dataset_id)).rowcount > 0
+
+
+__all__ = ["Store", "JobRow", "ResultRow", "DatasetRow", "utcnow", "RUNNING_STATES", "FINISHED_STATES", "Session"]
