@@ -155,10 +155,17 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     if out is None:
         return 0
-    if getattr(args, "json", False):
-        print_json(out)
-    else:
-        _print_human(args.command, out)
+    try:
+        if getattr(args, "json", False):
+            print_json(out)
+        else:
+            _print_human(args.command, out)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # the reader (e.g. `| head`) closed the pipe: not an error of ours
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
     return 0
 
 

@@ -161,3 +161,44 @@ def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwis
     return rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=frequency, pretwist=pretwist,
                     speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method, progress=progress,
                     cancel=cancel)
+
+
+def order_filter(signal: np.ndarray, max_order: float, orders_per_period: float) -> np.ndarray:
+    """Keep the harmonics up to `max_order` of a signal sampled uniformly over one forcing period
+    (first == last sample); `orders_per_period` = how many crank revolutions the period spans
+    (1 for integer orders, 2 for a 4-stroke cycle). 000 Fig 8 keeps orders ≤ 12."""
+    y = np.asarray(signal, dtype=float)[:-1]
+    spec = np.fft.rfft(y)
+    k_max = int(math.floor(max_order * orders_per_period + 1e-9))
+    spec[k_max + 1:] = 0.0
+    out = np.fft.irfft(spec, n=y.size)
+    return np.append(out, out[0])
+
+
+def running_loop(model: Model, *, speed: float | None = None, primary: str = "primary", secondary: str = "secondary",
+                 max_order: float | None = 12.0, tol: float = 1e-4, samples: int = 720, y0=None,
+                 progress=None, cancel=None) -> HysteresisLoop:
+    """Loop of the running DMF (000 Fig 8): the torque into the secondary flywheel against the relative
+    displacement θ_secondary − θ_primary over one revolution of the steady state, optionally
+    filtered to orders ≤ max_order (000 keeps 12 to filter out noise and high-frequency vibration).
+    The model keeps its own excitation (e.g. the rig's joint motion at the primary) [rad/s]."""
+    m = model if speed is None else model.with_speed(float(speed))
+    if m.speed <= 0:
+        raise ParameterError("speed", "the running loop needs a positive speed", m.speed)
+    asm = assemble(m)
+    revs = 2.0 if any(type(t).__name__ == "EngineTorque" for t in m.torques) else 1.0
+    period = revs * 2 * math.pi / m.speed
+    ss = periodic_steady_state(asm, period, y0=y0, tol=tol, samples=samples,
+                               observe=[f"{secondary}.torque", f"{secondary}.angle"], progress=progress,
+                               cancel=cancel, rtol=tol / 10)
+    twist = ss.signal(f"{secondary}.angle") - ss.signal(f"{primary}.angle")
+    torque = ss.signal(f"{secondary}.torque")
+    if max_order is not None:
+        twist = order_filter(twist, max_order, revs)
+        torque = order_filter(torque, max_order, revs)
+    metrics = loop_metrics(twist, torque)
+    return HysteresisLoop(twist=twist, torque=torque, time=ss.time, amplitude=metrics.twist_amplitude,
+                          frequency=1.0 / period, pretwist=0.5 * (twist.max() + twist.min()), speed=m.speed,
+                          metrics=metrics, driven_work=metrics.dissipated_energy, steady_kind=ss.kind,
+                          converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
+                          final_state=ss.final_state)

@@ -8,6 +8,7 @@ side. universal_joint_speed — the output speed of a Cardan joint (000 §3).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -74,3 +75,71 @@ def universal_joint_speed(input_speed, joint_angle: float, joint_phase: float = 
     th = np.asarray(input_angle, dtype=float) + joint_phase
     factor = np.array([1.0 + cardan_error(float(x), joint_angle)[1] for x in np.ravel(th)]).reshape(th.shape)
     return w * factor
+
+
+@dataclass(frozen=True)
+class RigBackCalculation:
+    """000 §3.1, eqs 2–8: rig displacements from the measured torque-meter torque and primary speed.
+
+    Angles are deviations [rad], torques [N·m], over one period of the samples given."""
+
+    time: np.ndarray
+    phi_fw1: np.ndarray     # primary (from its measured speed)
+    phi_tm: np.ndarray      # eq 5
+    phi_prop: np.ndarray    # eq 6
+    phi_joint: np.ndarray   # eq 7
+    tau_prop: np.ndarray    # eq 8
+    tau_tm: np.ndarray      # the measured torque, as reconstructed by its series
+    n_harmonics: int
+
+    def as_dict(self):
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def rig_back_calculation(time, torque_meter, primary_speed, *, mean_speed: float, j_tm: float, k_fw1: float,
+                         k_tm: float, j_prop: float, k_prop: float, n_harmonics: int = 8) -> RigBackCalculation:
+    """Back-calculate the rig of 000 (Fig 4, Table 3) from steady-state measurements.
+
+    time [s] uniform samples covering whole periods of the rotation at `mean_speed` ω [rad/s];
+    torque_meter τ_tm [N·m] (positive when it drives the DMF side); primary_speed φ̇_fw1 [rad/s].
+    With complex series φ_tm = Σ A_q e^{iqωt}, φ_fw = Σ B_q e^{iqωt}, τ_tm = Σ T_q e^{iqωt} (eq 2, n terms):
+        A_q = (T_q + k_fw1·B_q)/(k_fw1 − ω²q²·j_tm)                          (eq 5)
+        φ_prop = (τ_tm + k_tm·φ_tm)/k_tm                                     (eq 6)
+        φ_joint = (j_prop·φ̈_prop + τ_tm + k_prop·φ_prop)/k_prop              (eq 7)
+        τ_prop = −k_prop·(φ_prop − φ_joint)                                  (eq 8)
+    The mean (q = 0) of the angles is set by the mean torque (B_0 := 0). Linear rig, no damping, as
+    000 states."""
+    t = np.asarray(time, float)
+    tau = np.asarray(torque_meter, float)
+    w = np.asarray(primary_speed, float)
+    if not (t.shape == tau.shape == w.shape) or t.size < 4 * n_harmonics + 2:
+        raise ParameterError("time", f"time, torque_meter and primary_speed need the same length ≥ {4 * n_harmonics + 2}")
+    for name, v in (("j_tm", j_tm), ("k_fw1", k_fw1), ("k_tm", k_tm), ("j_prop", j_prop), ("k_prop", k_prop),
+                    ("mean_speed", mean_speed)):
+        if not (math.isfinite(v) and v > 0):
+            raise ParameterError(name, "must be > 0", v)
+    T_total = t[-1] - t[0] + (t[1] - t[0])
+    periods = T_total * mean_speed / (2 * math.pi)
+    p_int = int(round(periods))
+    if p_int < 1 or abs(periods - p_int) > 1e-3 * max(1, p_int):
+        raise ParameterError("time", f"must cover whole revolutions at mean_speed (covers {periods:.4f})")
+    n = t.size
+    om = mean_speed
+    q = np.arange(n_harmonics + 1)
+    k = q * p_int                  # DFT bins of the orders 0..n
+    Tq = np.fft.rfft(tau)[k] / n
+    Wq = np.fft.rfft(w - np.mean(w))[k] / n
+    Bq = np.zeros_like(Wq)
+    Bq[1:] = Wq[1:] / (1j * q[1:] * om)          # φ_fw from its speed
+    Aq = (Tq + k_fw1 * Bq) / (k_fw1 - (om * q) ** 2 * j_tm)
+    Pq = (Tq + k_tm * Aq) / k_tm
+    Jq = (-(om * q) ** 2 * j_prop * Pq + Tq + k_prop * Pq) / k_prop
+
+    def synth(X):
+        e = np.exp(1j * np.outer(om * (t - t[0]), q))
+        return (e[:, :1] @ X[:1]).real + 2 * (e[:, 1:] @ X[1:]).real
+
+    phi_fw1, phi_tm, phi_prop, phi_joint = synth(Bq), synth(Aq), synth(Pq), synth(Jq)
+    tau_prop = -k_prop * (phi_prop - phi_joint)
+    return RigBackCalculation(time=t, phi_fw1=phi_fw1, phi_tm=phi_tm, phi_prop=phi_prop, phi_joint=phi_joint,
+                              tau_prop=tau_prop, tau_tm=synth(Tq), n_harmonics=n_harmonics)

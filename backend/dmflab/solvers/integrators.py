@@ -290,7 +290,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 lo = 0.0
                 hi = th_hi
                 for _ in range(40):
-                    if (hi - lo) * h < 1e-12 * max(1.0, abs(t)):
+                    if (hi - lo) * h < 1e-10 * max(1.0, abs(t)):   # 0.1 ns: timing error negligible
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_dopri(r1, r2, r3, r4, r5, mid, tmp)
@@ -605,7 +605,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 lo = 0.0
                 hi = th_hi
                 for _ in range(40):
-                    if (hi - lo) * h < 1e-12 * max(1.0, abs(t)):
+                    if (hi - lo) * h < 1e-10 * max(1.0, abs(t)):   # 0.1 ns: timing error negligible
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_rodas(y, ynew, c3, c4, mid, tmp)

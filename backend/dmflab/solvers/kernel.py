@@ -161,8 +161,13 @@ def _normal_force(fp, off, work, o_et, o_ed, omega_node):
         else:
             r = fp[base + 3]
             nw = fp[base + 4]
-            span = -work[o_ed + k]
-            f += w * (torque / r) * 2.0 * nw * math.sin(span / (2.0 * nw))
+            x = -work[o_ed + k] / (2.0 * nw)
+            if abs(x) < 0.2:   # 2n·sin(span/2n) by its series: error below 3e-9 relative, 5× cheaper
+                x2 = x * x
+                sx = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)))
+            else:
+                sx = math.sin(x)
+            f += w * (torque / r) * 2.0 * nw * sx
         base += 5
     return abs(f)
 
@@ -198,7 +203,7 @@ def _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_T, o_acc)
     return (jb * fa - ja * fb) / (ja + jb)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _find(work, o_par, i):
     while True:
         p = int(work[o_par + i])

@@ -84,6 +84,7 @@ RIG_PARAMETERS = (
     P(name="j_tm", value=0.7025, unit="kg·m²", low=0.05, high=3.0, source="000 Table 3", description="half torque meter, adapters 3–4, bolts", group="rig"),
     P(name="k_fw1", value=853000.0, unit="N·m/rad", low=1e4, high=1e7, source="000 Table 3", description="support (to the primary flywheel)", group="rig"),
     P(name="k_joint", value=1.0e6, unit="N·m/rad", low=1e4, high=1e8, source="assumed (000 §4.2: the joint is compliant and has free play)", description="torsional stiffness of the universal joint", group="rig"),
+    P(name="zeta_rig", value=0.02, unit="-", low=0.0, high=0.2, rule="fraction", source="assumed (000's rig model is undamped; without damping its 200–740 Hz modes, rung by every contact impact, never settle)", description="damping ratio of each rig shaft", group="rig"),
 )
 
 
@@ -136,11 +137,16 @@ def build_rig(p) -> Model:
                 Inertia(name="joint", inertia=p["j_joint"], description="half propeller shaft at the joint"),
                 Inertia(name="prop", inertia=p["j_prop"], description="propeller shaft end, adapters, half torque meter"),
                 Inertia(name="tm", inertia=p["j_tm"], description="torque meter half, adapters 3–4")] + inertias
-    el = [CardanJoint(name="ujoint", a="rig", b="joint", stiffness=p["k_joint"], joint_angle=p["joint_angle"],
-                      phase=p["joint_phase"]),
-          Spring(name="k_prop", a="joint", b="prop", stiffness=p["k_prop"]),
-          Spring(name="k_tm", a="prop", b="tm", stiffness=p["k_tm"]),
-          Spring(name="k_fw1", a="tm", b="primary", stiffness=p["k_fw1"])] + el
+    def damped(name, a, b, k, ja, jb):
+        c = 2 * p["zeta_rig"] * math.sqrt(k * ja * jb / (ja + jb))
+        return [Spring(name=name, a=a, b=b, stiffness=k), ViscousDamper(name=f"{name}_damping", a=a, b=b, damping=c)]
+
+    el = ([CardanJoint(name="ujoint", a="rig", b="joint", stiffness=p["k_joint"], joint_angle=p["joint_angle"],
+                       phase=p["joint_phase"],
+                       damping=2 * p["zeta_rig"] * math.sqrt(p["k_joint"] * p["j_joint"]))]
+          + damped("k_prop", "joint", "prop", p["k_prop"], p["j_joint"], p["j_prop"])
+          + damped("k_tm", "prop", "tm", p["k_tm"], p["j_prop"], p["j_tm"])
+          + damped("k_fw1", "tm", "primary", p["k_fw1"], p["j_tm"], p["j_p"]) + el)
     motions = [PrescribedMotion(node="rig")]
     return Model(name="heavy-duty-rig", inertias=tuple(inertias), elements=tuple(el), motions=tuple(motions),
                  speed=p["speed"], root="rig",

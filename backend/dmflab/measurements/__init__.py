@@ -1,0 +1,1 @@
+"""Measured data: readers (CSV, MDF4), channels, pulse timing → speed."""
