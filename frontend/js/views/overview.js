@@ -32,7 +32,7 @@ export function mountOverviewView(root, ctx) {
     ];
     const rows = p.parameters.map((q) => ({
       name: q.name, value: ctx.value(q.name), preset: q.value, unit: q.unit, range: `${formatNumber(q.low, 3)} … ${formatNumber(q.high, 3)}`,
-      group: q.group, source: q.assumed ? `assumed — ${q.source}` : q.source, description: q.description,
+      group: q.group, source: q.assumed && !/^assumed/i.test(q.source) ? `assumed — ${q.source}` : q.source, description: q.description,
     }));
     table.render(cols, rows, { format: { value: (x, r) => (x !== r.preset ? `${formatNumber(x, 5)} *` : formatNumber(x, 5)), preset: (x) => formatNumber(x, 5) } });
   }
