@@ -240,3 +240,50 @@ test('curveXY recognises the API\'s curve shapes', () => {
   assert.equal(g.xUnit, 'rpm');
   assert.equal(curveXY(null), null);
 });
+
+// ------------------------------------------------------------------ the core's result shapes (as_dict)
+
+test('modes in the core\'s ModalResult shape', () => {
+  const m = normalizeModes({ nodes: ['primary', 'secondary'], frequencies_Hz: [12.5, 80], damping_ratios: [0.02, 0.1], shapes_real: [[1, 0.5], [-0.2, 1]] });
+  assert.equal(m.modes.length, 2);
+  assert.equal(m.modes[1].frequency_Hz, 80);
+  assert.deepEqual(m.modes[0].shape, [1, 0.5]);
+  assert.equal(m.modes[1].damping_ratio, 0.1);
+});
+
+test('Campbell in the core\'s shape: frequencies[speed][mode] with lost points', () => {
+  const c = normalizeCampbell({ speeds_rpm: [1000, 2000, 3000], frequencies_Hz: [[10, 50], [11, null], [12, 52]], orders: [2], mode_labels: ['DMF', 'driveline'],
+    crossings: [{ order: 2, mode: 0, speed_rpm: 330, frequency_Hz: 11 }] });
+  assert.deepEqual(c.modes.map((m) => m.name), ['DMF', 'driveline']);
+  assert.ok(Number.isNaN(c.modes[1].frequency_Hz[1]));
+  assert.equal(c.crossings[0].mode, 'DMF');
+  const fig = campbellFigure(c);
+  assert.equal(fig.data[1].y[1], null, 'a lost point is a gap, not a zero');
+});
+
+test('dynamic stiffness in the core\'s shape: [pretwist][amplitude][frequency] in SI', () => {
+  const r = { frequencies_Hz: [1, 2], amplitudes_rad: [Math.PI / 36, Math.PI / 18], pretwists_rad: [0], speed_rad_s: 0,
+    dynamic_stiffness_Nm_per_rad: [[[180 / Math.PI * 10, 180 / Math.PI * 11], [180 / Math.PI * 8, 180 / Math.PI * 9]]], lag_angle_rad: [[[0.1, 0.2], [0.3, 0.4]]] };
+  const c = normalizeStiffness(r);
+  assert.equal(c.length, 2);
+  assert.ok(Math.abs(c[0].amplitude_deg - 5) < 1e-12);
+  assert.ok(Math.abs(c[1].k_dyn_Nm_per_deg[1] - 9) < 1e-9);
+  assert.ok(Math.abs(c[0].lag_deg[0] - 0.1 * 180 / Math.PI) < 1e-9);
+});
+
+test('order tracks in the core\'s shape: amplitudes[signal][speed][order]', () => {
+  const t = normalizeOrderTracks({ speeds_rpm: [1000, 2000], orders: [1, 2], signals: ['secondary.speed'], amplitudes: { 'secondary.speed': [[0.1, 1], [0.2, 2]] } });
+  assert.equal(t.length, 2);
+  assert.deepEqual(t[1].amplitude, [1, 2]);
+  assert.equal(t[1].order, 2);
+  const fig = orderTrackFigure(t);
+  assert.ok(Math.abs(fig.data[1].y[0] - 30 / Math.PI) < 1e-9, 'rad/s shown in rpm');
+});
+
+test('observer in the core\'s ObserverRun shape: clutch and engine pairs', () => {
+  const o = normalizeObserver({ time: [0, 1], speed_rpm: [900, 1000], true_clutch: [1, 2], est_clutch: [1.5, 2], true_engine: [3, 4], est_engine: [3, 3], rms_error_clutch: 0.35, error_by_speed: [[900, 1500, 0.3, 0.01]] });
+  assert.deepEqual(o.pairs.map((p) => p.label), ['clutch torque', 'engine torque']);
+  assert.equal(o.rms, 0.35);
+  assert.deepEqual(o.bySpeed[0], { from_rpm: 900, to_rpm: 1500, rms_Nm: 0.3, relative: 0.01 });
+  assert.equal(observerFigure(o).data.length, 6);
+});

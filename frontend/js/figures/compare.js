@@ -131,35 +131,51 @@ export function gapBarsFigure(items, { title, unit = '', uirevision = 'gaps' } =
 
 // ---------------------------------------------------------------------------------------- observer
 
-/** Normalise an observer result to {time_s, estimate, truth, unit, label}. */
+/**
+ * Normalise an observer result to {time_s, pairs: [{label, truth, estimate}], unit, rms, bySpeed}: accepts
+ * estimate_Nm/truth_Nm, nested signals, or the core's ObserverRun (est_clutch/true_clutch, est_engine/true_engine).
+ */
 export function normalizeObserver(result) {
   if (!result) return null;
   const src = result.signals && typeof result.signals === 'object' ? { ...result, ...result.signals } : result;
-  const find = (re) => Object.keys(src).find((k) => re.test(k) && Array.isArray(src[k]));
-  const ke = find(/estimate/i);
-  const kt = find(/truth|true|reference|actual/i);
+  const arrays = Object.keys(src).filter((k) => Array.isArray(src[k]));
+  const pairs = [];
+  for (const k of arrays) {
+    const m = /^est(?:imate)?_(.+)$/.exec(k);
+    if (!m) continue;
+    const tk = arrays.find((t) => t === `true_${m[1]}` || t === `truth_${m[1]}`);
+    if (tk) pairs.push({ label: `${m[1].replace(/_Nm$/, '').replace(/_/g, ' ')} torque`, truth: src[tk], estimate: src[k] });
+  }
+  if (pairs.length === 0) {
+    const ke = arrays.find((k) => /estimate/i.test(k));
+    const kt = arrays.find((k) => /truth|true|reference|actual/i.test(k));
+    if (ke && kt) pairs.push({ label: result.signal || result.quantity || 'torque', truth: src[kt], estimate: src[ke] });
+  }
+  const first = pairs[0] || { truth: [], estimate: [], label: 'torque' };
+  const by = (result.error_by_speed || []).map((e) => (Array.isArray(e) ? { from_rpm: e[0], to_rpm: e[1], rms_Nm: e[2], relative: e[3] } : e));
   return {
-    time_s: src.time_s || src.time || [], estimate: ke ? src[ke] : [], truth: kt ? src[kt] : [],
-    unit: 'N·m', label: result.signal || result.quantity || 'torque', rms: result.rms_error_Nm ?? null,
+    time_s: src.time_s || src.time || [], pairs, estimate: first.estimate, truth: first.truth, label: first.label,
+    unit: 'N·m', rms: result.rms_error_Nm ?? result.rms_error_clutch ?? null, bySpeed: by,
   };
 }
 
 export function observerFigure(obs, { uirevision = 'observer' } = {}) {
   const x = axisTitle('time', 's');
-  if (!obs || obs.time_s.length === 0) return emptyFigure('no observer run yet', { x, y: axisTitle('torque', 'N·m'), uirevision });
+  if (!obs || obs.time_s.length === 0 || obs.pairs.length === 0) return emptyFigure('no observer run yet', { x, y: axisTitle('torque', 'N·m'), uirevision });
   const layout = baseLayout({ uirevision });
   layout.xaxis = axis(x, { anchor: 'y2' });
-  layout.yaxis = axis(axisTitle(obs.label, obs.unit), { domain: [0.36, 1] });
-  layout.yaxis2 = axis(axisTitle('error', obs.unit), { domain: [0, 0.28], anchor: 'x' });
-  const t = decimateMinMax(obs.time_s, obs.truth, 4000);
-  const e = decimateMinMax(obs.time_s, obs.estimate, 4000);
-  const err = obs.estimate.map((v, i) => v - obs.truth[i]);
-  const d = decimateMinMax(obs.time_s, err, 4000);
-  const data = [
-    { type: 'scatter', mode: 'lines', name: 'truth (simulated)', x: t.x, y: t.y, line: { color: MEASURED, width: 1.5 } },
-    { type: 'scatter', mode: 'lines', name: 'observer estimate', x: e.x, y: e.y, line: { color: color(1), width: 1.5, dash: 'dash' } },
-    { type: 'scatter', mode: 'lines', name: 'estimate − truth', x: d.x, y: d.y, yaxis: 'y2', line: { color: color(0), width: 1 } },
-  ];
+  layout.yaxis = axis(axisTitle('torque', obs.unit), { domain: [0.36, 1] });
+  layout.yaxis2 = axis(axisTitle('estimate − truth', obs.unit), { domain: [0, 0.28], anchor: 'x' });
+  const data = [];
+  obs.pairs.forEach((p, i) => {
+    const t = decimateMinMax(obs.time_s, p.truth, 4000);
+    const e = decimateMinMax(obs.time_s, p.estimate, 4000);
+    const d = decimateMinMax(obs.time_s, p.estimate.map((v, j) => v - p.truth[j]), 4000);
+    const c = color(2 * i + 1);
+    data.push({ type: 'scatter', mode: 'lines', name: `${p.label}: truth (simulated)`, x: t.x, y: t.y, line: { color: i === 0 ? MEASURED : '#6b7280', width: 1.5 } });
+    data.push({ type: 'scatter', mode: 'lines', name: `${p.label}: observer estimate`, x: e.x, y: e.y, line: { color: c, width: 1.5, dash: 'dash' } });
+    data.push({ type: 'scatter', mode: 'lines', name: `${p.label}: estimate − truth`, x: d.x, y: d.y, yaxis: 'y2', line: { color: c, width: 1 } });
+  });
   return { data, layout };
 }
 

@@ -7,8 +7,14 @@ import { baseLayout, color, emptyFigure } from './common.js';
 /** Normalise to {nodes[], modes: [{index, frequency_Hz, damping_ratio, shape[]}]}; shapes scaled to max |x| = 1. */
 export function normalizeModes(result) {
   if (!result) return { nodes: [], modes: [] };
-  const nodes = result.nodes || result.node_names || [];
-  const modes = (result.modes || []).map((m, i) => {
+  const nodes = result.nodes || result.node_names || result.free_nodes || [];
+  let list = result.modes;
+  if (!Array.isArray(list) && Array.isArray(result.frequencies_Hz)) {
+    // the core's ModalResult shape: parallel arrays, shapes [n_modes][n_nodes]
+    const shapes = result.shapes_real || result.shapes || result.undamped_shapes || [];
+    list = result.frequencies_Hz.map((f, i) => ({ frequency_Hz: f, damping_ratio: result.damping_ratios ? result.damping_ratios[i] : null, shape: shapes[i] || [] }));
+  }
+  const modes = (list || []).map((m, i) => {
     let shape = m.shape || m.mode_shape || m.vector || [];
     if (!Array.isArray(shape) && typeof shape === 'object') shape = nodes.map((n) => shape[n]);
     const peak = Math.max(...shape.map((v) => Math.abs(v)), 0);

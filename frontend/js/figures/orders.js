@@ -15,6 +15,15 @@ function amplitudeKey(t) {
 export function normalizeOrderTracks(result) {
   if (!result) return [];
   const shared = result.speed_rpm || result.speeds_rpm;
+  if (!result.tracks && result.amplitudes && typeof result.amplitudes === 'object' && !Array.isArray(result.amplitudes)) {
+    // the core's OrderTrack shape: amplitudes[signal][speed][order]
+    const orders = result.orders || [];
+    const out = [];
+    for (const [signal, m] of Object.entries(result.amplitudes)) {
+      orders.forEach((order, k) => out.push({ signal, order, load: null, speed_rpm: shared || [], amplitude: m.map((row) => (Array.isArray(row) ? row[k] : row)), unit: result.units ? result.units[signal] : undefined }));
+    }
+    return out;
+  }
   const tracks = result.tracks || result.order_tracks || [];
   return tracks.map((t) => {
     const ak = amplitudeKey(t);
@@ -65,6 +74,17 @@ export function orderTrackFigure(tracks, { measured = [], uirevision = 'orders',
 export function normalizeCampbell(result, orders = []) {
   if (!result) return { speed_rpm: [], modes: [], orders };
   const speed = result.speed_rpm || result.speeds_rpm || [];
+  if (!result.modes && Array.isArray(result.frequencies_Hz) && Array.isArray(result.frequencies_Hz[0])) {
+    // the core's CampbellDiagram shape: frequencies_Hz[speed][mode], null where a mode was lost
+    const nModes = result.frequencies_Hz[0].length;
+    const labels = result.mode_labels || [];
+    const modes = Array.from({ length: nModes }, (_, k) => ({
+      name: labels[k] || `mode ${k + 1}`, frequency_Hz: result.frequencies_Hz.map((row) => (row[k] === null ? NaN : row[k])),
+    }));
+    const ord = (result.orders || orders).map((o) => (typeof o === 'object' ? o.order : o));
+    const crossings = Array.isArray(result.crossings) ? result.crossings.map((c) => ({ ...c, mode: typeof c.mode === 'number' ? (labels[c.mode] || `mode ${c.mode + 1}`) : c.mode })) : undefined;
+    return { speed_rpm: speed, modes, orders: ord, crossings };
+  }
   const modes = (result.modes || result.natural_frequencies || []).map((m, i) => {
     if (Array.isArray(m)) return { name: `mode ${i + 1}`, frequency_Hz: m };
     const f = m.frequency_Hz || m.frequencies_Hz;

@@ -11,6 +11,7 @@ import { axis, baseLayout, color, emptyFigure, finiteOnly, MEASURED } from './co
  */
 export function normalizeStiffness(result) {
   if (!result) return [];
+  if (!result.curves && !result.sweeps && !result.points && Array.isArray(result.frequencies_Hz)) return fromGrid(result);
   const list = result.curves || result.sweeps;
   if (Array.isArray(list)) {
     return list.map((c) => ({
@@ -38,6 +39,27 @@ export function normalizeStiffness(result) {
     });
   }
   return [];
+}
+
+const DEG = 180 / Math.PI;
+
+/** The core's DynamicStiffnessSweep shape: arrays [pretwist][amplitude][frequency], SI or engineering units. */
+function fromGrid(r) {
+  const pick = (names) => { for (const [k, f] of names) if (r[k] !== undefined) return [r[k], f]; return [undefined, 1]; };
+  const [amps, fa] = pick([['amplitudes_deg', 1], ['amplitudes_rad', DEG]]);
+  const [pres, fp] = pick([['pretwists_deg', 1], ['pretwists_rad', DEG]]);
+  const [kd, fk] = pick([['dynamic_stiffness_Nm_per_deg', 1], ['k_dyn_Nm_per_deg', 1], ['dynamic_stiffness_Nm_per_rad', 1 / DEG]]);
+  const [lag, fl] = pick([['lag_deg', 1], ['lag_angle_deg', 1], ['lag_angle_rad', DEG]]);
+  const speed = r.speed_rpm ?? (r.speed_rad_s !== undefined ? (r.speed_rad_s * 30) / Math.PI : 0);
+  const out = [];
+  (pres || [0]).forEach((pt, i) => (amps || []).forEach((a, j) => {
+    const row = (m) => (m && m[i] && m[i][j]) || [];
+    out.push({
+      amplitude_deg: a * fa, pretwist_deg: pt * fp, speed_rpm: speed, frequency_Hz: r.frequencies_Hz,
+      k_dyn_Nm_per_deg: row(kd).map((x) => (x === null ? null : x * fk)), lag_deg: row(lag).map((x) => (x === null ? null : x * fl)),
+    });
+  }));
+  return out;
 }
 
 export function curveLabel(c, curves) {

@@ -1,7 +1,7 @@
-// Torque observer (job kind `observer`): the observer's estimate of the transmitted torque from the
-// speed signals against the simulated truth.
+// Torque observer (job kind `observer`): on a simulated engine launch, the observer's estimates of the
+// engine and clutch torques from the flywheel speeds (001 eqs 18) against the simulated truth.
 
-import { JobRunner, numberField, optionField, PlotPanel } from '../components.js';
+import { DataTable, JobRunner, numberField, PlotPanel } from '../components.js';
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { normalizeObserver, observerFigure, rmsError } from '../figures/compare.js';
@@ -9,31 +9,33 @@ import { formatNumber } from '../units.js';
 import { scaffold } from './common.js';
 
 export const OBSERVER_OPTIONS = {
-  duration: { type: 'num', default: 1 },
-  noise: { type: 'num', default: 0 },
-  torque: { type: 'str', default: '' },
+  from: { type: 'num', default: 900 },
+  to: { type: 'num', default: 4500 },
+  duration: { type: 'num', default: 4 },
+  torque: { type: 'num', default: 150 },
 };
 
+/** Request body of an observer job: an engine launch from `from` to `to` rpm (engineering units). */
 export function observerRequest(model, o) {
-  const body = { model, duration_s: o.duration, speed_noise_rpm: o.noise };
-  if (o.torque) body.torque_signal = o.torque;
-  return body;
+  return { model, from_rpm: o.from, to_rpm: o.to, duration_s: o.duration, engine_torque_Nm: o.torque };
 }
 
 export function mountObserverView(root, ctx) {
-  const v = scaffold(root, ctx, 'observer', { title: 'Torque observer', help: 'Estimate of the torque through the DMF from the two flywheel speeds, compared with the simulated truth.' });
+  const v = scaffold(root, ctx, 'observer', { title: 'Torque observer', help: 'An engine launch of the model, observed from the primary and secondary speeds: estimated engine and clutch torque against the simulated truth.' });
   const o = v.opts;
   const plot = new PlotPanel({ title: 'Observer estimate against truth', exportName: () => exportName('observer', ctx.presetName(), '').replace(/\.$/, ''), height: 460 });
+  const table = new DataTable({ caption: 'Clutch-torque error by speed band', exportName: () => exportName('observer-error', ctx.presetName(), '').replace(/\.$/, '') });
   const job = new JobRunner(ctx.api, { label: 'observer' });
   const summary = h('div.stats', { 'aria-live': 'polite' });
   const set = (k) => (x) => v.setOpt(k, x);
   v.controls.append(
+    numberField({ label: 'launch from', unit: 'rpm', field: 'from_rpm', value: o.from, min: 0, onChange: set('from') }),
+    numberField({ label: 'to', unit: 'rpm', field: 'to_rpm', value: o.to, min: 1, onChange: set('to') }),
     numberField({ label: 'duration', unit: 's', field: 'duration_s', value: o.duration, min: 0.01, onChange: set('duration') }),
-    numberField({ label: 'speed noise (1σ)', unit: 'rpm', field: 'speed_noise_rpm', value: o.noise, min: 0, onChange: set('noise') }),
-    optionField({ label: 'true torque signal', field: 'torque_signal', value: o.torque, help: 'optional, e.g. S6.torque', onChange: set('torque') }),
+    numberField({ label: 'engine torque', unit: 'N·m', field: 'engine_torque_Nm', value: o.torque, onChange: set('torque') }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => start() }, 'Run observer')),
   );
-  v.body.append(job.el, plot.el, summary);
+  v.body.append(job.el, plot.el, summary, table.el);
 
   async function start() {
     v.box.clear();
@@ -44,16 +46,13 @@ export function mountObserverView(root, ctx) {
       v.ok();
       plot.render(observerFigure(obs));
       const rms = obs.rms ?? rmsError(obs);
-      summary.textContent = rms === null ? '' : `RMS error ${formatNumber(rms, 3)} N·m`;
+      summary.textContent = rms === null ? '' : `RMS error of the ${obs.label}: ${formatNumber(rms, 3)} N·m`;
+      table.render([{ key: 'from_rpm', label: 'from', unit: 'rpm' }, { key: 'to_rpm', label: 'to', unit: 'rpm' }, { key: 'rms_Nm', label: 'RMS error', unit: 'N·m' }, { key: 'relative', label: 'relative', unit: '–' }], obs.bySpeed);
     } catch (err) {
       v.fail(err, 'The torque observer (job kind "observer")');
     }
   }
   plot.render(observerFigure(null));
   const availability = () => { if (ctx.jobKindMissing('observer')) v.unavailable('The torque observer (job kind "observer")'); };
-  return {
-    availability,
-    activate: availability,
-    modelChanged() {},
-  };
+  return { availability, activate: availability, modelChanged() {} };
 }
