@@ -53,7 +53,6 @@ cleanup() {
   if [ "$KEEP" != 1 ]; then
     podman rmi -f "$APP_IMAGE" >/dev/null 2>&1
     [ "$made_base" = 1 ] && podman rmi -f "$BASE_TAG" >/dev/null 2>&1
-    podman image prune -f >/dev/null 2>&1   # dangling intermediate layers of this build
   fi
   rm -rf "$WORK"
   printf '\n=== container-check timings ===\n'
@@ -151,8 +150,12 @@ build_app() {
   log "podman build $APP_IMAGE on $BASE_IMAGE"
   local secret=()
   if [ -s "$CA_BUNDLE" ]; then secret=(--secret "id=pip_ca,src=$CA_BUNDLE"); fi
-  # --format docker keeps HEALTHCHECK (the OCI image format has no field for it)
-  if ! podman build --format docker --pull=never --ignorefile docker/Dockerfile.dockerignore \
+  # --format docker keeps HEALTHCHECK (the OCI image format has no field for it). Without KEEP, no
+  # intermediate layer images: removing the final image then leaves nothing behind (and a prune,
+  # which could hit a concurrent build, is not needed).
+  local layers=--layers=false
+  [ "$KEEP" = 1 ] && layers=--layers=true
+  if ! podman build --format docker --pull=never "$layers" --ignorefile docker/Dockerfile.dockerignore \
         --build-arg "BASE_IMAGE=$BASE_IMAGE" "${secret[@]}" \
         -f docker/Dockerfile -t "$APP_IMAGE" . > "$WORK/build.log" 2>&1; then
     tail -40 "$WORK/build.log"; fail "podman build"
@@ -305,9 +308,10 @@ fi
 cluster() {
   log "Dask scheduler + 2 workers ($POD-*)"
   local port; port=$(free_port)
+  # app and workers share the data volume (jobs exchange progress, cancel and result files there)
   podman run --no-healthcheck -d --name "$POD-scheduler" -p "127.0.0.1:$port:8000" "$APP_IMAGE" \
     dask scheduler --host 127.0.0.1 --port 8786 --dashboard-address 127.0.0.1:8787 >/dev/null
-  local quiet=(--no-healthcheck -d --network "container:$POD-scheduler")
+  local quiet=(--no-healthcheck -d --network "container:$POD-scheduler" -v "$VOL:/data")
   # the scheduler's /health listens on its 127.0.0.1 only: probe it from inside
   podman exec "$POD-scheduler" python -c '
 import time, urllib.request
@@ -357,8 +361,31 @@ EOF
 import json, sys
 h = json.loads(sys.argv[1])
 assert h.get("status") == "ok", h
-if h.get("executor") != "dask":
-    print(f"WARNING: with DMFLAB_DASK_SCHEDULER set, /api/health reports executor {h.get('executor')!r}, not 'dask'")
+assert h.get("executor") == "dask", f"with DMFLAB_DASK_SCHEDULER set, /api/health reports executor {h.get('executor')!r}"
+EOF
+    # one job through the API: the app hands it to the Dask workers
+    python3 - "http://127.0.0.1:$port" <<'EOF'
+import json, sys, time, urllib.request
+base = sys.argv[1]
+body = {"model": {"preset": "arc-spring-5-mass", "parameters": {"speed": 2000}}, "duration_s": 0.3,
+        "signals": ["secondary.speed"]}
+req = urllib.request.Request(f"{base}/api/jobs/simulate", data=json.dumps(body).encode(), method="POST",
+                             headers={"Content-Type": "application/json"})
+t = time.perf_counter()
+with urllib.request.urlopen(req, timeout=30) as r:
+    assert r.status == 202, r.status
+    job = json.load(r)
+for _ in range(240):
+    with urllib.request.urlopen(f"{base}/api/jobs/{job['id']}", timeout=10) as r:
+        job = json.load(r)
+    if job["status"] not in ("queued", "running"):
+        break
+    time.sleep(0.25)
+assert job["status"] == "succeeded", job
+with urllib.request.urlopen(f"{base}/api/jobs/{job['id']}/result", timeout=30) as r:
+    result = json.load(r)
+n = len(result["signals"]["secondary.speed"])
+print(f"simulate job {job['id']} on the Dask cluster: succeeded in {time.perf_counter() - t:.2f} s, {n} samples")
 EOF
   fi
 }

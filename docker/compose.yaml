@@ -20,6 +20,10 @@ x-worker: &worker
       condition: service_healthy
   environment:
     DMFLAB_DATA_DIR: /data
+  # a job's progress, cancel flag and result go through its directory under /data: the workers
+  # must see the app's data volume at the same path
+  volumes:
+    - dmflab-data:/data
   healthcheck:
     test: ["CMD", "python", "-c", "import urllib.request as u; u.urlopen('http://127.0.0.1:8789/health', timeout=4)"]
     interval: 30s
