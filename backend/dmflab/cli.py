@@ -189,4 +189,7 @@ def _print_human(cmd: str, out: dict) -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # run through the package module so that extensions register into the same COMMANDS table
+    from dmflab.cli import main as _main
+
+    sys.exit(_main())

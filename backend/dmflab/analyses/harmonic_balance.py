@@ -82,12 +82,21 @@ def _series(coef, c, s, k, omega):
 
 
 def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 10, guess=None,
-                     tol: float = 1e-9, max_iter: int = 30, samples: int = 256) -> HarmonicBalanceResult:
+                     tol: float = 1e-9, max_iter: int = 50, samples: int = 256) -> HarmonicBalanceResult:
     """Periodic solution of a smooth model by harmonic balance (see the module docstring).
 
     guess: coefficient array [n_free, 2H+1] or a state y(0) to start from (default: rest)."""
     if not supports_harmonic_balance(asm):
         raise ModelError("harmonic balance needs a smooth model (no friction, no rigid contacts)")
+    if guess is None and n_harmonics > 4:
+        # continuation in the number of harmonics: Newton from rest with many harmonics of a strongly
+        # non-linear torque can wander; the low-order solution is a good start
+        low = harmonic_balance(asm, period, n_harmonics=max(3, n_harmonics // 2), tol=tol, max_iter=max_iter,
+                               samples=8)
+        if low.converged:
+            g = np.zeros((asm.n_free, 2 * n_harmonics + 1))
+            g[:, :low.coefficients.shape[1]] = low.coefficients
+            guess = g
     if asm.ip[L.H_NFREE] == 0:
         raise ModelError("nothing to solve: every node is prescribed")
     H = int(n_harmonics)
@@ -95,7 +104,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
         raise ParameterError("n_harmonics", "must be an integer in [1, 64]", n_harmonics)
     omega = 2 * np.pi / period
     nf = asm.n_free
-    nt = max(4 * H + 4, 32)
+    nt = max(8 * H + 8, 64)   # oversampled: non-linear torques have harmonics beyond H (aliasing)
     t, c, s, k = _basis(nt, H, omega)
     work = asm.work()
     # prescribed motions and fractional elements: their kinematics at the samples

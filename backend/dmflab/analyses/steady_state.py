@@ -107,10 +107,15 @@ def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: in
     e0 = np.zeros(asm.n_state, dtype=complex)
     eye = np.eye(asm.n_state)
     for k in range(min(n_harmonics + 1, Fk.shape[0])):
-        Ek = np.linalg.lstsq(1j * k * omega * eye - A, Fk[k], rcond=None)[0]
+        # rcond cuts the near-zero eigenvalues of held constraints (a stuck contact's drift mode):
+        # the linear model says nothing about where such a body sits on average
+        Ek = np.linalg.lstsq(1j * k * omega * eye - A, Fk[k], rcond=1e-9)[0]
         e0 += Ek if k == 0 else 2 * Ek
     y = y_op + e0.real
-    return y if np.all(np.isfinite(y)) else asm.y0.copy()
+    # a linearisation far from the motion (friction, contacts) can predict nonsense: then start at y_op
+    if not np.all(np.isfinite(y)) or np.max(np.abs(e0.real) / asm.state_scale) > 1e4:
+        return y_op
+    return y
 
 
 def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray | None = None, tol: float = 1e-6,
@@ -178,6 +183,7 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     meas_hist = [measure(out, sig)]
     scale = np.maximum(np.ptp(meas_hist[0], axis=0), asm.state_scale if cols is None else 1e-12)
     kind, converged, contraction = "irregular", False, None
+    tried_shooting = False
     for k in range(max_periods):
         out, y_next = one_period(y_end)
         sig = sample_signals(asm, t_out, out)
@@ -201,13 +207,14 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
                 # period-2: return both periods (the previous and this one)
                 kind, converged = "period-2", True
                 break
-        if (method == "auto" and cols is None and contraction is not None and contraction > 0.6 and k >= 5
-                and r1 > tol and not _nonsmooth(asm)):
+        if (method == "auto" and not tried_shooting and cols is None and contraction is not None
+                and 0.6 < contraction < 1.0 and k >= 5 and r1 > tol and not _nonsmooth(asm)):
+            tried_shooting = True
             res = _shooting(asm, period, y_end, tol=tol, samples=samples, rtol=rtol, integrator=integrator,
                             used=used, max_iter=12, work=work)
             if res.converged:
                 return res
-            break
+            used = res.periods_integrated   # shooting failed: keep integrating from where we were
         if progress is not None:
             progress(min(0.95, (k + 1) / max_periods), f"period {k + 1}: cycle-to-cycle change {r1:.2e}")
         if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
