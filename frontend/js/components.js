@@ -5,6 +5,7 @@ import { followJob, groupFieldErrors, isAbort } from './api.js';
 import { figureToCSV, tableToCSV } from './csv.js';
 import { clear, downloadText, h, nextId } from './dom.js';
 import { PLOT_CONFIG } from './figures/common.js';
+import { loadPlotly } from './plotly-loader.js';
 import { axisTitle, formatNumber, parseNumberList } from './units.js';
 
 const Plotly = () => globalThis.Plotly;
@@ -27,8 +28,10 @@ export class PlotPanel {
   async render(fig) {
     this.figure = fig;
     this.note.hidden = true;
-    const P = Plotly();
-    if (!P) { this.showNote('plotting library not loaded'); return; }
+    let P;
+    try { P = await loadPlotly(); } catch (err) { this.showNote(err.message, 'warn'); return; }
+    // a newer figure may have arrived while plotly was loading: draw only the latest
+    if (this.figure !== fig) return;
     await P.react(this.plot, fig.data, fig.layout, PLOT_CONFIG);
     this.revision += 1;
     this.plot.dataset.revision = String(this.revision);

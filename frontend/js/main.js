@@ -3,6 +3,7 @@
 import { createClient } from './api.js';
 import { h } from './dom.js';
 import { overridesOf } from './sliders.js';
+import { allowPlotly, loadPlotly } from './plotly-loader.js';
 import { decodeState, defaultOptions, encodeState } from './state.js';
 import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
 import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
@@ -126,7 +127,7 @@ function boot() {
   const presetSel = document.querySelector('.js-preset');
   presetSel.addEventListener('change', () => selectPreset(presetSel.value, {}));
 
-  function selectPreset(name, params) {
+  function selectPreset(name, params, { notify = true } = {}) {
     const changed = name !== app.presetName;
     app.presetName = name;
     const p = preset();
@@ -136,7 +137,7 @@ function boot() {
     document.querySelector('.js-preset-source').textContent = p.source || '';
     ctx.modelPanel.render();
     writeUrl(false);
-    notifyModel(changed);
+    if (notify) notifyModel(changed);
   }
 
   // ----- mount: each section's class selects its mount function
@@ -171,13 +172,19 @@ function boot() {
     presetSel.replaceChildren(...app.presets.map((p) => h('option', { value: p.name, title: p.title }, p.name)));
     const name = app.presets.some((p) => p.name === app.presetName) ? app.presetName : (app.presets[0] || {}).name;
     if (!name) throw new Error('the server lists no presets');
-    selectPreset(name, app.pendingParams);
+    // at boot the views compute when shown, not on this first model notification
+    selectPreset(name, app.pendingParams, { notify: false });
     mark('ready');
     show(app.view, false);
+    // the view's first request is on its way: now the plotting library may take the main thread
+    allowPlotly();
   }).catch((err) => {
+    allowPlotly();
     document.querySelector('.js-boot-error').hidden = false;
     document.querySelector('.js-boot-error').textContent = `Cannot load the presets from the server: ${err.message}`;
   });
+
+  loadPlotly().then(() => mark('plotly')).catch(() => {});
 
   globalThis.__dmf.app = { ctx, show, state: () => ({ view: app.view, preset: app.presetName, params: ctx.overrides(), options: app.options[app.view] }) };
 }

@@ -79,3 +79,18 @@ test('table CSV has units in the header; export names are file-safe', () => {
   assert.equal(exportName('hysteresis', 'arc-spring-5-mass', 'csv'), 'dmflab-hysteresis-arc-spring-5-mass.csv');
   assert.equal(exportName('a b/c', '', 'png'), 'dmflab-a-b-c.png');
 });
+
+test('leading: a single move runs at once, a burst ends with one trailing call', () => {
+  const timers = fakeTimers();
+  const calls = [];
+  const d = debounce((x) => calls.push(x), 60, { leading: true, timers });
+  d(1);
+  assert.deepEqual(calls, [1], 'no wait after a quiet period');
+  d(2); timers.advance(20); d(3); timers.advance(20); d(4);
+  assert.deepEqual(calls, [1]);
+  timers.advance(60);
+  assert.deepEqual(calls, [1, 4], 'the burst collapses to its last value');
+  timers.advance(200);
+  d(5);
+  assert.deepEqual(calls, [1, 4, 5], 'quiet again: immediate');
+});

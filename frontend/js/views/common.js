@@ -41,9 +41,13 @@ export function scaffold(root, ctx, name, { title, help = '' }) {
   return view;
 }
 
-/** Debounced recompute that follows the hand on a drag (maxWait) and runs immediately on flush(). */
+/**
+ * Debounced recompute: a move after a quiet period (one key press, a click on the track) runs at once;
+ * a drag collapses into a trailing call, and at least every DEBOUNCE_MAX_MS so the plot follows the hand.
+ * Superseded requests are aborted by the view's RequestSlot.
+ */
 export function debouncedCompute(fn) {
-  return debounce(fn, DEBOUNCE_MS, { maxWait: DEBOUNCE_MAX_MS });
+  return debounce(fn, DEBOUNCE_MS, { maxWait: DEBOUNCE_MAX_MS, leading: true });
 }
 
 /**

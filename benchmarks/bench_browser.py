@@ -1,0 +1,148 @@
+"""Issue 7 performance, measured in the real browser (Debian's chromium via Playwright) against the real
+server on 127.0.0.1 (started here with a temporary data dir):
+
+1. first page load: navigation start -> the dashboard ready (presets loaded, sliders built) and -> the
+   first hysteresis plot drawn with data, each load in a fresh browser context (empty cache);
+2. slider move -> updated hysteresis plot of `arc-spring-5-mass`: a key press on the c_spring slider
+   (one step of 20 N·m/rad, always to a value not seen before, so nothing is served from a cache) until
+   the plot has been redrawn with the new loop and a frame painted. Measured inside the page
+   (performance.now() at the keydown, then at the first animation frame after Plotly.react); the next
+   move waits until the previous one is drawn.
+
+    python benchmarks/bench_browser.py [--moves 40] [--loads 5] [--speeds 0] [--json out.json]
+
+Prints medians and 95th percentiles [ms]; targets (issue 7): p95 <= 200 ms, first load <= 2 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import platform
+import statistics
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "browser"))
+
+from conftest import CHROMIUM, start_server, stop_server  # noqa: E402
+
+PLOT = ".view-hysteresis .plot-hysteresis .plot"
+
+# installed once per page: times every keydown on a slider and the redraw that follows it
+PROBE = """() => {
+  const plot = document.querySelector('%s');
+  window.__bench = { t0: null, samples: [] };
+  document.addEventListener('keydown', (ev) => {
+    if (ev.target && ev.target.type === 'range') window.__bench.t0 = performance.now();
+  }, true);
+  new MutationObserver(() => {
+    const t0 = window.__bench.t0;
+    if (t0 === null) return;
+    requestAnimationFrame(() => { window.__bench.samples.push(performance.now() - t0); window.__bench.t0 = null; });
+  }).observe(plot, { attributes: true, attributeFilter: ['data-revision'] });
+}""" % PLOT
+
+
+def percentile(values, q):
+    s = sorted(values)
+    if not s:
+        return float("nan")
+    k = (len(s) - 1) * q
+    lo, hi = int(k), min(int(k) + 1, len(s) - 1)
+    return s[lo] + (s[hi] - s[lo]) * (k - lo)
+
+
+def summary(values):
+    return {"n": len(values), "median_ms": round(statistics.median(values), 1), "p95_ms": round(percentile(values, 0.95), 1),
+            "min_ms": round(min(values), 1), "max_ms": round(max(values), 1)}
+
+
+def measure_loads(browser, url, n):
+    ready, first_plot, load_event = [], [], []
+    for _ in range(n):
+        ctx = browser.new_context(viewport={"width": 1366, "height": 768})
+        page = ctx.new_page()
+        page.goto(url + "/#/hysteresis?speeds=0")
+        page.wait_for_function("() => window.__dmf && window.__dmf.marks['first-hysteresis']", timeout=60_000)
+        page.wait_for_function("(s) => (document.querySelector(s).data || []).length > 0", arg=PLOT)
+        marks = page.evaluate("() => window.__dmf.marks")
+        nav = page.evaluate("() => performance.getEntriesByType('navigation')[0].toJSON()")
+        ready.append(marks["ready"])
+        first_plot.append(marks["first-hysteresis"])
+        load_event.append(nav["loadEventEnd"])
+        ctx.close()
+    return {"ready": summary(ready), "first_hysteresis_plot": summary(first_plot), "load_event": summary(load_event)}
+
+
+def measure_moves(browser, url, moves, speeds):
+    ctx = browser.new_context(viewport={"width": 1366, "height": 768})
+    page = ctx.new_page()
+    page.goto(f"{url}/#/hysteresis?speeds={speeds}")
+    page.wait_for_function("(s) => (document.querySelector(s).data || []).length > 0", arg=PLOT, timeout=60_000)
+    page.evaluate(PROBE)
+    slider = page.locator('.model-panel .param[data-param="c_spring"] input[type=range]')
+    slider.focus()
+    # start low in the range and walk up: every value is new to the server and the page
+    page.keyboard.press("Home")
+    page.wait_for_function("() => window.__bench.samples.length >= 1", timeout=60_000)
+    for _ in range(3):   # warm-up moves (worker processes, plotly code paths)
+        n = page.evaluate("() => window.__bench.samples.length")
+        page.keyboard.press("ArrowRight")
+        page.wait_for_function("(n) => window.__bench.samples.length > n", arg=n, timeout=60_000)
+    page.evaluate("() => { window.__bench.samples = []; }")
+    for i in range(moves):
+        page.keyboard.press("ArrowRight")
+        page.wait_for_function("(n) => window.__bench.samples.length > n", arg=i, timeout=60_000)
+        page.wait_for_timeout(120)  # a quiet hand between moves, past the debounce window
+    samples = page.evaluate("() => window.__bench.samples")
+    value = page.locator('.model-panel .param[data-param="c_spring"] input[type=number]').input_value()
+    server_times = page.evaluate("() => window.__dmf.timings.filter(t => t.name === 'hysteresis').slice(-%d).map(t => t.ms)" % moves)
+    ctx.close()
+    return {"move_to_plot": summary(samples), "request_and_render": summary(server_times), "final_c_spring": float(value)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--moves", type=int, default=40)
+    ap.add_argument("--loads", type=int, default=5)
+    ap.add_argument("--speeds", default="0", help="speeds_rpm of the hysteresis view, e.g. 0 or 0,2000")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+
+    from playwright.sync_api import sync_playwright
+
+    t = time.perf_counter()
+    server = start_server()
+    startup = time.perf_counter() - t
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                        args=["--no-sandbox", "--disable-gpu", "--disable-background-networking"])
+            loads = measure_loads(browser, server.url, args.loads)
+            moves = measure_moves(browser, server.url, args.moves, args.speeds)
+            version = browser.version
+            browser.close()
+    finally:
+        stop_server(server)
+    out = {"benchmark": "browser", "chromium": version, "python": platform.python_version(), "server_start_s": round(startup, 1),
+           "speeds_rpm": args.speeds, "first_load": loads, "slider_move": moves,
+           "targets": {"slider_move_p95_ms": 200, "first_load_ms": 2000}}
+    print(f"chromium {version}; server up in {startup:.1f} s")
+    print(f"first load (fresh context, n={args.loads}): ready {loads['ready']['median_ms']} ms median / {loads['ready']['max_ms']} max; "
+          f"first hysteresis plot {loads['first_hysteresis_plot']['median_ms']} ms median / {loads['first_hysteresis_plot']['max_ms']} max; "
+          f"load event {loads['load_event']['median_ms']} ms")
+    m = moves["move_to_plot"]
+    r = moves["request_and_render"]
+    print(f"slider move -> updated hysteresis plot (arc-spring-5-mass, speeds {args.speeds} rpm, n={m['n']}): "
+          f"median {m['median_ms']} ms, p95 {m['p95_ms']} ms (request + render alone: median {r['median_ms']} ms, p95 {r['p95_ms']} ms)")
+    if args.json:
+        pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+    return out
+
+
+if __name__ == "__main__":
+    main()
