@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import platform
 import statistics
@@ -127,10 +128,12 @@ def main(argv=None):
             browser.close()
     finally:
         stop_server(server)
+    load_avg = [round(x, 2) for x in os.getloadavg()]
     out = {"benchmark": "browser", "chromium": version, "python": platform.python_version(), "server_start_s": round(startup, 1),
+           "cpus": os.cpu_count(), "load_average_1_5_15": load_avg,
            "speeds_rpm": args.speeds, "first_load": loads, "slider_move": moves,
            "targets": {"slider_move_p95_ms": 200, "first_load_ms": 2000}}
-    print(f"chromium {version}; server up in {startup:.1f} s")
+    print(f"chromium {version}; server up in {startup:.1f} s; load average {load_avg} on {os.cpu_count()} cores")
     print(f"first load (fresh context, n={args.loads}): ready {loads['ready']['median_ms']} ms median / {loads['ready']['max_ms']} max; "
           f"first hysteresis plot {loads['first_hysteresis_plot']['median_ms']} ms median / {loads['first_hysteresis_plot']['max_ms']} max; "
           f"load event {loads['load_event']['median_ms']} ms")

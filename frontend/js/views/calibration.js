@@ -10,7 +10,7 @@ import { DatasetPicker, scaffold } from './common.js';
 
 export const CALIBRATION_OPTIONS = {
   params: { type: 'strs', default: [] },
-  dataset: { type: 'str', default: '' },
+  targets: { type: 'strs', default: [] },
   iterations: { type: 'num', default: 40 },
 };
 
@@ -19,7 +19,7 @@ export function calibrationRequest(model, preset, o) {
   return {
     model,
     parameters: o.params.filter(meta).map((n) => ({ name: n, low: meta(n).low, high: meta(n).high })),
-    targets: o.dataset ? [{ dataset: o.dataset }] : [],
+    targets: o.targets.map((id) => ({ dataset: id })),
     max_iterations: o.iterations,
   };
 }
@@ -29,11 +29,17 @@ export function mountCalibrationView(root, ctx) {
   const o = v.opts;
   const job = new JobRunner(ctx.api, { label: 'calibration' });
   const chooser = h('div.param-chooser.field', { dataset: { field: 'parameters' } }, h('span.field-label', { text: 'parameters to identify' }), h('div.chooser-list'), h('div.field-error'));
-  const picker = new DatasetPicker(ctx, { label: 'target: measured data', selected: o.dataset, onSelect: (d) => v.setOpt('dataset', d ? d.id : '') });
-  picker.field.dataset.field = 'targets';
+  const picker = new DatasetPicker(ctx, { label: 'measured data', onSelect: () => {} });
+  const targetList = h('div.chips');
+  const addTarget = h('button.btn.btn-small', { type: 'button', onclick: () => {
+    const d = picker.current();
+    if (d && !o.targets.includes(d.id)) { v.setOpt('targets', [...o.targets, d.id]); renderTargets(); }
+  } }, 'Add as target');
+  const targetsField = h('div.field', { dataset: { field: 'targets' } }, h('span.field-label', { text: 'targets (measured tests to fit)' }), targetList, h('div.field-error'));
+  picker.el.append(h('div.field', {}, h('span.field-label', {}, ' '), addTarget));
   const runBtn = h('button.btn.btn-primary', { type: 'button', onclick: () => start() }, 'Run calibration');
   const applyBtn = h('button.btn', { type: 'button', disabled: true, onclick: () => apply() }, 'Apply calibrated values to the model');
-  v.controls.append(chooser, picker.el,
+  v.controls.append(chooser, picker.el, targetsField,
     numberField({ label: 'max iterations', field: 'max_iterations', value: o.iterations, min: 1, max: 1000, step: 1, onChange: (x) => v.setOpt('iterations', x) }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('div.btn-row', {}, runBtn, applyBtn)));
   const table = new DataTable({ caption: 'Parameters before → after', exportName: () => exportName('calibration', ctx.presetName(), '').replace(/\.$/, '') });
@@ -52,6 +58,16 @@ export function mountCalibrationView(root, ctx) {
       const cb = h('input', { type: 'checkbox', value: q.name, checked: o.params.includes(q.name), dataset: { param: q.name } });
       cb.addEventListener('change', () => v.setOpt('params', cb.checked ? [...o.params, q.name] : o.params.filter((n) => n !== q.name)));
       list.append(h('label.check', { title: q.description }, cb, ` ${q.name} `, h('span.muted', { text: `${formatNumber(q.low, 3)}…${formatNumber(q.high, 3)} ${q.unit}` }), q.assumed ? h('span.badge.badge-assumed', { text: 'assumed' }) : null));
+    }
+  }
+
+  function renderTargets() {
+    clear(targetList);
+    if (o.targets.length === 0) targetList.append(h('span.muted', { text: 'none yet: choose or upload a dataset, then "Add as target"' }));
+    for (const id of o.targets) {
+      const d = picker.datasets.find((x) => x.id === id);
+      const name = d ? `${d.name} (${d.kind})` : id;
+      targetList.append(h('span.chip', {}, name, h('button.btn-icon', { type: 'button', 'aria-label': `remove target ${name}`, onclick: () => { v.setOpt('targets', o.targets.filter((x) => x !== id)); renderTargets(); } }, '×')));
     }
   }
 
@@ -76,6 +92,8 @@ export function mountCalibrationView(root, ctx) {
     const p = ctx.preset();
     if (!o.params.length) { chooser.classList.add('has-error'); chooser.querySelector('.field-error').textContent = 'choose at least one parameter'; return; }
     chooser.classList.remove('has-error'); chooser.querySelector('.field-error').textContent = '';
+    if (!o.targets.length) { targetsField.classList.add('has-error'); targetsField.querySelector('.field-error').textContent = 'add at least one measured test as a target'; return; }
+    targetsField.classList.remove('has-error'); targetsField.querySelector('.field-error').textContent = '';
     try {
       const res = await job.run('calibration', calibrationRequest(ctx.model(), p, o));
       if (!res) { v.box.show('calibration cancelled', 'info'); return; }
@@ -99,7 +117,7 @@ export function mountCalibrationView(root, ctx) {
     availability,
     activate() {
       renderChooser();
-      picker.refresh();
+      picker.refresh().then(renderTargets);
       availability();
     },
     modelChanged(active, presetChanged) { if (presetChanged) { v.setOpt('params', []); result = null; renderResult(); } if (active) renderChooser(); },
