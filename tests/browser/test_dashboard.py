@@ -281,3 +281,18 @@ def test_tabs_work_from_the_keyboard(dash):
     assert dash.locator(".view-time").is_visible()
     dash.go_back()
     dash.wait_for_function("() => !document.querySelector('.view-model').hidden")
+
+
+def test_switching_preset_regenerates_sliders_and_recomputes(dash, server):
+    open_view(dash, "hysteresis", "speeds=0&amplitudes=10")
+    wait_traces(dash, HYST_PLOT, 1)
+    before = traces(dash, HYST_PLOT)[0]["y"]
+    rev = revision(dash, HYST_PLOT)
+    dash.select_option(".js-preset", "heavy-duty-sliding-shoe")
+    meta = json.loads(server.get("/api/presets/heavy-duty-sliding-shoe"))
+    dash.wait_for_function("(n) => document.querySelectorAll('.model-panel input[type=range]').length === n", arg=len(meta["parameters"]))
+    wait_revision(dash, HYST_PLOT, rev)
+    dash.wait_for_function("() => location.hash.includes('preset=heavy-duty-sliding-shoe')")
+    after = traces(dash, HYST_PLOT)[0]["y"]
+    assert max_abs_diff(before, after) > 1.0
+    assert meta["source"] in dash.locator(".js-preset-source").inner_text()
