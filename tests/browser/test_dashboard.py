@@ -296,3 +296,28 @@ def test_switching_preset_regenerates_sliders_and_recomputes(dash, server):
     after = traces(dash, HYST_PLOT)[0]["y"]
     assert max_abs_diff(before, after) > 1.0
     assert meta["source"] in dash.locator(".js-preset-source").inner_text()
+
+
+def test_slider_drag_is_debounced_and_ends_on_the_last_value(dash):
+    open_view(dash, "hysteresis", "speeds=0")
+    wait_traces(dash, HYST_PLOT, 1)
+    bodies = []
+    dash.on("request", lambda r: bodies.append(json.loads(r.post_data)) if r.url.endswith("/api/hysteresis") else None)
+    dash.evaluate("""() => { window.__inputs = 0;
+        document.querySelector('.model-panel .param[data-param="c_spring"] input[type=range]').addEventListener('input', () => window.__inputs++);
+        return 0; }""")
+    box = dash.locator('.model-panel .param[data-param="c_spring"] input[type=range]').bounding_box()
+    y = box["y"] + box["height"] / 2
+    dash.mouse.move(box["x"] + box["width"] * 0.15, y)
+    dash.mouse.down()
+    for i in range(1, 25):
+        dash.mouse.move(box["x"] + box["width"] * (0.15 + 0.02 * i), y)
+        dash.wait_for_timeout(15)
+    dash.mouse.up()
+    final = float(dash.locator('.model-panel .param[data-param="c_spring"] input[type=number]').input_value())
+    dash.wait_for_function("(v) => location.hash.includes('p.c_spring=' + v)", arg=f"{final:g}")
+    dash.wait_for_function("(s) => !document.querySelector(s).closest('.plot-panel').classList.contains('is-busy')", arg=HYST_PLOT)
+    inputs = dash.evaluate("() => window.__inputs")
+    assert inputs >= 10
+    assert 1 <= len(bodies) < inputs, f"{len(bodies)} requests for {inputs} slider events"
+    assert bodies[-1]["model"]["parameters"]["c_spring"] == final
