@@ -47,8 +47,8 @@ cleanup() {
   if [ "$rc" -ne 0 ] && podman container exists "$CTR" 2>/dev/null; then
     echo "--- logs of $CTR ---"; podman logs --tail 60 "$CTR" 2>&1
   fi
-  podman rm -f -t 5 "$CTR" >/dev/null 2>&1
-  local c; for c in app worker-1 worker-2 scheduler; do podman rm -f -t 5 "$POD-$c" >/dev/null 2>&1; done
+  podman rm -f -v -t 5 "$CTR" >/dev/null 2>&1
+  local c; for c in app worker-1 worker-2 scheduler; do podman rm -f -v -t 5 "$POD-$c" >/dev/null 2>&1; done
   podman volume rm -f "$VOL" >/dev/null 2>&1
   if [ "$KEEP" != 1 ]; then
     podman rmi -f "$APP_IMAGE" >/dev/null 2>&1
