@@ -4,7 +4,8 @@ server on 127.0.0.1 (started here with a temporary data dir):
 1. first page load: navigation start -> the dashboard ready (presets loaded, sliders built) and -> the
    first hysteresis plot drawn with data, each load in a fresh browser context (empty cache);
 2. slider move -> updated hysteresis plot of `arc-spring-5-mass`: a key press on the c_spring slider
-   (one step of 20 N·m/rad, always to a value not seen before, so nothing is served from a cache) until
+   (one step of 20 N·m/rad down from 3000, always to a value not seen before, so nothing comes from the
+   view's answer cache) until
    the plot has been redrawn with the new loop and a frame painted. Measured inside the page
    (performance.now() at the keydown, then at the first animation frame after Plotly.react); the next
    move waits until the previous one is drawn.
@@ -86,16 +87,17 @@ def measure_moves(browser, url, moves, speeds):
     page.evaluate(PROBE)
     slider = page.locator('.model-panel .param[data-param="c_spring"] input[type=range]')
     slider.focus()
-    # start low in the range and walk up: every value is new to the server and the page
-    page.keyboard.press("Home")
+    # start at the top of the range and walk down: every value is new to the server and to the page's
+    # answer cache (the preset value 500 N·m/rad is never revisited)
+    page.keyboard.press("End")
     page.wait_for_function("() => window.__bench.samples.length >= 1", timeout=60_000)
     for _ in range(3):   # warm-up moves (worker processes, plotly code paths)
         n = page.evaluate("() => window.__bench.samples.length")
-        page.keyboard.press("ArrowRight")
+        page.keyboard.press("ArrowLeft")
         page.wait_for_function("(n) => window.__bench.samples.length > n", arg=n, timeout=60_000)
     page.evaluate("() => { window.__bench.samples = []; }")
     for i in range(moves):
-        page.keyboard.press("ArrowRight")
+        page.keyboard.press("ArrowLeft")
         page.wait_for_function("(n) => window.__bench.samples.length > n", arg=i, timeout=60_000)
         page.wait_for_timeout(120)  # a quiet hand between moves, past the debounce window
     samples = page.evaluate("() => window.__bench.samples")

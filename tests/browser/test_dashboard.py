@@ -321,3 +321,22 @@ def test_slider_drag_is_debounced_and_ends_on_the_last_value(dash):
     assert inputs >= 10
     assert 1 <= len(bodies) < inputs, f"{len(bodies)} requests for {inputs} slider events"
     assert bodies[-1]["model"]["parameters"]["c_spring"] == final
+
+
+def test_returning_to_a_seen_value_redraws_without_a_request(dash):
+    open_view(dash, "hysteresis", "speeds=0")
+    wait_traces(dash, HYST_PLOT, 1)
+    first = traces(dash, HYST_PLOT)[0]["y"]
+    sent = []
+    dash.on("request", lambda r: sent.append(r.url) if r.url.endswith("/api/hysteresis") else None)
+    slider = dash.locator('.model-panel .param[data-param="c_spring"] input[type=range]')
+    slider.focus()
+    rev = revision(dash, HYST_PLOT)
+    dash.keyboard.press("ArrowRight")
+    rev = wait_revision(dash, HYST_PLOT, rev)
+    assert len(sent) == 1
+    dash.wait_for_timeout(150)
+    dash.keyboard.press("ArrowLeft")   # back to the preset value drawn at load
+    wait_revision(dash, HYST_PLOT, rev)
+    assert len(sent) == 1, "the answer for a value already seen comes from the view's cache"
+    assert max_abs_diff(first, traces(dash, HYST_PLOT)[0]["y"]) == 0

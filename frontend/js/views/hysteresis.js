@@ -27,6 +27,9 @@ export function mountHysteresisView(root, ctx) {
   let loops = [];
   let measured = [];
   let stale = true;
+  // answers by request: moving a slider back to a value already seen redraws without asking the server
+  const cache = new Map();
+  const CACHE_SIZE = 48;
 
   const changed = (key) => (val) => { v.setOpt(key, val); run(); run.flush(); };
   v.controls.append(
@@ -69,7 +72,11 @@ export function mountHysteresisView(root, ctx) {
     const t0 = performance.now();
     try {
       const body = hysteresisRequest(ctx.model(), o);
-      const res = await v.slot.run((signal) => ctx.api.hysteresis(body, { signal }));
+      const key = JSON.stringify(body);
+      const res = await v.slot.run((signal) => (cache.has(key) ? Promise.resolve(cache.get(key)) : ctx.api.hysteresis(body, { signal })));
+      cache.delete(key);
+      cache.set(key, res);
+      if (cache.size > CACHE_SIZE) cache.delete(cache.keys().next().value);
       loops = res.loops || [];
       stale = false;
       v.ok();
