@@ -75,9 +75,24 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):
         status = exc.status_code
-        p = ApiProblem(status, _SLUGS.get(status, "error"), _title(status), str(exc.detail),
-                       headers=dict(exc.headers or {}))
-        return problem_response(p)
+        headers = dict(exc.headers or {})
+        detail = str(exc.detail)
+        if status == 400 and "parsing the body" in detail:
+            # undecodable bytes are invalid JSON like any other: 422, as for a syntax error
+            return problem_response(ApiProblem(422, "validation-error", "Invalid request", "the body is not valid JSON",
+                                               errors=[{"field": "body", "rule": "must be UTF-8 encoded JSON"}]))
+        if status == 405:
+            # Starlette lists the methods of the first route with this path; a path has several
+            allowed = allowed_methods(request.scope)
+            headers["Allow"] = ", ".join(allowed)
+            detail = f"{request.method} is not allowed here; allowed: {', '.join(allowed)}"
+            if request.method == "POST" and request.url.path.startswith("/api/jobs/"):
+                from .jobs.kinds import KINDS
+
+                kind = request.url.path.removeprefix("/api/jobs/")
+                detail = f"no job kind {kind!r}; known: {', '.join(KINDS)} (GET /api/jobs/kinds)"
+        return problem_response(ApiProblem(status, _SLUGS.get(status, "error"), _title(status), detail,
+                                           headers=headers))
 
     @app.exception_handler(DMFLabError)
     async def _domain(request: Request, exc: DMFLabError):
@@ -88,6 +103,30 @@ def install(app: FastAPI) -> None:
         log.exception("unhandled error on %s %s", request.method, request.url.path)
         return problem_response(ApiProblem(500, "internal-error", "Internal server error",
                                            f"{type(exc).__name__}: {exc}"))
+
+
+def allowed_methods(scope) -> list[str]:
+    """Methods the API answers on this path: those of the most specific matching path template
+    (fewest path parameters: /api/jobs/kinds is GET only, not also /api/jobs/{job_id}'s DELETE)."""
+    from starlette.routing import Match, Mount
+
+    found: dict[str, int] = {}
+    for method in ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE"):
+        probe = dict(scope, method=method)
+        for route in scope["app"].routes:
+            if isinstance(route, Mount):
+                continue
+            try:
+                match, child = route.matches(probe)
+            except Exception:  # noqa: BLE001 - a route that cannot judge this scope does not allow it
+                continue
+            if match == Match.FULL:
+                found[method] = len((child or {}).get("path_params", {}))
+                break
+    if not found:
+        return []
+    best = min(found.values())
+    return [m for m, n in found.items() if n == best]
 
 
 def _title(status: int) -> str:

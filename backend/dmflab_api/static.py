@@ -17,6 +17,17 @@ PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><tit
 
 
 class DashboardFiles(StaticFiles):
+    async def __call__(self, scope, receive, send):
+        path = scope.get("path", "")
+        if scope["type"] == "http" and (path == "/api" or path.startswith("/api/")):
+            # an API path the routers did not answer: 405 when another method exists there, else 404
+            from starlette.exceptions import HTTPException
+
+            from .handlers import allowed_methods
+
+            raise HTTPException(405 if allowed_methods(scope) else 404)
+        await super().__call__(scope, receive, send)
+
     def file_response(self, full_path, stat_result, scope, status_code=200):
         resp = super().file_response(full_path, stat_result, scope, status_code)
         name = str(full_path).rsplit("/", 1)[-1]

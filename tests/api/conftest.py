@@ -75,7 +75,10 @@ class LiveServer:
         self.proc: subprocess.Popen | None = None
 
     def start(self, timeout: float = 120.0) -> "LiveServer":
-        self.proc = subprocess.Popen([sys.executable, "-m", "dmflab.cli", "serve", "--host", "127.0.0.1",
+        # `python -m dmflab.cli` would run a second copy of the module, one that extensions do not
+        # register with; call the entry point as the `dmflab` script does
+        self.proc = subprocess.Popen([sys.executable, "-c", "import sys; from dmflab.cli import main; sys.exit(main())",
+                                      "serve", "--host", "127.0.0.1",
                                       "--port", str(self.port), "--log-level", "warning"], env=self.env,
                                      start_new_session=True)
         end = time.monotonic() + timeout

@@ -172,7 +172,8 @@ def test_integer_fields_accept_integral_floats(client):
 
 def test_unknown_api_path_is_problem(client):
     assert_problem(client.get("/api/nothing-here"), 404)
-    assert_problem(client.post("/api/jobs/no-such-kind", json={}), 404, "path.kind")
+    body = assert_problem(client.post("/api/jobs/no-such-kind", json={}), 405)
+    assert "simulate" in body["detail"]
 
 
 def test_openapi_numbers_carry_unit_and_range(client):
@@ -235,3 +236,17 @@ def test_core_has_no_web_imports():
             "print(json.dumps(bad))")
     out = subprocess.run([sys.executable, "-c", "import json; " + code], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+def test_wrong_method_is_405_with_allow(client):
+    r = client.get("/api/simulate")
+    assert_problem(r, 405)
+    assert r.headers["allow"] == "POST"
+    r = client.request("OPTIONS", "/api/datasets")
+    assert_problem(r, 405)
+    assert set(r.headers["allow"].split(", ")) == {"GET", "POST"}
+
+
+def test_undecodable_body_is_422(client):
+    r = client.post("/api/simulate", content=b"\xff\xfe\x00garbage", headers={"content-type": "application/json"})
+    assert_problem(r, 422)

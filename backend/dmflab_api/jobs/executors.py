@@ -41,7 +41,10 @@ class ProcessPool:
                 self._pool = self._make()
             try:
                 return self._pool.submit(fn, *args, **kwargs)
-            except BrokenProcessPool:
+            except (BrokenProcessPool, ValueError, OSError):
+                # a pool whose worker was just killed may not know it is broken yet: spawning a
+                # replacement then fails on its closed pipes ("bad value(s) in fds_to_keep")
+                self._pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = self._make()
                 return self._pool.submit(fn, *args, **kwargs)
 

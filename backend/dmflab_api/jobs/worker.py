@@ -25,11 +25,28 @@ CANCEL_POLL_S = 0.02
 
 
 def init_worker() -> None:
-    """Pool initializer: Ctrl-C belongs to the server; load the compiled kernels from the cache."""
+    """Pool initializer: Ctrl-C belongs to the server; exit when the server dies; load the kernels."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _watch_parent()
     import dmflab
 
     dmflab.warmup()
+
+
+def _watch_parent(interval_s: float = 0.5) -> None:
+    """An idle pool worker waits on a queue whose pipe it holds open itself, so it would outlive a
+    killed server forever; this thread ends the process once it has been re-parented."""
+    import threading
+
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(interval_s)
+            if os.getppid() != parent:
+                os._exit(0)
+
+    threading.Thread(target=watch, name="dmflab-parent-watch", daemon=True).start()
 
 
 def ping() -> int:

@@ -4,6 +4,7 @@ analysis in the analysis pool."""
 from __future__ import annotations
 
 import asyncio
+import logging
 from dataclasses import dataclass, field
 
 from fastapi import Request
@@ -13,6 +14,8 @@ from ..jobs import worker
 from ..jobs.executors import BrokenProcessPool
 from ..problems import ApiProblem, too_much_work
 from ..schemas.common import Problem
+
+log = logging.getLogger("dmflab_api")
 
 _DESCRIPTIONS = {400: "Malformed request", 404: "Unknown resource", 409: "Conflict (job not finished)",
                  413: "Request body too large", 415: "Unsupported media type",
@@ -45,20 +48,25 @@ async def run_sync(request: Request, name: str, req) -> Response:
     st = state(request)
     limit = st.settings.sync_timeout_s
     payload = req.model_dump(mode="json", exclude_unset=True)
-    try:
-        fut = st.analysis_pool.submit(worker.run_sync, name, payload, limit)
-    except RuntimeError:
-        raise ApiProblem(503, "shutting-down", "Server shutting down", "no new work is accepted",
-                         headers={"Retry-After": "5"}) from None
-    try:
-        # the worker stops itself at `limit`; the margin covers queueing behind other requests
-        kind, out = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=limit + 20.0)
-    except asyncio.TimeoutError:
-        st.analysis_pool.kill_all()  # a computation that ignored its deadline: free the pool
-        raise too_much_work(limit) from None
-    except BrokenProcessPool:
-        raise ApiProblem(503, "worker-lost", "Worker process lost", "an analysis worker died; retry",
-                         headers={"Retry-After": "1"}) from None
+    for attempt in range(3):
+        try:
+            fut = st.analysis_pool.submit(worker.run_sync, name, payload, limit)
+        except RuntimeError:
+            raise ApiProblem(503, "shutting-down", "Server shutting down", "no new work is accepted",
+                             headers={"Retry-After": "5"}) from None
+        try:
+            # the worker stops itself at `limit`; the margin covers queueing behind other requests
+            kind, out = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=limit + 20.0)
+            break
+        except asyncio.TimeoutError:
+            log.warning("%s: computation ignored its %.3g s limit; analysis workers restarted", name, limit)
+            st.analysis_pool.kill_all()  # free the pool from a computation that ignored its deadline
+            raise too_much_work(limit) from None
+        except BrokenProcessPool:
+            # a worker was lost under this request (another one's hard stop, a crash): run it again
+            if attempt == 2:
+                raise ApiProblem(503, "worker-lost", "Worker process lost", "an analysis worker died; retry",
+                                 headers={"Retry-After": "1"}) from None
     if kind == "problem":
         raise ApiProblem.from_dict(out)
     return Response(content=out, media_type="application/json")

@@ -19,6 +19,10 @@ router = APIRouter(tags=["jobs"])
 
 JobId = Path(..., max_length=64, description="job id")
 PING_S = 15.0
+#: one server-sent event; `data` is JSON: {"progress", "message", "status"} or the final job record
+SSE_EVENT = {"type": "object", "required": ["event", "data"],
+             "properties": {"event": {"type": "string", "enum": ["progress", "status"]},
+                            "data": {"type": "string", "description": "JSON text"}}}
 
 
 def _not_found(job_id: str) -> ApiProblem:
@@ -49,13 +53,8 @@ def submit_router() -> APIRouter:
             responses={**problems(413, 415, 422, 429, 503),
                        202: {"description": "Accepted: the job record; Location is its URL",
                              "headers": {"Location": {"schema": {"type": "string"}, "description": "job URL"}}}})
-    r.add_api_route("/api/jobs/{kind}", unknown_kind, methods=["POST"], include_in_schema=False)
+    # POST to /api/jobs/<anything else> is a 405 whose problem names the known kinds (handlers.py)
     return r
-
-
-async def unknown_kind(kind: str = Path(..., max_length=100)):
-    raise ApiProblem(404, "not-found", "Unknown job kind", f"no job kind {kind!r}; known: {', '.join(KINDS)}",
-                     errors=[{"field": "path.kind", "rule": f"must be one of {', '.join(KINDS)}"}])
 
 
 @router.get("/api/jobs", response_model=JobListResponse, summary="All jobs, newest first")
@@ -117,7 +116,7 @@ def _sse(event: str, data) -> str:
 @router.get("/api/jobs/{job_id}/events", responses={**problems(404, 422),
                                                      200: {"description": "text/event-stream: `progress` events "
                                                                           "then one `status` event",
-                                                           "content": {"text/event-stream": {"schema": {"type": "string"}}}}},
+                                                           "content": {"text/event-stream": {"schema": SSE_EVENT}}}},
             summary="Server-sent events: progress, then the final status", response_class=StreamingResponse)
 async def job_events(request: Request, job_id: str = JobId):
     jobs = state(request).jobs

@@ -9,8 +9,8 @@ from pydantic import Field, model_validator
 from ..problems import field_error
 from .common import Integer, ModelSpec, Out, Schema, integer, num, onum
 
-AmplitudeDeg = Annotated[float, Field(gt=0, le=90.0, strict=True, allow_inf_nan=False,
-                                      description="twist amplitude [°], range > 0 and <= 90")]
+AmplitudeDeg = Annotated[float, Field(ge=0.01, le=90.0, strict=True, allow_inf_nan=False,
+                                      description="twist amplitude [°], range >= 0.01 and <= 90")]
 SpeedRpm = Annotated[float, Field(ge=0, le=10_000.0, strict=True, allow_inf_nan=False,
                                   description="DMF speed [rpm], range >= 0 and <= 10000")]
 
@@ -22,12 +22,13 @@ class HysteresisRequest(Schema):
     MAX_LOOPS: ClassVar[int] = 12
 
     model: ModelSpec
-    amplitudes_deg: list[AmplitudeDeg] = Field(..., min_length=1, max_length=60,
-                                        description="twist amplitudes [°], each > 0 and <= 90")
+    amplitudes_deg: list[AmplitudeDeg] = Field(..., min_length=1, max_length=12,
+                                               description="twist amplitudes [°], each >= 0.01 and <= 90")
     frequency_Hz: float = num("rig frequency (one period at most 20 s)", "Hz", ge=0.05, le=200.0)
     pretwist_deg: float = num("mean twist of the driven side", "°", 0.0, ge=-90.0, le=90.0)
-    speeds_rpm: list[SpeedRpm] = Field([0.0], min_length=1, max_length=60,
-                                    description="DMF speeds [rpm], each >= 0 and <= 10000")
+    speeds_rpm: list[SpeedRpm] = Field([0.0], min_length=1, max_length=12,
+                                       description="DMF speeds [rpm], each >= 0 and <= 10000; speeds × amplitudes "
+                                                   "<= 12 loops")
     samples: Integer = integer("samples per loop (one period)", "-", 360, ge=16, le=4096)
     driven: str | None = Field(None, max_length=64, description="node to drive (default: the preset's rig side)")
     held: str | None = Field(None, max_length=64, description="node to hold (default: the preset's rig side)")
@@ -46,6 +47,12 @@ class HysteresisJobRequest(HysteresisRequest):
     """The `hysteresis` job: as POST /api/hysteresis with up to 60 loops."""
 
     MAX_LOOPS: ClassVar[int] = 60
+
+    amplitudes_deg: list[AmplitudeDeg] = Field(..., min_length=1, max_length=60,
+                                               description="twist amplitudes [°], each >= 0.01 and <= 90")
+    speeds_rpm: list[SpeedRpm] = Field([0.0], min_length=1, max_length=60,
+                                       description="DMF speeds [rpm], each >= 0 and <= 10000; speeds × amplitudes "
+                                                   "<= 60 loops")
 
 
 class LoopMetricsOut(Out):

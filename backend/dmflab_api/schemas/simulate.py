@@ -19,7 +19,7 @@ class SimulateRequest(Schema):
     MAX_VALUES: ClassVar[int] = 1_000_000
 
     model: ModelSpec
-    duration_s: float = num("simulated time", "s", gt=0, le=5.0)
+    duration_s: float = num("simulated time", "s", ge=1e-4, le=5.0)
     output_step_s: float | None = num("output sampling step (default duration_s/1000); at most 20 000 samples",
                                       "s", None, gt=1e-7, le=5.0)
     signals: list[SignalName] | None = Field(None, min_length=1, max_length=50,
@@ -53,7 +53,7 @@ class SimulateJobRequest(SimulateRequest):
     MAX_SAMPLES: ClassVar[int] = 500_000
     MAX_VALUES: ClassVar[int] = 5_000_000
 
-    duration_s: float = num("simulated time", "s", gt=0, le=600.0)
+    duration_s: float = num("simulated time", "s", ge=1e-4, le=600.0)
     output_step_s: float | None = num("output sampling step (default duration_s/1000); at most 500 000 samples",
                                       "s", None, gt=1e-7, le=600.0)
 
