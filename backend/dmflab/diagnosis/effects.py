@@ -1,0 +1,340 @@
+"""Effect library of the discrepancy workflow (issue 5 item 1) and the torsion-rig model they compose.
+
+A rig model is "a linear spring plus a set of effects" between the driven side (primary) and the
+held side (secondary) of a DMF on the torsion rig (002 §4.1, 001 §III). Each effect is an element of
+the core (dmflab.models.elements) with its parameters in engineering units:
+
+    viscous_damping           T += c·δ̇                                      ViscousDamper
+    coulomb_friction          T += T_c·sign(δ̇)                              CoulombFriction (001 eqs 16–17)
+    centrifugal_friction      T += T_1000·(Ω/1000 rpm)²·sign(δ̇)            CoulombFriction, normal force m·r·Ω²
+                                                                            (001 eq 10, 002 T_f2)
+    angle_dependent_friction  T += (p1/k)·|T_spring|·sign(δ̇) = p1·|δ|·sign(δ̇)  CoulombFriction, normal force
+                                                                            from the spring torque (001 eqs 11–14
+                                                                            redirection, 002 T_f1 = p1·θ)
+    clearance                 T_spring = k·sign(δ)·max(0, |δ| − g)          StagedSpring, symmetric (000)
+    stiffening_stage          T += k2·sign(δ)·max(0, |δ| − δ_knee)          StagedSpring (000 Table 1, 003 Fig 2a)
+    stiction                  the Coulomb friction becomes LuGre with breakaway T_s = T_c + ΔT and
+                              Stribeck speed v_s (000 eq 1):  g(v) = T_c + ΔT·exp(−(v/v_s)²)
+    fractional_damping        T += b·D^β δ  (002 eq 18), steady state b·ω^β·A·sin(ωt + βπ/2)
+
+with δ the twist (driven − held) [rad], δ̇ its rate, Ω the DMF speed. The torque is the one measured
+at the held side (+T on the held node, elements.py sign convention).
+
+For the fits, `rig_torque` evaluates the steady-state torque of such a model directly: with both
+sides prescribed the torque is an explicit function of the prescribed twist for every element
+except LuGre (one state, integrated here with an exact exponential step for frozen speed) and the
+fractional damper (whose periodic steady state is the closed form above). `rig_model` builds the
+same model for the core; tests/diagnosis/test_effects.py checks the two agree (the core's
+simulate / periodic steady state) to far below measurement noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from ..errors import ParameterError
+from ..models import (CoulombFriction, FractionalDamper, Inertia, LuGreFriction, Model, NormalForce, Spring,
+                      SpringTap, StagedSpring, ViscousDamper)
+
+DEG = math.pi / 180.0
+RPM = math.pi / 30.0
+OMEGA_1000 = 1000.0 * RPM
+#: LuGre pre-sliding twist (bristle deflection at breakaway) used for stiction [rad]: small enough that
+#: the loop corners are those of Coulomb friction, large enough to keep the bristle state resolvable
+PRESLIDE = 0.01 * DEG
+#: Karnopp band of the rig's Coulomb elements [rad/s]: with both sides prescribed the core ramps the
+#: friction torque linearly over |δ̇| < Φ̇_min (kernel: "the motion is imposed anyway"); 1e-6 rad/s keeps
+#: that ramp (here 6e-5 °/s) away from every sample of a rig test, and rig_torque reproduces it exactly
+V_MIN = 1e-6
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str            # e.g. "torque_Nm"
+    unit: str            # engineering unit shown to the user
+    description: str
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One candidate of the library: a vocabulary name, its parameters, where it shows in a loop."""
+
+    name: str
+    title: str
+    params: tuple[Param, ...]
+    description: str
+    source: str
+    signature: str                    # where/how it shows (localisation vocabulary)
+    requires: tuple[str, ...] = ()    # effects it builds on (added with it when missing)
+    needs: str = ""                   # what the test plan must vary for it to be identifiable
+
+    def keys(self) -> list[str]:
+        return [f"{self.name}.{p.name}" for p in self.params]
+
+    def as_dict(self):
+        return dict(name=self.name, title=self.title, description=self.description, source=self.source,
+                    signature=self.signature, requires=list(self.requires),
+                    parameters=[dict(name=p.name, unit=p.unit, description=p.description) for p in self.params])
+
+
+SPRING = Effect(name="spring", title="linear spring", params=(Param("stiffness_Nm_per_deg", "N·m/°", "spring rate"),),
+                description="the arc springs as one linear torsional spring", source="002 eq 16 (k)",
+                signature="slope of the loop")
+
+EFFECTS: dict[str, Effect] = {e.name: e for e in (
+    Effect(name="viscous_damping", title="viscous damping",
+           params=(Param("damping_Nms_per_deg", "N·m·s/°", "viscous coefficient c"),),
+           description="torque proportional to the twist rate: the loop area grows with frequency and with amplitude²",
+           source="000 (f_ps), 002 eq 16 (c)", signature="loop area ∝ frequency·amplitude²", needs="frequency"),
+    Effect(name="coulomb_friction", title="Coulomb friction",
+           params=(Param("torque_Nm", "N·m", "friction torque T_c"),),
+           description="constant friction torque opposing the twist rate: a loop of constant width, area ∝ amplitude",
+           source="001 eqs 16–17", signature="constant loop width"),
+    Effect(name="centrifugal_friction", title="centrifugal friction",
+           params=(Param("torque_at_1000rpm_Nm", "N·m", "friction torque at 1000 rpm (∝ speed²)"),),
+           description="arc springs pressed outward by centrifugal force: friction torque ∝ speed²",
+           source="001 eq 10, 002 T_f2 (eqs 9–11)", signature="loop width ∝ speed²", needs="speed"),
+    Effect(name="angle_dependent_friction", title="angle-dependent friction",
+           params=(Param("p1_Nm_per_deg", "N·m/°", "friction torque per degree of twist p1"),),
+           description="friction growing with the spring torque (spring redirection forces): T_f1 = p1·|θ|",
+           source="001 eqs 11–14, 002 T_f1 = p1·θ (eqs 1–8)", signature="loop width grows with twist, pinched at zero twist"),
+    Effect(name="clearance", title="clearance (free play)",
+           params=(Param("clearance_deg", "°", "half free play g around zero twist"),),
+           description="free play around zero twist: no spring torque for |θ| < g",
+           source="000 (gap angles θ1p, θ1s, spring-package clearances)", signature="flat zone near zero twist"),
+    Effect(name="stiffening_stage", title="stiffening stage",
+           params=(Param("stiffness_Nm_per_deg", "N·m/°", "added stiffness of the second stage k2"),
+                   Param("knee_deg", "°", "twist where the second stage engages")),
+           description="a second, stiffer spring stage beyond a twist angle",
+           source="000 Table 1 (staged springs), 003 Fig 2a (two-stage arc spring)",
+           signature="slope rises at large twist"),
+    Effect(name="stiction", title="stiction (breakaway)",
+           params=(Param("breakaway_excess_Nm", "N·m", "breakaway torque above the sliding friction ΔT = T_s − T_c"),
+                   Param("stribeck_speed_deg_s", "°/s", "Stribeck speed v_s")),
+           description="breakaway friction above the sliding friction (Stribeck/LuGre): a torque overshoot after each reversal",
+           source="000 eq 1 (LuGre), Table 2", signature="torque overshoot just after each reversal",
+           requires=("coulomb_friction",)),
+    Effect(name="fractional_damping", title="fractional-derivative damping",
+           params=(Param("coefficient_1Hz_Nm_per_deg", "N·m/°", "|b·(iω)^β| at 1 Hz"),
+                   Param("order", "-", "derivative order β")),
+           description="viscoelastic damping b·D^β θ: loop area ∝ frequency^β and a stiffness rising with frequency",
+           source="002 eqs 16–23", signature="loop area ∝ frequency^β, β ≠ 1", needs="frequency"),
+)}
+
+VOCABULARY = tuple(EFFECTS)
+
+
+def effect(name: str) -> Effect:
+    if name == SPRING.name:
+        return SPRING
+    try:
+        return EFFECTS[name]
+    except KeyError:
+        raise ParameterError("effect", f"unknown effect {name!r}; the vocabulary is {', '.join(VOCABULARY)}", name) from None
+
+
+def parse_effects(text) -> tuple[str, ...]:
+    """'coulomb_friction,viscous_damping' (or a list) → canonical, validated tuple (library order)."""
+    if text is None:
+        return ()
+    items = [s.strip() for s in (text.split(",") if isinstance(text, str) else text)]
+    items = [s for s in items if s and s not in ("none", "spring", "linear_spring")]
+    for s in items:
+        effect(s)
+    with_req = set(items)
+    for s in items:
+        with_req.update(EFFECTS[s].requires)
+    return tuple(n for n in VOCABULARY if n in with_req)
+
+
+def model_keys(effects) -> list[str]:
+    keys = SPRING.keys()
+    for n in effects:
+        keys += EFFECTS[n].keys()
+    return keys
+
+
+# --------------------------------------------------------------------------------------------- grids
+@dataclass(frozen=True)
+class RigGrid:
+    """Prescribed twist of n tests over one period on `m` uniform phases φ_j = (j + ½)/m [rad, rad/s]."""
+
+    phase: np.ndarray       # (m,)
+    theta: np.ndarray       # (n, m) twist [rad]
+    rate: np.ndarray        # (n, m) twist rate [rad/s]
+    omega_rig: np.ndarray   # (n, 1) 2πf [rad/s]
+    amplitude: np.ndarray   # (n, 1) [rad]
+    pretwist: np.ndarray    # (n, 1) [rad]
+    speed: np.ndarray       # (n, 1) DMF speed Ω [rad/s]
+    frequency: np.ndarray = field(default=None)  # (n, 1) [Hz]
+
+    @staticmethod
+    def build(*, pretwist, amplitude, frequency, speed, m: int) -> "RigGrid":
+        """Grid from per-test arrays [rad, rad, Hz, rad/s]."""
+        col = lambda x: np.asarray(x, float).reshape(-1, 1)  # noqa: E731
+        th0, a, f, s = col(pretwist), col(amplitude), col(frequency), col(speed)
+        ph = (np.arange(m) + 0.5) / m
+        w = 2 * math.pi * f
+        theta = th0 + a * np.sin(2 * math.pi * ph)[None, :]
+        rate = a * w * np.cos(2 * math.pi * ph)[None, :]
+        return RigGrid(phase=ph, theta=theta, rate=rate, omega_rig=w, amplitude=a, pretwist=th0, speed=s, frequency=f)
+
+    def subset(self, idx) -> "RigGrid":
+        idx = np.asarray(idx)
+        return RigGrid(phase=self.phase, theta=self.theta[idx], rate=self.rate[idx], omega_rig=self.omega_rig[idx],
+                       amplitude=self.amplitude[idx], pretwist=self.pretwist[idx], speed=self.speed[idx],
+                       frequency=self.frequency[idx])
+
+
+# ------------------------------------------------------------------------------------ fast evaluation
+@njit(cache=True)
+def _lugre_periodic(phase, amp, w, fc, fs, vs, sigma0, substeps):
+    """Steady-state LuGre torque σ0·z (σ1 = σ2 = 0) for twist rates A·ω·cos(2πφ) of n tests on the
+    phases of one period; two periods integrated from z = 0, the second returned. Each substep uses
+    the exact solution of ż = v − σ0·|v|·z/g(v) for frozen v (000 eq 1)."""
+    n = amp.shape[0]
+    m = phase.shape[0]
+    out = np.empty((n, m))
+    for i in range(n):
+        period = 2.0 * math.pi / w[i]
+        dt = period / m / substeps
+        gmin = 1e-3 * fc[i] + sigma0[i] * 1e-6
+        z = 0.0
+        for rep in range(2):
+            for j in range(m):
+                for s in range(substeps):
+                    # from phase (j − ½)/m to (j + ½)/m
+                    ph = (j - 0.5 + (s + 0.5) / substeps) / m
+                    v = amp[i] * w[i] * math.cos(2.0 * math.pi * ph)
+                    g = fc[i] + (fs[i] - fc[i]) * math.exp(-(v / vs[i]) ** 2)
+                    if g < gmin:
+                        g = gmin
+                    a = sigma0[i] * abs(v) / g
+                    if a > 0.0:
+                        zs = v / a
+                        z = zs + (z - zs) * math.exp(-a * dt)
+                    else:
+                        z += v * dt
+                if rep == 1:
+                    out[i, j] = sigma0[i] * z
+    return out
+
+
+def _spring_torque(effects, p, grid):
+    k = p["spring.stiffness_Nm_per_deg"] / DEG
+    th = grid.theta
+    if "clearance" in effects:
+        g = p["clearance.clearance_deg"] * DEG
+        return k * np.sign(th) * np.maximum(0.0, np.abs(th) - g)
+    return k * th
+
+
+def rig_torque(effects, p: dict, grid: RigGrid, *, lugre_substeps: int = 4) -> np.ndarray:
+    """Steady-state torque at the held side [N·m], shape (n tests, m phases), of the spring plus
+    `effects` with parameter values `p` (keys "<effect>.<param>", engineering units)."""
+    effects = set(effects)
+    ts = _spring_torque(effects, p, grid)
+    T = ts.copy()
+    sgn = np.clip(grid.rate / V_MIN, -1.0, 1.0)
+    if "viscous_damping" in effects:
+        T += (p["viscous_damping.damping_Nms_per_deg"] / DEG) * grid.rate
+    if "stiffening_stage" in effects:
+        k2 = p["stiffening_stage.stiffness_Nm_per_deg"] / DEG
+        knee = p["stiffening_stage.knee_deg"] * DEG
+        T += k2 * np.sign(grid.theta) * np.maximum(0.0, np.abs(grid.theta) - knee)
+    cap = np.zeros_like(T)
+    if "centrifugal_friction" in effects:
+        cap = cap + p["centrifugal_friction.torque_at_1000rpm_Nm"] * (grid.speed / OMEGA_1000) ** 2
+    if "angle_dependent_friction" in effects:
+        k = p["spring.stiffness_Nm_per_deg"] / DEG
+        cap = cap + (p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k * np.abs(ts)
+    tc = p.get("coulomb_friction.torque_Nm", 0.0) if "coulomb_friction" in effects else 0.0
+    if "stiction" in effects:
+        n = grid.theta.shape[0]
+        dT = p["stiction.breakaway_excess_Nm"]
+        vs = p["stiction.stribeck_speed_deg_s"] * DEG
+        fs = tc + dT
+        full = lambda x: np.full(n, float(x))  # noqa: E731
+        T += _lugre_periodic(grid.phase, grid.amplitude[:, 0], grid.omega_rig[:, 0], full(tc), full(fs), full(vs),
+                             full(max(fs, 1e-9) / PRESLIDE), lugre_substeps)
+    else:
+        cap = cap + tc
+    T += cap * sgn
+    if "fractional_damping" in effects:
+        beta = p["fractional_damping.order"]
+        b = p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta
+        T += b * grid.omega_rig ** beta * grid.amplitude * np.sin(2 * math.pi * grid.phase[None, :] + beta * math.pi / 2)
+    return T
+
+
+# -------------------------------------------------------------------------------------- core model
+def fractional_coefficient_si(p) -> float:
+    """002's b [N·m·s^β/rad] from the fitted |b·(iω)^β| at 1 Hz [N·m/°]."""
+    beta = p["fractional_damping.order"]
+    return p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta
+
+
+def rig_model(effects, p: dict, *, name: str = "diagnosis-rig", band_low: float = 0.05,
+              inertias=(0.1, 0.05)) -> Model:
+    """The same model as `rig_torque`, built from the core's elements (primary driven, secondary held on
+    dmflab.analyses.rig.torsion_rig). band_low [Hz]: lower edge of the fractional damper's band."""
+    effects = set(effects)
+    a, b = "primary", "secondary"
+    k = p["spring.stiffness_Nm_per_deg"] / DEG
+    if "clearance" in effects:
+        spring = StagedSpring(name="spring", a=a, b=b, stiffnesses=(k,), gaps=(p["clearance.clearance_deg"] * DEG,),
+                              compression_only=False)
+    else:
+        spring = Spring(name="spring", a=a, b=b, stiffness=k)
+    els = [spring]
+    if "viscous_damping" in effects:
+        els.append(ViscousDamper(name="viscous", a=a, b=b, damping=p["viscous_damping.damping_Nms_per_deg"] / DEG))
+    if "stiffening_stage" in effects:
+        els.append(StagedSpring(name="stage2", a=a, b=b, stiffnesses=(p["stiffening_stage.stiffness_Nm_per_deg"] / DEG,),
+                                gaps=(p["stiffening_stage.knee_deg"] * DEG,), compression_only=False))
+    tc = p.get("coulomb_friction.torque_Nm", 0.0) if "coulomb_friction" in effects else 0.0
+    if "stiction" in effects:
+        fs = tc + p["stiction.breakaway_excess_Nm"]
+        els.append(LuGreFriction(name="coulomb", a=a, b=b, sigma0=max(fs, 1e-9) / PRESLIDE, sigma1=0.0, sigma2=0.0,
+                                 mu_c=tc / fs if fs > 0 else 0.0, mu_s=1.0, v_s=p["stiction.stribeck_speed_deg_s"] * DEG,
+                                 radius=1.0, normal=NormalForce(bias=fs)))
+    elif "coulomb_friction" in effects:
+        els.append(CoulombFriction.constant_torque(name="coulomb", a=a, b=b, torque=tc, v_min=V_MIN))
+    if "centrifugal_friction" in effects:
+        els.append(CoulombFriction(name="centrifugal", a=a, b=b, mu=1.0, radius=1.0, v_min=V_MIN,
+                                   normal=NormalForce(mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000 ** 2,
+                                                      radius=1.0)))
+    if "angle_dependent_friction" in effects:
+        els.append(CoulombFriction(name="angle_friction", a=a, b=b, mu=1.0, radius=1.0, v_min=V_MIN, normal=NormalForce(
+            taps=(SpringTap(element="spring", kind="linear", factor=(p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k),))))
+    if "fractional_damping" in effects:
+        els.append(FractionalDamper(name="fractional", a=a, b=b, coefficient=fractional_coefficient_si(p),
+                                    order=p["fractional_damping.order"], band_low=band_low))
+    return Model(name=name, inertias=(Inertia(name=a, inertia=inertias[0]), Inertia(name=b, inertia=inertias[1])),
+                 elements=tuple(els), description="linear spring plus " + (", ".join(sorted(effects)) or "nothing"))
+
+
+def core_rig_torque(model: Model, *, pretwist: float, amplitude: float, frequency: float, speed: float,
+                    samples: int = 1024, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Steady-state torque at the held side over one period from the core [rad, rad, Hz, rad/s]:
+    (phases (samples + 1,) from 0 to 1, torque [N·m]). Stateless rigs are simulated over one period
+    (their torque is periodic at once); rigs with states (LuGre, fractional) go through the periodic
+    steady state of dmflab.analyses.hysteresis.rig_loop."""
+    from ..analyses.hysteresis import rig_loop
+    from ..analyses.rig import torsion_rig
+    from ..solvers.assembly import assemble
+    from ..solvers.simulate import simulate
+
+    rig = torsion_rig(model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed,
+                      driven="primary", held="secondary")
+    asm = assemble(rig)
+    if asm.y0.size == 0:
+        res = simulate(asm, duration=1.0 / frequency, n_output=samples + 1, rtol=1e-8)
+        return np.linspace(0.0, 1.0, samples + 1), res.signal("secondary.torque").copy()
+    loop = rig_loop(asm, driven="primary", held="secondary", amplitude=amplitude, frequency=frequency,
+                    pretwist=pretwist, speed=speed, samples=samples, tol=tol)
+    return (loop.time - loop.time[0]) * frequency, loop.torque.copy()

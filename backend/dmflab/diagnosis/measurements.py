@@ -1,0 +1,327 @@
+"""Measurements the discrepancy workflow accepts (issue 5 item 3), reduced for the fits.
+
+(i)   torsion-rig tests, one long CSV, one row per sample:
+          test_id,speed_rpm,pretwist_deg,amplitude_deg,frequency_Hz,time_s,angle_deg,torque_Nm
+      Each test is reduced to its phase-averaged loop: the measured angle is fitted with
+      Θ + A·sin(2π·f·t + p) (least squares at the test's frequency), every sample gets the cycle phase
+      φ = frac(f·t + p/2π), and the torque is averaged in `bins` phase bins. The sample noise σ of
+      torque and angle is estimated from the samples themselves: a Fourier series of the phase (up to
+      `noise_harmonics`) is removed and σ = 1.4826·MAD(second differences)/√6 in time order — robust to
+      the few samples at the friction jumps, blind to the (smooth) loop itself.
+(ii)  dynamic stiffness tables: frequency_Hz,pretwist_deg,amplitude_deg,k_dyn_Nm_per_deg,lag_deg
+      (002 eqs 25–26). Rows with the same (frequency, pretwist, amplitude) are replicates: their pooled
+      scatter is the noise; without replicates the optional columns k_dyn_std_Nm_per_deg, lag_std_deg
+      or the defaults (1 % of k_dyn, 0.5°) are used.
+(iii) order tracks: load,signal,order,speed_rpm,amplitude — read and validated here.
+
+Errors name the row (1-based, the header is row 1) and the column (MeasurementError).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import MeasurementError
+from ..measurements.csv import read_table
+from .effects import DEG, RPM, RigGrid
+
+RIG_COLUMNS = ["test_id", "speed_rpm", "pretwist_deg", "amplitude_deg", "frequency_Hz", "time_s", "angle_deg", "torque_Nm"]
+RIG_NUMERIC = RIG_COLUMNS[1:]
+DYN_COLUMNS = ["frequency_Hz", "pretwist_deg", "amplitude_deg", "k_dyn_Nm_per_deg", "lag_deg"]
+ORDER_COLUMNS = ["load", "signal", "order", "speed_rpm", "amplitude"]
+
+
+def detect_kind(source) -> str:
+    """'torsion_rig', 'dynamic_stiffness' or 'order_tracks' from the header of a CSV."""
+    text = _text(source)
+    header = {h.strip() for h in text.splitlines()[0].split(",")} if text.strip() else set()
+    if {"time_s", "torque_Nm", "test_id"} <= header:
+        return "torsion_rig"
+    if {"k_dyn_Nm_per_deg", "lag_deg"} <= header:
+        return "dynamic_stiffness"
+    if {"order", "signal", "amplitude"} <= header:
+        return "order_tracks"
+    raise MeasurementError("cannot tell the measurement type from the header: expected the columns of torsion-rig "
+                           f"tests ({','.join(RIG_COLUMNS)}), a dynamic stiffness table ({','.join(DYN_COLUMNS)}) "
+                           f"or order tracks ({','.join(ORDER_COLUMNS)})", row=1)
+
+
+def _text(source) -> str:
+    from pathlib import Path
+    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source):
+        try:
+            return Path(source).read_text(encoding="utf-8-sig")
+        except OSError as exc:
+            raise MeasurementError(f"cannot read {source}: {exc.strerror or exc}") from None
+    if isinstance(source, str):
+        return source
+    raw = source.read()
+    return raw.decode("utf-8-sig") if isinstance(raw, bytes) else raw
+
+
+def _lsq(A, y):
+    """Least squares by the normal equations (well conditioned here: sines and cosines over whole
+    cycles); numpy's SVD-based lstsq is ~100× slower for these shapes on a loaded machine."""
+    return np.linalg.solve(A.T @ A, A.T @ y)
+
+
+def robust_noise(y: np.ndarray) -> float:
+    """σ of white noise on a smooth signal: 1.4826·MAD(Δ²y)/√6 (Δ² of white noise has variance 6σ²)."""
+    d2 = np.diff(y, 2)
+    if d2.size < 3:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+@dataclass(frozen=True)
+class RigTest:
+    """One steady torsion-rig test reduced to its phase-averaged loop."""
+
+    test_id: str
+    speed_rpm: float
+    pretwist_deg: float           # fitted offset Θ of the measured angle
+    amplitude_deg: float          # fitted amplitude A
+    frequency_Hz: float
+    nominal: dict                 # the test's own columns (pretwist_deg, amplitude_deg)
+    phase_shift: float            # p [rad]: angle = Θ + A·sin(2πft + p)
+    cycles: float
+    n_samples: int
+    first_row: int
+    torque_bins: np.ndarray       # (bins,) mean torque per phase bin [N·m]
+    angle_bins: np.ndarray        # (bins,) mean measured angle per phase bin [°]
+    phase_bins: np.ndarray        # (bins,) mean cycle phase of the samples in each bin [-]
+    counts: np.ndarray            # (bins,) samples per bin
+    torque_noise: float           # σ of one torque sample [N·m]
+    angle_noise: float            # σ of one angle sample [°]
+
+    @property
+    def torque_half_range(self) -> float:
+        ok = self.counts > 0
+        return 0.5 * float(np.ptp(self.torque_bins[ok]))
+
+    def conditions(self):
+        return dict(test_id=self.test_id, speed_rpm=self.speed_rpm, pretwist_deg=self.pretwist_deg,
+                    amplitude_deg=self.amplitude_deg, frequency_Hz=self.frequency_Hz, cycles=self.cycles,
+                    samples=self.n_samples, torque_noise_Nm=self.torque_noise, angle_noise_deg=self.angle_noise)
+
+
+@dataclass(frozen=True)
+class RigDataset:
+    tests: tuple[RigTest, ...]
+    bins: int
+
+    def __len__(self):
+        return len(self.tests)
+
+    @property
+    def n_bins_total(self) -> int:
+        return int(sum(int(np.count_nonzero(t.counts)) for t in self.tests))
+
+    def grid(self, oversample: int) -> RigGrid:
+        ts = self.tests
+        return RigGrid.build(pretwist=[t.pretwist_deg * DEG for t in ts], amplitude=[t.amplitude_deg * DEG for t in ts],
+                             frequency=[t.frequency_Hz for t in ts], speed=[t.speed_rpm * RPM for t in ts],
+                             m=self.bins * oversample)
+
+    def arrays(self):
+        """(torque bins (n, M), counts (n, M), σ per test (n,), half range per test (n,))."""
+        T = np.array([t.torque_bins for t in self.tests])
+        c = np.array([t.counts for t in self.tests], dtype=float)
+        sig = np.array([t.torque_noise for t in self.tests])
+        # a test whose noise estimate is implausibly small would dominate the weighted fit
+        floor = 0.2 * float(np.median(sig)) if np.median(sig) > 0 else 0.0
+        half = np.array([t.torque_half_range for t in self.tests])
+        floor = max(floor, 1e-6 * float(np.max(half)))
+        return T, c, np.maximum(sig, floor), half
+
+    def summary(self):
+        ts = self.tests
+        return dict(tests=len(ts), bins=self.bins,
+                    speeds_rpm=sorted({round(t.speed_rpm, 6) for t in ts}),
+                    frequencies_Hz=sorted({round(t.frequency_Hz, 6) for t in ts}),
+                    amplitudes_deg=sorted({round(t.amplitude_deg, 2) for t in ts}),
+                    pretwists_deg=sorted({round(t.pretwist_deg, 2) for t in ts}))
+
+
+def read_rig_tests(source, *, bins: int = 64, noise_harmonics: int = 25, delimiter: str = ",",
+                   decimal: str = ".") -> RigDataset:
+    """Read and reduce torsion-rig tests (format (i)); errors name row and column. `bins` is a
+    multiple of 4 so that the twist extremes (the friction reversals) fall on bin edges."""
+    if bins % 4 or bins < 16:
+        from ..errors import ParameterError
+        raise ParameterError("bins", "must be a multiple of 4 and at least 16", bins)
+    cols, _ = read_table(source, required=RIG_COLUMNS, numeric=RIG_NUMERIC, delimiter=delimiter, decimal=decimal)
+    ids = np.asarray(cols["test_id"], dtype=object)
+    rows = np.arange(ids.size) + 2       # data rows follow the header (blank lines are not counted)
+    for j, tid in enumerate(ids):
+        if not str(tid).strip():
+            raise MeasurementError("empty test_id", row=int(rows[j]), column="test_id")
+    order = {}
+    for j, tid in enumerate(ids):
+        order.setdefault(tid, []).append(j)
+    tests = []
+    for tid, idx in order.items():
+        idx = np.asarray(idx)
+        tests.append(_reduce_test(str(tid), {c: cols[c][idx] for c in RIG_NUMERIC}, rows[idx], bins, noise_harmonics))
+    return RigDataset(tests=tuple(tests), bins=bins)
+
+
+def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
+    first = int(rows[0])
+    for name in ("speed_rpm", "pretwist_deg", "amplitude_deg", "frequency_Hz"):
+        v = c[name]
+        bad = np.nonzero(np.abs(v - v[0]) > 1e-9 * max(1.0, abs(v[0])))[0]
+        if bad.size:
+            raise MeasurementError(f"test {tid!r} changes {name} from {v[0]:g} to {v[bad[0]]:g}: one test is one "
+                                   "steady condition", row=int(rows[bad[0]]), column=name)
+    f = float(c["frequency_Hz"][0])
+    if f <= 0:
+        raise MeasurementError(f"test {tid!r}: frequency must be > 0", row=first, column="frequency_Hz")
+    if c["amplitude_deg"][0] <= 0:
+        raise MeasurementError(f"test {tid!r}: amplitude must be > 0", row=first, column="amplitude_deg")
+    if c["speed_rpm"][0] < 0:
+        raise MeasurementError(f"test {tid!r}: speed must be >= 0", row=first, column="speed_rpm")
+    t = c["time_s"]
+    dt = np.diff(t)
+    bad = np.nonzero(dt <= 0)[0]
+    if bad.size:
+        raise MeasurementError(f"test {tid!r}: time must increase within a test", row=int(rows[bad[0] + 1]), column="time_s")
+    cycles = (t[-1] - t[0]) * f if t.size > 1 else 0.0
+    if cycles < 1.0:
+        raise MeasurementError(f"test {tid!r} covers {cycles:.3g} cycles at {f:g} Hz; at least one cycle is needed",
+                               row=first, column="time_s")
+    if t.size < 4 * bins:
+        raise MeasurementError(f"test {tid!r} has {t.size} samples; at least {4 * bins} are needed for {bins} phase bins",
+                               row=first, column="time_s")
+    ang = c["angle_deg"]
+    tq = c["torque_Nm"]
+    w = 2 * math.pi * f
+    A = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)])
+    off, a_s, a_c = _lsq(A, ang)
+    amp = math.hypot(a_s, a_c)
+    if not amp > 0.05 * c["amplitude_deg"][0]:
+        raise MeasurementError(f"test {tid!r}: the angle does not oscillate at {f:g} Hz (fitted amplitude {amp:.3g}° for "
+                               f"{c['amplitude_deg'][0]:g}° stated)", row=first, column="angle_deg")
+    shift = math.atan2(a_c, a_s)
+    phase = np.mod(f * t + shift / (2 * math.pi), 1.0)
+    k = np.minimum((phase * bins).astype(int), bins - 1)
+    counts = np.bincount(k, minlength=bins)
+    if np.count_nonzero(counts) < bins:
+        raise MeasurementError(f"test {tid!r}: {bins - np.count_nonzero(counts)} of {bins} phase bins have no sample "
+                               "(too few samples per cycle)", row=first, column="time_s")
+    tb = np.bincount(k, weights=tq, minlength=bins) / counts
+    ab = np.bincount(k, weights=ang, minlength=bins) / counts
+    pb = np.bincount(k, weights=phase, minlength=bins) / counts
+    # noise: remove the periodic part (Fourier series in the phase), then robust second differences
+    H = int(min(noise_harmonics, max(1, t.size // 8)))
+    basis = [np.ones_like(phase)]
+    for h in range(1, H + 1):
+        basis += [np.cos(2 * math.pi * h * phase), np.sin(2 * math.pi * h * phase)]
+    B = np.column_stack(basis)
+    res_t = tq - B @ _lsq(B, tq)
+    res_a = ang - A @ np.array([off, a_s, a_c])
+    return RigTest(test_id=tid, speed_rpm=float(c["speed_rpm"][0]), pretwist_deg=float(off), amplitude_deg=float(amp),
+                   frequency_Hz=f, nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]),
+                                                amplitude_deg=float(c["amplitude_deg"][0])),
+                   phase_shift=float(shift), cycles=float(cycles), n_samples=int(t.size), first_row=first,
+                   torque_bins=tb, angle_bins=ab, phase_bins=pb, counts=counts, torque_noise=robust_noise(res_t),
+                   angle_noise=robust_noise(res_a))
+
+
+# --------------------------------------------------------------------------------- (ii) dynamic stiffness
+@dataclass(frozen=True)
+class DynStiffnessTable:
+    frequency_Hz: np.ndarray
+    pretwist_deg: np.ndarray
+    amplitude_deg: np.ndarray
+    k_dyn: np.ndarray             # [N·m/°]
+    lag_deg: np.ndarray
+    k_std: np.ndarray             # σ of one k_dyn value [N·m/°]
+    lag_std: np.ndarray           # σ of one lag value [°]
+    groups: np.ndarray            # condition index per row (replicates share one)
+    noise_source: str
+    rows: np.ndarray
+
+    def __len__(self):
+        return int(self.k_dyn.size)
+
+
+def read_dynamic_stiffness(source, *, k_rel_noise: float = 0.01, lag_noise_deg: float = 0.5, delimiter: str = ",",
+                           decimal: str = ".") -> DynStiffnessTable:
+    """Read a dynamic stiffness table (format (ii)); errors name row and column."""
+    text = _text(source)
+    header = [h.strip() for h in text.splitlines()[0].split(delimiter)] if text.strip() else []
+    opt = [c for c in ("k_dyn_std_Nm_per_deg", "lag_std_deg") if c in header]
+    cols, _ = read_table(text, required=DYN_COLUMNS, numeric=DYN_COLUMNS + opt, delimiter=delimiter, decimal=decimal)
+    n = cols["k_dyn_Nm_per_deg"].size
+    rows = np.arange(n) + 2
+    for name, rule in (("frequency_Hz", "> 0"), ("amplitude_deg", "> 0"), ("k_dyn_Nm_per_deg", "> 0")):
+        bad = np.nonzero(cols[name] <= 0)[0]
+        if bad.size:
+            raise MeasurementError(f"must be {rule}", row=int(rows[bad[0]]), column=name)
+    bad = np.nonzero((cols["lag_deg"] < 0) | (cols["lag_deg"] > 90))[0]
+    if bad.size:
+        raise MeasurementError("the lag angle (002 eq 26) lies in [0, 90]°", row=int(rows[bad[0]]), column="lag_deg")
+    keys = list(zip(np.round(cols["frequency_Hz"], 9), np.round(cols["pretwist_deg"], 9), np.round(cols["amplitude_deg"], 9)))
+    uniq = {}
+    groups = np.array([uniq.setdefault(k, len(uniq)) for k in keys])
+    k, lag = cols["k_dyn_Nm_per_deg"], cols["lag_deg"]
+    if "k_dyn_std_Nm_per_deg" in cols and "lag_std_deg" in cols:
+        ks, ls, src = cols["k_dyn_std_Nm_per_deg"], cols["lag_std_deg"], "columns k_dyn_std_Nm_per_deg, lag_std_deg"
+        for name, arr in (("k_dyn_std_Nm_per_deg", ks), ("lag_std_deg", ls)):
+            bad = np.nonzero(arr <= 0)[0]
+            if bad.size:
+                raise MeasurementError("must be > 0", row=int(rows[bad[0]]), column=name)
+    elif len(uniq) < n and n - len(uniq) >= 3:
+        # pooled within-condition scatter (relative for k_dyn, absolute for the lag)
+        rk, rl, dof = 0.0, 0.0, 0
+        for g in range(len(uniq)):
+            m = groups == g
+            if m.sum() > 1:
+                rk += float(np.sum((k[m] / k[m].mean() - 1.0) ** 2))
+                rl += float(np.sum((lag[m] - lag[m].mean()) ** 2))
+                dof += int(m.sum()) - 1
+        ks = np.sqrt(rk / dof) * k
+        ls = np.full(n, math.sqrt(rl / dof))
+        src = f"replicates ({dof} degrees of freedom)"
+    else:
+        ks = k_rel_noise * k
+        ls = np.full(n, lag_noise_deg)
+        src = f"assumed ({k_rel_noise:.0%} of k_dyn, {lag_noise_deg:g}°)"
+    ks = np.maximum(ks, 1e-4 * k)
+    ls = np.maximum(ls, 1e-3)
+    return DynStiffnessTable(frequency_Hz=cols["frequency_Hz"], pretwist_deg=cols["pretwist_deg"],
+                             amplitude_deg=cols["amplitude_deg"], k_dyn=k, lag_deg=lag, k_std=ks, lag_std=ls,
+                             groups=groups, noise_source=src, rows=rows)
+
+
+# ------------------------------------------------------------------------------------- (iii) order tracks
+@dataclass(frozen=True)
+class OrderTracks:
+    load: np.ndarray
+    signal: tuple[str, ...]
+    order: np.ndarray
+    speed_rpm: np.ndarray
+    amplitude: np.ndarray
+
+
+def read_order_tracks(source, *, delimiter: str = ",", decimal: str = ".") -> OrderTracks:
+    """Read order tracks (format (iii)); errors name row and column."""
+    num = ["load", "order", "speed_rpm", "amplitude"]
+    cols, _ = read_table(source, required=ORDER_COLUMNS, numeric=num, delimiter=delimiter, decimal=decimal)
+    rows = np.arange(cols["order"].size) + 2
+    for name in ("order", "speed_rpm"):
+        bad = np.nonzero(cols[name] <= 0)[0]
+        if bad.size:
+            raise MeasurementError("must be > 0", row=int(rows[bad[0]]), column=name)
+    bad = np.nonzero(cols["amplitude"] < 0)[0]
+    if bad.size:
+        raise MeasurementError("must be >= 0", row=int(rows[bad[0]]), column="amplitude")
+    for j, s in enumerate(cols["signal"]):
+        if not s or "." not in s:
+            raise MeasurementError(f"{s!r} is not a signal name like 'secondary.speed'", row=int(rows[j]), column="signal")
+    return OrderTracks(load=cols["load"], signal=tuple(cols["signal"]), order=cols["order"], speed_rpm=cols["speed_rpm"],
+                       amplitude=cols["amplitude"])

@@ -1,0 +1,212 @@
+"""The discrepancy workflow on torsion-rig tests (issue 5 item 2, format (i)); see docs/diagnosis.md.
+
+Residuals are phase-bin means: r_ik = (T_model,ik − T_meas,ik)·√n_ik/σ_i (n_ik samples in bin k of test
+i, σ_i the test's torque noise), so that Σ r² is a χ² with about one degree of freedom per bin when the
+model is right. The model side averages the fast steady-state evaluation (effects.rig_torque) over
+the same bins (`oversample` phases per bin).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .effects import DEG, EFFECTS, RPM, VOCABULARY, model_keys, rig_torque
+from .fitting import fit_multistart
+from .measurements import RigDataset
+
+
+@dataclass(frozen=True)
+class Context:
+    """Data-derived scales for bounds and starts (engineering units)."""
+
+    k_est: float          # N·m/°, least-squares slope of torque on twist
+    t_half: float         # N·m, largest torque half range
+    th_max: float         # °, largest |twist|
+    rate_max: float       # °/s, largest twist rate
+    speed_max: float      # rpm
+    n_speeds: int
+    n_freqs: int
+    crosses_zero: bool
+
+
+class RigProblem:
+    """Measured bins, the prediction of a model on them and its weighted residuals."""
+
+    def __init__(self, data: RigDataset, *, oversample: int = 8):
+        self.data = data
+        self.r = oversample
+        self.grid = data.grid(oversample)
+        self.T, self.counts, self.sigma, self.half = data.arrays()
+        self.M = data.bins
+        self.w = np.sqrt(self.counts) / self.sigma[:, None]
+        centre = (np.arange(self.M) + 0.5) / self.M
+        self.dphi = np.array([np.where(t.counts > 0, t.phase_bins - centre, 0.0) for t in data.tests])
+        ts = data.tests
+        th = self.grid.theta[:, self.r // 2::self.r] / DEG
+        self.theta_bins = th
+        k_est = float(np.sum(self.T * th * self.counts) / np.sum(th * th * self.counts))
+        self.ctx = Context(k_est=max(abs(k_est), 1e-6), t_half=float(np.max(self.half)),
+                           th_max=float(max(abs(t.pretwist_deg) + t.amplitude_deg for t in ts)),
+                           rate_max=float(max(2 * math.pi * t.frequency_Hz * t.amplitude_deg for t in ts)),
+                           speed_max=float(max(t.speed_rpm for t in ts)),
+                           n_speeds=len({round(t.speed_rpm, 6) for t in ts}),
+                           n_freqs=len({round(t.frequency_Hz, 6) for t in ts}),
+                           crosses_zero=any(abs(t.pretwist_deg) < t.amplitude_deg for t in ts))
+
+    # -------------------------------------------------------------- model on the bins
+    def predict(self, effects, values, idx=None) -> np.ndarray:
+        grid = self.grid if idx is None else self.grid.subset(idx)
+        T = rig_torque(effects, values, grid).reshape(-1, self.M, self.r)
+        # the bin mean of the samples is the model at their mean phase: the uniform mean of the bin's
+        # fine phases plus the in-bin slope times the offset of that mean phase from the bin centre
+        # (the loop's slope moves the torque by ~k·A·2π/M across a bin, many times the noise of a
+        # bin mean); the reversals sit on bin edges, so the slope inside a bin is smooth
+        slope = (T[:, :, -1] - T[:, :, 0]) * (self.M * self.r / (self.r - 1))
+        dphi = self.dphi if idx is None else self.dphi[np.asarray(idx)]
+        return T.mean(axis=2) + slope * dphi
+
+    def residual_fn(self, effects, idx):
+        idx = np.asarray(idx)
+        Tm, w = self.T[idx], self.w[idx]
+
+        def fn(values):
+            return ((self.predict(effects, values, idx) - Tm) * w).ravel()
+        return fn
+
+    # -------------------------------------------------------------- bounds and starts
+    def applicable(self, name: str) -> tuple[bool, str]:
+        c = self.ctx
+        if name == "centrifugal_friction" and (c.n_speeds < 2 or c.speed_max <= 0):
+            return False, "every test runs at the same speed: friction ∝ speed² cannot be told from constant friction"
+        if name in ("viscous_damping", "fractional_damping") and c.n_freqs < 2 and name == "fractional_damping":
+            return False, "one frequency only: the order β cannot be identified"
+        if name == "clearance" and not c.crosses_zero:
+            return False, "no test passes through zero twist"
+        return True, ""
+
+    def bounds(self, effects) -> dict:
+        c = self.ctx
+        b = {"spring.stiffness_Nm_per_deg": (0.02 * c.k_est, 50.0 * c.k_est)}
+        sp = max(c.speed_max, 1.0) / 1000.0
+        table = {
+            "viscous_damping.damping_Nms_per_deg": (0.0, 2.0 * c.t_half / c.rate_max),
+            "coulomb_friction.torque_Nm": (0.0, c.t_half),
+            "centrifugal_friction.torque_at_1000rpm_Nm": (0.0, c.t_half / sp ** 2),
+            "angle_dependent_friction.p1_Nm_per_deg": (0.0, 2.0 * c.t_half / c.th_max),
+            "clearance.clearance_deg": (0.0, 0.5 * c.th_max),
+            "stiffening_stage.stiffness_Nm_per_deg": (0.0, 20.0 * c.k_est),
+            "stiffening_stage.knee_deg": (0.02 * c.th_max, c.th_max),
+            "stiction.breakaway_excess_Nm": (0.0, c.t_half),
+            "stiction.stribeck_speed_deg_s": (1e-3 * c.rate_max, 0.5 * c.rate_max),
+            "fractional_damping.coefficient_1Hz_Nm_per_deg": (0.0, 5.0 * c.k_est),
+            "fractional_damping.order": (0.05, 1.95),
+        }
+        for k in model_keys(effects)[1:]:
+            b[k] = table[k]
+        return b
+
+    def default_start(self, effects) -> dict:
+        c = self.ctx
+        sp = max(c.speed_max, 1.0) / 1000.0
+        x = {"spring.stiffness_Nm_per_deg": c.k_est,
+             "viscous_damping.damping_Nms_per_deg": 0.05 * c.t_half / c.rate_max,
+             "coulomb_friction.torque_Nm": 0.05 * c.t_half,
+             "centrifugal_friction.torque_at_1000rpm_Nm": 0.05 * c.t_half / sp ** 2,
+             "angle_dependent_friction.p1_Nm_per_deg": 0.05 * c.t_half / c.th_max,
+             "clearance.clearance_deg": 0.05 * c.th_max,
+             "stiffening_stage.stiffness_Nm_per_deg": 0.5 * c.k_est,
+             "stiffening_stage.knee_deg": 0.6 * c.th_max,
+             "stiction.breakaway_excess_Nm": 0.05 * c.t_half,
+             "stiction.stribeck_speed_deg_s": 0.03 * c.rate_max,
+             "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.05 * c.k_est,
+             "fractional_damping.order": 0.5}
+        return {k: x[k] for k in model_keys(effects)}
+
+    def starts(self, effects, base: dict | None = None, new: str | None = None) -> list[dict]:
+        """Starts: the current fit (or the defaults) with the new effect's shape parameters on a grid."""
+        x = self.default_start(effects)
+        if base:
+            x.update({k: v for k, v in base.items() if k in x})
+        c = self.ctx
+        grids = {
+            "clearance": [{"clearance.clearance_deg": f * c.th_max} for f in (0.01, 0.04, 0.1, 0.25)],
+            "stiffening_stage": [{"stiffening_stage.knee_deg": f * c.th_max} for f in (0.3, 0.5, 0.7, 0.85)],
+            "stiction": [{"stiction.stribeck_speed_deg_s": f * c.rate_max} for f in (0.01, 0.04, 0.15)],
+            "fractional_damping": [{"fractional_damping.order": b} for b in (0.3, 0.7, 1.4)],
+        }
+        out = [dict(x)]
+        for name in ([new] if new else effects):
+            for g in grids.get(name, []):
+                out.append({**x, **g})
+        return out
+
+
+# -------------------------------------------------------------------------------- cross-validation
+@dataclass(frozen=True)
+class CVResult:
+    effects: tuple[str, ...]
+    chi2: float                 # Σ r² on held-out tests
+    chi2_tests: np.ndarray      # per test
+    gap: float                  # normalised RMS torque error on held-out tests
+    gap_tests: np.ndarray
+    prediction: np.ndarray      # held-out bin means (n, M) [N·m]
+    n_params: int
+
+
+def folds_for(n: int, k: int, seed: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    perm = rng.permutation(n)
+    k = max(2, min(k, n))
+    return [np.sort(perm[i::k]) for i in range(k)]
+
+
+def gaps(problem: RigProblem, pred: np.ndarray) -> tuple[float, np.ndarray]:
+    """Count-weighted RMS of (model − measured) per test over its torque half range; overall RMS of those."""
+    d = pred - problem.T
+    g = np.sqrt(np.sum(problem.counts * d * d, axis=1) / np.sum(problem.counts, axis=1)) / problem.half
+    return float(np.sqrt(np.mean(g * g))), g
+
+
+def noise_gap(problem: RigProblem) -> tuple[float, np.ndarray]:
+    """The gap a perfect model would show: bin means carry σ²/n_k of noise each."""
+    c = problem.counts
+    g = problem.sigma * np.sqrt(np.count_nonzero(c, axis=1) / np.sum(c, axis=1)) / problem.half
+    return float(np.sqrt(np.mean(g * g))), g
+
+
+def fit(problem: RigProblem, effects, idx=None, *, base=None, new=None, maxiter=100, seed=0, cancel=None):
+    idx = np.arange(len(problem.data)) if idx is None else idx
+    fn = problem.residual_fn(effects, idx)
+    ident, cost, source = fit_multistart(fn, problem.bounds(effects), problem.starts(effects, base, new),
+                                         maxiter=maxiter, seed=seed, cancel=cancel)
+    return ident, cost, source
+
+
+def cross_validate(problem: RigProblem, effects, folds, *, base=None, new=None, maxiter=100, seed=0, cancel=None) -> CVResult:
+    n = len(problem.data)
+    pred = np.zeros_like(problem.T)
+    for hold in folds:
+        train = np.setdiff1d(np.arange(n), hold)
+        ident, _, _ = fit(problem, effects, train, base=base, new=new, maxiter=maxiter, seed=seed, cancel=cancel)
+        pred[hold] = problem.predict(effects, dict(ident.values), hold)
+    r = (pred - problem.T) * problem.w
+    chi_t = np.sum(r * r, axis=1)
+    g, g_t = gaps(problem, pred)
+    return CVResult(effects=tuple(effects), chi2=float(chi_t.sum()), chi2_tests=chi_t, gap=g, gap_tests=g_t,
+                    prediction=pred, n_params=len(model_keys(effects)))
+
+
+def with_effect(effects, name) -> tuple[str, ...]:
+    s = set(effects) | {name} | set(EFFECTS[name].requires)
+    return tuple(n for n in VOCABULARY if n in s)
+
+
+def _candidate_task(args):
+    problem, effects, base, new, folds, maxiter, seed = args
+    return cross_validate(problem, effects, folds, base=base, new=new, maxiter=maxiter, seed=seed)
+
+
+__all__ = ["RigProblem", "CVResult", "cross_validate", "fit", "folds_for", "gaps", "noise_gap", "with_effect", "RPM"]

@@ -1,0 +1,290 @@
+"""diagnose(): calibrate, localise, rank, name, add — and report (issue 5 item 2; docs/diagnosis.md).
+
+Decision rule (step d). N = number of phase bins (residuals) in the data, χ²_cv the held-out χ² of a
+model (each test predicted by a fit to the other folds), p the number of parameters a candidate adds:
+    score(c)     = χ²_cv(current + c) + ln(N)·p                      (ranking, BIC-like penalty)
+    significant  ⇔  [χ²_cv(current) − χ²_cv(current + c)] / max(1, χ²_cv(current + c)/N)
+                     > ln(N)·p + 4·√(2N)
+The first term of the threshold pays for the parameters, the second is four standard deviations of
+a χ² with N degrees of freedom: what noise alone can move. Dividing by the candidate's reduced χ²
+(when above 1) makes the rule scale-free when the noise estimate is too small. The best-scoring
+significant candidate is named; none significant ⇒ "none".
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import Cancelled
+from .effects import DEG, EFFECTS, SPRING, VOCABULARY, effect, model_keys, parse_effects
+from .evidence import evidence_for, localise
+from .measurements import RigDataset, detect_kind, read_rig_tests
+from .rig import RigProblem, _candidate_task, cross_validate, fit, folds_for, gaps, noise_gap, with_effect
+
+
+@dataclass(frozen=True)
+class DiagnosisReport:
+    """Result of the discrepancy workflow (DESIGN.md §4: data). as_dict() is the CLI/API shape."""
+
+    kind: str                          # "torsion_rig" | "dynamic_stiffness" | "order_tracks"
+    baseline: tuple[str, ...]
+    missing_effect: str                # vocabulary name or "none"
+    effects_added: tuple[str, ...]     # every effect named, in order (iterations)
+    gap_before: float                  # held-out gap of the calibrated baseline
+    gap_after: float                   # held-out gap of the final model
+    gap_noise: float                   # the gap a perfect model would show (measurement noise)
+    gap_unit: str
+    parameters: dict                   # the added effect's fitted values (units, stderr, ci95)
+    model_parameters: dict             # every fitted value of the final model
+    baseline_parameters: dict
+    ranking: list                      # first step's candidates, best first
+    evidence: list                     # sentences
+    steps: list                        # every iteration
+    tests: list                        # per test: gaps before/after and per loop region
+    comparisons: list                  # measured / before / after curves
+    noise: dict
+    data: dict
+    identify: str
+    elapsed_s: float
+    description: str = ""
+    extras: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        eff = None
+        if self.missing_effect != "none":
+            e = EFFECTS[self.missing_effect]
+            eff = dict(name=e.name, title=e.title, description=e.description, source=e.source,
+                       evidence=list(self.evidence), parameters=self.parameters)
+        else:
+            eff = dict(name="none", title="nothing missing", description="no candidate beats what the measurement noise "
+                       "allows", source="", evidence=list(self.evidence), parameters={})
+        return dict(kind=self.kind, baseline=list(self.baseline), missing_effect=self.missing_effect,
+                    effects_added=list(self.effects_added), gap_before=self.gap_before, gap_after=self.gap_after,
+                    gap_noise=self.gap_noise, gap_unit=self.gap_unit, parameters=self.parameters,
+                    model_parameters=self.model_parameters, baseline_parameters=self.baseline_parameters,
+                    ranking=self.ranking, evidence=" ".join(self.evidence), effect=eff, steps=self.steps,
+                    tests=self.tests, comparisons=self.comparisons, noise=self.noise, data=self.data,
+                    identify=self.identify, elapsed_s=self.elapsed_s, description=self.description, **self.extras)
+
+
+UNITS = {}
+for _e in (SPRING, *EFFECTS.values()):
+    for _p in _e.params:
+        UNITS[f"{_e.name}.{_p.name}"] = _p.unit
+
+
+def param_table(ident, keys) -> dict:
+    out = {}
+    for k in keys:
+        v = float(ident.values[k])
+        se = ident.stderr.get(k, math.nan) if getattr(ident, "stderr", None) else math.nan
+        ci = ident.ci95.get(k, (math.nan, math.nan)) if getattr(ident, "ci95", None) else (math.nan, math.nan)
+        out[k] = dict(value=v, unit=UNITS.get(k, ""), stderr=float(se), ci95=[float(ci[0]), float(ci[1])])
+    return out
+
+
+def _is_cancelled(cancel) -> bool:
+    if cancel is None:
+        return False
+    if callable(cancel):
+        return bool(cancel())
+    is_set = getattr(cancel, "is_set", None)
+    return bool(is_set()) if is_set else False
+
+
+def threshold(N: int, p: int) -> float:
+    return math.log(N) * p + 4.0 * math.sqrt(2.0 * N)
+
+
+def significance(cur_chi2: float, cand_chi2: float, N: int) -> float:
+    return (cur_chi2 - cand_chi2) / max(1.0, cand_chi2 / N)
+
+
+def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None = None, max_steps: int = 2,
+             folds: int = 4, bins: int = 64, candidates=None, seed: int = 0, maxiter: int = 100, executor=None,
+             progress=None, cancel=None) -> DiagnosisReport:
+    """Run the discrepancy workflow on a measurement (path, CSV text or an already read dataset).
+
+    baseline: effects the model already has ("a linear spring plus …"); kind: the measurement type
+    (default: from the header); model: the preset for order tracks. Candidates default to the whole
+    vocabulary. executor (concurrent.futures) spreads the candidates' cross-validations;
+    progress(fraction, message); cancel: callable or event → Cancelled."""
+    from .dynamic import diagnose_dynamic_stiffness
+
+    if isinstance(source, RigDataset):
+        kind = "torsion_rig"
+    elif kind is None and not hasattr(source, "k_dyn"):
+        kind = detect_kind(source)
+    elif hasattr(source, "k_dyn"):
+        kind = "dynamic_stiffness"
+    base = parse_effects(baseline)
+    if kind == "torsion_rig":
+        data = source if isinstance(source, RigDataset) else read_rig_tests(source, bins=bins)
+        return diagnose_rig(data, baseline=base, max_steps=max_steps, folds=folds, candidates=candidates, seed=seed,
+                            maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
+    if kind == "dynamic_stiffness":
+        return diagnose_dynamic_stiffness(source, baseline=base, max_steps=max_steps, folds=folds,
+                                          candidates=candidates, seed=seed, maxiter=maxiter, executor=executor,
+                                          progress=progress, cancel=cancel)
+    if kind == "order_tracks":
+        from .orders import diagnose_order_tracks
+        return diagnose_order_tracks(source, baseline=base, model=model, progress=progress, cancel=cancel)
+    from ..errors import ParameterError
+    raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
+
+
+def diagnose_rig(data: RigDataset, *, baseline=(), max_steps=2, folds=4, candidates=None, seed=0, maxiter=100,
+                 executor=None, progress=None, cancel=None) -> DiagnosisReport:
+    t_start = time.perf_counter()
+    prob = RigProblem(data)
+    N = data.n_bins_total
+    fold_idx = folds_for(len(data), folds, seed)
+    pool = [c for c in (candidates or VOCABULARY)]
+    for c in pool:
+        effect(c)
+    report_progress = progress or (lambda f, m: None)
+
+    def check():
+        if _is_cancelled(cancel):
+            raise Cancelled("diagnosis cancelled")
+
+    current = tuple(baseline)
+    report_progress(0.0, "calibrating the baseline")
+    ident0, _, source = fit(prob, current, maxiter=maxiter, seed=seed)
+    base_values = dict(ident0.values)
+    cv_cur = cross_validate(prob, current, fold_idx, base=base_values, maxiter=maxiter, seed=seed)
+    cv_base = cv_cur
+    cur_values, cur_ident = base_values, ident0
+    steps, added, first_ranking = [], [], None
+    for step in range(max_steps):
+        check()
+        loc = localise(prob, current, cur_values)
+        todo = []
+        skipped = []
+        for c in pool:
+            if c in current:
+                continue
+            ok, why = prob.applicable(c)
+            if not ok:
+                skipped.append(dict(name=c, reason=why))
+                continue
+            todo.append(c)
+        tasks = [(prob, with_effect(current, c), cur_values, c, fold_idx, maxiter, seed) for c in todo]
+        results = []
+        if executor is not None and len(tasks) > 1:
+            futs = [executor.submit(_candidate_task, t) for t in tasks]
+            for i, fu in enumerate(futs):
+                results.append(fu.result())
+                check()
+                report_progress((step + (i + 1) / len(futs)) / max_steps, f"step {step + 1}: {todo[i]} cross-validated")
+        else:
+            for i, t in enumerate(tasks):
+                check()
+                results.append(_candidate_task(t))
+                report_progress((step + (i + 1) / len(tasks)) / max_steps, f"step {step + 1}: {todo[i]} cross-validated")
+        ranking = []
+        for c, cv in zip(todo, results):
+            p_extra = cv.n_params - cv_cur.n_params
+            sig = significance(cv_cur.chi2, cv.chi2, N)
+            ranking.append(dict(name=c, gap=cv.gap, gap_cv=cv.gap, chi2_cv=cv.chi2, reduced_chi2=cv.chi2 / N,
+                                added_parameters=p_extra, score=cv.chi2 + math.log(N) * p_extra,
+                                significance=sig, threshold=threshold(N, p_extra),
+                                significant=bool(sig > threshold(N, p_extra)), _cv=cv))
+        ranking.sort(key=lambda r: r["score"])
+        winner = next((r for r in ranking if r["significant"]), None)
+        if winner is not None and ranking[0] is not winner:
+            # a better-scoring candidate that is not significant beats nothing; keep the best significant one
+            pass
+        public_rank = [{k: v for k, v in r.items() if k != "_cv"} for r in ranking]
+        if first_ranking is None:
+            first_ranking = public_rank
+        st = dict(step=step + 1, model=["spring", *current], gap_cv=cv_cur.gap, chi2_cv=cv_cur.chi2,
+                  reduced_chi2=cv_cur.chi2 / N, localisation=loc, ranking=public_rank, skipped=skipped,
+                  named=winner["name"] if winner else "none")
+        if winner is None:
+            steps.append(st)
+            break
+        name = winner["name"]
+        new_effects = with_effect(current, name)
+        ident, _, _ = fit(prob, new_effects, base=cur_values, new=name, maxiter=maxiter, seed=seed)
+        st["evidence"] = evidence_for(name, prob, current, cur_values, new_effects, dict(ident.values), loc)
+        st["parameters"] = param_table(ident, [k for k in model_keys(new_effects) if k not in model_keys(current)])
+        st["gap_cv_after"] = winner["_cv"].gap
+        steps.append(st)
+        added.append(name)
+        current, cur_values, cur_ident, cv_cur = new_effects, dict(ident.values), ident, winner["_cv"]
+    report_progress(1.0, "done")
+    missing = added[0] if added else "none"
+    if added:
+        added_keys = [k for k in model_keys(current) if k not in model_keys(baseline)]
+        params = param_table(cur_ident, added_keys)
+        evidence = [s for st in steps if "evidence" in st for s in st["evidence"]]
+    else:
+        params = {}
+        gn, _ = noise_gap(prob)
+        evidence = [f"The calibrated baseline (spring{''.join(', ' + e for e in baseline)}) leaves a held-out gap of "
+                    f"{cv_base.gap:.2%} of the torque range against {gn:.2%} expected from the measurement noise "
+                    f"(reduced χ² {cv_base.chi2 / N:.2f}); no candidate lowers it by more than noise and its extra "
+                    "parameters allow."]
+        if first_ranking:
+            b = first_ranking[0]
+            evidence.append(f"Best candidate {b['name']}: held-out gap {b['gap']:.2%}, χ² drop {b['significance']:.0f} "
+                            f"against a threshold of {b['threshold']:.0f}.")
+    gn, gn_t = noise_gap(prob)
+    _, gb_t = cv_base.gap, cv_base.gap_tests
+    tests = _per_test(prob, baseline, base_values, current, cur_values, cv_base, cv_cur)
+    comps = _comparisons(prob, baseline, base_values, current, cur_values)
+    noise = dict(torque_Nm=[t.torque_noise for t in data.tests], angle_deg=[t.angle_noise for t in data.tests],
+                 gap_noise_tests=gn_t.tolist(), residuals=N,
+                 criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N)")
+    desc = (f"{missing} named: held-out gap {cv_base.gap:.2%} → {cv_cur.gap:.2%} (noise {gn:.2%})" if added else
+            f"nothing missing: held-out gap {cv_base.gap:.2%} (noise {gn:.2%})")
+    return DiagnosisReport(kind="torsion_rig", baseline=tuple(baseline), missing_effect=missing, effects_added=tuple(added),
+                           gap_before=cv_base.gap, gap_after=cv_cur.gap, gap_noise=gn,
+                           gap_unit="normalised RMS torque error on held-out tests (fraction of the torque half range)",
+                           parameters=params, model_parameters=param_table(cur_ident, model_keys(current)),
+                           baseline_parameters=param_table(ident0, model_keys(baseline)), ranking=first_ranking or [],
+                           evidence=evidence, steps=steps, tests=tests, comparisons=comps, noise=noise,
+                           data=data.summary(), identify=source, elapsed_s=time.perf_counter() - t_start,
+                           description=desc)
+
+
+def _per_test(prob, base, bv, cur, cv, cv_base, cv_cur):
+    from .evidence import REGIONS, region_masks
+
+    out = []
+    masks = region_masks(prob)
+    pb, pa = cv_base.prediction, cv_cur.prediction
+    for i, t in enumerate(prob.data.tests):
+        regions = []
+        for r in REGIONS:
+            m = masks[r][i] & (prob.counts[i] > 0)
+            if not m.any():
+                continue
+            c = prob.counts[i][m]
+
+            def g(pred):
+                d = pred[i][m] - prob.T[i][m]
+                return float(np.sqrt(np.sum(c * d * d) / np.sum(c)) / prob.half[i])
+            regions.append(dict(name=r, gap_before=g(pb), gap_after=g(pa)))
+        out.append(dict(name=t.test_id, **{k: v for k, v in t.conditions().items() if k != "test_id"},
+                        gap_before=float(cv_base.gap_tests[i]), gap_after=float(cv_cur.gap_tests[i]),
+                        unit="fraction of the torque half range", regions=regions))
+    return out
+
+
+def _comparisons(prob, base, bv, cur, cv):
+    before = prob.predict(base, bv)
+    after = prob.predict(cur, cv)
+    out = []
+    for i, t in enumerate(prob.data.tests):
+        th = prob.theta_bins[i]
+        close = lambda y: np.append(y, y[0]).tolist()  # noqa: E731
+        out.append(dict(name=t.test_id, measured=dict(twist_deg=close(t.angle_bins), torque_Nm=close(t.torque_bins)),
+                        before=dict(twist_deg=close(th), torque_Nm=close(before[i])),
+                        after=dict(twist_deg=close(th), torque_Nm=close(after[i]))))
+    return out
