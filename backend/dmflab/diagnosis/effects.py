@@ -194,8 +194,10 @@ class RigGrid:
 @njit(cache=True)
 def _lugre_periodic(phase, amp, w, fc, fs, vs, sigma0, substeps):
     """Steady-state LuGre torque σ0·z (σ1 = σ2 = 0) for twist rates A·ω·cos(2πφ) of n tests on the
-    phases of one period; two periods integrated from z = 0, the second returned. Each substep uses
-    the exact solution of ż = v − σ0·|v|·z/g(v) for frozen v (000 eq 1)."""
+    phases of one period. The integration starts at phase 0 (the fastest sliding, far from the
+    reversals) on the steady sliding deflection z = sign(v)·g(v)/σ0, which is the periodic state
+    there to within exp(−A/pre-sliding twist); each substep uses the exact solution of
+    ż = v − σ0·|v|·z/g(v) for frozen v (000 eq 1)."""
     n = amp.shape[0]
     m = phase.shape[0]
     out = np.empty((n, m))
@@ -203,8 +205,10 @@ def _lugre_periodic(phase, amp, w, fc, fs, vs, sigma0, substeps):
         period = 2.0 * math.pi / w[i]
         dt = period / m / substeps
         gmin = 1e-3 * fc[i] + sigma0[i] * 1e-6
-        z = 0.0
-        for rep in range(2):
+        v0 = amp[i] * w[i] * math.cos(-math.pi / m)
+        g0 = fc[i] + (fs[i] - fc[i]) * math.exp(-(v0 / vs[i]) ** 2)
+        z = (1.0 if v0 > 0 else -1.0) * max(g0, gmin) / sigma0[i]
+        for rep in range(1, 2):
             for j in range(m):
                 for s in range(substeps):
                     # from phase (j − ½)/m to (j + ½)/m
@@ -233,7 +237,7 @@ def _spring_torque(effects, p, grid):
     return k * th
 
 
-def rig_torque(effects, p: dict, grid: RigGrid, *, lugre_substeps: int = 4) -> np.ndarray:
+def rig_torque(effects, p: dict, grid: RigGrid, *, lugre_substeps: int = 2) -> np.ndarray:
     """Steady-state torque at the held side [N·m], shape (n tests, m phases), of the spring plus
     `effects` with parameter values `p` (keys "<effect>.<param>", engineering units)."""
     effects = set(effects)

@@ -207,14 +207,22 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
                                f"{c['amplitude_deg'][0]:g}° stated)", row=first, column="angle_deg")
     shift = math.atan2(a_c, a_s)
     phase = np.mod(f * t + shift / (2 * math.pi), 1.0)
+    # samples closer to a twist extreme than the phase is known carry a friction torque of unknown
+    # sign (it flips there): left out of the bin means. σ_φ of the fitted phase [cycles] from the
+    # angle residual: σ_a/(A·√(N/2))/(2π)
+    res_a = ang - A @ np.array([off, a_s, a_c])
+    sig_phi = float(np.std(res_a)) / (amp * math.sqrt(0.5 * t.size)) / (2 * math.pi)
+    guard = max(5.0 * sig_phi, 1e-4)
+    keep = np.minimum(np.abs(phase - 0.25), np.abs(phase - 0.75)) > guard
     k = np.minimum((phase * bins).astype(int), bins - 1)
-    counts = np.bincount(k, minlength=bins)
+    kk = k[keep]
+    counts = np.bincount(kk, minlength=bins)
     if np.count_nonzero(counts) < bins:
         raise MeasurementError(f"test {tid!r}: {bins - np.count_nonzero(counts)} of {bins} phase bins have no sample "
                                "(too few samples per cycle)", row=first, column="time_s")
-    tb = np.bincount(k, weights=tq, minlength=bins) / counts
-    ab = np.bincount(k, weights=ang, minlength=bins) / counts
-    pb = np.bincount(k, weights=phase, minlength=bins) / counts
+    tb = np.bincount(kk, weights=tq[keep], minlength=bins) / counts
+    ab = np.bincount(kk, weights=ang[keep], minlength=bins) / counts
+    pb = np.bincount(kk, weights=phase[keep], minlength=bins) / counts
     # noise: remove the periodic part (Fourier series in the phase), then robust second differences
     H = int(min(noise_harmonics, max(1, t.size // 8)))
     basis = [np.ones_like(phase)]
@@ -222,7 +230,6 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
         basis += [np.cos(2 * math.pi * h * phase), np.sin(2 * math.pi * h * phase)]
     B = np.column_stack(basis)
     res_t = tq - B @ _lsq(B, tq)
-    res_a = ang - A @ np.array([off, a_s, a_c])
     return RigTest(test_id=tid, speed_rpm=float(c["speed_rpm"][0]), pretwist_deg=float(off), amplitude_deg=float(amp),
                    frequency_Hz=f, nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]),
                                                 amplitude_deg=float(c["amplitude_deg"][0])),

@@ -144,6 +144,76 @@ class RigProblem:
         return out
 
 
+    # -------------------------------------------------------------- the workflow's interface
+    kind = "torsion_rig"
+    gap_unit = "normalised RMS torque error on held-out tests (fraction of the torque half range)"
+
+    @property
+    def N(self) -> int:
+        return self.data.n_bins_total
+
+    def folds(self, k: int, seed: int):
+        return folds_for(len(self.data), k, seed)
+
+    def fit(self, effects, idx=None, **kw):
+        return fit(self, effects, idx, **kw)
+
+    def cross_validate(self, effects, folds, **kw):
+        return cross_validate(self, effects, folds, **kw)
+
+    def noise_gap(self):
+        return noise_gap(self)
+
+    def localise(self, effects, values):
+        from .evidence import localise
+        return localise(self, effects, values)
+
+    def evidence(self, name, eb, vb, ea, va, loc):
+        from .evidence import evidence_for
+        return evidence_for(name, self, eb, vb, ea, va, loc)
+
+    def summary(self):
+        return self.data.summary()
+
+    def noise_info(self):
+        return dict(torque_Nm=[t.torque_noise for t in self.data.tests], angle_deg=[t.angle_noise for t in self.data.tests],
+                    gap_noise_tests=noise_gap(self)[1].tolist())
+
+    def per_test(self, base, bv, cur, cv, cv_base, cv_cur):
+        from .evidence import REGIONS, region_masks
+        out = []
+        masks = region_masks(self)
+        pb, pa = cv_base.prediction, cv_cur.prediction
+        for i, t in enumerate(self.data.tests):
+            regions = []
+            for r in REGIONS:
+                m = masks[r][i] & (self.counts[i] > 0)
+                if not m.any():
+                    continue
+                c = self.counts[i][m]
+
+                def g(pred):
+                    d = pred[i][m] - self.T[i][m]
+                    return float(np.sqrt(np.sum(c * d * d) / np.sum(c)) / self.half[i])
+                regions.append(dict(name=r, gap_before=g(pb), gap_after=g(pa)))
+            out.append(dict(name=t.test_id, **{k: v for k, v in t.conditions().items() if k != "test_id"},
+                            gap_before=float(cv_base.gap_tests[i]), gap_after=float(cv_cur.gap_tests[i]),
+                            unit="fraction of the torque half range", regions=regions))
+        return out
+
+    def comparisons(self, base, bv, cur, cv):
+        before = self.predict(base, bv)
+        after = self.predict(cur, cv)
+        out = []
+        close = lambda y: np.append(y, y[0]).tolist()  # noqa: E731
+        for i, t in enumerate(self.data.tests):
+            th = self.theta_bins[i]
+            out.append(dict(name=t.test_id, measured=dict(twist_deg=close(t.angle_bins), torque_Nm=close(t.torque_bins)),
+                            before=dict(twist_deg=close(th), torque_Nm=close(before[i])),
+                            after=dict(twist_deg=close(th), torque_Nm=close(after[i]))))
+        return out
+
+
 # -------------------------------------------------------------------------------- cross-validation
 @dataclass(frozen=True)
 class CVResult:
@@ -206,7 +276,7 @@ def with_effect(effects, name) -> tuple[str, ...]:
 
 def _candidate_task(args):
     problem, effects, base, new, folds, maxiter, seed = args
-    return cross_validate(problem, effects, folds, base=base, new=new, maxiter=maxiter, seed=seed)
+    return problem.cross_validate(effects, folds, base=base, new=new, maxiter=maxiter, seed=seed)
 
 
 __all__ = ["RigProblem", "CVResult", "cross_validate", "fit", "folds_for", "gaps", "noise_gap", "with_effect", "RPM"]

@@ -121,3 +121,53 @@ def hidden_rig_dataset(hidden: str | None, *, seed: int = 0, baseline=None, samp
     text = simulate_rig_tests(effects, truth, rig_plan(), samples=samples, cycles=cycles, torque_noise=torque_noise,
                               rng=rng)
     return text, base, dict(hidden=hidden if hidden in VOCABULARY else "none", effects=list(effects), values=truth)
+
+
+# ------------------------------------------------------------------------------ dynamic stiffness (ii)
+DYN_FREQUENCIES = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
+DYN_LOOPS = ((0.0, 5.0), (0.0, 10.0), (10.0, 5.0))      # (pretwist °, amplitude °)
+
+
+def simulate_dynamic_stiffness(effects, values, *, frequencies=DYN_FREQUENCIES, loops=DYN_LOOPS, replicates: int = 2,
+                               k_noise: float = 0.01, lag_noise_deg: float = 0.3,
+                               rng: np.random.Generator | None = None) -> str:
+    """CSV text (format (ii)): each loop's steady state from the core at standstill, its k_dyn and lag
+    by dmflab.analyses.hysteresis.loop_metrics (002 eq 26), `replicates` noisy copies per condition."""
+    from ..analyses.hysteresis import loop_metrics
+    from .effects import core_rig_torque
+
+    rng = rng or np.random.default_rng(0)
+    model = rig_model(effects, values, band_low=min(0.05, min(frequencies) / 20))
+    out = io.StringIO()
+    out.write("frequency_Hz,pretwist_deg,amplitude_deg,k_dyn_Nm_per_deg,lag_deg\n")
+    for th0, a in loops:
+        for f in frequencies:
+            ph, tq = core_rig_torque(model, pretwist=th0 * DEG, amplitude=a * DEG, frequency=f, speed=0.0, samples=1024)
+            tw = th0 * DEG + a * DEG * np.sin(2 * math.pi * ph)
+            m = loop_metrics(tw, tq)
+            for _ in range(replicates):
+                k = m.dynamic_stiffness * DEG * (1 + rng.normal(0.0, k_noise))
+                lag = m.lag_angle / DEG + rng.normal(0.0, lag_noise_deg)
+                out.write(f"{f:g},{th0:g},{a:g},{k:.5f},{max(lag, 0.0):.4f}\n")
+    return out.getvalue()
+
+
+DYN_HIDDEN_BASELINE = {"fractional_damping": ("coulomb_friction",), "stiffening_stage": ("coulomb_friction",),
+                       "viscous_damping": ("coulomb_friction",)}
+
+
+def hidden_dynamic_dataset(hidden: str | None, *, seed: int = 0, baseline=None):
+    """(CSV text, baseline, truth) of a dynamic stiffness table with `hidden` (or None: nothing missing,
+    the data are spring + Coulomb + viscous against that baseline)."""
+    rng = np.random.default_rng(seed)
+    if hidden is None or hidden == "none":
+        base = tuple(baseline) if baseline is not None else ("coulomb_friction", "viscous_damping")
+        effects = base
+    else:
+        base = tuple(baseline) if baseline is not None else DYN_HIDDEN_BASELINE.get(hidden, ("coulomb_friction",))
+        effects = tuple(sorted(set(base) | {hidden}))
+    truth = random_truth(effects, rng)
+    if "stiffening_stage" in effects:
+        truth["stiffening_stage.knee_deg"] = float(rng.uniform(8.0, 11.0))   # the table reaches 15° of twist
+    text = simulate_dynamic_stiffness(effects, truth, rng=rng)
+    return text, base, dict(hidden=hidden or "none", effects=list(effects), values=truth)

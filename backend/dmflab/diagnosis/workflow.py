@@ -21,9 +21,8 @@ import numpy as np
 
 from ..errors import Cancelled
 from .effects import DEG, EFFECTS, SPRING, VOCABULARY, effect, model_keys, parse_effects
-from .evidence import evidence_for, localise
 from .measurements import RigDataset, detect_kind, read_rig_tests
-from .rig import RigProblem, _candidate_task, cross_validate, fit, folds_for, gaps, noise_gap, with_effect
+from .rig import RigProblem, _candidate_task, with_effect
 
 
 @dataclass(frozen=True)
@@ -113,7 +112,8 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
     (default: from the header); model: the preset for order tracks. Candidates default to the whole
     vocabulary. executor (concurrent.futures) spreads the candidates' cross-validations;
     progress(fraction, message); cancel: callable or event → Cancelled."""
-    from .dynamic import diagnose_dynamic_stiffness
+    from .dynamic import DynProblem
+    from .measurements import read_dynamic_stiffness
 
     if isinstance(source, RigDataset):
         kind = "torsion_rig"
@@ -127,9 +127,9 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
         return diagnose_rig(data, baseline=base, max_steps=max_steps, folds=folds, candidates=candidates, seed=seed,
                             maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
     if kind == "dynamic_stiffness":
-        return diagnose_dynamic_stiffness(source, baseline=base, max_steps=max_steps, folds=folds,
-                                          candidates=candidates, seed=seed, maxiter=maxiter, executor=executor,
-                                          progress=progress, cancel=cancel)
+        table = source if hasattr(source, "k_dyn") else read_dynamic_stiffness(source)
+        return run_workflow(DynProblem(table), baseline=base, max_steps=max_steps, folds=folds, candidates=candidates,
+                            seed=seed, maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
     if kind == "order_tracks":
         from .orders import diagnose_order_tracks
         return diagnose_order_tracks(source, baseline=base, model=model, progress=progress, cancel=cancel)
@@ -137,12 +137,20 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
     raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
 
 
-def diagnose_rig(data: RigDataset, *, baseline=(), max_steps=2, folds=4, candidates=None, seed=0, maxiter=100,
+def diagnose_rig(data: RigDataset, *, baseline=(), **kw) -> DiagnosisReport:
+    """The workflow on torsion-rig tests (format (i))."""
+    return run_workflow(RigProblem(data), baseline=baseline, **kw)
+
+
+def run_workflow(prob, *, baseline=(), max_steps=2, folds=4, candidates=None, seed=0, maxiter=100,
                  executor=None, progress=None, cancel=None) -> DiagnosisReport:
+    """Steps a–e on a problem (RigProblem, dynamic.DynProblem): calibrate the baseline, localise,
+    rank the candidates by held-out χ² with a parameter penalty, name the best significant one (or
+    "none"), add it and look again, up to max_steps times."""
     t_start = time.perf_counter()
-    prob = RigProblem(data)
-    N = data.n_bins_total
-    fold_idx = folds_for(len(data), folds, seed)
+    baseline = tuple(baseline)
+    N = prob.N
+    fold_idx = prob.folds(folds, seed)
     pool = [c for c in (candidates or VOCABULARY)]
     for c in pool:
         effect(c)
@@ -152,19 +160,18 @@ def diagnose_rig(data: RigDataset, *, baseline=(), max_steps=2, folds=4, candida
         if _is_cancelled(cancel):
             raise Cancelled("diagnosis cancelled")
 
-    current = tuple(baseline)
+    current = baseline
     report_progress(0.0, "calibrating the baseline")
-    ident0, _, source = fit(prob, current, maxiter=maxiter, seed=seed)
+    ident0, _, source = prob.fit(current, maxiter=maxiter, seed=seed)
     base_values = dict(ident0.values)
-    cv_cur = cross_validate(prob, current, fold_idx, base=base_values, maxiter=maxiter, seed=seed)
+    cv_cur = prob.cross_validate(current, fold_idx, base=base_values, maxiter=maxiter, seed=seed)
     cv_base = cv_cur
     cur_values, cur_ident = base_values, ident0
     steps, added, first_ranking = [], [], None
     for step in range(max_steps):
         check()
-        loc = localise(prob, current, cur_values)
-        todo = []
-        skipped = []
+        loc = prob.localise(current, cur_values)
+        todo, skipped = [], []
         for c in pool:
             if c in current:
                 continue
@@ -196,9 +203,6 @@ def diagnose_rig(data: RigDataset, *, baseline=(), max_steps=2, folds=4, candida
                                 significant=bool(sig > threshold(N, p_extra)), _cv=cv))
         ranking.sort(key=lambda r: r["score"])
         winner = next((r for r in ranking if r["significant"]), None)
-        if winner is not None and ranking[0] is not winner:
-            # a better-scoring candidate that is not significant beats nothing; keep the best significant one
-            pass
         public_rank = [{k: v for k, v in r.items() if k != "_cv"} for r in ranking]
         if first_ranking is None:
             first_ranking = public_rank
@@ -210,8 +214,8 @@ def diagnose_rig(data: RigDataset, *, baseline=(), max_steps=2, folds=4, candida
             break
         name = winner["name"]
         new_effects = with_effect(current, name)
-        ident, _, _ = fit(prob, new_effects, base=cur_values, new=name, maxiter=maxiter, seed=seed)
-        st["evidence"] = evidence_for(name, prob, current, cur_values, new_effects, dict(ident.values), loc)
+        ident, _, _ = prob.fit(new_effects, base=cur_values, new=name, maxiter=maxiter, seed=seed)
+        st["evidence"] = prob.evidence(name, current, cur_values, new_effects, dict(ident.values), loc)
         st["parameters"] = param_table(ident, [k for k in model_keys(new_effects) if k not in model_keys(current)])
         st["gap_cv_after"] = winner["_cv"].gap
         steps.append(st)
@@ -219,72 +223,33 @@ def diagnose_rig(data: RigDataset, *, baseline=(), max_steps=2, folds=4, candida
         current, cur_values, cur_ident, cv_cur = new_effects, dict(ident.values), ident, winner["_cv"]
     report_progress(1.0, "done")
     missing = added[0] if added else "none"
+    gn, _ = prob.noise_gap()
     if added:
         added_keys = [k for k in model_keys(current) if k not in model_keys(baseline)]
         params = param_table(cur_ident, added_keys)
         evidence = [s for st in steps if "evidence" in st for s in st["evidence"]]
+        evidence.append(f"Held-out gap {cv_base.gap:.2%} before, {cv_cur.gap:.2%} after ({gn:.2%} expected from the "
+                        "measurement noise).")
     else:
         params = {}
-        gn, _ = noise_gap(prob)
         evidence = [f"The calibrated baseline (spring{''.join(', ' + e for e in baseline)}) leaves a held-out gap of "
-                    f"{cv_base.gap:.2%} of the torque range against {gn:.2%} expected from the measurement noise "
+                    f"{cv_base.gap:.2%} against {gn:.2%} expected from the measurement noise "
                     f"(reduced χ² {cv_base.chi2 / N:.2f}); no candidate lowers it by more than noise and its extra "
                     "parameters allow."]
         if first_ranking:
             b = first_ranking[0]
             evidence.append(f"Best candidate {b['name']}: held-out gap {b['gap']:.2%}, χ² drop {b['significance']:.0f} "
                             f"against a threshold of {b['threshold']:.0f}.")
-    gn, gn_t = noise_gap(prob)
-    _, gb_t = cv_base.gap, cv_base.gap_tests
-    tests = _per_test(prob, baseline, base_values, current, cur_values, cv_base, cv_cur)
-    comps = _comparisons(prob, baseline, base_values, current, cur_values)
-    noise = dict(torque_Nm=[t.torque_noise for t in data.tests], angle_deg=[t.angle_noise for t in data.tests],
-                 gap_noise_tests=gn_t.tolist(), residuals=N,
+    tests = prob.per_test(baseline, base_values, current, cur_values, cv_base, cv_cur)
+    comps = prob.comparisons(baseline, base_values, current, cur_values)
+    noise = dict(prob.noise_info(), residuals=N,
                  criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N)")
     desc = (f"{missing} named: held-out gap {cv_base.gap:.2%} → {cv_cur.gap:.2%} (noise {gn:.2%})" if added else
             f"nothing missing: held-out gap {cv_base.gap:.2%} (noise {gn:.2%})")
-    return DiagnosisReport(kind="torsion_rig", baseline=tuple(baseline), missing_effect=missing, effects_added=tuple(added),
-                           gap_before=cv_base.gap, gap_after=cv_cur.gap, gap_noise=gn,
-                           gap_unit="normalised RMS torque error on held-out tests (fraction of the torque half range)",
+    return DiagnosisReport(kind=prob.kind, baseline=baseline, missing_effect=missing, effects_added=tuple(added),
+                           gap_before=cv_base.gap, gap_after=cv_cur.gap, gap_noise=gn, gap_unit=prob.gap_unit,
                            parameters=params, model_parameters=param_table(cur_ident, model_keys(current)),
                            baseline_parameters=param_table(ident0, model_keys(baseline)), ranking=first_ranking or [],
                            evidence=evidence, steps=steps, tests=tests, comparisons=comps, noise=noise,
-                           data=data.summary(), identify=source, elapsed_s=time.perf_counter() - t_start,
+                           data=prob.summary(), identify=source, elapsed_s=time.perf_counter() - t_start,
                            description=desc)
-
-
-def _per_test(prob, base, bv, cur, cv, cv_base, cv_cur):
-    from .evidence import REGIONS, region_masks
-
-    out = []
-    masks = region_masks(prob)
-    pb, pa = cv_base.prediction, cv_cur.prediction
-    for i, t in enumerate(prob.data.tests):
-        regions = []
-        for r in REGIONS:
-            m = masks[r][i] & (prob.counts[i] > 0)
-            if not m.any():
-                continue
-            c = prob.counts[i][m]
-
-            def g(pred):
-                d = pred[i][m] - prob.T[i][m]
-                return float(np.sqrt(np.sum(c * d * d) / np.sum(c)) / prob.half[i])
-            regions.append(dict(name=r, gap_before=g(pb), gap_after=g(pa)))
-        out.append(dict(name=t.test_id, **{k: v for k, v in t.conditions().items() if k != "test_id"},
-                        gap_before=float(cv_base.gap_tests[i]), gap_after=float(cv_cur.gap_tests[i]),
-                        unit="fraction of the torque half range", regions=regions))
-    return out
-
-
-def _comparisons(prob, base, bv, cur, cv):
-    before = prob.predict(base, bv)
-    after = prob.predict(cur, cv)
-    out = []
-    for i, t in enumerate(prob.data.tests):
-        th = prob.theta_bins[i]
-        close = lambda y: np.append(y, y[0]).tolist()  # noqa: E731
-        out.append(dict(name=t.test_id, measured=dict(twist_deg=close(t.angle_bins), torque_Nm=close(t.torque_bins)),
-                        before=dict(twist_deg=close(th), torque_Nm=close(before[i])),
-                        after=dict(twist_deg=close(th), torque_Nm=close(after[i]))))
-    return out
