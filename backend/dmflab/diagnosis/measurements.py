@@ -189,7 +189,8 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     bad = np.nonzero(dt <= 0)[0]
     if bad.size:
         raise MeasurementError(f"test {tid!r}: time must increase within a test", row=int(rows[bad[0] + 1]), column="time_s")
-    cycles = (t[-1] - t[0]) * f if t.size > 1 else 0.0
+    # the samples cover their span plus one sampling interval (n samples of a whole cycle)
+    cycles = (t[-1] - t[0] + float(np.median(dt))) * f if t.size > 1 else 0.0
     if cycles < 1.0:
         raise MeasurementError(f"test {tid!r} covers {cycles:.3g} cycles at {f:g} Hz; at least one cycle is needed",
                                row=first, column="time_s")

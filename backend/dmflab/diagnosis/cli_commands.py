@@ -1,0 +1,63 @@
+"""`dmflab diagnose MEASURED.csv --baseline EFFECT[,EFFECT...] --json` (issue 5 item 4)."""
+
+from __future__ import annotations
+
+from ..cli import register
+
+
+def _args(p):
+    p.add_argument("measured", help="CSV: torsion-rig tests, a dynamic stiffness table or order tracks (see docs/diagnosis.md)")
+    p.add_argument("--baseline", default="", help="effects the model already has, comma-separated (empty: the linear "
+                   "spring alone); vocabulary: viscous_damping, coulomb_friction, centrifugal_friction, "
+                   "angle_dependent_friction, clearance, stiffening_stage, stiction, fractional_damping")
+    p.add_argument("--model", default=None, help="preset for order tracks (e.g. driveline-4cyl)")
+    p.add_argument("--kind", default=None, choices=["torsion_rig", "dynamic_stiffness", "order_tracks"],
+                   help="measurement type (default: from the header)")
+    p.add_argument("--candidates", default=None, help="restrict the candidates (comma-separated; default: all)")
+    p.add_argument("--max-steps", type=int, default=2, help="effects named one after another at most")
+    p.add_argument("--folds", type=int, default=4, help="cross-validation folds (over tests / conditions)")
+    p.add_argument("--bins", type=int, default=64, help="phase bins per loop (multiple of 4)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=1, help="processes for the candidates (1: in this process)")
+    p.add_argument("--no-curves", action="store_true", help="leave the measured/before/after curves out")
+
+
+def _run(args):
+    from .effects import parse_effects
+    from .workflow import diagnose
+
+    cands = list(parse_effects(args.candidates)) if args.candidates else None
+    kw = dict(baseline=args.baseline, kind=args.kind, model=args.model, max_steps=args.max_steps, folds=args.folds,
+              bins=args.bins, candidates=cands, seed=args.seed)
+    if args.workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(max_workers=args.workers) as ex:
+            rep = diagnose(args.measured, executor=ex, **kw)
+    else:
+        rep = diagnose(args.measured, **kw)
+    out = rep.as_dict()
+    if args.no_curves:
+        out.pop("comparisons", None)
+    if not args.json:
+        _print(out)
+        return None
+    return out
+
+
+def _print(out):
+    print(f"{out['kind']}: baseline spring{''.join(', ' + b for b in out['baseline'])}")
+    print(f"missing effect: {out['missing_effect']}" + (f"  (then {', '.join(out['effects_added'][1:])})"
+                                                        if len(out['effects_added']) > 1 else ""))
+    print(f"gap before {out['gap_before']:.2%}  after {out['gap_after']:.2%}  noise {out['gap_noise']:.2%}  "
+          f"[{out['gap_unit']}]")
+    for k, v in out["parameters"].items():
+        print(f"    {k:48s} {v['value']:.4g} {v['unit']}  ± {v['stderr']:.2g}")
+    print("ranking (held-out gap):")
+    for r in out["ranking"]:
+        print(f"    {r['name']:26s} {r['gap']:.2%}  {'significant' if r['significant'] else ''}")
+    print("evidence: " + out["evidence"])
+    print(f"({out['elapsed_s']:.1f} s)")
+
+
+register("diagnose", "find where simulation and measurement disagree, name the missing effect, add it (issue 5)",
+         _args, _run)
