@@ -165,6 +165,240 @@ def loop_response(loop, echo: dict) -> dict:
                 steady={"kind": loop.steady_kind, "converged": bool(loop.converged), "periods": int(loop.periods)})
 
 
+# ------------------------------------------------------------------------- modes and Campbell
+def _grid(a) -> list:
+    """Nested arrays → nested lists with non-finite entries as None."""
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim <= 1:
+        return _finite_list(arr)
+    return [_grid(x) for x in arr]
+
+
+def modes_inputs(req):
+    """(preset, Model at the requested speed, linearize keywords, f_max [Hz])."""
+    preset, _, model = model_from_spec(req.model)
+    if req.speed_rpm is not None:
+        model = model.with_speed(float(units.rpm_to_rad_s(req.speed_rpm)))
+    return preset, model, dict(friction=req.friction, stiffness=req.stiffness), float(req.f_max_Hz)
+
+
+def modes_response(preset, model, res) -> dict:
+    from dmflab.analyses.linear import _mode_label
+
+    nodes = list(res.nodes)
+    modes = [{"index": i + 1, "frequency_Hz": float(f), "damping_ratio": float(min(1.0, max(0.0, z))),
+              "label": _mode_label(res.shapes[i], res.nodes),
+              "shape": _finite_list(res.shapes[i].real), "shape_imag": _finite_list(res.shapes[i].imag)}
+             for i, (f, z) in enumerate(zip(res.frequencies, res.damping_ratios))]
+    undamped = [{"frequency_Hz": float(f), "shape": _finite_list(res.undamped_shapes[i])}
+                for i, f in enumerate(res.undamped_frequencies)]
+    return {"model": preset.name, "speed_rpm": float(units.rad_s_to_rpm(model.speed)), "friction": res.friction,
+            "stiffness": res.stiffness, "nodes": nodes, "modes": modes, "undamped": undamped}
+
+
+def campbell_inputs(req):
+    preset, _, model = model_from_spec(req.model)
+    kw = dict(orders=tuple(float(q) for q in req.orders), friction=req.friction, stiffness=req.stiffness,
+              f_max=float(req.f_max_Hz), n_modes=req.n_modes)
+    return preset, model, np.asarray(units.rpm_to_rad_s(np.asarray(req.speeds_rpm, float))), kw
+
+
+def campbell_response(preset, c) -> dict:
+    labels = list(c.mode_labels)
+    return {"model": preset.name, "speeds_rpm": _finite_list(units.rad_s_to_rpm(c.speeds)),
+            "orders": [float(q) for q in c.orders], "frequencies_Hz": _grid(c.frequencies),
+            "damping_ratios": _grid(np.clip(c.damping_ratios, 0.0, 1.0)), "mac_min": _finite_list(c.mac_min),
+            "mode_labels": labels,
+            "crossings": [{"order": float(o), "mode": int(m), "mode_label": labels[m] if m < len(labels) else f"mode {m + 1}",
+                           "speed_rpm": float(s), "frequency_Hz": float(f)} for o, m, s, f in c.crossings],
+            "friction": c.friction, "stiffness": c.stiffness}
+
+
+# ------------------------------------------------------------------------ rig back-calculation
+RIG_PARAMETERS = ("j_tm", "k_fw1", "k_tm", "j_prop", "k_prop")
+
+
+def back_calculation_inputs(req):
+    """(preset, Model, rig parameters in SI, measurement arrays in SI or None)."""
+    preset, _, model = model_from_spec(req.model)
+    missing = [n for n in RIG_PARAMETERS if n not in preset.names]
+    if missing:
+        raise field_error("body.model.preset", f"must be a rig preset with {', '.join(RIG_PARAMETERS)} "
+                          "(heavy-duty-rig)")
+    overrides = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+    si = preset.si_values(overrides)
+    rig = {n: float(si[n]) for n in RIG_PARAMETERS}
+    meas = None
+    if req.measurement is not None:
+        m = req.measurement
+        meas = (np.asarray(m.time_s, float), np.asarray(m.torque_meter_Nm, float),
+                np.asarray(units.rpm_to_rad_s(np.asarray(m.primary_speed_rpm, float))))
+    elif req.speed_rpm is not None:
+        model = model.with_speed(float(units.rpm_to_rad_s(req.speed_rpm)))
+    return preset, model, rig, meas
+
+
+def back_calculation_response(preset, bc, *, source: str, mean_speed: float) -> dict:
+    deg = lambda a: _finite_list(units.rad_to_deg(np.asarray(a)))  # noqa: E731
+    return {"model": preset.name, "source": source, "mean_speed_rpm": float(units.rad_s_to_rpm(mean_speed)),
+            "harmonics": int(bc.n_harmonics), "time_s": _finite_list(bc.time - bc.time[0]),
+            "phi_fw1_deg": deg(bc.phi_fw1), "phi_tm_deg": deg(bc.phi_tm), "phi_prop_deg": deg(bc.phi_prop),
+            "phi_joint_deg": deg(bc.phi_joint), "tau_prop_Nm": _finite_list(bc.tau_prop),
+            "tau_tm_Nm": _finite_list(bc.tau_tm)}
+
+
+# ---------------------------------------------------------------------------- dynamic stiffness
+def _rig_sides(model, driven, held):
+    from dmflab.analyses.rig import rig_sides
+
+    try:
+        return rig_sides(model, driven, held)
+    except ParameterError as exc:
+        raise field_error(f"body.{exc.parameter}", exc.rule, detail=str(exc)) from None
+
+
+def dynamic_stiffness_inputs(req):
+    """(preset, keyword arguments of dynamic_stiffness_sweep in SI)."""
+    preset, _, model = model_from_spec(req.model)
+    driven, held = _rig_sides(model, req.driven, req.held)
+    kw = dict(frequencies=np.asarray(req.frequencies_Hz, float),
+              amplitudes=np.asarray(units.deg_to_rad(np.asarray(req.amplitudes_deg, float))),
+              pretwists=np.asarray(units.deg_to_rad(np.asarray(req.pretwists_deg, float))),
+              speed=None if req.speed_rpm is None else float(units.rpm_to_rad_s(req.speed_rpm)),
+              driven=driven, held=held, method=req.method, samples=int(req.samples))
+    return preset, model, kw
+
+
+def dynamic_stiffness_response(preset, sw) -> dict:
+    k = units.nm_per_rad_to_nm_per_deg
+    out = {"model": preset.name, "frequencies_Hz": _finite_list(sw.frequencies),
+           "amplitudes_deg": _finite_list(units.rad_to_deg(sw.amplitudes)),
+           "pretwists_deg": _finite_list(units.rad_to_deg(sw.pretwists)),
+           "speed_rpm": float(units.rad_s_to_rpm(sw.speed)), "driven": sw.driven, "held": sw.held, "method": sw.method,
+           "dynamic_stiffness_Nm_per_deg": _grid(k(sw.dynamic_stiffness)),
+           "complex_stiffness_Nm_per_deg": _grid(k(sw.complex_stiffness)),
+           "storage_stiffness_Nm_per_deg": _grid(k(sw.storage_stiffness)),
+           "lag_deg": _grid(units.rad_to_deg(sw.lag_angle)), "phase_deg": _grid(units.rad_to_deg(sw.phase)),
+           "energy_J": _grid(sw.energy), "kinds": np.asarray(sw.kinds).tolist(), "periods": _grid(sw.periods),
+           "analytic": None}
+    if sw.analytic is not None:
+        out["analytic"] = {"dynamic_stiffness_Nm_per_deg": _finite_list(k(sw.analytic.real)),
+                           "phase_deg": _finite_list(np.degrees(np.angle(sw.analytic)))}
+    return out
+
+
+# --------------------------------------------------------------------------------- order tracks
+def _signal_unit(spec: str, normalised: bool) -> str:
+    q = spec.split(" - ")[0].rsplit(".", 1)[-1]
+    u = SIGNAL_UNITS.get(q, "")
+    return f"{u}/N·m" if normalised else u
+
+
+def _check_signals(model, req):
+    """Unknown signals named by their field (the core's ParameterError only says 'signals')."""
+    known = set(assemble(model).signal_columns())
+    for i, spec in enumerate(req.signals):
+        for part in spec.split(" - "):
+            if part not in known:
+                raise field_error(f"body.signals.{i}", f"unknown signal {part!r} of this preset "
+                                  "(GET /api/presets/{name}/signals)")
+    if req.normalise and req.normalise not in known:
+        raise field_error("body.normalise", f"unknown signal {req.normalise!r} of this preset")
+
+
+def default_load_parameter(preset) -> str | None:
+    for p in preset.parameters:
+        if p.group == "excitation" and p.unit == "N·m":
+            return p.name
+    return None
+
+
+def order_track_cases(req):
+    """(preset, load parameter, [(load value or None, Model)], core keyword arguments in SI)."""
+    preset, values, model = model_from_spec(req.model)
+    _check_signals(model, req)
+    cases = [(None, model)]
+    load_name = None
+    if req.loads:
+        load_name = req.load_parameter or default_load_parameter(preset)
+        if load_name is None:
+            raise field_error("body.load_parameter", f"preset {preset.name!r} has no N·m excitation parameter; "
+                              f"name one of {', '.join(preset.names)}")
+        if load_name not in preset.names:
+            raise field_error("body.load_parameter", f"must be a parameter of {preset.name!r}: "
+                              f"{', '.join(preset.names)}")
+        cases = []
+        base = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+        for i, v in enumerate(req.loads):
+            try:
+                cases.append((float(v), preset.build({**base, load_name: float(v)})))
+            except ParameterError as exc:
+                raise field_error(f"body.loads.{i}", exc.rule, detail=str(exc)) from None
+    elif req.load_parameter is not None and req.load_parameter not in preset.names:
+        raise field_error("body.load_parameter", f"must be a parameter of {preset.name!r}")
+    kw = dict(speeds=np.asarray(units.rpm_to_rad_s(np.asarray(req.speeds_rpm, float))),
+              orders=tuple(float(q) for q in req.orders), signals=tuple(req.signals), normalise=req.normalise)
+    return preset, load_name, cases, kw
+
+
+def run_up_inputs(req):
+    preset, _, model = model_from_spec(req.model)
+    _check_signals(model, req)
+    kw = dict(speed_start=float(units.rpm_to_rad_s(req.from_rpm)), speed_end=float(units.rpm_to_rad_s(req.to_rpm)),
+              rate=float(units.rpm_to_rad_s(req.rate_rpm_per_s)), orders=tuple(float(q) for q in req.orders),
+              signals=tuple(req.signals), window_revs=int(req.window_revs), normalise=req.normalise)
+    return preset, model, kw
+
+
+def order_track_response(preset, results, *, load_parameter: str | None = None) -> dict:
+    """OrderTrackResponse of [(load or None, OrderTrack)] (one per load; all on the same speeds)."""
+    first = results[0][1]
+    normalised = first.normalisation is not None
+    tracks, steady = [], []
+    for load, tr in results:
+        for s in tr.signals:
+            for k, q in enumerate(tr.orders):
+                tracks.append({"signal": s, "order": float(q), "load": load, "unit": _signal_unit(s, normalised),
+                               "amplitude": _finite_list(tr.amplitudes[s][:, k]),
+                               "phase_deg": _finite_list(units.rad_to_deg(tr.phases[s][:, k])),
+                               "mean": _finite_list(tr.means[s])})
+        steady.append({"load": load, "kinds": [str(x) for x in tr.kinds], "periods": _finite_list(tr.periods),
+                       "normalisation_Nm": None if tr.normalisation is None else _finite_list(tr.normalisation)})
+    loads = [ld for ld, _ in results] if results[0][0] is not None else None
+    return {"model": preset.name, "method": first.method, "speeds_rpm": _finite_list(units.rad_s_to_rpm(first.speeds)),
+            "orders": [float(q) for q in first.orders], "signals": list(first.signals),
+            "units": {s: _signal_unit(s, normalised) for s in first.signals},
+            "load_parameter": load_parameter if loads else None, "loads": loads, "tracks": tracks, "steady": steady}
+
+
+# ------------------------------------------------------------------------------------- observer
+def observer_inputs(req):
+    preset, _, model = model_from_spec(req.model)
+    for role in ("primary", "secondary"):
+        if role not in model.node_names:
+            raise field_error("body.model.preset", f"the observer needs a model with nodes 'primary' and "
+                              f"'secondary' (e.g. arc-spring-5-mass); {preset.name!r} has {', '.join(model.node_names)}")
+    kw = dict(start_rpm=float(req.from_rpm), end_rpm=float(req.to_rpm), duration=float(req.duration_s),
+              engine_torque=float(req.engine_torque_Nm), second_order=float(req.second_order_Nm),
+              c=None if req.c_Nm_per_deg is None else float(units.nm_per_deg_to_nm_per_rad(req.c_Nm_per_deg)))
+    return preset, model, kw, int(req.max_samples)
+
+
+def observer_response(preset, r, max_samples: int) -> dict:
+    k = max(1, math.ceil(len(r.time) / max_samples))
+    sl = slice(None, None, k)
+    kd = units.nm_per_rad_to_nm_per_deg
+    return {"model": preset.name, "time_s": _finite_list(r.time[sl]), "speed_rpm": _finite_list(r.speed_rpm[sl]),
+            "true_clutch_Nm": _finite_list(r.true_clutch[sl]), "est_clutch_Nm": _finite_list(r.est_clutch[sl]),
+            "true_engine_Nm": _finite_list(r.true_engine[sl]), "est_engine_Nm": _finite_list(r.est_engine[sl]),
+            "rms_error_clutch_Nm": float(r.rms_error_clutch), "rms_error_engine_Nm": float(r.rms_error_engine),
+            "c_Nm_per_deg": float(kd(r.c)),
+            "error_by_speed": [{"from_rpm": float(a), "to_rpm": float(b), "rms_Nm": float(e), "relative": float(q)}
+                               for a, b, e, q in r.error_by_speed],
+            "stiffness_by_speed": [{"speed_rpm": float(a), "k_Nm_per_deg": _finite(kd(b))}
+                                   for a, b in r.stiffness_by_speed]}
+
+
 # ---------------------------------------------------------------------------------- datasets
 def dataset_response(row) -> dict:
     return {"id": row.id, "name": row.name, "kind": row.kind, "format": row.format, "rows": row.rows,

@@ -9,10 +9,11 @@ import math
 import numpy as np
 
 from dmflab.analyses.hysteresis import hysteresis_loop
-from dmflab.errors import Cancelled
+from dmflab.errors import Cancelled, ParameterError
 from dmflab.solvers.simulate import simulate
 
 from . import mappers
+from .problems import field_error
 
 #: simulated time per simulate() call of a long run: the core checks `cancel` 40 times per call, so
 #: this keeps a cancel request answered within a fraction of a second on every preset
@@ -83,3 +84,115 @@ def run_hysteresis(req, progress=None, cancel=None) -> dict:
         if progress is not None:
             progress((i + 1) / n, f"loop {i + 1} of {n} done")
     return {"model": preset.name, "loops": loops}
+
+
+# ------------------------------------------------------------------------- modes and Campbell
+def run_modes(req, progress=None, cancel=None) -> dict:
+    """POST /api/modes: linearise about the static equilibrium at the speed, then the modes."""
+    from dmflab.analyses.linear import linearize, modes
+
+    preset, model, lin_kw, f_max = mappers.modes_inputs(req)
+    res = modes(linearize(model, **lin_kw), f_max=f_max)
+    return mappers.modes_response(preset, model, res)
+
+
+def run_campbell(req, progress=None, cancel=None) -> dict:
+    """POST /api/campbell (one core call: bounded by the schema's 60 speeds, not by cancel)."""
+    from dmflab.analyses.linear import campbell
+
+    preset, model, speeds, kw = mappers.campbell_inputs(req)
+    return mappers.campbell_response(preset, campbell(model, speeds, **kw))
+
+
+# ------------------------------------------------------------------------ rig back-calculation
+def run_back_calculation(req, progress=None, cancel=None) -> dict:
+    """POST /api/rig/back-calculation: from the measurement given, or from the model's simulated
+    periodic steady state (torque-meter torque and primary speed over one revolution)."""
+    from dmflab.analyses.rig import rig_back_calculation
+    from dmflab.analyses.steady_state import periodic_steady_state
+    from dmflab.solvers.assembly import assemble
+
+    preset, model, rig, meas = mappers.back_calculation_inputs(req)
+    if meas is not None:
+        t, tau, w = meas
+        mean_speed, source = float(np.mean(w)), "measured"
+    else:
+        ss = periodic_steady_state(assemble(model), 2 * math.pi / model.speed, tol=1e-5, samples=256,
+                                   observe=["k_tm.torque", "primary.speed"], cancel=cancel)
+        t, tau, w = ss.time[:-1], ss.signal("k_tm.torque")[:-1], ss.signal("primary.speed")[:-1]
+        mean_speed, source = float(model.speed), "simulated"
+    try:
+        bc = rig_back_calculation(t, tau, w, mean_speed=mean_speed, n_harmonics=int(req.harmonics), **rig)
+    except ParameterError as exc:
+        if exc.parameter != "time" or meas is None:
+            raise
+        raise field_error("body.measurement.time_s", exc.rule, detail=str(exc)) from None
+    return mappers.back_calculation_response(preset, bc, source=source, mean_speed=mean_speed)
+
+
+# ----------------------------------------------------------------------------------- sweeps
+def _in_dask_worker() -> bool:
+    try:
+        from distributed import get_worker
+
+        get_worker()
+        return True
+    except (ImportError, ValueError):
+        return False
+
+
+def _with_sweep_executor(fn):
+    """Call fn(executor) with the executor the sweep's independent series should use: on a Dask
+    worker, the cluster's (the job's task secedes while its series run elsewhere); in a local pool
+    worker, None — the pool's processes are the parallelism, a nested pool would oversubscribe."""
+    if _in_dask_worker():
+        from distributed import worker_client
+
+        with worker_client() as client:
+            return fn(client.get_executor(pure=False))
+    return fn(None)
+
+
+def run_dynamic_stiffness(req, progress=None, cancel=None) -> dict:
+    """The `dynamic-stiffness` job: dynamic_stiffness_sweep with progress and cancel passed through."""
+    from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
+
+    preset, model, kw = mappers.dynamic_stiffness_inputs(req)
+    sw = _with_sweep_executor(lambda ex: dynamic_stiffness_sweep(model, executor=ex, progress=progress,
+                                                                 cancel=cancel, **kw))
+    return mappers.dynamic_stiffness_response(preset, sw)
+
+
+def run_order_track(req, progress=None, cancel=None) -> dict:
+    """The `order-track` job: stepped steady states at each speed, once per load value."""
+    from dmflab.analyses.order_tracking import order_track
+
+    preset, load_name, cases, kw = mappers.order_track_cases(req)
+    n = len(cases)
+    results = []
+    for i, (load, model) in enumerate(cases):
+        if cancel is not None and cancel():
+            raise Cancelled("order track cancelled")
+        sub = _scaled(progress, i / n, (i + 1) / n)
+        if sub is not None and load is not None:
+            sub = (lambda f, msg="", s=sub, v=load: s(f, f"{load_name} = {v:g}: {msg}"))
+        results.append((load, order_track(model, progress=sub, cancel=cancel, **kw)))
+    return mappers.order_track_response(preset, results, load_parameter=load_name)
+
+
+def run_run_up(req, progress=None, cancel=None) -> dict:
+    """The `run-up` job: one simulated run-up, orders in the angle domain."""
+    from dmflab.analyses.order_tracking import run_up
+
+    preset, model, kw = mappers.run_up_inputs(req)
+    tr = run_up(model, progress=_scaled(progress, 0.0, 0.95), cancel=cancel, **kw)
+    return mappers.order_track_response(preset, [(None, tr)])
+
+
+def run_observer(req, progress=None, cancel=None) -> dict:
+    """The `observer` job: launch_demo (simulated launch, observer estimate, error by speed band)."""
+    from dmflab.analyses.observer import launch_demo
+
+    preset, model, kw, max_samples = mappers.observer_inputs(req)
+    r = launch_demo(model, progress=_scaled(progress, 0.0, 0.9), cancel=cancel, **kw)
+    return mappers.observer_response(preset, r, max_samples)

@@ -30,7 +30,10 @@ from pydantic import BaseModel
 
 from .. import operations
 from ..schemas.hysteresis import HysteresisJobRequest, HysteresisRequest
+from ..schemas.linear import CampbellRequest, ModesRequest
+from ..schemas.rig import BackCalculationRequest
 from ..schemas.simulate import SimulateJobRequest, SimulateRequest
+from ..schemas.sweeps import DynamicStiffnessRequest, ObserverRequest, OrderTrackRequest, RunUpRequest
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,18 @@ register_kind("simulate", SimulateJobRequest, operations.run_simulate_long,
               "time simulation of a preset (≤ 600 s simulated, ≤ 500 000 samples)")
 register_kind("hysteresis", HysteresisJobRequest, operations.run_hysteresis,
               "torsion-rig hysteresis loops, ≤ 60 speed × amplitude pairs")
+register_kind("dynamic-stiffness", DynamicStiffnessRequest, operations.run_dynamic_stiffness,
+              "dynamic stiffness and lag angle sweeps, ≤ 400 frequencies × 40 amplitude × pretwist series")
+register_kind("order-track", OrderTrackRequest, operations.run_order_track,
+              "stepped-speed order tracks, ≤ 400 speeds, ≤ 8 loads, ≤ 800 steady states")
+register_kind("run-up", RunUpRequest, operations.run_run_up,
+              "order tracks of a simulated run-up (≤ 600 s simulated), angle domain")
+register_kind("observer", ObserverRequest, operations.run_observer,
+              "torque observer on a simulated engine launch (≤ 60 s)")
 
 register_sync("simulate", SimulateRequest, operations.run_simulate, "time simulation (≤ 5 s, ≤ 20 000 samples)")
 register_sync("hysteresis", HysteresisRequest, operations.run_hysteresis, "torsion-rig loops (≤ 12)")
+register_sync("modes", ModesRequest, operations.run_modes, "linearised modes at one speed")
+register_sync("campbell", CampbellRequest, operations.run_campbell, "Campbell diagram, ≤ 60 speeds")
+register_sync("back-calculation", BackCalculationRequest, operations.run_back_calculation,
+              "rig back-calculation, ≤ 20 000 samples")
