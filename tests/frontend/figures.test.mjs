@@ -287,3 +287,45 @@ test('observer in the core\'s ObserverRun shape: clutch and engine pairs', () =>
   assert.deepEqual(o.bySpeed[0], { from_rpm: 900, to_rpm: 1500, rms_Nm: 0.3, relative: 0.01 });
   assert.equal(observerFigure(o).data.length, 6);
 });
+
+// The shapes the server answers (docs/api.md: POST /api/modes, /api/campbell, jobs dynamic-stiffness,
+// order-track / run-up, observer), as the normalisers see them.
+test('server shapes: modes, Campbell, dynamic stiffness, order tracks, observer', () => {
+  const modes = normalizeModes({ model: 'x', speed_rpm: 2000, friction: 'stuck', stiffness: 'tangent', nodes: ['primary', 'secondary'],
+    modes: [{ index: 1, frequency_Hz: 12.5, damping_ratio: 0.1, label: 'secondary / primary', shape: [-0.4, 1], shape_imag: [0, 0] }], undamped: [] });
+  assert.deepEqual(modes.nodes, ['primary', 'secondary']);
+  assert.equal(modes.modes[0].frequency_Hz, 12.5);
+  assert.deepEqual(modes.modes[0].shape, [-0.4, 1]);
+  assertUnitsOnAxes(modeShapeFigure(modes), { except: ['x'] });
+
+  const camp = normalizeCampbell({ model: 'x', speeds_rpm: [1000, 2000], orders: [2], frequencies_Hz: [[40, 60], [41, null]], damping_ratios: [[0, 0], [0, null]],
+    mac_min: [1, 1], mode_labels: ['a', 'b'], crossings: [{ order: 2, mode: 1, mode_label: 'b', speed_rpm: 1800, frequency_Hz: 60 }], friction: 'stuck', stiffness: 'tangent' });
+  assert.deepEqual(camp.speed_rpm, [1000, 2000]);
+  assert.equal(camp.modes.length, 2);
+  assert.ok(Number.isNaN(camp.modes[1].frequency_Hz[1]), 'a lost mode is a gap');
+  assert.equal(camp.crossings[0].mode, 'b');
+
+  const curves = normalizeStiffness({ model: 'x', frequencies_Hz: [1, 2], amplitudes_deg: [5, 10], pretwists_deg: [0], speed_rpm: 0, driven: 'secondary', held: 'primary',
+    method: 'integration', dynamic_stiffness_Nm_per_deg: [[[2, 2.1], [1.5, 1.6]]], lag_deg: [[[10, 11], [20, 21]]], complex_stiffness_Nm_per_deg: [[[2.2, 2.3], [1.7, 1.8]]] });
+  assert.equal(curves.length, 2);
+  assert.deepEqual(curves[1], { amplitude_deg: 10, pretwist_deg: 0, speed_rpm: 0, frequency_Hz: [1, 2], k_dyn_Nm_per_deg: [1.5, 1.6], lag_deg: [20, 21] });
+
+  const tracks = normalizeOrderTracks({ model: 'x', method: 'stepped steady state', speeds_rpm: [1000, 2000], orders: [2], signals: ['secondary.speed'],
+    units: { 'secondary.speed': 'rad/s' }, load_parameter: 'T_mean', loads: [50, 150],
+    tracks: [{ signal: 'secondary.speed', order: 2, load: 50, unit: 'rad/s', amplitude: [1, 0.5], phase_deg: [0, 0], mean: [0, 0] },
+      { signal: 'secondary.speed', order: 2, load: 150, unit: 'rad/s', amplitude: [1.1, 0.6], phase_deg: [0, 0], mean: [0, 0] }], steady: [] });
+  assert.equal(tracks.length, 2);
+  assert.deepEqual(tracks[1], { signal: 'secondary.speed', order: 2, load: 150, speed_rpm: [1000, 2000], amplitude: [1.1, 0.6], unit: 'rad/s' });
+  const fig = orderTrackFigure(tracks);
+  assert.ok(fig.data[1].name.includes('150'), 'tracks of several loads are told apart');
+  assert.ok(fig.layout.yaxis.title.text.includes('[rpm]'), 'speed amplitudes shown in rpm');
+
+  const obs = normalizeObserver({ model: 'x', time_s: [0, 1], speed_rpm: [900, 1000], true_clutch_Nm: [1, 2], est_clutch_Nm: [1.5, 2], true_engine_Nm: [3, 4],
+    est_engine_Nm: [3, 3], rms_error_clutch_Nm: 0.35, rms_error_engine_Nm: 0.7, c_Nm_per_deg: 10,
+    error_by_speed: [{ from_rpm: 900, to_rpm: 1500, rms_Nm: 0.3, relative: 0.01 }], stiffness_by_speed: [] });
+  assert.equal(obs.rms, 0.35);
+  assert.equal(obs.label, 'clutch torque');
+  assert.deepEqual(obs.truth, [1, 2]);
+  assert.equal(obs.pairs.length, 2);
+  assertUnitsOnAxes(observerFigure(obs));
+});

@@ -16,7 +16,11 @@ test('dynamic-stiffness job: amplitudes, pretwists and a frequency grid', () => 
 test('order-track job and Campbell request', () => {
   const o = { nmin: 1000, nmax: 3000, points: 3, orders: [1, 2], signals: ['secondary.speed'], loads: [] };
   assert.deepEqual(orderTrackRequest(model, o), { model, speeds_rpm: [1000, 2000, 3000], orders: [1, 2], signals: ['secondary.speed'] });
-  assert.deepEqual(orderTrackRequest(model, { ...o, loads: [50, 150] }).loads_Nm, [50, 150]);
+  const loaded = orderTrackRequest(model, { ...o, loads: [50, 150], loadParam: '' });
+  assert.deepEqual(loaded.loads, [50, 150]);
+  assert.equal(loaded.load_parameter, undefined, 'the server picks the preset\'s load parameter');
+  assert.equal(orderTrackRequest(model, { ...o, loads: [0.2], loadParam: 'throttle' }).load_parameter, 'throttle');
+  assert.equal(campbellRequest(model, { ...o, points: 200 }).speeds_rpm.length, 60, 'the Campbell diagram stays within the synchronous limit');
   assert.equal(campbellRequest(model, o).speeds_rpm.length, 24, 'the Campbell diagram gets at least 24 speeds');
 });
 

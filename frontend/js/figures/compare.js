@@ -155,7 +155,7 @@ export function normalizeObserver(result) {
   const by = (result.error_by_speed || []).map((e) => (Array.isArray(e) ? { from_rpm: e[0], to_rpm: e[1], rms_Nm: e[2], relative: e[3] } : e));
   return {
     time_s: src.time_s || src.time || [], pairs, estimate: first.estimate, truth: first.truth, label: first.label,
-    unit: 'N·m', rms: result.rms_error_Nm ?? result.rms_error_clutch ?? null, bySpeed: by,
+    unit: 'N·m', rms: result.rms_error_Nm ?? result.rms_error_clutch_Nm ?? result.rms_error_clutch ?? null, bySpeed: by,
   };
 }
 

@@ -19,16 +19,26 @@ export const ORDER_OPTIONS = {
   orders: { type: 'nums', default: [1, 2, 4] },
   signals: { type: 'strs', default: ['secondary.speed'] },
   loads: { type: 'nums', default: [] },
+  loadParam: { type: 'str', default: '' },
 };
+
+/** The server's synchronous limit of POST /api/campbell (docs/api.md). */
+export const CAMPBELL_MAX_SPEEDS = 60;
 
 export function orderTrackRequest(model, o) {
   const body = { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, o.points, false), orders: o.orders, signals: o.signals };
-  if (o.loads.length) body.loads_Nm = o.loads;
+  if (o.loads.length) {
+    // one track set per value of the load parameter (its own unit); the server's default is the
+    // preset's mean-torque parameter (e.g. T_mean)
+    body.loads = o.loads;
+    if (o.loadParam) body.load_parameter = o.loadParam;
+  }
   return body;
 }
 
 export function campbellRequest(model, o) {
-  return { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, Math.max(o.points, 24), false), orders: o.orders };
+  const n = Math.min(Math.max(o.points, 24), CAMPBELL_MAX_SPEEDS);
+  return { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, n, false), orders: o.orders };
 }
 
 export function mountOrdersView(root, ctx) {
@@ -48,7 +58,8 @@ export function mountOrdersView(root, ctx) {
     numberField({ label: 'speed points', field: 'speeds_rpm', value: o.points, min: 2, max: 200, step: 1, onChange: set('points') }),
     numberListField({ label: 'orders', field: 'orders', value: o.orders, max: 12, onChange: set('orders') }),
     optionField({ label: 'signals', field: 'signals', value: o.signals.join(', '), help: 'e.g. secondary.speed, S6.torque', parse: (s) => s.split(/[\s,]+/).filter(Boolean), onChange: set('signals', false) }),
-    numberListField({ label: 'loads', unit: 'N·m', field: 'loads_Nm', value: o.loads, help: 'optional, mean engine torques', onChange: set('loads', false) }),
+    numberListField({ label: 'loads', field: 'loads', value: o.loads, help: 'optional: values of the load parameter, in its unit', onChange: set('loads', false) }),
+    optionField({ label: 'load parameter', field: 'load_parameter', value: o.loadParam, help: 'default: the preset\'s mean torque (e.g. T_mean)', parse: (x) => x.trim(), onChange: set('loadParam', false) }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startTracks() }, 'Run order track')),
   );
   v.body.append(job.el, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
