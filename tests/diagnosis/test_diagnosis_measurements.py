@@ -95,3 +95,14 @@ def test_order_tracks_reader_and_kind_detection():
     assert detect_kind("frequency_Hz,pretwist_deg,amplitude_deg,k_dyn_Nm_per_deg,lag_deg\n1,0,5,8,5\n") == "dynamic_stiffness"
     with pytest.raises(MeasurementError, match="cannot tell"):
         detect_kind("a,b\n1,2\n")
+
+
+def test_order_tracks_need_a_preset_and_no_baseline():
+    from dmflab.diagnosis import diagnose
+    from dmflab.errors import ParameterError
+
+    text = "load,signal,order,speed_rpm,amplitude\n0.4,secondary.speed,2,1500,3.1\n"
+    with pytest.raises(ParameterError, match="--model"):
+        diagnose(text)
+    with pytest.raises(ParameterError, match="baseline is the preset"):
+        diagnose(text, model="driveline-4cyl", baseline="viscous_damping")

@@ -132,7 +132,8 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
                             seed=seed, maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
     if kind == "order_tracks":
         from .orders import diagnose_order_tracks
-        return diagnose_order_tracks(source, baseline=base, model=model, progress=progress, cancel=cancel)
+        return diagnose_order_tracks(source, baseline=base, model=model, folds=folds, seed=seed, candidates=candidates,
+                                     progress=progress, cancel=cancel)
     from ..errors import ParameterError
     raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
 
