@@ -102,10 +102,17 @@ class ProgressFile:
             pass  # progress is advisory; never fail a job because it could not be reported
 
 
-def run_sync(name: str, payload: dict, limit_s: float) -> tuple[str, object]:
-    """A synchronous analysis: ("ok", JSON bytes) or ("problem", problem dict)."""
+def run_sync(name: str, payload: dict, limit_s: float, mark: str | None = None) -> tuple[str, object]:
+    """A synchronous analysis: ("ok", JSON bytes) or ("problem", problem dict). `mark`: a file that
+    receives "<pid>" when the computation starts, so the server times it from then, not from when
+    it was queued, and can stop this worker alone."""
     from .kinds import SYNC
 
+    if mark is not None:
+        try:
+            Path(mark).write_text(str(os.getpid()))
+        except OSError:
+            pass
     op = SYNC[name]
     cancel = CancelSignal(None, time.time() + limit_s)
     try:
