@@ -25,6 +25,9 @@ class ParameterError(DMFLabError, ValueError):
         shown = "" if value is None else f" (got {value!r})"
         super().__init__(f"{parameter}: {rule}{shown}")
 
+    def __reduce__(self):   # errors cross process boundaries (executors): rebuild from the fields
+        return (type(self), (self.parameter, self.rule, self.value))
+
 
 class ModelError(DMFLabError, ValueError):
     """The model as a whole is inconsistent (unknown node, duplicate names, gear loop, ...)."""
@@ -44,6 +47,9 @@ class SimulationDiverged(SimulationError):
         self.time = time
         self.detail = detail
         super().__init__(f"simulation diverged at t = {time:.6g} s: {detail}")
+
+    def __reduce__(self):
+        return (type(self), (self.time, self.detail))
 
 
 class StepSizeTooSmall(SimulationError):
@@ -66,4 +72,12 @@ class MeasurementError(DMFLabError, ValueError):
         if column is not None:
             where.append(f"column {column!r}")
         prefix = (", ".join(where) + ": ") if where else ""
+        self.message = message
         super().__init__(prefix + message)
+
+    def __reduce__(self):
+        return (_rebuild_measurement_error, (self.message, self.row, self.column))
+
+
+def _rebuild_measurement_error(message, row, column):
+    return MeasurementError(message, row=row, column=column)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import MeasurementError, ParameterError
+from ..errors import MeasurementError, ParameterError, SimulationError
 from ..models.network import Model
 from ..solvers.assembly import assemble
 from ..solvers.simulate import simulate
@@ -174,12 +174,71 @@ def _fundamental_period(model: Model, speed: float, orders) -> tuple[float, floa
     return revs * 2 * np.pi / speed, 1.0 / revs
 
 
+def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples_per_period, observe, warm_start,
+                  max_periods, progress=None, cancel=None, offset=0, total=None):
+    """Steady states and order fits at `speeds`, one after the other (see order_track)."""
+    names = assemble(model).signal_columns()
+    getters = {s: signal_getter(names, s) for s in signals}
+    norm_get = signal_getter(names, normalise) if normalise else None
+    n = len(speeds)
+    amps = {s: np.zeros((n, len(orders))) for s in signals}
+    phs = {s: np.zeros((n, len(orders))) for s in signals}
+    means = {s: np.zeros(n) for s in signals}
+    norm = np.zeros(n)
+    kinds, periods = [], []
+    y0 = None
+    watch = list(observe) if observe else sorted({p for s in signals for p in _parts(s)})
+    for i, w in enumerate(speeds):
+        m = model.with_speed(float(w))
+        asm = assemble(m)
+        period, _ = _fundamental_period(m, float(w), orders)
+        try:
+            ss = periodic_steady_state(asm, period, y0=y0 if warm_start else None, tol=tol,
+                                       samples=samples_per_period, observe=watch, cancel=cancel,
+                                       max_periods=max_periods)
+        except SimulationError as exc:
+            # one speed whose response leaves the model's range does not void the whole track:
+            # it is reported as "diverged" (amplitudes nan) and the next speed starts cold
+            for s in signals:
+                amps[s][i], phs[s][i], means[s][i] = np.nan, np.nan, np.nan
+            norm[i] = np.nan
+            kinds.append("diverged")
+            periods.append(0)
+            y0 = None
+            if progress is not None:
+                progress((offset + i + 1) / (total or n), f"{w * 30 / np.pi:.0f} rpm: diverged ({exc})")
+            continue
+        y0 = ss.final_state
+        t = ss.time[:-1]
+        for s in signals:
+            a, p, mu = least_squares_orders(t, getters[s](ss)[:-1], speed=float(w), orders=orders)
+            amps[s][i], phs[s][i], means[s][i] = a, p, mu
+        if normalise:
+            norm[i] = abs(float(np.mean(norm_get(ss)[:-1])))
+        kinds.append(ss.kind)
+        periods.append(ss.periods_integrated)
+        if progress is not None:
+            progress((offset + i + 1) / (total or n), f"{w * 30 / np.pi:.0f} rpm: {ss.kind}")
+    return amps, phs, means, norm, kinds, periods
+
+
+def _track_chunk(args):
+    return _track_points(*args)
+
+
 def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.speed",), normalise: str | None = None,
                 tol: float = 1e-5, samples_per_period: int = 256, observe=None, progress=None, cancel=None,
-                executor=None) -> OrderTrack:
-    """Stepped-speed order track [rad/s]: the periodic steady state at each speed (warm-started from the
-    previous one), its orders by least squares over exactly one forcing period. normalise: name of a
-    torque signal whose mean normalises the tracks (003 §3: the brake torque), or None."""
+                executor=None, warm_start: bool = True, max_periods: int = 400, chunks: int | None = None) -> OrderTrack:
+    """Stepped-speed order track [rad/s]: the periodic steady state at each speed, its orders by least
+    squares over exactly one forcing period. normalise: name of a torque signal whose mean normalises
+    the tracks (003 §3: the brake torque), or None.
+
+    warm_start: start each speed from the previous one's steady state (cheap where the response
+    changes little between speeds) or cold, from the linearised harmonic response (000 §4.1), which is
+    more robust where friction leaves a nearly neutral mode to creep along. With an `executor`
+    (concurrent.futures-like: submit → future), the speeds are split into `chunks` contiguous runs
+    (default: one per point when cold, else 2 × the executor's workers or 4) integrated in parallel;
+    cancel then applies between chunks."""
     speeds = np.asarray(speeds, dtype=float).ravel()
     if speeds.size == 0 or np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
         raise ParameterError("speeds", "must be positive finite speeds")
@@ -187,42 +246,39 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
         raise ParameterError("speeds", "at most 400 speeds")
     orders = tuple(float(q) for q in np.atleast_1d(orders))
     names = assemble(model).signal_columns()
-    getters = {s: signal_getter(names, s) for s in signals}
+    for s in signals:
+        signal_getter(names, s)
     if normalise:
         signal_getter(names, normalise)
-    amps = {s: np.zeros((speeds.size, len(orders))) for s in signals}
-    phs = {s: np.zeros((speeds.size, len(orders))) for s in signals}
-    means = {s: np.zeros(speeds.size) for s in signals}
-    norm = np.zeros(speeds.size) if normalise else None
-    kinds, periods = [], []
-    y0 = None
-    prev_speed = None
-    for i, w in enumerate(speeds):
-        m = model.with_speed(float(w))
-        asm = assemble(m)
-        period, _ = _fundamental_period(m, float(w), orders)
-        start = None if y0 is None else y0
-        watch = list(observe) if observe else sorted({p for s in signals for p in _parts(s)})
-        ss = periodic_steady_state(asm, period, y0=start, tol=tol, samples=samples_per_period,
-                                   observe=watch, cancel=cancel)
-        y0 = ss.final_state
-        prev_speed = w
-        t = ss.time[:-1]
-        for s in signals:
-            a, p, mu = least_squares_orders(t, getters[s](ss)[:-1], speed=float(w), orders=orders)
-            amps[s][i], phs[s][i], means[s][i] = a, p, mu
-        if normalise:
-            norm[i] = abs(float(np.mean(signal_getter(names, normalise)(ss)[:-1])))
-        kinds.append(ss.kind)
-        periods.append(ss.periods_integrated)
-        if progress is not None:
-            progress((i + 1) / speeds.size, f"{w * 30 / np.pi:.0f} rpm: {ss.kind}")
+    common = (orders, tuple(signals), normalise, tol, samples_per_period, observe, warm_start, max_periods)
+    if executor is None:
+        parts = [_track_points(model, speeds, *common, progress=progress, cancel=cancel)]
+    else:
+        n_chunks = chunks or (speeds.size if not warm_start else 2 * int(getattr(executor, "_max_workers", 2) or 2))
+        bounds = np.linspace(0, speeds.size, min(n_chunks, speeds.size) + 1).round().astype(int)
+        futures = [executor.submit(_track_chunk, (model, speeds[a:b], *common)) for a, b in zip(bounds[:-1], bounds[1:])]
+        parts = []
+        for k, f in enumerate(futures):
+            if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
+                for g in futures:
+                    g.cancel()
+                from ..errors import Cancelled
+                raise Cancelled("order track cancelled")
+            parts.append(f.result())
+            if progress is not None:
+                progress(bounds[k + 1] / speeds.size, f"{bounds[k + 1]} of {speeds.size} speeds")
+    amps = {s: np.vstack([p[0][s] for p in parts]) for s in signals}
+    phs = {s: np.vstack([p[1][s] for p in parts]) for s in signals}
+    means = {s: np.concatenate([p[2][s] for p in parts]) for s in signals}
+    norm = np.concatenate([p[3] for p in parts]) if normalise else None
+    kinds = [k for p in parts for k in p[4]]
+    periods = [q for p in parts for q in p[5]]
     if normalise:
         for s in signals:
             amps[s] = amps[s] / np.where(norm > 0, norm, np.nan)[:, None]
     return OrderTrack(speeds=speeds, orders=orders, signals=tuple(signals), amplitudes=amps, phases=phs, means=means,
                       normalisation=norm, kinds=np.array(kinds), periods=np.array(periods, float),
-                      method="stepped steady state")
+                      method="stepped steady state" + ("" if warm_start else ", cold start at each speed"))
 
 
 def run_up(model: Model, *, speed_start: float, speed_end: float, rate: float, orders=(2.0,),

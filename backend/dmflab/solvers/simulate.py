@@ -22,7 +22,12 @@ from .integrators import dopri5, rodas4
 from .kernel import evaluate_samples
 
 METHODS = ("auto", "dopri5", "rodas4")
-STIFF_RATE = 2 * math.pi * 2000.0   # element rates above ~2 kHz make `auto` pick the implicit method
+# element rates above ~10 kHz make `auto` pick the implicit method. An explicit DOPRI5 step costs 6
+# right-hand sides and is stable up to h·λ ≈ 3.3; a RODAS4 step costs n + 6 of them (finite-difference
+# Jacobian) plus an LU. Measured on driveline-4cyl (λ ≈ 2.4 kHz·2π, n = 18): DOPRI5 is 20× faster,
+# so the switch pays only for rates well above the accuracy-driven step (fractional poles, rigid-ish
+# contacts at ~100 kHz).
+STIFF_RATE = 2 * math.pi * 10_000.0
 
 ProgressFn = Callable[[float, str], object]
 
