@@ -174,9 +174,10 @@ class DynProblem(RigProblem):
         out = []
         if name == "fractional_damping" and tf:
             out.append(f"The dynamic stiffness rises with frequency ({tf['k_lo']:.3g} → {tf['k_hi']:.3g} N·m/° from "
-                       f"{tf['x_lo']:g} to {tf['x_hi']:g} Hz) while the lag changes only from {tf['lag_lo']:.2f}° to "
-                       f"{tf['lag_hi']:.2f}°: a viscoelastic element whose loss grows as frequency^β with β = "
-                       f"{va['fractional_damping.order']:.2f}, not as frequency¹ (viscous).")
+                       f"{tf['x_lo']:g} to {tf['x_hi']:g} Hz) and the lag goes from {tf['lag_lo']:.2f}° to "
+                       f"{tf['lag_hi']:.2f}°: loss and storage both grow as frequency^β with β = "
+                       f"{va['fractional_damping.order']:.2f} — slower than the frequency¹ of viscous damping, which "
+                       "adds no stiffness: a fractional-derivative (viscoelastic) element.")
         elif name == "viscous_damping" and tf:
             out.append(f"The lag grows with frequency ({tf['lag_lo']:.2f}° → {tf['lag_hi']:.2f}° from {tf['x_lo']:g} to "
                        f"{tf['x_hi']:g} Hz) at constant stiffness: viscous damping, c = "
