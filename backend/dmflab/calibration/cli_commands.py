@@ -50,7 +50,8 @@ def _cal_args(p):
                         "(round trip); driveline-003: calibrate on the input shaft, validate on the ring gear "
                         "against tracks of a reference model (--measured-set)")
     p.add_argument("--noise", type=float, default=0.02, help="fractional-002: relative noise of the sweep")
-    p.add_argument("--max-frequency-hz", type=float, default=30.0, help="fractional-002: top of the 1 Hz sweep")
+    p.add_argument("--max-frequency-hz", type=float, default=60.0,
+                   help="fractional-002: top of the 1 Hz sweep (002 used 30; c_e needs ~60, see calibration/fractional.py)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--measured-set", action="append", default=None, metavar="NAME=VALUE",
                    help="driveline-003: the reference model's overrides (default stiff_scale=3.4)")

@@ -12,8 +12,12 @@ zero where the DMF's mass-like response takes over (near 8 Hz with 002 Table 4 u
 docs/numerics.md); the denominator is therefore floored at 5 % of the largest measured k_d.
 
 `round_trip` generates a "measurement" from the time-domain model (harmonic balance on the torsion
-rig, 1–30 Hz × amplitudes 2.5/3.5/5° × pretwists 5/20°, 002 Tables 2 and 5) plus multiplicative
-noise, identifies the four parameters and reports their errors and the model error of 002 §4.4.
+rig, amplitudes 2.5/3.5/5° × pretwists 5/20°, 002 Tables 2 and 5) plus multiplicative noise,
+identifies the four parameters and reports their errors and the model error of 002 §4.4.
+The default band is 1–60 Hz, not 002's 1–30 Hz: c_e damps the arc-spring-mass resonance
+√(2k_e/(m_e R²))/2π ≈ 47 Hz, above 002's band, and with 1–30 Hz and 2 % noise c_e came out 16–51 %
+off (its 95 % interval, correctly, spanning nearly zero to twice the value) while b, β and c_eq were
+within 5 %; with 1–60 Hz all four were within 0.5 % (measured 2026-12-15).
 """
 
 from __future__ import annotations
@@ -90,7 +94,7 @@ def measured_sweep(*, frequencies=None, amplitudes_deg=(2.5, 3.5, 5.0), pretwist
     multiplicative Gaussian noise of relative size `noise`: flattened (f, k_d, ψ) arrays."""
     from ..analyses.dynamic_stiffness import dynamic_stiffness_sweep
 
-    f = np.arange(1.0, 31.0) if frequencies is None else np.asarray(frequencies, float)
+    f = np.arange(1.0, 61.0) if frequencies is None else np.asarray(frequencies, float)
     model = get_preset(PRESET).build()
     sw = dynamic_stiffness_sweep(model, frequencies=f, amplitudes=np.asarray(amplitudes_deg) * DEG,
                                  pretwists=np.asarray(pretwists_deg) * DEG, executor=executor, progress=progress,

@@ -1,0 +1,111 @@
+"""Issue 3 performance, each figure next to its reference in one run (medians; machines are noisy).
+
+    python benchmarks/bench_analyses.py [--repeat 5] [--json benchmarks/results/analyses.json]
+
+1. one steady-state hysteresis loop of arc-spring-5-mass (rig at standstill, 5° at 2 Hz), cold
+   start — target ≤ 50 ms;
+2. a dynamic-stiffness sweep of arc-spring-5-mass, 30 frequencies × 3 amplitudes (1–30 Hz;
+   2.5, 3.5, 5°), warm-started integration — target ≤ 2 s, and its mean periods per point
+   (target ≤ 5);
+3. the heavy-duty-sliding-shoe 2nd-order track of the relative displacement, 50 speeds × 5 joint
+   angles (150–1200 rpm; 3, 6, 9, 12, 15°) on a 2-process pool, one joint angle per task and also
+   split in chunks — target ≤ 5 s on 2 cores; the serial time is the reference;
+4. harmonic balance against integration until settled at the same accuracy (tol 1e-4) on
+   equivalent-fractional, 10 frequencies at 3.5° and 20° pretwist — target ratio ≥ 10.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+import dmflab
+from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
+from dmflab.analyses.hysteresis import hysteresis_loop
+from dmflab.analyses.order_tracking import order_track
+from dmflab.models import build_preset
+
+DEG = math.pi / 180
+RPM = math.pi / 30
+REL = "primary.angle - secondary.angle"
+
+
+def timed(fn, repeat):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def bench_loop(repeat):
+    model = build_preset("arc-spring-5-mass")
+    t, loop = timed(lambda: hysteresis_loop(model, amplitude=5 * DEG, frequency=2.0, speed=0.0, samples=360), repeat)
+    return dict(median_s=t, target_s=0.05, periods=loop.periods, kind=loop.steady_kind,
+                dissipated_energy_J=loop.metrics.dissipated_energy)
+
+
+def bench_sweep(repeat):
+    model = build_preset("arc-spring-5-mass")
+    f = np.linspace(1, 30, 30)
+    t, sw = timed(lambda: dynamic_stiffness_sweep(model, frequencies=f, amplitudes=np.array([2.5, 3.5, 5.0]) * DEG,
+                                                  pretwists=(0.0,), speed=0.0), repeat)
+    return dict(median_s=t, target_s=2.0, mean_periods_per_point=sw.mean_periods_per_point, target_periods=5,
+                method=sw.method)
+
+
+def _track(joint):
+    model = build_preset("heavy-duty-sliding-shoe", {"joint_angle": joint})
+    tr = order_track(model, speeds=np.linspace(150, 1200, 50) * RPM, orders=(2.0,), signals=(REL,), tol=1e-4)
+    return tr.amplitude(REL, 2.0), float(np.mean(tr.periods))
+
+
+def bench_tracks(repeat):
+    joints = [3.0, 6.0, 9.0, 12.0, 15.0]
+    t_serial, serial = timed(lambda: [_track(j) for j in joints], 1)
+    with ProcessPoolExecutor(2, initializer=dmflab.warmup) as ex:
+        list(ex.map(_track, [3.0, 3.0]))     # workers warm (kernels loaded) before timing
+        t_par, par = timed(lambda: list(ex.map(_track, joints)), repeat)
+    same = all(np.allclose(a[0], b[0], rtol=1e-6, atol=1e-9) for a, b in zip(serial, par))
+    return dict(median_s_2_workers=t_par, serial_s=t_serial, speedup=t_serial / t_par, target_s=5.0,
+                same_result=bool(same), mean_periods_per_point=float(np.mean([p for _, p in par])))
+
+
+def bench_hb(repeat):
+    model = build_preset("equivalent-fractional")
+    f = np.linspace(3, 30, 10)
+    kw = dict(frequencies=f, amplitudes=[3.5 * DEG], pretwists=[20 * DEG], tol=1e-4, speed=0.0)
+    t_hb, hb = timed(lambda: dynamic_stiffness_sweep(model, method="harmonic-balance", **kw), repeat)
+    t_int, it = timed(lambda: dynamic_stiffness_sweep(model, method="integration", **kw), 1)
+    dev = float(np.max(np.abs(hb.dynamic_stiffness - it.dynamic_stiffness) / np.max(np.abs(it.dynamic_stiffness))))
+    return dict(harmonic_balance_s=t_hb, integration_s=t_int, ratio=t_int / t_hb, target_ratio=10.0,
+                max_relative_difference_k_d=dev, integration_periods_per_point=it.mean_periods_per_point)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    dmflab.warmup()
+    out = dict(machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load=os.getloadavg()))
+    for name, fn in (("loop", bench_loop), ("sweep", bench_sweep), ("tracks", bench_tracks), ("harmonic_balance", bench_hb)):
+        out[name] = fn(args.repeat)
+        print(name, json.dumps(out[name]), flush=True)
+    out["machine"]["load_after"] = os.getloadavg()
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
