@@ -9,6 +9,7 @@ naming that field (body.model.parameters.J_pri, body.signals.3, ...).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Iterable
 
 import numpy as np
@@ -412,3 +413,45 @@ def job_response(row) -> dict:
     return {"id": row.id, "kind": row.kind, "status": row.status, "progress": float(min(1.0, max(0.0, row.progress))),
             "message": row.message or "", "created": row.created, "started": row.started, "finished": row.finished,
             "error": row.error, "links": {"self": base, "events": base + "/events", "result": base + "/result"}}
+
+
+# ------------------------------------------------------------------------------------ diagnosis
+def diagnose_inputs(req, datasets_dir):
+    """(measurement CSV text, keyword arguments of dmflab.diagnosis.diagnose)."""
+    from .datasets.readers import source_path
+
+    if req.csv is not None:
+        text = req.csv
+    else:
+        src = source_path(Path(datasets_dir) / f"{req.dataset}.npz")
+        try:
+            raw = src.read_bytes()
+        except OSError:
+            raise field_error("body.dataset", f"no stored file of dataset {req.dataset!r} (unknown, deleted, or "
+                              "uploaded before originals were kept: upload it again)") from None
+        text = raw.decode("utf-8-sig", errors="replace")
+    kw = dict(baseline=tuple(req.baseline), kind=req.kind, model=None if req.model is None else req.model.preset,
+              max_steps=int(req.max_steps), folds=int(req.folds), bins=int(req.bins), seed=int(req.seed),
+              candidates=None if req.candidates is None else tuple(req.candidates))
+    return text, kw
+
+
+def json_safe(x):
+    """Nested dicts/lists/arrays with non-finite floats as None (responses carry finite numbers only)."""
+    if isinstance(x, dict):
+        return {str(k): json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_safe(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return json_safe(x.tolist())
+    if isinstance(x, (np.bool_, bool)):
+        return bool(x)
+    if isinstance(x, (np.integer, int)):
+        return int(x)
+    if isinstance(x, (np.floating, float)):
+        return _finite(x)
+    return x
+
+
+def diagnose_response(report) -> dict:
+    return json_safe(report.as_dict())

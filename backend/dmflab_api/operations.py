@@ -196,3 +196,34 @@ def run_observer(req, progress=None, cancel=None) -> dict:
     preset, model, kw, max_samples = mappers.observer_inputs(req)
     r = launch_demo(model, progress=_scaled(progress, 0.0, 0.9), cancel=cancel, **kw)
     return mappers.observer_response(preset, r, max_samples)
+
+
+# ------------------------------------------------------------------------------------ diagnosis
+def _datasets_dir():
+    from .jobs import worker
+
+    if worker.CURRENT_JOB_DIR is None:
+        raise field_error("body.dataset", "datasets are read by jobs only")
+    return worker.CURRENT_JOB_DIR.parent.parent / "datasets"
+
+
+def run_diagnose(req, progress=None, cancel=None) -> dict:
+    """The `diagnose` job: dmflab.diagnosis.diagnose on the dataset's original file (or the CSV given);
+    on a Dask worker the candidates' cross-validations spread over the cluster."""
+    from dmflab.diagnosis import diagnose
+
+    from dmflab.errors import MeasurementError
+
+    from .problems import ApiProblem
+
+    text, kw = mappers.diagnose_inputs(req, _datasets_dir() if req.dataset is not None else None)
+    try:
+        rep = _with_sweep_executor(lambda ex: diagnose(text, executor=ex, progress=progress, cancel=cancel, **kw))
+    except MeasurementError as exc:
+        err = {"field": "body.dataset" if req.dataset is not None else "body.csv", "rule": str(exc)}
+        if exc.row is not None:
+            err["row"] = exc.row
+        if exc.column is not None:
+            err["column"] = exc.column
+        raise ApiProblem(422, "malformed-measurement", "Malformed measurement", str(exc), errors=[err]) from None
+    return mappers.diagnose_response(rep)

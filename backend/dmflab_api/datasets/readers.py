@@ -16,7 +16,7 @@ import numpy as np
 
 from dmflab.errors import MeasurementError
 
-from ..storage.files import write_arrays_atomic
+from ..storage.files import write_arrays_atomic, write_bytes_atomic
 
 ROLES = ("time", "angle", "torque", "speed")
 #: roles each kind of dataset needs (the analyses that use the data read these columns)
@@ -85,6 +85,9 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
             units[n] = u.strip().strip("[]()")
         start = 3
     cols: list[list[float]] = [[] for _ in names]
+    # a column whose first value is not a number holds labels (test ids, signal names): stored as
+    # codes 0, 1, … in order of appearance; the diagnosis reads the original file for the labels
+    labels: dict[int, dict[str, int]] = {}
     line = start - 1
     try:
         for line, fields in enumerate(reader, start=start):
@@ -102,6 +105,10 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
                     if "." in s and "," in s:
                         s = s.replace(".", "")  # 1.234,5: '.' groups thousands
                     s = s.replace(",", ".")
+                if j in labels or (not cols[j] and _is_label(s)):
+                    codes = labels.setdefault(j, {})
+                    cols[j].append(float(codes.setdefault(f.strip(), len(codes))))
+                    continue
                 try:
                     v = float(s)
                 except ValueError:
@@ -115,8 +122,21 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
         raise MeasurementError(f"unreadable line: {exc}", row=line + 1) from None
     if not cols[0]:
         raise MeasurementError("no data rows", row=start)
+    for j in labels:
+        units[names[j]] = units[names[j]] or "label"
     arrays = {n: np.asarray(c, dtype=float) for n, c in zip(names, cols)}
     return names, units, arrays
+
+
+def _is_label(s: str) -> bool:
+    """Text with a letter that is no number ('T01', 'secondary.speed'; not '1,5', 'nan' or '1e3')."""
+    if not re.search(r"[A-Za-z_]", s):
+        return False
+    try:
+        float(s)
+        return False
+    except ValueError:
+        return True
 
 
 def read_mdf(data: bytes, channels: dict[str, str]):
@@ -182,6 +202,11 @@ def assign_channels(kind: str, columns: list[str], channels: dict[str, str] | No
     return out
 
 
+def source_path(columns_path) -> Path:
+    """Where the original upload of a dataset is kept (next to its .npz columns)."""
+    return Path(columns_path).with_suffix(".src")
+
+
 def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: str, decimal: str, unit_row: bool,
                    channels: dict | None, out_path: str) -> dict | tuple:
     """Parse an upload and store its columns at `out_path` (.npz, atomically). Returns the metadata, or
@@ -199,6 +224,8 @@ def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: s
     except MeasurementError as exc:
         return ("measurement", str(exc), exc.row, exc.column)
     nbytes = write_arrays_atomic(Path(out_path), arrays)
+    # the file as uploaded: analyses that read a measurement format of their own (the diagnosis)
+    write_bytes_atomic(source_path(out_path), data)
     rows = int(next(iter(arrays.values())).size)
     summary = {}
     for n, v in arrays.items():

@@ -29,6 +29,7 @@ from typing import Callable
 from pydantic import BaseModel
 
 from .. import operations
+from ..schemas.diagnosis import DiagnoseRequest
 from ..schemas.hysteresis import HysteresisJobRequest, HysteresisRequest
 from ..schemas.linear import CampbellRequest, ModesRequest
 from ..schemas.rig import BackCalculationRequest
@@ -76,6 +77,10 @@ register_kind("run-up", RunUpRequest, operations.run_run_up,
               "order tracks of a simulated run-up (≤ 600 s simulated), angle domain")
 register_kind("observer", ObserverRequest, operations.run_observer,
               "torque observer on a simulated engine launch (≤ 60 s)")
+
+register_kind("diagnose", DiagnoseRequest, operations.run_diagnose,
+              "discrepancy workflow on a measured dataset: where the model disagrees, the missing effect, "
+              "the gap before and after")
 
 register_sync("simulate", SimulateRequest, operations.run_simulate, "time simulation (≤ 5 s, ≤ 20 000 samples)")
 register_sync("hysteresis", HysteresisRequest, operations.run_hysteresis, "torsion-rig loops (≤ 12)")

@@ -21,6 +21,8 @@ from ..problems import from_exception, too_much_work
 from ..storage.files import write_bytes_atomic, write_json_atomic
 
 PROGRESS_INTERVAL_S = 0.1
+#: the running job's directory (<data dir>/jobs/<id>): operations find the data dir's datasets from it
+CURRENT_JOB_DIR: Path | None = None
 CANCEL_POLL_S = 0.02
 
 
@@ -136,8 +138,10 @@ def run_job(kind: str, payload: dict, job_dir: str, deadline: float) -> dict:
 
     from .kinds import KINDS
 
+    global CURRENT_JOB_DIR
     jd = Path(job_dir)
     jd.mkdir(parents=True, exist_ok=True)
+    CURRENT_JOB_DIR = jd
     (jd / "worker.pid").write_text(str(os.getpid()))
     cancel = CancelSignal(jd, deadline)
     progress = ProgressFile(jd)

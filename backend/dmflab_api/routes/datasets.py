@@ -13,7 +13,7 @@ from fastapi import APIRouter, Depends, File, Form, Query, Request, Response, Up
 from fastapi import Path as PathParam
 
 from .. import mappers
-from ..datasets.readers import import_dataset
+from ..datasets.readers import import_dataset, source_path
 from ..problems import ApiProblem, field_error
 from ..schemas.datasets import DatasetDataResponse, DatasetListResponse, DatasetResponse
 from ..storage.db import utcnow
@@ -162,8 +162,9 @@ async def delete_dataset(request: Request, dataset_id: str = DatasetId):
     if row is None:
         raise _not_found(dataset_id)
     await asyncio.to_thread(st.store.delete_dataset, dataset_id)
-    try:
-        FsPath(row.path).unlink()
-    except OSError:
-        pass
+    for path in (FsPath(row.path), source_path(row.path)):
+        try:
+            path.unlink()
+        except OSError:
+            pass
     return Response(status_code=204)
