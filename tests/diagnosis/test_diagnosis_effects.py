@@ -7,20 +7,22 @@ import numpy as np
 import pytest
 
 from dmflab.analyses.hysteresis import loop_metrics
-from dmflab.diagnosis.effects import (DEG, RPM, VOCABULARY, RigGrid, core_rig_torque, parse_effects, rig_model,
-                                      rig_torque)
+from dmflab.diagnosis.effects import (DEG, ISSUE_VOCABULARY, RPM, VOCABULARY, RigGrid, core_rig_torque, parse_effects,
+                                      rig_model, rig_torque)
 from dmflab.errors import ParameterError
 
 P = {"spring.stiffness_Nm_per_deg": 8.0, "viscous_damping.damping_Nms_per_deg": 0.05, "coulomb_friction.torque_Nm": 10.0,
      "centrifugal_friction.torque_at_1000rpm_Nm": 3.0, "angle_dependent_friction.p1_Nm_per_deg": 0.6,
      "clearance.clearance_deg": 1.5, "stiffening_stage.stiffness_Nm_per_deg": 15.0, "stiffening_stage.knee_deg": 12.0,
      "stiction.breakaway_excess_Nm": 6.0, "stiction.stribeck_speed_deg_s": 8.0,
-     "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.8, "fractional_damping.order": 0.4}
+     "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.8, "fractional_damping.order": 0.4,
+     "spring_mass.inertia_kgm2": 0.05}
 
 CASES = [(), ("viscous_damping",), ("coulomb_friction",), ("centrifugal_friction",), ("angle_dependent_friction",),
          ("clearance", "coulomb_friction"), ("stiffening_stage",), ("coulomb_friction", "stiction"),
          ("fractional_damping",), ("coulomb_friction", "angle_dependent_friction", "centrifugal_friction", "clearance",
-                                   "stiffening_stage", "viscous_damping")]
+                                   "stiffening_stage", "viscous_damping"),
+         ("spring_mass",), ("angle_dependent_friction", "coulomb_friction", "spring_mass")]
 
 
 @pytest.mark.parametrize("effects", CASES, ids=lambda e: "+".join(e) or "spring")
@@ -59,8 +61,11 @@ def test_dynamic_metrics_match_loop_metrics():
 
 
 def test_vocabulary_and_parsing():
-    assert VOCABULARY == ("viscous_damping", "coulomb_friction", "centrifugal_friction", "angle_dependent_friction",
-                          "clearance", "stiffening_stage", "stiction", "fractional_damping")
+    assert ISSUE_VOCABULARY == ("viscous_damping", "coulomb_friction", "centrifugal_friction", "angle_dependent_friction",
+                                "clearance", "stiffening_stage", "stiction", "fractional_damping")
+    assert VOCABULARY[:8] == ISSUE_VOCABULARY and "spring_mass" in VOCABULARY
+    with pytest.raises(ParameterError, match="not combined"):
+        parse_effects("spring_mass,clearance")
     assert parse_effects("") == ()
     assert parse_effects("stiction") == ("coulomb_friction", "stiction")      # stiction builds on Coulomb friction
     assert parse_effects(" viscous_damping ,coulomb_friction") == ("viscous_damping", "coulomb_friction")

@@ -9,7 +9,7 @@ def _args(p):
     p.add_argument("measured", help="CSV: torsion-rig tests, a dynamic stiffness table or order tracks (see docs/diagnosis.md)")
     p.add_argument("--baseline", default="", help="effects the model already has, comma-separated (empty: the linear "
                    "spring alone); vocabulary: viscous_damping, coulomb_friction, centrifugal_friction, "
-                   "angle_dependent_friction, clearance, stiffening_stage, stiction, fractional_damping")
+                   "angle_dependent_friction, clearance, stiffening_stage, stiction, fractional_damping, spring_mass")
     p.add_argument("--model", default=None, help="preset for order tracks (e.g. driveline-4cyl)")
     p.add_argument("--kind", default=None, choices=["torsion_rig", "dynamic_stiffness", "order_tracks"],
                    help="measurement type (default: from the header)")

@@ -49,7 +49,8 @@ class DynProblem(RigProblem):
         self.ctx = Context(k_est=k_est, t_half=float(np.max(table.k_dyn * (np.abs(table.pretwist_deg) + table.amplitude_deg))),
                            th_max=th_max, rate_max=float(np.max(2 * math.pi * table.frequency_Hz * table.amplitude_deg)),
                            speed_max=0.0, n_speeds=1, n_freqs=len(np.unique(np.round(table.frequency_Hz, 9))),
-                           crosses_zero=bool(np.any(np.abs(table.pretwist_deg) < table.amplitude_deg)))
+                           crosses_zero=bool(np.any(np.abs(table.pretwist_deg) < table.amplitude_deg)),
+                           freq_max=float(np.max(table.frequency_Hz)))
         self.n_groups = int(table.groups.max()) + 1
 
     # ------------------------------------------------------------------ model
@@ -83,12 +84,12 @@ class DynProblem(RigProblem):
     def N(self) -> int:
         return 2 * len(self.table)
 
-    def applicable(self, name):
+    def applicable(self, name, current=()):
         if name == "centrifugal_friction":
             return False, "the table is measured at standstill (no speed)"
         if name == "fractional_damping" and self.ctx.n_freqs < 3:
             return False, "fewer than three frequencies: the order β cannot be identified"
-        return super().applicable(name)
+        return super().applicable(name, current)
 
     def folds(self, k, seed):
         rng = np.random.default_rng(seed)
@@ -182,6 +183,11 @@ class DynProblem(RigProblem):
             out.append(f"The lag grows with frequency ({tf['lag_lo']:.2f}° → {tf['lag_hi']:.2f}° from {tf['x_lo']:g} to "
                        f"{tf['x_hi']:g} Hz) at constant stiffness: viscous damping, c = "
                        f"{va['viscous_damping.damping_Nms_per_deg']:.3g} N·m·s/°.")
+        elif name == "spring_mass" and tf:
+            out.append(f"The dynamic stiffness rises with frequency ({tf['k_lo']:.3g} → {tf['k_hi']:.3g} N·m/° from "
+                       f"{tf['x_lo']:g} to {tf['x_hi']:g} Hz) without more loss: an inertia between the two sides, "
+                       f"J = {va['spring_mass.inertia_kgm2']:.3g} kg·m² (resonance of the springs on it near "
+                       f"{math.sqrt(4 * va['spring.stiffness_Nm_per_deg'] / DEG / max(va['spring_mass.inertia_kgm2'], 1e-12)) / (2 * math.pi):.0f} Hz).")
         elif name in ("stiffening_stage", "clearance") and ta:
             out.append(f"The dynamic stiffness changes with amplitude ({ta['k_lo']:.3g} → {ta['k_hi']:.3g} N·m/° from "
                        f"{ta['x_lo']:g}° to {ta['x_hi']:g}°) where the model's is nearly constant.")

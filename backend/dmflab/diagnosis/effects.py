@@ -123,9 +123,30 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
                    Param("order", "-", "derivative order β")),
            description="viscoelastic damping b·D^β θ: loop area ∝ frequency^β and a stiffness rising with frequency",
            source="002 eqs 16–23", signature="loop area ∝ frequency^β, β ≠ 1", needs="frequency"),
+    Effect(name="spring_mass", title="arc-spring mass (missing inertia)",
+           params=(Param("inertia_kgm2", "kg·m²", "inertia of the arc springs between the two sides"),),
+           description="the springs' own inertia between primary and secondary (the spring split in two halves of 2k "
+                       "around it): the torque at the held side grows as 1/(1 − ω²/ω_m²), ω_m² = 4k/J — the "
+                       "stiffness rises with frequency² without adding loss",
+           source="001 (arc springs as lumped masses between segments, eqs 6–8)",
+           signature="dynamic stiffness ∝ 1/(1 − (f/f_m)²), no added loss", needs="frequency"),
 )}
 
+#: the issue's vocabulary (issue 5 item 1); EFFECTS adds spring_mass ("a missing inertia")
+ISSUE_VOCABULARY = ("viscous_damping", "coulomb_friction", "centrifugal_friction", "angle_dependent_friction",
+                    "clearance", "stiffening_stage", "stiction", "fractional_damping")
 VOCABULARY = tuple(EFFECTS)
+#: pairs the closed-form evaluation does not combine (the spring mass splits a linear spring)
+EXCLUSIVE = {"spring_mass": ("clearance", "stiffening_stage")}
+
+
+def compatible(effects) -> tuple[bool, str]:
+    s = set(effects)
+    for a, others in EXCLUSIVE.items():
+        for b in others:
+            if a in s and b in s:
+                return False, f"{a} and {b} are not combined (the spring mass splits a linear spring)"
+    return True, ""
 
 
 def effect(name: str) -> Effect:
@@ -148,6 +169,9 @@ def parse_effects(text) -> tuple[str, ...]:
     with_req = set(items)
     for s in items:
         with_req.update(EFFECTS[s].requires)
+    ok, why = compatible(with_req)
+    if not ok:
+        raise ParameterError("effects", why, ",".join(items))
     return tuple(n for n in VOCABULARY if n in with_req)
 
 
@@ -241,8 +265,19 @@ def rig_torque(effects, p: dict, grid: RigGrid, *, lugre_substeps: int = 2) -> n
     """Steady-state torque at the held side [N·m], shape (n tests, m phases), of the spring plus
     `effects` with parameter values `p` (keys "<effect>.<param>", engineering units)."""
     effects = set(effects)
+    ok, why = compatible(effects)
+    if not ok:
+        raise ParameterError("effects", why)
     ts = _spring_torque(effects, p, grid)
-    T = ts.copy()
+    if "spring_mass" in effects:
+        # halves of stiffness 2k around the mass J: steady state of the linear 1-DOF middle node
+        k = p["spring.stiffness_Nm_per_deg"] / DEG
+        r = 1.0 / (1.0 - p["spring_mass.inertia_kgm2"] * grid.omega_rig ** 2 / (4.0 * k))
+        dyn = k * (grid.theta - grid.pretwist)
+        T = k * grid.pretwist + r * dyn
+        ts = k * grid.pretwist + (2.0 - r) * dyn          # the driven half, the one a redirection tap reads
+    else:
+        T = ts.copy()
     sgn = np.clip(grid.rate / V_MIN, -1.0, 1.0)
     if "viscous_damping" in effects:
         T += (p["viscous_damping.damping_Nms_per_deg"] / DEG) * grid.rate
@@ -295,6 +330,11 @@ def rig_model(effects, p: dict, *, name: str = "diagnosis-rig", band_low: float 
     else:
         spring = Spring(name="spring", a=a, b=b, stiffness=k)
     els = [spring]
+    nodes = [Inertia(name=a, inertia=inertias[0]), Inertia(name=b, inertia=inertias[1])]
+    if "spring_mass" in effects:
+        nodes.insert(1, Inertia(name="arc_springs", inertia=p["spring_mass.inertia_kgm2"]))
+        els = [Spring(name="spring", a=a, b="arc_springs", stiffness=2 * k),
+               Spring(name="spring_b", a="arc_springs", b=b, stiffness=2 * k)]
     if "viscous_damping" in effects:
         els.append(ViscousDamper(name="viscous", a=a, b=b, damping=p["viscous_damping.damping_Nms_per_deg"] / DEG))
     if "stiffening_stage" in effects:
@@ -318,8 +358,10 @@ def rig_model(effects, p: dict, *, name: str = "diagnosis-rig", band_low: float 
     if "fractional_damping" in effects:
         els.append(FractionalDamper(name="fractional", a=a, b=b, coefficient=fractional_coefficient_si(p),
                                     order=p["fractional_damping.order"], band_low=band_low))
-    return Model(name=name, inertias=(Inertia(name=a, inertia=inertias[0]), Inertia(name=b, inertia=inertias[1])),
-                 elements=tuple(els), description="linear spring plus " + (", ".join(sorted(effects)) or "nothing"))
+    ok, why = compatible(effects)
+    if not ok:
+        raise ParameterError("effects", why)
+    return Model(name=name, inertias=tuple(nodes), elements=tuple(els), description="linear spring plus " + (", ".join(sorted(effects)) or "nothing"))
 
 
 def core_rig_torque(model: Model, *, pretwist: float, amplitude: float, frequency: float, speed: float,

@@ -241,6 +241,9 @@ def evidence_for(name, prob, effects_before, values_before, effects_after, value
                    "twist extreme): the torque overshoots the sliding friction before it settles.")
         out.append(f"Stiction: breakaway {v['stiction.breakaway_excess_Nm']:.3g} N·m above the sliding friction, "
                    f"Stribeck speed {v['stiction.stribeck_speed_deg_s']:.3g} °/s.")
+    elif name == "spring_mass":
+        out.append(f"The loop stiffens with frequency at fixed amplitude without widening: an inertia between the two "
+                   f"sides, J = {v['spring_mass.inertia_kgm2']:.3g} kg·m².")
     if regions and wr:
         out.append(f"Before: worst in the loop region '{wr}' ({regions.get(loc['worst_region'], math.nan):.2%} of the "
                    "torque range).")

@@ -30,6 +30,7 @@ class Context:
     n_speeds: int
     n_freqs: int
     crosses_zero: bool
+    freq_max: float = 1.0  # Hz
 
 
 class RigProblem:
@@ -54,7 +55,8 @@ class RigProblem:
                            speed_max=float(max(t.speed_rpm for t in ts)),
                            n_speeds=len({round(t.speed_rpm, 6) for t in ts}),
                            n_freqs=len({round(t.frequency_Hz, 6) for t in ts}),
-                           crosses_zero=any(abs(t.pretwist_deg) < t.amplitude_deg for t in ts))
+                           crosses_zero=any(abs(t.pretwist_deg) < t.amplitude_deg for t in ts),
+                           freq_max=float(max(t.frequency_Hz for t in ts)))
 
     # -------------------------------------------------------------- model on the bins
     def predict(self, effects, values, idx=None) -> np.ndarray:
@@ -77,8 +79,14 @@ class RigProblem:
         return fn
 
     # -------------------------------------------------------------- bounds and starts
-    def applicable(self, name: str) -> tuple[bool, str]:
+    def applicable(self, name: str, current=()) -> tuple[bool, str]:
+        from .effects import compatible
         c = self.ctx
+        ok, why = compatible(set(current) | {name})
+        if not ok:
+            return False, why
+        if name == "spring_mass" and c.n_freqs < 2:
+            return False, "one frequency only: a spring mass cannot be told from a stiffer spring"
         if name == "centrifugal_friction" and (c.n_speeds < 2 or c.speed_max <= 0):
             return False, "every test runs at the same speed: friction ∝ speed² cannot be told from constant friction"
         if name in ("viscous_damping", "fractional_damping") and c.n_freqs < 2 and name == "fractional_damping":
@@ -103,6 +111,8 @@ class RigProblem:
             "stiction.stribeck_speed_deg_s": (1e-3 * c.rate_max, 0.5 * c.rate_max),
             "fractional_damping.coefficient_1Hz_Nm_per_deg": (0.0, 5.0 * c.k_est),
             "fractional_damping.order": (0.05, 1.95),
+            # up to half the spring's own resonance ω_m² = 4k/J at the highest test frequency
+            "spring_mass.inertia_kgm2": (0.0, 2.0 * (50.0 * c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2),
         }
         for k in model_keys(effects)[1:]:
             b[k] = table[k]
@@ -122,7 +132,8 @@ class RigProblem:
              "stiction.breakaway_excess_Nm": 0.05 * c.t_half,
              "stiction.stribeck_speed_deg_s": 0.03 * c.rate_max,
              "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.05 * c.k_est,
-             "fractional_damping.order": 0.5}
+             "fractional_damping.order": 0.5,
+             "spring_mass.inertia_kgm2": 0.05 * (c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2}
         return {k: x[k] for k in model_keys(effects)}
 
     def starts(self, effects, base: dict | None = None, new: str | None = None) -> list[dict]:

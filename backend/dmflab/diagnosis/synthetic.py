@@ -44,7 +44,10 @@ def random_truth(effects, rng: np.random.Generator) -> dict:
          "stiction.breakaway_excess_Nm": u(0.6, 1.0) * tc,
          "stiction.stribeck_speed_deg_s": u(3.0, 6.0),
          "fractional_damping.coefficient_1Hz_Nm_per_deg": u(0.4, 0.7),
-         "fractional_damping.order": u(0.3, 0.6)}
+         "fractional_damping.order": u(0.3, 0.6),
+         # spring and intermediate flange: 10–17 % above the spring's stiffness at 20 Hz (tables), under 1 %
+         # at the 5 Hz of the rig plan
+         "spring_mass.inertia_kgm2": u(0.010, 0.016) * k / 8.0}
     keep = {"spring.stiffness_Nm_per_deg"} | {k for k in p if k.split(".")[0] in set(effects)}
     return {k: v for k, v in p.items() if k in keep}
 
@@ -153,6 +156,7 @@ def simulate_dynamic_stiffness(effects, values, *, frequencies=DYN_FREQUENCIES, 
 
 
 DYN_HIDDEN_BASELINE = {"fractional_damping": ("coulomb_friction",), "stiffening_stage": ("coulomb_friction",),
+                       "spring_mass": ("coulomb_friction",),
                        "viscous_damping": ("coulomb_friction",)}
 
 

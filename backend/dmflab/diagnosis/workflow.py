@@ -176,7 +176,7 @@ def run_workflow(prob, *, baseline=(), max_steps=2, folds=4, candidates=None, se
         for c in pool:
             if c in current:
                 continue
-            ok, why = prob.applicable(c)
+            ok, why = prob.applicable(c, current)
             if not ok:
                 skipped.append(dict(name=c, reason=why))
                 continue
