@@ -455,3 +455,40 @@ def json_safe(x):
 
 def diagnose_response(report) -> dict:
     return json_safe(report.as_dict())
+
+
+# ------------------------------------------------------------------------------ parameter study
+def study_design(req):
+    """(preset, base overrides, Design) of a parameter-study request; factor names and levels are
+    checked against the preset (422 naming the factor)."""
+    from dmflab.calibration import fractional_factorial, grid, one_at_a_time
+
+    preset, values, _ = model_from_spec(req.model)
+    base = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+    for i, f in enumerate(req.factors):
+        if f.name not in preset.names:
+            raise field_error(f"body.factors.{i}.name", f"must be a parameter of {preset.name!r}: "
+                              f"{', '.join(preset.names)}")
+        for lv in ([f.low, f.high] if req.design == "fractional-factorial" else f.values):
+            try:
+                preset.parameter(f.name).check(lv)
+            except ParameterError as exc:
+                raise field_error(f"body.factors.{i}", exc.rule, detail=str(exc)) from None
+    try:
+        if req.design == "fractional-factorial":
+            design = fractional_factorial({f.name: (f.low, f.high) for f in req.factors}, req.generators or None)
+        elif req.design == "grid":
+            design = grid({f.name: tuple(f.values) for f in req.factors})
+        else:
+            design = one_at_a_time({f.name: values[f.name] for f in req.factors},
+                                   {f.name: tuple(f.values) for f in req.factors})
+    except ParameterError as exc:
+        raise field_error("body." + exc.parameter.replace("levels", "factors"), exc.rule, detail=str(exc)) from None
+    return preset, base, design
+
+
+def study_response(preset, design, names, unit_list, responses, effects) -> dict:
+    return {"model": preset.name, "design": json_safe(design.as_dict()), "response_names": list(names),
+            "response_units": list(unit_list), "responses": [json_safe(list(r)) for r in responses],
+            "main_effects": None if effects is None else {k: json_safe(np.asarray(v, float).tolist())
+                                                          for k, v in effects.items()}}

@@ -227,3 +227,48 @@ def run_diagnose(req, progress=None, cancel=None) -> dict:
             err["column"] = exc.column
         raise ApiProblem(422, "malformed-measurement", "Malformed measurement", str(exc), errors=[err]) from None
     return mappers.diagnose_response(rep)
+
+
+# ------------------------------------------------------------------------------ parameter study
+def _study_run(preset, overrides, spec):
+    """(names, units, values) of one run's response."""
+    model = preset.build(overrides)
+    if spec.analysis == "modes":
+        from dmflab.analyses.linear import linearize, modes
+
+        if spec.speed_rpm is not None:
+            model = model.with_speed(spec.speed_rpm * math.pi / 30)
+        r = modes(linearize(model, friction=spec.friction), f_max=spec.f_max_Hz)
+        f = list(r.frequencies[:spec.n_modes]) + [math.nan] * max(0, spec.n_modes - len(r.frequencies))
+        return [f"f{i + 1}_Hz" for i in range(spec.n_modes)], ["Hz"] * spec.n_modes, f
+    loop = hysteresis_loop(model, amplitude=math.radians(spec.amplitude_deg), frequency=spec.frequency_Hz,
+                           pretwist=math.radians(spec.pretwist_deg), speed=spec.speed_rpm * math.pi / 30,
+                           samples=spec.samples)
+    m = loop.metrics
+    k = math.pi / 180
+    return (["dynamic_stiffness_Nm_per_deg", "lag_deg", "dissipated_energy_J", "secant_stiffness_Nm_per_deg"],
+            ["N·m/°", "°", "J", "N·m/°"],
+            [m.dynamic_stiffness * k, math.degrees(m.lag_angle), m.dissipated_energy, m.secant_stiffness * k])
+
+
+def run_parameter_study(req, progress=None, cancel=None) -> dict:
+    """The `parameter-study` job: every run of the design, its response, and the main effects of a
+    two-level design (dmflab.calibration.main_effects)."""
+    from dmflab.calibration import main_effects
+
+    preset, base, design = mappers.study_design(req)
+    names = units_ = None
+    rows = []
+    n = len(design.runs)
+    for i, run in enumerate(design.runs):
+        if cancel is not None and cancel():
+            raise Cancelled("parameter study cancelled")
+        try:
+            names, units_, y = _study_run(preset, {**base, **run}, req.response)
+        except ParameterError as exc:
+            raise field_error("body.factors", f"run {i + 1} ({run}): {exc.rule}", detail=str(exc)) from None
+        rows.append(y)
+        if progress is not None:
+            progress((i + 1) / n, f"run {i + 1} of {n}")
+    effects = main_effects(design, rows) if design.kind.startswith("2^") else None
+    return mappers.study_response(preset, design, names, units_, rows, effects)

@@ -33,6 +33,7 @@ from ..schemas.diagnosis import DiagnoseRequest
 from ..schemas.hysteresis import HysteresisJobRequest, HysteresisRequest
 from ..schemas.linear import CampbellRequest, ModesRequest
 from ..schemas.rig import BackCalculationRequest
+from ..schemas.study import ParameterStudyRequest
 from ..schemas.simulate import SimulateJobRequest, SimulateRequest
 from ..schemas.sweeps import DynamicStiffnessRequest, ObserverRequest, OrderTrackRequest, RunUpRequest
 
@@ -81,6 +82,9 @@ register_kind("observer", ObserverRequest, operations.run_observer,
 register_kind("diagnose", DiagnoseRequest, operations.run_diagnose,
               "discrepancy workflow on a measured dataset: where the model disagrees, the missing effect, "
               "the gap before and after")
+
+register_kind("parameter-study", ParameterStudyRequest, operations.run_parameter_study,
+              "designed runs over preset parameters (2^(k−p), one-at-a-time, grid; ≤ 256 runs) with main effects")
 
 register_sync("simulate", SimulateRequest, operations.run_simulate, "time simulation (≤ 5 s, ≤ 20 000 samples)")
 register_sync("hysteresis", HysteresisRequest, operations.run_hysteresis, "torsion-rig loops (≤ 12)")
