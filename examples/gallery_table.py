@@ -1,0 +1,86 @@
+"""Gallery table (issue 9 item 2): each number the papers report next to DMF Lab's value.
+
+Reads the examples' JSON from --out (run examples/paper_NNN.py first), writes <out>/table.json (the
+reference rows of dmflab.gallery with DMF Lab's values and statuses, for the dashboard) and prints
+the Markdown table; --docs rewrites the table between the markers in docs/gallery.md.
+
+    .venv/bin/python examples/gallery_table.py [--out artifacts/gallery] [--docs]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from _gallery import DEFAULT_OUT, ROOT, _clean
+
+from dmflab.gallery import evaluate, reference
+
+BEGIN, END = "<!-- gallery-table:begin -->", "<!-- gallery-table:end -->"
+MARK = {"pass": "✅ pass", "fail": "❌ fail", "missing": "— not run", "info": "ℹ︎ not checked"}
+
+
+def _fmt(v):
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, float)):
+        if not math.isfinite(v):
+            return "—"
+        a = abs(v)
+        return f"{v:.3g}" if (a >= 1e-2 or a == 0) and a < 1e5 else f"{v:.2e}"
+    return str(v)
+
+
+def build(out: Path) -> dict:
+    rows, runs = [], {}
+    papers = sorted({r["paper"] for r in reference()})
+    for paper in papers:
+        path = out / f"paper_{paper}.json"
+        doc = json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
+        if doc:
+            runs[paper] = dict(mode=doc["mode"], elapsed_s=doc["elapsed_s"], file=path.name)
+        rows += evaluate(doc["numbers"] if doc else {}, paper=paper)
+    return dict(runs=runs, rows=rows)
+
+
+def markdown(table: dict) -> str:
+    lines = ["| paper | figure | quantity | paper reports | DMF Lab | tolerance | status | note |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in table["rows"]:
+        pv = r["paper_text"]
+        if r["paper_value"] is not None:
+            pv = f"**{_fmt(r['paper_value'])} {r['unit']}** — {pv}"
+        status = MARK[r["status"]]
+        if r["status"] == "fail" and r["expected"] == "fail":
+            status += " (known)"
+        cells = [r["paper"], r["figure"], r["quantity"], pv, _fmt(r["value"]) + (f" {r['unit']}" if r["value"] is not None
+                                                                                    and r["unit"] not in ("", "-") else ""),
+                 r["tolerance_text"], status, r["note"]]
+        lines.append("| " + " | ".join(str(c).replace("|", "\\|").replace("\n", " ") for c in cells) + " |")
+    runs = ", ".join(f"{p}: {v['mode']} mode, {v['elapsed_s']} s" for p, v in sorted(table["runs"].items()))
+    return "\n".join(lines) + f"\n\nMeasured with {runs} (`examples/gallery_table.py --docs`).\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    p.add_argument("--docs", action="store_true", help="rewrite the table in docs/gallery.md")
+    args = p.parse_args(argv)
+    table = build(args.out)
+    (args.out / "table.json").write_text(json.dumps(_clean(table), indent=1, ensure_ascii=False) + "\n",
+                                          encoding="utf-8")
+    md = markdown(table)
+    if args.docs:
+        doc = ROOT / "docs" / "gallery.md"
+        text = doc.read_text(encoding="utf-8")
+        a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+        doc.write_text(text[:a] + "\n" + md + text[b:], encoding="utf-8")
+    print(md)
+
+
+if __name__ == "__main__":
+    main()

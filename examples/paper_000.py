@@ -1,0 +1,191 @@
+"""Gallery: paper 000 (Wramner, Berbyuk, Johansson — heavy-duty sliding-shoe DMF) with DMF Lab.
+
+Figures reproduced with the `heavy-duty-sliding-shoe` preset (Tables 1–2; the primary follows the
+2nd-order motion of the rig's universal joint, the secondary is free — 000 §4.2 "only the DMF"):
+  Fig 5  2nd-order relative displacement primary–secondary against speed, for several joint angles
+         (order_track); plus the DMF resonance near 15 Hz (000 §3.1) from a frequency sweep with the
+         primary driven harmonically
+  Fig 7  relative angular displacement over one revolution at several speeds (periodic steady state)
+  Fig 8  torque into the secondary against relative displacement, orders ≤ 12 (running_loop)
+  Fig 9  800 rpm, 15°: (a) Coulomb coefficient 0 vs 0.08; (b) without the viscous part σ2
+
+    .venv/bin/python examples/paper_000.py [--fast] [--out artifacts/gallery]
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from _gallery import DEG, RPM, Figure, Gallery, Panel, parse_args
+
+import dmflab
+from dmflab.analyses.hysteresis import order_filter, running_loop
+from dmflab.analyses.order_tracking import order_track, track_peak
+from dmflab.analyses.steady_state import periodic_steady_state
+from dmflab.models.excitations import Harmonic, PrescribedMotion
+from dmflab.solvers.assembly import assemble
+
+PRESET = "heavy-duty-sliding-shoe"
+REL = "primary.angle - secondary.angle"
+SOURCE = "000: Wramner, Berbyuk, Johansson, Tables 1–2, §4.2, §5"
+
+
+def fig5(g: Gallery):
+    joints = (9.0, 14.0, 15.0) if g.fast else (3.0, 6.0, 9.0, 12.0, 14.0, 15.0)
+    rpm = np.arange(200.0, 1200.01, 50.0) if g.fast else np.arange(100.0, 1200.01, 12.5)
+    panel = Panel("2nd-order relative displacement (DMF only, primary motion imposed)", "speed [rpm]",
+                  "2nd-order amplitude [°]")
+    peaks = {}
+    for j in joints:
+        model = dmflab.build_preset(PRESET, {"joint_angle": j})
+        tr = order_track(model, speeds=rpm * RPM, orders=(2.0,), signals=(REL,), tol=1e-4)
+        amp = tr.amplitude(REL, 2.0) / DEG
+        panel.add(f"{j:g}°", rpm, amp, "line+markers")
+        peaks[j] = track_peak(rpm, amp)
+        g.details[f"fig5.track_{j:g}deg"] = dict(kinds=sorted(set(tr.kinds.tolist())))
+    for j in (14.0, 15.0):
+        g.number(f"000.fig5.peak_rpm_{j:g}deg", peaks[j][0], peak_deg=peaks[j][1])
+    # 000 §4.2: "considering that the stiffness of the DMF is lower for lower deflection angles,
+    # resonance peaks for lower joint angles can be expected at lower speeds"
+    low = min(joints)
+    g.number("000.fig5.lower_joint_peaks_lower", bool(peaks[low][0] <= peaks[15.0][0]),
+             peak_rpm={f"{j:g}": p[0] for j, p in peaks.items()})
+    g.number("000.fig5.peak_only_high_joint_angles", None,
+             peak_rpm={f"{j:g}": p[0] for j, p in peaks.items()})
+    g.add(Figure(id="000-fig5", paper="000", paper_figure="Fig 5",
+                 title="2nd-order relative displacement against speed",
+                 caption="Amplitude of the 2nd order of the relative displacement θ_primary − θ_secondary against "
+                         "rig speed for several propeller-shaft joint angles (stepped periodic steady states). "
+                         "000 measured a resonance near 400 rpm at 14–15°.",
+                 source=SOURCE, preset=PRESET, parameters={"joint_angle": 15.0}, analysis="order_track",
+                 panels=[panel], open_view="orders",
+                 open_options={"nmin": rpm[0], "nmax": rpm[-1], "points": len(rpm), "orders": [2],
+                               "signals": [REL]}))
+
+
+def dmf_resonance(g: Gallery):
+    """000 §3.1: a resonance around 15 Hz involving mainly the DMF — the primary driven harmonically."""
+    model = dmflab.build_preset(PRESET)
+    freqs = np.arange(8.0, 24.01, 1.0 if g.fast else 0.25)
+    panel = Panel("relative displacement, primary driven θ0·sin ωt", "frequency [Hz]",
+                  "relative displacement amplitude / θ0 [-]")
+    amp0 = 5e-4
+    y0, rel = None, []
+    for f in freqs:
+        m = model.with_motions(PrescribedMotion(node="primary", components=(Harmonic(amplitude=amp0, frequency=f),)))
+        ss = periodic_steady_state(assemble(m), 1 / f, y0=y0, tol=1e-4, samples=128,
+                                   observe=["primary.angle", "secondary.angle"])
+        y0 = ss.final_state
+        rel.append(0.5 * np.ptp(ss.signal("primary.angle") - ss.signal("secondary.angle")) / amp0)
+    rel = np.array(rel)
+    panel.add(f"θ0 = {amp0 * 1e3:g} mrad", freqs, rel, "line+markers")
+    f_peak, _ = track_peak(freqs, rel)
+    g.number("000.s31.dmf_resonance_Hz", f_peak, magnification=float(rel.max()))
+    g.add(Figure(id="000-resonance", paper="000", paper_figure="§3.1",
+                 title="DMF resonance with the primary driven",
+                 caption="Relative displacement amplitude of the DMF with the primary flywheel driven harmonically "
+                         "(0.5 mrad), secondary free: the DMF mode 000 measured around 15 Hz.",
+                 source="000 §3.1", preset=PRESET, parameters={}, analysis="periodic_steady_state",
+                 panels=[panel], open_view="time"))
+
+
+def fig7_fig8(g: Gallery):
+    speeds = (600.0, 1200.0) if g.fast else (600.0, 800.0, 1000.0, 1200.0)
+    joints = (12.0, 15.0) if g.fast else (9.0, 12.0, 14.0, 15.0)
+    disp_panels, loop_panels = [], []
+    energy, stiff = {}, {}
+    for n in speeds:
+        dp = Panel(f"{n:g} rpm", "rotation angle [°]", "θ_secondary − θ_primary [°]")
+        lp = Panel(f"{n:g} rpm, orders ≤ 12", "θ_secondary − θ_primary [°]", "torque into secondary [N·m]")
+        for j in joints:
+            model = dmflab.build_preset(PRESET, {"joint_angle": j, "speed": n})
+            raw = running_loop(model, max_order=None)
+            ang = (raw.time - raw.time[0]) * n * RPM / DEG
+            dp.add(f"{j:g}°", ang, raw.twist / DEG)
+            tw = order_filter(raw.twist, 12.0, 1.0)
+            tq = order_filter(raw.torque, 12.0, 1.0)
+            filt = running_loop(model, max_order=12.0)
+            lp.add(f"{j:g}°", tw / DEG, tq)
+            energy[(n, j)] = filt.metrics.dissipated_energy
+            stiff[(n, j)] = abs(filt.metrics.secant_stiffness)
+        disp_panels.append(dp)
+        loop_panels.append(lp)
+    g.add(Figure(id="000-fig7", paper="000", paper_figure="Fig 7",
+                 title="Relative angular displacement over one revolution",
+                 caption="Relative angular displacement between secondary and primary flywheel over one revolution "
+                         "of the steady state at several speeds; colours are joint angles as in Fig 5.",
+                 source=SOURCE, preset=PRESET, parameters={"joint_angle": 15.0, "speed": speeds[-1]},
+                 analysis="running_loop (unfiltered)", panels=disp_panels, open_view="time",
+                 open_options={"duration": 1.0, "signals": ["primary.speed", "secondary.speed"]}))
+    g.add(Figure(id="000-fig8", paper="000", paper_figure="Fig 8",
+                 title="Order-filtered torque–displacement loops",
+                 caption="Torque into the secondary flywheel (j_s·θ̈_s) against the relative displacement, both "
+                         "filtered to orders ≤ 12 as in 000 Fig 8, at several speeds and joint angles.",
+                 source=SOURCE, preset=PRESET, parameters={"joint_angle": 15.0, "speed": speeds[-1]},
+                 analysis="running_loop(max_order=12)", panels=loop_panels, open_view="time"))
+    j = 15.0
+    e = [energy[(n, j)] for n in speeds]
+    k = [stiff[(n, j)] for n in speeds]
+    # 000 §5: "clear trends of higher energy dissipation per cycle at higher speeds and also higher
+    # effective stiffness" — at the 15° joint angle of Figs 8–9, lowest against highest speed
+    g.number("000.fig8.energy_rises_with_speed", bool(e[-1] > e[0]),
+             energy_J={f"{n:g}": v for n, v in zip(speeds, e)})
+    g.number("000.fig8.stiffness_rises_with_speed", bool(k[-1] > k[0]),
+             secant_Nm_per_deg={f"{n:g}": v * DEG for n, v in zip(speeds, k)})
+
+
+def _small_twist_torque(loop):
+    """Mean |torque| over the samples where |θ − centre| < 0.2·θ0 (000 Fig 9b 'small relative
+    displacements')."""
+    m = loop.metrics
+    centre = 0.5 * (loop.twist.max() + loop.twist.min())
+    sel = np.abs(loop.twist - centre) < 0.2 * m.twist_amplitude
+    return float(np.mean(np.abs(loop.torque[sel] - np.mean(loop.torque))))
+
+
+def fig9(g: Gallery):
+    base = {"joint_angle": 15.0, "speed": 800.0}
+    cases_a = (("μ = 0.08 (Table 2)", {}), ("μ = 0", {"mu_c": 0.0, "mu_s": 0.0}))
+    cases_b = (("with σ2 (Table 2)", {}), ("σ2 = 0, μ = 0.08", {"sigma2": 0.0}),
+               ("σ2 = 0, μ = 0.16", {"sigma2": 0.0, "mu_c": 0.16, "mu_s": 0.16}))
+    loops = {}
+    panels = []
+    for title, cases in (("(a) Coulomb coefficient", cases_a), ("(b) without the viscous part", cases_b)):
+        p = Panel(f"800 rpm, 15°: {title}", "θ_secondary − θ_primary [°]", "torque into secondary [N·m]")
+        for label, over in cases:
+            model = dmflab.build_preset(PRESET, {**base, **over})
+            loop = running_loop(model, max_order=12.0)
+            loops[label] = loop
+            p.add(label, loop.twist / DEG, loop.torque, "line" if not over else "dashed")
+        panels.append(p)
+    ref, mu0 = loops["μ = 0.08 (Table 2)"], loops["μ = 0"]
+    de = abs(mu0.metrics.dissipated_energy - ref.metrics.dissipated_energy) / ref.metrics.dissipated_energy
+    g.number("000.fig9a.mu_effect_energy", de, energy_mu008_J=ref.metrics.dissipated_energy,
+             energy_mu0_J=mu0.metrics.dissipated_energy)
+    t_ref = _small_twist_torque(ref)
+    t_nov = _small_twist_torque(loops["σ2 = 0, μ = 0.08"])
+    g.number("000.fig9b.no_viscous_small_twist_ratio", t_nov / t_ref, with_sigma2_Nm=t_ref, without_Nm=t_nov,
+             without_mu016_Nm=_small_twist_torque(loops["σ2 = 0, μ = 0.16"]))
+    g.add(Figure(id="000-fig9", paper="000", paper_figure="Fig 9",
+                 title="Friction parameter study at 800 rpm and 15°",
+                 caption="(a) Coulomb coefficient μ_c = μ_s = 0 against Table 2's 0.08; (b) LuGre without the viscous "
+                         "part σ2 for two coefficients of friction (0.16 is our choice; 000 does not give its values).",
+                 source="000 §5, Fig 9", preset=PRESET, parameters=base, analysis="running_loop(max_order=12)",
+                 panels=panels, open_view="time"))
+
+
+def main(argv=None):
+    args = parse_args(__doc__.splitlines()[0], argv)
+    g = Gallery("000", "Heavy-duty sliding-shoe DMF (Wramner et al.)", args)
+    dmflab.warmup()
+    fig5(g)
+    dmf_resonance(g)
+    fig7_fig8(g)
+    fig9(g)
+    return g.write()
+
+
+if __name__ == "__main__":
+    main()
