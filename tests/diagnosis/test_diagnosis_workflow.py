@@ -155,3 +155,18 @@ def test_order_tracks_name_hidden_stiffening_stage():
     lo, hi = rep.parameters["stiffening_stage.knee_deg"]["ci95"]
     assert lo < 10.0 < hi
     json.dumps(rep.as_dict(), allow_nan=True)
+
+
+def test_progress_and_executor_give_the_same_answer():
+    from concurrent.futures import ThreadPoolExecutor
+
+    text, base, truth = hidden_rig_dataset("coulomb_friction", seed=14, samples=300)
+    seen = []
+    cands = ["coulomb_friction", "viscous_damping"]
+    rep1 = diagnose(text, baseline=base, candidates=cands, progress=lambda f, m: seen.append((f, m)))
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        rep2 = diagnose(text, baseline=base, candidates=cands, executor=ex)
+    assert rep1.missing_effect == rep2.missing_effect == "coulomb_friction"
+    assert rep1.gap_after == pytest.approx(rep2.gap_after, rel=1e-9)
+    fr = [f for f, _ in seen]
+    assert fr[0] == 0.0 and fr[-1] == 1.0 and all(b >= a for a, b in zip(fr, fr[1:]))

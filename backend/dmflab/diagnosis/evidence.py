@@ -140,12 +140,15 @@ def _trends(prob, E_m, E_p) -> dict:
             ex = E_m[g] - E_p[g]
             rows.append(dict(speed_rpm=float(sp[g][0]), amplitude_deg=float(a[g][0]), f_lo=float(f[g][lo]),
                              f_hi=float(f[g][hi]), area_ratio=float(E_m[g][hi] / E_m[g][lo]),
+                             model_area_ratio=float(E_p[g][hi] / E_p[g][lo]) if E_p[g][lo] > 0 else math.nan,
+                             area_exponent=float(math.log(E_m[g][hi] / E_m[g][lo]) / math.log(f[g][hi] / f[g][lo]))
+                             if E_m[g][lo] > 0 and E_m[g][hi] > 0 else math.nan,
                              excess_lo=float(ex[lo]), excess_hi=float(ex[hi])))
     if rows:
         r = rows[0]
         r["text"] = (f"At {r['speed_rpm']:g} rpm and {r['amplitude_deg']:.3g}° the measured loop area is "
-                     f"{r['area_ratio']:.2f}× larger at {r['f_hi']:g} Hz than at {r['f_lo']:g} Hz; area beyond the model "
-                     f"{r['excess_lo']:+.3g} J → {r['excess_hi']:+.3g} J.")
+                     f"{r['area_ratio']:.2f}× larger at {r['f_hi']:g} Hz than at {r['f_lo']:g} Hz (model "
+                     f"{r['model_area_ratio']:.2f}×).")
         out["area_vs_frequency"] = r
     # loop area against amplitude at fixed speed, frequency, pretwist
     rows = []
@@ -199,17 +202,18 @@ def evidence_for(name, prob, effects_before, values_before, effects_after, value
         r = tr.get("area_vs_frequency")
         if r:
             out.append(f"The loop area grows with frequency at fixed amplitude and speed ({r['area_ratio']:.2f}× from "
-                       f"{r['f_lo']:g} to {r['f_hi']:g} Hz); the area the baseline misses rises from {r['excess_lo']:.3g} J "
-                       f"to {r['excess_hi']:.3g} J, in proportion to frequency.")
-        out.append(f"Viscous damping: c = {v['viscous_damping.damping_Nms_per_deg']:.3g} N·m·s/°.")
+                       f"{r['f_lo']:g} to {r['f_hi']:g} Hz) where the baseline keeps it at {r['model_area_ratio']:.2f}×: "
+                       "a loss that grows with the twist rate.")
+        c = v['viscous_damping.damping_Nms_per_deg']
+        out.append(f"Viscous damping: c = {c:.3g} N·m·s/° ({c * 2 * math.pi * 1.0:.3g} N·m/° of loss stiffness per Hz).")
     elif name == "fractional_damping":
         r = tr.get("area_vs_frequency")
         beta = v["fractional_damping.order"]
-        if r and r["excess_lo"] > 0 and r["excess_hi"] > 0:
-            ex = math.log(r["excess_hi"] / r["excess_lo"]) / math.log(r["f_hi"] / r["f_lo"])
-            out.append(f"The loop area the baseline misses grows as frequency^{ex:.2f} between {r['f_lo']:g} and "
-                       f"{r['f_hi']:g} Hz — slower than the frequency¹ of viscous damping — and the stiffness rises with "
-                       "frequency.")
+        if r:
+            out.append(f"The loop area grows with frequency at fixed amplitude and speed ({r['area_ratio']:.2f}× from "
+                       f"{r['f_lo']:g} to {r['f_hi']:g} Hz, the baseline {r['model_area_ratio']:.2f}×); the fitted loss "
+                       f"grows as frequency^{beta:.2f} — slower than the frequency¹ of viscous damping — and adds "
+                       "stiffness rising with frequency, which viscous damping cannot.")
         out.append(f"Fractional-derivative damping (002 eq 18): order β = {beta:.2f}, |b·(iω)^β| = "
                    f"{v['fractional_damping.coefficient_1Hz_Nm_per_deg']:.3g} N·m/° at 1 Hz.")
     elif name == "coulomb_friction":
