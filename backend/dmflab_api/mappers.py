@@ -492,3 +492,108 @@ def study_response(preset, design, names, unit_list, responses, effects) -> dict
             "response_units": list(unit_list), "responses": [json_safe(list(r)) for r in responses],
             "main_effects": None if effects is None else {k: json_safe(np.asarray(v, float).tolist())
                                                           for k, v in effects.items()}}
+
+
+# ---------------------------------------------------------------------------------- calibration
+def _pick(names, pattern):
+    import re
+
+    return next((n for n in names if re.search(pattern, n, re.I)), None)
+
+
+def _in_deg(name: str, units: dict) -> float:
+    u = str(units.get(name) or ("rad" if name.endswith("_rad") else "")).lower()
+    return 180 / math.pi if u.startswith("rad") else 1.0
+
+
+def load_target(datasets_dir, i: int, target) -> dict:
+    """A calibration target from its dataset's stored columns: {"kind": "loop", twist_deg, torque_Nm}
+    or {"kind": "stiffness", frequency_Hz, k_dyn_Nm_per_deg, lag_deg, amplitude_deg, pretwist_deg}."""
+    import json
+
+    from .storage.files import read_arrays
+
+    field = f"body.targets.{i}.dataset"
+    path = Path(datasets_dir) / f"{target.dataset}.npz"
+    try:
+        cols = read_arrays(path)
+    except OSError:
+        raise field_error(field, f"no dataset {target.dataset!r}") from None
+    try:
+        units = json.loads(path.with_suffix(".meta.json").read_text()).get("units", {})
+    except (OSError, ValueError):
+        units = {}
+    names = list(cols)
+    f, k, lag = _pick(names, r"freq"), _pick(names, r"k_?dyn|stiff"), _pick(names, r"lag|phase|psi")
+    if f and k and lag:
+        n = cols[f].size
+        amp_c, pre_c = _pick(names, r"amplitude|^amp"), _pick(names, r"pretwist")
+        if amp_c is None and target.amplitude_deg is None:
+            raise field_error(f"body.targets.{i}.amplitude_deg", "the table has no amplitude column: give it here")
+        ku = str(units.get(k) or k).lower()
+        return {"kind": "stiffness", "name": f"target {i + 1}", "frequency_Hz": cols[f],
+                "k_dyn_Nm_per_deg": cols[k] * (math.pi / 180 if "rad" in ku else 1.0),
+                "lag_deg": cols[lag] * _in_deg(lag, units),
+                "amplitude_deg": cols[amp_c] * _in_deg(amp_c, units) if amp_c else np.full(n, target.amplitude_deg),
+                "pretwist_deg": cols[pre_c] * _in_deg(pre_c, units) if pre_c else np.full(n, target.pretwist_deg)}
+    tw, tq = _pick(names, r"twist|angle|theta"), _pick(names, r"torque|moment|_nm$")
+    if tw and tq:
+        ok = np.isfinite(cols[tw]) & np.isfinite(cols[tq])
+        if ok.sum() < 16:
+            raise field_error(field, "a loop needs at least 16 finite samples")
+        return {"kind": "loop", "name": f"target {i + 1}", "twist_deg": cols[tw][ok] * _in_deg(tw, units),
+                "torque_Nm": cols[tq][ok]}
+    raise field_error(field, "needs a loop (twist and torque columns) or a stiffness table (frequency, k_dyn, "
+                      f"lag columns); has {', '.join(names)}")
+
+
+#: twists per branch at which loops are compared, as fractions of the amplitude about the mean
+LOOP_GRID = np.cos(np.linspace(np.pi * 0.95, np.pi * 0.05, 32))
+
+
+def loop_branches(twist_deg, torque_Nm, centre: float, amplitude: float) -> np.ndarray:
+    """Torque on the loading then the unloading branch at centre + LOOP_GRID·amplitude [°, N·m]."""
+    tw, tq = np.asarray(twist_deg, float), np.asarray(torque_Nm, float)
+    d = np.gradient(tw)
+    out = []
+    for sel in (d > 0, d < 0):
+        x, y = tw[sel], tq[sel]
+        if x.size < 2:
+            return np.full(2 * LOOP_GRID.size, np.nan)
+        o = np.argsort(x)
+        out.append(np.interp(centre + LOOP_GRID * amplitude, x[o], y[o]))
+    return np.concatenate(out)
+
+
+def calibration_inputs(req, datasets_dir):
+    """(preset, base overrides, bounds, x0, targets) in the parameters' own units."""
+    preset, values, _ = model_from_spec(req.model)
+    base = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+    bounds, x0 = {}, {}
+    for i, p in enumerate(req.parameters):
+        if p.name not in preset.names:
+            raise field_error(f"body.parameters.{i}.name", f"must be a parameter of {preset.name!r}: "
+                              f"{', '.join(preset.names)}")
+        for side, v in (("low", p.low), ("high", p.high)):
+            try:
+                preset.parameter(p.name).check(v)
+            except ParameterError as exc:
+                raise field_error(f"body.parameters.{i}.{side}", exc.rule, detail=str(exc)) from None
+        bounds[p.name] = (float(p.low), float(p.high))
+        x0[p.name] = float(p.initial) if p.initial is not None else float(min(p.high, max(p.low, values[p.name])))
+    targets = [load_target(datasets_dir, i, t) for i, t in enumerate(req.targets)]
+    for t, spec in zip(targets, req.targets):
+        t.update(frequency=float(spec.frequency_Hz), speed_rpm=float(spec.speed_rpm), weight=float(spec.weight))
+    return preset, base, bounds, x0, targets
+
+
+def calibration_response(preset, ident, x0, comparisons) -> dict:
+    specs = {p.name: p for p in preset.parameters}
+    d = json_safe(ident.as_dict())
+    params = [dict(name=q["name"], unit=specs[q["name"]].unit, before=x0[q["name"]],
+                   after=q["value"], low=q["low"], high=q["high"], stderr=q["stderr"], ci95=q["ci95"],
+                   at_bound=q["at_bound"]) for q in d["parameters"]]
+    return {"model": preset.name, "parameters": params,
+            "history": [dict(iteration=i + 1, stage=h["stage"], cost=h["cost"]) for i, h in enumerate(d["history"])],
+            "cost_before": d["initial_cost"], "cost_after": d["cost"], "comparisons": json_safe(comparisons),
+            "identification": d}

@@ -16,7 +16,7 @@ import numpy as np
 
 from dmflab.errors import MeasurementError
 
-from ..storage.files import write_arrays_atomic, write_bytes_atomic
+from ..storage.files import write_arrays_atomic, write_bytes_atomic, write_json_atomic
 
 ROLES = ("time", "angle", "torque", "speed")
 #: roles each kind of dataset needs (the analyses that use the data read these columns)
@@ -224,8 +224,10 @@ def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: s
     except MeasurementError as exc:
         return ("measurement", str(exc), exc.row, exc.column)
     nbytes = write_arrays_atomic(Path(out_path), arrays)
-    # the file as uploaded: analyses that read a measurement format of their own (the diagnosis)
+    # the file as uploaded: analyses that read a measurement format of their own (the diagnosis);
+    # and the columns' units and kind, for jobs that read the columns without the database
     write_bytes_atomic(source_path(out_path), data)
+    write_json_atomic(Path(out_path).with_suffix(".meta.json"), {"kind": kind, "columns": columns, "units": units})
     rows = int(next(iter(arrays.values())).size)
     summary = {}
     for n, v in arrays.items():

@@ -29,6 +29,7 @@ from typing import Callable
 from pydantic import BaseModel
 
 from .. import operations
+from ..schemas.calibration import CalibrationRequest
 from ..schemas.diagnosis import DiagnoseRequest
 from ..schemas.hysteresis import HysteresisJobRequest, HysteresisRequest
 from ..schemas.linear import CampbellRequest, ModesRequest
@@ -79,6 +80,8 @@ register_kind("run-up", RunUpRequest, operations.run_run_up,
 register_kind("observer", ObserverRequest, operations.run_observer,
               "torque observer on a simulated engine launch (≤ 60 s)")
 
+register_kind("calibration", CalibrationRequest, operations.run_calibration,
+              "identify ≤ 6 preset parameters from ≤ 8 measured loops or stiffness tables, with uncertainty")
 register_kind("diagnose", DiagnoseRequest, operations.run_diagnose,
               "discrepancy workflow on a measured dataset: where the model disagrees, the missing effect, "
               "the gap before and after")

@@ -162,7 +162,7 @@ async def delete_dataset(request: Request, dataset_id: str = DatasetId):
     if row is None:
         raise _not_found(dataset_id)
     await asyncio.to_thread(st.store.delete_dataset, dataset_id)
-    for path in (FsPath(row.path), source_path(row.path)):
+    for path in (FsPath(row.path), source_path(row.path), FsPath(row.path).with_suffix(".meta.json")):
         try:
             path.unlink()
         except OSError:
