@@ -7,6 +7,7 @@ import { allowPlotly, loadPlotly } from './plotly-loader.js';
 import { decodeState, defaultOptions, encodeState } from './state.js';
 import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
 import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
+import { GALLERY_OPTIONS, mountGalleryView } from './views/gallery.js';
 import { HYSTERESIS_OPTIONS, mountHysteresisView } from './views/hysteresis.js';
 import { mountModelPanel } from './views/modelPanel.js';
 import { MODE_OPTIONS, mountModesView } from './views/modes.js';
@@ -27,6 +28,7 @@ const VIEWS = {
   calibration: ['view-calibration', mountCalibrationView, CALIBRATION_OPTIONS],
   diagnosis: ['view-diagnosis', mountDiagnosisView, DIAGNOSIS_OPTIONS],
   observer: ['view-observer', mountObserverView, OBSERVER_OPTIONS],
+  gallery: ['view-gallery', mountGalleryView, GALLERY_OPTIONS],
 };
 const DEFAULT_VIEW = 'hysteresis';
 const SCHEMAS = Object.fromEntries(Object.entries(VIEWS).map(([k, v]) => [k, v[2]]));
