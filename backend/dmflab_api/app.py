@@ -13,7 +13,7 @@ from fastapi.openapi.utils import get_openapi
 import dmflab
 
 from . import handlers
-from .jobs.executors import ProcessPool, make_job_executor
+from .jobs.executors import IsolatedPool, make_job_executor
 from .jobs.manager import JobManager
 from .middleware import BodyLimitMiddleware
 from .routes import analyses, datasets, health, jobs, presets
@@ -42,7 +42,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         data.mkdir(parents=True, exist_ok=True)
         st.store = Store(settings.resolved_database_url)
         await asyncio.to_thread(st.store.create_all)
-        st.analysis_pool = ProcessPool(settings.analysis_workers)
+        st.analysis_pool = IsolatedPool(settings.analysis_workers)
         executor = await asyncio.to_thread(make_job_executor, settings)
         st.jobs = JobManager(settings, st.store, executor)
         await st.jobs.start()

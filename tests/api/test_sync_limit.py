@@ -25,8 +25,8 @@ def test_sync_limit_answers_promptly_and_the_pool_recovers(settings, tmp_path):
         body = assert_problem(c.post("/api/hysteresis", json=SLOW), 422)
         took = time.monotonic() - t0
         assert body["type"].endswith("/too-much-work") and "job" in body["detail"]
-        # the limit, the kill margin (3 s) and polling; not the 20 s of a queueing allowance
-        assert took < 0.5 + 3.0 + 2.0, took
+        # the limit, the kill margin (1 s) and polling; not the 20 s of a queueing allowance
+        assert took < 0.5 + 1.0 + 2.0, took
         # a fresh worker answers the next request (its start-up is not counted against the limit)
         r = c.post("/api/modes", json={"model": ARC})
         assert r.status_code == 200, r.text

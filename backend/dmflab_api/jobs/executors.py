@@ -84,6 +84,141 @@ class ProcessPool:
                     pass
 
 
+def _isolated_worker(conn, initializer) -> None:
+    """Loop of an IsolatedPool process: (fn, args, kwargs) in, ("ok", result) | ("error", exc) out."""
+    if initializer is not None:
+        initializer()
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        fn, args, kwargs = task
+        try:
+            out = ("ok", fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - the caller's future gets it
+            out = ("error", exc)
+        try:
+            conn.send(out)
+        except Exception as exc:  # noqa: BLE001 - an unpicklable result
+            conn.send(("error", RuntimeError(f"result could not be sent: {type(exc).__name__}: {exc}")))
+
+
+class _Slot:
+    """One worker process and the thread that feeds it; a dead process is replaced, alone."""
+
+    def __init__(self, pool: "IsolatedPool", index: int):
+        self.pool = pool
+        self.proc = None
+        self.conn = None
+        self.thread = threading.Thread(target=self._run, name=f"dmflab-analysis-{index}", daemon=True)
+
+    def _spawn(self) -> None:
+        ctx = mp.get_context("spawn")
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(target=_isolated_worker, args=(child, self.pool._initializer), daemon=True)
+        proc.start()
+        child.close()
+        self.proc, self.conn = proc, parent
+
+    def _run(self) -> None:
+        while True:
+            item = self.pool._tasks.get()
+            if item is None:
+                return
+            fut, fn, args, kwargs = item
+            if not fut.set_running_or_notify_cancel():
+                continue
+            try:
+                if self.proc is None or not self.proc.is_alive():
+                    self._spawn()
+                self.conn.send((fn, args, kwargs))
+                while not self.conn.poll(0.05):
+                    if not self.proc.is_alive():
+                        raise EOFError
+                kind, value = self.conn.recv()
+            except (EOFError, OSError, BrokenPipeError):
+                self._reap()
+                fut.set_exception(BrokenProcessPool("the analysis worker running this task died"))
+                continue
+            except Exception as exc:  # noqa: BLE001 - e.g. arguments that cannot be pickled
+                fut.set_exception(exc)
+                continue
+            if kind == "ok":
+                fut.set_result(value)
+            else:
+                fut.set_exception(value)
+
+    def _reap(self) -> None:
+        proc, self.proc = self.proc, None
+        if proc is not None:
+            proc.join(timeout=5)
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+
+
+class IsolatedPool:
+    """Process pool for the synchronous analyses whose workers die alone: killing the worker of an
+    overdue computation (routes/common.run_sync) fails only that computation, and only its process
+    is replaced — concurrent.futures' pool would break and restart every worker, and a stream of
+    overdue requests would keep the whole pool restarting."""
+
+    kind = "process"
+
+    def __init__(self, max_workers: int, *, initializer=worker.init_worker):
+        import queue
+
+        self.max_workers = max_workers
+        self._initializer = initializer
+        self._tasks: "queue.SimpleQueue" = queue.SimpleQueue()
+        self._closed = False
+        self._slots = [_Slot(self, i) for i in range(max_workers)]
+        for sl in self._slots:
+            sl.thread.start()
+
+    def submit(self, fn, *args, **kwargs) -> cf.Future:
+        if self._closed:
+            raise RuntimeError("executor shut down")
+        fut: cf.Future = cf.Future()
+        self._tasks.put((fut, fn, args, kwargs))
+        return fut
+
+    def pids(self) -> set[int]:
+        return {sl.proc.pid for sl in self._slots if sl.proc is not None and sl.proc.pid is not None}
+
+    def kill(self, pid: int) -> bool:
+        """SIGKILL one of this pool's workers (never any other process)."""
+        if pid not in self.pids():
+            return False
+        try:
+            os.kill(pid, signal.SIGKILL)
+            return True
+        except ProcessLookupError:
+            return False
+
+    def kill_all(self) -> None:
+        for pid in self.pids():
+            self.kill(pid)
+
+    def warm(self) -> list[cf.Future]:
+        return [self.submit(worker.ping) for _ in range(self.max_workers)]
+
+    def shutdown(self) -> None:
+        self._closed = True
+        for _ in self._slots:
+            self._tasks.put(None)
+        for sl in self._slots:
+            proc = sl.proc
+            if proc is not None and proc.is_alive():
+                try:
+                    os.kill(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+
+
 class DaskPool:
     kind = "dask"
 
@@ -128,4 +263,4 @@ def make_job_executor(settings):
     return ProcessPool(settings.workers)
 
 
-__all__ = ["ProcessPool", "DaskPool", "make_job_executor", "BrokenProcessPool"]
+__all__ = ["ProcessPool", "IsolatedPool", "DaskPool", "make_job_executor", "BrokenProcessPool"]

@@ -48,7 +48,7 @@ def state(request: Request) -> AppState:
 #: a synchronous computation still running this long past its limit is stopped by killing its worker
 #: (the core checks its cancel signal between periods and chunks, and one period of an extreme
 #: request can take longer than the limit); counted from when the worker started it
-RUN_MARGIN_S = 3.0
+RUN_MARGIN_S = 1.0
 #: a request not even started this long after submission stops waiting (all workers stuck)
 QUEUE_MARGIN_S = 60.0
 POLL_S = 0.05
