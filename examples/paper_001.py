@@ -116,19 +116,21 @@ def _load_change_model(rpm, t_end, levels, t_2):
                OrderTorque(node="primary", mean=0.0, orders=(2.0,), amplitudes=(t_2,)),
                TorqueSeries(node="secondary", time=tuple(t), torque=tuple(-v for v in y)),
                SpeedControl(node="secondary", kp=2.0, ki=20.0))
-    return base.replace(torques=torques)
+    return base.replace(torques=torques), (np.array(t), np.array(y))
 
 
 def fig11(g: Gallery):
     levels = (60.0, 140.0, 60.0, 140.0, 60.0) if not g.fast else (60.0, 140.0, 60.0)
     t_end = 0.4 * len(levels)
-    pa = Panel("load changes: transmitted torque against twist", TWIST, "torque into secondary (springs) [N·m]")
+    pa = Panel("load changes: load (clutch) torque against twist", TWIST, "clutch torque [N·m]")
     pb = Panel("twist against time", "time [s]", TWIST)
     swing = {}
     for rpm in (800.0, 2200.0):
-        res = dmflab.simulate(_load_change_model(rpm, t_end, levels, 30.0), duration=t_end, output_step=1e-3)
+        model, (t_prof, y_prof) = _load_change_model(rpm, t_end, levels, 30.0)
+        res = dmflab.simulate(model, duration=t_end, output_step=1e-3)
         tw = (res.angle("secondary") - res.angle("primary")) / DEG
-        tq = res.signal("secondary.torque")
+        # the light secondary (0.01 kg·m²) passes the clutch torque on: the DMF transmits it
+        tq = np.interp(res.time, t_prof, y_prof)
         sel = res.time > 0.2
         pa.add(f"{rpm:g} rpm", tw[sel], tq[sel], "line" if rpm > 1000 else "dashed")
         pb.add(f"{rpm:g} rpm", res.time, tw, "line" if rpm > 1000 else "dashed")
