@@ -6,6 +6,7 @@ papers — never from a run). Rows marked expected 'fail' are known, explained n
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -18,6 +19,8 @@ ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 PAPERS = ("000", "001", "002")
 SLOW = {"000"}          # ≈ 10 s in fast mode on one core; 001 and 002 take ≈ 5 s
+# PNGs need matplotlib (the `plot` extra, which `make test` installs); without it the numbers are still checked
+HAVE_MPL = importlib.util.find_spec("matplotlib") is not None
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +33,7 @@ def outputs(tmp_path_factory):
                 sys.path.insert(0, str(EXAMPLES))
             out = tmp_path_factory.mktemp(f"gallery_{paper}")
             mod = importlib.import_module(f"paper_{paper}")
-            path = mod.main(["--fast", "--out", str(out)])
+            path = mod.main(["--fast", "--out", str(out)] + ([] if HAVE_MPL else ["--no-png"]))
             cache[paper] = (json.loads(Path(path).read_text(encoding="utf-8")), out)
         return cache[paper]
 
@@ -75,7 +78,8 @@ def test_example_outputs(outputs, paper):
         for p in fig["panels"]:
             for s in p["series"]:
                 assert len(s["x"]) == len(s["y"]) > 1
-        assert (out / fig["png"]).stat().st_size > 5000
+        if HAVE_MPL:
+            assert (out / fig["png"]).stat().st_size > 5000
         assert fig["open"]["href"].startswith(f"#/{fig['open']['view']}?preset={fig['preset']}")
         assert fig["caption"] and fig["source"]
     # the JSON carries the evaluation the dashboard shows
