@@ -138,3 +138,34 @@ def test_job_view_error_appears_next_to_its_field(dash):
     err = dash.locator('.view-stiffness .field[data-field="frequencies_Hz"] .field-error')
     err.wait_for(state="visible", timeout=30_000)
     assert "0.05" in err.inner_text()
+
+
+def test_calibration_job_fits_a_measured_loop(dash, server, tmp_path, screenshots):
+    """A 'measured' loop 15 % stiffer than the model's (0.5 Hz, 40°: what the dashboard's calibration
+    assumes for a loop target): identifying c_spring raises it, lowers the objective, and draws the fit."""
+    body = {"model": {"preset": "arc-spring-5-mass", "parameters": {}}, "amplitudes_deg": [40], "frequency_Hz": 0.5,
+            "pretwist_deg": 0, "speeds_rpm": [0], "samples": 180}
+    loop = _post(server, "/api/hysteresis", body)["loops"][0]
+    csv = tmp_path / "stiffer-loop.csv"
+    csv.write_text("twist_deg,torque_Nm\n" + "".join(f"{a:.4f},{1.15 * t:.4f}\n"
+                                                      for a, t in zip(loop["twist_deg"], loop["torque_Nm"])))
+    open_view(dash, "calibration")
+    dash.locator('.view-calibration input[data-param="c_spring"]').check()
+    dash.locator(".view-calibration .upload input[type=file]").set_input_files(str(csv))
+    dash.locator(".view-calibration .upload button", has_text="Upload").click()
+    dash.wait_for_function("() => document.querySelector('.view-calibration select[data-field=dataset]').value !== ''",
+                           timeout=30_000)
+    dash.locator(".view-calibration button", has_text="Add as target").click()
+    _set(dash, "calibration", "max_iterations", "12")
+    _run_job(dash, "calibration", "Run calibration")
+    rows = dash.locator(".view-calibration .data-table tbody tr")
+    rows.first.wait_for(state="visible")
+    cells = [c.strip() for c in rows.first.locator("td").all_inner_texts()]
+    assert cells[0] == "c_spring"
+    before, after = float(cells[2].replace(",", "")), float(cells[3].replace(",", ""))
+    assert before == 500 and after > 1.05 * before
+    text = dash.locator(".view-calibration .stats").inner_text()
+    assert "→" in text
+    wait_traces(dash, ".view-calibration .plot-grid.two:last-child .plot", 2)  # measured, before, after
+    dash.screenshot(path=str(screenshots / "calibration-fit.png"))
+    assert js_errors(dash) == []
