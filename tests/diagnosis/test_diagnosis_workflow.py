@@ -170,3 +170,13 @@ def test_progress_and_executor_give_the_same_answer():
     assert rep1.gap_after == pytest.approx(rep2.gap_after, rel=1e-9)
     fr = [f for f, _ in seen]
     assert fr[0] == 0.0 and fr[-1] == 1.0 and all(b >= a for a, b in zip(fr, fr[1:]))
+
+
+@pytest.mark.slow
+def test_order_tracks_none_when_nothing_is_hidden():
+    """Tracks of the plain preset with 2 % noise: no candidate beats the noise (~25 s)."""
+    from dmflab.diagnosis.orders import simulate_order_tracks
+
+    rep = diagnose(simulate_order_tracks(seed=5), model="driveline-4cyl")
+    assert rep.missing_effect == "none", [(r["name"], r["gap"], r["significance"], r["threshold"]) for r in rep.ranking]
+    assert rep.gap_after == rep.gap_before
