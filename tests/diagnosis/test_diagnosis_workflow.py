@@ -144,16 +144,18 @@ def test_shipped_examples_are_diagnosed(tmp_path):
 def test_order_tracks_name_hidden_stiffening_stage():
     """Order tracks of driveline-4cyl with a hidden stiffening stage (the shipped example, regenerated
     by examples/diagnosis/make_datasets.py) against the preset: the stage engages at the high load
-    only, where the order amplitudes rise ×1.6 over the model's (~2 min: 14 core order tracks)."""
+    only, where the order amplitudes rise ×1.4 over the model's (~19 core order tracks, ~40 s)."""
     import pathlib
     here = pathlib.Path(__file__).resolve().parents[2] / "examples" / "diagnosis"
-    rep = diagnose(here / "order_tracks_hidden_effect.csv", model="driveline-4cyl")
+    truth = json.loads((here / "order_tracks_hidden_effect.truth.json").read_text())
+    # the preset's values the example was generated with (its defaults may have moved since)
+    rep = diagnose(here / "order_tracks_hidden_effect.csv", model="driveline-4cyl", overrides=truth["overrides"])
     assert rep.kind == "order_tracks" and rep.missing_effect == "stiffening_stage"
     assert rep.gap_after <= 0.5 * rep.gap_before and rep.extras["gap_after_exact"] <= 0.5 * rep.gap_before
     p = rep.parameters["stiffening_stage.stiffness_Nm_per_deg"]
-    assert p["ci95"][0] < 20.0 * 1.3 and p["value"] == pytest.approx(20.0, rel=0.3)
+    assert p["value"] == pytest.approx(truth["values"]["stiffening_stage.stiffness_Nm_per_deg"], rel=0.15)
     lo, hi = rep.parameters["stiffening_stage.knee_deg"]["ci95"]
-    assert lo < 10.0 < hi
+    assert lo < truth["values"]["stiffening_stage.knee_deg"] < hi
     json.dumps(rep.as_dict(), allow_nan=True)
 
 

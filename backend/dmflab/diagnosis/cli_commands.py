@@ -11,6 +11,8 @@ def _args(p):
                    "spring alone); vocabulary: viscous_damping, coulomb_friction, centrifugal_friction, "
                    "angle_dependent_friction, clearance, stiffening_stage, stiction, fractional_damping, spring_mass")
     p.add_argument("--model", default=None, help="preset for order tracks (e.g. driveline-4cyl)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter of the --model preset, VALUE in its unit (repeatable)")
     p.add_argument("--kind", default=None, choices=["torsion_rig", "dynamic_stiffness", "order_tracks"],
                    help="measurement type (default: from the header)")
     p.add_argument("--candidates", default=None, help="restrict the candidates (comma-separated; default: all)")
@@ -27,7 +29,17 @@ def _run(args):
     from .workflow import diagnose
 
     cands = list(parse_effects(args.candidates)) if args.candidates else None
-    kw = dict(baseline=args.baseline, kind=args.kind, model=args.model, max_steps=args.max_steps, folds=args.folds,
+    overrides = None
+    if args.sets:
+        from ..errors import ParameterError
+        from ..models.parameters import parse_assignment
+        from ..models.presets import get_preset
+        if not args.model:
+            raise ParameterError("--set", "needs --model (the preset whose parameters it sets)")
+        preset = get_preset(args.model)
+        overrides = dict(parse_assignment(s, preset) for s in args.sets)
+    kw = dict(baseline=args.baseline, kind=args.kind, model=args.model, overrides=overrides, max_steps=args.max_steps,
+              folds=args.folds,
               bins=args.bins, candidates=cands, seed=args.seed)
     if args.workers > 1:
         from concurrent.futures import ProcessPoolExecutor

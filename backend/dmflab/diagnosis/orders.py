@@ -16,8 +16,8 @@ load's mean twist), so its knee is scanned over the gaps between the loads' mean
 stiffness fitted for each.
 
 Residuals (ln A_model − ln A_meas)/σ, σ the relative noise of the amplitudes: from the optional
-column `amplitude_std` (relative), else from the roughness of the tracks along speed (robust second
-differences of ln A, pooled), at least 0.2 %. Gap: RMS relative amplitude error on held-out speeds
+column `amplitude_std` (relative), else from the scatter of ln A about a quadratic in ln(speed) per
+track with the worst point left out (pooled), at least 0.2 %. Gap: RMS relative amplitude error on held-out speeds
 (folds over interleaved speeds).
 """
 
@@ -138,15 +138,22 @@ def read_order_data(source) -> OrderData:
         ss, dof = 0.0, 0
         for key in set(zip(tr.load.tolist(), sig.tolist(), tr.order.tolist())):
             m = (tr.load == key[0]) & (sig == key[1]) & (tr.order == key[2])
-            if m.sum() >= 6:
+            if m.sum() >= 7:
                 x = np.log(tr.speed_rpm[m])
                 yy = np.log(amp[m])
                 V = np.column_stack([np.ones_like(x), x, x * x])
-                r = yy - V @ np.linalg.lstsq(V, yy, rcond=None)[0]
-                ss += float(r @ r)
-                dof += int(m.sum()) - 3
+                # trimmed: the point whose removal fits best is left out (a resonance at the end of the
+                # range is one point a quadratic cannot follow)
+                best = math.inf
+                for j in range(x.size):
+                    keep = np.arange(x.size) != j
+                    r = yy[keep] - V[keep] @ np.linalg.lstsq(V[keep], yy[keep], rcond=None)[0]
+                    best = min(best, float(r @ r))
+                ss += best
+                dof += int(m.sum()) - 4
         if dof:
-            sigma, src = math.sqrt(ss / dof), f"scatter about a quadratic in ln(speed) per track ({dof} degrees of freedom)"
+            sigma, src = math.sqrt(ss / dof), (f"scatter about a quadratic in ln(speed) per track, the worst point left "
+                                               f"out ({dof} degrees of freedom)")
         else:
             sigma, src = 0.02, "assumed (2 %)"
     return OrderData(load=np.asarray(tr.load, float), signal=sig, order=np.asarray(tr.order, float),
@@ -210,25 +217,19 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     for c in pool:
         if c == "stiffening_stage":
             edges = [0.5 * tw[0]] + [0.5 * (tw[i] + tw[i + 1]) for i in range(len(tw) - 1)]
-            k_ref = float(om.preset.values(om.overrides).get("k1_arc", 10.0))
+            pv = om.preset.values(om.overrides)
+            # the DMF's own stiffest stage sets the scale (driveline-4cyl: k2_arc × stiff_scale)
+            k_ref = max(float(pv.get("k1_arc", 10.0)), float(pv.get("k2_arc", 0.0)) * float(pv.get("stiff_scale", 1.0)))
             for knee in edges:
                 designs.append((c, {"stiffening_stage.knee_deg": knee}, "stiffening_stage.stiffness_Nm_per_deg",
-                                [0.0, 0.5 * k_ref, 2.0 * k_ref, 6.0 * k_ref]))
+                                [0.0, 0.25 * k_ref, 0.75 * k_ref, 1.5 * k_ref, 3.0 * k_ref]))
         elif c == "viscous_damping":
             designs.append((c, {}, "viscous_damping.damping_Nms_per_deg", [0.0, 0.002, 0.008, 0.03]))
         elif c == "coulomb_friction":
             designs.append((c, {}, "coulomb_friction.torque_Nm", [0.0, 2.0, 8.0, 25.0]))
-    total = sum(len(d[3]) - 1 for d in designs)
+    total = sum(len(d[3]) for d in designs)
     done = 0
     surfaces = []
-    for c, fixed, key, xs in designs:
-        ys = [A0]
-        for x in xs[1:]:
-            check()
-            ys.append(om.amplitudes((c,), {**fixed, key: x}))
-            done += 1
-            say(done / (total + 1), f"{c}: {key.split('.')[1]} = {x:g}")
-        surfaces.append((c, fixed, key, xs, _Surface(xs, ys)))
 
     def fit_surface(surf, rows, x0):
         c, fixed, key, xs, S = surf
@@ -237,6 +238,28 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             return (S(v[key])[rows] - y[rows]) / sig
         ident, cost, src = fit_multistart(res, {key: (xs[0], xs[-1])}, [{key: x0}, {key: xs[2]}], maxiter=50, seed=seed)
         return ident, cost, src
+
+    for c, fixed, key, xs in designs:
+        ys = [A0]
+        for x in xs[1:]:
+            check()
+            ys.append(om.amplitudes((c,), {**fixed, key: x}))
+            done += 1
+            say(done / (total + 1), f"{c}: {key.split('.')[1]} = {x:g}")
+        surf = (c, fixed, key, list(xs), _Surface(xs, ys))
+        # one refinement: a core evaluation at the surface's optimum on all rows becomes a node
+        ident, _, _ = fit_surface(surf, np.arange(n), xs[1])
+        x_opt = float(ident.values[key])
+        if min(abs(x_opt - x) for x in xs) > 0.02 * (xs[-1] - xs[0]):
+            check()
+            A_opt = om.amplitudes((c,), {**fixed, key: x_opt})
+            j = int(np.searchsorted(xs, x_opt))
+            xs = list(xs[:j]) + [x_opt] + list(xs[j:])
+            ys = ys[:j] + [A_opt] + ys[j:]
+            surf = (c, fixed, key, xs, _Surface(xs, ys))
+        done += 1
+        say(done / (total + 1), f"{c}: refined at {key.split('.')[1]} = {x_opt:.4g}")
+        surfaces.append(surf)
 
     ranking = []
     src = ""
@@ -369,7 +392,7 @@ def _evidence(name, vals, loc, twist):
 
 def simulate_order_tracks(*, preset="driveline-4cyl", hidden: dict | None = None, loads=(0.2, 0.4),
                           speeds_rpm=tuple(np.linspace(1000.0, 3000.0, 8)), signals=("secondary.speed",),
-                          orders=(2.0,), noise=0.02, seed=0, load_parameter="throttle") -> str:
+                          orders=(2.0,), noise=0.02, seed=0, load_parameter="throttle", overrides=None) -> str:
     """CSV text (format iii) of order tracks from the preset plus hidden DMF elements (`hidden`:
     {effect: {param: value}}), with relative noise on the amplitudes."""
     import io
@@ -380,7 +403,7 @@ def simulate_order_tracks(*, preset="driveline-4cyl", hidden: dict | None = None
     rows = np.array([(l, s, o, v) for l in loads for s in signals for o in orders for v in speeds_rpm], dtype=object)
     data = OrderData(load=rows[:, 0].astype(float), signal=rows[:, 1], order=rows[:, 2].astype(float),
                      speed_rpm=rows[:, 3].astype(float), amplitude=np.ones(len(rows)), sigma=noise, noise_source="")
-    A = OrderModel(data, preset, load_parameter=load_parameter).amplitudes(effects, p)
+    A = OrderModel(data, preset, overrides, load_parameter=load_parameter).amplitudes(effects, p)
     out = io.StringIO()
     out.write("load,signal,order,speed_rpm,amplitude\n")
     for (l, s, o, v), a in zip(rows, A):

@@ -103,13 +103,14 @@ def significance(cur_chi2: float, cand_chi2: float, N: int) -> float:
     return (cur_chi2 - cand_chi2) / max(1.0, cand_chi2 / N)
 
 
-def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None = None, max_steps: int = 2,
+def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None = None, overrides=None, max_steps: int = 2,
              folds: int = 4, bins: int = 64, candidates=None, seed: int = 0, maxiter: int = 100, executor=None,
              progress=None, cancel=None) -> DiagnosisReport:
     """Run the discrepancy workflow on a measurement (path, CSV text or an already read dataset).
 
     baseline: effects the model already has ("a linear spring plus …"); kind: the measurement type
-    (default: from the header); model: the preset for order tracks. Candidates default to the whole
+    (default: from the header); model: the preset for order tracks, overrides its parameter values
+    (in their units). Candidates default to the whole
     vocabulary. executor (concurrent.futures) spreads the candidates' cross-validations;
     progress(fraction, message); cancel: callable or event → Cancelled."""
     from .dynamic import DynProblem
@@ -132,7 +133,8 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
                             seed=seed, maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
     if kind == "order_tracks":
         from .orders import diagnose_order_tracks
-        return diagnose_order_tracks(source, baseline=base, model=model, folds=folds, seed=seed, candidates=candidates,
+        return diagnose_order_tracks(source, baseline=base, model=model, overrides=overrides, folds=folds, seed=seed,
+                                     candidates=candidates,
                                      progress=progress, cancel=cancel)
     from ..errors import ParameterError
     raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
