@@ -164,7 +164,8 @@ def run_dynamic_stiffness(req, progress=None, cancel=None) -> dict:
 
 
 def run_order_track(req, progress=None, cancel=None) -> dict:
-    """The `order-track` job: stepped steady states at each speed, once per load value."""
+    """The `order-track` job: stepped steady states at each speed, once per load value (on a Dask
+    worker, contiguous runs of speeds in parallel on the cluster)."""
     from dmflab.analyses.order_tracking import order_track
 
     preset, load_name, cases, kw = mappers.order_track_cases(req)
@@ -176,7 +177,8 @@ def run_order_track(req, progress=None, cancel=None) -> dict:
         sub = _scaled(progress, i / n, (i + 1) / n)
         if sub is not None and load is not None:
             sub = (lambda f, msg="", s=sub, v=load: s(f, f"{load_name} = {v:g}: {msg}"))
-        results.append((load, order_track(model, progress=sub, cancel=cancel, **kw)))
+        results.append((load, _with_sweep_executor(
+            lambda ex, model=model, sub=sub: order_track(model, progress=sub, cancel=cancel, executor=ex, **kw))))
     return mappers.order_track_response(preset, results, load_parameter=load_name)
 
 
