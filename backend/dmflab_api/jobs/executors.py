@@ -106,6 +106,25 @@ def _isolated_worker(conn, initializer) -> None:
             conn.send(("error", RuntimeError(f"result could not be sent: {type(exc).__name__}: {exc}")))
 
 
+_FORKSERVER = None
+
+
+def _forkserver():
+    """The multiprocessing context of the analysis workers: forked by a single-threaded fork server
+    that has imported dmflab and loaded its kernels once (jobs/preload.py), so a worker starts in
+    milliseconds instead of seconds — what makes replacing a killed worker cheap. Spawn where fork
+    servers are not available."""
+    global _FORKSERVER
+    if _FORKSERVER is None:
+        try:
+            ctx = mp.get_context("forkserver")
+            ctx.set_forkserver_preload(["dmflab_api.jobs.preload"])
+        except ValueError:
+            ctx = mp.get_context("spawn")
+        _FORKSERVER = ctx
+    return _FORKSERVER
+
+
 class _Slot:
     """One worker process and the thread that feeds it; a dead process is replaced, alone."""
 
@@ -116,7 +135,7 @@ class _Slot:
         self.thread = threading.Thread(target=self._run, name=f"dmflab-analysis-{index}", daemon=True)
 
     def _spawn(self) -> None:
-        ctx = mp.get_context("spawn")
+        ctx = _forkserver()
         parent, child = ctx.Pipe()
         proc = ctx.Process(target=_isolated_worker, args=(child, self.pool._initializer), daemon=True)
         proc.start()

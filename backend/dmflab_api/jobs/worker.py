@@ -28,8 +28,12 @@ CANCEL_POLL_S = 0.02
 
 def init_worker() -> None:
     """Pool initializer: Ctrl-C belongs to the server; exit when the server dies; load the kernels."""
+    import sys
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _watch_parent()
+    if "dmflab_api.jobs.preload" in sys.modules:
+        return  # forked from the fork server that loaded them already (executors._forkserver)
     import dmflab
 
     dmflab.warmup()
