@@ -175,7 +175,7 @@ def _fundamental_period(model: Model, speed: float, orders) -> tuple[float, floa
 
 
 def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples_per_period, observe, warm_start,
-                  max_periods, progress=None, cancel=None, offset=0, total=None):
+                  max_periods, irregular_periods=8, progress=None, cancel=None, offset=0, total=None):
     """Steady states and order fits at `speeds`, one after the other (see order_track)."""
     names = assemble(model).signal_columns()
     getters = {s: signal_getter(names, s) for s in signals}
@@ -209,17 +209,40 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
                 progress((offset + i + 1) / (total or n), f"{w * 30 / np.pi:.0f} rpm: diverged ({exc})")
             continue
         y0 = ss.final_state
-        t = ss.time[:-1]
+        record = ss if ss.kind == "periodic" else _average_record(asm, ss, irregular_periods, min(1e-6, tol / 100))
+        t = record.time[:-1]
         for s in signals:
-            a, p, mu = least_squares_orders(t, getters[s](ss)[:-1], speed=float(w), orders=orders)
+            a, p, mu = least_squares_orders(t, getters[s](record)[:-1], speed=float(w), orders=orders)
             amps[s][i], phs[s][i], means[s][i] = a, p, mu
         if normalise:
-            norm[i] = abs(float(np.mean(norm_get(ss)[:-1])))
+            norm[i] = abs(float(np.mean(norm_get(record)[:-1])))
         kinds.append(ss.kind)
         periods.append(ss.periods_integrated)
         if progress is not None:
             progress((offset + i + 1) / (total or n), f"{w * 30 / np.pi:.0f} rpm: {ss.kind}")
     return amps, phs, means, norm, kinds, periods
+
+
+@dataclass(frozen=True)
+class _Record:
+    time: np.ndarray
+    signals: np.ndarray
+    signal_names: tuple
+
+    def signal(self, name):
+        return self.signals[:, self.signal_names.index(name)]
+
+
+def _average_record(asm, ss, periods: int, rtol: float):
+    """A period-2 or irregular response has no single period to fit: its orders are fitted by least
+    squares over `periods` further forcing periods (an average, as a measurement's longer window would
+    give), instead of over one arbitrary period."""
+    from ..solvers.simulate import integrate, sample_signals
+
+    n = (ss.time.size - 1) // max(ss.n_periods, 1)
+    t_out = np.linspace(0.0, periods * ss.period, periods * n + 1)
+    out, _, _, _ = integrate(asm, ss.final_state, 0.0, t_out[-1], t_out, rtol=rtol)
+    return _Record(t_out, sample_signals(asm, t_out, out), tuple(ss.signal_names))
 
 
 def _track_chunk(args):
@@ -228,7 +251,8 @@ def _track_chunk(args):
 
 def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.speed",), normalise: str | None = None,
                 tol: float = 1e-5, samples_per_period: int = 256, observe=None, progress=None, cancel=None,
-                executor=None, warm_start: bool = True, max_periods: int = 400, chunks: int | None = None) -> OrderTrack:
+                executor=None, warm_start: bool = True, max_periods: int = 400, chunks: int | None = None,
+                irregular_periods: int = 8) -> OrderTrack:
     """Stepped-speed order track [rad/s]: the periodic steady state at each speed, its orders by least
     squares over exactly one forcing period. normalise: name of a torque signal whose mean normalises
     the tracks (003 §3: the brake torque), or None.
@@ -238,7 +262,8 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
     more robust where friction leaves a nearly neutral mode to creep along. With an `executor`
     (concurrent.futures-like: submit → future), the speeds are split into `chunks` contiguous runs
     (default: one per point when cold, else 2 × the executor's workers or 4) integrated in parallel;
-    cancel then applies between chunks."""
+    cancel then applies between chunks. Where a speed's response is period-2 or irregular (its `kinds`
+    entry says so), the orders are averaged over `irregular_periods` further forcing periods."""
     speeds = np.asarray(speeds, dtype=float).ravel()
     if speeds.size == 0 or np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
         raise ParameterError("speeds", "must be positive finite speeds")
@@ -250,7 +275,8 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
         signal_getter(names, s)
     if normalise:
         signal_getter(names, normalise)
-    common = (orders, tuple(signals), normalise, tol, samples_per_period, observe, warm_start, max_periods)
+    common = (orders, tuple(signals), normalise, tol, samples_per_period, observe, warm_start, max_periods,
+              int(irregular_periods))
     if executor is None:
         parts = [_track_points(model, speeds, *common, progress=progress, cancel=cancel)]
     else:

@@ -146,22 +146,21 @@ class CalibrationReport:
 class _TrackResiduals:
     """ε(x) of 003 eq 6 on one pickup for the identification (picklable)."""
 
-    def __init__(self, objective, base, pickup, speeds, loads, tol, log):
+    def __init__(self, objective, base, pickup, speeds, loads, tol):
         self.objective, self.base, self.pickup = objective, base, pickup
-        self.speeds, self.loads, self.tol, self.log = speeds, loads, tol, log
+        self.speeds, self.loads, self.tol = speeds, loads, tol
 
     def __call__(self, values):
         tr = driveline_tracks({**self.base, **values}, speeds_rpm=self.speeds, loads=self.loads,
                               pickups=(self.pickup,), tol=self.tol)
-        eps = self.objective.error_vector(tr.tracks(self.pickup))
-        self.log.append(dict(values=dict(values), phi=float(eps @ eps)))
-        return eps
+        return self.objective.error_vector(tr.tracks(self.pickup))
 
 
 def calibrate_and_validate(measured: DrivelineTracks, *, parameters: dict, x0: dict | None = None,
                            nominal: dict | None = None, calibrate_on: str = "input_shaft",
-                           validate_on: str = "ring_gear", tol: float = 1e-4, global_search: str | None = None,
-                           max_nfev: int = 12, executor=None, progress=None, cancel=None) -> CalibrationReport:
+                           validate_on: str = "ring_gear", tol: float = 1e-4, global_search: str | None = "scan",
+                           scan_points: int = 8, max_nfev: int = 12, executor=None, progress=None,
+                           cancel=None) -> CalibrationReport:
     """003 §4–5 (module docstring). measured: tracks at both loads for (at least) the two pickups,
     e.g. from a rig CSV or another model; parameters: name -> (low, high) in the preset's units;
     nominal: the uncalibrated overrides (default: the preset's values)."""
@@ -182,12 +181,11 @@ def calibrate_and_validate(measured: DrivelineTracks, *, parameters: dict, x0: d
                            executor=executor, progress=stage(0.0, 0.1), cancel=cancel)
     obj_cal = TrackObjective.calibrated_to(measured.tracks(calibrate_on), nom.tracks(calibrate_on))
     obj_val = TrackObjective.calibrated_to(measured.tracks(validate_on), nom.tracks(validate_on))
-    log: list = []
-    residuals = _TrackResiduals(obj_cal, nominal, calibrate_on, speeds, loads, tol, log)
+    residuals = _TrackResiduals(obj_cal, nominal, calibrate_on, speeds, loads, tol)
     start = {k: nominal.get(k, preset.parameter(k).value) for k in parameters}
     start.update(x0 or {})
     ident = identify(residuals, bounds=parameters, x0=start, global_search=global_search, max_nfev=max_nfev,
-                     executor=executor, progress=stage(0.1, 0.9), cancel=cancel)
+                     scan_points=scan_points, executor=executor, progress=stage(0.1, 0.9), cancel=cancel)
     cal = driveline_tracks({**nominal, **ident.values}, speeds_rpm=speeds, loads=loads,
                            pickups=(calibrate_on, validate_on), tol=tol, executor=executor,
                            progress=stage(0.9, 1.0), cancel=cancel)
@@ -196,7 +194,8 @@ def calibrate_and_validate(measured: DrivelineTracks, *, parameters: dict, x0: d
                              calibration_after=obj_cal(cal.tracks(calibrate_on)),
                              validation_before=obj_val(nom.tracks(validate_on)),
                              validation_after=obj_val(cal.tracks(validate_on)), identification=ident,
-                             nominal=nom, calibrated=cal, measured=measured, history=log)
+                             nominal=nom, calibrated=cal, measured=measured,
+                             history=[dict(stage=a, evaluations=b, phi=c) for a, b, c in ident.history])
 
 
 #: 003 Table 2: factor -> (preset parameters it sets, low, high); E levels relative to the nominal

@@ -9,6 +9,8 @@ unit cube z = (x − low)/(high − low), so that a stiffness in N·m/rad and an
 1. Global search (global_search="de"): scipy's differential evolution (Storn & Price 1997; 002 used
    a genetic algorithm) on Σ r² over the bounds — a population of 10·n members per generation; with
    an executor the members of a generation are evaluated in parallel (its `map`).
+   global_search="scan" instead evaluates `scan_points` scrambled Sobol points (and x0) in
+   parallel and starts from the best — for costly residuals of one or two parameters.
 2. Local refinement: trust-region reflective least squares (scipy.optimize.least_squares, method
    "trf") inside the bounds, with a forward-difference Jacobian whose columns run in parallel on the
    executor.
@@ -112,12 +114,13 @@ def _check_bounds(bounds: Mapping[str, tuple[float, float]]):
 def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tuple[float, float]],
              x0: Mapping[str, float] | None = None, global_search: str | None = "de", maxiter: int = 30,
              popsize: int = 10, local: bool = True, max_nfev: int = 200, executor=None,
-             progress=None, cancel=None, seed: int = 0, diff_step: float = 1e-4) -> Identification:
+             progress=None, cancel=None, seed: int = 0, diff_step: float = 1e-4,
+             scan_points: int = 8) -> Identification:
     """Identify the parameters in `bounds` that minimise Σ r² (see module docstring)."""
     start = time.perf_counter()
     names, lo, hi = _check_bounds(bounds)
-    if global_search not in (None, "de"):
-        raise ParameterError("global_search", "must be 'de' (differential evolution) or None", global_search)
+    if global_search not in (None, "de", "scan"):
+        raise ParameterError("global_search", "must be 'de' (differential evolution), 'scan' or None", global_search)
     n = len(names)
     scaled = _Scaled(residuals, names, lo, hi)
     if x0 is not None:
@@ -168,6 +171,20 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
         stop()
         nfev += int(res.nfev)
         z_start = np.clip(res.x, 0.0, 1.0)
+    if global_search == "scan":
+        # a space-filling scan (scrambled Sobol points and x0), evaluated in parallel: for costly
+        # residuals of a few parameters whose cost is piecewise flat (003's peak-speed error δ)
+        from scipy.stats import qmc
+
+        pts = qmc.Sobol(n, scramble=True, seed=seed).random(max(2, scan_points))
+        pts = np.vstack([z0, pts])
+        stop()
+        costs = list(executor.map(scaled.cost, list(pts))) if executor is not None else [scaled.cost(z) for z in pts]
+        nfev += len(pts)
+        k = int(np.argmin(costs))
+        z_start = pts[k]
+        history.append(("scan", len(pts), float(costs[k])))
+        report(g_share, f"scan of {len(pts)} points: best Σr² {costs[k]:.4g}")
     if local:
         from scipy.optimize import least_squares
 

@@ -16,6 +16,16 @@ load (40 % throttle, ≈100 N·m mean) works on the stiff stage and the low load
 003 reports its knee near 40° for its own (higher-torque) application. The nominal model's
 fundamental torsional mode (primary against the driveline on the soft stage) lies near 7 Hz, i.e.
 below 800 rpm in every engine order, as 003 §3 says it is placed.
+
+Four assumed values were chosen so that the model shows 003 §5's finding (issue 4 item 1, measured
+with `dmflab.calibration.driveline`, 2026-12-15): full-load imep 26 bar (mean engine torque 41/92 N·m
+→ 56/122 N·m at 20/40 % throttle, so that the high load works past the 15° knee, 90 N·m, and the low
+load below it), J_secondary 0.06 kg·m², DMF damping 3 N·m·s/rad and driveshaft damping 10 N·m·s/rad
+(with 0.3 and 2 the high-load sweep was irregular over much of 800–1400 rpm). Linearised at 1250 rpm
+and 40 % throttle the stiff-stage DMF mode lies at 30.3 Hz nominally (2nd order at ≈ 910 rpm) and at
+39.9 Hz with the stiff stage scaled by 3.4 (≈ 1200 rpm); at 20 % it stays at 22.9 Hz (≈ 690 rpm). In
+the nonlinear steady states: no 2nd-order resonance near 1250 rpm at either load for scale 1–2, and
+one at 1200 rpm at the input shaft and the ring gear, not at the primary, at 40 % for scale 3.4.
 """
 
 from __future__ import annotations
@@ -35,10 +45,10 @@ NM_PER_DEG = 180 / math.pi
 PARAMETERS = (
     P(name="speed", value=1250.0, unit="rpm", low=600.0, high=4500.0, si_scale=RPM, source="003 §3 (sweeps 800–4000 rpm)", description="engine speed", group="excitation"),
     P(name="throttle", value=0.4, unit="-", low=0.0, high=1.0, rule="fraction", source="003 §3 (20 % and 40 %)", description="throttle (fuel) position", group="excitation"),
-    P(name="full_load_imep", value=20.0, unit="bar", low=5.0, high=30.0, si_scale=1e5, source="assumed", description="indicated mean effective pressure at full throttle", group="engine"),
+    P(name="full_load_imep", value=26.0, unit="bar", low=5.0, high=30.0, si_scale=1e5, source="assumed (chosen with J_secondary, c_dmf, c_shaft: see the docstring)", description="indicated mean effective pressure at full throttle", group="engine"),
     P(name="engine_friction", value=10.0, unit="N·m", low=0.0, high=50.0, rule="nonnegative", source="assumed", description="mean engine friction torque", group="engine"),
     P(name="J_primary", value=0.17, unit="kg·m²", low=0.05, high=0.5, source="assumed", description="crankshaft, pulley and DMF primary", group="inertias"),
-    P(name="J_secondary", value=0.07, unit="kg·m²", low=0.02, high=0.3, source="assumed", description="DMF secondary and clutch cover", group="inertias"),
+    P(name="J_secondary", value=0.06, unit="kg·m²", low=0.02, high=0.3, source="assumed (chosen: see the docstring)", description="DMF secondary and clutch cover", group="inertias"),
     P(name="J_absorber", value=0.008, unit="kg·m²", low=0.0005, high=0.05, source="assumed", description="pendulum absorber, equivalent inertia", group="absorber"),
     P(name="absorber_order", value=2.0, unit="-", low=0.5, high=6.0, source="003 §2 (tuned order; 4 cylinders)", description="absorber tuning order", group="absorber"),
     P(name="c_absorber", value=0.02, unit="N·m·s/rad", low=0.0, high=1.0, rule="nonnegative", source="assumed", description="absorber damping", group="absorber"),
@@ -48,7 +58,7 @@ PARAMETERS = (
     P(name="knee", value=15.0, unit="°", low=2.0, high=60.0, si_scale=DEG, source="assumed (003 Fig 2a shows ~40° for its DMF)", description="twist where the stiff stage begins", group="dmf"),
     P(name="max_twist", value=70.0, unit="°", low=20.0, high=120.0, si_scale=DEG, source="assumed", description="end of the tabulated characteristic (extended linearly)", group="dmf"),
     P(name="T_hyst", value=8.0, unit="N·m", low=0.0, high=60.0, rule="nonnegative", source="assumed", description="DMF hysteresis (friction) torque", group="dmf"),
-    P(name="c_dmf", value=0.3, unit="N·m·s/rad", low=0.0, high=10.0, rule="nonnegative", source="assumed", description="DMF viscous damping", group="dmf"),
+    P(name="c_dmf", value=3.0, unit="N·m·s/rad", low=0.0, high=10.0, rule="nonnegative", source="assumed (chosen: see the docstring)", description="DMF viscous damping", group="dmf"),
     P(name="k_clutch", value=1.2e4, unit="N·m/rad", low=1e3, high=1e5, source="assumed (stiff mechanical clutch, 003 §3)", description="clutch disc stiffness", group="driveline"),
     P(name="J_clutch", value=0.004, unit="kg·m²", low=0.001, high=0.02, source="assumed", description="clutch disc and hub", group="driveline"),
     P(name="k_input", value=1.5e4, unit="N·m/rad", low=2e3, high=1e5, source="assumed (nominal E, 003 Table 2 ±25 %)", description="gearbox input shaft", group="driveline"),
@@ -64,7 +74,7 @@ PARAMETERS = (
     P(name="J_ring", value=0.06, unit="kg·m²", low=0.01, high=0.3, source="assumed", description="ring gear and differential", group="driveline"),
     P(name="k_ds_left", value=9000.0, unit="N·m/rad", low=1e3, high=5e4, source="assumed (nominal E, 003 Table 2 ±25 %)", description="left driveshaft", group="driveline"),
     P(name="k_ds_right", value=6000.0, unit="N·m/rad", low=1e3, high=5e4, source="assumed", description="right driveshaft (longer)", group="driveline"),
-    P(name="c_shaft", value=2.0, unit="N·m·s/rad", low=0.0, high=50.0, rule="nonnegative", source="assumed (003 §5: the model probably has too little damping)", description="damping of each driveshaft", group="driveline"),
+    P(name="c_shaft", value=10.0, unit="N·m·s/rad", low=0.0, high=50.0, rule="nonnegative", source="assumed (chosen: see the docstring; 003 §5: the model probably has too little damping)", description="damping of each driveshaft", group="driveline"),
     P(name="J_rig", value=10.0, unit="kg·m²", low=0.5, high=50.0, source="003 Table 2 (high level)", description="rig inertia at each driveshaft end", group="rig"),
     P(name="kp_brake", value=300.0, unit="N·m·s/rad", low=1.0, high=5000.0, source="assumed", description="brake generator speed control, proportional", group="rig"),
     P(name="ki_brake", value=3000.0, unit="N·m/rad", low=0.0, high=5e4, rule="nonnegative", source="assumed", description="brake generator speed control, integral", group="rig"),
