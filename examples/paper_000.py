@@ -45,6 +45,20 @@ def fig5(g: Gallery):
         panel.add(f"{j:g}°", rpm, amp, "line+markers")
         peaks[j] = track_peak(rpm, amp)
         g.details[f"fig5.track_{j:g}deg"] = dict(kinds=sorted(set(tr.kinds.tolist())))
+    # 000 §4.2's third alternative: the rig of Table 3 included (universal joint, propeller shaft,
+    # torque meter, support) instead of the imposed primary motion
+    rig_joints = (14.0, 15.0) if g.fast else (9.0, 12.0, 14.0, 15.0)
+    rig_rpm = np.arange(200.0, 1200.01, 100.0 if g.fast else 25.0)
+    rig_panel = Panel("the same with the rig of Table 3 (heavy-duty-rig)", "speed [rpm]", "2nd-order amplitude [°]")
+    rig_peaks = {}
+    for j in rig_joints:
+        model = dmflab.build_preset("heavy-duty-rig", {"joint_angle": j})
+        tr = order_track(model, speeds=rig_rpm * RPM, orders=(2.0,), signals=(REL,), tol=1e-4)
+        amp = tr.amplitude(REL, 2.0) / DEG
+        rig_panel.add(f"{j:g}°", rig_rpm, amp, "line+markers")
+        rig_peaks[j] = track_peak(rig_rpm, amp)
+    g.number("000.fig5.rig_peak_rpm_15deg", rig_peaks[15.0][0],
+             peak_rpm={f"{j:g}": p[0] for j, p in rig_peaks.items()})
     for j in (14.0, 15.0):
         g.number(f"000.fig5.peak_rpm_{j:g}deg", peaks[j][0], peak_deg=peaks[j][1])
     # 000 §4.2: "considering that the stiffness of the DMF is lower for lower deflection angles,
@@ -57,10 +71,12 @@ def fig5(g: Gallery):
     g.add(Figure(id="000-fig5", paper="000", paper_figure="Fig 5",
                  title="2nd-order relative displacement against speed",
                  caption="Amplitude of the 2nd order of the relative displacement θ_primary − θ_secondary against "
-                         "rig speed for several propeller-shaft joint angles (stepped periodic steady states). "
+                         "rig speed for several propeller-shaft joint angles (stepped periodic steady states); left with "
+                         "the primary motion imposed (the DMF only, as 000's simulation), right with the rig of "
+                         "Table 3 included (000 §4.2's third alternative, joint stiffness assumed). "
                          "000 measured a resonance near 400 rpm at 14–15°.",
                  source=SOURCE, preset=PRESET, parameters={"joint_angle": 15.0}, analysis="order_track",
-                 panels=[panel], open_view="orders",
+                 panels=[panel, rig_panel], open_view="orders",
                  open_options={"nmin": rpm[0], "nmax": rpm[-1], "points": len(rpm), "orders": [2],
                                "signals": [REL]}))
 

@@ -18,7 +18,7 @@ from dmflab.gallery import evaluate, reference
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 PAPERS = ("000", "001", "002")
-SLOW = {"000"}          # ≈ 10 s in fast mode on one core; 001 and 002 take ≈ 5 s
+SLOW = {"000"}          # ≈ 15 s in fast mode on one core; 001 and 002 take ≈ 5 s
 # PNGs need matplotlib (the `plot` extra, which `make test` installs); without it the numbers are still checked
 HAVE_MPL = importlib.util.find_spec("matplotlib") is not None
 
