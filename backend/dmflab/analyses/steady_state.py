@@ -141,7 +141,9 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
         raise ParameterError("tol", "must lie in (1e-12, 1)", tol)
     rtol = min(1e-6, tol / 100) if rtol is None else rtol
     if y0 is None:
-        y = linear_harmonic_start(asm, period) if cold_start == "linear" else asm.y0.copy()
+        # (a model without states, e.g. a rig with both sides prescribed, has nothing to start)
+        y = (linear_harmonic_start(asm, period) if cold_start == "linear" and asm.n_state > 0
+             else asm.y0.copy())
     else:
         y = np.array(y0, dtype=float)
     if method == "shooting":
