@@ -14,14 +14,13 @@ Figures reproduced with the `heavy-duty-sliding-shoe` preset (Tables 1–2; the 
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from _gallery import DEG, RPM, Figure, Gallery, Panel, parse_args
 
 import dmflab
-from dmflab.analyses.hysteresis import order_filter, running_loop
+from dmflab.analyses.hysteresis import running_loop
 from dmflab.analyses.order_tracking import order_track, track_peak
 from dmflab.analyses.steady_state import periodic_steady_state
 from dmflab.models.excitations import Harmonic, PrescribedMotion
@@ -120,10 +119,8 @@ def fig7_fig8(g: Gallery):
             raw = running_loop(model, max_order=None)
             ang = (raw.time - raw.time[0]) * n * RPM / DEG
             dp.add(f"{j:g}°", ang, raw.twist / DEG)
-            tw = order_filter(raw.twist, 12.0, 1.0)
-            tq = order_filter(raw.torque, 12.0, 1.0)
-            filt = running_loop(model, max_order=12.0)
-            lp.add(f"{j:g}°", tw / DEG, tq)
+            filt = running_loop(model, max_order=12.0, y0=raw.final_state)
+            lp.add(f"{j:g}°", filt.twist / DEG, filt.torque)
             energy[(n, j)] = filt.metrics.dissipated_energy
             stiff[(n, j)] = abs(filt.metrics.secant_stiffness)
         disp_panels.append(dp)

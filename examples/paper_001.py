@@ -12,7 +12,6 @@ Figures reproduced with the `arc-spring-5-mass` preset (Table I; 5 masses, 6 seg
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
