@@ -113,3 +113,22 @@ def test_evaluate_can_fail():
     assert checks["002-fig12-kdmin"]["status"] == "pass"
     assert checks["000-fig5-peak-15"]["status"] == "missing"
     assert checks["002-fig15-errors"]["status"] == "info"
+
+
+def test_dashboard_files_match_the_reference_table():
+    """frontend/gallery/ (written by examples/gallery_table.py --dashboard) must follow reference.json:
+    same rows, same paper values and tolerances — regenerate the files when the table changes."""
+    index = json.loads((ROOT / "frontend" / "gallery" / "table.json").read_text(encoding="utf-8"))
+    shipped = {r["id"]: r for r in index["rows"]}
+    current = {c["id"]: c for c in evaluate({})}
+    assert list(shipped) == list(current)
+    for rid, c in current.items():
+        s = shipped[rid]
+        for k in ("paper_value", "paper_text", "unit", "key", "tolerance_text", "expected", "note"):
+            assert s[k] == c[k], (rid, k)
+        # the shipped status is the status of the shipped value under today's tolerances
+        if s["key"]:
+            assert s["status"] == evaluate({s["key"]: s["value"]}, paper=s["paper"])[
+                [r["id"] for r in reference(s["paper"])].index(rid)]["status"], rid
+    for p in index["papers"]:
+        assert (ROOT / "frontend" / "gallery" / p["file"]).exists()
