@@ -149,6 +149,25 @@ def sweeps(g: Gallery):
     g.number("002.fig20.pretwist_spread", spread_p)
     g.number("002.fig15.mean_errors", None)
 
+    # 002's own equivalent-energy damping of the friction disc, eq 20: c_eq = 4·M0/(π·ω·θ0) at each
+    # frequency and amplitude instead of Table 4's constant — the only amplitude dependence 002's model
+    # offers. The model stays linear in θ at each point, so eq 23 (matched by the sweep above) is exact.
+    p_eq20 = Panel("ψ with c_eq from eq 20 (4·M0/(π·ω·θ0), M0 = 10 N·m), Θ = 20°", "frequency [Hz]", "ψ [°]")
+    stable = {}
+    for a in amps:
+        c_eq = 4 * p["M0"] / (np.pi * 2 * np.pi * freqs * a * DEG)
+        K = complex_stiffness_002(freqs, b=p["b"], beta=p["beta"], c=p["C"], c_eq=c_eq, k_e=p["k_e"], m_e=p["m_e"],
+                                  R=p["R"], c_e=p["c_e"], c_ef2=p["c_ef2"], p1=p["p1"], side="held")
+        psi = np.degrees(np.angle(K))
+        psi_sae = np.where(psi > 90, 180 - psi, psi)
+        p_eq20.add(f"θ0 = {a:g}°", freqs, psi_sae)
+        stable[a] = float(np.mean(psi_sae[freqs >= 20.0]))
+    g.figures[-1].panels.append(p_eq20)
+    # 002 §5.1: "When the excitation amplitude θ0 increases ... the stability value of the lag angle ψ also
+    # becomes larger"
+    g.number("002.fig18.eq20_stable_lag_rises_with_amplitude", bool(stable[amps[-1]] > stable[amps[0]]),
+             mean_lag_above_20Hz_deg={f"{a:g}": v for a, v in stable.items()})
+
 
 def main(argv=None):
     args = parse_args(__doc__.splitlines()[0], argv)
