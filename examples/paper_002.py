@@ -123,7 +123,8 @@ def sweeps(g: Gallery):
     g.add(Figure(id="002-fig18", paper="002", paper_figure="Figs 18–22",
                  title="Amplitude and pretwist dependence",
                  caption="The sweeps of Table 5 (Θ = 5°, 20°; θ0 = 2.5°, 3.5°, 5°). The equivalent model with Table 4's "
-                         "constants is linear: its curves coincide, while 002 measured shifts with θ0 and Θ.",
+                         "constants is linear: its curves coincide, while 002 measured shifts with θ0 and Θ. Last panel: "
+                         "with 002's eq 20 for the friction disc the lag depends on θ0, but falls with it.",
                  source=SOURCE, preset=PRESET, parameters={}, analysis="dynamic_stiffness_sweep", panels=panels,
                  open_view="stiffness",
                  open_options={"amplitudes": list(amps), "pretwists": list(pres), "fmin": 1, "fmax": 30,
