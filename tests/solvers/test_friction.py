@@ -101,3 +101,26 @@ def test_jenkins_limits_torque():
     th, tq = res.angle("a")[tail], T[tail]
     area = abs(np.trapezoid(tq, th))
     assert area == pytest.approx(4 * 20 * (0.01 - 20 / 1e4), rel=5e-3)
+
+
+def test_load_change_under_stick_slip_does_not_chatter_to_a_halt():
+    """Regression (found by the gallery, issue 9): arc-spring-5-mass at 800 rpm with engine and clutch
+    torque stepping 60 → 140 → 60 N·m over 30 ms plus a ±30 N·m 2nd order used to cut every step at a
+    stick/slip change (over a million events before t = 0.8 s). The chattering guard takes such steps
+    whole; the result must still converge with the tolerance."""
+    import dmflab
+    from dmflab.models.excitations import OrderTorque, SpeedControl, TorqueSeries
+
+    base = dmflab.build_preset("arc-spring-5-mass", {"speed": 800})
+    t = (0.0, 0.4, 0.43, 0.8, 0.83, 1.2)
+    y = (60.0, 60.0, 140.0, 140.0, 60.0, 60.0)
+    model = base.replace(torques=(TorqueSeries(node="primary", time=t, torque=y),
+                                  OrderTorque(node="primary", mean=0.0, orders=(2.0,), amplitudes=(30.0,)),
+                                  TorqueSeries(node="secondary", time=t, torque=tuple(-v for v in y)),
+                                  SpeedControl(node="secondary", kp=2.0, ki=20.0)))
+    runs = [dmflab.simulate(model, duration=1.2, n_output=600, rtol=rtol) for rtol in (1e-6, 1e-8)]
+    assert runs[0].stats.steps < 50_000
+    name = "arc_spring.twist" if "arc_spring.twist" in runs[0].signal_names else None
+    for sig in [s for s in runs[0].signal_names if s.endswith(".speed")][:3] + ([name] if name else []):
+        a, b = runs[0].signal(sig), runs[1].signal(sig)
+        assert np.max(np.abs(a - b)) < 0.01 * max(np.ptp(b), 1e-9), sig

@@ -25,8 +25,12 @@ import numpy as np
 from numba import njit
 
 from .kernel import apply_impacts, apply_locks, clear_locks, mode_event, natural_modes, rhs, rigid_gaps
-from .layout import (ELEM_ISTRIDE, ET_COULOMB, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, NODE_SCRATCH, S_BADSTATE, S_H, S_NEVENT, S_NFEV, S_NJAC,
+from .layout import (ELEM_ISTRIDE, ET_COULOMB, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, NODE_SCRATCH, S_BADSTATE, S_H, S_NCHATTER, S_NEVENT, S_NFEV, S_NJAC,
                      S_NLOG, S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS, ST_OK, ST_STEPSIZE)
+
+#: consecutive located mode events, each cutting its step to < 1 %, after which a step is taken whole
+#: with its modes switched at the end (chattering guard; IntegrationStats.chattering_steps counts them)
+CHATTER_EVENTS = 16
 
 # ---- Dormand–Prince 5(4)
 _C2, _C3, _C4, _C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
@@ -193,6 +197,8 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     scratch = np.empty(n)
     has_modes = _n_constraints(ip) > 0
     nevent = 0
+    nchain = 0     # consecutive located events that cut their step short
+    nforced = 0    # steps taken whole because of chattering
     t = t0
     nfev = 1
     if has_modes:
@@ -285,7 +291,13 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 nfev += 1
                 event = mode_event(ip, locked, nat)
                 th_hi = viol
-            if event:
+            if event and nchain >= CHATTER_EVENTS:
+                # Zeno-like chattering (stick, slip, stick ... with every step cut short at a mode
+                # change): take this step whole and switch the modes at its end, as Karnopp's
+                # velocity band would, so that time advances at the step size of the dynamics
+                nchain = -1
+                nforced += 1
+            elif event:
                 # locate the first mode change on the dense output (bisection on θ ∈ (0, θ_hi])
                 lo = 0.0
                 hi = th_hi
@@ -320,6 +332,8 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 k1[i] = k7[i]
             if event:
                 nevent += 1
+                # a located event that cut the step to under 1 % counts towards chattering
+                nchain = nchain + 1 if th_end < 0.01 else 0
                 natural_modes(t, y, ip, fp, work, scratch, nat)
                 if mode_event(ip, locked, nat) == 1:   # a contact closed: plastic impact
                     rigid_gaps(ip, fp, work, xg)
@@ -362,6 +376,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     stats[S_NREJ] += nrej
     stats[S_NFEV] += nfev
     stats[S_NEVENT] += nevent
+    stats[S_NCHATTER] += nforced
     stats[S_T] = t
     stats[S_H] = h
     return status, y
@@ -470,6 +485,8 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     scratch = np.empty(n)
     has_modes = _n_constraints(ip) > 0
     nevent = 0
+    nchain = 0     # consecutive located events that cut their step short
+    nforced = 0    # steps taken whole because of chattering
     t = t0
     nfev = 1
     if has_modes:
@@ -601,7 +618,10 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 nfev += 1
                 event = mode_event(ip, locked, nat)
                 th_hi = viol
-            if event:
+            if event and nchain >= CHATTER_EVENTS:
+                nchain = -1     # chattering: the step is taken whole (see dopri5)
+                nforced += 1
+            elif event:
                 lo = 0.0
                 hi = th_hi
                 for _ in range(40):
@@ -636,6 +656,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 y[i] = ynew[i]
             if event:
                 nevent += 1
+                nchain = nchain + 1 if th_end < 0.01 else 0
                 natural_modes(t, y, ip, fp, work, scratch, nat)
                 if mode_event(ip, locked, nat) == 1:   # a contact closed: plastic impact
                     rigid_gaps(ip, fp, work, xg)
@@ -681,6 +702,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     stats[S_NFEV] += nfev
     stats[S_NJAC] += njac
     stats[S_NEVENT] += nevent
+    stats[S_NCHATTER] += nforced
     stats[S_T] = t
     stats[S_H] = h
     return status, y

@@ -36,8 +36,8 @@ TQ_CONST, TQ_ORDERS, TQ_SPEEDLOAD, TQ_SPEEDCTRL, TQ_SERIES, TQ_ENGINE = 1, 2, 3,
 ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4
 
 # ---- stats vector of the integrators
-S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE, S_NEVENT, S_NLOG = 0, 1, 2, 3, 4, 5, 6, 7, 8
-N_STATS = 9
+S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE, S_NEVENT, S_NLOG, S_NCHATTER = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
+N_STATS = 10
 
 
 NODE_SCRATCH = 10   # floats of constraint-solver scratch per node (ground included)

@@ -42,11 +42,12 @@ class IntegrationStats:
     wall_time: float  # [s]
     events: int = 0   # located mode events: contact closings (impacts), friction stick/slip changes
     event_log: tuple = ()  # (time [s], element, new mode) when asked for with event_log=N
+    chattering_steps: int = 0  # steps taken whole because located events chattered (integrators.CHATTER_EVENTS)
 
     def as_dict(self):
         return dict(method=self.method, steps=self.steps, rejected=self.rejected,
                     rhs_evaluations=self.rhs_evaluations, jacobians=self.jacobians, wall_time_s=self.wall_time,
-                    events=self.events)
+                    events=self.events, chattering_steps=self.chattering_steps)
 
 
 @dataclass(frozen=True)
@@ -180,7 +181,7 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
     wall = _time.perf_counter() - started
     st = IntegrationStats(method=method, steps=int(stats[L.S_NSTEP]), rejected=int(stats[L.S_NREJ]),
                           rhs_evaluations=int(stats[L.S_NFEV]), jacobians=int(stats[L.S_NJAC]), wall_time=wall,
-                          events=int(stats[L.S_NEVENT]))
+                          events=int(stats[L.S_NEVENT]), chattering_steps=int(stats[L.S_NCHATTER]))
     if event_log:
         n_log = min(int(stats[L.S_NLOG]), evlog.shape[0])
         st = dataclasses.replace(st, event_log=tuple(
