@@ -22,6 +22,7 @@ from _gallery import DEG, Figure, Gallery, Panel, parse_args
 import dmflab
 from dmflab.analyses.discrete_arc_spring import arc_spring_friction
 from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
+from dmflab.models.presets.fractional import TABLE_1_M0
 from dmflab.analyses.linear import complex_stiffness_002
 
 PRESET = "equivalent-fractional"
@@ -156,7 +157,7 @@ def sweeps(g: Gallery):
     p_eq20 = Panel("ψ with c_eq from eq 20 (4·M0/(π·ω·θ0), M0 = 10 N·m), Θ = 20°", "frequency [Hz]", "ψ [°]")
     stable = {}
     for a in amps:
-        c_eq = 4 * p["M0"] / (np.pi * 2 * np.pi * freqs * a * DEG)
+        c_eq = 4 * TABLE_1_M0 / (np.pi * 2 * np.pi * freqs * a * DEG)
         K = complex_stiffness_002(freqs, b=p["b"], beta=p["beta"], c=p["C"], c_eq=c_eq, k_e=p["k_e"], m_e=p["m_e"],
                                   R=p["R"], c_e=p["c_e"], c_ef2=p["c_ef2"], p1=p["p1"], side="held")
         psi = np.degrees(np.angle(K))

@@ -11,7 +11,10 @@ Unit reading (002 gives no units for Table 4 and for C, p1): all in SI per radia
 c = C, c_eq, c_e [N·m·s/rad], p1 [N·m/rad]; k_e = 6.7 N·m/° (Table 3) converted to N·m/rad. With
 this reading the b·s^β term (β = 1.9, nearly an inertia of 0.12 kg·m², about J1 of Table 1) cancels
 the stiffness near 8 Hz: the lag angle passes 90° there, close to the ≈10 Hz resonance 002 reports.
-c_ef2 = 0 (the tests run at standstill, 002 §4.3). Default excitation: 002 Table 2, Θ = 20°,
+c_ef2 = 0 (the tests run at standstill, 002 §4.3). Table 1's friction disc torque M0 = 10 N·m, static
+arc-spring stiffness k = 3.7 N·m/° and maximum angle 60° are not parameters: eq 22 does not use
+them (the disc enters through Table 4's constant c_eq; eq 20's 4·M0/(π·ω·θ) would make it depend on
+frequency and amplitude, which the identified c_eq does not). `TABLE_1_M0` keeps M0 for eq 20. Default excitation: 002 Table 2, Θ = 20°,
 θ0 = 2.5°, 10 Hz. The torque is measured at the clamped side (`secondary.torque`); T of eq 22 is the
 torque into the driven side.
 """
@@ -29,12 +32,12 @@ from ..parameters import Preset
 DEG = math.pi / 180
 NM_PER_DEG = 180 / math.pi
 
+#: 002 Table 1: friction disc torque [N·m] (eq 20; not a parameter of the equivalent model)
+TABLE_1_M0 = 10.0
+
 PARAMETERS = (
     P(name="J1", value=0.121, unit="kg·m²", low=0.01, high=1.0, source="002 Table 1", description="first mass inertia (driven by the rig)", group="inertias"),
     P(name="J2", value=0.036, unit="kg·m²", low=0.005, high=0.5, source="002 Table 1", description="second mass inertia (clamped)", group="inertias"),
-    P(name="M0", value=10.0, unit="N·m", low=0.0, high=100.0, rule="nonnegative", source="002 Table 1", description="friction disc torque (enters as c_eq, eq 20)", group="friction"),
-    P(name="k", value=3.7, unit="N·m/°", low=0.5, high=50.0, si_scale=NM_PER_DEG, source="002 Table 1", description="arc spring stiffness (static)", group="spring"),
-    P(name="theta_max", value=60.0, unit="°", low=10.0, high=90.0, si_scale=DEG, source="002 Table 1", description="maximum angle", group="spring"),
     P(name="m_e", value=0.6, unit="kg", low=0.05, high=3.0, source="002 Table 3", description="equivalent arc spring mass", group="spring"),
     P(name="R", value=0.12, unit="m", low=0.05, high=0.3, source="002 Table 3", description="arc spring distribution radius", group="spring"),
     P(name="C", value=0.02, unit="N·m·s/rad", low=0.0, high=10.0, rule="nonnegative", source="002 Table 3 (unit assumed)", description="flywheel viscous damping c", group="damping"),
