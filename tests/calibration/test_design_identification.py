@@ -98,3 +98,21 @@ def test_identification_errors_and_cancel():
         identify(lambda v: np.zeros(3), bounds={"a": (0, 1)}, x0={"a": 2})
     with pytest.raises(Cancelled):
         identify(lambda v: np.array([v["a"] - 0.3, 0.0]), bounds={"a": (0, 1)}, cancel=lambda: True)
+
+
+def test_parameter_study_cli_on_any_preset():
+    import json
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "dmflab", "parameter-study", "--design", "factorial", "--model", "arc-spring-5-mass",
+           "--factor", "c_spring=400:600", "--factor", "J_pri=0.1:0.2", "--json"]
+    out = json.loads(subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=True).stdout)
+    assert out["design"]["kind"] == "2^2" and len(out["frequencies_Hz"]) == 4
+    eff = out["main_effects_Hz"]
+    # a stiffer spring raises every mode, a heavier primary lowers them
+    assert all(e >= -1e-9 for e in eff["c_spring"]) and max(eff["c_spring"]) > 1
+    assert all(e <= 1e-9 for e in eff["J_pri"])
+    bad = subprocess.run([sys.executable, "-m", "dmflab", "parameter-study", "--design", "grid", "--factor", "bogus=1:2",
+                          "--json"], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and json.loads(bad.stdout)["error"]["parameter"] == "bogus"

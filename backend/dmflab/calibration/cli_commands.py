@@ -103,21 +103,69 @@ register("calibrate", "identify parameters with uncertainty: 002 round trip or 0
 
 # ---------------------------------------------------------------- parameter study
 def _study_args(p):
-    p.add_argument("--static-load-nm", type=float, default=100.0, help="003 Table 2: static load [N·m]")
-    p.add_argument("--speed-rpm", type=float, default=1000.0, help="003 Table 2: steady speed [rpm]")
+    p.add_argument("--design", choices=("table2", "factorial", "oat", "grid"), default="table2",
+                   help="table2: 003 Table 2 on driveline-4cyl (default); factorial: 2^k or 2^(k-p) with "
+                        "--generator; oat: one-at-a-time; grid: full grid over --factor values")
+    p.add_argument("--model", default="driveline-4cyl", help="preset (factorial, oat, grid)")
+    p.add_argument("--factor", action="append", default=None, metavar="NAME=V1:V2[:V3...]",
+                   help="a preset parameter and its levels in its unit (two for factorial designs)")
+    p.add_argument("--generator", action="append", default=None, metavar="NAME=WORD",
+                   help="factorial: a generated factor, e.g. J_rig=ABC")
+    p.add_argument("--set", action="append", default=None, metavar="NAME=VALUE", help="fixed preset values")
+    p.add_argument("--static-load-nm", type=float, default=100.0, help="table2: static load [N·m]")
+    p.add_argument("--speed-rpm", type=float, default=1000.0, help="table2: steady speed [rpm]")
     p.add_argument("--f-max-hz", type=float, default=150.0, help="modes up to this frequency [Hz]")
 
 
+def _levels(items):
+    out = {}
+    for text in items or ():
+        try:
+            name, vals = text.split("=", 1)
+            levels = tuple(float(v) for v in vals.split(":"))
+        except ValueError:
+            raise ParameterError("--factor", "expects NAME=V1:V2[:V3...] (numbers in the parameter's unit)", text) from None
+        if len(levels) < 1 or not all(math.isfinite(v) for v in levels):
+            raise ParameterError(f"--factor {name}", "needs finite levels", text)
+        out[name.strip()] = levels
+    if not out:
+        raise ParameterError("--factor", "name at least one factor for this design")
+    return out
+
+
 def _study_run(args):
-    from .driveline import factorial_mode_study
+    from .design import fractional_factorial, grid, one_at_a_time
+    from .driveline import factorial_mode_study, mode_study
 
     if not 0 < args.f_max_hz <= 2000:
         raise ParameterError("--f-max-hz", "must lie in (0, 2000]", args.f_max_hz)
-    if not 600 <= args.speed_rpm <= 4500:
-        raise ParameterError("--speed-rpm", "must lie in [600, 4500]", args.speed_rpm)
-    st = factorial_mode_study(static_load_Nm=args.static_load_nm, speed_rpm=args.speed_rpm, f_max=args.f_max_hz)
-    return st.as_dict()
+    if args.design == "table2":
+        if not 600 <= args.speed_rpm <= 4500:
+            raise ParameterError("--speed-rpm", "must lie in [600, 4500]", args.speed_rpm)
+        return factorial_mode_study(static_load_Nm=args.static_load_nm, speed_rpm=args.speed_rpm,
+                                    f_max=args.f_max_hz).as_dict()
+    from ..models import get_preset
+    from ..models.parameters import parse_assignment
+
+    preset = get_preset(args.model)
+    base = dict(parse_assignment(t, preset) for t in (args.set or ()))
+    levels = _levels(args.factor)
+    for name, vals in levels.items():
+        spec = preset.parameter(name)
+        for v in vals:
+            spec.check(v)
+    if args.design == "factorial":
+        gens = {}
+        for text in args.generator or ():
+            name, _, word = text.partition("=")
+            gens[name.strip()] = word.strip()
+        design = fractional_factorial(levels, gens)
+    elif args.design == "oat":
+        design = one_at_a_time({k: preset.values(base)[k] for k in levels}, levels)
+    else:
+        design = grid(levels)
+    return mode_study(args.model, design, base=base, f_max=args.f_max_hz).as_dict()
 
 
-register("parameter-study", "003 Table 2 fractional factorial (2^(4-1), D = ABC): modes per run and main effects",
-         _study_args, _study_run)
+register("parameter-study", "linearised modes over a design: 003 Table 2 (default), factorial, one-at-a-time or "
+         "grid, with main effects", _study_args, _study_run)

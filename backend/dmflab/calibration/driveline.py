@@ -253,23 +253,41 @@ def factorial_mode_study(*, static_load_Nm: float = 100.0, speed_rpm: float = 10
             for n in names:
                 ov[n] = value * preset.parameter(n).value if factor in RELATIVE else value
         runs.append(ov)
+    F = _mode_table(PRESET, runs, f_max, executor, progress)
+    return ModeStudy(design, F, main_effects(design, F), runs, static_load_Nm, speed_rpm)
+
+
+def mode_study(preset_name: str, design, *, base: dict | None = None, f_max: float = 150.0, executor=None,
+               progress=None) -> ModeStudy:
+    """Linearised undamped modes of any preset over any design (factor = preset parameter, values in
+    its unit), with main effects where the design is two-level (fractional/full factorial)."""
+    preset = get_preset(preset_name)
+    for f in design.factors:
+        preset.parameter(f)
+    runs = [{**(base or {}), **run} for run in design.runs]
+    F = _mode_table(preset_name, runs, f_max, executor, progress)
+    effects = main_effects(design, F) if design.kind.startswith("2^") else {}
+    return ModeStudy(design, F, effects, runs, float("nan"), float("nan"))
+
+
+def _mode_table(preset_name, runs, f_max, executor, progress) -> np.ndarray:
+    tasks = [(preset_name, ov, f_max) for ov in runs]
     if executor is not None:
-        freqs = list(executor.map(_run_modes, [(ov, f_max) for ov in runs]))
+        freqs = list(executor.map(_run_modes, tasks))
     else:
         freqs = []
-        for i, ov in enumerate(runs):
-            freqs.append(_run_modes((ov, f_max)))
+        for i, task in enumerate(tasks):
+            freqs.append(_run_modes(task))
             if progress is not None:
-                progress((i + 1) / len(runs), f"run {i + 1} of {len(runs)}")
+                progress((i + 1) / len(tasks), f"run {i + 1} of {len(tasks)}")
     n = min(len(f) for f in freqs)
-    F = np.array([f[:n] for f in freqs])
-    return ModeStudy(design, F, main_effects(design, F), runs, static_load_Nm, speed_rpm)
+    return np.array([f[:n] for f in freqs])
 
 
 def _run_modes(args):
     from ..analyses.linear import linearize, modes
 
-    ov, f_max = args
-    model = get_preset(PRESET).build(ov)
+    preset_name, ov, f_max = args
+    model = get_preset(preset_name).build(ov)
     res = modes(linearize(model, friction="sliding", stiffness="tangent"), f_max=f_max)
     return np.sort(res.undamped_frequencies)
