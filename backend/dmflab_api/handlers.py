@@ -105,28 +105,37 @@ def install(app: FastAPI) -> None:
                                            f"{type(exc).__name__}: {exc}"))
 
 
+def _leaf_routes(routes):
+    """The app's endpoint routes; FastAPI keeps included routers as nested route objects whose own
+    matching reports no path parameters, so the routers are flattened here (they carry full paths:
+    app.py includes them without a prefix)."""
+    from starlette.routing import Mount
+
+    for route in routes:
+        inner = getattr(route, "original_router", None)
+        if inner is not None:
+            yield from _leaf_routes(inner.routes)
+        elif not isinstance(route, Mount) and getattr(route, "path_regex", None) is not None:
+            yield route
+
+
 def allowed_methods(scope) -> list[str]:
     """Methods the API answers on this path: those of the most specific matching path template
     (fewest path parameters: /api/jobs/kinds is GET only, not also /api/jobs/{job_id}'s DELETE)."""
-    from starlette.routing import Match, Mount
-
+    path = scope.get("path", "")
     found: dict[str, int] = {}
-    for method in ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE"):
-        probe = dict(scope, method=method)
-        for route in scope["app"].routes:
-            if isinstance(route, Mount):
-                continue
-            try:
-                match, child = route.matches(probe)
-            except Exception:  # noqa: BLE001 - a route that cannot judge this scope does not allow it
-                continue
-            if match == Match.FULL:
-                found[method] = len((child or {}).get("path_params", {}))
-                break
+    for route in _leaf_routes(scope["app"].routes):
+        if not route.path_regex.match(path):
+            continue
+        n = len(getattr(route, "param_convertors", {}) or {})
+        for m in getattr(route, "methods", None) or ():
+            if m != "HEAD":
+                found[m] = min(n, found.get(m, n))
     if not found:
         return []
     best = min(found.values())
-    return [m for m, n in found.items() if n == best]
+    order = ("GET", "POST", "PUT", "PATCH", "DELETE")
+    return sorted((m for m, n in found.items() if n == best), key=lambda m: order.index(m) if m in order else 99)
 
 
 def _title(status: int) -> str:

@@ -250,3 +250,14 @@ def test_wrong_method_is_405_with_allow(client):
 def test_undecodable_body_is_422(client):
     r = client.post("/api/simulate", content=b"\xff\xfe\x00garbage", headers={"content-type": "application/json"})
     assert_problem(r, 422)
+
+
+@pytest.mark.parametrize("path, allow", [("/api/jobs/simulate", {"POST"}), ("/api/jobs/dynamic-stiffness", {"POST"}),
+                                         ("/api/jobs/kinds", {"GET"}), ("/api/jobs/0123abcd", {"GET", "DELETE"}),
+                                         ("/api/modes", {"POST"}), ("/api/rig/back-calculation", {"POST"})])
+def test_allow_header_names_the_paths_own_methods(client, path, allow):
+    """A path that also fits a template with parameters (/api/jobs/{job_id}) allows only its own
+    methods (schemathesis ST205): the failed match's path parameters must not leak into the probe."""
+    r = client.options(path)
+    assert_problem(r, 405)
+    assert set(r.headers["allow"].split(", ")) == allow
