@@ -33,7 +33,8 @@ def _fmt(v):
         if not math.isfinite(v):
             return "—"
         a = abs(v)
-        return f"{v:.3g}" if (a >= 1e-2 or a == 0) and a < 1e5 else f"{v:.2e}"
+        # 3 significant digits without an exponent below 1e5 (1250, not 1.25e+03), as the dashboard
+        return f"{float(f'{v:.3g}'):g}" if (a >= 1e-2 or a == 0) and a < 1e5 else f"{v:.2e}"
     return str(v)
 
 

@@ -120,11 +120,11 @@ def fig5(g: Gallery):
     F = st.frequencies
     runs = np.arange(1, F.shape[0] + 1)
     modes_n = np.arange(1, F.shape[1] + 1)
-    pf = Panel("mode frequencies of the 8 runs of Table 2 (100 N·m, 1000 rpm)", "experiment # (Table 2)",
+    pf = Panel("mode frequencies of the 8 runs of Table 2 (100 N·m, 1000 rpm)", "experiment # (Table 2) [-]",
                "undamped frequency [Hz]")
     for k in range(F.shape[1]):
         pf.add(f"mode {k + 1}", runs, F[:, k], "line+markers")
-    pe = Panel("main effects on each mode's frequency (+ level − − level)", "mode number (sorted by frequency)",
+    pe = Panel("main effects on each mode's frequency (+ level − − level)", "mode number (sorted by frequency) [-]",
                "main effect [Hz]")
     for factor in TABLE_2:
         pe.add(factor.replace("_", " "), modes_n, st.effects[factor], "line+markers")
@@ -176,8 +176,10 @@ def fig7(g: Gallery, s: dict):
         p = Panel(f"{label}, 40 % throttle", SPEED, "frequency [Hz]")
         for k in range(c.frequencies.shape[1]):
             p.add(f"mode {k + 1} ({c.mode_labels[k]})", speeds, c.frequencies[:, k], "line")
-        for q in c.orders:
-            p.add(f"order {q:g}", speeds, q * speeds / 60.0, "dotted")
+        for q in c.orders:      # order lines up to the modes' range (f_max)
+            keep = q * speeds / 60.0 <= 160.0
+            if keep.sum() > 1:
+                p.add(f"order {q:g}", speeds[keep], q * speeds[keep] / 60.0, "dotted")
         panels.append(p)
         cross[label] = c.as_dict()
     g.add(Figure(id="003-fig7", paper="003", paper_figure="Fig 7", title="Campbell diagram at 40 % throttle",
