@@ -2,7 +2,7 @@
 
     python benchmarks/bench_analyses.py [--repeat 5] [--json benchmarks/results/analyses.json]
 
-1. one steady-state hysteresis loop of arc-spring-5-mass (rig at standstill, 5° at 2 Hz), cold
+1. one steady-state hysteresis loop of arc-spring-5-mass (rig at standstill, ±40° at 0.5 Hz as 001 Fig 5), cold
    start — target ≤ 50 ms;
 2. a dynamic-stiffness sweep of arc-spring-5-mass, 30 frequencies × 3 amplitudes (1–30 Hz;
    2.5, 3.5, 5°), warm-started integration — target ≤ 2 s, and its mean periods per point
@@ -49,7 +49,7 @@ def timed(fn, repeat):
 
 def bench_loop(repeat):
     model = build_preset("arc-spring-5-mass")
-    t, loop = timed(lambda: hysteresis_loop(model, amplitude=5 * DEG, frequency=2.0, speed=0.0, samples=360), repeat)
+    t, loop = timed(lambda: hysteresis_loop(model, amplitude=40 * DEG, frequency=0.5, speed=0.0, samples=360), repeat)
     return dict(median_s=t, target_s=0.05, periods=loop.periods, kind=loop.steady_kind,
                 dissipated_energy_J=loop.metrics.dissipated_energy)
 
