@@ -29,7 +29,8 @@ def test_gallery_shows_figures_table_and_opens_the_case(dash, server, screenshot
     assert first["source"] in card.inner_text()
     rows = dash.locator(".view-gallery .data-table tbody tr")
     assert rows.count() == sum(r["paper"] == "001" for r in index["rows"])
-    assert "003 (later)" in dash.locator(".view-gallery .gallery-papers").inner_text()
+    buttons = dash.locator(".view-gallery .gallery-papers").inner_text()
+    assert "003" in buttons and "(later)" not in buttons     # every paper is reproduced (no placeholder)
     dash.screenshot(path=str(screenshots / "view-gallery.png"), full_page=True)
     # open the standstill loop (001 Fig 5) in the hysteresis view
     card.locator("a.gallery-open").click()

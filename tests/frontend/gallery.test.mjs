@@ -57,7 +57,7 @@ test('tableRows shows paper and DMF Lab values with units and marks known failur
 
 test('the committed gallery files draw: every panel of every paper has titled axes with units', () => {
   const index = JSON.parse(readFileSync(new URL('../../frontend/gallery/table.json', import.meta.url)));
-  assert.ok(index.rows.some((r) => r.paper === '003'), 'the 003 placeholder row is listed');
+  assert.ok(index.rows.some((r) => r.paper === '003'), 'the 003 rows are listed');
   for (const p of index.papers) {
     const doc = JSON.parse(readFileSync(new URL(`../../frontend/gallery/${p.file}`, import.meta.url)));
     assert.ok(doc.figures.length >= 3);

@@ -17,8 +17,11 @@ from dmflab.gallery import evaluate, reference
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
-PAPERS = ("000", "001", "002")
-SLOW = {"000"}          # ≈ 15 s in fast mode on one core; 001 and 002 take ≈ 5 s
+PAPERS = ("000", "001", "002", "003")
+# 000 ≈ 15 s in fast mode on one core; 003 ≈ 75 s on two (calibration on a 2-process pool); 001, 002 ≈ 5 s
+SLOW = {"000", "003"}
+#: the fast-mode budget of each script [s]: "well under a minute", 003 (driveline calibration) under two
+BUDGET = {"003": 120}
 # PNGs need matplotlib (the `plot` extra, which `make test` installs); without it the numbers are still checked
 HAVE_MPL = importlib.util.find_spec("matplotlib") is not None
 
@@ -66,7 +69,7 @@ def test_reproduces_paper_value(outputs, paper, row):
 def test_example_outputs(outputs, paper):
     doc, out = outputs(paper)
     assert doc["paper"] == paper and doc["mode"] == "fast"
-    assert doc["elapsed_s"] < 60, "fast mode must stay well under a minute"
+    assert doc["elapsed_s"] < BUDGET.get(paper, 60), f"fast mode must stay under {BUDGET.get(paper, 60)} s"
     # every number the table asks for is reported (None only where the table does not check it)
     for row in reference(paper):
         if row["key"]:
@@ -100,7 +103,8 @@ def test_reference_table_is_well_formed():
             assert r["paper_value"] and 0 < c["tol"] < 1
         if r.get("expected") == "fail":
             assert r["note"], "a known non-reproduction needs its explanation"
-    assert any(r["paper"] == "003" and "PLACEHOLDER" in r["note"] for r in rows)
+    assert not any("PLACEHOLDER" in r["note"] for r in rows)
+    assert {r["paper"] for r in rows} == set(PAPERS)
 
 
 def test_evaluate_can_fail():
