@@ -1,5 +1,8 @@
 """Executors behind one interface: `submit(fn, *args) -> concurrent.futures.Future`.
 
+IsolatedPool — the default for jobs and synchronous analyses: worker processes forked from a fork
+server that loaded the kernels once; each worker is killed and replaced alone (by pid), so a hard
+stop fails only the computation it was running.
 ProcessPool — a spawn-context ProcessPoolExecutor that is rebuilt when a worker died (a hard kill
 breaks the whole pool in concurrent.futures) and whose workers can be killed by pid.
 DaskPool — a dask.distributed Client's executor (DMFLAB_DASK_SCHEDULER); cooperative cancel only.
@@ -277,9 +280,12 @@ class DaskPool:
 
 
 def make_job_executor(settings):
+    """Dask when a scheduler is configured; else local workers that die alone, so that the hard
+    kill of a job that ignores its cancel flag does not take the other running jobs down with it
+    (with concurrent.futures' pool they were requeued and started over)."""
     if settings.dask_scheduler:
         return DaskPool(settings.dask_scheduler)
-    return ProcessPool(settings.workers)
+    return IsolatedPool(settings.workers)
 
 
 __all__ = ["ProcessPool", "IsolatedPool", "DaskPool", "make_job_executor", "BrokenProcessPool"]
