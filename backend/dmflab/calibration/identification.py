@@ -9,7 +9,7 @@ unit cube z = (x − low)/(high − low), so that a stiffness in N·m/rad and an
 1. Global search (global_search="de"): scipy's differential evolution (Storn & Price 1997; 002 used
    a genetic algorithm) on Σ r² over the bounds — a population of 10·n members per generation; with
    an executor the members of a generation are evaluated in parallel (its `map`).
-   global_search="scan" instead evaluates `scan_points` scrambled Sobol points (and x0) in
+   global_search="scan" instead evaluates `scan_points` (rounded up to a power of 2) scrambled Sobol points (and x0) in
    parallel and starts from the best — for costly residuals of one or two parameters.
 2. Local refinement: trust-region reflective least squares (scipy.optimize.least_squares, method
    "trf") inside the bounds, with a forward-difference Jacobian whose columns run in parallel on the
@@ -176,7 +176,8 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
         # residuals of a few parameters whose cost is piecewise flat (003's peak-speed error δ)
         from scipy.stats import qmc
 
-        pts = qmc.Sobol(n, scramble=True, seed=seed).random(max(2, scan_points))
+        # a power of 2 keeps the Sobol sequence balanced: scan_points is rounded up to one
+        pts = qmc.Sobol(n, scramble=True, seed=seed).random_base2(int(math.ceil(math.log2(max(2, scan_points)))))
         pts = np.vstack([z0, pts])
         stop()
         costs = list(executor.map(scaled.cost, list(pts))) if executor is not None else [scaled.cost(z) for z in pts]
