@@ -184,11 +184,11 @@ def modes_inputs(req):
 
 
 def modes_response(preset, model, res) -> dict:
-    from dmflab.analyses.linear import _mode_label
+    from dmflab.analyses.linear import mode_label
 
     nodes = list(res.nodes)
     modes = [{"index": i + 1, "frequency_Hz": float(f), "damping_ratio": float(min(1.0, max(0.0, z))),
-              "label": _mode_label(res.shapes[i], res.nodes),
+              "label": mode_label(res.shapes[i], res.nodes),
               "shape": _finite_list(res.shapes[i].real), "shape_imag": _finite_list(res.shapes[i].imag)}
              for i, (f, z) in enumerate(zip(res.frequencies, res.damping_ratios))]
     undamped = [{"frequency_Hz": float(f), "shape": _finite_list(res.undamped_shapes[i])}

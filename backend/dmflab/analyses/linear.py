@@ -430,13 +430,13 @@ def campbell(model: Model, speeds: np.ndarray, *, orders=(0.5, 1.0, 1.5, 2.0, 4.
                 if np.isfinite(diff[i]) and np.isfinite(diff[i + 1]) and diff[i] * diff[i + 1] <= 0 and diff[i] != diff[i + 1]:
                     w = speeds[i] + (speeds[i + 1] - speeds[i]) * diff[i] / (diff[i] - diff[i + 1])
                     crossings.append((float(q), k, float(w * 30 / np.pi), float(q * w / (2 * np.pi))))
-    labels = tuple(_mode_label(ref.shapes[k], ref.nodes) if k < len(ref.frequencies) else f"mode {k + 1}"
+    labels = tuple(mode_label(ref.shapes[k], ref.nodes) if k < len(ref.frequencies) else f"mode {k + 1}"
                    for k in range(n))
     return CampbellDiagram(speeds=speeds, frequencies=freqs, damping_ratios=damp, mac_min=macs, orders=tuple(orders),
                            crossings=crossings, mode_labels=labels, friction=friction, stiffness=stiffness)
 
 
-def _mode_label(shape, nodes) -> str:
+def mode_label(shape, nodes) -> str:
     """Name a mode by the nodes that move most (in opposite phase)."""
     mag = np.abs(shape)
     order = np.argsort(mag)[::-1]
