@@ -4,9 +4,11 @@
 
 1. one steady-state hysteresis loop of arc-spring-5-mass (rig at standstill, ±40° at 0.5 Hz as 001 Fig 5), cold
    start — target ≤ 50 ms;
-2. a dynamic-stiffness sweep of arc-spring-5-mass, 30 frequencies × 3 amplitudes (1–30 Hz;
-   2.5, 3.5, 5°), warm-started integration — target ≤ 2 s, and its mean periods per point
-   (target ≤ 5);
+2. a dynamic-stiffness sweep of equivalent-fractional (002), 30 frequencies × 3 amplitudes (1–30 Hz;
+   2.5, 3.5, 5° at 20° pretwist, 002 Table 2), method "auto" (harmonic balance: the model is smooth)
+   — target ≤ 2 s. (arc-spring-5-mass at standstill with amplitudes inside its 5° free play is
+   irregular — stick/slip of the floating spring masses — and is not a sweep to time;)
+   the periods per point of a warm-started sweep (target ≤ 5) are those of item 3's tracks;
 3. the heavy-duty-sliding-shoe 2nd-order track of the relative displacement, 50 speeds × 5 joint
    angles (150–1200 rpm; 3, 6, 9, 12, 15°) on a 2-process pool, one joint angle per task and also
    split in chunks — target ≤ 5 s on 2 cores; the serial time is the reference;
@@ -55,12 +57,11 @@ def bench_loop(repeat):
 
 
 def bench_sweep(repeat):
-    model = build_preset("arc-spring-5-mass")
+    model = build_preset("equivalent-fractional")
     f = np.linspace(1, 30, 30)
     t, sw = timed(lambda: dynamic_stiffness_sweep(model, frequencies=f, amplitudes=np.array([2.5, 3.5, 5.0]) * DEG,
-                                                  pretwists=(0.0,), speed=0.0), repeat)
-    return dict(median_s=t, target_s=2.0, mean_periods_per_point=sw.mean_periods_per_point, target_periods=5,
-                method=sw.method)
+                                                  pretwists=(20 * DEG,), speed=0.0), repeat)
+    return dict(median_s=t, target_s=2.0, method=sw.method, kinds=sorted(set(sw.kinds.ravel().tolist())))
 
 
 def _track(joint):
@@ -77,7 +78,8 @@ def bench_tracks(repeat):
         t_par, par = timed(lambda: list(ex.map(_track, joints)), repeat)
     same = all(np.allclose(a[0], b[0], rtol=1e-6, atol=1e-9) for a, b in zip(serial, par))
     return dict(median_s_2_workers=t_par, serial_s=t_serial, speedup=t_serial / t_par, target_s=5.0,
-                same_result=bool(same), mean_periods_per_point=float(np.mean([p for _, p in par])))
+                same_result=bool(same), mean_periods_per_point=float(np.mean([p for _, p in par])),
+                target_periods_per_point=5)
 
 
 def bench_hb(repeat):
