@@ -1,0 +1,155 @@
+"""Issue 6 item 7: a bounded load test of the REST API on loopback.
+
+Starts the real server (`dmflab serve`) on a free 127.0.0.1 port with a temporary data directory,
+then runs N concurrent clients for D seconds. Each client loops over a mix of requests:
+
+    GET  /api/health, GET /api/presets                         (cheap)
+    POST /api/modes       arc-spring-5-mass                     (sync analysis, ~ms)
+    POST /api/simulate    arc-spring-5-mass, 0.05 s             (sync analysis in the worker pool)
+    POST /api/hysteresis  arc-spring-5-mass, ±40° at 0.5 Hz     (sync analysis, ~0.1-0.3 s)
+    POST /api/jobs/simulate 0.1 s, then GET its record until it ends (a job)
+
+A 429 (queue full, with Retry-After) is the server's documented back-pressure and is counted apart;
+any other non-2xx answer or transport error is an error. Only 127.0.0.1 is contacted.
+
+    python benchmarks/bench_load.py [--clients 50] [--seconds 30] [--json benchmarks/results/load.json]
+
+Prints per request kind: count, errors, median and p95 latency [ms]; the target is no errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import httpx
+
+MODEL = {"preset": "arc-spring-5-mass"}
+REQUESTS = [
+    ("health", "GET", "/api/health", None),
+    ("presets", "GET", "/api/presets", None),
+    ("modes", "POST", "/api/modes", {"model": MODEL, "speed_rpm": 2000}),
+    ("simulate", "POST", "/api/simulate", {"model": MODEL, "duration_s": 0.05, "signals": ["primary.speed"]}),
+    ("hysteresis", "POST", "/api/hysteresis", {"model": MODEL, "amplitudes_deg": [40], "frequency_Hz": 0.5,
+                                               "samples": 180}),
+]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def pct(values, q):
+    if not values:
+        return None
+    v = sorted(values)
+    return v[min(len(v) - 1, int(round(q * (len(v) - 1))))]
+
+
+async def client(cx: httpx.AsyncClient, k: int, until: float, stats: dict):
+    i = k
+    while time.perf_counter() < until:
+        if i % 6 == 5:
+            name = "job"
+            t0 = time.perf_counter()
+            try:
+                r = await cx.post("/api/jobs/simulate", json={"model": MODEL, "duration_s": 0.1})
+                if r.status_code == 202:
+                    url = r.headers["location"]
+                    while True:
+                        s = await cx.get(url)
+                        if s.status_code != 200:
+                            raise RuntimeError(f"job status {s.status_code}")
+                        if s.json()["status"] in ("succeeded", "failed", "cancelled"):
+                            ok = s.json()["status"] == "succeeded"
+                            break
+                        await asyncio.sleep(0.05)
+                    code = 200 if ok else 500
+                else:
+                    code = r.status_code
+            except Exception:  # noqa: BLE001 - any transport error is an error of the run
+                code = -1
+        else:
+            name, method, path, body = REQUESTS[i % 6]
+            t0 = time.perf_counter()
+            try:
+                r = await (cx.get(path) if method == "GET" else cx.post(path, json=body))
+                code = r.status_code
+            except Exception:  # noqa: BLE001
+                code = -1
+        dt = (time.perf_counter() - t0) * 1e3
+        st = stats.setdefault(name, {"ms": [], "errors": 0, "throttled": 0, "codes": {}})
+        st["codes"][str(code)] = st["codes"].get(str(code), 0) + 1
+        if code == 429:
+            st["throttled"] += 1
+            await asyncio.sleep(0.2)
+        elif 200 <= code < 300:
+            st["ms"].append(dt)
+        else:
+            st["errors"] += 1
+        i += 1
+
+
+async def run(url, clients, seconds):
+    stats: dict = {}
+    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+    async with httpx.AsyncClient(base_url=url, timeout=60.0, limits=limits) as cx:
+        until = time.perf_counter() + seconds
+        await asyncio.gather(*(client(cx, k, until, stats) for k in range(clients)))
+    return stats
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--clients", type=int, default=50)
+    ap.add_argument("--seconds", type=float, default=30.0)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    port = free_port()
+    data = tempfile.mkdtemp(prefix="dmflab-load-")
+    env = dict(os.environ, DMFLAB_DATA_DIR=data)
+    proc = subprocess.Popen([sys.executable, "-m", "dmflab", "serve", "--host", "127.0.0.1", "--port", str(port)],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(240):
+            try:
+                if httpx.get(url + "/api/health", timeout=1.0).json().get("kernels_warm"):
+                    break
+            except Exception:  # noqa: BLE001 - not up yet
+                pass
+            time.sleep(0.5)
+        stats = asyncio.run(run(url, args.clients, args.seconds))
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+    out = {"clients": args.clients, "seconds": args.seconds, "cpus": os.cpu_count(), "load": os.getloadavg(),
+           "kinds": {}}
+    total_err = 0
+    for name, st in sorted(stats.items()):
+        ms = st["ms"]
+        out["kinds"][name] = dict(ok=len(ms), errors=st["errors"], throttled_429=st["throttled"], codes=st["codes"],
+                                  median_ms=statistics.median(ms) if ms else None, p95_ms=pct(ms, 0.95))
+        total_err += st["errors"]
+        print(f"{name:11s} ok {len(ms):5d}  errors {st['errors']:3d}  429 {st['throttled']:4d}  "
+              f"median {out['kinds'][name]['median_ms'] or 0:8.1f} ms  p95 {out['kinds'][name]['p95_ms'] or 0:8.1f} ms")
+    allms = [m for st in stats.values() for m in st["ms"]]
+    out["all"] = dict(ok=len(allms), errors=total_err, p95_ms=pct(allms, 0.95), median_ms=statistics.median(allms))
+    print(f"all         ok {len(allms):5d}  errors {total_err:3d}  p95 {out['all']['p95_ms']:.1f} ms")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
