@@ -23,13 +23,13 @@ import json
 import math
 import os
 import platform
-import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 import dmflab
+from _timing import timed
 from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
 from dmflab.analyses.hysteresis import hysteresis_loop
 from dmflab.analyses.order_tracking import order_track
@@ -38,15 +38,6 @@ from dmflab.models import build_preset
 DEG = math.pi / 180
 RPM = math.pi / 30
 REL = "primary.angle - secondary.angle"
-
-
-def timed(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def bench_loop(repeat):

@@ -16,24 +16,15 @@ import argparse
 import json
 import os
 import platform
-import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 import dmflab
+from _timing import timed
 from dmflab.calibration.driveline import driveline_tracks
 from dmflab.calibration.fractional import NAMES, SweepResiduals, measured_sweep
 from dmflab.calibration.identification import identify
 from dmflab.models import get_preset
-
-
-def timed(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def bench_sweep(repeat):

@@ -18,12 +18,12 @@ import argparse
 import json
 import os
 import platform
-import statistics
 import time
 
 import numpy as np
 
 import dmflab
+from _timing import timed
 from dmflab.models import build_preset
 from dmflab.solvers.reference import simulate_reference
 from dmflab.solvers.simulate import simulate
@@ -40,16 +40,6 @@ def rel_error(result, truth, names):
     """Largest difference of the named signals relative to their range over the run."""
     return max(float(np.max(np.abs(result.signal(n) - truth.signal(n))) / max(np.ptp(truth.signal(n)), 1e-12))
                for n in names)
-
-
-def timed(fn, repeat):
-    times = []
-    out = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def bench_model(name, signals, repeat, ref_repeat, duration=1.0):
