@@ -494,6 +494,27 @@ def study_response(preset, design, names, unit_list, responses, effects) -> dict
                                                           for k, v in effects.items()}}
 
 
+def table_2_inputs(req):
+    """(preset, base overrides, keywords of factorial_mode_study) of a table-2 parameter study."""
+    preset, _, _ = model_from_spec(req.model)
+    base = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+    speed = 1000.0 if req.response.speed_rpm is None else float(req.response.speed_rpm)
+    return preset, base, dict(static_load_Nm=float(req.static_load_Nm), speed_rpm=speed,
+                              f_max=float(req.response.f_max_Hz))
+
+
+def table_2_response(preset, st) -> dict:
+    """The parameter-study result of a ModeStudy: every mode below f_max per run (f1_Hz …), the main
+    effects per mode, and per run the preset values the design set (`overrides`)."""
+    n = st.frequencies.shape[1]
+    out = study_response(preset, st.design, [f"f{i + 1}_Hz" for i in range(n)], ["Hz"] * n, st.frequencies.tolist(),
+                         st.effects)
+    out["overrides"] = [json_safe(dict(ov)) for ov in st.overrides]
+    out["static_load_Nm"] = float(st.static_load_Nm)
+    out["speed_rpm"] = float(st.speed_rpm)
+    return out
+
+
 # ---------------------------------------------------------------------------------- calibration
 def _pick(names, pattern):
     import re

@@ -258,6 +258,8 @@ def run_parameter_study(req, progress=None, cancel=None) -> dict:
     two-level design (dmflab.calibration.main_effects)."""
     from dmflab.calibration import main_effects
 
+    if req.design == "table-2":
+        return _table_2_study(req, progress, cancel)
     preset, base, design = mappers.study_design(req)
     names = units_ = None
     rows = []
@@ -274,6 +276,20 @@ def run_parameter_study(req, progress=None, cancel=None) -> dict:
             progress((i + 1) / n, f"run {i + 1} of {n}")
     effects = main_effects(design, rows) if design.kind.startswith("2^") else None
     return mappers.study_response(preset, design, names, units_, rows, effects)
+
+
+def _table_2_study(req, progress, cancel) -> dict:
+    """003 Table 2 (dmflab.calibration.driveline.factorial_mode_study) over the model's other values."""
+    from dmflab.calibration.driveline import factorial_mode_study
+
+    preset, base, kw = mappers.table_2_inputs(req)
+    try:
+        st = factorial_mode_study(base=base, progress=progress, cancel=cancel, **kw)
+    except ParameterError as exc:
+        if exc.parameter == "static_load":
+            raise field_error("body.static_load_Nm", exc.rule, detail=str(exc)) from None
+        raise
+    return mappers.table_2_response(preset, st)
 
 
 # ---------------------------------------------------------------------------------- calibration

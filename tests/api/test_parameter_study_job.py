@@ -83,3 +83,36 @@ def test_parameter_study_validation(client):
 @pytest.mark.parametrize("kind", ["parameter-study", "diagnose"])
 def test_listed(client, kind):
     assert kind in {k["kind"] for k in client.get("/api/jobs/kinds").json()["kinds"]}
+
+
+def test_table_2_design_is_the_cores_factorial_mode_study(client):
+    """design "table-2": 003 Table 2 (2^(4−1), D = ABC) on driveline-4cyl, equal to the core's study."""
+    from dmflab.calibration.driveline import factorial_mode_study
+
+    body = {"model": {"preset": "driveline-4cyl", "parameters": {"J_secondary": 0.07}}, "design": "table-2",
+            "static_load_Nm": 100, "response": {"analysis": "modes", "speed_rpm": 1000, "f_max_Hz": 150}}
+    out = _result(client, body)
+    ref = factorial_mode_study(static_load_Nm=100, speed_rpm=1000, f_max=150, base={"J_secondary": 0.07})
+    d = out["design"]
+    assert d["kind"] == "2^(4-1)" and d["generators"] == {"rig_inertia": "ABC"} and len(d["runs"]) == 8
+    assert d["factors"] == ["arc_spring_stiffness", "input_shaft_stiffness", "driveshaft_stiffness", "rig_inertia"]
+    np.testing.assert_allclose(np.array(out["responses"], float), ref.frequencies, rtol=1e-9)
+    for f, e in ref.effects.items():
+        np.testing.assert_allclose(out["main_effects"][f], e, rtol=1e-9, atol=1e-12)
+    assert out["response_names"][0] == "f1_Hz" and set(out["response_units"]) == {"Hz"}
+    # the model's own values pass through; the design sets the factors' parameters over them
+    assert all(ov["J_secondary"] == 0.07 and ov["speed"] == 1000 for ov in out["overrides"])
+    assert out["overrides"][0]["k1_arc"] == 6.0 and out["overrides"][-1]["k1_arc"] == 26.0
+
+
+def test_table_2_validation(client):
+    base = {"model": {"preset": "driveline-4cyl"}, "design": "table-2", "response": {"analysis": "modes"}}
+    assert_problem(client.post("/api/jobs/parameter-study", json={**base, "model": ARC}), 422, "body.model.preset")
+    assert_problem(client.post("/api/jobs/parameter-study", json={**base, "factors": [{"name": "k1_arc", "low": 6,
+                                                                                       "high": 26}]}),
+                   422, "body.factors")
+    assert_problem(client.post("/api/jobs/parameter-study", json={**base, "response": {"analysis": "modes",
+                                                                                        "speed_rpm": 100}}),
+                   422, "body.response.speed_rpm")
+    # the other designs still need a factor
+    assert_problem(client.post("/api/jobs/parameter-study", json={**base, "design": "grid"}), 422, "body.factors")

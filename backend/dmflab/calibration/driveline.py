@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import Cancelled, ParameterError
 from ..models import get_preset
 from .design import fractional_factorial, main_effects
 from .identification import identify
@@ -237,23 +237,25 @@ def throttle_for_mean_torque(torque_Nm: float, overrides: dict | None = None) ->
 
 
 def factorial_mode_study(*, static_load_Nm: float = 100.0, speed_rpm: float = 1000.0, f_max: float = 150.0,
-                         executor=None, progress=None) -> ModeStudy:
+                         base: dict | None = None, executor=None, progress=None, cancel=None) -> ModeStudy:
     """003 Table 2 and Fig 5 (module docstring): undamped linearised modes up to f_max [Hz] of each
     of the 8 runs (DMF friction sliding: its spring acts with the tangent stiffness at the static
-    twist), and the main effect of each factor on each mode's frequency."""
+    twist), and the main effect of each factor on each mode's frequency. base: other preset values
+    (the design sets speed, throttle, stiff_scale = 1 and the factors' parameters over them)."""
     preset = get_preset(PRESET)
     levels = {k: (lo, hi) for k, (_, lo, hi) in TABLE_2.items()}
     design = fractional_factorial(levels, {"rig_inertia": "ABC"})
-    throttle = throttle_for_mean_torque(static_load_Nm)
+    base = dict(base or {})
+    throttle = throttle_for_mean_torque(static_load_Nm, base)
     runs = []
     for run in design.runs:
-        ov = {"speed": speed_rpm, "throttle": throttle, "stiff_scale": 1.0}
+        ov = {**base, "speed": speed_rpm, "throttle": throttle, "stiff_scale": 1.0}
         for factor, value in run.items():
             names = TABLE_2[factor][0]
             for n in names:
                 ov[n] = value * preset.parameter(n).value if factor in RELATIVE else value
         runs.append(ov)
-    F = _mode_table(PRESET, runs, f_max, executor, progress)
+    F = _mode_table(PRESET, runs, f_max, executor, progress, cancel)
     return ModeStudy(design, F, main_effects(design, F), runs, static_load_Nm, speed_rpm)
 
 
@@ -270,13 +272,15 @@ def mode_study(preset_name: str, design, *, base: dict | None = None, f_max: flo
     return ModeStudy(design, F, effects, runs, float("nan"), float("nan"))
 
 
-def _mode_table(preset_name, runs, f_max, executor, progress) -> np.ndarray:
+def _mode_table(preset_name, runs, f_max, executor, progress, cancel=None) -> np.ndarray:
     tasks = [(preset_name, ov, f_max) for ov in runs]
     if executor is not None:
         freqs = list(executor.map(_run_modes, tasks))
     else:
         freqs = []
         for i, task in enumerate(tasks):
+            if cancel is not None and cancel():
+                raise Cancelled("mode study cancelled")
             freqs.append(_run_modes(task))
             if progress is not None:
                 progress((i + 1) / len(tasks), f"run {i + 1} of {len(tasks)}")

@@ -1,5 +1,6 @@
 """The `parameter-study` job: a designed set of runs over preset parameters (fractional factorial with
-main effects, one-at-a-time, grid; dmflab.calibration.design), each run answered by one analysis."""
+main effects, one-at-a-time, grid; dmflab.calibration.design), each run answered by one analysis; or
+003's Table 2 study on `driveline-4cyl` (dmflab.calibration.driveline.factorial_mode_study)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from ..problems import field_error
 from .common import Integer, ModelSpec, Schema, integer, num
 
 MAX_RUNS = 256
+#: the preset 003's Table 2 design is defined on
+TABLE_2_PRESET = "driveline-4cyl"
 
 Value = Annotated[float, Field(strict=True, allow_inf_nan=False,
                                description="parameter value [the parameter's own unit], range: its accepted range")]
@@ -47,16 +50,23 @@ class ParameterStudyRequest(Schema):
     outputs; for two-level designs the main effects mean(y | +) − mean(y | −) (003 Table 2)."""
 
     model: ModelSpec
-    design: Literal["fractional-factorial", "one-at-a-time", "grid"] = Field(
+    design: Literal["fractional-factorial", "one-at-a-time", "grid", "table-2"] = Field(
         "fractional-factorial", description="2^(k−p) with `generators` (full factorial without), each factor "
-                                            "alone at each of its values, or the full grid of values")
-    factors: list[Factor] = Field(..., min_length=1, max_length=12, description="the parameters varied")
+                                            "alone at each of its values, the full grid of values, or 003 "
+                                            "Table 2 (2^(4−1) on driveline-4cyl, its own factors)")
+    factors: list[Factor] = Field([], max_length=12, description="the parameters varied (at least one; none "
+                                                                 "for table-2)")
+    static_load_Nm: float = num("table-2: static load (sets the throttle)", "N·m", 100.0, ge=0.0, le=5000.0)
     generators: dict[str, Annotated[str, Field(pattern=r"^[A-La-l]{1,12}$")]] = Field(
         {}, description="generated factor → word of base-factor letters A, B, … (e.g. {\"k_ds_right\": \"ABC\"})")
     response: Annotated[Union[ModesResponseSpec, LoopResponseSpec], Field(discriminator="analysis")]
 
     @model_validator(mode="after")
     def _levels(self):
+        if self.design == "table-2":
+            return self._table_2()
+        if not self.factors:
+            raise field_error("body.factors", "name at least one factor")
         names = [f.name for f in self.factors]
         if len(set(names)) != len(names):
             raise field_error("body.factors", "factor names must differ")
@@ -79,4 +89,18 @@ class ParameterStudyRequest(Schema):
             runs = 1 + sum(len(f.values) for f in self.factors)
         if runs > MAX_RUNS:
             raise field_error("body.factors", f"the design has {runs} runs; at most {MAX_RUNS}")
+        return self
+
+    def _table_2(self):
+        if self.model.preset != TABLE_2_PRESET:
+            raise field_error("body.model.preset", f"003 Table 2 is defined on {TABLE_2_PRESET!r}")
+        if self.factors:
+            raise field_error("body.factors", "the table-2 design has its own factors (003 Table 2): leave empty")
+        if self.generators:
+            raise field_error("body.generators", "the table-2 design has its own generator (D = ABC)")
+        if self.response.analysis != "modes":
+            raise field_error("body.response.analysis", "the table-2 design answers with modes")
+        sp = self.response.speed_rpm
+        if sp is not None and not 600.0 <= sp <= 4500.0:
+            raise field_error("body.response.speed_rpm", "must be >= 600 and <= 4500 for table-2")
         return self
