@@ -15,6 +15,7 @@ import { mountObserverView, OBSERVER_OPTIONS } from './views/observer.js';
 import { mountOrdersView, ORDER_OPTIONS } from './views/orders.js';
 import { MODEL_OPTIONS, mountOverviewView } from './views/overview.js';
 import { mountStiffnessView, STIFFNESS_OPTIONS } from './views/stiffness.js';
+import { mountStudyView, STUDY_OPTIONS } from './views/study.js';
 import { mountTimeView, TIME_OPTIONS } from './views/timeseries.js';
 
 /** view name -> [CSS class of its section, mount function, option schema] */
@@ -26,6 +27,7 @@ const VIEWS = {
   orders: ['view-orders', mountOrdersView, ORDER_OPTIONS],
   modes: ['view-modes', mountModesView, MODE_OPTIONS],
   calibration: ['view-calibration', mountCalibrationView, CALIBRATION_OPTIONS],
+  study: ['view-study', mountStudyView, STUDY_OPTIONS],
   diagnosis: ['view-diagnosis', mountDiagnosisView, DIAGNOSIS_OPTIONS],
   observer: ['view-observer', mountObserverView, OBSERVER_OPTIONS],
   gallery: ['view-gallery', mountGalleryView, GALLERY_OPTIONS],

@@ -37,7 +37,8 @@ def _run_job(page, view: str, button: str, *, timeout: float = 180_000) -> None:
     page.locator(f".view-{view} .btn-primary", has_text=button).click()
     page.wait_for_function(f"() => document.querySelector('.view-{view} .job').dataset.status === 'succeeded'",
                            timeout=timeout)
-    assert page.locator(f".view-{view} .progress-bar").get_attribute("role") == "progressbar"
+    # the first job of the view (the orders view has a second one, the run-up)
+    assert page.locator(f".view-{view} .progress-bar").first.get_attribute("role") == "progressbar"
 
 
 def test_modes_view_draws_the_servers_modes_and_follows_the_speed(dash, server, screenshots):

@@ -16,7 +16,7 @@ from browser_helpers import (HYST_PLOT, TIME_PLOT, js_errors, layout, max_abs_di
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(240)]
 
-VIEWS = ["model", "time", "hysteresis", "stiffness", "orders", "modes", "calibration", "diagnosis", "observer"]
+VIEWS = ["model", "time", "hysteresis", "stiffness", "orders", "modes", "calibration", "study", "diagnosis", "observer"]
 
 
 def test_first_load_draws_loops_with_metrics(dash):
@@ -150,7 +150,7 @@ def test_each_view_opens(dash, view, screenshots):
             const data = [...r.querySelectorAll('.plot')].some(p => (p.data || []).length > 0);
             const na = /not available on this server/i.test(r.innerText);
             return data || na || (jobView && [...r.querySelectorAll('.plot')].every(p => p.layout));
-        }""", arg=[f".view-{view}", view in ("stiffness", "calibration", "observer", "diagnosis")], timeout=30_000)
+        }""", arg=[f".view-{view}", view in ("stiffness", "calibration", "study", "observer", "diagnosis")], timeout=30_000)
         plots = section.locator(".plot")
         assert plots.count() >= 1
         for i in range(plots.count()):

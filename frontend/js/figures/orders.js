@@ -39,28 +39,43 @@ export function normalizeOrderTracks(result) {
   });
 }
 
-/** orderTrackFigure(tracks, {measured}) -> one panel per display unit; traces named "S6 torque · order 2". */
-export function orderTrackFigure(tracks, { measured = [], uirevision = 'orders', logY = false } = {}) {
+/** Identity of a track across analyses: the same signal, order and load are overlaid in one colour. */
+export function trackKey(t) { return `${t.signal}|${Number(t.order)}|${t.load ?? ''}`; }
+
+/**
+ * orderTrackFigure(tracks, {measured, runUp}) -> one panel per display unit; traces named
+ * "S6 torque · order 2". `runUp` tracks (the run-up job, angle domain, window mean speeds) are drawn
+ * dashed in the colour of the stepped track of the same signal and order, named "… · run-up".
+ */
+export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision = 'orders', logY = false } = {}) {
   const x = axisTitle('engine speed', 'rpm');
-  if (!tracks || tracks.length === 0) return emptyFigure('no order track computed yet', { x, y: 'amplitude', uirevision });
-  const items = tracks.map((t) => {
+  tracks = tracks || [];
+  runUp = runUp || [];
+  if (tracks.length === 0 && runUp.length === 0) return emptyFigure('no order track computed yet', { x, y: 'amplitude', uirevision });
+  const item = (t, kind) => {
     const { unit, factor } = signalDisplay(t.signal, t.unit);
-    return { t, unit, values: t.amplitude.map((v) => v * factor) };
-  });
+    return { t, kind, unit, values: t.amplitude.map((v) => (typeof v === 'number' ? v * factor : v)) };
+  };
+  const items = [...tracks.map((t) => item(t, 'stepped')), ...runUp.map((t) => item(t, 'run-up'))];
   const units = [...new Set(items.map((i) => i.unit))];
+  const keys = [...new Set(items.map((i) => trackKey(i.t)))];
   const domains = stackedDomains(units.length);
   const layout = baseLayout({ uirevision });
   units.forEach((u, i) => {
     layout[i === 0 ? 'yaxis' : `yaxis${i + 1}`] = axis(axisTitle('order amplitude', u), { domain: domains[i], type: logY ? 'log' : 'linear', anchor: 'x' });
   });
   layout.xaxis = axis(x, { anchor: units.length === 1 ? 'y' : `y${units.length}` });
-  const loads = new Set(tracks.map((t) => t.load));
-  const data = items.map((it, i) => {
+  const loads = new Set(items.map((i) => i.t.load));
+  const data = items.map((it) => {
     const gi = units.indexOf(it.unit);
-    const load = loads.size > 1 && it.t.load !== null ? ` · ${formatNumber(it.t.load, 4)} N·m` : '';
+    const k = keys.indexOf(trackKey(it.t));
+    const load = loads.size > 1 && it.t.load !== null && it.t.load !== undefined ? ` · ${formatNumber(it.t.load, 4)} N·m` : '';
+    const base = `${signalLabel(it.t.signal)} · order ${formatNumber(it.t.order, 3)}${load}`;
+    const runUpTrace = it.kind === 'run-up';
     return {
-      type: 'scatter', mode: 'lines', name: `${signalLabel(it.t.signal)} · order ${formatNumber(it.t.order, 3)}${load}`,
-      x: it.t.speed_rpm, y: finiteOnly(it.values), yaxis: gi === 0 ? 'y' : `y${gi + 1}`, line: { color: color(i), width: 2 },
+      type: 'scatter', mode: 'lines', name: runUpTrace ? `${base} · run-up` : base, legendgroup: trackKey(it.t),
+      x: it.t.speed_rpm, y: finiteOnly(it.values), yaxis: gi === 0 ? 'y' : `y${gi + 1}`,
+      line: runUpTrace ? { color: color(k), width: 1.5, dash: 'dot' } : { color: color(k), width: 2 },
     };
   });
   measured.forEach((m) => {

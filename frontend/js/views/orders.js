@@ -1,8 +1,9 @@
-// Order tracks against engine speed (job kind `order-track`: several orders, signals and loads) and the
-// Campbell diagram (POST /api/campbell, recomputed as the model changes).
+// Order tracks against engine speed (job kind `order-track`: several orders, signals and loads), the
+// same orders of a simulated slow run-up analysed in the angle domain (job kind `run-up`, 003: 14 rpm/s)
+// overlaid on them, and the Campbell diagram (POST /api/campbell, recomputed as the model changes).
 
 import { isAbort } from '../api.js';
-import { JobRunner, numberField, numberListField, optionField, PlotPanel } from '../components.js';
+import { JobRunner, numberField, numberListField, optionField, PlotPanel, setFieldError } from '../components.js';
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../figures/orders.js';
@@ -20,7 +21,14 @@ export const ORDER_OPTIONS = {
   signals: { type: 'strs', default: ['secondary.speed'] },
   loads: { type: 'nums', default: [] },
   loadParam: { type: 'str', default: '' },
+  upFrom: { type: 'num', default: 800 },
+  upTo: { type: 'num', default: 6000 },
+  upRate: { type: 'num', default: 14 },
+  upRevs: { type: 'num', default: 8 },
 };
+
+/** The server's bound of a run-up job: at most this much simulated time [s]. */
+export const RUN_UP_MAX_S = 600;
 
 /** The server's synchronous limit of POST /api/campbell (docs/api.md). */
 export const CAMPBELL_MAX_SPEEDS = 60;
@@ -36,6 +44,21 @@ export function orderTrackRequest(model, o) {
   return body;
 }
 
+/** Request body of a run-up job (the stepped tracks' orders and signals). */
+export function runUpRequest(model, o) {
+  return { model, from_rpm: o.upFrom, to_rpm: o.upTo, rate_rpm_per_s: o.upRate, window_revs: o.upRevs, orders: o.orders, signals: o.signals };
+}
+
+/** Client-side check of a run-up's options: {field: rule} of the fields in error (empty when fine). */
+export function runUpErrors(o) {
+  const out = {};
+  if (!(o.upTo > o.upFrom)) out.to_rpm = 'must be above the start speed';
+  else if (o.upRate > 0 && (o.upTo - o.upFrom) / o.upRate > RUN_UP_MAX_S) {
+    out.rate_rpm_per_s = `the run-up would last ${Math.round((o.upTo - o.upFrom) / o.upRate)} s simulated; at most ${RUN_UP_MAX_S} s: raise the rate to ≥ ${Math.ceil((o.upTo - o.upFrom) / RUN_UP_MAX_S)} rpm/s`;
+  }
+  return out;
+}
+
 export function campbellRequest(model, o) {
   const n = Math.min(Math.max(o.points, 24), CAMPBELL_MAX_SPEEDS);
   return { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, n, false), orders: o.orders };
@@ -47,8 +70,14 @@ export function mountOrdersView(root, ctx) {
   const tracksPlot = new PlotPanel({ title: 'Order tracks', exportName: () => exportName('orders', ctx.presetName(), '').replace(/\.$/, ''), height: 400 });
   const campbellPlot = new PlotPanel({ title: 'Campbell diagram', exportName: () => exportName('campbell', ctx.presetName(), '').replace(/\.$/, ''), height: 400 });
   const job = new JobRunner(ctx.api, { label: 'order track' });
+  const upJob = new JobRunner(ctx.api, { label: 'run-up' });
+  upJob.el.classList.add('job-run-up');
+  // two progress bars: each says which job it follows
+  job.el.prepend(h('span.job-label', { text: 'stepped' }));
+  upJob.el.prepend(h('span.job-label', { text: 'run-up' }));
   const campbellNote = h('div.slot-campbell');
   let tracks = [];
+  let upTracks = [];
   let campbell = null;
   let stale = true;
   const set = (k, recompute = true) => (x) => { v.setOpt(k, x); if (recompute) { runCampbell(); runCampbell.flush(); } };
@@ -62,15 +91,40 @@ export function mountOrdersView(root, ctx) {
     optionField({ label: 'load parameter', field: 'load_parameter', value: o.loadParam, help: 'default: the preset\'s mean torque (e.g. T_mean)', parse: (x) => x.trim(), onChange: set('loadParam', false) }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startTracks() }, 'Run order track')),
   );
-  v.body.append(job.el, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
+  const upFields = {
+    from_rpm: numberField({ label: 'run-up from', unit: 'rpm', field: 'from_rpm', value: o.upFrom, min: 10, max: 10000, onChange: set('upFrom', false) }),
+    to_rpm: numberField({ label: 'to', unit: 'rpm', field: 'to_rpm', value: o.upTo, min: 10, max: 10000, onChange: set('upTo', false) }),
+    rate_rpm_per_s: numberField({ label: 'ramp', unit: 'rpm/s', field: 'rate_rpm_per_s', value: o.upRate, min: 0.01, max: 10000, help: '003: 14 rpm/s', onChange: set('upRate', false) }),
+    window_revs: numberField({ label: 'window', unit: 'rev', field: 'window_revs', value: o.upRevs, min: 2, max: 64, step: 1, help: 'revolutions per analysis window', onChange: set('upRevs', false) }),
+  };
+  v.controls.append(h('div.control-group.run-up-controls', { role: 'group', 'aria-label': 'simulated run-up' },
+    h('span.group-label', { text: 'simulated run-up, angle domain' }),
+    ...Object.values(upFields),
+    h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startRunUp() }, 'Run run-up'))));
+  v.body.append(job.el, upJob.el, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
+
+  const drawTracks = () => tracksPlot.render(orderTrackFigure(tracks, { runUp: upTracks }));
 
   async function startTracks() {
     v.box.clear();
     try {
       const res = await job.run('order-track', orderTrackRequest(ctx.model(), o));
-      if (res) { tracks = normalizeOrderTracks(res); v.box.clear(); tracksPlot.render(orderTrackFigure(tracks)); } else v.box.show('order track cancelled', 'info');
+      if (res) { tracks = normalizeOrderTracks(res); v.box.clear(); drawTracks(); } else v.box.show('order track cancelled', 'info');
     } catch (err) {
       if (err.notAvailable) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } else v.fail(err);
+    }
+  }
+
+  async function startRunUp() {
+    v.box.clear();
+    const bad = runUpErrors(o);
+    for (const [k, w] of Object.entries(upFields)) setFieldError(w, bad[k] || '');
+    if (Object.keys(bad).length) return;
+    try {
+      const res = await upJob.run('run-up', runUpRequest(ctx.model(), o));
+      if (res) { upTracks = normalizeOrderTracks(res); v.box.clear(); drawTracks(); } else v.box.show('run-up cancelled', 'info');
+    } catch (err) {
+      if (err.notAvailable) tracksPlot.showNote('Run-ups are not available on this server (job kind "run-up").', 'warn'); else v.fail(err);
     }
   }
 
@@ -94,7 +148,9 @@ export function mountOrdersView(root, ctx) {
 
   tracksPlot.render(orderTrackFigure([]));
   campbellPlot.render(campbellFigure(null));
-  const availability = () => { if (ctx.jobKindMissing('order-track')) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } };
+  const availability = () => {
+    if (ctx.jobKindMissing('order-track')) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } else if (ctx.jobKindMissing('run-up')) tracksPlot.showNote('Run-ups are not available on this server (job kind "run-up").', 'warn');
+  };
   return {
     availability,
     activate() {
