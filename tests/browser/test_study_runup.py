@@ -141,3 +141,17 @@ def test_parameter_study_cancel(dash, server):
     assert json.loads(server.get(f"/api/jobs/{job_id}"))["status"] == "cancelled"
     assert "cancelled" in dash.locator(".view-study .message").inner_text()
     assert js_errors(dash) == []
+
+
+def test_parameter_study_error_appears_at_its_level_input(dash):
+    """A level the preset refuses (a negative inertia) fails the job; the rule shows at that factor's levels."""
+    open_view(dash, "study", "preset=arc-spring-5-mass&design=one-at-a-time")
+    dash.locator('.view-study input[data-param="J_sec"]').check()
+    _set(dash, "study", "factor-J_sec", "-1, 0.02")
+    assert "3 runs" in dash.locator(".view-study .run-count").inner_text()
+    dash.locator(".view-study .btn-primary", has_text="Run study").click()
+    err = dash.locator('.view-study .field[data-field="factor-J_sec"] .field-error')
+    err.wait_for(state="visible", timeout=60_000)
+    assert "must be" in err.inner_text()
+    assert dash.locator('.view-study .field[data-field="factor-J_sec"] input').get_attribute("aria-invalid") == "true"
+    assert js_errors(dash) == []
