@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from dmflab.analyses.hysteresis import hysteresis_loop
+from dmflab.analyses.hysteresis import hysteresis_loop, hysteresis_loops
 from dmflab.errors import Cancelled, ParameterError
 from dmflab.solvers.simulate import simulate
 
@@ -73,17 +73,10 @@ def run_simulate_long(req, progress=None, cancel=None) -> dict:
 def run_hysteresis(req, progress=None, cancel=None) -> dict:
     """POST /api/hysteresis and the `hysteresis` job: one steady-state rig loop per speed × amplitude."""
     preset, model, cases = mappers.hysteresis_cases(req)
-    loops = []
-    n = len(cases)
-    for i, (kw, echo) in enumerate(cases):
-        if cancel is not None and cancel():
-            raise Cancelled("hysteresis cancelled")
-        sub = _scaled(progress, i / n, (i + 1) / n)
-        loop = hysteresis_loop(model, progress=sub, cancel=cancel, **kw)
-        loops.append(mappers.loop_response(loop, echo))
-        if progress is not None:
-            progress((i + 1) / n, f"loop {i + 1} of {n} done")
-    return {"model": preset.name, "loops": loops}
+    if cancel is not None and cancel():
+        raise Cancelled("hysteresis cancelled")
+    loops = hysteresis_loops(model, [kw for kw, _ in cases], progress=progress, cancel=cancel)
+    return {"model": preset.name, "loops": [mappers.loop_response(loop, echo) for loop, (_, echo) in zip(loops, cases)]}
 
 
 # ------------------------------------------------------------------------- modes and Campbell

@@ -65,8 +65,23 @@ def test_linear_start_is_exact_for_a_linear_model():
     asm = assemble(m)
     y0 = linear_harmonic_start(asm, 1 / 7.0)
     ss = periodic_steady_state(asm, 1 / 7.0, y0=y0, tol=1e-8)
-    assert ss.periods_integrated == 2           # converged at the first comparison
+    assert ss.periods_integrated == 1           # the state returned to within tol after one period
     np.testing.assert_allclose(ss.states[0], y0, atol=1e-8)
+    np.testing.assert_allclose(ss.final_state, y0, atol=1e-8 * 0.5 * np.ptp(ss.states, axis=0).max() + 1e-12)
+
+
+def test_one_period_acceptance_needs_the_state_to_return():
+    """A start off the cycle must not be accepted after one period: the state-return test fails and
+    the sampled periods decide; the result still matches the exact harmonic response."""
+    m = Model(name="lin", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="m", inertia=0.05)),
+              elements=(Spring(name="k", a="base", b="m", stiffness=800.0),
+                        ViscousDamper(name="c", a="base", b="m", damping=0.2)),
+              motions=(PrescribedMotion(node="base", components=(Harmonic(amplitude=0.01, frequency=7.0),)),))
+    asm = assemble(m)
+    exact = linear_harmonic_start(asm, 1 / 7.0)
+    ss = periodic_steady_state(asm, 1 / 7.0, y0=exact * 1.2, tol=1e-6)
+    assert ss.converged and ss.periods_integrated > 5
+    np.testing.assert_allclose(ss.states[0], exact, atol=2e-6 * np.abs(exact).max())
 
 
 def test_harmonic_balance_matches_integration_on_backlash():

@@ -17,6 +17,7 @@ For a linear viscoelastic element T = K′θ + K″θ̇/ω these give |k_T| = |K
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +26,7 @@ from ..errors import ParameterError
 from ..models.network import Model
 from ..solvers.assembly import AssembledModel, assemble
 from .rig import rig_sides, torsion_rig
-from .steady_state import SteadyState, periodic_steady_state
+from .steady_state import SteadyState, _nonsmooth, periodic_steady_state
 
 
 @dataclass(frozen=True)
@@ -111,7 +112,7 @@ class HysteresisLoop:
     driven_work: float    # ∮ T_driven dθ: the actuator's work per cycle [J]
     steady_kind: str
     converged: bool
-    periods: int
+    periods: float
     contraction: float | None
     final_state: np.ndarray
 
@@ -129,9 +130,16 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
     # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs)
     # loop metrics to ~1e-4 need the integrator at ~tol/10 (measured: rtol 1e-5 gives 1e-5 in the
     # loop area and 1e-4 in |k_T| for arc-spring-5-mass; rtol 1e-6 costs 50 % more time)
+    # A cold start on a model with friction or contacts pre-rolls half a period from rest: the stroke
+    # through a reversal wipes the start's memory, so the linearised start (an operating point by least
+    # squares, ~8 ms on arc-spring-5-mass) buys nothing there; smooth models start from it and settle in
+    # one period (measured, benchmarks/bench_analyses.py)
+    nonsmooth_cold = y0 is None and _nonsmooth(asm)
     ss = periodic_steady_state(asm, 1.0 / frequency, y0=y0, tol=tol, samples=samples, method=method,
                                max_periods=max_periods, observe=[f"{held}.torque"], progress=progress,
-                               cancel=cancel, rtol=tol / 10 if rtol is None else rtol)
+                               cancel=cancel, rtol=tol / 10 if rtol is None else rtol,
+                               preroll=0.5 if nonsmooth_cold else 0.0,
+                               cold_start="rest" if nonsmooth_cold else "linear")
     twist = ss.signal(f"{driven}.angle") - ss.signal(f"{held}.angle")
     torque = ss.signal(f"{held}.torque")
     # the driven side's actuator torque is the reaction to the element torques on it
@@ -161,6 +169,44 @@ def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwis
     return rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=frequency, pretwist=pretwist,
                     speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method, progress=progress,
                     cancel=cancel)
+
+
+def hysteresis_loops(model: Model, cases: list[dict], *, threads: int | None = None, progress=None,
+                     cancel=None) -> list[HysteresisLoop]:
+    """Several rig loops of one model, `cases` the keyword arguments of `hysteresis_loop` for each
+    (amplitude, frequency, speed, ... in SI), in the order given.
+
+    The loops run on up to `threads` threads (default: the CPU count): the compiled integrators release
+    the GIL, so two loops on a 2-core machine take about the time of one. Progress is reported as
+    loops complete; `cancel` reaches every loop."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    n = len(cases)
+    if n == 0:
+        return []
+    workers = max(1, min(n, threads if threads is not None else (os.cpu_count() or 1)))
+    done = 0
+
+    def one(kw):
+        return hysteresis_loop(model, cancel=cancel, **kw)
+
+    if workers == 1:
+        out = []
+        for kw in cases:
+            out.append(one(kw))
+            done += 1
+            if progress is not None:
+                progress(done / n, f"loop {done} of {n} done")
+        return out
+    with ThreadPoolExecutor(workers) as pool:
+        futures = [pool.submit(one, kw) for kw in cases]
+        out = []
+        for fut in futures:     # in order; an error of any loop is raised here
+            out.append(fut.result())
+            done += 1
+            if progress is not None:
+                progress(done / n, f"loop {done} of {n} done")
+    return out
 
 
 def order_filter(signal: np.ndarray, max_order: float, orders_per_period: float) -> np.ndarray:

@@ -4,6 +4,8 @@ Two ways to the periodic response y(t + T) = y(t) of a periodically forced model
 
 * integration — integrate period by period until an explicit cycle-to-cycle criterion holds:
       max_i |y_i(kT) − y_i((k−1)T)| / s_i < tol,   s_i = max(amplitude of state i over a period, its scale)
+  or, for states that creep while what is measured repeats, the sampled signals of two successive
+  periods agree to tol (relative to their range)
   Settling costs about ln(tol)/ln|μ| periods, μ the largest Floquet multiplier (estimated from the
   ratio of successive cycle-to-cycle changes).
 * shooting — Newton on the period map Φ_T(y0) − y0 = 0 with the monodromy matrix M = ∂Φ_T/∂y0 by
@@ -42,7 +44,7 @@ class SteadyState:
     kind: str                     # periodic | period-2 | irregular
     converged: bool
     residual: float               # final cycle-to-cycle change (relative)
-    periods_integrated: int       # periods of simulation spent (incl. shooting's perturbed runs)
+    periods_integrated: float     # periods of simulation spent (incl. a pre-roll and shooting's perturbed runs)
     contraction: float | None     # estimated |μ| from cycle-to-cycle changes
     multipliers: np.ndarray | None  # Floquet multipliers (shooting only)
     method: str
@@ -79,12 +81,12 @@ def _nonsmooth(asm: AssembledModel) -> bool:
     return any(ip[off + L.ELEM_ISTRIDE * e] in (L.ET_RIGID, L.ET_COULOMB) for e in range(ip[L.H_NELEM]))
 
 
-def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: int = 8) -> np.ndarray:
+def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: int = 8, at: float = 0.0) -> np.ndarray:
     """Cold start from the linearised model's steady harmonic response (000 §4.1).
 
     About the static operating point y_op the model is ė = A·e + f(t, y_op) (A by finite differences
     with the constraint modes frozen); its periodic solution is E_k = (ikω·I − A)⁺·F_k for the
-    harmonics F_k of f(t, y_op) over one period. Returns y(0) = y_op + e(0)."""
+    harmonics F_k of f(t, y_op) over one period. Returns y(at) = y_op + e(at), `at` a time [s]."""
     from .linear import _jacobian, _constraint_statuses, operating_point, _map_state
     from ..solvers.assembly import assemble as _assemble
     from ..solvers.kernel import rhs
@@ -110,7 +112,7 @@ def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: in
         # rcond cuts the near-zero eigenvalues of held constraints (a stuck contact's drift mode):
         # the linear model says nothing about where such a body sits on average
         Ek = np.linalg.lstsq(1j * k * omega * eye - A, Fk[k], rcond=1e-9)[0]
-        e0 += Ek if k == 0 else 2 * Ek
+        e0 += Ek if k == 0 else 2 * Ek * np.exp(1j * k * omega * at)
     y = y_op + e0.real
     # a linearisation far from the motion (friction, contacts) can predict nonsense: then start at y_op
     if not np.all(np.isfinite(y)) or np.max(np.abs(e0.real) / asm.state_scale) > 1e4:
@@ -121,17 +123,25 @@ def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: in
 def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray | None = None, tol: float = 1e-6,
                           max_periods: int = 400, samples: int = 256, method: str = "auto", rtol: float | None = None,
                           integrator: str = "auto", progress=None, cancel=None, min_periods: int = 1,
-                          observe: list[str] | None = None, cold_start: str = "linear") -> SteadyState:
+                          observe: list[str] | None = None, cold_start: str = "linear",
+                          preroll: float = 0.0) -> SteadyState:
     """Periodic steady state of `asm` under forcing of period `period` [s]. See the module docstring.
 
     y0 warm-starts from a neighbouring solution (phase 0 = t multiple of the period). tol is the
     cycle-to-cycle criterion (relative). By default it applies to every state; `observe` names the
     signals that must repeat instead (e.g. a twist and a torque): a model whose internal state creeps
     (zero-preload springs between friction shoes) still has a periodic response in what is measured.
-    Every period is sampled at `samples` points; the period that meets the criterion is the result,
-    so a perfect warm start costs two periods. rtol of the integrator defaults to tol/100 so that
+    Every period is sampled at `samples` points; the period that meets the criterion is the result.
+    A period is accepted when its end state returns to its start state (the criterion above, so a
+    perfect warm start costs one period) or, failing that (a creeping state), when its sampled
+    observed signals repeat those of the period before. rtol of the integrator defaults to tol/100 so that
     integration error does not masquerade as non-periodicity. Without y0, a cold run starts from the
     linearised harmonic response (cold_start="linear", 000 §4.1) or from rest ("rest").
+    preroll (a fraction of the period, cold starts only) integrates from phase 1 − preroll up to
+    phase 0 before the first sampled period: with friction the linearised start is far off (stuck
+    shoes where the cycle has them sliding), and half a stroke through a reversal wipes that memory,
+    so the first sampled period is already near the cycle (arc-spring-5-mass on the rig: 2.5
+    periods instead of 3, measured in benchmarks/bench_analyses.py).
     """
     if not (math.isfinite(period) and period > 0):
         raise ParameterError("period", "must be > 0", period)
@@ -140,10 +150,19 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     if not 1e-12 < tol < 1:
         raise ParameterError("tol", "must lie in (1e-12, 1)", tol)
     rtol = min(1e-6, tol / 100) if rtol is None else rtol
+    if not (0.0 <= preroll < 1.0):
+        raise ParameterError("preroll", "must lie in [0, 1) (a fraction of the period)", preroll)
+    pre_used = 0.0
     if y0 is None:
         # (a model without states, e.g. a rig with both sides prescribed, has nothing to start)
-        y = (linear_harmonic_start(asm, period) if cold_start == "linear" and asm.n_state > 0
+        t_pre = period * (1.0 - preroll) if preroll > 0 and asm.n_state > 0 else None
+        y = (linear_harmonic_start(asm, period, at=t_pre or 0.0) if cold_start == "linear" and asm.n_state > 0
              else asm.y0.copy())
+        if t_pre is not None:
+            # forcing is T-periodic: integrating from (1 − preroll)·T to T ends at phase 0
+            _, y, _, _ = integrate(asm, y, t_pre, period, np.array([period]), method=integrator, rtol=rtol,
+                                   work=asm.work())
+            pre_used = preroll
     else:
         y = np.array(y0, dtype=float)
     if method == "shooting":
@@ -159,7 +178,7 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
             raise ParameterError("observe", f"unknown signal in {observe}") from None
     else:
         cols = None
-    used = 0
+    used = pre_used   # periods integrated, the pre-roll included
     h_last = 0.0
 
     def one_period(y_start):
@@ -179,6 +198,13 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
                            signal_names=tuple(names), kind="periodic", converged=True, residual=0.0,
                            periods_integrated=used, contraction=None, multipliers=None, method="integration",
                            final_state=y_end)
+    def state_return(states, y_start, y_stop):
+        # the documented criterion: the state at the period's end against its start, each state scaled
+        # by its amplitude over the period (at least its scale); a returning state means every signal
+        # repeats, so one period can settle it — a creeping internal state fails here and the sampled
+        # signals decide instead
+        return float(np.max(np.abs(y_stop - y_start) / np.maximum(np.ptp(states, axis=0), asm.state_scale)))
+
     history: list[float] = []
     out, y_end = one_period(y)
     sig = sample_signals(asm, t_out, out)
@@ -186,7 +212,10 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     scale = np.maximum(np.ptp(meas_hist[0], axis=0), asm.state_scale if cols is None else 1e-12)
     kind, converged, contraction = "irregular", False, None
     tried_shooting = False
-    for k in range(max_periods):
+    r_state = state_return(out, y, y_end)
+    settled_first = r_state < tol and min_periods <= 1
+    for k in range(0 if settled_first else max_periods):
+        y_start = y_end
         out, y_next = one_period(y_end)
         sig = sample_signals(asm, t_out, out)
         meas = measure(out, sig)
@@ -197,6 +226,11 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
         if len(meas_hist) > 3:
             meas_hist.pop(0)
         y_end = y_next
+        r_state = state_return(out, y_start, y_end)
+        if r_state < tol and k + 2 >= min_periods:
+            kind, converged = "periodic", True
+            history[-1] = r_state   # the residual that decided
+            break
         if len(history) >= 4 and all(h > 0 for h in history[-4:-1]):
             ratios = [history[-i] / history[-i - 1] for i in (1, 2, 3)]
             contraction = float(np.exp(np.mean(np.log(np.maximum(ratios, 1e-300)))))
@@ -222,7 +256,9 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
         if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
             from ..errors import Cancelled
             raise Cancelled("steady state cancelled")
-    residual = history[-1] if history else 0.0
+    if settled_first:
+        kind, converged = "periodic", True
+    residual = history[-1] if history else r_state
     n_per = 1
     if kind == "period-2":
         # one more period after this one completes the doubled cycle in a single record

@@ -169,7 +169,7 @@ def _initial_step(ip, fp, work, t, y, f0, rtol, atol, hmax, tmp, f1):
     return min(100 * h0, h1, hmax)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)   # releases the GIL: loops of one request run on threads
 def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land,
            evlog):
     """Integrate from t0 to t_end; y_out[j] = y(t_out[j]). Returns (status, y(t_reached))."""
@@ -198,6 +198,9 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     has_modes = _n_constraints(ip) > 0
     nevent = 0
     nchain = 0     # consecutive located events that cut their step short
+    # events are located to a fraction 10·rtol of the step (at least 0.1 ns): a timing error δθ·h
+    # perturbs the state by about δθ times the step's own change, below the local error allowed
+    ev_theta = 10.0 * rtol
     nforced = 0    # steps taken whole because of chattering
     t = t0
     nfev = 1
@@ -302,7 +305,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 lo = 0.0
                 hi = th_hi
                 for _ in range(40):
-                    if (hi - lo) * h < 1e-10 * max(1.0, abs(t)):   # 0.1 ns: timing error negligible
+                    if (hi - lo) < ev_theta or (hi - lo) * h < 1e-10 * max(1.0, abs(t)):
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_dopri(r1, r2, r3, r4, r5, mid, tmp)
@@ -452,7 +455,7 @@ def jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, ftmp):
     work[work.size - 1] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land,
            evlog):
     """Integrate with RODAS from t0 to t_end; same contract as dopri5."""
@@ -486,6 +489,9 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     has_modes = _n_constraints(ip) > 0
     nevent = 0
     nchain = 0     # consecutive located events that cut their step short
+    # events are located to a fraction 10·rtol of the step (at least 0.1 ns): a timing error δθ·h
+    # perturbs the state by about δθ times the step's own change, below the local error allowed
+    ev_theta = 10.0 * rtol
     nforced = 0    # steps taken whole because of chattering
     t = t0
     nfev = 1
@@ -625,7 +631,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 lo = 0.0
                 hi = th_hi
                 for _ in range(40):
-                    if (hi - lo) * h < 1e-10 * max(1.0, abs(t)):   # 0.1 ns: timing error negligible
+                    if (hi - lo) < ev_theta or (hi - lo) * h < 1e-10 * max(1.0, abs(t)):
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_rodas(y, ynew, c3, c4, mid, tmp)

@@ -1105,7 +1105,7 @@ def rhs(t, y, ip, fp, work, dy):
             dy[nf + fi] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def evaluate_samples(ts, ys, ip, fp, work, out):
     """Re-evaluate the RHS at each sample and record everything an analysis may ask for.
 
