@@ -138,7 +138,8 @@ def test_parameter_study_cancel(dash, server):
     dash.locator(".view-study .job button", has_text="Cancel").click()
     _wait_job(dash, ".view-study .job", "cancelled", timeout=30_000)
     job_id = dash.locator(".view-study .job").get_attribute("data-job-id")
-    assert json.loads(server.get(f"/api/jobs/{job_id}"))["status"] == "cancelled"
+    rec = json.loads(server.get(f"/api/jobs/{job_id}"))
+    assert rec["status"] == "cancelled" and rec["progress"] < 1
     assert "cancelled" in dash.locator(".view-study .message").inner_text()
     assert js_errors(dash) == []
 
