@@ -87,8 +87,10 @@ class ProcessPool:
                     pass
 
 
-def _isolated_worker(conn, initializer) -> None:
-    """Loop of an IsolatedPool process: (fn, args, kwargs) in, ("ok", result) | ("error", exc) out."""
+def _isolated_worker(conn, initializer, server_pid=None) -> None:
+    """Loop of an IsolatedPool process: (fn, args, kwargs) in, ("ok", result) | ("error", exc) out.
+    `server_pid`: the process that owns the pool — the fork server is this process's parent."""
+    worker.SERVER_PID = server_pid
     if initializer is not None:
         initializer()
     while True:
@@ -140,7 +142,7 @@ class _Slot:
     def _spawn(self) -> None:
         ctx = _forkserver()
         parent, child = ctx.Pipe()
-        proc = ctx.Process(target=_isolated_worker, args=(child, self.pool._initializer), daemon=True)
+        proc = ctx.Process(target=_isolated_worker, args=(child, self.pool._initializer, os.getpid()), daemon=True)
         proc.start()
         child.close()
         self.proc, self.conn = proc, parent

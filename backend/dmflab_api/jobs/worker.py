@@ -39,9 +39,33 @@ def init_worker() -> None:
     dmflab.warmup()
 
 
+#: pid of the server this worker computes for; set by executors._isolated_worker, whose processes are
+#: children of a fork server that may outlive a killed server (so the parent pid says nothing)
+SERVER_PID: int | None = None
+
+
+def server_alive(parent: int) -> bool:
+    """False once the server is gone: SERVER_PID (when known) has exited or is a zombie, or this
+    process has been re-parented away from `parent`."""
+    if SERVER_PID is None:
+        return os.getppid() == parent
+    try:
+        os.kill(SERVER_PID, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        with open(f"/proc/{SERVER_PID}/stat") as f:
+            return f.read().rsplit(")", 1)[-1].split()[0] != "Z"
+    except OSError:
+        return True   # no /proc: existence is all we can tell
+
+
 def _watch_parent(interval_s: float = 0.5) -> None:
     """An idle pool worker waits on a queue whose pipe it holds open itself, so it would outlive a
-    killed server forever; this thread ends the process once it has been re-parented."""
+    killed server forever; this thread ends the process once the server is gone (the compiled
+    kernels release the GIL, so it also runs while a computation is under way)."""
     import threading
 
     parent = os.getppid()
@@ -49,7 +73,7 @@ def _watch_parent(interval_s: float = 0.5) -> None:
     def watch():
         while True:
             time.sleep(interval_s)
-            if os.getppid() != parent:
+            if not server_alive(parent):
                 os._exit(0)
 
     threading.Thread(target=watch, name="dmflab-parent-watch", daemon=True).start()
@@ -85,7 +109,7 @@ class CancelSignal:
             except OSError:
                 self.reason = "cancelled by request"
             return True
-        if os.getppid() != self.parent:  # re-parented: the server is gone, nobody wants the result
+        if not server_alive(self.parent):  # the server is gone: nobody wants the result
             self.reason = "server gone"
             return True
         return False
