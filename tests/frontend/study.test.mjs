@@ -94,6 +94,10 @@ test('study figures: responses per run with units, main effects as grouped bars'
   assert.equal(oat.data.length, 0);
   assert.match(oat.layout.annotations[0].text, /two-level/);
   assert.match(studyResponseFigure(null).layout.yaxis.title.text, /\[Hz\]/);
+  // a mode no run has (above f_max everywhere) is not drawn
+  const padded = normalizeStudy({ ...RESULT, responses: RESULT.responses.map((r) => [...r, null]), response_names: [...RESULT.response_names, 'f4_Hz'], response_units: ['Hz', 'Hz', 'Hz', 'Hz'] });
+  assert.equal(studyResponseFigure(padded).data.length, 3);
+  assert.equal(mainEffectsFigure(padded).data.length, 3);
 });
 
 test('study figures: mixed units get one panel each; the runs table carries units', () => {

@@ -115,9 +115,12 @@ export function responseLabel(name) {
   return String(name).replace(/_(Hz|Nm_per_deg|deg|J|Nm|rpm)$/, '').replace(/_/g, ' ');
 }
 
+/** Responses grouped by unit; a response no run has (a mode above f_max in every run) is left out. */
 function groupsByUnit(study) {
-  const units = [...new Set(study.units)];
-  return units.map((u) => ({ unit: u, idx: study.names.map((_, j) => j).filter((j) => study.units[j] === u) }));
+  const has = (j) => study.responses.some((row) => Number.isFinite(row[j]));
+  const idx = study.names.map((_, j) => j).filter(has);
+  const units = [...new Set(idx.map((j) => study.units[j]))];
+  return units.map((u) => ({ unit: u, idx: idx.filter((j) => study.units[j] === u) }));
 }
 
 function runHover(study, i) {

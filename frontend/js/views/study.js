@@ -80,7 +80,7 @@ export function mountStudyView(root, ctx) {
   const table2 = h('div.table2-factors.field', {}, h('span.field-label', { text: '003 Table 2 factors (low / high)' }),
     h('ul.compact', {}, TABLE_2_FACTORS.map((f) => h('li', {}, h('strong', { text: `${f.letter} ` }), `${f.name}: ${formatNumber(f.low, 3)} / ${formatNumber(f.high, 3)} ${f.unit} (sets ${f.sets})`))));
   const gens = optionField({ label: 'generators', field: 'generators', value: o.gens.join(', '), help: 'optional: factor=WORD of base letters, e.g. k_4a=AB (fewer runs)', parse: parseGenerators,
-    onChange: (g) => { v.setOpt('gens', Object.entries(g).map(([k, w]) => `${k}=${w}`)); showRuns(); } });
+    onChange: (g) => { v.setOpt('gens', Object.entries(g).map(([k, w]) => `${k}=${w}`)); layoutFields(); } });
   const response = selectField({ label: 'response', field: 'response', value: o.response, choices: [['modes', 'natural frequencies (linearised)'], ['hysteresis', 'rig loop: k_dyn, lag, energy']], onChange: (x) => { v.setOpt('response', x); layoutFields(); } });
   const speed = optionField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, type: 'number', help: 'empty: the preset\'s (rig loop: 0)', attrs: { min: 0, step: 'any' },
     parse: (s) => { if (s.trim() === '') return ''; const x = Number(s); if (!Number.isFinite(x) || x < 0) throw new Error('needs a speed ≥ 0 or nothing'); return String(x); }, onChange: set('speed') });
@@ -117,6 +117,9 @@ export function mountStudyView(root, ctx) {
     amplitude.hidden = !loop;
     frequency.hidden = !loop;
     staticLoad.hidden = !t2;
+    const genNames = Object.keys(studyOptions(o).generators);
+    const baseFactors = o.params.filter((n) => !genNames.includes(n));
+    gens.querySelector('.field-help').textContent = `optional: factor=WORD of base letters (fewer runs)${baseFactors.length ? `: ${baseFactors.map((n, i) => `${String.fromCharCode(65 + i)} = ${n}`).join(', ')}` : ''}`;
     speed.querySelector('.field-help').textContent = t2 ? 'empty: 1000 rpm (003)' : loop ? 'empty: 0 (the rig loop\'s DMF speed)' : 'empty: the preset\'s speed';
     designNote.textContent = t2 && ctx.presetName() !== TABLE_2_PRESET
       ? `runs on ${TABLE_2_PRESET} at its preset values (003's driveline); choose ${TABLE_2_PRESET} in the model panel to vary its other parameters`
