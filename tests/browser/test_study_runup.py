@@ -61,6 +61,11 @@ def test_run_up_overlaid_on_stepped_tracks(dash, server, screenshots):
     assert lines[0]["color"] == lines[1]["color"] and lines[1]["dash"] == "dot"
     assert "upRate=500" in dash.evaluate("location.hash")
     dash.screenshot(path=str(screenshots / "orders-run-up-overlay.png"))
+    # another model: the tracks drawn are said to be outdated
+    assert dash.locator(".view-orders .tracks-outdated").is_hidden()
+    dash.locator('.model-panel .param[data-param="c_spring"] input[type=range]').focus()
+    dash.keyboard.press("ArrowRight")
+    dash.locator(".view-orders .tracks-outdated").wait_for(state="visible", timeout=10_000)
     assert js_errors(dash) == []
 
 

@@ -101,15 +101,19 @@ export function mountOrdersView(root, ctx) {
     h('span.group-label', { text: 'simulated run-up, angle domain' }),
     ...Object.values(upFields),
     h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startRunUp() }, 'Run run-up'))));
-  v.body.append(job.el, upJob.el, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
+  const outdated = h('div.message.message-info.tracks-outdated', { hidden: true }, 'The model changed since these tracks: run them again to update.');
+  const resultFor = { stepped: null, runUp: null };
+  const markOutdated = () => { const key = JSON.stringify(ctx.model()); outdated.hidden = !Object.values(resultFor).some((k) => k && k !== key); };
+  v.body.append(job.el, upJob.el, outdated, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
 
   const drawTracks = () => tracksPlot.render(orderTrackFigure(tracks, { runUp: upTracks }));
 
   async function startTracks() {
     v.box.clear();
+    const key = JSON.stringify(ctx.model());
     try {
       const res = await job.run('order-track', orderTrackRequest(ctx.model(), o));
-      if (res) { tracks = normalizeOrderTracks(res); v.box.clear(); drawTracks(); } else v.box.show('order track cancelled', 'info');
+      if (res) { tracks = normalizeOrderTracks(res); resultFor.stepped = key; markOutdated(); v.box.clear(); drawTracks(); } else v.box.show('order track cancelled', 'info');
     } catch (err) {
       if (err.notAvailable) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } else v.fail(err);
     }
@@ -120,9 +124,10 @@ export function mountOrdersView(root, ctx) {
     const bad = runUpErrors(o);
     for (const [k, w] of Object.entries(upFields)) setFieldError(w, bad[k] || '');
     if (Object.keys(bad).length) return;
+    const key = JSON.stringify(ctx.model());
     try {
       const res = await upJob.run('run-up', runUpRequest(ctx.model(), o));
-      if (res) { upTracks = normalizeOrderTracks(res); v.box.clear(); drawTracks(); } else v.box.show('run-up cancelled', 'info');
+      if (res) { upTracks = normalizeOrderTracks(res); resultFor.runUp = key; markOutdated(); v.box.clear(); drawTracks(); } else v.box.show('run-up cancelled', 'info');
     } catch (err) {
       if (err.notAvailable) tracksPlot.showNote('Run-ups are not available on this server (job kind "run-up").', 'warn'); else v.fail(err);
     }
@@ -157,6 +162,6 @@ export function mountOrdersView(root, ctx) {
       availability();
       if (stale) { runCampbell(); runCampbell.flush(); }
     },
-    modelChanged(active) { stale = true; if (active) runCampbell(); },
+    modelChanged(active) { stale = true; markOutdated(); if (active) runCampbell(); },
   };
 }
