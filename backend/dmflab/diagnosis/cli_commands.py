@@ -60,6 +60,12 @@ def _print(out):
     print(f"{out['kind']}: baseline spring{''.join(', ' + b for b in out['baseline'])}")
     print(f"missing effect: {out['missing_effect']}" + (f"  (then {', '.join(out['effects_added'][1:])})"
                                                         if len(out['effects_added']) > 1 else ""))
+    cal = out.get("baseline_calibration")
+    if cal and cal.get("parameters"):
+        print(f"baseline calibration: gap of the preset {cal['gap_preset']:.2%} -> {cal['gap_calibrated']:.2%} "
+              f"({cal['gap_calibrated_cv']:.2%} held-out)")
+        for k, v in cal["parameters"].items():
+            print(f"    {k:48s} {v['preset_value']:.4g} -> {v['value']:.4g} {v['unit']}  ± {v['stderr']:.2g}")
     print(f"gap before {out['gap_before']:.2%}  after {out['gap_after']:.2%}  noise {out['gap_noise']:.2%}  "
           f"[{out['gap_unit']}]")
     for k, v in out["parameters"].items():
@@ -67,6 +73,8 @@ def _print(out):
     print("ranking (held-out gap):")
     for r in out["ranking"]:
         print(f"    {r['name']:26s} {r['gap']:.2%}  {'significant' if r['significant'] else ''}")
+    for r in out.get("not_ranked", []):
+        print(f"    not ranked: {r['name']:16s} {r['reason']}")
     print("evidence: " + out["evidence"])
     print(f"({out['elapsed_s']:.1f} s)")
 

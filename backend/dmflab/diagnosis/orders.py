@@ -2,23 +2,44 @@
 
 Rows `load,signal,order,speed_rpm,amplitude`: `load` is the preset's load parameter (`throttle` for
 driveline-4cyl), `signal` a signal of the model ('secondary.speed', 'arc_spring.twist'), amplitude in
-the signal's SI unit (peak, as dmflab.analyses.order_tracking.order_track gives it). The baseline is
-the preset as given (with --set overrides); candidates are elements added between the DMF's primary
-and secondary: stiffening_stage, viscous_damping, coulomb_friction.
+the signal's SI unit (peak, as dmflab.analyses.order_tracking.order_track gives it).
 
-One model evaluation is a periodic steady state per load and speed (order_track, ~0.5 s each for
-driveline-4cyl), so the fits run on a response surface: each candidate is evaluated by the core at a
-few values of its parameter (0 and three more), the log-amplitudes are interpolated in between (PCHIP,
-monotone and exact at the nodes), identify fits on that surface, and the named effect is finally
-evaluated exactly at the fitted value (`gap_after_exact`). A stiffening stage changes the response
+(a) Baseline calibration. The preset's DMF damping — viscous `c_dmf` [N·m·s/rad] and hysteresis
+torque `T_hyst` [N·m] (`BASELINE_CALIBRATION`; both "assumed" in the preset, the first thing a DMF
+engineer calibrates) — is fitted to the tracks with dmflab.calibration.identify directly on the core
+(bounded trust-region least squares within the preset's ranges, uncertainty from its Jacobian).
+Damping only, on purpose: it changes the amplitudes at every load alike and cannot make the DMF
+stiffer at one load only, so a hidden stiffening stage stays in the residual (a stiffness scale such
+as 003's `stiff_scale` would absorb it). The preset's gap before and after this calibration is
+reported (`baseline_calibration`); the candidates are ranked against the calibrated baseline.
+
+(c) Candidates are elements added between the DMF's primary and secondary (`dmf_elements`):
+stiffening_stage, centrifugal_friction, angle_dependent_friction (friction ∝ the arc spring's torque),
+stiction (the DMF's Coulomb hysteresis becomes LuGre friction, 000 eq 1) and fractional_damping
+(002 eq 18). viscous_damping and coulomb_friction would add a second element in parallel to the
+calibrated c_dmf / T_hyst — the same parameter — and are listed in `not_ranked` with that reason, as
+are clearance (no load's twist passes zero, so a free play only shifts the mean twist) and
+spring_mass (the preset's arc spring is one tabulated element).
+
+One model evaluation is a periodic steady state per load and speed (order_track, ~0.5–1 s for
+driveline-4cyl at 16 rows; ~4 s with a fractional damper), so the candidate fits run on a response
+surface: each candidate is evaluated by the core at a few values of its parameter (0 and two to four
+more), the log-amplitudes are interpolated in between (PCHIP, monotone and exact at the nodes), and
+the calibrated damping enters linearly through the Jacobian J = ∂ln A/∂(c_dmf, T_hyst) at the
+calibrated point, so every cross-validation fold refits the damping together with the candidate
+(and the baseline's own held-out gap refits the damping per fold). The named effect is finally
+evaluated exactly at the fitted values (`gap_after_exact`). A stiffening stage changes the response
 only through which loads work beyond its knee (the twist oscillates by well under a degree around the
 load's mean twist), so its knee is scanned over the gaps between the loads' mean DMF twists and its
-stiffness fitted for each.
+stiffness fitted for each; stiction scans its Stribeck speed, fractional damping its order.
 
 Residuals (ln A_model − ln A_meas)/σ, σ the relative noise of the amplitudes: from the optional
 column `amplitude_std` (relative), else from the scatter of ln A about a quadratic in ln(speed) per
 track with the worst point left out (pooled), at least 0.2 %. Gap: RMS relative amplitude error on held-out speeds
 (folds over interleaved speeds).
+
+With an `executor` (concurrent.futures) the core evaluations of a batch (surface nodes, refinements,
+the Jacobian columns of the calibration) run in parallel, one order track per task.
 """
 
 from __future__ import annotations
@@ -30,18 +51,37 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from .effects import DEG, EFFECTS, RPM
+from .effects import DEG, EFFECTS, OMEGA_1000, PRESLIDE, RPM, VOCABULARY
 from .fitting import fit_multistart
 from .measurements import read_order_tracks
 
-ORDER_CANDIDATES = ("stiffening_stage", "viscous_damping", "coulomb_friction")
+#: step (a): preset parameters calibrated to the tracks (the DMF's damping: viscous, hysteresis)
+BASELINE_CALIBRATION = ("c_dmf", "T_hyst")
+#: candidates that would duplicate a calibrated baseline parameter (same element type in parallel)
+REDUNDANT_WITH = {"viscous_damping": "c_dmf", "coulomb_friction": "T_hyst"}
+ORDER_CANDIDATES = ("stiffening_stage", "viscous_damping", "coulomb_friction", "centrifugal_friction",
+                    "angle_dependent_friction", "stiction", "fractional_damping")
+#: the preset's DMF: its two sides, its arc spring and hysteresis elements, the parameters behind them
+DMF = dict(a="primary", b="secondary", spring="arc_spring", k_soft="k1_arc", t_hyst="T_hyst")
+#: Stribeck speeds [°/s] and fractional orders [-] scanned (the shape parameters of stiction and fractional damping)
+STRIBECK_SCAN = (5.0, 50.0)
+FRACTIONAL_SCAN = (0.3, 0.7)
 
 
-def dmf_elements(effects, p, *, a="primary", b="secondary"):
-    """Elements the candidates add between the DMF's two sides of a preset (names prefixed diag_)."""
-    from ..models import CoulombFriction, StagedSpring, ViscousDamper
+def dmf_elements(effects, p, *, values=None, band=(1.0, 500.0)):
+    """(elements, preset overrides) that realise the candidate `effects` with parameters `p`
+    ("<effect>.<param>", engineering units) between the preset's DMF primary and secondary.
 
-    els = []
+    values: the preset's values in their units (the soft arc-spring rate k1 [N·m/°] normalises the
+    angle-dependent friction, T_f = (p1/k1)·|T_arc| = p1·|θ| on the soft stage, 001 eqs 11–14 / 002 T_f1;
+    the hysteresis torque T_hyst [N·m] is the sliding level of stiction's LuGre element, which then
+    replaces the preset's Coulomb hysteresis: override T_hyst = 0). band [Hz]: where the fractional
+    damper's (iω)^β is fitted (the data's forcing frequencies)."""
+    from ..models import CoulombFriction, FractionalDamper, LuGreFriction, NormalForce, SpringTap, StagedSpring, ViscousDamper
+
+    a, b = DMF["a"], DMF["b"]
+    values = values or {}
+    els, changes = [], {}
     if "stiffening_stage" in effects and p.get("stiffening_stage.stiffness_Nm_per_deg", 0.0) > 0:
         els.append(StagedSpring(name="diag_stage", a=a, b=b, stiffnesses=(p["stiffening_stage.stiffness_Nm_per_deg"] / DEG,),
                                 gaps=(p["stiffening_stage.knee_deg"] * DEG,), compression_only=False))
@@ -50,7 +90,27 @@ def dmf_elements(effects, p, *, a="primary", b="secondary"):
     if "coulomb_friction" in effects and p.get("coulomb_friction.torque_Nm", 0.0) > 0:
         els.append(CoulombFriction.constant_torque(name="diag_friction", a=a, b=b, torque=p["coulomb_friction.torque_Nm"],
                                                    v_min=0.05))
-    return tuple(els)
+    if "centrifugal_friction" in effects and p.get("centrifugal_friction.torque_at_1000rpm_Nm", 0.0) > 0:
+        # normal force m·r·Ω² with Ω the DMF's mean speed: T = T_1000·(Ω / 1000 rpm)²
+        els.append(CoulombFriction(name="diag_centrifugal", a=a, b=b, mu=1.0, radius=1.0, v_min=0.05, normal=NormalForce(
+            mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000 ** 2, radius=1.0)))
+    if "angle_dependent_friction" in effects and p.get("angle_dependent_friction.p1_Nm_per_deg", 0.0) > 0:
+        k1 = float(values[DMF["k_soft"]])
+        els.append(CoulombFriction(name="diag_angle_friction", a=a, b=b, mu=1.0, radius=1.0, v_min=0.05, normal=NormalForce(
+            taps=(SpringTap(element=DMF["spring"], kind="linear", factor=p["angle_dependent_friction.p1_Nm_per_deg"] / k1),))))
+    if "stiction" in effects:
+        tc = float(values[DMF["t_hyst"]])
+        fs = tc + max(0.0, p.get("stiction.breakaway_excess_Nm", 0.0))
+        vs = p.get("stiction.stribeck_speed_deg_s", STRIBECK_SCAN[0]) * DEG
+        els.append(LuGreFriction(name="diag_lugre", a=a, b=b, sigma0=fs / PRESLIDE, sigma1=0.0, sigma2=0.0,
+                                 mu_c=tc / fs, mu_s=1.0, v_s=vs, radius=1.0, normal=NormalForce(bias=fs)))
+        changes[DMF["t_hyst"]] = 0.0
+    if "fractional_damping" in effects and p.get("fractional_damping.coefficient_1Hz_Nm_per_deg", 0.0) > 0:
+        beta = p["fractional_damping.order"]
+        els.append(FractionalDamper(name="diag_fractional", a=a, b=b, order=beta, band_low=band[0], band_high=band[1],
+                                    n_terms=10,
+                                    coefficient=p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta))
+    return tuple(els), changes
 
 
 @dataclass(frozen=True)
@@ -65,52 +125,125 @@ class OrderData:
 
 
 class OrderModel:
-    """The preset at each load with extra DMF elements → amplitudes at the rows (cached)."""
+    """The preset at each load, with baseline overrides `base` and extra DMF elements → amplitudes
+    at the rows [the signals' SI units] and each load's mean |DMF twist| [°] (cached)."""
 
     def __init__(self, data: OrderData, preset: str, overrides=None, load_parameter="throttle", tol=1e-3,
                  samples_per_period=128):
         from ..models.presets import get_preset
 
         self.data = data
+        self.preset_name = preset
         self.preset = get_preset(preset)
         self.overrides = dict(overrides or {})
         self.load_parameter = load_parameter
         self.preset.parameter(load_parameter)          # raises naming the parameter if the preset lacks it
         self.tol = tol
         self.samples = samples_per_period
+        f = data.order * data.speed_rpm / 60.0
+        self.band = (max(0.05, float(f.min()) / 3.0), 3.0 * float(f.max()))   # forcing frequencies [Hz]
         self.cache = {}
         self.evaluations = 0
         self.seconds = 0.0
 
-    def amplitudes(self, effects, p, *, with_means=False):
+    def spec(self):
+        return (self.data, self.preset_name, self.overrides, self.load_parameter, self.tol, self.samples)
+
+    @staticmethod
+    def key(effects, p, base=None):
+        r = lambda d: tuple(sorted((k, round(float(v), 10)) for k, v in (d or {}).items()))  # noqa: E731
+        return (tuple(sorted(effects)), r(p), r(base))
+
+    def values(self, base=None) -> dict:
+        return self.preset.values({**self.overrides, **(base or {})})
+
+    def amplitudes(self, effects, p, *, base=None, with_means=False):
         from ..analyses.order_tracking import order_track
 
-        key = (tuple(sorted(effects)), tuple(sorted((k, round(v, 10)) for k, v in p.items())))
-        if key in self.cache and not with_means:
-            return self.cache[key]
-        t0 = time.perf_counter()
-        d = self.data
-        out = np.zeros(d.amplitude.size)
-        twist = {}
-        for load in np.unique(d.load):
-            rows = np.nonzero(d.load == load)[0]
-            model = self.preset.build({**self.overrides, self.load_parameter: float(load)})
-            model = model.with_elements(*dmf_elements(effects, p))
-            speeds = np.unique(d.speed_rpm[rows])
-            orders = tuple(np.unique(d.order[rows]).tolist())
-            signals = tuple(dict.fromkeys(d.signal[rows].tolist()))
-            sig_all = signals + (("arc_spring.twist",) if with_means and "arc_spring.twist" not in signals else ())
-            tr = order_track(model, speeds=speeds * RPM, orders=orders, signals=sig_all, tol=self.tol,
-                             samples_per_period=self.samples)
-            for i in rows:
-                si = int(np.searchsorted(speeds, d.speed_rpm[i]))
-                out[i] = tr.amplitudes[d.signal[i]][si, orders.index(d.order[i])]
-            if with_means:
-                twist[float(load)] = float(np.mean(np.abs(tr.means["arc_spring.twist"]))) / DEG
-        self.evaluations += 1
-        self.seconds += time.perf_counter() - t0
-        self.cache[key] = out
+        key = self.key(effects, p, base)
+        if key not in self.cache:
+            t0 = time.perf_counter()
+            d = self.data
+            out = np.zeros(d.amplitude.size)
+            twist = {}
+            els, changes = dmf_elements(effects, p, values=self.values(base), band=self.band)
+            for load in np.unique(d.load):
+                rows = np.nonzero(d.load == load)[0]
+                model = self.preset.build({**self.overrides, **(base or {}), **changes, self.load_parameter: float(load)})
+                model = model.with_elements(*els)
+                speeds = np.unique(d.speed_rpm[rows])
+                orders = tuple(np.unique(d.order[rows]).tolist())
+                signals = tuple(dict.fromkeys(d.signal[rows].tolist()))
+                tw = f"{DMF['spring']}.twist"
+                has_spring = any(e.name == DMF["spring"] for e in model.elements)
+                sig_all = signals + ((tw,) if has_spring and tw not in signals else ())
+                tr = order_track(model, speeds=speeds * RPM, orders=orders, signals=sig_all, tol=self.tol,
+                                 samples_per_period=self.samples)
+                for i in rows:
+                    si = int(np.searchsorted(speeds, d.speed_rpm[i]))
+                    out[i] = tr.amplitudes[d.signal[i]][si, orders.index(d.order[i])]
+                if has_spring:
+                    twist[float(load)] = float(np.mean(np.abs(tr.means[tw]))) / DEG
+            self.evaluations += 1
+            self.seconds += time.perf_counter() - t0
+            self.cache[key] = (out, twist)
+        out, twist = self.cache[key]
         return (out, twist) if with_means else out
+
+
+def _evaluate(task):
+    """One core evaluation in a worker: (OrderModel.spec(), effects, p, base) → (amplitudes, twists, seconds)."""
+    spec, effects, p, base = task
+    om = OrderModel(*spec)
+    out, twist = om.amplitudes(effects, p, base=base, with_means=True)
+    return out, twist, om.seconds
+
+
+class _Batch:
+    """Independent core evaluations [(effects, p, base)] — in parallel on an executor — into om's cache."""
+
+    def __init__(self, om, executor, check, say):
+        self.om, self.executor, self.check, self.say = om, executor, check, say
+
+    def run(self, jobs, *, label="", frac=(0.0, 1.0)):
+        om = self.om
+        todo, seen = [], set()
+        for j in jobs:
+            k = om.key(*j)
+            if k not in om.cache and k not in seen:
+                seen.add(k)
+                todo.append(j)
+        n = max(1, len(todo))
+        if self.executor is not None and len(todo) > 1:
+            futs = [self.executor.submit(_evaluate, (om.spec(), *j)) for j in todo]
+            for i, (j, fu) in enumerate(zip(todo, futs)):
+                try:
+                    self.check()
+                except BaseException:
+                    for g in futs:
+                        g.cancel()
+                    raise
+                out, twist, s = fu.result()
+                om.cache[om.key(*j)] = (out, twist)
+                om.evaluations += 1
+                om.seconds += s
+                self.say(frac[0] + (frac[1] - frac[0]) * (i + 1) / n, f"{label}: {i + 1} of {len(todo)} core evaluations")
+        else:
+            for i, j in enumerate(todo):
+                self.check()
+                om.amplitudes(j[0], j[1], base=j[2])
+                self.say(frac[0] + (frac[1] - frac[0]) * (i + 1) / n, f"{label}: {i + 1} of {len(todo)} core evaluations")
+        return [om.amplitudes(j[0], j[1], base=j[2]) for j in jobs]
+
+
+class _BaselineResiduals:
+    """(ln A(c_dmf, T_hyst) − ln A_meas)/σ of the preset on the core, for identify (picklable)."""
+
+    def __init__(self, om, y, sigma):
+        self.om, self.y, self.sigma = om, y, sigma
+
+    def __call__(self, values):
+        return (np.log(self.om.amplitudes((), {}, base=values)) - self.y) / self.sigma
 
 
 def read_order_data(source) -> OrderData:
@@ -161,6 +294,7 @@ def read_order_data(source) -> OrderData:
                      noise_source=src)
 
 
+
 class _Surface:
     """ln A(x) of one candidate (one free parameter, others fixed) by PCHIP through core evaluations."""
 
@@ -173,8 +307,151 @@ class _Surface:
         return self.f(np.clip(x, self.lo, self.hi))
 
 
+@dataclass(frozen=True)
+class BaselineCalibration:
+    """Step (a) on order tracks: the calibrated preset parameters and the local model around them."""
+
+    keys: tuple                 # calibrated preset parameters (BASELINE_CALIBRATION present in the preset)
+    values: dict                # calibrated values [preset units]
+    nominal: dict               # the preset's values (with overrides) [preset units]
+    box: dict                   # bounds of the per-fold refits [preset units]
+    J: np.ndarray               # ∂ln A/∂value at the calibrated point (rows × keys) [1/preset unit]
+    A: np.ndarray               # amplitudes of the calibrated baseline
+    ident: object               # dmflab.calibration.Identification (None when nothing is calibrated)
+
+    def shift(self, v: dict) -> np.ndarray:
+        """ln A(v) − ln A(values), linear in the calibrated parameters."""
+        if not self.keys:
+            return 0.0
+        return self.J @ np.array([v[k] - self.values[k] for k in self.keys])
+
+
+def calibrate_baseline(om: OrderModel, y, sig, *, keys=BASELINE_CALIBRATION, executor=None, batch=None, cancel=None,
+                       max_nfev: int = 5, diff_step: float = 0.01) -> BaselineCalibration:
+    """Fit the preset's DMF damping (`keys`, default c_dmf [N·m·s/rad] and T_hyst [N·m]) to the
+    measured log-amplitudes y with dmflab.calibration.identify on the core (no global search: the
+    preset's values start a trust-region least-squares fit within the preset's ranges; forward
+    differences of diff_step × range). Returns the values, their uncertainty (ident) and the Jacobian
+    of ln A at the optimum (forward differences, same step) for the per-fold refits."""
+    from ..calibration import identify
+
+    keys = tuple(k for k in keys if k in om.preset.names)
+    nominal = om.values()
+    A_nom = om.amplitudes((), {})
+    if not keys:
+        return BaselineCalibration(keys=(), values={}, nominal={}, box={}, J=np.zeros((y.size, 0)), A=A_nom, ident=None)
+    bounds = {k: (om.preset.parameter(k).low, om.preset.parameter(k).high) for k in keys}
+    x0 = {k: float(nominal[k]) for k in keys}
+    res = _BaselineResiduals(om, y, sig)
+    ident = identify(res, bounds=bounds, x0=x0, global_search=None, max_nfev=max_nfev, diff_step=diff_step,
+                     executor=executor, cancel=cancel)
+    vals = {k: float(ident.values[k]) for k in keys}
+    steps = {}
+    for k in keys:
+        lo, hi = bounds[k]
+        h = diff_step * (hi - lo)
+        steps[k] = h if vals[k] + h <= hi else -h
+    jobs = [((), {}, vals)] + [((), {}, {**vals, k: vals[k] + steps[k]}) for k in keys]
+    outs = batch.run(jobs, label="baseline Jacobian") if batch is not None else [om.amplitudes(*j[:2], base=j[2]) for j in jobs]
+    A = outs[0]
+    J = np.column_stack([(np.log(o) - np.log(A)) / steps[k] for k, o in zip(keys, outs[1:])])
+    box = {}
+    for k in keys:
+        lo, hi = bounds[k]
+        d = max(0.5 * abs(vals[k]), 0.05 * (hi - lo))
+        box[k] = (max(lo, vals[k] - d), min(hi, vals[k] + d))
+    return BaselineCalibration(keys=keys, values=vals, nominal={k: float(nominal[k]) for k in keys}, box=box, J=J, A=A,
+                               ident=ident)
+
+
+def _designs(om, cal, twist, pool, data):
+    """Surfaces to build: [(candidate, fixed values, free key, nodes, zero-node job or None)] and the
+    candidates left out with the reason."""
+    designs, not_ranked = [], []
+    vals = om.values(cal.values)
+    names = {e.name for e in om.preset.build({**om.overrides, **cal.values}).elements}
+    tw = sorted(twist.values())
+    for c in VOCABULARY:
+        if c not in pool:
+            not_ranked.append(dict(name=c, reason="left out by the candidates option"))
+            continue
+        if c in REDUNDANT_WITH and REDUNDANT_WITH[c] in cal.keys:
+            k = REDUNDANT_WITH[c]
+            not_ranked.append(dict(name=c, reason=f"the calibrated baseline already fits the preset's own {k} "
+                                   f"({om.preset.parameter(k).description}); a second such element in parallel is "
+                                   "the same parameter"))
+            continue
+        if c == "clearance":
+            not_ranked.append(dict(name=c, reason="no load's DMF twist passes through zero (mean twists "
+                                   + ", ".join(f"{t:.1f}°" for t in tw) + ", oscillating by well under a degree): a free "
+                                   "play at zero twist only shifts the mean twist and leaves the order amplitudes as "
+                                   "they are" if tw and min(tw) > 1.0 else
+                                   "a free play would replace the preset's tabulated arc spring, which is not built here"))
+            continue
+        if c == "spring_mass":
+            not_ranked.append(dict(name=c, reason="the preset's arc spring is one tabulated two-stage element; splitting "
+                                   "it around an inertia is not built for presets"))
+            continue
+        if c not in ORDER_CANDIDATES:
+            not_ranked.append(dict(name=c, reason="not expressible on the preset's DMF"))
+            continue
+        if c == "stiffening_stage":
+            if not tw:
+                not_ranked.append(dict(name=c, reason=f"the preset has no element {DMF['spring']!r} whose twist places a knee"))
+                continue
+            edges = [0.5 * tw[0]] + [0.5 * (tw[i] + tw[i + 1]) for i in range(len(tw) - 1)]
+            # the DMF's own stiffest stage sets the scale (driveline-4cyl: k2_arc × stiff_scale)
+            k_ref = max(float(vals.get("k1_arc", 10.0)), float(vals.get("k2_arc", 0.0)) * float(vals.get("stiff_scale", 1.0)))
+            for knee in edges:
+                designs.append((c, {"stiffening_stage.knee_deg": knee}, "stiffening_stage.stiffness_Nm_per_deg",
+                                [0.0, 0.25 * k_ref, 0.75 * k_ref, 1.5 * k_ref, 3.0 * k_ref], None))
+        elif c == "viscous_damping":
+            designs.append((c, {}, "viscous_damping.damping_Nms_per_deg", [0.0, 0.002, 0.008, 0.03], None))
+        elif c == "coulomb_friction":
+            designs.append((c, {}, "coulomb_friction.torque_Nm", [0.0, 2.0, 8.0, 25.0], None))
+        elif c == "centrifugal_friction":
+            if np.unique(data.speed_rpm).size < 3:
+                not_ranked.append(dict(name=c, reason="needs tracks over at least three speeds"))
+                continue
+            designs.append((c, {}, "centrifugal_friction.torque_at_1000rpm_Nm", [0.0, 0.3, 1.0, 3.0], None))
+        elif c == "angle_dependent_friction":
+            if DMF["spring"] not in names or DMF["k_soft"] not in vals:
+                not_ranked.append(dict(name=c, reason=f"the preset has no arc spring {DMF['spring']!r} with a soft rate "
+                                       f"{DMF['k_soft']!r} to take the normal force from"))
+                continue
+            designs.append((c, {}, "angle_dependent_friction.p1_Nm_per_deg", [0.0, 0.1, 0.3, 1.0], None))
+        elif c == "stiction":
+            tc = float(vals.get(DMF["t_hyst"], 0.0))
+            if tc <= 0.05:
+                not_ranked.append(dict(name=c, reason=f"the (calibrated) DMF has no hysteresis friction "
+                                       f"({DMF['t_hyst']} = {tc:.3g} N·m) for a breakaway to build on"))
+                continue
+            zero = (("stiction",), {"stiction.breakaway_excess_Nm": 0.0}, cal.values)
+            for vs in STRIBECK_SCAN:
+                designs.append((c, {"stiction.stribeck_speed_deg_s": vs}, "stiction.breakaway_excess_Nm",
+                                [0.0, 1.0 * tc, 3.0 * tc], zero))
+        elif c == "fractional_damping":
+            f = data.order * data.speed_rpm / 60.0
+            fc = float(np.exp(np.mean(np.log(f))))
+            for beta in FRACTIONAL_SCAN:
+                # nodes by the magnitude |b(iω)^β| at the data's mean forcing frequency: 0, 3, 12 N·m/°
+                designs.append((c, {"fractional_damping.order": beta}, "fractional_damping.coefficient_1Hz_Nm_per_deg",
+                                [0.0, 3.0 / fc ** beta, 12.0 / fc ** beta], None))
+    return designs, not_ranked
+
+
+def _param_entry(value, unit, se):
+    """{value, unit, stderr, ci95} with a normal 95 % interval (value ± 1.96·stderr) [unit]."""
+    se = float(se) if se is not None else math.nan
+    return dict(value=float(value), unit=unit, stderr=se, ci95=[float(value - 1.96 * se), float(value + 1.96 * se)])
+
+
 def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, load_parameter="throttle",
-                          folds=4, seed=0, progress=None, cancel=None, candidates=None):
+                          folds=4, seed=0, progress=None, cancel=None, candidates=None, executor=None,
+                          calibrate=BASELINE_CALIBRATION):
+    """Steps a–d on order tracks against a preset (module docstring). calibrate: the preset
+    parameters fitted in step (a) (default: the DMF damping; () leaves the preset as given);
+    executor: concurrent.futures executor for the core evaluations (at most its workers in parallel)."""
     from .workflow import DiagnosisReport, _is_cancelled, significance, threshold
     from ..errors import Cancelled
 
@@ -186,6 +463,8 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     t_start = time.perf_counter()
     data = source if isinstance(source, OrderData) else read_order_data(source)
     om = OrderModel(data, model, overrides, load_parameter)
+    for k in calibrate:
+        om.preset.parameter(k)                      # a clear error for a parameter the preset lacks
     say = progress or (lambda f, m: None)
     n = data.amplitude.size
     y = np.log(data.amplitude)
@@ -195,8 +474,9 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         if _is_cancelled(cancel):
             raise Cancelled("diagnosis cancelled")
 
-    say(0.0, "baseline order tracks")
-    A0, twist = om.amplitudes((), {}, with_means=True)
+    batch = _Batch(om, executor, check, say)
+    say(0.0, "preset order tracks")
+    A_pre, twist_pre = om.amplitudes((), {}, with_means=True)
     speeds = np.unique(data.speed_rpm)
     rng = np.random.default_rng(seed)
     k = max(2, min(folds, speeds.size))
@@ -207,70 +487,91 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         e = A / data.amplitude - 1.0
         return float(np.sqrt(np.mean(e * e))), np.abs(e)
 
-    chi0 = float(np.sum(((np.log(A0) - y) / sig) ** 2))
-    g0, g0_rows = gap_of(A0)
-    # surfaces per candidate: (label, fixed values, free key, nodes)
-    tw = sorted(twist.values())
-    A_scale = 1.0
-    designs = []
-    pool = [c for c in (candidates or ORDER_CANDIDATES) if c in ORDER_CANDIDATES]
-    for c in pool:
-        if c == "stiffening_stage":
-            edges = [0.5 * tw[0]] + [0.5 * (tw[i] + tw[i + 1]) for i in range(len(tw) - 1)]
-            pv = om.preset.values(om.overrides)
-            # the DMF's own stiffest stage sets the scale (driveline-4cyl: k2_arc × stiff_scale)
-            k_ref = max(float(pv.get("k1_arc", 10.0)), float(pv.get("k2_arc", 0.0)) * float(pv.get("stiff_scale", 1.0)))
-            for knee in edges:
-                designs.append((c, {"stiffening_stage.knee_deg": knee}, "stiffening_stage.stiffness_Nm_per_deg",
-                                [0.0, 0.25 * k_ref, 0.75 * k_ref, 1.5 * k_ref, 3.0 * k_ref]))
-        elif c == "viscous_damping":
-            designs.append((c, {}, "viscous_damping.damping_Nms_per_deg", [0.0, 0.002, 0.008, 0.03]))
-        elif c == "coulomb_friction":
-            designs.append((c, {}, "coulomb_friction.torque_Nm", [0.0, 2.0, 8.0, 25.0]))
-    total = sum(len(d[3]) for d in designs)
-    done = 0
-    surfaces = []
+    def chi2(lnA):
+        return float(np.sum(((lnA - y) / sig) ** 2))
+
+    # ---------------------------------------------------------------- (a) calibrate the baseline
+    say(0.02, "calibrating the baseline: " + (", ".join(calibrate) or "nothing"))
+    cal = calibrate_baseline(om, y, sig, keys=tuple(calibrate), executor=executor, batch=batch,
+                             cancel=(lambda: _is_cancelled(cancel)) if cancel is not None else None)
+    A0, twist = om.amplitudes((), {}, base=cal.values, with_means=True)
+    check()
+    g_pre, g_pre_rows = gap_of(A_pre)
+    chi_pre = chi2(np.log(A_pre))
+    g_cal_in, _ = gap_of(A0)
+    lnA0 = np.log(A0)
+    src = "dmflab.calibration.identify"
+
+    def fit_base(rows):
+        if not cal.keys:
+            return {}
+        def res(v):
+            return (lnA0[rows] + cal.shift(v)[rows] - y[rows]) / sig
+        ident, _, _ = fit_multistart(res, cal.box, [dict(cal.values)], maxiter=50, seed=seed)
+        return dict(ident.values)
+
+    pred0 = np.zeros(n)
+    for hold in fold_rows:
+        train = np.setdiff1d(np.arange(n), hold)
+        v = fit_base(train)
+        pred0[hold] = (lnA0 + cal.shift(v))[hold] if cal.keys else lnA0[hold]
+    chi0 = chi2(pred0)
+    g0, g0_rows = gap_of(np.exp(pred0))
+    say(0.3, f"baseline calibrated: gap {g_pre:.1%} → {g_cal_in:.1%}")
+
+    # ---------------------------------------------------------------- (c) candidate surfaces
+    pool = [c for c in (candidates or VOCABULARY)]
+    designs, not_ranked = _designs(om, cal, twist, pool, data)
+    jobs = []
+    for c, fixed, key, xs, zero in designs:
+        jobs += ([zero] if zero else []) + [((c,), {**fixed, key: x}, cal.values) for x in xs[1:]]
+    batch.run(jobs, label="candidate surfaces", frac=(0.3, 0.8))
+
+    def node_values(c, fixed, key, xs, zero):
+        ys = [om.amplitudes(*zero[:2], base=zero[2]) if zero else A0]
+        ys += [om.amplitudes((c,), {**fixed, key: x}, base=cal.values) for x in xs[1:]]
+        return ys
 
     def fit_surface(surf, rows, x0):
         c, fixed, key, xs, S = surf
-
         def res(v):
-            return (S(v[key])[rows] - y[rows]) / sig
-        ident, cost, src = fit_multistart(res, {key: (xs[0], xs[-1])}, [{key: x0}, {key: xs[2]}], maxiter=50, seed=seed)
-        return ident, cost, src
+            return (S(v[key])[rows] + (cal.shift(v)[rows] if cal.keys else 0.0) - y[rows]) / sig
+        bounds = {**cal.box, key: (xs[0], xs[-1])}
+        starts = [{**cal.values, key: x0}, {**cal.values, key: xs[2] if len(xs) > 2 else xs[-1]}]
+        return fit_multistart(res, bounds, starts, maxiter=50, seed=seed)
 
-    for c, fixed, key, xs in designs:
-        ys = [A0]
-        for x in xs[1:]:
-            check()
-            ys.append(om.amplitudes((c,), {**fixed, key: x}))
-            done += 1
-            say(done / (total + 1), f"{c}: {key.split('.')[1]} = {x:g}")
-        surf = (c, fixed, key, list(xs), _Surface(xs, ys))
-        # one refinement: a core evaluation at the surface's optimum on all rows becomes a node
-        ident, _, _ = fit_surface(surf, np.arange(n), xs[1])
+    # one refinement per surface that could be named: a core evaluation at the surface's optimum on
+    # all rows becomes a node (only where the in-sample χ² drop reaches half the naming threshold)
+    chi0_in = chi2(lnA0)
+    surfaces, refine = [], []
+    for c, fixed, key, xs, zero in designs:
+        surf = (c, fixed, key, list(xs), _Surface(xs, node_values(c, fixed, key, xs, zero)))
+        ident, cost, _ = fit_surface(surf, np.arange(n), xs[1])
         x_opt = float(ident.values[key])
-        if min(abs(x_opt - x) for x in xs) > 0.02 * (xs[-1] - xs[0]):
-            check()
-            A_opt = om.amplitudes((c,), {**fixed, key: x_opt})
-            j = int(np.searchsorted(xs, x_opt))
-            xs = list(xs[:j]) + [x_opt] + list(xs[j:])
-            ys = ys[:j] + [A_opt] + ys[j:]
-            surf = (c, fixed, key, xs, _Surface(xs, ys))
-        done += 1
-        say(done / (total + 1), f"{c}: refined at {key.split('.')[1]} = {x_opt:.4g}")
-        surfaces.append(surf)
+        far = min(abs(x_opt - x) for x in xs) > 0.02 * (xs[-1] - xs[0])
+        promising = chi0_in - cost > 0.5 * threshold(n, len(EFFECTS[c].params))
+        if far and promising:
+            refine.append(((c,), {**fixed, key: x_opt}, cal.values))
+        surfaces.append((surf, zero, x_opt, far and promising))
+    batch.run(refine, label="refined surfaces", frac=(0.8, 0.95))
+    final = []
+    for (c, fixed, key, xs, S), zero, x_opt, refined in surfaces:
+        if refined:
+            xs = sorted(list(xs) + [x_opt])
+            S = _Surface(xs, node_values(c, fixed, key, xs, zero))
+        final.append((c, fixed, key, xs, S))
+    check()
 
     ranking = []
-    src = ""
-    for surf in surfaces:
+    for surf in final:
         c, fixed, key, xs, S = surf
         pred = np.zeros(n)
         for hold in fold_rows:
             train = np.setdiff1d(np.arange(n), hold)
             ident, _, src = fit_surface(surf, train, xs[1])
-            pred[hold] = S(ident.values[key])[hold]
-        chi = float(np.sum(((pred - y) / sig) ** 2))
+            v = dict(ident.values)
+            pred[hold] = (S(v[key]) + (cal.shift(v) if cal.keys else 0.0))[hold]
+        chi = chi2(pred)
         g, g_rows = gap_of(np.exp(pred))
         p_extra = len(EFFECTS[c].params)
         ranking.append(dict(name=c, fixed=fixed, gap=g, gap_cv=g, chi2_cv=chi, reduced_chi2=chi / n,
@@ -280,7 +581,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     for r in ranking:
         r["significant"] = bool(r["significance"] > r["threshold"])
     ranking.sort(key=lambda r: r["score"])
-    # one entry per effect (the best knee of a stiffening stage)
+    # one entry per effect (the best knee / Stribeck speed / order)
     seen, ranked = set(), []
     for r in ranking:
         if r["name"] not in seen:
@@ -288,36 +589,65 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             ranked.append(r)
     winner = next((r for r in ranked if r["significant"]), None)
     public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranked]
+
+    # ---------------------------------------------------------------- (d) name, re-evaluate, report
     loc = _localise(data, A0, twist)
-    params, evidence, gap_after, rows_after, A_after, exact = {}, [], g0, g0_rows, A0, None
+    units = {k: om.preset.parameter(k).unit for k in cal.keys}
+    base_params = {}
+    for kk in cal.keys:
+        se = cal.ident.stderr.get(kk, math.nan)
+        base_params[kk] = dict(_param_entry(cal.values[kk], units[kk], se), preset_value=cal.nominal[kk],
+                               ci95=[float(v) for v in cal.ident.ci95[kk]],
+                               description=om.preset.parameter(kk).description)
+    params, model_params, evidence = {}, dict(base_params), []
+    gap_after, rows_after, A_after, exact = g0, g0_rows, A0, None
     if winner is not None:
         c, fixed, key, xs, S = winner["_surf"]
         ident, _, src = fit_surface(winner["_surf"], np.arange(n), xs[1])
         vals = {**fixed, key: float(ident.values[key])}
-        A_after = om.amplitudes((c,), vals)
+        base_after = {kk: float(ident.values[kk]) for kk in cal.keys}
+        check()
+        A_after = om.amplitudes((c,), vals, base=base_after)
         exact = gap_of(A_after)[0]
         gap_after, rows_after = winner["gap"], winner["_rows"]
-        se = ident.stderr.get(key, math.nan)
-        params[key] = dict(value=vals[key], unit=_unit(key), stderr=float(se),
-                           ci95=[vals[key] - 1.96 * se, vals[key] + 1.96 * se])
+        params[key] = _param_entry(vals[key], _unit(key), ident.stderr.get(key, math.nan))
         for kk, vv in fixed.items():
-            lo_hi = _knee_interval(vv, tw) if kk.endswith("knee_deg") else (vv, vv)
-            params[kk] = dict(value=vv, unit=_unit(kk), stderr=math.nan, ci95=list(lo_hi),
-                              note="between the mean DMF twists of the loads: order tracks at these loads cannot place it closer")
+            lo_hi = _knee_interval(vv, sorted(twist.values())) if kk.endswith("knee_deg") else (vv, vv)
+            note = ("between the mean DMF twists of the loads: order tracks at these loads cannot place it closer"
+                    if kk.endswith("knee_deg") else f"the best of the scanned values {_scan_of(kk)}")
+            params[kk] = dict(value=vv, unit=_unit(kk), stderr=math.nan, ci95=list(lo_hi), note=note)
+        model_params = {**params}
+        for kk in cal.keys:
+            model_params[kk] = dict(_param_entry(base_after[kk], units[kk], ident.stderr.get(kk, math.nan)),
+                                    preset_value=cal.nominal[kk])
         evidence = _evidence(c, vals, loc, twist)
     gn = float(sig)
+    if cal.keys:
+        evidence.insert(0, "Baseline calibrated to the tracks (damping only, so that it cannot stand in for a stiffness "
+                        "change): " + ", ".join(f"{kk} {cal.nominal[kk]:.3g} → {cal.values[kk]:.3g} ± "
+                                                f"{base_params[kk]['stderr']:.2g} {units[kk]}" for kk in cal.keys)
+                        + f"; gap of the preset {g_pre:.2%} → {g_cal_in:.2%} ({g0:.2%} held-out). Measured/preset as "
+                        "given: " + ", ".join(f"×{math.exp(float(np.mean(y[data.load == ld] - np.log(A_pre[data.load == ld])))):.2f}"
+                                              f" at load {ld:g}" for ld in np.unique(data.load)) + ".")
     evidence.append(f"Held-out gap {g0:.2%} before, {gap_after:.2%} after (noise {gn:.2%} per amplitude); "
-                    + (f"exact re-evaluation at the fitted value: {exact:.2%}." if exact is not None else
+                    + (f"exact re-evaluation at the fitted values: {exact:.2%}." if exact is not None else
                        "no candidate beats what the noise allows."))
+    if not_ranked:
+        evidence.append("Not ranked: " + "; ".join(f"{r['name']} ({r['reason']})" for r in not_ranked
+                                                  if "candidates option" not in r["reason"]) + ".")
     tests = []
     for load in np.unique(data.load):
         m = data.load == load
+
+        def rms(e, mm):
+            return float(np.sqrt(np.mean(e[mm] ** 2)))
         tests.append(dict(name=f"load {load:g}", load=float(load), mean_dmf_twist_deg=twist.get(float(load)),
-                          gap_before=float(np.sqrt(np.mean(g0_rows[m] ** 2))),
-                          gap_after=float(np.sqrt(np.mean(rows_after[m] ** 2))), unit="relative amplitude error",
+                          gap_preset=rms(g_pre_rows, m), gap_before=rms(g0_rows, m), gap_after=rms(rows_after, m),
+                          unit="relative amplitude error",
                           regions=[dict(name=f"{s} order {o:g}",
-                                        gap_before=float(np.sqrt(np.mean(g0_rows[m & (data.signal == s) & (data.order == o)] ** 2))),
-                                        gap_after=float(np.sqrt(np.mean(rows_after[m & (data.signal == s) & (data.order == o)] ** 2))))
+                                        gap_preset=rms(g_pre_rows, m & (data.signal == s) & (data.order == o)),
+                                        gap_before=rms(g0_rows, m & (data.signal == s) & (data.order == o)),
+                                        gap_after=rms(rows_after, m & (data.signal == s) & (data.order == o)))
                                    for s in dict.fromkeys(data.signal[m].tolist()) for o in np.unique(data.order[m])]))
     comps = []
     for load in np.unique(data.load):
@@ -327,22 +657,40 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                 m = m[np.argsort(data.speed_rpm[m])]
                 x = data.speed_rpm[m].tolist()
                 comps.append(dict(name=f"{s} order {o:g} at load {load:g}", measured=dict(x=x, y=data.amplitude[m].tolist()),
-                                  before=dict(x=x, y=A0[m].tolist()), after=dict(x=x, y=A_after[m].tolist())))
+                                  before=dict(x=x, y=A0[m].tolist()), after=dict(x=x, y=A_after[m].tolist()),
+                                  preset=dict(x=x, y=A_pre[m].tolist())))
     missing = winner["name"] if winner else "none"
+    calib = dict(parameters=base_params, gap_preset=g_pre, gap_calibrated=g_cal_in, gap_calibrated_cv=g0,
+                 chi2_preset=chi_pre, chi2_calibrated=chi2(lnA0), chi2_calibrated_cv=chi0,
+                 method="dmflab.calibration.identify on the core (trust-region least squares from the preset's values, "
+                        "within its ranges); held-out gap with the damping refitted per fold (linearised)",
+                 correlation=(cal.ident.as_dict()["correlation"] if cal.ident is not None else []),
+                 message=cal.ident.message if cal.ident is not None else "nothing calibrated",
+                 nfev=cal.ident.nfev if cal.ident is not None else 0)
+    say(1.0, "done")
     return DiagnosisReport(kind="order_tracks", baseline=(), missing_effect=missing,
                            effects_added=(missing,) if winner else (), gap_before=g0, gap_after=gap_after, gap_noise=gn,
                            gap_unit="RMS relative order-amplitude error on held-out speeds", parameters=params,
-                           model_parameters=params, baseline_parameters={}, ranking=public, evidence=evidence,
-                           steps=[dict(step=1, model=[model], localisation=loc, ranking=public, named=missing)],
+                           model_parameters=model_params, baseline_parameters=base_params, ranking=public,
+                           evidence=evidence,
+                           steps=[dict(step=1, model=[model] + [f"calibrated {kk}" for kk in cal.keys], localisation=loc,
+                                       ranking=public, skipped=not_ranked, named=missing)],
                            tests=tests, comparisons=comps,
                            noise=dict(relative_amplitude=sig, source=data.noise_source, residuals=n,
                                       criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N)"),
                            data=dict(rows=n, loads=np.unique(data.load).tolist(), speeds_rpm=speeds.tolist(),
                                      preset=model, load_parameter=load_parameter),
                            identify=src or "response surface", elapsed_s=time.perf_counter() - t_start,
-                           description=f"{missing} named against {model}" if winner else f"nothing missing against {model}",
-                           extras=dict(gap_after_exact=exact, core_evaluations=om.evaluations,
+                           description=(f"{missing} named against the calibrated {model}" if winner else
+                                        f"nothing missing against the calibrated {model}"),
+                           extras=dict(gap_preset=g_pre, baseline_calibration=calib, not_ranked=not_ranked,
+                                       gap_after_exact=exact, core_evaluations=om.evaluations,
                                        core_seconds=om.seconds))
+
+
+def _scan_of(key):
+    return {"stiction.stribeck_speed_deg_s": f"{', '.join(f'{v:g}' for v in STRIBECK_SCAN)} °/s",
+            "fractional_damping.order": ", ".join(f"{v:g}" for v in FRACTIONAL_SCAN)}.get(key, "")
 
 
 def _unit(key):
@@ -376,8 +724,8 @@ def _evidence(name, vals, loc, twist):
     rows = {r["load"]: r for r in loc["loads"]}
     worst = rows[loc["worst_load"]]
     best = min(rows.values(), key=lambda r: r["gap"])
-    out = [f"The order amplitudes disagree at load {worst['load']:g} (mean DMF twist {worst['mean_dmf_twist_deg']:.1f}°: "
-           f"measured ×{math.exp(worst['mean_log_ratio']):.2f} the model) and agree at load {best['load']:g} "
+    out = [f"The order amplitudes disagree most at load {worst['load']:g} (mean DMF twist {worst['mean_dmf_twist_deg']:.1f}°: "
+           f"measured ×{math.exp(worst['mean_log_ratio']):.2f} the model) and least at load {best['load']:g} "
            f"({best['mean_dmf_twist_deg']:.1f}°: ×{math.exp(best['mean_log_ratio']):.2f})."]
     if name == "stiffening_stage":
         out.append(f"A stiffer DMF at the larger twist only — a further spring stage: "
@@ -387,6 +735,18 @@ def _evidence(name, vals, loc, twist):
         out.append(f"More damping in the DMF: c = {vals['viscous_damping.damping_Nms_per_deg']:.3g} N·m·s/°.")
     elif name == "coulomb_friction":
         out.append(f"More DMF hysteresis: T = {vals['coulomb_friction.torque_Nm']:.3g} N·m.")
+    elif name == "centrifugal_friction":
+        out.append(f"DMF friction growing with speed squared (arc springs pressed outward): "
+                   f"{vals['centrifugal_friction.torque_at_1000rpm_Nm']:.3g} N·m at 1000 rpm.")
+    elif name == "angle_dependent_friction":
+        out.append(f"DMF friction growing with the spring torque (redirection forces): "
+                   f"p1 = {vals['angle_dependent_friction.p1_Nm_per_deg']:.3g} N·m/° of soft-stage twist.")
+    elif name == "stiction":
+        out.append(f"Breakaway above the sliding hysteresis: ΔT = {vals['stiction.breakaway_excess_Nm']:.3g} N·m, "
+                   f"Stribeck speed {vals['stiction.stribeck_speed_deg_s']:.3g} °/s (scanned).")
+    elif name == "fractional_damping":
+        out.append(f"Viscoelastic DMF damping: |b(iω)^β| = {vals['fractional_damping.coefficient_1Hz_Nm_per_deg']:.3g} "
+                   f"N·m/° at 1 Hz, β = {vals['fractional_damping.order']:.3g} (scanned).")
     return out
 
 

@@ -134,7 +134,7 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
     if kind == "order_tracks":
         from .orders import diagnose_order_tracks
         return diagnose_order_tracks(source, baseline=base, model=model, overrides=overrides, folds=folds, seed=seed,
-                                     candidates=candidates,
+                                     candidates=candidates, executor=executor,
                                      progress=progress, cancel=cancel)
     from ..errors import ParameterError
     raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
