@@ -86,7 +86,9 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
         asm = assemble(rig)
         done = False
         if use_hb:
-            hb = harmonic_balance(asm, 1.0 / f, n_harmonics=n_harmonics, guess=guess, samples=samples)
+            # harmonics adapt up to n_harmonics: their truncation is held to the sweep's tol
+            hb = harmonic_balance(asm, 1.0 / f, n_harmonics=n_harmonics, guess=guess, samples=samples,
+                                  harmonics_tol=tol)
             if hb.converged:
                 guess = hb.coefficients
                 tw = hb.signal(f"{driven}.angle") - hb.signal(f"{held}.angle")

@@ -81,11 +81,47 @@ def _series(coef, c, s, k, omega):
     return x, v, acc
 
 
+def _fit_guess(g: np.ndarray, nf: int, H: int) -> np.ndarray:
+    """Coefficients [nf, 2H'+1] of another truncation padded with zeros or cut to 2H+1 columns."""
+    out = np.zeros((nf, 2 * H + 1))
+    m = min(g.shape[1], 2 * H + 1)
+    out[:, :m] = g[:, :m]
+    return out
+
+
+def truncation_error(coefficients: np.ndarray) -> float:
+    """Amplitude of the upper third of the retained harmonics (k > 2H/3) relative to the whole
+    oscillating amplitude, the largest over the free nodes: small when H resolves the response."""
+    H = (coefficients.shape[1] - 1) // 2
+    amp = np.hypot(coefficients[:, 1::2], coefficients[:, 2::2])      # [nf, H]
+    total = np.sum(amp, axis=1)
+    k_top = int(math.floor(2 * H / 3))
+    top = np.sum(amp[:, k_top:], axis=1)
+    rel = np.where(total > 0, top / np.maximum(total, 1e-300), 0.0)
+    return float(np.max(rel)) if rel.size else 0.0
+
+
 def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 10, guess=None,
-                     tol: float = 1e-9, max_iter: int = 50, samples: int = 256) -> HarmonicBalanceResult:
+                     tol: float = 1e-9, max_iter: int = 50, samples: int = 256,
+                     harmonics_tol: float | None = None) -> HarmonicBalanceResult:
     """Periodic solution of a smooth model by harmonic balance (see the module docstring).
 
-    guess: coefficient array [n_free, 2H+1] or a state y(0) to start from (default: rest)."""
+    guess: coefficient array [n_free, 2H'+1] (any H') or a state y(0) to start from (default: rest).
+    harmonics_tol: when given, the number of harmonics adapts: from 2, doubled until the upper third
+    of the retained harmonics carries less than harmonics_tol of the amplitude (`truncation_error`),
+    at most n_harmonics — a nearly linear response needs few, and the finite-difference Jacobian costs
+    2H+1 residual evaluations. Otherwise exactly n_harmonics are used."""
+    if harmonics_tol is not None:
+        H_max = int(n_harmonics)
+        H = min(2, H_max)
+        g = guess
+        while True:
+            res = harmonic_balance(asm, period, n_harmonics=H, guess=g, tol=tol, max_iter=max_iter,
+                                   samples=samples)
+            if not res.converged or H >= H_max or truncation_error(res.coefficients) < harmonics_tol:
+                return res
+            g = res.coefficients
+            H = min(2 * H, H_max)
     if not supports_harmonic_balance(asm):
         raise ModelError("harmonic balance needs a smooth model (no friction, no rigid contacts)")
     if guess is None and n_harmonics > 4:
@@ -114,21 +150,44 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     acc_model = np.zeros((nt, asm.n_state))
     proj = _projector(nt, H, c, s)
 
-    def states_for(coef):
-        x, v, _ = _series(coef, c, s, k, omega)
+    # u = δ or δ̇ of a fractional element is the prescribed nodes' part (from the kernel, once) plus
+    # the free nodes' series, and its slaved states are linear in u: only the free part is recomputed
+    free_index = [int(asm.ip[asm.ip[L.H_NODE_OFF] + L.NODE_ISTRIDE * i]) for i in range(len(asm.node_names))]
+    frac_parts = []
+    for (soff, (na, nb), poles, mode) in fracs:
+        u_presc = _twist_samples(asm, t, y_samples, work, (na, nb), mode, None, c, s, k, omega)
+        fa = free_index[na]
+        fb = free_index[nb] if nb >= 0 else -1
+        frac_parts.append((soff, poles, mode, fa, fb, _slaved(u_presc, poles, omega, H, proj, c, s)))
+
+    # series → samples as three matrix products: columns a0, a1, b1, ..., aH, bH
+    kw_ = k * omega
+    Bx = np.empty((nt, 2 * H + 1))
+    Bx[:, 0] = 1.0
+    Bx[:, 1::2], Bx[:, 2::2] = c, s
+    Bv = np.zeros((nt, 2 * H + 1))
+    Bv[:, 1::2], Bv[:, 2::2] = -s * kw_, c * kw_
+    Ba = np.zeros((nt, 2 * H + 1))
+    Ba[:, 1::2], Ba[:, 2::2] = -c * kw_ ** 2, -s * kw_ ** 2
+
+    def states_for(coef, xv=None):
+        x, v = (Bx @ coef.T, Bv @ coef.T) if xv is None else xv
         y_samples[:, :nf] = x
         y_samples[:, nf:2 * nf] = v
-        for (soff, u_nodes, poles, mode) in fracs:
-            u = _twist_samples(asm, t, y_samples, work, u_nodes, mode, coef, c, s, k, omega)
-            y_samples[:, soff:soff + poles.size] = _slaved(u, poles, omega, H, proj, c, s)
+        for (soff, poles, mode, fa, fb, z_presc) in frac_parts:
+            if fa < 0 and fb < 0:
+                y_samples[:, soff:soff + poles.size] = z_presc
+                continue
+            series = v if mode == 1 else x
+            u_free = (series[:, fa] if fa >= 0 else 0.0) - (series[:, fb] if fb >= 0 else 0.0)
+            y_samples[:, soff:soff + poles.size] = z_presc + _slaved(u_free, poles, omega, H, proj, c, s)
         return y_samples
 
     def residual(flat):
         coef = flat.reshape(nf, 2 * H + 1)
-        ys = states_for(coef)
+        ys = states_for(coef, (Bx @ coef.T, Bv @ coef.T))
         _accelerations(t, ys, asm.ip, asm.fp, work, acc_model)
-        _, _, acc = _series(coef, c, s, k, omega)
-        r = (acc - acc_model[:, nf:2 * nf]) * J[None, :]
+        r = (Ba @ coef.T - acc_model[:, nf:2 * nf]) * J[None, :]
         return (proj @ r).T.reshape(-1)   # harmonic coefficients of the residual torque
 
     if guess is None:
@@ -136,8 +195,8 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
         coef[:, 0] = asm.y0[:nf]
     else:
         g = np.asarray(guess, float)
-        if g.shape == (nf, 2 * H + 1):
-            coef = g.copy()
+        if g.ndim == 2 and g.shape[0] == nf:
+            coef = _fit_guess(g, nf, H)
         else:
             coef = np.zeros((nf, 2 * H + 1))
             coef[:, 0] = g[:nf]
@@ -164,6 +223,11 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
             lam *= 0.5
         x, r = x_try, r_try
         if np.max(np.abs(r)) < tol * scale and np.max(np.abs(lam * step)) < 1e-9 * max(1.0, np.max(np.abs(x))):
+            converged = True
+            break
+        if lam == 1.0 and np.max(np.abs(r)) < tol * scale and np.max(np.abs(r)) < 1e-6 * r_norm:
+            # a full Newton step that cut the residual a millionfold to below tol: the quadratic (or,
+            # for a linear model, exact) convergence is evident without another Jacobian
             converged = True
             break
         if np.max(np.abs(r)) < tol * scale * 1e-3:
@@ -213,13 +277,11 @@ def _coef_to_complex(cf, H):
 
 def _slaved_eval(U, poles, omega, e):
     """Periodic solution of ẋ = u − p·x for each pole at the samples where e = e^{ikωt}, from the
-    complex harmonics U of u (u = U0 + 2·Re Σ U_k e^{ikωt})."""
+    complex harmonics U of u (u = U0 + 2·Re Σ U_k e^{ikωt}): X_k = U_k/(ikω + p)."""
     H = U.size - 1
     k = np.arange(1, H + 1)
-    out = np.empty((e.shape[0], poles.size))
-    for j, p in enumerate(poles):
-        out[:, j] = U[0].real / p + 2 * (e @ (U[1:] / (1j * k * omega + p))).real
-    return out
+    gain = U[1:, None] / (1j * k[:, None] * omega + poles[None, :])    # [H, poles]
+    return U[0].real / poles[None, :] + 2 * (e @ gain).real
 
 
 def _slaved(u, poles, omega, H, proj, c, s):
@@ -242,16 +304,23 @@ def _fractional_slaves(asm: AssembledModel):
     return out
 
 
+@njit(cache=True)
+def _twist_kernel(ts, ys, ip, fp, work, a, b, nn, mode, out):
+    """out[j] = δ (mode 0) or δ̇ (mode 1) of nodes a, b at sample j (b < 0: ground), the prescribed
+    nodes' motion from the kernel (one compiled call instead of a Python loop over the samples)."""
+    dy = np.empty(ys.shape[1])
+    for j in range(ts.size):
+        rhs(ts[j], ys[j], ip, fp, work, dy)
+        if mode == 1:
+            out[j] = work[nn + a] - (work[nn + b] if b >= 0 else 0.0)
+        else:
+            out[j] = work[a] - (work[b] if b >= 0 else 0.0)
+
+
 def _twist_samples(asm, t, ys, work, nodes, mode, coef, c, s, k, omega):
     """u = δ (mode 0) or δ̇ (mode 1) of a two-node element at the samples (prescribed nodes from the
     kernel's motion evaluation)."""
-    nn = len(asm.node_names)
-    a, b = nodes
-    dy = np.zeros(asm.n_state)
     vals = np.empty(t.size)
-    for j in range(t.size):
-        rhs(t[j], ys[j], asm.ip, asm.fp, work, dy)
-        pa, wa = work[a], work[nn + a]
-        pb, wb = (work[b], work[nn + b]) if b >= 0 else (0.0, 0.0)
-        vals[j] = (wa - wb) if mode == 1 else (pa - pb)
+    _twist_kernel(t, np.ascontiguousarray(ys), asm.ip, asm.fp, work, int(nodes[0]), int(nodes[1]),
+                  len(asm.node_names), int(mode), vals)
     return vals

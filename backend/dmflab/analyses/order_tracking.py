@@ -174,6 +174,10 @@ def _fundamental_period(model: Model, speed: float, orders) -> tuple[float, floa
     return revs * 2 * np.pi / speed, 1.0 / revs
 
 
+#: speeds the warm-start predictor extrapolates from (3: quadratic; measured on the heavy-duty track)
+EXTRAPOLATION_POINTS = 3
+
+
 def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples_per_period, observe, warm_start,
                   max_periods, irregular_periods=8, progress=None, cancel=None, offset=0, total=None):
     """Steady states and order fits at `speeds`, one after the other (see order_track)."""
@@ -187,11 +191,22 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
     norm = np.zeros(n)
     kinds, periods = [], []
     y0 = None
+    history = []   # (speed, steady state at phase 0) of the last periodic points: secant predictor
     watch = list(observe) if observe else sorted({p for s in signals for p in _parts(s)})
     for i, w in enumerate(speeds):
         m = model.with_speed(float(w))
         asm = assemble(m)
         period, _ = _fundamental_period(m, float(w), orders)
+        if warm_start and len(history) >= 2:
+            # the cycle's phase-0 state moves smoothly with speed away from resonances and jumps: a
+            # polynomial extrapolation (Lagrange) through the previous speeds starts closer than the last state
+            y0 = np.zeros_like(history[-1][1])
+            for a, (wa, ya) in enumerate(history):
+                weight = 1.0
+                for b, (wb, _) in enumerate(history):
+                    if b != a:
+                        weight *= (float(w) - wb) / (wa - wb)
+                y0 = y0 + weight * ya
         try:
             ss = periodic_steady_state(asm, period, y0=y0 if warm_start else None, tol=tol,
                                        samples=samples_per_period, observe=watch, cancel=cancel,
@@ -205,10 +220,15 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
             kinds.append("diverged")
             periods.append(0)
             y0 = None
+            history.clear()
             if progress is not None:
                 progress((offset + i + 1) / (total or n), f"{w * 30 / np.pi:.0f} rpm: diverged ({exc})")
             continue
         y0 = ss.final_state
+        if ss.kind == "periodic":
+            history = (history + [(float(w), ss.final_state)])[-EXTRAPOLATION_POINTS:]
+        else:
+            history.clear()
         record = ss if ss.kind == "periodic" else _average_record(asm, ss, irregular_periods, min(1e-6, tol / 100))
         t = record.time[:-1]
         for s in signals:
