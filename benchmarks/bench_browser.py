@@ -4,13 +4,13 @@ server on 127.0.0.1 (started here with a temporary data dir):
 1. first page load: navigation start -> the dashboard ready (presets loaded, sliders built) and -> the
    first hysteresis plot drawn with data, each load in a fresh browser context (empty cache);
 2. slider move -> updated hysteresis plot of `arc-spring-5-mass`: a key press on the c_spring slider
-   (one step of 20 N·m/rad down from 3000, always to a value not seen before, so nothing comes from the
-   view's answer cache) until
+   (one step of 20 N·m/rad up from the preset's 500, or with --start top down from 3000, always to a
+   value not seen before, so nothing comes from the view's answer cache) until
    the plot has been redrawn with the new loop and a frame painted. Measured inside the page
    (performance.now() at the keydown, then at the first animation frame after Plotly.react); the next
    move waits until the previous one is drawn.
 
-    python benchmarks/bench_browser.py [--moves 40] [--loads 5] [--speeds 0] [--json out.json]
+    python benchmarks/bench_browser.py [--moves 40] [--loads 5] [--speeds 0] [--start preset|top] [--json out.json]
 
 Prints medians and 95th percentiles [ms]; targets (issue 7): p95 <= 200 ms, first load <= 2 s.
 """
@@ -79,7 +79,7 @@ def measure_loads(browser, url, n):
     return {"ready": summary(ready), "first_hysteresis_plot": summary(first_plot), "load_event": summary(load_event)}
 
 
-def measure_moves(browser, url, moves, speeds):
+def measure_moves(browser, url, moves, speeds, start="preset"):
     ctx = browser.new_context(viewport={"width": 1366, "height": 768})
     page = ctx.new_page()
     page.goto(f"{url}/#/hysteresis?speeds={speeds}")
@@ -87,17 +87,20 @@ def measure_moves(browser, url, moves, speeds):
     page.evaluate(PROBE)
     slider = page.locator('.model-panel .param[data-param="c_spring"] input[type=range]')
     slider.focus()
-    # start at the top of the range and walk down: every value is new to the server and to the page's
-    # answer cache (the preset value 500 N·m/rad is never revisited)
-    page.keyboard.press("End")
-    page.wait_for_function("() => window.__bench.samples.length >= 1", timeout=60_000)
+    # walk one way only, so that every value is new to the server and to the page's answer cache:
+    # "preset" walks up from the preset value (500 N·m/rad, what a user starts from), "top" walks down
+    # from the top of the range (3000 N·m/rad: six times stiffer springs, the costliest loops)
+    key = "ArrowRight" if start == "preset" else "ArrowLeft"
+    if start == "top":
+        page.keyboard.press("End")
+        page.wait_for_function("() => window.__bench.samples.length >= 1", timeout=60_000)
     for _ in range(3):   # warm-up moves (worker processes, plotly code paths)
         n = page.evaluate("() => window.__bench.samples.length")
-        page.keyboard.press("ArrowLeft")
+        page.keyboard.press(key)
         page.wait_for_function("(n) => window.__bench.samples.length > n", arg=n, timeout=60_000)
     page.evaluate("() => { window.__bench.samples = []; }")
     for i in range(moves):
-        page.keyboard.press("ArrowLeft")
+        page.keyboard.press(key)
         page.wait_for_function("(n) => window.__bench.samples.length > n", arg=i, timeout=60_000)
         page.wait_for_timeout(120)  # a quiet hand between moves, past the debounce window
     samples = page.evaluate("() => window.__bench.samples")
@@ -112,6 +115,8 @@ def main(argv=None):
     ap.add_argument("--moves", type=int, default=40)
     ap.add_argument("--loads", type=int, default=5)
     ap.add_argument("--speeds", default="0", help="speeds_rpm of the hysteresis view, e.g. 0 or 0,2000")
+    ap.add_argument("--start", choices=["preset", "top"], default="preset",
+                    help="walk the c_spring slider up from the preset value or down from the top of its range")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
 
@@ -125,7 +130,7 @@ def main(argv=None):
             browser = p.chromium.launch(executable_path=CHROMIUM, headless=True,
                                         args=["--no-sandbox", "--disable-gpu", "--disable-background-networking"])
             loads = measure_loads(browser, server.url, args.loads)
-            moves = measure_moves(browser, server.url, args.moves, args.speeds)
+            moves = measure_moves(browser, server.url, args.moves, args.speeds, args.start)
             version = browser.version
             browser.close()
     finally:
@@ -133,7 +138,7 @@ def main(argv=None):
     load_avg = [round(x, 2) for x in os.getloadavg()]
     out = {"benchmark": "browser", "chromium": version, "python": platform.python_version(), "server_start_s": round(startup, 1),
            "cpus": os.cpu_count(), "load_average_1_5_15": load_avg,
-           "speeds_rpm": args.speeds, "first_load": loads, "slider_move": moves,
+           "speeds_rpm": args.speeds, "slider_start": args.start, "first_load": loads, "slider_move": moves,
            "targets": {"slider_move_p95_ms": 200, "first_load_ms": 2000}}
     print(f"chromium {version}; server up in {startup:.1f} s; load average {load_avg} on {os.cpu_count()} cores")
     print(f"first load (fresh context, n={args.loads}): ready {loads['ready']['median_ms']} ms median / {loads['ready']['max_ms']} max; "
