@@ -50,9 +50,12 @@ def bench_loop(repeat):
 def bench_sweep(repeat):
     model = build_preset("equivalent-fractional")
     f = np.linspace(1, 30, 30)
-    t, sw = timed(lambda: dynamic_stiffness_sweep(model, frequencies=f, amplitudes=np.array([2.5, 3.5, 5.0]) * DEG,
-                                                  pretwists=(20 * DEG,), speed=0.0), repeat)
-    return dict(median_s=t, target_s=2.0, method=sw.method, kinds=sorted(set(sw.kinds.ravel().tolist())))
+    kw = dict(frequencies=f, amplitudes=np.array([2.5, 3.5, 5.0]) * DEG, pretwists=(20 * DEG,), speed=0.0)
+    t, sw = timed(lambda: dynamic_stiffness_sweep(model, **kw), repeat)
+    # the same 90 points by warm-started integration, for reference (one run)
+    t_int, sw_int = timed(lambda: dynamic_stiffness_sweep(model, method="integration", **kw), 1)
+    return dict(median_s=t, target_s=2.0, method=sw.method, kinds=sorted(set(sw.kinds.ravel().tolist())),
+                integration_s=t_int, integration_periods_per_point=sw_int.mean_periods_per_point)
 
 
 def _track(joint):

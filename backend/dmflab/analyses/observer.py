@@ -133,8 +133,12 @@ def launch_demo(model: Model, *, start_rpm: float = 900.0, end_rpm: float = 4500
     # estimate has to follow the torque through the spring, not only through the flywheels' speeds
     steps = 0.2 * engine_torque * np.sign(np.sin(2 * math.pi * t_tab / 0.8))
     kernel = np.ones(5) / 5.0
-    steps = np.convolve(np.pad(steps, 2, mode="edge"), kernel, mode="valid")
-    t_clu = t_eng_mean - J_tot * alpha * ramp + steps * ramp
+    steps = np.convolve(np.pad(steps, 2, mode="edge"), kernel, mode="valid") * ramp
+    # the reference frame accelerates at α from t = 0: the net applied torque must average J_total·α
+    # over the launch, or the speeds drift off the ramp (zero-mean load steps, no ramp on the J·α part;
+    # before, 900 → 2500 rpm in 2 s ended at 1797 rpm)
+    steps -= np.trapezoid(steps, t_tab) / duration
+    t_clu = t_eng_mean - J_tot * alpha + steps
     torques = (TorqueSeries(node=primary, time=tuple(t_tab), torque=tuple(t_eng_mean)),
                OrderTorque(node=primary, mean=0.0, orders=(2.0,), amplitudes=(second_order,)),
                TorqueSeries(node=secondary, time=tuple(t_tab), torque=tuple(-t_clu)))
