@@ -1,5 +1,5 @@
 """Executors: jobs on a Dask cluster through the same interface, and the hard kill of a worker that
-ignores its cancel flag (the pool is rebuilt, other jobs run again)."""
+ignores its cancel flag (only that worker is replaced)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import pytest
 from fastapi.testclient import TestClient
 
 from dmflab_api.app import create_app
-from dmflab_api.jobs.executors import ProcessPool
 
 from .conftest import ARC, wait_job
 
@@ -43,23 +42,6 @@ def test_jobs_on_a_dask_local_cluster(settings, tmp_path):
 def _sleep_ignoring_cancel(seconds):  # runs in the worker: a computation that never polls cancel
     time.sleep(seconds)
     return {"status": "succeeded", "bytes": 0}
-
-
-def test_pool_kill_and_rebuild():
-    pool = ProcessPool(1, initializer=None)
-    try:
-        fut = pool.submit(_sleep_ignoring_cancel, 30)
-        end = time.monotonic() + 30
-        while not pool.pids() and time.monotonic() < end:
-            time.sleep(0.02)
-        time.sleep(0.5)
-        (pid,) = pool.pids()
-        assert not pool.kill(1) and pool.kill(pid)  # only its own workers
-        with pytest.raises(Exception):
-            fut.result(timeout=30)
-        assert pool.submit(_sleep_ignoring_cancel, 0).result(timeout=60)["status"] == "succeeded"
-    finally:
-        pool.shutdown()
 
 
 def test_dynamic_stiffness_series_fan_out_on_dask(settings, tmp_path):

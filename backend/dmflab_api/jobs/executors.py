@@ -3,8 +3,6 @@
 IsolatedPool — the default for jobs and synchronous analyses: worker processes forked from a fork
 server that loaded the kernels once; each worker is killed and replaced alone (by pid), so a hard
 stop fails only the computation it was running.
-ProcessPool — a spawn-context ProcessPoolExecutor that is rebuilt when a worker died (a hard kill
-breaks the whole pool in concurrent.futures) and whose workers can be killed by pid.
 DaskPool — a dask.distributed Client's executor (DMFLAB_DASK_SCHEDULER); cooperative cancel only.
 """
 
@@ -18,73 +16,6 @@ import threading
 from concurrent.futures.process import BrokenProcessPool
 
 from . import worker
-
-
-class ProcessPool:
-    kind = "process"
-
-    def __init__(self, max_workers: int, *, initializer=worker.init_worker):
-        self.max_workers = max_workers
-        self._initializer = initializer
-        self._lock = threading.Lock()
-        self._pool: cf.ProcessPoolExecutor | None = None
-        self._closed = False
-
-    def _make(self) -> cf.ProcessPoolExecutor:
-        return cf.ProcessPoolExecutor(self.max_workers, mp_context=mp.get_context("spawn"),
-                                      initializer=self._initializer)
-
-    def submit(self, fn, *args, **kwargs) -> cf.Future:
-        with self._lock:
-            if self._closed:
-                raise RuntimeError("executor shut down")
-            if self._pool is None or getattr(self._pool, "_broken", False):
-                if self._pool is not None:
-                    self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = self._make()
-            try:
-                return self._pool.submit(fn, *args, **kwargs)
-            except (BrokenProcessPool, ValueError, OSError):
-                # a pool whose worker was just killed may not know it is broken yet: spawning a
-                # replacement then fails on its closed pipes ("bad value(s) in fds_to_keep")
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = self._make()
-                return self._pool.submit(fn, *args, **kwargs)
-
-    def pids(self) -> set[int]:
-        pool = self._pool
-        procs = getattr(pool, "_processes", None) or {}
-        return {int(p) for p in list(procs)}
-
-    def kill(self, pid: int) -> bool:
-        """SIGKILL one of this pool's workers (never any other process)."""
-        if pid not in self.pids():
-            return False
-        try:
-            os.kill(pid, signal.SIGKILL)
-            return True
-        except ProcessLookupError:
-            return False
-
-    def kill_all(self) -> None:
-        for pid in self.pids():
-            self.kill(pid)
-
-    def warm(self) -> list[cf.Future]:
-        return [self.submit(worker.ping) for _ in range(self.max_workers)]
-
-    def shutdown(self) -> None:
-        with self._lock:
-            self._closed = True
-            pool, self._pool = self._pool, None
-        if pool is not None:
-            pids = {int(p) for p in list(getattr(pool, "_processes", None) or {})}
-            pool.shutdown(wait=False, cancel_futures=True)
-            for pid in pids:  # a job that ignores its cancel flag must not outlive the server
-                try:
-                    os.kill(pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
 
 
 def _isolated_worker(conn, initializer, server_pid=None) -> None:
@@ -290,4 +221,4 @@ def make_job_executor(settings):
     return IsolatedPool(settings.workers)
 
 
-__all__ = ["ProcessPool", "IsolatedPool", "DaskPool", "make_job_executor", "BrokenProcessPool"]
+__all__ = ["IsolatedPool", "DaskPool", "make_job_executor", "BrokenProcessPool"]
