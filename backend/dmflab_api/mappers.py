@@ -568,24 +568,6 @@ def load_target(datasets_dir, i: int, target) -> dict:
                       f"lag columns); has {', '.join(names)}")
 
 
-#: twists per branch at which loops are compared, as fractions of the amplitude about the mean
-LOOP_GRID = np.cos(np.linspace(np.pi * 0.95, np.pi * 0.05, 32))
-
-
-def loop_branches(twist_deg, torque_Nm, centre: float, amplitude: float) -> np.ndarray:
-    """Torque on the loading then the unloading branch at centre + LOOP_GRID·amplitude [°, N·m]."""
-    tw, tq = np.asarray(twist_deg, float), np.asarray(torque_Nm, float)
-    d = np.gradient(tw)
-    out = []
-    for sel in (d > 0, d < 0):
-        x, y = tw[sel], tq[sel]
-        if x.size < 2:
-            return np.full(2 * LOOP_GRID.size, np.nan)
-        o = np.argsort(x)
-        out.append(np.interp(centre + LOOP_GRID * amplitude, x[o], y[o]))
-    return np.concatenate(out)
-
-
 def calibration_inputs(req, datasets_dir):
     """(preset, base overrides, bounds, x0, targets) in the parameters' own units."""
     preset, values, _ = model_from_spec(req.model)

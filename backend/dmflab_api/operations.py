@@ -285,77 +285,14 @@ def _table_2_study(req, progress, cancel) -> dict:
     return mappers.table_2_response(preset, st)
 
 
-# ---------------------------------------------------------------------------------- calibration
-class _CalibrationResiduals:
-    """r(values) of every target, and what each target's simulation looks like (for the comparisons)."""
-
-    def __init__(self, preset, base, targets):
-        self.preset, self.base, self.targets = preset, base, targets
-
-    def simulate(self, values):
-        from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
-
-        model = self.preset.build({**self.base, **values})
-        out = []
-        for t in self.targets:
-            if t["kind"] == "loop":
-                tw = t["twist_deg"]
-                amp, centre = (tw.max() - tw.min()) / 2, (tw.max() + tw.min()) / 2
-                loop = hysteresis_loop(model, amplitude=math.radians(amp), frequency=t["frequency"],
-                                       pretwist=math.radians(centre), speed=t["speed_rpm"] * math.pi / 30, samples=256)
-                out.append({"twist_deg": np.degrees(loop.twist), "torque_Nm": np.asarray(loop.torque),
-                            "centre": centre, "amplitude": amp})
-            else:
-                k = np.full(t["frequency_Hz"].size, np.nan)
-                lag = np.full_like(k, np.nan)
-                for a, p in sorted({(float(a), float(p)) for a, p in zip(t["amplitude_deg"], t["pretwist_deg"])}):
-                    sel = (t["amplitude_deg"] == a) & (t["pretwist_deg"] == p)
-                    sw = dynamic_stiffness_sweep(model, frequencies=np.unique(t["frequency_Hz"][sel]),
-                                                 amplitudes=[math.radians(a)], pretwists=[math.radians(p)],
-                                                 speed=t["speed_rpm"] * math.pi / 30)
-                    k[sel] = np.interp(t["frequency_Hz"][sel], sw.frequencies, sw.dynamic_stiffness[0, 0] * math.pi / 180)
-                    lag[sel] = np.interp(t["frequency_Hz"][sel], sw.frequencies, np.degrees(sw.lag_angle[0, 0]))
-                out.append({"k_dyn_Nm_per_deg": k, "lag_deg": lag})
-        return out
-
-    def residuals_of(self, sims):
-        from dmflab.calibration import relative_residuals_002
-
-        parts = []
-        for t, s in zip(self.targets, sims):
-            if t["kind"] == "loop":
-                meas = mappers.loop_branches(t["twist_deg"], t["torque_Nm"], s["centre"], s["amplitude"])
-                sim = mappers.loop_branches(s["twist_deg"], s["torque_Nm"], s["centre"], s["amplitude"])
-                r = (sim - meas) / max(float(np.ptp(t["torque_Nm"])), 1e-12)
-            else:
-                r = relative_residuals_002(t["k_dyn_Nm_per_deg"], t["lag_deg"], s["k_dyn_Nm_per_deg"], s["lag_deg"])
-            # a branch the simulation does not reach counts as a full-range miss, not as no error
-            parts.append(t["weight"] * np.nan_to_num(r, nan=1.0))
-        return np.concatenate(parts)
-
-    def __call__(self, values):
-        return self.residuals_of(self.simulate(values))
-
-
-def _comparison(t, before, after):
-    if t["kind"] == "loop":
-        curve = lambda tw, tq: {"twist_deg": tw, "torque_Nm": tq}  # noqa: E731
-        return {"name": t["name"], "measured": curve(t["twist_deg"], t["torque_Nm"]),
-                "before": curve(before["twist_deg"], before["torque_Nm"]),
-                "after": curve(after["twist_deg"], after["torque_Nm"])}
-    o = np.argsort(t["frequency_Hz"], kind="stable")
-    curve = lambda k: {"frequency_Hz": t["frequency_Hz"][o], "k_dyn_Nm_per_deg": np.asarray(k)[o]}  # noqa: E731
-    return {"name": t["name"], "measured": curve(t["k_dyn_Nm_per_deg"]), "before": curve(before["k_dyn_Nm_per_deg"]),
-            "after": curve(after["k_dyn_Nm_per_deg"])}
-
-
 def run_calibration(req, progress=None, cancel=None) -> dict:
     """The `calibration` job: dmflab.calibration.identify over the chosen preset parameters with the
     targets' residuals; before/after curves of every target."""
     from dmflab.calibration import identify
+    from dmflab.calibration.targets import PresetResiduals, comparison
 
     preset, base, bounds, x0, targets = mappers.calibration_inputs(req, _datasets_dir())
-    res = _CalibrationResiduals(preset, base, targets)
+    res = PresetResiduals(preset, base, targets)
     before = res.simulate(x0)
     if cancel is not None and cancel():
         raise Cancelled("calibration cancelled")
@@ -363,5 +300,5 @@ def run_calibration(req, progress=None, cancel=None) -> dict:
                      maxiter=int(req.max_iterations), max_nfev=int(req.max_iterations), seed=int(req.seed),
                      progress=_scaled(progress, 0.02, 0.95), cancel=cancel)
     after = res.simulate(ident.values)
-    comparisons = [_comparison(t, b, a) for t, b, a in zip(targets, before, after)]
+    comparisons = [comparison(t, b, a) for t, b, a in zip(targets, before, after)]
     return mappers.calibration_response(preset, ident, x0, comparisons)
