@@ -223,6 +223,35 @@ def test_order_tracks_none_from_a_randomised_baseline():
         assert got["value"] == pytest.approx(v, rel=0.1) or got["ci95"][0] <= v <= got["ci95"][1], (k, got, v)
 
 
+ORDER_HIDDEN = {
+    "centrifugal_friction": {"centrifugal_friction.torque_at_1000rpm_Nm": 0.5},
+    "angle_dependent_friction": {"angle_dependent_friction.p1_Nm_per_deg": 0.3},
+    "stiffening_stage": {"stiffening_stage.stiffness_Nm_per_deg": 40.0, "stiffening_stage.knee_deg": 13.0},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("hidden", list(ORDER_HIDDEN))
+def test_order_tracks_name_hidden_dmf_effects(hidden):
+    """Tracks of driveline-4cyl with one further DMF element (2 % noise), diagnosed against the
+    nominal preset with its damping calibrated: the element is named and the held-out gap at least
+    halves (~30 s each with 2 workers). The centrifugal friction's level trades against the calibrated
+    hysteresis torque (they act alike at 1000 rpm), so only the stage's and p1's values are checked."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from dmflab.diagnosis.orders import simulate_order_tracks
+
+    text = simulate_order_tracks(hidden={hidden: ORDER_HIDDEN[hidden]}, seed=7)
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        rep = diagnose(text, model="driveline-4cyl", executor=ex)
+    assert rep.missing_effect == hidden, [(r["name"], r["gap"], r["significance"], r["threshold"]) for r in rep.ranking]
+    assert rep.gap_after <= 0.5 * rep.gap_before and rep.extras["gap_after_exact"] <= 0.5 * rep.gap_before
+    key = {"angle_dependent_friction": "angle_dependent_friction.p1_Nm_per_deg",
+           "stiffening_stage": "stiffening_stage.stiffness_Nm_per_deg"}.get(hidden)
+    if key:
+        assert rep.parameters[key]["value"] == pytest.approx(ORDER_HIDDEN[hidden][key], rel=0.15)
+
+
 def test_order_tracks_report_lists_what_is_not_ranked():
     """A small order-track set (one load, five speeds) with the candidates restricted: the calibrated
     damping, the ranking and the not-ranked effects with their reasons are in the report (~5–10 s)."""

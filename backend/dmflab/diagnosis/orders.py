@@ -537,7 +537,9 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         def res(v):
             return (S(v[key])[rows] + (cal.shift(v)[rows] if cal.keys else 0.0) - y[rows]) / sig
         bounds = {**cal.box, key: (xs[0], xs[-1])}
-        starts = [{**cal.values, key: x0}, {**cal.values, key: xs[2] if len(xs) > 2 else xs[-1]}]
+        # started from every node: with the damping free the surface has local minima (a weak stage
+        # plus more damping against the true stage with the damping as it was); surface fits are cheap
+        starts = [{**cal.values, key: x0}] + [{**cal.values, key: x} for x in xs[1:]]
         return fit_multistart(res, bounds, starts, maxiter=50, seed=seed)
 
     # one refinement per surface that could be named: a core evaluation at the surface's optimum on
