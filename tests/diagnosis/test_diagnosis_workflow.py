@@ -192,7 +192,8 @@ def test_progress_and_executor_give_the_same_answer():
 
 @pytest.mark.slow
 def test_order_tracks_none_when_nothing_is_hidden():
-    """Tracks of the plain preset with 2 % noise: no candidate beats the noise (~25 s)."""
+    """Tracks of the plain preset with 2 % noise: the calibration keeps the damping and no candidate
+    beats the noise (~40–80 s in one process)."""
     from dmflab.diagnosis.orders import simulate_order_tracks
 
     rep = diagnose(simulate_order_tracks(seed=5), model="driveline-4cyl")
@@ -261,6 +262,8 @@ def test_order_tracks_report_lists_what_is_not_ranked():
     text = simulate_order_tracks(seed=3, loads=(0.2,), speeds_rpm=(1000.0, 1500.0, 2000.0, 2500.0, 3000.0))
     with pytest.raises(ParameterError, match="no_such"):
         diagnose_order_tracks(text, model="driveline-4cyl", calibrate=("no_such",))
+    with pytest.raises(Cancelled):
+        diagnose(text, model="driveline-4cyl", cancel=lambda: True)
     rep = diagnose(text, model="driveline-4cyl", candidates=["centrifugal_friction", "viscous_damping", "clearance"])
     d = json.loads(json.dumps(rep.as_dict(), allow_nan=True))
     assert [r["name"] for r in d["ranking"]] == ["centrifugal_friction"]

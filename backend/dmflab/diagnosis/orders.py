@@ -476,7 +476,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
 
     batch = _Batch(om, executor, check, say)
     say(0.0, "preset order tracks")
-    A_pre, twist_pre = om.amplitudes((), {}, with_means=True)
+    A_pre = om.amplitudes((), {})
     speeds = np.unique(data.speed_rpm)
     rng = np.random.default_rng(seed)
     k = max(2, min(folds, speeds.size))
