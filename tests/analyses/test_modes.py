@@ -77,3 +77,25 @@ def test_driveline_fundamental_below_800_rpm_in_every_order():
         f1 = light.min()
         assert f1 * 60 / 2 < 800      # crossing of order 2 [rpm]
         assert f1 * 60 < 800          # and of order 1
+
+
+def test_operating_point_of_a_wound_up_chain_and_of_an_unrestrained_one():
+    """A chain held at one end under a constant torque at the other winds up by T/k per spring
+    (the static equilibrium the modes linearise about); two free inertias under a net torque have
+    none, and linearising them is a clear ModelError, not a solver's best try."""
+    from dmflab.analyses.linear import operating_point
+    from dmflab.errors import ModelError
+    from dmflab.models.excitations import ConstantTorque
+
+    held = Model(name="held", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="a", inertia=0.1),
+                                        Inertia(name="b", inertia=0.2)),
+                 elements=(Spring(name="k1", a="base", b="a", stiffness=1000.0),
+                           Spring(name="k2", a="a", b="b", stiffness=500.0)),
+                 motions=(PrescribedMotion(node="base"),), torques=(ConstantTorque(node="b", torque=50.0),))
+    y = operating_point(held)
+    # angles of the free nodes a, b: T/k1 and T/k1 + T/k2
+    assert y[0] == pytest.approx(50.0 / 1000.0, rel=1e-9) and y[1] == pytest.approx(50.0 / 1000 + 50.0 / 500, rel=1e-9)
+    free = Model(name="free", inertias=(Inertia(name="a", inertia=0.1), Inertia(name="b", inertia=0.2)),
+                 elements=(Spring(name="k", a="a", b="b", stiffness=500.0),), torques=(ConstantTorque(node="b", torque=50.0),))
+    with pytest.raises(ModelError, match="equilibrium"):
+        operating_point(free)

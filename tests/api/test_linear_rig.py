@@ -68,9 +68,11 @@ def test_modes_options_and_errors(client):
     assert_problem(client.post("/api/modes", json={"model": {"preset": "heavy-duty-sliding-shoe",
                                                              "parameters": {"j_p": 0}}}), 422,
                    "body.model.parameters.j_p")
-    # a model without a static equilibrium (the rig's free rigid-body mode) is a 422, not a 500
-    body = assert_problem(client.post("/api/modes", json={"model": {"preset": "heavy-duty-rig"}}), 422)
-    assert "equilibrium" in body["detail"]
+    # the heavy-duty rig winds up under its mean load to a static equilibrium (Powell's method finds it;
+    # bounded least squares had stalled at a 3 N·m residual and this was a 422): its modes are served
+    r = client.post("/api/modes", json={"model": {"preset": "heavy-duty-rig"}})
+    assert r.status_code == 200, r.text
+    assert r.json()["modes"] and all(m["frequency_Hz"] > 0 for m in r.json()["modes"])
 
 
 def test_campbell_matches_the_core_and_crossings_lie_on_order_lines(client):

@@ -127,19 +127,19 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
              y0=None, tol=1e-4, samples=512, method="auto", max_periods=400, progress=None,
              cancel=None, rtol=None) -> HysteresisLoop:
     """Loop of an already assembled rig model (see hysteresis_loop)."""
-    # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs)
-    # loop metrics to ~1e-4 need the integrator at ~tol/10 (measured: rtol 1e-5 gives 1e-5 in the
-    # loop area and 1e-4 in |k_T| for arc-spring-5-mass; rtol 1e-6 costs 50 % more time)
-    # A cold start on a model with friction or contacts pre-rolls half a period from rest: the stroke
-    # through a reversal wipes the start's memory, so the linearised start (an operating point by least
-    # squares, ~8 ms on arc-spring-5-mass) buys nothing there; smooth models start from it and settle in
-    # one period (measured, benchmarks/bench_analyses.py)
+    # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs).
+    # Integrator at tol/5: against loops at rtol 1e-8, rtol 2e-5 leaves ≤ 4e-5 in the loop area,
+    # ≤ 1.5e-5 in |k_T| and ≤ 1e-4 of the torque range (arc-spring-5-mass and heavy-duty, 0 and
+    # 2000 rpm, 10° and 40° at 0.5 Hz); tol/10 costs ~10 % more time for no visible difference.
+    # A cold start on a model with friction or contacts pre-rolls half a period from the linearised
+    # start (friction sliding, as over most of a rig stroke): the stroke through a reversal wipes most
+    # of that start's error (arc-spring-5-mass, 001 Fig 5: 45 ms with sliding, 50 ms stuck). Starting from rest instead would be cheaper on arc-spring-5-mass but
+    # lands a spring mass with friction on a free oscillation that never settles (tests/diagnosis).
     nonsmooth_cold = y0 is None and _nonsmooth(asm)
     ss = periodic_steady_state(asm, 1.0 / frequency, y0=y0, tol=tol, samples=samples, method=method,
                                max_periods=max_periods, observe=[f"{held}.torque"], progress=progress,
-                               cancel=cancel, rtol=tol / 10 if rtol is None else rtol,
-                               preroll=0.5 if nonsmooth_cold else 0.0,
-                               cold_start="rest" if nonsmooth_cold else "linear")
+                               cancel=cancel, rtol=tol / 5 if rtol is None else rtol,
+                               preroll=0.5 if nonsmooth_cold else 0.0, start_friction="sliding")
     twist = ss.signal(f"{driven}.angle") - ss.signal(f"{held}.angle")
     torque = ss.signal(f"{held}.torque")
     # the driven side's actuator torque is the reaction to the element torques on it

@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, root
 
 from ..errors import ModelError, ParameterError
 from ..models.elements import (
@@ -84,8 +84,13 @@ def operating_point(model: Model, *, include_friction: bool = False) -> np.ndarr
         J = np.array([asm.model.inertia(n).inertia for n in asm.free_nodes])
         return dy[nf:2 * nf] * J   # torques [N·m]
 
-    sol = least_squares(resid, y[:nf].copy(), xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
-    if np.max(np.abs(sol.fun)) > 1e-6 * (1 + np.max(np.abs(resid(np.zeros(nf))))):
+    # Powell's hybrid method first (MINPACK: a few residuals for these nearly linear balances, ~0.2 ms);
+    # bounded least squares when it stalls (driveline-4cyl's staged springs)
+    limit = 1e-6 * (1 + np.max(np.abs(resid(np.zeros(nf)))))
+    sol = root(resid, y[:nf].copy(), method="hybr", tol=1e-14)
+    if not np.all(np.isfinite(sol.fun)) or np.max(np.abs(sol.fun)) > limit:
+        sol = least_squares(resid, y[:nf].copy(), xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
+    if np.max(np.abs(sol.fun)) > limit:
         raise ModelError("no static equilibrium under the mean loads (an unrestrained rigid-body mode?); "
                          f"residual torque {np.max(np.abs(sol.fun)):.3g} N·m")
     y[:nf] = sol.x

@@ -3,7 +3,7 @@
 Two ways to the periodic response y(t + T) = y(t) of a periodically forced model:
 
 * integration — integrate period by period until an explicit cycle-to-cycle criterion holds:
-      max_i |y_i(kT) − y_i((k−1)T)| / s_i < tol,   s_i = max(amplitude of state i over a period, its scale)
+      max_i |y_i(kT) − y_i((k−1)T)| / s_i < tol,   s_i = range of state i over the period (≥ 1e-6 of its scale)
   or, for states that creep while what is measured repeats, the sampled signals of two successive
   periods agree to tol (relative to their range)
   Settling costs about ln(tol)/ln|μ| periods, μ the largest Floquet multiplier (estimated from the
@@ -29,6 +29,8 @@ from ..solvers.assembly import AssembledModel
 from ..solvers.simulate import integrate, sample_signals
 
 KINDS = ("periodic", "period-2", "irregular")
+#: a state's range below this fraction of its scale (rad, rad/s) is judged against the fraction
+STATE_FLOOR = 1e-6
 
 
 @dataclass(frozen=True)
@@ -81,12 +83,14 @@ def _nonsmooth(asm: AssembledModel) -> bool:
     return any(ip[off + L.ELEM_ISTRIDE * e] in (L.ET_RIGID, L.ET_COULOMB) for e in range(ip[L.H_NELEM]))
 
 
-def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: int = 8, at: float = 0.0) -> np.ndarray:
+def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: int = 8, at: float = 0.0,
+                          friction: str = "stuck") -> np.ndarray:
     """Cold start from the linearised model's steady harmonic response (000 §4.1).
 
     About the static operating point y_op the model is ė = A·e + f(t, y_op) (A by finite differences
     with the constraint modes frozen); its periodic solution is E_k = (ikω·I − A)⁺·F_k for the
-    harmonics F_k of f(t, y_op) over one period. Returns y(at) = y_op + e(at), `at` a time [s]."""
+    harmonics F_k of f(t, y_op) over one period. Returns y(at) = y_op + e(at), `at` a time [s].
+    friction: Karnopp contacts linearised "stuck" or "sliding" (linear.linearize's choice)."""
     from .linear import _jacobian, _constraint_statuses, operating_point, _map_state
     from ..solvers.assembly import assemble as _assemble
     from ..solvers.kernel import rhs
@@ -95,7 +99,7 @@ def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: in
         y_op = _map_state(_assemble(asm.model), operating_point(asm.model), asm)
     except Exception:   # no static equilibrium (e.g. free rigid-body mode): start from rest
         y_op = asm.y0.copy()
-    A = _jacobian(asm, y_op, _constraint_statuses(asm, y_op, "stuck"))
+    A = _jacobian(asm, y_op, _constraint_statuses(asm, y_op, friction))
     nt = 4 * n_harmonics + 4
     t = np.arange(nt) * period / nt
     work = asm.work()
@@ -124,7 +128,7 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
                           max_periods: int = 400, samples: int = 256, method: str = "auto", rtol: float | None = None,
                           integrator: str = "auto", progress=None, cancel=None, min_periods: int = 1,
                           observe: list[str] | None = None, cold_start: str = "linear",
-                          preroll: float = 0.0) -> SteadyState:
+                          preroll: float = 0.0, start_friction: str = "stuck") -> SteadyState:
     """Periodic steady state of `asm` under forcing of period `period` [s]. See the module docstring.
 
     y0 warm-starts from a neighbouring solution (phase 0 = t multiple of the period). tol is the
@@ -140,8 +144,9 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     preroll (a fraction of the period, cold starts only) integrates from phase 1 − preroll up to
     phase 0 before the first sampled period: with friction the linearised start is far off (stuck
     shoes where the cycle has them sliding), and half a stroke through a reversal wipes that memory,
-    so the first sampled period is already near the cycle (arc-spring-5-mass on the rig: 2.5
+    so the first sampled period is already near the cycle (arc-spring-5-mass on the rig: 1.5
     periods instead of 3, measured in benchmarks/bench_analyses.py).
+    start_friction: how the linearised cold start treats Karnopp friction ("stuck" or "sliding").
     """
     if not (math.isfinite(period) and period > 0):
         raise ParameterError("period", "must be > 0", period)
@@ -156,7 +161,8 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     if y0 is None:
         # (a model without states, e.g. a rig with both sides prescribed, has nothing to start)
         t_pre = period * (1.0 - preroll) if preroll > 0 and asm.n_state > 0 else None
-        y = (linear_harmonic_start(asm, period, at=t_pre or 0.0) if cold_start == "linear" and asm.n_state > 0
+        y = (linear_harmonic_start(asm, period, at=t_pre or 0.0, friction=start_friction)
+             if cold_start == "linear" and asm.n_state > 0
              else asm.y0.copy())
         if t_pre is not None:
             # forcing is T-periodic: integrating from (1 − preroll)·T to T ends at phase 0
@@ -199,11 +205,13 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
                            periods_integrated=used, contraction=None, multipliers=None, method="integration",
                            final_state=y_end)
     def state_return(states, y_start, y_stop):
-        # the documented criterion: the state at the period's end against its start, each state scaled
-        # by its amplitude over the period (at least its scale); a returning state means every signal
-        # repeats, so one period can settle it — a creeping internal state fails here and the sampled
-        # signals decide instead
-        return float(np.max(np.abs(y_stop - y_start) / np.maximum(np.ptp(states, axis=0), asm.state_scale)))
+        # the state at the period's end against its start, each state scaled by its own range over the
+        # period (floor STATE_FLOOR·scale); a returning state means every signal repeats, so one period
+        # can settle it — a creeping internal state fails here and the sampled signals decide instead.
+        # (Scaled by max(range, scale) it accepted 2nd-order driveline responses of 1e-4 rad at 1 %:
+        # 003's identified stiff-stage scale moved from 3.4 to 4.0.)
+        scale = np.maximum(np.ptp(states, axis=0), STATE_FLOOR * asm.state_scale)
+        return float(np.max(np.abs(y_stop - y_start) / scale))
 
     history: list[float] = []
     out, y_end = one_period(y)
