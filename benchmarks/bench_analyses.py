@@ -3,15 +3,17 @@
     python benchmarks/bench_analyses.py [--repeat 5] [--json benchmarks/results/analyses.json]
 
 1. one steady-state hysteresis loop of arc-spring-5-mass (rig at standstill, ±40° at 0.5 Hz as 001 Fig 5), cold
-   start — target ≤ 50 ms;
+   start — target ≤ 50 ms; interleaved with a yardstick for this noisy machine: integrating 3
+   periods of the same rig (what a loop cost before 2026-12-17);
 2. a dynamic-stiffness sweep of equivalent-fractional (002), 30 frequencies × 3 amplitudes (1–30 Hz;
    2.5, 3.5, 5° at 20° pretwist, 002 Table 2), method "auto" (harmonic balance: the model is smooth)
    — target ≤ 2 s. (arc-spring-5-mass at standstill with amplitudes inside its 5° free play is
    irregular — stick/slip of the floating spring masses — and is not a sweep to time;)
    the periods per point of a warm-started sweep (target ≤ 5) are those of item 3's tracks;
 3. the heavy-duty-sliding-shoe 2nd-order track of the relative displacement, 50 speeds × 5 joint
-   angles (150–1200 rpm; 3, 6, 9, 12, 15°) on a 2-process pool, one joint angle per task and also
-   split in chunks — target ≤ 5 s on 2 cores; the serial time is the reference;
+   angles (150–1200 rpm; 3, 6, 9, 12, 15°) at tol 1e-4 on a 2-process pool, one joint angle per
+   task — target ≤ 5 s on 2 cores; the serial time is the reference; periods per point (target
+   ≤ 5) per joint angle, and the same tracks at tol 1e-3 with the largest change of an amplitude;
 4. harmonic balance against integration until settled at the same accuracy (tol 1e-4) on
    equivalent-fractional, 10 frequencies at 3.5° and 20° pretwist — target ratio ≥ 10.
 """
@@ -40,11 +42,35 @@ RPM = math.pi / 30
 REL = "primary.angle - secondary.angle"
 
 
+def _three_periods(model):
+    """The yardstick, timed in the same run: integrating 3 periods of the same rig at rtol 1e-5 from
+    the linearised start, what a loop cost before 2026-12-17 (3 periods; 111 ms on 2026-12-15)."""
+    from dmflab.analyses.rig import rig_sides, torsion_rig
+    from dmflab.analyses.steady_state import linear_harmonic_start
+    from dmflab.solvers.assembly import assemble
+    from dmflab.solvers.simulate import integrate
+
+    driven, held = rig_sides(model, None, None)
+    asm = assemble(torsion_rig(model, amplitude=40 * DEG, frequency=0.5, speed=0.0, driven=driven, held=held))
+    y = linear_harmonic_start(asm, 2.0)
+    t_out = np.linspace(0.0, 2.0, 361)
+    for _ in range(3):
+        _, y, _, _ = integrate(asm, y, 0.0, 2.0, t_out, rtol=1e-5)
+    return y
+
+
 def bench_loop(repeat):
     model = build_preset("arc-spring-5-mass")
-    t, loop = timed(lambda: hysteresis_loop(model, amplitude=40 * DEG, frequency=0.5, speed=0.0, samples=360), repeat)
+    ts, tb = [], []
+    for _ in range(repeat):     # interleaved, so that both see the same machine
+        t1, loop = timed(lambda: hysteresis_loop(model, amplitude=40 * DEG, frequency=0.5, speed=0.0, samples=360), 1)
+        t2, _ = timed(lambda: _three_periods(model), 1)
+        ts.append(t1)
+        tb.append(t2)
+    t, t_before = float(np.median(ts)), float(np.median(tb))
     return dict(median_s=t, target_s=0.05, periods=loop.periods, kind=loop.steady_kind,
-                dissipated_energy_J=loop.metrics.dissipated_energy)
+                dissipated_energy_J=loop.metrics.dissipated_energy,
+                yardstick_3_periods=dict(median_s=t_before, ratio_to_loop=t_before / t))
 
 
 def bench_sweep(repeat):
@@ -58,10 +84,14 @@ def bench_sweep(repeat):
                 integration_s=t_int, integration_periods_per_point=sw_int.mean_periods_per_point)
 
 
-def _track(joint):
+def _track(joint, tol=1e-4):
     model = build_preset("heavy-duty-sliding-shoe", {"joint_angle": joint})
-    tr = order_track(model, speeds=np.linspace(150, 1200, 50) * RPM, orders=(2.0,), signals=(REL,), tol=1e-4)
+    tr = order_track(model, speeds=np.linspace(150, 1200, 50) * RPM, orders=(2.0,), signals=(REL,), tol=tol)
     return tr.amplitude(REL, 2.0), float(np.mean(tr.periods))
+
+
+def _track_coarse(joint):
+    return _track(joint, 1e-3)
 
 
 def bench_tracks(repeat):
@@ -70,10 +100,15 @@ def bench_tracks(repeat):
     with ProcessPoolExecutor(2, initializer=dmflab.warmup) as ex:
         list(ex.map(_track, [3.0, 3.0]))     # workers warm (kernels loaded) before timing
         t_par, par = timed(lambda: list(ex.map(_track, joints)), repeat)
+        # the same tracks at tol 1e-3: periods per point, and how far the amplitudes move
+        t_coarse, coarse = timed(lambda: list(ex.map(_track_coarse, joints)), 1)
     same = all(np.allclose(a[0], b[0], rtol=1e-6, atol=1e-9) for a, b in zip(serial, par))
+    dev = max(float(np.max(np.abs(c[0] - a[0]) / np.max(a[0]))) for a, c in zip(par, coarse))
     return dict(median_s_2_workers=t_par, serial_s=t_serial, speedup=t_serial / t_par, target_s=5.0,
                 same_result=bool(same), mean_periods_per_point=float(np.mean([p for _, p in par])),
-                target_periods_per_point=5)
+                periods_per_point_by_joint=[round(p, 2) for _, p in par], target_periods_per_point=5,
+                tol_1e3=dict(s_2_workers=t_coarse, mean_periods_per_point=float(np.mean([p for _, p in coarse])),
+                             max_relative_amplitude_change=dev))
 
 
 def bench_hb(repeat):
