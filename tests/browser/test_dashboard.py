@@ -80,7 +80,9 @@ def test_slider_move_recomputes_keeps_zoom_and_updates_url(dash):
 
 
 def test_superseded_requests_are_aborted(dash):
-    open_view(dash, "hysteresis", "speeds=0,1000,2000")
+    # slow loops (0.05 Hz: 20 s periods, ~0.5 s each here) so that the first request is surely still
+    # in flight when the second key press supersedes it
+    open_view(dash, "hysteresis", "speeds=0,1000,2000&frequency=0.05")
     wait_traces(dash, HYST_PLOT, 3)
     aborted = []
     dash.on("requestfailed", lambda r: aborted.append(r.url) if "/api/hysteresis" in r.url else None)
@@ -90,7 +92,7 @@ def test_superseded_requests_are_aborted(dash):
     slider.focus()
     rev = revision(dash, HYST_PLOT)
     dash.keyboard.press("ArrowRight")
-    dash.wait_for_timeout(150)          # past the debounce: the first request is in flight (3 loops take ~1 s)
+    dash.wait_for_timeout(150)          # past the debounce: the first request is in flight
     dash.keyboard.press("ArrowRight")
     wait_revision(dash, HYST_PLOT, rev)
     dash.wait_for_timeout(200)
