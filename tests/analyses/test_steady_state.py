@@ -117,3 +117,16 @@ def test_period_two_and_irregular_responses_are_reported():
     chaotic = periodic_steady_state(assemble(impact_oscillator(2.3, 0.06)), 1 / 2.3, tol=1e-4, max_periods=300,
                                     cold_start="rest", rtol=1e-9)
     assert chaotic.kind == "irregular" and not chaotic.converged
+
+
+def test_bad_steady_state_options_name_the_parameter():
+    from dmflab.errors import ParameterError
+
+    m = Model(name="lin", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="m", inertia=0.05)),
+              elements=(Spring(name="k", a="base", b="m", stiffness=800.0),),
+              motions=(PrescribedMotion(node="base", components=(Harmonic(amplitude=0.01, frequency=7.0),)),))
+    asm = assemble(m)
+    with pytest.raises(ParameterError, match="preroll"):
+        periodic_steady_state(asm, 1 / 7.0, preroll=1.0)
+    with pytest.raises(ParameterError, match="start_friction"):
+        periodic_steady_state(asm, 1 / 7.0, start_friction="greasy")

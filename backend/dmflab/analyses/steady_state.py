@@ -155,8 +155,10 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     if not 1e-12 < tol < 1:
         raise ParameterError("tol", "must lie in (1e-12, 1)", tol)
     rtol = min(1e-6, tol / 100) if rtol is None else rtol
-    if not (0.0 <= preroll < 1.0):
+    if not (isinstance(preroll, (int, float)) and 0.0 <= preroll < 1.0):
         raise ParameterError("preroll", "must lie in [0, 1) (a fraction of the period)", preroll)
+    if start_friction not in ("stuck", "sliding"):
+        raise ParameterError("start_friction", "must be stuck or sliding", start_friction)
     pre_used = 0.0
     if y0 is None:
         # (a model without states, e.g. a rig with both sides prescribed, has nothing to start)
