@@ -56,13 +56,18 @@ def test_shooting_on_a_lightly_damped_linear_model_gives_multipliers():
     assert 0.5 * np.ptp(ss.signal("m.angle")) == pytest.approx(amp, rel=1e-5)
 
 
-def test_linear_start_is_exact_for_a_linear_model():
-    """000 §4.1's cold start: for a linear model the linearised harmonic response is the answer."""
+def _driven_spring_damper():
+    """A mass on a spring and damper whose base is driven at 7 Hz (linear: the harmonic start is exact)."""
     m = Model(name="lin", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="m", inertia=0.05)),
               elements=(Spring(name="k", a="base", b="m", stiffness=800.0),
                         ViscousDamper(name="c", a="base", b="m", damping=0.2)),
               motions=(PrescribedMotion(node="base", components=(Harmonic(amplitude=0.01, frequency=7.0),)),))
-    asm = assemble(m)
+    return assemble(m)
+
+
+def test_linear_start_is_exact_for_a_linear_model():
+    """000 §4.1's cold start: for a linear model the linearised harmonic response is the answer."""
+    asm = _driven_spring_damper()
     y0 = linear_harmonic_start(asm, 1 / 7.0)
     ss = periodic_steady_state(asm, 1 / 7.0, y0=y0, tol=1e-8)
     assert ss.periods_integrated == 1           # the state returned to within tol after one period
@@ -73,11 +78,7 @@ def test_linear_start_is_exact_for_a_linear_model():
 def test_one_period_acceptance_needs_the_state_to_return():
     """A start off the cycle must not be accepted after one period: the state-return test fails and
     the sampled periods decide; the result still matches the exact harmonic response."""
-    m = Model(name="lin", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="m", inertia=0.05)),
-              elements=(Spring(name="k", a="base", b="m", stiffness=800.0),
-                        ViscousDamper(name="c", a="base", b="m", damping=0.2)),
-              motions=(PrescribedMotion(node="base", components=(Harmonic(amplitude=0.01, frequency=7.0),)),))
-    asm = assemble(m)
+    asm = _driven_spring_damper()
     exact = linear_harmonic_start(asm, 1 / 7.0)
     ss = periodic_steady_state(asm, 1 / 7.0, y0=exact * 1.2, tol=1e-6)
     assert ss.converged and ss.periods_integrated > 5
@@ -122,10 +123,7 @@ def test_period_two_and_irregular_responses_are_reported():
 def test_bad_steady_state_options_name_the_parameter():
     from dmflab.errors import ParameterError
 
-    m = Model(name="lin", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="m", inertia=0.05)),
-              elements=(Spring(name="k", a="base", b="m", stiffness=800.0),),
-              motions=(PrescribedMotion(node="base", components=(Harmonic(amplitude=0.01, frequency=7.0),)),))
-    asm = assemble(m)
+    asm = _driven_spring_damper()
     with pytest.raises(ParameterError, match="preroll"):
         periodic_steady_state(asm, 1 / 7.0, preroll=1.0)
     with pytest.raises(ParameterError, match="start_friction"):

@@ -155,7 +155,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     free_index = [int(asm.ip[asm.ip[L.H_NODE_OFF] + L.NODE_ISTRIDE * i]) for i in range(len(asm.node_names))]
     frac_parts = []
     for (soff, (na, nb), poles, mode) in fracs:
-        u_presc = _twist_samples(asm, t, y_samples, work, (na, nb), mode, None, c, s, k, omega)
+        u_presc = _twist_samples(asm, t, y_samples, work, (na, nb), mode)
         fa = free_index[na]
         fb = free_index[nb] if nb >= 0 else -1
         frac_parts.append((soff, poles, mode, fa, fb, _slaved(u_presc, poles, omega, H, proj, c, s)))
@@ -244,7 +244,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     yf[:, nf:2 * nf] = vf
     ys = states_for(coef)
     for (soff, u_nodes, poles, mode) in fracs:
-        u = _twist_samples(asm, t, ys, work, u_nodes, mode, coef, c, s, k, omega)
+        u = _twist_samples(asm, t, ys, work, u_nodes, mode)
         U = _coef_to_complex(proj @ u, H)
         yf[:, soff:soff + poles.size] = _slaved_eval(U, poles, omega, cf + 1j * sf)
     sig = sample_signals(asm, tf, yf)
@@ -317,7 +317,7 @@ def _twist_kernel(ts, ys, ip, fp, work, a, b, nn, mode, out):
             out[j] = work[a] - (work[b] if b >= 0 else 0.0)
 
 
-def _twist_samples(asm, t, ys, work, nodes, mode, coef, c, s, k, omega):
+def _twist_samples(asm, t, ys, work, nodes, mode):
     """u = δ (mode 0) or δ̇ (mode 1) of a two-node element at the samples (prescribed nodes from the
     kernel's motion evaluation)."""
     vals = np.empty(t.size)
