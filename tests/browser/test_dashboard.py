@@ -178,7 +178,8 @@ def test_time_simulation_signals_and_relative_angle(dash):
     wait_revision(dash, TIME_PLOT, rev)
     names = [t["name"] for t in traces(dash, TIME_PLOT)]
     assert any(n.startswith("θ ") and "[°]" in n for n in names), names
-    assert "signals=" in dash.evaluate("() => location.hash")
+    # the URL is written 150 ms after the last change (debounced), possibly after the plot updated
+    dash.wait_for_function("() => location.hash.includes('signals=')")
 
 
 def test_long_simulation_runs_as_job_and_cancels(dash, server):

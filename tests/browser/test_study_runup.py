@@ -59,7 +59,7 @@ def test_run_up_overlaid_on_stepped_tracks(dash, server, screenshots):
     assert at_1500 == pytest.approx(stepped["y"][1], rel=0.3)
     lines = dash.evaluate("(s) => document.querySelector(s).data.map(t => t.line)", TRACKS_PLOT)
     assert lines[0]["color"] == lines[1]["color"] and lines[1]["dash"] == "dot"
-    assert "upRate=500" in dash.evaluate("location.hash")
+    dash.wait_for_function("() => location.hash.includes('upRate=500')")  # URL writes are debounced
     dash.screenshot(path=str(screenshots / "orders-run-up-overlay.png"))
     # another model: the tracks drawn are said to be outdated
     assert dash.locator(".view-orders .tracks-outdated").is_hidden()
@@ -124,7 +124,7 @@ def test_parameter_study_factorial_over_chosen_parameters(dash, server, screensh
     assert res["design"]["levels"]["k_2a"] == [15000, 30000] and len(res["design"]["runs"]) == 4
     assert [b["y"][0] for b in bars] == pytest.approx(res["main_effects"]["k_2a"][:len(bars)])
     assert bars[0]["y"][0] > 0
-    assert "k_2a=15000:30000" in dash.evaluate("decodeURIComponent(location.hash)")
+    dash.wait_for_function("() => decodeURIComponent(location.hash).includes('k_2a=15000:30000')")
     dash.screenshot(path=str(screenshots / "study-factorial.png"))
     assert js_errors(dash) == []
 
