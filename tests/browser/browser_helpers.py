@@ -48,3 +48,16 @@ def max_abs_diff(a: list, b: list) -> float:
 def js_errors(page) -> list[str]:
     """Script errors of the page; failed resource loads (404/405 of endpoints the server lacks) are expected."""
     return [e for e in page.errors if "Failed to load resource" not in e]
+
+
+def set_field(page, view: str, field: str, value: str) -> None:
+    """Type `value` into the view's form field `field` and commit it with Enter."""
+    box = page.locator(f'.view-{view} .field[data-field="{field}"] input')
+    box.fill(value)
+    box.press("Enter")
+
+
+def wait_job(page, selector: str, status: str = "succeeded", timeout: float = 180_000) -> None:
+    """Wait until the job panel at `selector` reports `status` (its data-status attribute)."""
+    page.wait_for_function("([s, st]) => (document.querySelector(s) || {dataset: {}}).dataset.status === st",
+                           arg=[selector, status], timeout=timeout)

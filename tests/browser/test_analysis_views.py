@@ -10,7 +10,8 @@ import urllib.request
 
 import pytest
 
-from browser_helpers import js_errors, layout, open_view, revision, traces, wait_revision, wait_traces
+from browser_helpers import (js_errors, layout, open_view, revision, set_field, traces, wait_revision,
+                             wait_traces)
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(300)]
 
@@ -25,12 +26,6 @@ def _post(server, path: str, body: dict) -> dict:
     req = urllib.request.Request(server.url + path, data=json.dumps(body).encode(),
                                  headers={"Content-Type": "application/json"})
     return json.loads(urllib.request.urlopen(req, timeout=120).read())
-
-
-def _set(page, view: str, field: str, value: str) -> None:
-    box = page.locator(f'.view-{view} .field[data-field="{field}"] input')
-    box.fill(value)
-    box.press("Enter")
 
 
 def _run_job(page, view: str, button: str, *, timeout: float = 180_000) -> None:
@@ -54,7 +49,7 @@ def test_modes_view_draws_the_servers_modes_and_follows_the_speed(dash, server, 
     assert dash.locator(".view-modes .data-table tbody tr").count() == len(ref["modes"])
     # the centrifugal absorber stiffens with speed: another speed, other frequencies, drawn in place
     rev = revision(dash, MODES_PLOT)
-    _set(dash, "modes", "speed_rpm", "4000")
+    set_field(dash, "modes", "speed_rpm", "4000")
     wait_revision(dash, MODES_PLOT, rev)
     assert [t["name"] for t in traces(dash, MODES_PLOT)] != names
     dash.wait_for_function("() => location.hash.includes('speed=4000')")
@@ -68,8 +63,8 @@ def test_campbell_and_order_tracks(dash, server, screenshots):
     camp = traces(dash, CAMPBELL_PLOT)
     assert any(t["name"].startswith("order") for t in camp)
     assert "[Hz]" in layout(dash, CAMPBELL_PLOT)["yaxis"]["title"]["text"]
-    _set(dash, "orders", "speeds_rpm", "3")
-    _set(dash, "orders", "orders", "2, 4")
+    set_field(dash, "orders", "speeds_rpm", "3")
+    set_field(dash, "orders", "orders", "2, 4")
     _run_job(dash, "orders", "Run order track")
     wait_traces(dash, TRACKS_PLOT, 2)
     tr = traces(dash, TRACKS_PLOT)
@@ -87,10 +82,10 @@ def test_campbell_and_order_tracks(dash, server, screenshots):
 
 def test_dynamic_stiffness_sweep_job(dash, server, screenshots):
     open_view(dash, "stiffness")
-    _set(dash, "stiffness", "amplitudes_deg", "10, 30")
-    _set(dash, "stiffness", "frequencies_Hz", "3")
-    _set(dash, "stiffness", "fmin", "0.5")
-    _set(dash, "stiffness", "fmax", "2")
+    set_field(dash, "stiffness", "amplitudes_deg", "10, 30")
+    set_field(dash, "stiffness", "frequencies_Hz", "3")
+    set_field(dash, "stiffness", "fmin", "0.5")
+    set_field(dash, "stiffness", "fmax", "2")
     _run_job(dash, "stiffness", "Run sweep")
     wait_traces(dash, STIFF_PLOT, 4)  # k_dyn and lag per amplitude
     tr = traces(dash, STIFF_PLOT)
@@ -116,8 +111,8 @@ def test_dynamic_stiffness_sweep_job(dash, server, screenshots):
 
 def test_observer_job_estimate_against_truth(dash, screenshots):
     open_view(dash, "observer")
-    _set(dash, "observer", "to_rpm", "2000")
-    _set(dash, "observer", "duration_s", "1.5")
+    set_field(dash, "observer", "to_rpm", "2000")
+    set_field(dash, "observer", "duration_s", "1.5")
     _run_job(dash, "observer", "Run observer")
     wait_traces(dash, OBS_PLOT, 3)
     names = [t["name"] for t in traces(dash, OBS_PLOT)]
@@ -134,7 +129,7 @@ def test_observer_job_estimate_against_truth(dash, screenshots):
 def test_job_view_error_appears_next_to_its_field(dash):
     """A request the server refuses (a frequency below its 0.05 Hz bound) shows the rule at the input."""
     open_view(dash, "stiffness")
-    _set(dash, "stiffness", "fmin", "0.001")
+    set_field(dash, "stiffness", "fmin", "0.001")
     dash.locator(".view-stiffness .btn-primary", has_text="Run sweep").click()
     err = dash.locator('.view-stiffness .field[data-field="frequencies_Hz"] .field-error')
     err.wait_for(state="visible", timeout=30_000)
@@ -157,7 +152,7 @@ def test_calibration_job_fits_a_measured_loop(dash, server, tmp_path, screenshot
     dash.wait_for_function("() => document.querySelector('.view-calibration select[data-field=dataset]').value !== ''",
                            timeout=30_000)
     dash.locator(".view-calibration button", has_text="Add as target").click()
-    _set(dash, "calibration", "max_iterations", "12")
+    set_field(dash, "calibration", "max_iterations", "12")
     _run_job(dash, "calibration", "Run calibration")
     rows = dash.locator(".view-calibration .data-table tbody tr")
     rows.first.wait_for(state="visible")

@@ -10,7 +10,8 @@ import json
 import numpy as np
 import pytest
 
-from browser_helpers import js_errors, layout, open_view, revision, traces, wait_revision, wait_traces
+from browser_helpers import (js_errors, layout, open_view, revision, set_field, traces, wait_job, wait_revision,
+                             wait_traces)
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(300)]
 
@@ -19,30 +20,19 @@ RUNS_PLOT = ".view-study .plot-study-runs .plot"
 EFFECTS_PLOT = ".view-study .plot-study-effects .plot"
 
 
-def _set(page, view: str, field: str, value: str) -> None:
-    box = page.locator(f'.view-{view} .field[data-field="{field}"] input')
-    box.fill(value)
-    box.press("Enter")
-
-
-def _wait_job(page, selector: str, status: str = "succeeded", timeout: float = 180_000) -> None:
-    page.wait_for_function("([s, st]) => (document.querySelector(s) || {dataset: {}}).dataset.status === st",
-                           arg=[selector, status], timeout=timeout)
-
-
 def test_run_up_overlaid_on_stepped_tracks(dash, server, screenshots):
     open_view(dash, "orders")
     for field, value in (("nmin", "1000"), ("nmax", "2000"), ("speeds_rpm", "3"), ("orders", "2")):
-        _set(dash, "orders", field, value)
+        set_field(dash, "orders", field, value)
     dash.locator(".view-orders .btn-primary", has_text="Run order track").click()
-    _wait_job(dash, ".view-orders .job:not(.job-run-up)")
+    wait_job(dash, ".view-orders .job:not(.job-run-up)")
     wait_traces(dash, TRACKS_PLOT, 1)
     rev = revision(dash, TRACKS_PLOT)
     # a fast ramp (2 s simulated) keeps the test short; 003's 14 rpm/s is the default
     for field, value in (("from_rpm", "1000"), ("to_rpm", "2000"), ("rate_rpm_per_s", "500")):
-        _set(dash, "orders", field, value)
+        set_field(dash, "orders", field, value)
     dash.locator(".view-orders .btn-primary", has_text="Run run-up").click()
-    _wait_job(dash, ".view-orders .job-run-up")
+    wait_job(dash, ".view-orders .job-run-up")
     assert dash.locator(".view-orders .job-run-up .progress-bar").get_attribute("aria-valuenow") == "100"
     wait_revision(dash, TRACKS_PLOT, rev)
     tr = {t["name"]: t for t in traces(dash, TRACKS_PLOT)}
@@ -71,7 +61,7 @@ def test_run_up_overlaid_on_stepped_tracks(dash, server, screenshots):
 
 def test_run_up_too_slow_is_refused_at_the_ramp_field(dash):
     open_view(dash, "orders")
-    _set(dash, "orders", "rate_rpm_per_s", "2")
+    set_field(dash, "orders", "rate_rpm_per_s", "2")
     dash.locator(".view-orders .btn-primary", has_text="Run run-up").click()
     err = dash.locator('.view-orders .field[data-field="rate_rpm_per_s"] .field-error')
     err.wait_for(state="visible", timeout=10_000)
@@ -85,7 +75,7 @@ def test_parameter_study_table_2(dash, server, screenshots):
     rev = revision(dash, EFFECTS_PLOT)
     assert "8 runs" in dash.locator(".view-study .run-count").inner_text()
     dash.locator(".view-study .btn-primary", has_text="Run study").click()
-    _wait_job(dash, ".view-study .job")
+    wait_job(dash, ".view-study .job")
     wait_revision(dash, EFFECTS_PLOT, rev)
     job_id = dash.locator(".view-study .job").get_attribute("data-job-id")
     res = json.loads(server.get(f"/api/jobs/{job_id}/result"))
@@ -110,11 +100,11 @@ def test_parameter_study_factorial_over_chosen_parameters(dash, server, screensh
     open_view(dash, "study", "preset=heavy-duty-sliding-shoe&design=fractional-factorial")
     for p in ("k_2a", "k_3a"):
         dash.locator(f'.view-study input[data-param="{p}"]').check()
-    _set(dash, "study", "factor-k_2a", "15000, 30000")
+    set_field(dash, "study", "factor-k_2a", "15000, 30000")
     assert "4 runs" in dash.locator(".view-study .run-count").inner_text()
     rev = revision(dash, EFFECTS_PLOT)
     dash.locator(".view-study .btn-primary", has_text="Run study").click()
-    _wait_job(dash, ".view-study .job")
+    wait_job(dash, ".view-study .job")
     wait_revision(dash, EFFECTS_PLOT, rev)
     bars = traces(dash, EFFECTS_PLOT)
     assert bars[0]["x"] == ["k_2a", "k_3a"]
@@ -134,14 +124,14 @@ def test_parameter_study_cancel(dash, server):
     open_view(dash, "study", "preset=arc-spring-5-mass&design=grid&response=hysteresis")
     for p in ("c_spring", "J_sec"):
         dash.locator(f'.view-study input[data-param="{p}"]').check()
-    _set(dash, "study", "factor-c_spring", ", ".join(str(300 + 50 * i) for i in range(16)))
-    _set(dash, "study", "factor-J_sec", ", ".join(f"{0.005 + 0.001 * i:.3f}" for i in range(16)))
+    set_field(dash, "study", "factor-c_spring", ", ".join(str(300 + 50 * i) for i in range(16)))
+    set_field(dash, "study", "factor-J_sec", ", ".join(f"{0.005 + 0.001 * i:.3f}" for i in range(16)))
     assert "256 runs" in dash.locator(".view-study .run-count").inner_text()
     dash.locator(".view-study .btn-primary", has_text="Run study").click()
     dash.wait_for_function("() => Number(document.querySelector('.view-study .progress-bar').getAttribute('aria-valuenow')) > 0",
                            timeout=60_000)
     dash.locator(".view-study .job button", has_text="Cancel").click()
-    _wait_job(dash, ".view-study .job", "cancelled", timeout=30_000)
+    wait_job(dash, ".view-study .job", "cancelled", timeout=30_000)
     job_id = dash.locator(".view-study .job").get_attribute("data-job-id")
     rec = json.loads(server.get(f"/api/jobs/{job_id}"))
     assert rec["status"] == "cancelled" and rec["progress"] < 1
@@ -153,7 +143,7 @@ def test_parameter_study_error_appears_at_its_level_input(dash):
     """A level the preset refuses (a negative inertia) fails the job; the rule shows at that factor's levels."""
     open_view(dash, "study", "preset=arc-spring-5-mass&design=one-at-a-time")
     dash.locator('.view-study input[data-param="J_sec"]').check()
-    _set(dash, "study", "factor-J_sec", "-1, 0.02")
+    set_field(dash, "study", "factor-J_sec", "-1, 0.02")
     assert "3 runs" in dash.locator(".view-study .run-count").inner_text()
     dash.locator(".view-study .btn-primary", has_text="Run study").click()
     err = dash.locator('.view-study .field[data-field="factor-J_sec"] .field-error')

@@ -185,28 +185,24 @@ def hysteresis_loops(model: Model, cases: list[dict], *, threads: int | None = N
     if n == 0:
         return []
     workers = max(1, min(n, threads if threads is not None else (os.cpu_count() or 1)))
-    done = 0
 
     def one(kw):
         return hysteresis_loop(model, cancel=cancel, **kw)
 
-    if workers == 1:
+    def collected(results):
+        # in order; an error of any loop is raised here
         out = []
-        for kw in cases:
-            out.append(one(kw))
-            done += 1
+        for loop in results:
+            out.append(loop)
             if progress is not None:
-                progress(done / n, f"loop {done} of {n} done")
+                progress(len(out) / n, f"loop {len(out)} of {n} done")
         return out
+
+    if workers == 1:
+        return collected(one(kw) for kw in cases)
     with ThreadPoolExecutor(workers) as pool:
         futures = [pool.submit(one, kw) for kw in cases]
-        out = []
-        for fut in futures:     # in order; an error of any loop is raised here
-            out.append(fut.result())
-            done += 1
-            if progress is not None:
-                progress(done / n, f"loop {done} of {n} done")
-    return out
+        return collected(fut.result() for fut in futures)
 
 
 def order_filter(signal: np.ndarray, max_order: float, orders_per_period: float) -> np.ndarray:

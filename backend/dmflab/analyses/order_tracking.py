@@ -31,7 +31,7 @@ from ..errors import MeasurementError, ParameterError, SimulationError
 from ..models.network import Model
 from ..solvers.assembly import assemble
 from ..solvers.simulate import simulate
-from .steady_state import periodic_steady_state
+from .steady_state import default_rtol, periodic_steady_state
 
 
 # ------------------------------------------------------------------ extraction
@@ -191,6 +191,7 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
     norm = np.zeros(n)
     kinds, periods = [], []
     y0 = None
+    rtol = None    # the integrator's rtol; None = steady_state's default
     history = []   # (speed, steady state at phase 0) of the last periodic points: secant predictor
     watch = list(observe) if observe else sorted({p for s in signals for p in _parts(s)})
     for i, w in enumerate(speeds):
@@ -208,9 +209,11 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
                         weight *= (float(w) - wb) / (wa - wb)
                 y0 = y0 + weight * ya
         try:
+            # a neighbour that had to tighten the integrator (its noise floor, see steady_state) passes
+            # its rtol on: the next speed would otherwise spend the same stalled periods finding it
             ss = periodic_steady_state(asm, period, y0=y0 if warm_start else None, tol=tol,
                                        samples=samples_per_period, observe=watch, cancel=cancel,
-                                       max_periods=max_periods)
+                                       max_periods=max_periods, rtol=rtol if warm_start else None)
         except SimulationError as exc:
             # one speed whose response leaves the model's range does not void the whole track:
             # it is reported as "diverged" (amplitudes nan) and the next speed starts cold
@@ -225,11 +228,13 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
                 progress((offset + i + 1) / (total or n), f"{w * 30 / np.pi:.0f} rpm: diverged ({exc})")
             continue
         y0 = ss.final_state
+        if ss.rtol is not None and ss.rtol < default_rtol(tol):
+            rtol = ss.rtol
         if ss.kind == "periodic":
             history = (history + [(float(w), ss.final_state)])[-EXTRAPOLATION_POINTS:]
         else:
             history.clear()
-        record = ss if ss.kind == "periodic" else _average_record(asm, ss, irregular_periods, min(1e-6, tol / 100))
+        record = ss if ss.kind == "periodic" else _average_record(asm, ss, irregular_periods, ss.rtol or default_rtol(tol))
         t = record.time[:-1]
         for s in signals:
             a, p, mu = least_squares_orders(t, getters[s](record)[:-1], speed=float(w), orders=orders)

@@ -31,6 +31,16 @@ from ..solvers.simulate import integrate, sample_signals
 KINDS = ("periodic", "period-2", "irregular")
 #: a state's range below this fraction of its scale (rad, rad/s) is judged against the fraction
 STATE_FLOOR = 1e-6
+# The integrator's absolute tolerance follows the response (see _response_atol): at most this much
+# tighter than rtol × the state's nominal scale.
+ATOL_TIGHTENING = 1e-2
+# Noise floor: when the cycle-to-cycle change has stopped falling over STALL_WINDOW periods while
+# within FLOOR_BAND × tol, the integrator's own error is what is left; rtol is tightened ×10 (at most
+# MAX_TIGHTENINGS times, never below RTOL_MIN) instead of waiting for a chance period below tol.
+STALL_WINDOW = 6
+FLOOR_BAND = 100.0
+MAX_TIGHTENINGS = 2
+RTOL_MIN = 1e-10
 
 
 @dataclass(frozen=True)
@@ -52,6 +62,7 @@ class SteadyState:
     method: str
     final_state: np.ndarray       # state at the end of the returned periods (warm start of a sweep)
     n_periods: int = 1
+    rtol: float | None = None     # the integrator's rtol at the end (tightened on a noise floor)
     _index: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
@@ -154,7 +165,7 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
         raise ParameterError("method", "must be auto, integration or shooting", method)
     if not 1e-12 < tol < 1:
         raise ParameterError("tol", "must lie in (1e-12, 1)", tol)
-    rtol = min(1e-6, tol / 100) if rtol is None else rtol
+    rtol = default_rtol(tol) if rtol is None else rtol
     if not (isinstance(preroll, (int, float)) and 0.0 <= preroll < 1.0):
         raise ParameterError("preroll", "must lie in [0, 1) (a fraction of the period)", preroll)
     if start_friction not in ("stuck", "sliding"):
@@ -188,11 +199,12 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
         cols = None
     used = pre_used   # periods integrated, the pre-roll included
     h_last = 0.0
+    atol = None   # nominal (rtol × state scale) for the first period, then fixed from its response
 
     def one_period(y_start):
         nonlocal used, h_last
         out, y_end, _, h_last = integrate(asm, y_start, 0.0, period, t_out, method=integrator, rtol=rtol,
-                                          h0=h_last, work=work)
+                                          atol=atol, h0=h_last, work=work)
         used += 1
         return out, y_end
 
@@ -217,6 +229,8 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
 
     history: list[float] = []
     out, y_end = one_period(y)
+    atol = _response_atol(asm, out, rtol)
+    tightened, since_tightened = 0, 0
     sig = sample_signals(asm, t_out, out)
     meas_hist = [measure(out, sig)]
     scale = np.maximum(np.ptp(meas_hist[0], axis=0), asm.state_scale if cols is None else 1e-12)
@@ -241,6 +255,12 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
             kind, converged = "periodic", True
             history[-1] = r_state   # the residual that decided
             break
+        since_tightened += 1
+        if (tightened < MAX_TIGHTENINGS and rtol > RTOL_MIN and since_tightened >= STALL_WINDOW
+                and r1 < FLOOR_BAND * tol and _stalled(history[-STALL_WINDOW:])):
+            rtol = max(rtol / 10, RTOL_MIN)
+            atol = _response_atol(asm, out, rtol)
+            tightened, since_tightened = tightened + 1, 0
         if len(history) >= 4 and all(h > 0 for h in history[-4:-1]):
             ratios = [history[-i] / history[-i - 1] for i in (1, 2, 3)]
             contraction = float(np.exp(np.mean(np.log(np.maximum(ratios, 1e-300)))))
@@ -282,7 +302,34 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
     return SteadyState(period=period, time=t_res, states=out, state_names=asm.state_names, signals=sig,
                        signal_names=tuple(names), kind=kind, converged=converged, residual=residual,
                        periods_integrated=used, contraction=contraction, multipliers=None, method="integration",
-                       final_state=y_end, n_periods=n_per)
+                       final_state=y_end, n_periods=n_per, rtol=rtol)
+
+
+def default_rtol(tol: float) -> float:
+    """The integrator's rtol for a cycle criterion tol: tol/100 (at most 1e-6), so that integration
+    error does not masquerade as non-periodicity."""
+    return min(1e-6, tol / 100)
+
+
+def _stalled(changes: list[float]) -> bool:
+    """True when successive cycle-to-cycle changes no longer fall: the last is above half the first of
+    the window and they rose at least twice — noise, not a slowly decaying mode (a real multiplier
+    decays monotonically; a complex pair at |μ| < 0.89 halves the change within STALL_WINDOW periods)."""
+    rises = sum(b > a for a, b in zip(changes, changes[1:]))
+    return changes[-1] > 0.5 * changes[0] and rises >= 2
+
+
+def _response_atol(asm: AssembledModel, states: np.ndarray, rtol: float) -> np.ndarray:
+    """Absolute tolerance per state for the periods after the first: rtol × the state's range over a
+    period, clipped to [ATOL_TIGHTENING, 1] × its nominal scale. The cycle criterion compares
+    changes with the response's range; with the nominal atol (rtol × 1e-2 rad for angles) a small
+    response — heavy-duty rig at 3° joint angle and 1100 rpm, twist range 2.6e-4 rad — carries an
+    integration error of 1e-3 of its range that changes from period to period, and the warm-started
+    track sat on that floor for 120-240 periods (mean over the 3° track 21.4 periods per point; 8.6
+    with this atol, 5.6 with the rtol tightening of the noise floor as well; benchmarks/bench_analyses.py).
+    Fixed once per steady state (and on each tightening), so the period map does not change between periods."""
+    nominal = asm.state_scale
+    return rtol * np.clip(np.ptp(states, axis=0), ATOL_TIGHTENING * nominal, nominal)
 
 
 def _period_map(asm, period, y0, rtol, integrator, work):
