@@ -128,3 +128,31 @@ def test_bad_steady_state_options_name_the_parameter():
         periodic_steady_state(asm, 1 / 7.0, preroll=1.0)
     with pytest.raises(ParameterError, match="start_friction"):
         periodic_steady_state(asm, 1 / 7.0, start_friction="greasy")
+
+
+def test_noise_floor_is_told_from_a_decaying_mode():
+    from dmflab.analyses.steady_state import _stalled
+
+    decaying = [1e-2 * 0.8 ** k for k in range(6)]                 # one real multiplier, |μ| = 0.8
+    beating = [1e-2 * 0.7 ** k * (1.5 + math.cos(2.1 * k)) for k in range(6)]   # complex pair, |μ| = 0.7
+    assert not _stalled(decaying)
+    assert not _stalled(beating)
+    # heavy-duty rig, 3°, 1136 rpm at rtol 1e-6 (periods 7-12 of the record)
+    assert _stalled([3.1e-4, 4.2e-4, 3.9e-4, 5.5e-4, 1.9e-4, 2.9e-4])
+
+
+def test_small_response_track_settles_past_the_integrators_noise_floor():
+    """Heavy-duty rig at a 3° joint angle, 1050–1200 rpm: the twist range is 2.6e-4 rad. With the
+    nominal tolerances the warm-started points sat on a cycle-to-cycle change of ~1e-3 (integration
+    error) for up to 126 periods (mean 32); the response-scaled atol and the rtol tightening settle
+    them in 9.6 on average, on the cycle a tight cold track finds."""
+    from dmflab.analyses.order_tracking import order_track
+
+    model = build_preset("heavy-duty-sliding-shoe", {"joint_angle": 3.0})
+    speeds = np.linspace(1050.0, 1200.0, 8) * math.pi / 30
+    rel = "primary.angle - secondary.angle"
+    warm = order_track(model, speeds=speeds, orders=(2.0,), signals=(rel,), tol=1e-4)
+    cold = order_track(model, speeds=speeds, orders=(2.0,), signals=(rel,), tol=1e-6, warm_start=False)
+    assert all(k == "periodic" for k in warm.kinds)
+    assert np.mean(warm.periods) < 16, warm.periods
+    np.testing.assert_allclose(warm.amplitude(rel, 2.0), cold.amplitude(rel, 2.0), rtol=1e-3)
