@@ -1,6 +1,6 @@
 """Issue 3 performance, each figure next to its reference in one run (medians; machines are noisy).
 
-    python benchmarks/bench_analyses.py [--repeat 5] [--json benchmarks/results/analyses.json]
+    python benchmarks/bench_analyses.py [--repeat 5] [--json benchmarks/results/analyses.json] [--only loop,...]
 
 1. one steady-state hysteresis loop of arc-spring-5-mass (rig at standstill, ±40° at 0.5 Hz as 001 Fig 5), cold
    start — target ≤ 50 ms; interleaved with a yardstick for this noisy machine: integrating 3
@@ -115,10 +115,19 @@ def bench_hb(repeat):
     model = build_preset("equivalent-fractional")
     f = np.linspace(3, 30, 10)
     kw = dict(frequencies=f, amplitudes=[3.5 * DEG], pretwists=[20 * DEG], tol=1e-4, speed=0.0)
-    t_hb, hb = timed(lambda: dynamic_stiffness_sweep(model, method="harmonic-balance", **kw), repeat)
-    t_int, it = timed(lambda: dynamic_stiffness_sweep(model, method="integration", **kw), 1)
+    # interleaved, so that both see the same machine: per round the median of 5 harmonic-balance
+    # sweeps (12 ms each) and one integrated sweep (~120 ms); the ratio is of the rounds' medians
+    t_hbs, t_ints = [], []
+    for _ in range(repeat):
+        t, hb = timed(lambda: dynamic_stiffness_sweep(model, method="harmonic-balance", **kw), 5)
+        t_hbs.append(t)
+        t, it = timed(lambda: dynamic_stiffness_sweep(model, method="integration", **kw), 1)
+        t_ints.append(t)
+    t_hb, t_int = float(np.median(t_hbs)), float(np.median(t_ints))
+    ratios = [b / a for a, b in zip(t_hbs, t_ints)]
     dev = float(np.max(np.abs(hb.dynamic_stiffness - it.dynamic_stiffness) / np.max(np.abs(it.dynamic_stiffness))))
     return dict(harmonic_balance_s=t_hb, integration_s=t_int, ratio=t_int / t_hb, target_ratio=10.0,
+                ratio_per_round_min_max=[min(ratios), max(ratios)],
                 max_relative_difference_k_d=dev, integration_periods_per_point=it.mean_periods_per_point)
 
 
@@ -126,10 +135,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--only", default=None, help="comma-separated subset of loop,sweep,tracks,harmonic_balance")
     args = ap.parse_args()
+    benches = (("loop", bench_loop), ("sweep", bench_sweep), ("tracks", bench_tracks), ("harmonic_balance", bench_hb))
+    wanted = set(args.only.split(",")) if args.only else {n for n, _ in benches}
     dmflab.warmup()
     out = dict(machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load=os.getloadavg()))
-    for name, fn in (("loop", bench_loop), ("sweep", bench_sweep), ("tracks", bench_tracks), ("harmonic_balance", bench_hb)):
+    for name, fn in benches:
+        if name not in wanted:
+            continue
         out[name] = fn(args.repeat)
         print(name, json.dumps(out[name]), flush=True)
     out["machine"]["load_after"] = os.getloadavg()

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import ModelError, ParameterError
 from ..models.network import Model
-from ..solvers.assembly import assemble
+from ..solvers.assembly import assemble, with_motions
 from .harmonic_balance import harmonic_balance, supports_harmonic_balance
 from .hysteresis import loop_metrics, rig_loop
 from .linear import complex_stiffness
@@ -83,7 +83,7 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
             raise Cancelled("sweep cancelled")
         rig = torsion_rig(model, amplitude=amplitude, frequency=float(f), pretwist=pretwist, speed=speed,
                           driven=driven, held=held)
-        asm = assemble(rig)
+        asm = with_motions(asm0, rig)   # only the driven side's frequency changes along the series
         done = False
         if use_hb:
             # harmonics adapt up to n_harmonics: their truncation is held to the sweep's tol

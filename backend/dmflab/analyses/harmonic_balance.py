@@ -205,13 +205,15 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     scale = max(1e-12, float(np.max(np.abs(r))), _torque_scale(asm))
     it = 0
     converged = False
+    jac = None
     for it in range(1, max_iter + 1):
-        jac = np.empty((x.size, x.size))
-        for j in range(x.size):
-            h = 1e-7 * max(1.0, abs(x[j])) if j % (2 * H + 1) == 0 else 1e-7 * max(1e-3, abs(x[j]))
-            xp = x.copy()
-            xp[j] += h
-            jac[:, j] = (residual(xp) - r) / h
+        if jac is None:
+            jac = np.empty((x.size, x.size))
+            for j in range(x.size):
+                h = 1e-7 * max(1.0, abs(x[j])) if j % (2 * H + 1) == 0 else 1e-7 * max(1e-3, abs(x[j]))
+                xp = x.copy()
+                xp[j] += h
+                jac[:, j] = (residual(xp) - r) / h
         step = np.linalg.lstsq(jac, -r, rcond=None)[0]
         lam = 1.0
         r_norm = np.max(np.abs(r))
@@ -221,6 +223,14 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
             if np.max(np.abs(r_try)) < r_norm or lam < 1e-2:
                 break
             lam *= 0.5
+        if lam == 1.0:
+            # Broyden's rank-one update: the next step reuses this Jacobian, corrected by what the
+            # step taught (a finite-difference Jacobian costs nf·(2H+1) residuals); a step that had
+            # to be damped gets a fresh finite-difference one
+            dx, dr = x_try - x, r_try - r
+            jac = jac + np.outer(dr - jac @ dx, dx) / max(float(dx @ dx), 1e-300)
+        else:
+            jac = None
         x, r = x_try, r_try
         if np.max(np.abs(r)) < tol * scale and np.max(np.abs(lam * step)) < 1e-9 * max(1.0, np.max(np.abs(x))):
             converged = True

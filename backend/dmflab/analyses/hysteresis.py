@@ -76,7 +76,8 @@ def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
     # first-harmonic ratio (uniform samples over one period): distinguishes ψ from 180° − ψ, which
     # the area method of SAE J1085 cannot
     n = th.size - 1
-    k1 = np.fft.rfft(tq[:n])[1] / np.fft.rfft(th[:n])[1] if n >= 4 and abs(np.fft.rfft(th[:n])[1]) > 0 else math.nan
+    th1 = np.fft.rfft(th[:n])[1] if n >= 4 else 0.0
+    k1 = np.fft.rfft(tq[:n])[1] / th1 if abs(th1) > 0 else math.nan
     storage = float(np.real(k1)) if np.isfinite(k1) else math.nan
     phase = float(np.angle(k1)) if np.isfinite(k1) else math.nan
     # the two branches between the extremes

@@ -129,6 +129,51 @@ class AssembledModel:
         return _replace(self, fp=fp, model=self.model.with_speed(speed, ramp=ramp))
 
 
+def _motion_values(model: Model, m) -> list[float]:
+    """The fp record of one prescribed motion: its offset, then per component a kind code and its
+    parameters (angles [rad], frequencies as ω [rad/s])."""
+    vals = [m.offset + model.inertia(m.node).angle0]
+    for comp in m.components:
+        if isinstance(comp, Harmonic):
+            vals += [L.MC_HARMONIC, comp.amplitude, 2 * math.pi * comp.frequency, comp.phase]
+        elif isinstance(comp, OrderMotion):
+            vals += [L.MC_ORDER, comp.order, comp.amplitude, comp.phase]
+        elif isinstance(comp, CardanMotion):
+            vals += [L.MC_CARDAN, comp.joint_angle, comp.phase]
+        elif isinstance(comp, MotionSeries):
+            vals += [L.MC_SERIES, float(len(comp.time))] + list(comp.time) + list(comp.angle) + list(comp.speed)
+    return [float(x) for x in vals]
+
+
+def with_motions(asm: "AssembledModel", model: Model) -> "AssembledModel":
+    """`asm` for `model`, which must differ from asm.model only in its prescribed motions' parameters
+    (a rig's frequency or amplitude along a sweep): the motion records of fp are re-packed and nothing
+    else is rebuilt. Anything else that differs — another node prescribed, another kind or number of
+    components, a longer series, any other field — gets a full assemble(model)."""
+    import dataclasses
+
+    old = asm.model
+    same_structure = (
+        len(old.motions) == len(model.motions)
+        # same nodes and component kinds; a series is re-assembled (its length is part of the layout)
+        and all(a.node == b.node and [type(c) for c in a.components] == [type(c) for c in b.components]
+                and not any(isinstance(c, MotionSeries) for c in b.components)
+                for a, b in zip(old.motions, model.motions))
+        and all(getattr(old, f.name) == getattr(model, f.name) for f in dataclasses.fields(model)
+                if f.name != "motions"))
+    if not same_structure:
+        return assemble(model)
+    fp = asm.fp.copy()
+    rec = int(asm.ip[L.H_MOTION_OFF])
+    for j, m in enumerate(model.motions):   # assemble() packs the motions in this order
+        off = int(asm.ip[rec + L.MOTION_ISTRIDE * j + 2])
+        vals = _motion_values(model, m)
+        fp[off:off + len(vals)] = vals
+    if not np.all(np.isfinite(fp)):
+        raise ModelError("assembled parameters contain non-finite values")
+    return _replace(asm, fp=fp, model=model)
+
+
 def _replace(obj, **kw):
     import dataclasses
     return dataclasses.replace(obj, **kw)
@@ -298,18 +343,9 @@ def assemble(model: Model) -> AssembledModel:
     # ---- motions
     mrecs = []
     for m in model.motions:
-        vals = [m.offset + model.inertia(m.node).angle0]
-        for comp in m.components:
-            if isinstance(comp, Harmonic):
-                vals += [L.MC_HARMONIC, comp.amplitude, 2 * math.pi * comp.frequency, comp.phase]
-            elif isinstance(comp, OrderMotion):
-                vals += [L.MC_ORDER, comp.order, comp.amplitude, comp.phase]
-            elif isinstance(comp, CardanMotion):
-                vals += [L.MC_CARDAN, comp.joint_angle, comp.phase]
-            elif isinstance(comp, MotionSeries):
-                vals += [L.MC_SERIES, float(len(comp.time))] + list(comp.time) + list(comp.angle) + list(comp.speed)
+        vals = _motion_values(model, m)
         mrecs.append((nidx[m.node], len(m.components), len(fvals)))
-        fvals.extend(float(x) for x in vals)
+        fvals.extend(vals)
 
     # ---- torques
     trecs = []
