@@ -31,9 +31,9 @@ from ..solvers.simulate import integrate, sample_signals
 KINDS = ("periodic", "period-2", "irregular")
 #: a state's range below this fraction of its scale (rad, rad/s) is judged against the fraction
 STATE_FLOOR = 1e-6
-# The integrator's absolute tolerance follows the response (see _response_atol): at most this much
-# tighter than rtol × the state's nominal scale.
-ATOL_TIGHTENING = 1e-2
+# The integrator's absolute tolerance follows the response (see _response_atol), down to this fraction
+# of rtol × the state's nominal scale.
+ATOL_FLOOR = 1e-2
 # Noise floor: when the cycle-to-cycle change has stopped falling over STALL_WINDOW periods while
 # within FLOOR_BAND × tol, the integrator's own error is what is left; rtol is tightened ×10 (at most
 # MAX_TIGHTENINGS times, never below RTOL_MIN) instead of waiting for a chance period below tol.
@@ -321,15 +321,16 @@ def _stalled(changes: list[float]) -> bool:
 
 def _response_atol(asm: AssembledModel, states: np.ndarray, rtol: float) -> np.ndarray:
     """Absolute tolerance per state for the periods after the first: rtol × the state's range over a
-    period, clipped to [ATOL_TIGHTENING, 1] × its nominal scale. The cycle criterion compares
+    period, clipped to [ATOL_FLOOR, 1] × its nominal scale. The cycle criterion compares
     changes with the response's range; with the nominal atol (rtol × 1e-2 rad for angles) a small
     response — heavy-duty rig at 3° joint angle and 1100 rpm, twist range 2.6e-4 rad — carries an
     integration error of 1e-3 of its range that changes from period to period, and the warm-started
     track sat on that floor for 120-240 periods (mean over the 3° track 21.4 periods per point; 8.6
-    with this atol, 5.6 with the rtol tightening of the noise floor as well; benchmarks/bench_analyses.py).
+    with this atol; 4.9 with the rtol tightening of the noise floor as well, passed on along the
+    track; benchmarks/bench_analyses.py).
     Fixed once per steady state (and on each tightening), so the period map does not change between periods."""
     nominal = asm.state_scale
-    return rtol * np.clip(np.ptp(states, axis=0), ATOL_TIGHTENING * nominal, nominal)
+    return rtol * np.clip(np.ptp(states, axis=0), ATOL_FLOOR * nominal, nominal)
 
 
 def _period_map(asm, period, y0, rtol, integrator, work):

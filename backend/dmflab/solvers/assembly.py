@@ -8,6 +8,7 @@ signal the kernel can record.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -150,8 +151,6 @@ def with_motions(asm: "AssembledModel", model: Model) -> "AssembledModel":
     (a rig's frequency or amplitude along a sweep): the motion records of fp are re-packed and nothing
     else is rebuilt. Anything else that differs — another node prescribed, another kind or number of
     components, a longer series, any other field — gets a full assemble(model)."""
-    import dataclasses
-
     old = asm.model
     same_structure = (
         len(old.motions) == len(model.motions)
@@ -175,7 +174,6 @@ def with_motions(asm: "AssembledModel", model: Model) -> "AssembledModel":
 
 
 def _replace(obj, **kw):
-    import dataclasses
     return dataclasses.replace(obj, **kw)
 
 
