@@ -3,14 +3,15 @@ server on 127.0.0.1 (started here with a temporary data dir):
 
 1. first page load: navigation start -> the dashboard ready (presets loaded, sliders built) and -> the
    first hysteresis plot drawn with data, each load in a fresh browser context (empty cache);
-2. slider move -> updated hysteresis plot of `arc-spring-5-mass`: a key press on the c_spring slider
+2. slider move -> updated hysteresis plot of `arc-spring-5-mass` with the view's default loops (±40° at
+   0.5 Hz, at 0 and 2000 rpm; `--speeds 0` for one loop): a key press on the c_spring slider
    (one step of 20 N·m/rad up from the preset's 500, or with --start top down from 3000, always to a
    value not seen before, so nothing comes from the view's answer cache) until
    the plot has been redrawn with the new loop and a frame painted. Measured inside the page
    (performance.now() at the keydown, then at the first animation frame after Plotly.react); the next
    move waits until the previous one is drawn.
 
-    python benchmarks/bench_browser.py [--moves 40] [--loads 5] [--speeds 0] [--start preset|top] [--json out.json]
+    python benchmarks/bench_browser.py [--moves 40] [--loads 5] [--speeds 0,2000] [--start preset|top] [--json out.json]
 
 Prints medians and 95th percentiles [ms]; targets (issue 7): p95 <= 200 ms, first load <= 2 s.
 """
@@ -114,7 +115,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--moves", type=int, default=40)
     ap.add_argument("--loads", type=int, default=5)
-    ap.add_argument("--speeds", default="0", help="speeds_rpm of the hysteresis view, e.g. 0 or 0,2000")
+    ap.add_argument("--speeds", default="0,2000", help="speeds_rpm of the hysteresis view: the view's default 0,2000, or e.g. 0")
     ap.add_argument("--start", choices=["preset", "top"], default="preset",
                     help="walk the c_spring slider up from the preset value or down from the top of its range")
     ap.add_argument("--json", default=None)
