@@ -92,7 +92,10 @@ def fig5_fig7(g: Gallery):
              bool(all(e[b] > e[a] for a, b in zip(speeds[1:], speeds[2:]))), energy_J=e)
     flat = {n: longest_flat(loops[n]) / DEG for n in speeds}
     th, tq = loops[3000.0].twist[:-1], loops[3000.0].torque[:-1]
-    k = int(np.argmax(np.abs(np.diff(tq))))
+    # the loop jumps once on each branch, symmetric about 0 (±3.83° of equal size): the loading
+    # branch's (twist rising) is reported — the largest jump overall picks either by a rounding tie
+    rising = np.diff(th) > 0
+    k = int(np.argmax(np.where(rising, np.abs(np.diff(tq)), -1.0)))
     jump_at = float(th[k] / DEG)
     g.number("001.fig7.plateau_deg_3000rpm", flat[3000.0], plateau_deg=flat)
     g.number("001.fig7.plateau_deg_2000rpm", flat[2000.0])
