@@ -116,7 +116,7 @@ def bench_hb(repeat):
     f = np.linspace(3, 30, 10)
     kw = dict(frequencies=f, amplitudes=[3.5 * DEG], pretwists=[20 * DEG], tol=1e-4, speed=0.0)
     # interleaved, so that both see the same machine: per round the median of 5 harmonic-balance
-    # sweeps (12 ms each) and one integrated sweep (~120 ms); the ratio is of the rounds' medians
+    # sweeps (~10 ms each) and one integrated sweep (~120 ms); the ratio is of the rounds' medians
     t_hbs, t_ints = [], []
     for _ in range(repeat):
         t, hb = timed(lambda: dynamic_stiffness_sweep(model, method="harmonic-balance", **kw), 5)
