@@ -722,6 +722,23 @@ def _localise(data, A0, twist):
     return out
 
 
+#: what each named effect's fitted values mean, in words: template and the values it takes (in order)
+_EVIDENCE = {
+    "stiffening_stage": ("A stiffer DMF at the larger twist only — a further spring stage: +{:.3g} N·m/° beyond a "
+                         "knee between the loads' mean twists (placed at {:.3g}°).", ("stiffness_Nm_per_deg", "knee_deg")),
+    "viscous_damping": ("More damping in the DMF: c = {:.3g} N·m·s/°.", ("damping_Nms_per_deg",)),
+    "coulomb_friction": ("More DMF hysteresis: T = {:.3g} N·m.", ("torque_Nm",)),
+    "centrifugal_friction": ("DMF friction growing with speed squared (arc springs pressed outward): {:.3g} N·m at "
+                             "1000 rpm.", ("torque_at_1000rpm_Nm",)),
+    "angle_dependent_friction": ("DMF friction growing with the spring torque (redirection forces): p1 = {:.3g} N·m/° "
+                                 "of soft-stage twist.", ("p1_Nm_per_deg",)),
+    "stiction": ("Breakaway above the sliding hysteresis: ΔT = {:.3g} N·m, Stribeck speed {:.3g} °/s (scanned).",
+                 ("breakaway_excess_Nm", "stribeck_speed_deg_s")),
+    "fractional_damping": ("Viscoelastic DMF damping: |b(iω)^β| = {:.3g} N·m/° at 1 Hz, β = {:.3g} (scanned).",
+                           ("coefficient_1Hz_Nm_per_deg", "order")),
+}
+
+
 def _evidence(name, vals, loc, twist):
     rows = {r["load"]: r for r in loc["loads"]}
     worst = rows[loc["worst_load"]]
@@ -729,26 +746,9 @@ def _evidence(name, vals, loc, twist):
     out = [f"The order amplitudes disagree most at load {worst['load']:g} (mean DMF twist {worst['mean_dmf_twist_deg']:.1f}°: "
            f"measured ×{math.exp(worst['mean_log_ratio']):.2f} the model) and least at load {best['load']:g} "
            f"({best['mean_dmf_twist_deg']:.1f}°: ×{math.exp(best['mean_log_ratio']):.2f})."]
-    if name == "stiffening_stage":
-        out.append(f"A stiffer DMF at the larger twist only — a further spring stage: "
-                   f"+{vals['stiffening_stage.stiffness_Nm_per_deg']:.3g} N·m/° beyond a knee between the loads' mean "
-                   f"twists (placed at {vals['stiffening_stage.knee_deg']:.3g}°).")
-    elif name == "viscous_damping":
-        out.append(f"More damping in the DMF: c = {vals['viscous_damping.damping_Nms_per_deg']:.3g} N·m·s/°.")
-    elif name == "coulomb_friction":
-        out.append(f"More DMF hysteresis: T = {vals['coulomb_friction.torque_Nm']:.3g} N·m.")
-    elif name == "centrifugal_friction":
-        out.append(f"DMF friction growing with speed squared (arc springs pressed outward): "
-                   f"{vals['centrifugal_friction.torque_at_1000rpm_Nm']:.3g} N·m at 1000 rpm.")
-    elif name == "angle_dependent_friction":
-        out.append(f"DMF friction growing with the spring torque (redirection forces): "
-                   f"p1 = {vals['angle_dependent_friction.p1_Nm_per_deg']:.3g} N·m/° of soft-stage twist.")
-    elif name == "stiction":
-        out.append(f"Breakaway above the sliding hysteresis: ΔT = {vals['stiction.breakaway_excess_Nm']:.3g} N·m, "
-                   f"Stribeck speed {vals['stiction.stribeck_speed_deg_s']:.3g} °/s (scanned).")
-    elif name == "fractional_damping":
-        out.append(f"Viscoelastic DMF damping: |b(iω)^β| = {vals['fractional_damping.coefficient_1Hz_Nm_per_deg']:.3g} "
-                   f"N·m/° at 1 Hz, β = {vals['fractional_damping.order']:.3g} (scanned).")
+    if name in _EVIDENCE:
+        template, keys = _EVIDENCE[name]
+        out.append(template.format(*(vals[f"{name}.{k}"] for k in keys)))
     return out
 
 
