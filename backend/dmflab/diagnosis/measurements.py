@@ -34,10 +34,10 @@ DYN_COLUMNS = ["frequency_Hz", "pretwist_deg", "amplitude_deg", "k_dyn_Nm_per_de
 ORDER_COLUMNS = ["load", "signal", "order", "speed_rpm", "amplitude"]
 
 
-def detect_kind(source) -> str:
+def detect_kind(source, *, delimiter: str = ",") -> str:
     """'torsion_rig', 'dynamic_stiffness' or 'order_tracks' from the header of a CSV."""
     text = _text(source)
-    header = {h.strip() for h in text.splitlines()[0].split(",")} if text.strip() else set()
+    header = {h.strip() for h in text.splitlines()[0].split(delimiter)} if text.strip() else set()
     if {"time_s", "torque_Nm", "test_id"} <= header:
         return "torsion_rig"
     if {"k_dyn_Nm_per_deg", "lag_deg"} <= header:

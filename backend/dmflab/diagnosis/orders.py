@@ -246,16 +246,16 @@ class _BaselineResiduals:
         return (np.log(self.om.amplitudes((), {}, base=values)) - self.y) / self.sigma
 
 
-def read_order_data(source) -> OrderData:
+def read_order_data(source, *, delimiter: str = ",", decimal: str = ".") -> OrderData:
     from ..errors import MeasurementError
     from ..measurements.csv import read_table
     from .measurements import _text
 
-    tr = read_order_tracks(source)
     text = _text(source) if not hasattr(source, "order") else None
+    tr = read_order_tracks(text if text is not None else source, delimiter=delimiter, decimal=decimal)
     std = None
     if text is not None and "amplitude_std" in text.splitlines()[0]:
-        cols, _ = read_table(text, numeric=["amplitude_std"])
+        cols, _ = read_table(text, numeric=["amplitude_std"], delimiter=delimiter, decimal=decimal)
         std = cols["amplitude_std"]
     amp = np.asarray(tr.amplitude, float)
     bad = np.nonzero(amp <= 0)[0]
@@ -448,7 +448,7 @@ def _param_entry(value, unit, se):
 
 def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, load_parameter="throttle",
                           folds=4, seed=0, progress=None, cancel=None, candidates=None, executor=None,
-                          calibrate=BASELINE_CALIBRATION):
+                          calibrate=BASELINE_CALIBRATION, delimiter=",", decimal="."):
     """Steps a–d on order tracks against a preset (module docstring). calibrate: the preset
     parameters fitted in step (a) (default: the DMF damping; () leaves the preset as given);
     executor: concurrent.futures executor for the core evaluations (at most its workers in parallel)."""
@@ -461,7 +461,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         raise ParameterError("baseline", "for order tracks the baseline is the preset itself (leave --baseline empty)",
                              ",".join(baseline))
     t_start = time.perf_counter()
-    data = source if isinstance(source, OrderData) else read_order_data(source)
+    data = source if isinstance(source, OrderData) else read_order_data(source, delimiter=delimiter, decimal=decimal)
     om = OrderModel(data, model, overrides, load_parameter)
     for k in calibrate:
         om.preset.parameter(k)                      # a clear error for a parameter the preset lacks

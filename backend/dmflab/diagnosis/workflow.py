@@ -103,15 +103,95 @@ def significance(cur_chi2: float, cand_chi2: float, N: int) -> float:
     return (cur_chi2 - cand_chi2) / max(1.0, cand_chi2 / N)
 
 
-def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None = None, overrides=None, max_steps: int = 2,
+#: the value at which each effect vanishes, per defining parameter (issue 14 item 2): an effect is
+#: named only when the 95 % interval of every one of these excludes its vanishing value(s)
+VANISHING = {
+    "viscous_damping.damping_Nms_per_deg": (0.0,),
+    "coulomb_friction.torque_Nm": (0.0,),
+    "centrifugal_friction.torque_at_1000rpm_Nm": (0.0,),
+    "angle_dependent_friction.p1_Nm_per_deg": (0.0,),
+    "clearance.clearance_deg": (0.0,),
+    "stiffening_stage.stiffness_Nm_per_deg": (0.0,),
+    "stiction.breakaway_excess_Nm": (0.0,),
+    # order 1 is viscous damping, order 0 a spring: neither is fractional damping
+    "fractional_damping.coefficient_1Hz_Nm_per_deg": (0.0,),
+    "fractional_damping.order": (0.0, 1.0),
+    "spring_mass.inertia_kgm2": (0.0,),
+}
+
+
+def own_evidence(name: str, params: dict, *, twist_range_deg: tuple[float, float] | None = None) -> tuple[bool, str]:
+    """Is effect `name` backed by its own parameters? params: {key: {value, ci95, unit}} of the fitted
+    model (param_table). Every defining parameter's 95 % interval must exclude the value(s) at which
+    the effect vanishes (VANISHING); a stiffening stage's knee must lie inside the measured twist
+    range [°] (beyond it the stage is never engaged, below it it is a stiffer spring)."""
+    for key, zeros in VANISHING.items():
+        if not key.startswith(name + "."):
+            continue
+        p = params.get(key)
+        if p is None:
+            return False, f"{key} was not fitted"
+        lo, hi = p["ci95"]
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            return False, f"{key} has no finite 95 % interval"
+        for z in zeros:
+            if lo <= z <= hi:
+                what = {0.0: "0 (the effect vanishes)", 1.0: "1 (viscous damping)"}.get(z, f"{z:g}")
+                if key.endswith(".order") and z == 0.0:
+                    what = "0 (a spring)"
+                return False, (f"the 95 % interval of {key} [{lo:.3g}, {hi:.3g}] {p.get('unit', '')} includes "
+                               f"{what}").replace("  ", " ")
+    if name == "stiffening_stage" and twist_range_deg is not None:
+        knee = params.get("stiffening_stage.knee_deg")
+        t_lo, t_hi = twist_range_deg
+        if knee is not None and not (t_lo < knee["value"] < t_hi):
+            return False, (f"the knee {knee['value']:.3g}° lies outside the measured twist range "
+                           f"{t_lo:.3g}°–{t_hi:.3g}°")
+    return True, ""
+
+
+def chi2_limit(N: int) -> float:
+    """The reduced χ² a model that explains the data stays under: 1 plus the larger of four standard
+    deviations of a reduced χ² with N degrees of freedom and 0.5 — σ is estimated from the data
+    itself (a few % off) and no real contact follows any law exactly, so only a misfit of half the
+    noise variance or more counts as unexplained."""
+    return 1.0 + max(0.5, 4.0 * math.sqrt(2.0 / max(N, 1)))
+
+
+def verdict_for(*, reduced_chi2: float, N: int, named: bool, gap_after: float, gap_noise: float,
+                worst_tests=(), worst_regions=()) -> dict:
+    """The report's verdict (issue 14 item 5): 'explained' when the final model's held-out reduced χ²
+    is within chi2_limit(N); otherwise 'partly explained' (something was named, misfit remains) or
+    'not explained' (nothing named, misfit remains), with where the misfit is."""
+    limit = chi2_limit(N)
+    if reduced_chi2 <= limit:
+        status = "explained"
+        text = (f"Explained: the final model reaches the measurement noise (held-out reduced χ² {reduced_chi2:.2f} "
+                f"≤ {limit:.2f}; gap {gap_after:.2%} against {gap_noise:.2%} from the noise alone).")
+    else:
+        status = "partly explained" if named else "not explained"
+        where = ", ".join(f"{t['name']} (reduced χ² {t['reduced_chi2']:.1f})" for t in list(worst_tests)[:3])
+        regions = ", ".join(f"{r['name']} ({r['gap']:.2%})" for r in list(worst_regions)[:2])
+        text = (f"{status[0].upper()}{status[1:]}: the final model stays above the measurement noise (held-out "
+                f"reduced χ² {reduced_chi2:.2f} > {limit:.2f}; gap {gap_after:.2%} against {gap_noise:.2%} from the "
+                "noise alone), so something the vocabulary does not express is still missing"
+                + (f"; the misfit is largest in {where}" if where else "")
+                + (f" and in the loop regions {regions}" if regions else "") + ".")
+    return dict(status=status, reduced_chi2=float(reduced_chi2), chi2_limit=float(limit), gap_after=float(gap_after),
+                gap_noise=float(gap_noise), text=text, worst_tests=list(worst_tests)[:5],
+                worst_regions=list(worst_regions)[:4])
+
+
+def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None = None, overrides=None, max_steps: int = 3,
              folds: int = 4, bins: int = 64, candidates=None, seed: int = 0, maxiter: int = 100, executor=None,
-             progress=None, cancel=None) -> DiagnosisReport:
+             progress=None, cancel=None, delimiter: str = ",", decimal: str = ".") -> DiagnosisReport:
     """Run the discrepancy workflow on a measurement (path, CSV text or an already read dataset).
 
     baseline: effects the model already has ("a linear spring plus …"); kind: the measurement type
     (default: from the header); model: the preset for order tracks, overrides its parameter values
     (in their units). Candidates default to the whole
-    vocabulary. executor (concurrent.futures) spreads the candidates' cross-validations;
+    vocabulary. delimiter and decimal: the CSV's field separator and decimal mark (a German-locale
+    export is delimiter=";", decimal=","). executor (concurrent.futures) spreads the candidates' cross-validations;
     progress(fraction, message); cancel: callable or event → Cancelled."""
     from .dynamic import DynProblem
     from .measurements import read_dynamic_stiffness
@@ -119,22 +199,22 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
     if isinstance(source, RigDataset):
         kind = "torsion_rig"
     elif kind is None and not hasattr(source, "k_dyn"):
-        kind = detect_kind(source)
+        kind = detect_kind(source, delimiter=delimiter)
     elif hasattr(source, "k_dyn"):
         kind = "dynamic_stiffness"
     base = parse_effects(baseline)
     if kind == "torsion_rig":
-        data = source if isinstance(source, RigDataset) else read_rig_tests(source, bins=bins)
+        data = source if isinstance(source, RigDataset) else read_rig_tests(source, bins=bins, delimiter=delimiter, decimal=decimal)
         return diagnose_rig(data, baseline=base, max_steps=max_steps, folds=folds, candidates=candidates, seed=seed,
                             maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
     if kind == "dynamic_stiffness":
-        table = source if hasattr(source, "k_dyn") else read_dynamic_stiffness(source)
+        table = source if hasattr(source, "k_dyn") else read_dynamic_stiffness(source, delimiter=delimiter, decimal=decimal)
         return run_workflow(DynProblem(table), baseline=base, max_steps=max_steps, folds=folds, candidates=candidates,
                             seed=seed, maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
     if kind == "order_tracks":
         from .orders import diagnose_order_tracks
         return diagnose_order_tracks(source, baseline=base, model=model, overrides=overrides, folds=folds, seed=seed,
-                                     candidates=candidates, executor=executor,
+                                     candidates=candidates, executor=executor, delimiter=delimiter, decimal=decimal,
                                      progress=progress, cancel=cancel)
     from ..errors import ParameterError
     raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
