@@ -16,7 +16,7 @@ from . import handlers
 from .jobs.executors import IsolatedPool, make_job_executor
 from .jobs.manager import JobManager
 from .middleware import BodyLimitMiddleware
-from .routes import analyses, datasets, health, jobs, presets
+from .routes import analyses, datasets, diagnosis, health, jobs, presets
 from .routes.common import AppState
 from .settings import Settings
 from .static import DashboardFiles, placeholder_index
@@ -76,6 +76,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(jobs.submit_router())
     app.include_router(jobs.router)
     app.include_router(datasets.router)
+    app.include_router(diagnosis.router)
 
     app.openapi = lambda: _openapi(app)
     _mount_dashboard(app, Path(settings.frontend_dir))

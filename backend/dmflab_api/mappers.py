@@ -402,9 +402,12 @@ def observer_response(preset, r, max_samples: int) -> dict:
 
 # ---------------------------------------------------------------------------------- datasets
 def dataset_response(row) -> dict:
-    return {"id": row.id, "name": row.name, "kind": row.kind, "format": row.format, "rows": row.rows,
-            "columns": list(row.columns), "units": dict(row.units), "channels": dict(row.channels),
-            "created": row.created, "summary": dict(row.summary)}
+    from .datasets.readers import LEGACY_KINDS
+
+    return {"id": row.id, "name": row.name, "kind": LEGACY_KINDS.get(row.kind, row.kind), "format": row.format,
+            "rows": row.rows, "columns": list(row.columns), "units": dict(row.units), "channels": dict(row.channels),
+            "delimiter": getattr(row, "csv_delimiter", None) or ",", "decimal": getattr(row, "csv_decimal", None) or ".",
+            "unit_row": bool(getattr(row, "csv_unit_row", False)), "created": row.created, "summary": dict(row.summary)}
 
 
 # -------------------------------------------------------------------------------------- jobs
@@ -416,21 +419,39 @@ def job_response(row) -> dict:
 
 
 # ------------------------------------------------------------------------------------ diagnosis
-def diagnose_inputs(req, datasets_dir):
-    """(measurement CSV text, keyword arguments of dmflab.diagnosis.diagnose)."""
-    from .datasets.readers import source_path
+DIAGNOSIS_KINDS = ("torsion_rig", "dynamic_stiffness", "order_tracks")
 
+
+def diagnose_inputs(req, datasets_dir):
+    """(measurement CSV text, keyword arguments of dmflab.diagnosis.diagnose). A dataset is re-read as it
+    was uploaded: its delimiter and decimal mark go to the core's readers, a unit row is dropped, and its
+    kind (when one of the diagnosis's) is the measurement kind unless the request names one."""
+    from .datasets.readers import read_meta, source_path
+
+    kind, delimiter, decimal = req.kind, ",", "."
     if req.csv is not None:
         text = req.csv
     else:
-        src = source_path(Path(datasets_dir) / f"{req.dataset}.npz")
+        columns_path = Path(datasets_dir) / f"{req.dataset}.npz"
+        src = source_path(columns_path)
         try:
             raw = src.read_bytes()
         except OSError:
             raise field_error("body.dataset", f"no stored file of dataset {req.dataset!r} (unknown, deleted, or "
                               "uploaded before originals were kept: upload it again)") from None
         text = raw.decode("utf-8-sig", errors="replace")
-    kw = dict(baseline=tuple(req.baseline), kind=req.kind, model=None if req.model is None else req.model.preset,
+        meta = read_meta(columns_path)
+        if meta.get("format", "csv") != "csv":
+            raise field_error("body.dataset", f"dataset {req.dataset!r} is {meta['format']}; the diagnosis reads CSV "
+                              "measurements (docs/diagnosis.md)")
+        delimiter, decimal = meta["delimiter"], meta["decimal"]
+        if meta["unit_row"]:
+            head, _, rest = text.partition("\n")
+            text = head + "\n" + rest.partition("\n")[2]
+        if kind is None and meta.get("kind") in DIAGNOSIS_KINDS:
+            kind = meta["kind"]
+    kw = dict(baseline=tuple(req.baseline), kind=kind, delimiter=delimiter, decimal=decimal,
+              model=None if req.model is None else req.model.preset,
               max_steps=int(req.max_steps), folds=int(req.folds), bins=int(req.bins), seed=int(req.seed),
               candidates=None if req.candidates is None else tuple(req.candidates))
     return text, kw

@@ -19,7 +19,7 @@ def _loop_dataset(client, c_spring=TRUE_C):
     loop = client.post("/api/hysteresis", json=body).json()["loops"][0]
     text = "twist_deg,torque_Nm\n" + "".join(f"{a:.6f},{t:.6f}\n" for a, t in zip(loop["twist_deg"], loop["torque_Nm"]))
     r = client.post("/api/datasets", files={"file": ("loop.csv", io.BytesIO(text.encode()), "text/csv")},
-                    data={"kind": "torsion-rig", "name": "synthetic loop"})
+                    data={"kind": "torsion_rig", "name": "synthetic loop"})
     assert r.status_code == 201, r.text
     return r.json()["id"]
 

@@ -20,14 +20,16 @@ def upload(client, content: bytes, filename="data.csv", **form):
 
 def test_csv_german_locale_with_unit_row(client):
     r = upload(client, "Zeit;Verdrehwinkel;Moment\ns;°;N·m\n0,0;-1,5;-10,25\n0,1;0,0;0,5\n0,2;1,5;10,75\n".encode(),
-               kind="torsion-rig", delimiter=";", decimal=",", unit_row=True, name="rig run 1")
+               kind="torsion_rig", delimiter=";", decimal=",", unit_row=True, name="rig run 1")
     assert r.status_code == 201, r.text
     meta = r.json()
     assert r.headers["location"] == f"/api/datasets/{meta['id']}"
-    assert meta["name"] == "rig run 1" and meta["kind"] == "torsion-rig" and meta["format"] == "csv"
+    assert meta["name"] == "rig run 1" and meta["kind"] == "torsion_rig" and meta["format"] == "csv"
     assert meta["rows"] == 3 and meta["columns"] == ["Zeit", "Verdrehwinkel", "Moment"]
     assert meta["units"] == {"Zeit": "s", "Verdrehwinkel": "°", "Moment": "N·m"}
     assert meta["channels"] == {"time": "Zeit", "angle": "Verdrehwinkel", "torque": "Moment"}
+    # kept for the analyses that re-read the original file (the diagnosis)
+    assert (meta["delimiter"], meta["decimal"], meta["unit_row"]) == (";", ",", True)
     assert meta["summary"]["Moment"] == {"min": -10.25, "max": 10.75, "mean": pytest.approx(1.0 / 3)}
     data = client.get(f"/api/datasets/{meta['id']}/data", params={"columns": "Moment,Zeit"}).json()
     assert data == {"rows": 3, "total_rows": 3, "columns": {"Moment": [-10.25, 0.5, 10.75], "Zeit": [0.0, 0.1, 0.2]}}
@@ -39,7 +41,7 @@ def test_csv_german_locale_with_unit_row(client):
 
 
 def test_cp1252_file_and_units_in_header(client):
-    r = upload(client, "time [s],twist [deg],torque (Nm)\n0,1,2\n1,2,3\n".encode("cp1252"), kind="torsion-rig")
+    r = upload(client, "time [s],twist [deg],torque (Nm)\n0,1,2\n1,2,3\n".encode("cp1252"), kind="torsion_rig")
     assert r.status_code == 201, r.text
     assert r.json()["units"] == {"time": "s", "twist": "deg", "torque": "Nm"}
     assert upload(client, GERMAN, delimiter=";", decimal=",", unit_row=True).status_code == 201
@@ -75,9 +77,9 @@ def test_upload_option_errors(client):
     assert_problem(upload(client, b"t,a\n0,1\n", delimiter="|"), 422, "body.delimiter")
     assert_problem(upload(client, b"t,a\n0,1\n", delimiter=",", decimal=","), 422, "body.decimal")
     assert_problem(upload(client, b"t,a\n0,1\n", channels="{not json"), 422, "body.channels")
-    body = assert_problem(upload(client, b"t,a\n0,1\n", kind="torsion-rig"), 422, "body.file")
+    body = assert_problem(upload(client, b"t,a\n0,1\n", kind="torsion_rig"), 422, "body.file")
     assert "angle" in body["detail"]
-    ok = upload(client, b"t,a,b\n0,1,2\n", kind="torsion-rig", channels='{"angle": "a", "torque": "b"}')
+    ok = upload(client, b"t,a,b\n0,1,2\n", kind="torsion_rig", channels='{"angle": "a", "torque": "b"}')
     assert ok.status_code == 201 and ok.json()["channels"]["angle"] == "a"
     assert_problem(upload(client, b"t,a\n0,1\n", channels='{"angle": "zz"}'), 422)
     assert_problem(client.post("/api/datasets", json={"file": "x"}), 415)
@@ -97,7 +99,7 @@ def test_mdf4_upload(client, tmp_path):
     path = tmp_path / "rig.mf4"
     mdf.save(path, overwrite=True)
     content = path.read_bytes()
-    r = upload(client, content, filename="rig.mf4", kind="torsion-rig",
+    r = upload(client, content, filename="rig.mf4", kind="torsion_rig",
                channels='{"angle": "twist", "torque": "torque_meas"}')
     assert r.status_code == 201, r.text
     meta = r.json()
@@ -121,7 +123,7 @@ def test_mdf4_without_asammdf_is_415(monkeypatch):
         return real_import(name, *a, **kw)
 
     monkeypatch.setattr(builtins, "__import__", no_asammdf)
-    out = readers.import_dataset(b"MDF     4.10", "x.mf4", kind="time-series", delimiter=",", decimal=".",
+    out = readers.import_dataset(b"MDF     4.10", "x.mf4", kind="time_series", delimiter=",", decimal=".",
                                  unit_row=False, channels={"speed": "n"}, out_path="/nonexistent/x.npz")
     assert out[0] == "unsupported" and "mdf" in out[1]
 
@@ -135,3 +137,42 @@ def test_arrays_written_atomically(tmp_path):
     back = read_arrays(p)
     assert list(back) == ["a b", "c"] and back["a b"].tolist() == [0, 1, 2]
 
+
+
+def test_dataset_kinds_are_the_cores_and_old_names_are_refused(client):
+    """One kind vocabulary: the diagnosis's torsion_rig, dynamic_stiffness, order_tracks, plus time_series.
+    The hyphenated names of earlier servers are a 422 that lists the allowed values."""
+    ok = upload(client, b"t,twist_deg,torque_Nm\n0,1,2\n1,2,3\n", kind="torsion_rig")
+    assert ok.status_code == 201 and ok.json()["kind"] == "torsion_rig"
+    assert (ok.json()["delimiter"], ok.json()["decimal"], ok.json()["unit_row"]) == (",", ".", False)
+    assert upload(client, b"t,x\n0,1\n").json()["kind"] == "time_series"  # the default
+    for old in ("torsion-rig", "dynamic-stiffness", "order-track", "time-series"):
+        body = assert_problem(upload(client, b"t,twist_deg,torque_Nm\n0,1,2\n", kind=old), 422, "body.kind")
+        rule = next(e["rule"] for e in body["errors"] if e["field"] == "body.kind")
+        for k in ("torsion_rig", "dynamic_stiffness", "order_tracks", "time_series"):
+            assert k in rule, rule
+
+
+def test_datasets_stored_by_an_earlier_server_read_in_todays_vocabulary(tmp_path):
+    """A database of an earlier server (hyphenated kind, no CSV option columns) opens: the columns are
+    added, the kind is mapped, the CSV options default to ',' and '.'."""
+    import sqlite3
+
+    from dmflab_api import mappers
+    from dmflab_api.storage.db import Store
+
+    db = tmp_path / "old.db"
+    con = sqlite3.connect(db)
+    con.execute("create table datasets (id varchar(32) primary key, name varchar(256), kind varchar(32), "
+                "format varchar(16), rows integer, columns json, units json, channels json, summary json, path text, "
+                "bytes integer, created datetime)")
+    con.execute("insert into datasets values ('a', 'old', 'torsion-rig', 'csv', 1, '[]', '{}', '{}', '{}', 'p', 1, "
+                "'2026-01-01 00:00:00')")
+    con.commit()
+    con.close()
+    store = Store(f"sqlite:///{db}")
+    store.create_all()
+    store.create_all()  # idempotent
+    out = mappers.dataset_response(store.get_dataset("a"))
+    assert out["kind"] == "torsion_rig" and (out["delimiter"], out["decimal"], out["unit_row"]) == (",", ".", False)
+    store.dispose()

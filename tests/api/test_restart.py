@@ -41,7 +41,7 @@ def test_sigkill_during_job_loses_nothing(live_server_factory, tmp_path):
     server = live_server_factory(tmp_path, DMFLAB_WORKERS="1", DMFLAB_ANALYSIS_WORKERS="1").start()
     with httpx.Client(base_url=server.url, timeout=30) as c:
         ds = c.post("/api/datasets", files={"file": ("rig.csv", b"time,angle,torque\n0,0,0\n0.1,1,10\n0.2,2,20\n")},
-                    data={"kind": "torsion-rig"})
+                    data={"kind": "torsion_rig"})
         assert ds.status_code == 201, ds.text
         ds = ds.json()
         done = c.post("/api/jobs/hysteresis", json=HYST).json()

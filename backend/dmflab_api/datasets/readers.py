@@ -20,8 +20,11 @@ from ..storage.files import write_arrays_atomic, write_bytes_atomic, write_json_
 
 ROLES = ("time", "angle", "torque", "speed")
 #: roles each kind of dataset needs (the analyses that use the data read these columns)
-REQUIRED_ROLES = {"torsion-rig": ("angle", "torque"), "order-track": ("speed",), "time-series": (),
-                  "dynamic-stiffness": ()}
+REQUIRED_ROLES = {"torsion_rig": ("angle", "torque"), "order_tracks": ("speed",), "time_series": (),
+                  "dynamic_stiffness": ()}
+#: dataset kinds of earlier servers → today's (the core's measurement kinds); stored rows are read through it
+LEGACY_KINDS = {"torsion-rig": "torsion_rig", "dynamic-stiffness": "dynamic_stiffness", "order-track": "order_tracks",
+                "time-series": "time_series"}
 _ROLE_GUESS = {
     "time": re.compile(r"^(t|time|zeit|timestamps?)$", re.I),
     "angle": re.compile(r"(angle|twist|winkel|verdrehung)", re.I),
@@ -202,6 +205,23 @@ def assign_channels(kind: str, columns: list[str], channels: dict[str, str] | No
     return out
 
 
+def read_meta(columns_path) -> dict:
+    """The sidecar metadata of a stored dataset ({} when missing), kind in today's vocabulary and the CSV
+    options defaulted for datasets stored before they were kept."""
+    import json
+
+    try:
+        meta = json.loads(Path(columns_path).with_suffix(".meta.json").read_text())
+    except (OSError, ValueError):
+        meta = {}
+    if "kind" in meta:
+        meta["kind"] = LEGACY_KINDS.get(meta["kind"], meta["kind"])
+    meta.setdefault("delimiter", ",")
+    meta.setdefault("decimal", ".")
+    meta.setdefault("unit_row", False)
+    return meta
+
+
 def source_path(columns_path) -> Path:
     """Where the original upload of a dataset is kept (next to its .npz columns)."""
     return Path(columns_path).with_suffix(".src")
@@ -227,7 +247,10 @@ def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: s
     # the file as uploaded: analyses that read a measurement format of their own (the diagnosis);
     # and the columns' units and kind, for jobs that read the columns without the database
     write_bytes_atomic(source_path(out_path), data)
-    write_json_atomic(Path(out_path).with_suffix(".meta.json"), {"kind": kind, "columns": columns, "units": units})
+    # delimiter, decimal and unit row: a job re-reading the original (the diagnosis) parses it as uploaded
+    write_json_atomic(Path(out_path).with_suffix(".meta.json"),
+                      {"kind": kind, "columns": columns, "units": units, "format": fmt, "delimiter": delimiter,
+                       "decimal": decimal, "unit_row": bool(unit_row)})
     rows = int(next(iter(arrays.values())).size)
     summary = {}
     for n, v in arrays.items():

@@ -15,7 +15,7 @@ from fastapi import Path as PathParam
 from .. import mappers
 from ..datasets.readers import import_dataset, source_path
 from ..problems import ApiProblem, field_error
-from ..schemas.datasets import DatasetDataResponse, DatasetListResponse, DatasetResponse
+from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResponse, DatasetResponse
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
 from .common import problems, state
@@ -48,8 +48,8 @@ async def upload_dataset(
     request: Request,
     response: Response,
     file: Annotated[UploadFile, File(description="CSV text or an MDF4 (.mf4) file")],
-    kind: Annotated[Literal["torsion-rig", "dynamic-stiffness", "order-track", "time-series"],
-                    Form(description="what the data is")] = "time-series",
+    kind: Annotated[DatasetKind, Form(description="what the data is (the diagnosis's measurement kinds, or "
+                                                  "time_series)")] = "time_series",
     delimiter: Annotated[Literal[",", ";", "\t"], Form(description="CSV field delimiter")] = ",",
     decimal: Annotated[Literal[".", ","], Form(description="CSV decimal mark")] = ".",
     unit_row: Annotated[bool, Form(description="the second CSV line holds the units")] = False,
@@ -97,7 +97,8 @@ async def upload_dataset(
     row = await asyncio.to_thread(
         st.store.insert_dataset, id=dataset_id, name=name or file.filename or dataset_id, kind=kind,
         format=meta["format"], rows=meta["rows"], columns=meta["columns"], units=meta["units"],
-        channels=meta["channels"], summary=meta["summary"], path=str(out_path), bytes=meta["bytes"], created=utcnow())
+        channels=meta["channels"], summary=meta["summary"], path=str(out_path), bytes=meta["bytes"], created=utcnow(),
+        csv_delimiter=delimiter, csv_decimal=decimal, csv_unit_row=bool(unit_row))
     response.headers["Location"] = f"/api/datasets/{dataset_id}"
     return mappers.dataset_response(row)
 

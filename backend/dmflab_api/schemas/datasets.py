@@ -9,7 +9,10 @@ from pydantic import Field
 
 from .common import Out, integer
 
-DatasetKind = Literal["torsion-rig", "dynamic-stiffness", "order-track", "time-series"]
+#: the core's measurement kinds (dmflab.diagnosis: torsion_rig, dynamic_stiffness, order_tracks) plus
+#: time_series; the hyphenated names of earlier servers are refused at upload (422 naming these) and
+#: mapped on read for datasets stored before (readers.LEGACY_KINDS)
+DatasetKind = Literal["torsion_rig", "dynamic_stiffness", "order_tracks", "time_series"]
 
 
 class ColumnSummary(Out):
@@ -27,6 +30,10 @@ class DatasetResponse(Out):
     columns: list[str]
     units: dict[str, str] = Field(..., description="column → unit ('' when the file gives none)")
     channels: dict[str, str] = Field(..., description="role (angle, torque, speed, time) → column")
+    delimiter: Literal[",", ";", "\t"] = Field(..., description="CSV field delimiter of the upload (kept for the "
+                                                                 "analyses that re-read the original file)")
+    decimal: Literal[".", ","] = Field(..., description="CSV decimal mark of the upload")
+    unit_row: bool = Field(..., description="the upload's second line holds the units")
     created: datetime
     summary: dict[str, ColumnSummary] = Field(..., description="column → min/max/mean")
 

@@ -9,7 +9,7 @@ from pydantic import Field, model_validator
 from dmflab.diagnosis import VOCABULARY
 
 from ..problems import field_error
-from .common import Integer, ModelSpec, Schema, integer
+from .common import Integer, ModelSpec, Out, Schema, integer
 
 Effect = Literal[tuple(VOCABULARY)]  # type: ignore[valid-type]
 
@@ -45,3 +45,27 @@ class DiagnoseRequest(Schema):
         if self.bins % 4:
             raise field_error("body.bins", "must be a multiple of 4")
         return self
+
+
+class EffectParameterInfo(Out):
+    name: str = Field(..., description="parameter name (the report's key is <effect>.<name>)")
+    unit: str = Field(..., description="engineering unit of the fitted value")
+    description: str
+
+
+class EffectInfo(Out):
+    name: str = Field(..., description="vocabulary name, as `baseline` and `candidates` take it")
+    title: str
+    description: str
+    source: str = Field(..., description="paper and equation")
+    signature: str = Field(..., description="where and how the effect shows in the measurement")
+    requires: list[str] = Field(..., description="effects it builds on (added with it when missing)")
+    parameters: list[EffectParameterInfo]
+
+
+class DiagnosisVocabularyResponse(Out):
+    effects: list[EffectInfo] = Field(..., description="every effect the diagnosis can name or take as baseline")
+    kinds: list[str] = Field(..., description="measurement kinds of the diagnosis (the dataset kinds it reads)")
+    order_track_presets: list[str] = Field(..., description="presets order tracks can be diagnosed against "
+                                                            "(`model.preset`; they have a throttle parameter)")
+    default_order_track_preset: str | None

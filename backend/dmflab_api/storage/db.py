@@ -6,8 +6,9 @@ from __future__ import annotations
 import datetime as dt
 from typing import Any
 
-from sqlalchemy import (JSON, DateTime, Float, ForeignKey, Integer, String, Text, TypeDecorator, create_engine, delete,
-                        event, select, update)
+from sqlalchemy import (JSON, Boolean, DateTime, Float, ForeignKey, Integer, String, Text, TypeDecorator, create_engine,
+                        delete, event, false, inspect, select, update)
+from sqlalchemy.schema import CreateColumn
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
 RUNNING_STATES = ("queued", "running")
@@ -79,6 +80,14 @@ class DatasetRow(Base):
     path: Mapped[str] = mapped_column(Text)
     bytes: Mapped[int] = mapped_column(Integer)
     created: Mapped[dt.datetime] = mapped_column(UTCDateTime, index=True)
+    # how the CSV was parsed (the diagnosis re-reads the original file with them)
+    csv_delimiter: Mapped[str] = mapped_column(String(1), default=",", server_default=",")
+    csv_decimal: Mapped[str] = mapped_column(String(1), default=".", server_default=".")
+    csv_unit_row: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+
+
+#: columns added after the first release: (table, column) added by create_all to an older database
+ADDED_COLUMNS = (("datasets", "csv_delimiter"), ("datasets", "csv_decimal"), ("datasets", "csv_unit_row"))
 
 
 class Snapshot:
@@ -116,6 +125,14 @@ class Store:
 
     def create_all(self) -> None:
         Base.metadata.create_all(self.engine)
+        # a database made by an earlier server lacks the columns added since (no migration tool here:
+        # each is nullable or has a server default, so ADD COLUMN is enough)
+        have = {t: {c["name"] for c in inspect(self.engine).get_columns(t)} for t in {t for t, _ in ADDED_COLUMNS}}
+        with self.engine.begin() as c:
+            for table, col in ADDED_COLUMNS:
+                if col not in have[table]:
+                    ddl = CreateColumn(Base.metadata.tables[table].c[col]).compile(dialect=self.engine.dialect)
+                    c.exec_driver_sql(f"ALTER TABLE {table} ADD COLUMN {ddl}")
 
     def dispose(self) -> None:
         self.engine.dispose()
