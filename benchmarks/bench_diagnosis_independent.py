@@ -1,0 +1,139 @@
+"""Issue 14 item 6: the discrepancy workflow on torsion-rig data from an independent generator.
+
+    python benchmarks/bench_diagnosis_independent.py [--workers 2] [--cases a,b] [--noise 0.25]
+        [--json benchmarks/results/diagnosis_independent.json]
+
+Datasets: tests/diagnosis/independent_rig.py (shares no code with dmflab: its own Jenkins / Dahl /
+LuGre friction with presliding compliance, fractional steady state, an out-of-vocabulary
+frequency-dependent spring rate, torque offset/drift, angle offset, noise, outliers, dropped rows), every
+case of its CASES catalogue at torque noise σ = 0.25 and 0.5 N·m (32 datasets). Each dataset is
+generated (not timed), then `diagnose(text, baseline=truth["baseline"])` is timed — reading the CSV and
+the whole workflow with the whole vocabulary as candidates — in a single process (no executor);
+--workers N runs N datasets at once in a ProcessPoolExecutor (the wall time per dataset then includes
+sharing the cores).
+
+"Named right" (independent_rig.named_right): set(effects_added) == set(hidden); "none" for the null
+cases; for the out-of-vocabulary case a verdict that is not "explained". Summary: named right k/n,
+worst gap_after/gap_before over datasets with something hidden (target ≤ 0.5), median and max wall
+time per dataset (target ≤ 30 s on one core).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import platform
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "diagnosis"))
+
+import independent_rig as rig  # noqa: E402
+
+
+def _status(verdict):
+    if isinstance(verdict, dict):
+        return verdict.get("status")
+    return verdict
+
+
+def run_one(name: str, noise: float) -> dict:
+    """Generate one dataset, diagnose it (timed), return the benchmark row."""
+    from dmflab.diagnosis import diagnose
+
+    text, truth = rig.rig_case(name, noise_Nm=noise)
+    t0 = time.perf_counter()
+    try:
+        d = diagnose(text, baseline=truth["baseline"]).as_dict()
+    except Exception as exc:          # one failing dataset is a row of the table, not the end of the run
+        return dict(case=name, noise_Nm=noise, hidden=truth["hidden"], baseline=truth["baseline"],
+                    friction_law=truth["friction_law"], out_of_vocabulary=truth["out_of_vocabulary"], named="error",
+                    effects_added=[], verdict=None, right=False, gap_before=float("nan"), gap_after=float("nan"),
+                    gap_noise=float("nan"), ratio=float("nan"), wall_s=time.perf_counter() - t0,
+                    rows=text.count("\n") - 1, error=f"{type(exc).__name__}: {exc}")
+    wall = time.perf_counter() - t0
+    gb, ga = float(d["gap_before"]), float(d["gap_after"])
+    return dict(case=name, noise_Nm=noise, hidden=truth["hidden"], baseline=truth["baseline"],
+                friction_law=truth["friction_law"], out_of_vocabulary=truth["out_of_vocabulary"],
+                named=d["missing_effect"], effects_added=list(d["effects_added"]), verdict=_status(d.get("verdict")),
+                right=rig.named_right(d, truth), gap_before=gb, gap_after=ga, gap_noise=float(d["gap_noise"]),
+                ratio=ga / gb if gb > 0 else float("nan"), wall_s=wall, rows=text.count("\n") - 1,
+                parameters={k: v.get("value") for k, v in d["parameters"].items()}, truth_values=truth["values"],
+                nuisance=truth["nuisance"],
+                ranking=[dict(name=r["name"], significance=r["significance"], threshold=r["threshold"])
+                         for r in d["ranking"]])
+
+
+def line(r: dict) -> str:
+    if "error" in r:
+        return f"{r['case']:42s} σ {r['noise_Nm']:.2f}  ERROR {r['error']}  {r['wall_s']:6.1f} s"
+    hidden = "+".join(r["hidden"]) or ("(out of vocabulary)" if r["out_of_vocabulary"] else "none")
+    named = "+".join(r["effects_added"]) or "none"
+    return (f"{r['case']:42s} σ {r['noise_Nm']:.2f}  hidden {hidden:40s} named {named:40s} "
+            f"{'ok ' if r['right'] else 'BAD'} verdict {str(r['verdict']):16s} gap {r['gap_before']:6.2%} -> "
+            f"{r['gap_after']:6.2%}  ratio {r['ratio']:.2f}  {r['wall_s']:6.1f} s")
+
+
+def summary(rows: list) -> dict:
+    hid = [r for r in rows if r["hidden"] and "error" not in r]
+    walls = [r["wall_s"] for r in rows]
+    worst = max(hid, key=lambda r: r["ratio"]) if hid else None
+    return dict(named_right=sum(r["right"] for r in rows), datasets=len(rows),
+                worst_ratio=worst["ratio"] if worst else None, worst_ratio_case=worst and f"{worst['case']} σ {worst['noise_Nm']}",
+                median_wall_s=statistics.median(walls) if walls else None, max_wall_s=max(walls) if walls else None,
+                wrong=[f"{r['case']} σ {r['noise_Nm']}: named {'+'.join(r['effects_added']) or 'none'}"
+                       f" (verdict {r['verdict']})" + (f" error {r['error']}" if "error" in r else "")
+                       for r in rows if not r["right"]])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--cases", default=None, help="comma-separated case names (default: all of CASES)")
+    ap.add_argument("--noise", default=None, help="comma-separated torque noise levels [N·m] (default 0.25,0.5)")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    names = args.cases.split(",") if args.cases else list(rig.CASES)
+    unknown = [n for n in names if n not in rig.CASES]
+    if unknown:
+        ap.error(f"unknown case(s) {unknown}; known: {', '.join(rig.CASES)}")
+    noises = [float(x) for x in args.noise.split(",")] if args.noise else list(rig.NOISE_LEVELS)
+    jobs = [(n, s) for n in names for s in noises]
+    t_all = time.perf_counter()
+    rows = []
+    if args.workers > 1:
+        with ProcessPoolExecutor(max_workers=args.workers) as ex:
+            futs = {ex.submit(run_one, n, s): (n, s) for n, s in jobs}
+            for fut in as_completed(futs):
+                rows.append(fut.result())
+                print(line(rows[-1]), flush=True)
+    else:
+        for n, s in jobs:
+            rows.append(run_one(n, s))
+            print(line(rows[-1]), flush=True)
+    order = {j: i for i, j in enumerate(jobs)}
+    rows.sort(key=lambda r: order[(r["case"], r["noise_Nm"])])
+    s = summary(rows)
+    total = time.perf_counter() - t_all
+    print(f"named right {s['named_right']}/{s['datasets']}; worst gap_after/gap_before with something hidden "
+          + (f"{s['worst_ratio']:.2f} ({s['worst_ratio_case']})" if s["worst_ratio"] is not None else "-")
+          + " (target <= 0.5); wall per dataset median "
+          f"{s['median_wall_s']:.1f} s, max {s['max_wall_s']:.1f} s (target <= 30 s on one core; workers {args.workers}); "
+          f"total {total:.0f} s")
+    for w in s["wrong"]:
+        print("  not right:", w)
+    out = dict(benchmark="diagnosis_independent", workers=args.workers, total_s=total,
+               machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load_average=os.getloadavg()),
+               summary=s, results=rows)
+    if args.json:
+        pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(args.json).write_text(json.dumps(out, indent=2, default=float) + "\n")
+
+
+if __name__ == "__main__":
+    main()
