@@ -175,6 +175,7 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
       return request('POST', '/api/datasets', { ...o, form });
     },
     deleteDataset: (id, o) => request('DELETE', `/api/datasets/${enc(id)}`, o),
+    diagnosisVocabulary: (o) => request('GET', '/api/diagnosis/vocabulary', o),
   };
 }
 

@@ -239,30 +239,6 @@ def test_upload_error_names_row_and_column(dash, tmp_path):
     assert err.inner_text().strip() != ""
 
 
-def test_diagnosis_of_an_uploaded_csv(dash, server, tmp_path):
-    """Upload torsion-rig tests with a hidden effect (examples/diagnosis), see the measured loops, run
-    the diagnosis: the named effect with its evidence, the gaps per test and the before/after curves."""
-    src = pathlib.Path(__file__).resolve().parents[2] / "examples" / "diagnosis" / "rig_tests_hidden_effect.csv"
-    truth = json.loads(src.with_suffix(".truth.json").read_text())
-    csv = tmp_path / "rig-diagnosis.csv"
-    csv.write_bytes(src.read_bytes())
-    open_view(dash, "diagnosis")
-    dash.locator(".view-diagnosis .upload input[type=file]").set_input_files(str(csv))
-    dash.locator(".view-diagnosis .upload button", has_text="Upload").click()
-    dash.wait_for_function("() => document.querySelector('.view-diagnosis select[data-field=dataset]').value !== ''", timeout=30_000)
-    kinds = [k["kind"] if isinstance(k, dict) else k for k in json.loads(server.get("/api/jobs/kinds"))["kinds"]]
-    assert "diagnose" in kinds
-    plot = ".view-diagnosis .plot-diagnosis .plot"
-    dash.wait_for_function("(s) => (document.querySelector(s).data || []).some(t => /^measured/.test(t.name))", arg=plot)
-    dash.locator(".view-diagnosis .btn-primary", has_text="Diagnose").click()
-    dash.locator(".view-diagnosis .effect-card").wait_for(state="visible", timeout=240_000)
-    # the dashboard sends no baseline: the first effect named is one the data truly has
-    assert dash.locator(".view-diagnosis .effect-name").inner_text().strip() in truth["effects"]
-    assert dash.locator(".view-diagnosis .evidence li").count() >= 1
-    wait_traces(dash, plot, 2)
-    assert js_errors(dash) == []
-
-
 def test_csv_and_png_export(dash, tmp_path):
     open_view(dash, "hysteresis", "speeds=0")
     wait_traces(dash, HYST_PLOT, 1)

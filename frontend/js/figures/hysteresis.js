@@ -96,7 +96,8 @@ export function hysteresisRequest(model, opts) {
 export function measuredLoop(columns, units = {}, { twist, torque } = {}) {
   const names = Object.keys(columns || {});
   const pick = (given, re) => given && names.includes(given) ? given : names.find((n) => re.test(n));
-  const tw = pick(twist, /twist|angle|theta|winkel/i);
+  // a pretwist column is a test condition, not the twist signal
+  const tw = pick(twist, /^(?!pre_?twist)(?=.*(twist|angle|theta|winkel))/i);
   const tq = pick(torque, /torque|moment|drehmoment|^t_|_nm$/i);
   if (!tw || !tq) throw new Error(`needs a twist column and a torque column; the dataset has ${names.join(', ') || 'no columns'}`);
   const unitOf = (n) => String(units[n] || (/_rad$/.test(n) ? 'rad' : /_deg$/.test(n) ? 'deg' : '')).toLowerCase();

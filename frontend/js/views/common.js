@@ -6,6 +6,9 @@ import { MessageBox, selectField, setFieldError, showApiError, unavailableBanner
 import { clear, h, nextId } from '../dom.js';
 import { debounce } from '../timing.js';
 
+/** Dataset kinds: the diagnosis core's measurement kinds plus time series (docs/api.md, "Datasets"). */
+export const DATASET_KINDS = ['torsion_rig', 'dynamic_stiffness', 'order_tracks', 'time_series'];
+
 export const DEBOUNCE_MS = 60;       // quiet time after the last slider event before recomputing
 export const DEBOUNCE_MAX_MS = 250;  // during a continuous drag, recompute at least this often
 
@@ -55,7 +58,7 @@ export function debouncedCompute(fn) {
  * (file, kind, delimiter, decimal, unit row) posting to /api/datasets. onSelect(dataset|null).
  */
 export class DatasetPicker {
-  constructor(ctx, { kinds = null, defaultKind = 'torsion-rig', label = 'measured data', onSelect = () => {}, selected = '' } = {}) {
+  constructor(ctx, { kinds = null, defaultKind = 'torsion_rig', label = 'measured data', onSelect = () => {}, selected = '' } = {}) {
     this.ctx = ctx;
     this.kinds = kinds;
     this.onSelect = onSelect;
@@ -67,7 +70,7 @@ export class DatasetPicker {
     const fid = nextId('upload');
     this.file = h('input.input', { id: fid, type: 'file', accept: '.csv,.txt,.tsv,.mf4', dataset: { field: 'file' } });
     this.kind = h('select.input', { 'aria-label': 'dataset kind', dataset: { field: 'kind' } },
-      ['torsion-rig', 'dynamic-stiffness', 'order-track', 'time-series'].map((k) => h('option', { value: k, selected: k === defaultKind }, k)));
+      DATASET_KINDS.map((k) => h('option', { value: k, selected: k === defaultKind }, k)));
     this.delim = h('select.input', { 'aria-label': 'delimiter', dataset: { field: 'delimiter' } }, [[',', 'comma ,'], [';', 'semicolon ;'], ['\t', 'tab']].map(([v, t]) => h('option', { value: v }, t)));
     this.decimal = h('select.input', { 'aria-label': 'decimal separator', dataset: { field: 'decimal' } }, [['.', 'decimal point .'], [',', 'decimal comma ,']].map(([v, t]) => h('option', { value: v }, t)));
     this.unitRow = h('input', { type: 'checkbox', 'aria-label': 'second header line has units', dataset: { field: 'unit_row' } });

@@ -40,7 +40,7 @@ export function mountHysteresisView(root, ctx) {
     numberField({ label: 'samples per loop', field: 'samples', value: o.samples, min: 32, max: 4096, step: 1, onChange: changed('samples') }),
   );
   const picker = new DatasetPicker(ctx, {
-    kinds: ['torsion-rig'], label: 'measured loops (overlay)', selected: o.dataset,
+    kinds: ['torsion_rig'], label: 'measured loops (overlay)', selected: o.dataset,
     onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); },
   });
   v.controls.append(picker.el);

@@ -47,7 +47,7 @@ export function mountStiffnessView(root, ctx) {
     numberField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, min: 0, onChange: set('speed') }),
     h('div.field', {}, h('span.field-label', {}, ' '), runBtn),
   );
-  const picker = new DatasetPicker(ctx, { kinds: ['dynamic-stiffness'], defaultKind: 'dynamic-stiffness', label: 'measured stiffness (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
+  const picker = new DatasetPicker(ctx, { kinds: ['dynamic_stiffness'], defaultKind: 'dynamic_stiffness', label: 'measured stiffness (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
   v.controls.append(picker.el);
   v.body.append(job.el, outdated, plot.el);
 

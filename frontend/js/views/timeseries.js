@@ -53,7 +53,7 @@ export function mountTimeView(root, ctx) {
     selectField({ label: 'integrator', field: 'method', value: o.method, choices: [['auto', 'auto'], ['dopri5', 'DOPRI5 (explicit)'], ['rodas4', 'RODAS4 (stiff)']], onChange: (x) => { v.setOpt('method', x); start(false); } }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('div.btn-row', {}, runBtn, mode)),
   );
-  const measuredPicker = new DatasetPicker(ctx, { kinds: ['time-series'], defaultKind: 'time-series', label: 'measured signals (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
+  const measuredPicker = new DatasetPicker(ctx, { kinds: ['time_series'], defaultKind: 'time_series', label: 'measured signals (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
   const columnSel = h('select.input', { 'aria-label': 'measured column to overlay' });
   columnSel.addEventListener('change', () => { v.setOpt('column', columnSel.value); loadMeasured(measuredPicker.current()); });
   const addRel = h('button.btn.btn-small', { type: 'button', onclick: () => {
