@@ -115,7 +115,7 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
              x0: Mapping[str, float] | None = None, global_search: str | None = "de", maxiter: int = 30,
              popsize: int = 10, local: bool = True, max_nfev: int = 200, executor=None,
              progress=None, cancel=None, seed: int = 0, diff_step: float = 1e-4,
-             scan_points: int = 8) -> Identification:
+             scan_points: int = 8, tol: float = 1e-10) -> Identification:
     """Identify the parameters in `bounds` that minimise Σ r² (see module docstring)."""
     start = time.perf_counter()
     names, lo, hi = _check_bounds(bounds)
@@ -202,7 +202,7 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
             return J
 
         ls = least_squares(scaled, z_start, jac=jac, bounds=(0.0, 1.0), method="trf", x_scale="jac",
-                           max_nfev=max_nfev, ftol=1e-10, xtol=1e-10, gtol=1e-10)
+                           max_nfev=max_nfev, ftol=tol, xtol=tol, gtol=tol)
         z_opt = ls.x
         nfev += int(ls.nfev) + jac_calls[0] * (n + 1)
         message = str(ls.message)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .effects import DEG, RigGrid, model_keys, rig_torque
+from .effects import DEG, RigGrid, rig_torque
 from .fitting import fit_multistart
 from .measurements import DynStiffnessTable
 from .rig import Context, RigProblem
@@ -32,10 +32,16 @@ class DynCV:
     gap_tests: np.ndarray
     prediction: tuple[np.ndarray, np.ndarray]
     n_params: int
+    values: dict = None
 
 
 class DynProblem(RigProblem):
     kind = "dynamic_stiffness"
+    # a table row is already a loop's k_dyn and lag: no sensor offsets to fit, and the presliding
+    # compliance would be identified from two numbers per loop (the rig's loops show it directly)
+    presliding = False
+    angle_offset = False
+    torque_offsets = False
     gap_unit = "RMS relative error of the complex stiffness on held-out conditions, √mean((Δk/k)² + Δψ²)"
 
     def __init__(self, table: DynStiffnessTable, *, samples: int = 256):
@@ -50,8 +56,23 @@ class DynProblem(RigProblem):
                            th_max=th_max, rate_max=float(np.max(2 * math.pi * table.frequency_Hz * table.amplitude_deg)),
                            speed_max=0.0, n_speeds=1, n_freqs=len(np.unique(np.round(table.frequency_Hz, 9))),
                            crosses_zero=bool(np.any(np.abs(table.pretwist_deg) < table.amplitude_deg)),
-                           freq_max=float(np.max(table.frequency_Hz)))
+                           freq_max=float(np.max(table.frequency_Hz)), amp_min=float(np.min(table.amplitude_deg)),
+                           th_min=float(np.min(np.abs(table.pretwist_deg) - table.amplitude_deg)))
         self.n_groups = int(table.groups.max()) + 1
+
+    @property
+    def n_items(self) -> int:
+        return len(self.table)
+
+    @property
+    def nuisance_dof(self) -> int:
+        return 0
+
+    def bins_of(self, i: int) -> int:
+        return 2                      # k_dyn and lag of one row
+
+    def nuisance_report(self, effects, values) -> dict:
+        return {}
 
     # ------------------------------------------------------------------ model
     def predict(self, effects, values, idx=None):
@@ -111,16 +132,20 @@ class DynProblem(RigProblem):
         n = len(self.table)
         k = np.zeros(n)
         lag = np.zeros(n)
+        # multi-start on all rows, then each fold from that optimum (rig.cross_validate)
+        full, _, _ = self.fit(effects, None, base=base, new=new, maxiter=maxiter, seed=seed, cancel=cancel)
+        values = dict(full.values)
         for hold in folds:
             train = np.setdiff1d(np.arange(self.n_groups), hold)
-            ident, _, _ = self.fit(effects, train, base=base, new=new, maxiter=maxiter, seed=seed, cancel=cancel)
+            ident, _, _ = fit_multistart(self.residual_fn(effects, self.rows(train)), self.bounds(effects), [values],
+                                         maxiter=maxiter, seed=seed, cancel=cancel)
             rows = self.rows(hold)
             k[rows], lag[rows] = self.predict(effects, dict(ident.values), rows)
         tb = self.table
         chi = ((k - tb.k_dyn) / tb.k_std) ** 2 + ((lag - tb.lag_deg) / tb.lag_std) ** 2
         g, gt = self._gaps(k, lag)
         return DynCV(effects=tuple(effects), chi2=float(chi.sum()), chi2_tests=chi, gap=g, gap_tests=gt,
-                     prediction=(k, lag), n_params=len(model_keys(effects)))
+                     prediction=(k, lag), n_params=len(self.keys(effects)), values=values)
 
     def noise_gap(self):
         tb = self.table
@@ -196,7 +221,7 @@ class DynProblem(RigProblem):
                        f"{ta['x_hi']:g}°), a friction signature.")
         from .effects import EFFECTS
         out.append(f"{EFFECTS[name].title.capitalize()}: " + ", ".join(
-            f"{k.split('.', 1)[1]} = {va[k]:.3g}" for k in model_keys(ea) if k.startswith(name + ".")) + ".")
+            f"{k.split('.', 1)[1]} = {va[k]:.3g}" for k in self.keys(ea) if k.startswith(name + ".")) + ".")
         return out
 
     def summary(self):

@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
-from ..models import (CoulombFriction, FractionalDamper, Inertia, LuGreFriction, Model, NormalForce, Spring,
+from ..models import (CoulombFriction, FractionalDamper, Inertia, JenkinsFriction, LuGreFriction, Model, NormalForce, Spring,
                       SpringTap, StagedSpring, ViscousDamper)
 
 DEG = math.pi / 180.0
@@ -132,6 +133,30 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
            signature="dynamic stiffness ∝ 1/(1 − (f/f_m)²), no added loss", needs="frequency"),
 )}
 
+#: the presliding compliance every friction effect carries (issue 14 item 1): one contact law for the
+#: rig's whole friction torque, Dahl's (1968) in its general form
+#:     dT_f/dθ = σ0·|e|^α·sgn e,   e = 1 − T_f·sgn(θ̇)/g,   σ0 = 1/C
+#: g the friction capacity (the sum of the friction effects' torques, with stiction's Stribeck term),
+#: C the compliance [°/(N·m)] (C = 0: rigid stick, Coulomb's jump), α the shape: α = 0 is Jenkins'
+#: elasto-plastic element (stick spring σ0 in series with a slider, a sharp corner at saturation),
+#: α = 1 the exponential approach of Dahl's model and of LuGre's bristles with σ1 = σ2 = 0 (000 eq 1).
+FRICTION = Effect(name="friction", title="presliding compliance of the friction",
+                  params=(Param("compliance_deg_per_Nm", "°/(N·m)", "presliding compliance C = 1/σ0: twist per N·m of "
+                                "friction before sliding (0: rigid stick, Coulomb's jump)"),
+                          Param("dahl_exponent", "-", "shape α of Dahl's law: 0 Jenkins (linear stick, sharp "
+                                "saturation), 1 exponential (Dahl, LuGre bristles)")),
+                  description="the friction's stick compliance: a reversal rounds over C·2g of twist instead of jumping",
+                  source="Dahl 1968 (general form), 000 eq 1 (LuGre σ0), Jenkins elasto-plastic element",
+                  signature="rounded friction reversal")
+#: a torsion rig's angle-sensor offset [°] (issue 14 item 3): the true twist is the measured one minus
+#: it; fitted only with effects that depend on the twist itself (for the others it is a constant
+#: torque per test, which the per-test torque offsets already carry)
+NUISANCE = Effect(name="nuisance", title="sensor offsets",
+                  params=(Param("angle_offset_deg", "°", "angle-sensor offset: measured − true twist"),),
+                  description="angle-sensor offset", source="rig practice", signature="a shift of the loop along the twist")
+FRICTION_EFFECTS = ("coulomb_friction", "centrifugal_friction", "angle_dependent_friction", "stiction")
+ANGLE_EFFECTS = ("clearance", "stiffening_stage", "angle_dependent_friction")
+
 #: the issue's vocabulary (issue 5 item 1); EFFECTS adds spring_mass ("a missing inertia")
 ISSUE_VOCABULARY = ("viscous_damping", "coulomb_friction", "centrifugal_friction", "angle_dependent_friction",
                     "clearance", "stiffening_stage", "stiction", "fractional_damping")
@@ -152,6 +177,8 @@ def compatible(effects) -> tuple[bool, str]:
 def effect(name: str) -> Effect:
     if name == SPRING.name:
         return SPRING
+    if name in (FRICTION.name, NUISANCE.name):
+        return {FRICTION.name: FRICTION, NUISANCE.name: NUISANCE}[name]
     try:
         return EFFECTS[name]
     except KeyError:
@@ -175,10 +202,17 @@ def parse_effects(text) -> tuple[str, ...]:
     return tuple(n for n in VOCABULARY if n in with_req)
 
 
-def model_keys(effects) -> list[str]:
+def model_keys(effects, *, presliding: bool = False, angle_offset: bool = False) -> list[str]:
+    """Parameter keys of "a spring plus `effects`": with presliding, the friction's compliance and
+    Dahl exponent whenever a friction effect is present; with angle_offset, the angle-sensor offset
+    whenever an effect depends on the twist itself (ANGLE_EFFECTS)."""
     keys = SPRING.keys()
     for n in effects:
         keys += EFFECTS[n].keys()
+    if presliding and any(n in FRICTION_EFFECTS for n in effects):
+        keys += FRICTION.keys()
+    if angle_offset and any(n in ANGLE_EFFECTS for n in effects):
+        keys += NUISANCE.keys()
     return keys
 
 
@@ -206,6 +240,19 @@ class RigGrid:
         theta = th0 + a * np.sin(2 * math.pi * ph)[None, :]
         rate = a * w * np.cos(2 * math.pi * ph)[None, :]
         return RigGrid(phase=ph, theta=theta, rate=rate, omega_rig=w, amplitude=a, pretwist=th0, speed=s, frequency=f)
+
+    @cached_property
+    def substeps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Half-phase substeps of the presliding friction (`_presliding_friction`): (twist increments
+        (n, 2m) [rad], twist at the substep midpoints (n, 2m) [rad], rate there (n, 2m) [rad/s]); the
+        grid is fixed for a fit, so these are computed once."""
+        m = self.phase.size
+        pb = np.arange(2 * m + 1) / (2 * m)
+        pm = (np.arange(2 * m) + 0.5) / (2 * m)
+        dth = np.ascontiguousarray(np.diff(self.pretwist + self.amplitude * np.sin(2 * math.pi * pb)[None, :], axis=1))
+        th_m = self.pretwist + self.amplitude * np.sin(2 * math.pi * pm)[None, :]
+        rate_m = self.amplitude * self.omega_rig * np.cos(2 * math.pi * pm)[None, :]
+        return dth, th_m, rate_m
 
     def subset(self, idx) -> "RigGrid":
         idx = np.asarray(idx)
@@ -252,57 +299,145 @@ def _lugre_periodic(phase, amp, w, fc, fs, vs, sigma0, substeps):
     return out
 
 
-def _spring_torque(effects, p, grid):
+@njit(cache=True)
+def _dahl_periodic(dtheta, cap, sigma0, alpha):
+    """Periodic friction torque [N·m] of Dahl's law (module FRICTION) under a prescribed twist.
+
+    dtheta (n, B): twist increments of B substeps covering one period [rad]; cap (n, B): the capacity g
+    at each substep's midpoint [N·m]; sigma0: stick stiffness 1/C [N·m/rad] (inf: rigid stick);
+    alpha: Dahl's exponent. For frozen g the law has an exact solution over a substep of twist h:
+        α = 1:  e ← e·exp(−σ0·h/g);   α ≠ 1:  |e|^(1−α) ← |e|^(1−α) − (1−α)·σ0·h/g   (floored at 0)
+    (Jenkins, α = 0: e falls linearly — the stick spring — and stops at 0, sliding). The state starts
+    sliding forward (T_f = g) at phase 0, the fastest point of the cycle, and runs two periods; the
+    second is returned (the first forgets the start to within exp(−2A·σ0/g)). Returns T_f after each
+    substep of the second period (n, B)."""
+    n, B = dtheta.shape
+    out = np.empty((n, B))
+    for i in range(n):
+        F = cap[i, 0]
+        for rep in range(2):
+            for b in range(B):
+                dth = dtheta[i, b]
+                g = max(cap[i, b], 1e-12)
+                if dth != 0.0:
+                    s = 1.0 if dth > 0.0 else -1.0
+                    e = 1.0 - s * F / g
+                    if not math.isfinite(sigma0) or abs(e) < 1e-15:
+                        e = 0.0             # sliding at the capacity (most of a cycle): nothing to step
+                    else:
+                        h = sigma0 * abs(dth) / g
+                        mag = abs(e)
+                        if abs(alpha - 1.0) < 1e-9:
+                            mag = mag * math.exp(-h)
+                        elif alpha == 0.0:
+                            mag = mag - h if mag > h else 0.0
+                        elif alpha < 1.0:
+                            u = math.exp((1.0 - alpha) * math.log(mag)) - (1.0 - alpha) * h
+                            mag = math.exp(math.log(u) / (1.0 - alpha)) if u > 0.0 else 0.0
+                        else:
+                            mag = (math.exp((1.0 - alpha) * math.log(mag)) + (alpha - 1.0) * h) ** (-1.0 / (alpha - 1.0))
+                        e = mag if e >= 0.0 else -mag
+                    F = s * g * (1.0 - e)
+                if rep == 1:
+                    out[i, b] = F
+    return out
+
+
+def _presliding_friction(grid, cap_fn, p, stribeck):
+    """Dahl friction (FRICTION) on the grid's phases: substeps at every half phase interval, so that the
+    twist extremes (phases ¼ and ¾, multiples of 1/m for m a multiple of 4) are substep ends.
+    cap_fn(theta, rate) → capacity without stiction [N·m] (n, ·); stribeck: (ΔT, v_s [rad/s]) or None."""
+    dth, th_m, rate_m = grid.substeps
+    g = cap_fn(th_m, rate_m)
+    if stribeck is not None:
+        dT, vs = stribeck
+        g = g + dT * np.exp(-(rate_m / vs) ** 2)
+    g = np.ascontiguousarray(np.broadcast_to(g, dth.shape), dtype=float)
+    c = p.get("friction.compliance_deg_per_Nm", 0.0) * DEG
+    sigma0 = 1.0 / c if c > 0 else math.inf
+    F = _dahl_periodic(dth, g, sigma0,
+                       float(p.get("friction.dahl_exponent", 1.0)))
+    # substep b ends at phase (b + 1)/(2m): the grid's phases (j + ½)/m are the ends of b = 2j
+    return F[:, 0::2]
+
+
+def _spring_torque(effects, p, grid, th=None):
     k = p["spring.stiffness_Nm_per_deg"] / DEG
-    th = grid.theta
+    th = grid.theta if th is None else th
     if "clearance" in effects:
         g = p["clearance.clearance_deg"] * DEG
         return k * np.sign(th) * np.maximum(0.0, np.abs(th) - g)
     return k * th
 
 
+def _tap_torque(effects, p, grid, th):
+    """The spring torque a redirection tap reads at twist th [rad] (the driven half with a spring mass)."""
+    ts = _spring_torque(effects, p, grid, th)
+    if "spring_mass" in effects:
+        k = p["spring.stiffness_Nm_per_deg"] / DEG
+        r = 1.0 / (1.0 - p["spring_mass.inertia_kgm2"] * grid.omega_rig ** 2 / (4.0 * k))
+        ts = k * grid.pretwist + (2.0 - r) * k * (th - grid.pretwist)
+    return ts
+
+
 def rig_torque(effects, p: dict, grid: RigGrid, *, lugre_substeps: int = 2) -> np.ndarray:
     """Steady-state torque at the held side [N·m], shape (n tests, m phases), of the spring plus
-    `effects` with parameter values `p` (keys "<effect>.<param>", engineering units)."""
+    `effects` with parameter values `p` (keys "<effect>.<param>", engineering units).
+
+    With "friction.compliance_deg_per_Nm" in p the whole friction torque — Coulomb, centrifugal,
+    angle-dependent and stiction's Stribeck term summed into one capacity g — follows Dahl's law with
+    that compliance and "friction.dahl_exponent" (FRICTION, `_dahl_periodic`); without it friction is
+    rigid-plastic (Coulomb's jump) and stiction a LuGre element of pre-sliding twist PRESLIDE, the
+    model the project's own synthetic data use. "nuisance.angle_offset_deg" shifts the twist the
+    elastic and angle-dependent terms see (true = measured − offset)."""
     effects = set(effects)
     ok, why = compatible(effects)
     if not ok:
         raise ParameterError("effects", why)
-    ts = _spring_torque(effects, p, grid)
+    a0 = p.get("nuisance.angle_offset_deg", 0.0) * DEG
+    th = grid.theta - a0 if a0 else grid.theta
+    ts = _spring_torque(effects, p, grid, th)
     if "spring_mass" in effects:
         # halves of stiffness 2k around the mass J: steady state of the linear 1-DOF middle node
         k = p["spring.stiffness_Nm_per_deg"] / DEG
         r = 1.0 / (1.0 - p["spring_mass.inertia_kgm2"] * grid.omega_rig ** 2 / (4.0 * k))
         dyn = k * (grid.theta - grid.pretwist)
-        T = k * grid.pretwist + r * dyn
-        ts = k * grid.pretwist + (2.0 - r) * dyn          # the driven half, the one a redirection tap reads
+        T = k * (grid.pretwist - a0) + r * dyn
+        ts = _tap_torque(effects, p, grid, th)
     else:
         T = ts.copy()
-    sgn = np.clip(grid.rate / V_MIN, -1.0, 1.0)
     if "viscous_damping" in effects:
         T += (p["viscous_damping.damping_Nms_per_deg"] / DEG) * grid.rate
     if "stiffening_stage" in effects:
         k2 = p["stiffening_stage.stiffness_Nm_per_deg"] / DEG
         knee = p["stiffening_stage.knee_deg"] * DEG
-        T += k2 * np.sign(grid.theta) * np.maximum(0.0, np.abs(grid.theta) - knee)
-    cap = np.zeros_like(T)
-    if "centrifugal_friction" in effects:
-        cap = cap + p["centrifugal_friction.torque_at_1000rpm_Nm"] * (grid.speed / OMEGA_1000) ** 2
-    if "angle_dependent_friction" in effects:
-        k = p["spring.stiffness_Nm_per_deg"] / DEG
-        cap = cap + (p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k * np.abs(ts)
+        T += k2 * np.sign(th) * np.maximum(0.0, np.abs(th) - knee)
     tc = p.get("coulomb_friction.torque_Nm", 0.0) if "coulomb_friction" in effects else 0.0
-    if "stiction" in effects:
-        n = grid.theta.shape[0]
-        dT = p["stiction.breakaway_excess_Nm"]
-        vs = p["stiction.stribeck_speed_deg_s"] * DEG
-        fs = tc + dT
-        full = lambda x: np.full(n, float(x))  # noqa: E731
-        T += _lugre_periodic(grid.phase, grid.amplitude[:, 0], grid.omega_rig[:, 0], full(tc), full(fs), full(vs),
-                             full(max(fs, 1e-9) / PRESLIDE), lugre_substeps)
+    t1000 = p["centrifugal_friction.torque_at_1000rpm_Nm"] if "centrifugal_friction" in effects else 0.0
+    q = ((p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / (p["spring.stiffness_Nm_per_deg"] / DEG)
+         if "angle_dependent_friction" in effects else 0.0)
+    if "friction.compliance_deg_per_Nm" in p and any(e in effects for e in FRICTION_EFFECTS):
+        base = tc + t1000 * (grid.speed / OMEGA_1000) ** 2                     # (n, 1)
+
+        def cap_fn(theta, rate):
+            return base + (q * np.abs(_tap_torque(effects, p, grid, theta - a0)) if q else 0.0)
+        stribeck = ((p["stiction.breakaway_excess_Nm"], p["stiction.stribeck_speed_deg_s"] * DEG)
+                    if "stiction" in effects else None)
+        T += _presliding_friction(grid, cap_fn, p, stribeck)
     else:
-        cap = cap + tc
-    T += cap * sgn
+        sgn = np.clip(grid.rate / V_MIN, -1.0, 1.0)
+        cap = t1000 * (grid.speed / OMEGA_1000) ** 2 + q * np.abs(ts)
+        if "stiction" in effects:
+            n = grid.theta.shape[0]
+            dT = p["stiction.breakaway_excess_Nm"]
+            vs = p["stiction.stribeck_speed_deg_s"] * DEG
+            fs = tc + dT
+            full = lambda x: np.full(n, float(x))  # noqa: E731
+            T += _lugre_periodic(grid.phase, grid.amplitude[:, 0], grid.omega_rig[:, 0], full(tc), full(fs), full(vs),
+                                 full(max(fs, 1e-9) / PRESLIDE), lugre_substeps)
+        else:
+            cap = cap + tc
+        T += cap * sgn
     if "fractional_damping" in effects:
         beta = p["fractional_damping.order"]
         b = p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta
@@ -315,6 +450,65 @@ def fractional_coefficient_si(p) -> float:
     """002's b [N·m·s^β/rad] from the fitted |b·(iω)^β| at 1 Hz [N·m/°]."""
     beta = p["fractional_damping.order"]
     return p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta
+
+
+def _friction_normal(effects, p, k, tc) -> NormalForce:
+    """One normal force carrying the whole friction capacity (radius 1 m: force = torque)."""
+    t1000 = p["centrifugal_friction.torque_at_1000rpm_Nm"] if "centrifugal_friction" in effects else 0.0
+    taps = ()
+    if "angle_dependent_friction" in effects:
+        taps = (SpringTap(element="spring", kind="linear", factor=(p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k),)
+    return NormalForce(bias=tc, mass=t1000 / OMEGA_1000 ** 2, radius=1.0, taps=taps)
+
+
+def _presliding_element(effects, p, k, tc):
+    """The core element of Dahl's law (FRICTION): α = 1 is LuGreFriction with σ1 = σ2 = 0 (000 eq 1),
+    α = 0 JenkinsFriction; stiction's Stribeck term needs LuGre. The core's LuGre scales the breakaway
+    with the normal force (F_s = μ_s·F_n): exact for stiction on Coulomb friction alone (F_n constant)."""
+    alpha = float(p.get("friction.dahl_exponent", 1.0))
+    c = p["friction.compliance_deg_per_Nm"] * DEG
+    normal = _friction_normal(effects, p, k, tc)
+    if "stiction" in effects or abs(alpha - 1.0) < 1e-9:
+        fs_ratio = 1.0
+        if "stiction" in effects:
+            fs_ratio = 1.0 + p["stiction.breakaway_excess_Nm"] / max(tc, 1e-12)
+        if abs(alpha - 1.0) > 1e-9:
+            raise ParameterError("friction.dahl_exponent", "stiction's Stribeck term is a LuGre element in the core: "
+                                 "α must be 1", alpha)
+        sigma0 = 1.0 / c if c > 0 else (tc + p.get("stiction.breakaway_excess_Nm", 0.0)) / PRESLIDE
+        return LuGreFriction(name="coulomb", a="primary", b="secondary", sigma0=sigma0, sigma1=0.0, sigma2=0.0,
+                             mu_c=1.0 / fs_ratio, mu_s=1.0,
+                             v_s=p["stiction.stribeck_speed_deg_s"] * DEG if "stiction" in effects else 1.0,
+                             radius=1.0, normal=NormalForce(bias=normal.bias * fs_ratio, mass=normal.mass * fs_ratio,
+                                                            radius=1.0, taps=tuple(
+                                                                SpringTap(element=t.element, kind=t.kind,
+                                                                          factor=t.factor * fs_ratio) for t in normal.taps)))
+    if alpha == 0.0 and c > 0:
+        return JenkinsFriction(name="coulomb", a="primary", b="secondary", stiffness=1.0 / c, mu=1.0, radius=1.0,
+                               normal=normal)
+    raise ParameterError("friction.dahl_exponent", "the core has Dahl's law for α = 0 (JenkinsFriction, compliance > 0) "
+                         "and α = 1 (LuGreFriction) only; the fast rig evaluation takes any α", alpha)
+
+
+def _rigid_friction_elements(effects, p, k, tc):
+    """Coulomb's jump (Karnopp band V_MIN) per friction effect; stiction as LuGre of pre-sliding twist PRESLIDE."""
+    a, b = "primary", "secondary"
+    els = []
+    if "stiction" in effects:
+        fs = tc + p["stiction.breakaway_excess_Nm"]
+        els.append(LuGreFriction(name="coulomb", a=a, b=b, sigma0=max(fs, 1e-9) / PRESLIDE, sigma1=0.0, sigma2=0.0,
+                                 mu_c=tc / fs if fs > 0 else 0.0, mu_s=1.0, v_s=p["stiction.stribeck_speed_deg_s"] * DEG,
+                                 radius=1.0, normal=NormalForce(bias=fs)))
+    elif "coulomb_friction" in effects:
+        els.append(CoulombFriction.constant_torque(name="coulomb", a=a, b=b, torque=tc, v_min=V_MIN))
+    if "centrifugal_friction" in effects:
+        els.append(CoulombFriction(name="centrifugal", a=a, b=b, mu=1.0, radius=1.0, v_min=V_MIN,
+                                   normal=NormalForce(mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000 ** 2,
+                                                      radius=1.0)))
+    if "angle_dependent_friction" in effects:
+        els.append(CoulombFriction(name="angle_friction", a=a, b=b, mu=1.0, radius=1.0, v_min=V_MIN, normal=NormalForce(
+            taps=(SpringTap(element="spring", kind="linear", factor=(p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k),))))
+    return els
 
 
 def rig_model(effects, p: dict, *, name: str = "diagnosis-rig", band_low: float = 0.05,
@@ -341,20 +535,10 @@ def rig_model(effects, p: dict, *, name: str = "diagnosis-rig", band_low: float 
         els.append(StagedSpring(name="stage2", a=a, b=b, stiffnesses=(p["stiffening_stage.stiffness_Nm_per_deg"] / DEG,),
                                 gaps=(p["stiffening_stage.knee_deg"] * DEG,), compression_only=False))
     tc = p.get("coulomb_friction.torque_Nm", 0.0) if "coulomb_friction" in effects else 0.0
-    if "stiction" in effects:
-        fs = tc + p["stiction.breakaway_excess_Nm"]
-        els.append(LuGreFriction(name="coulomb", a=a, b=b, sigma0=max(fs, 1e-9) / PRESLIDE, sigma1=0.0, sigma2=0.0,
-                                 mu_c=tc / fs if fs > 0 else 0.0, mu_s=1.0, v_s=p["stiction.stribeck_speed_deg_s"] * DEG,
-                                 radius=1.0, normal=NormalForce(bias=fs)))
-    elif "coulomb_friction" in effects:
-        els.append(CoulombFriction.constant_torque(name="coulomb", a=a, b=b, torque=tc, v_min=V_MIN))
-    if "centrifugal_friction" in effects:
-        els.append(CoulombFriction(name="centrifugal", a=a, b=b, mu=1.0, radius=1.0, v_min=V_MIN,
-                                   normal=NormalForce(mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000 ** 2,
-                                                      radius=1.0)))
-    if "angle_dependent_friction" in effects:
-        els.append(CoulombFriction(name="angle_friction", a=a, b=b, mu=1.0, radius=1.0, v_min=V_MIN, normal=NormalForce(
-            taps=(SpringTap(element="spring", kind="linear", factor=(p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k),))))
+    if "friction.compliance_deg_per_Nm" in p and any(e in effects for e in FRICTION_EFFECTS):
+        els.append(_presliding_element(effects, p, k, tc))
+    else:
+        els += _rigid_friction_elements(effects, p, k, tc)
     if "fractional_damping" in effects:
         els.append(FractionalDamper(name="fractional", a=a, b=b, coefficient=fractional_coefficient_si(p),
                                     order=p["fractional_damping.order"], band_low=band_low))

@@ -55,7 +55,7 @@ def _sgn(prob):
 
 def localise(prob, effects, values) -> dict:
     """Where and how the calibrated model `effects` disagrees with the measurement (in-sample)."""
-    pred = prob.predict(effects, values)
+    pred = prob.predict_measured(effects, values)
     d = pred - prob.T
     cnt = prob.counts
     g_t = np.sqrt(np.sum(cnt * d * d, axis=1) / np.sum(cnt, axis=1)) / prob.half

@@ -76,6 +76,26 @@ def robust_noise(y: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
 
 
+#: a sample is a spike when it lies further than this many σ (the sample noise, robust_noise) from the
+#: median of its five neighbours in time (itself included): white noise stays within ~6σ of it in 10^9
+#: samples; a friction jump is a step, and the median of five follows a step, so jumps are never
+#: taken for spikes
+SPIKE_SIGMAS = 8.0
+
+
+def spikes(y: np.ndarray) -> np.ndarray:
+    """Mask of isolated outliers (one or two samples) of a sampled signal in time order."""
+    n = y.size
+    if n < 5:
+        return np.zeros(n, bool)
+    pad = np.concatenate([y[:1].repeat(2), y, y[-1:].repeat(2)])
+    med = np.median(np.stack([pad[i:i + n] for i in range(5)]), axis=0)
+    # the scale is the sample noise σ from second differences (robust_noise): the deviations from
+    # the median themselves are 0 for a fifth of white-noise samples, which makes their MAD too small
+    s = robust_noise(y)
+    return np.abs(y - med) > SPIKE_SIGMAS * s if s > 0 else np.zeros(n, bool)
+
+
 @dataclass(frozen=True)
 class RigTest:
     """One steady torsion-rig test reduced to its phase-averaged loop."""
@@ -96,6 +116,8 @@ class RigTest:
     counts: np.ndarray            # (bins,) samples per bin
     torque_noise: float           # σ of one torque sample [N·m]
     angle_noise: float            # σ of one angle sample [°]
+    drift: float = 0.0            # torque-sensor drift removed [N·m/s] (issue 14 item 3)
+    outliers: int = 0             # samples left out as spikes (torque or angle)
 
     @property
     def torque_half_range(self) -> float:
@@ -199,6 +221,11 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
                                row=first, column="time_s")
     ang = c["angle_deg"]
     tq = c["torque_Nm"]
+    # spikes (a sensor glitch, a dropped bit) would move the angle fit and the bin means: left out
+    bad = spikes(tq) | spikes(ang)
+    n_out = int(bad.sum())
+    if n_out:
+        t, ang, tq = t[~bad], ang[~bad], tq[~bad]
     w = 2 * math.pi * f
     A = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)])
     off, a_s, a_c = _lsq(A, ang)
@@ -215,6 +242,18 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     sig_phi = float(np.std(res_a)) / (amp * math.sqrt(0.5 * t.size)) / (2 * math.pi)
     guard = max(5.0 * sig_phi, 1e-4)
     keep = np.minimum(np.abs(phase - 0.25), np.abs(phase - 0.75)) > guard
+    # torque-sensor drift: a linear trend in time fitted with the loop's periodic part (a Fourier series
+    # of the phase, which a trend over whole cycles is nearly orthogonal to) and removed before binning
+    H = int(min(noise_harmonics, max(1, t.size // 8)))
+    basis = [np.ones_like(phase)]
+    for h in range(1, H + 1):
+        basis += [np.cos(2 * math.pi * h * phase), np.sin(2 * math.pi * h * phase)]
+    tc = t - 0.5 * (t[0] + t[-1])
+    B = np.column_stack(basis + [tc])
+    coef = _lsq(B, tq)
+    drift = float(coef[-1])
+    res_t = tq - B @ coef
+    tq = tq - drift * tc
     k = np.minimum((phase * bins).astype(int), bins - 1)
     kk = k[keep]
     counts = np.bincount(kk, minlength=bins)
@@ -224,19 +263,13 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     tb = np.bincount(kk, weights=tq[keep], minlength=bins) / counts
     ab = np.bincount(kk, weights=ang[keep], minlength=bins) / counts
     pb = np.bincount(kk, weights=phase[keep], minlength=bins) / counts
-    # noise: remove the periodic part (Fourier series in the phase), then robust second differences
-    H = int(min(noise_harmonics, max(1, t.size // 8)))
-    basis = [np.ones_like(phase)]
-    for h in range(1, H + 1):
-        basis += [np.cos(2 * math.pi * h * phase), np.sin(2 * math.pi * h * phase)]
-    B = np.column_stack(basis)
-    res_t = tq - B @ _lsq(B, tq)
+    # noise: the residual of the periodic part and the drift, by robust second differences
     return RigTest(test_id=tid, speed_rpm=float(c["speed_rpm"][0]), pretwist_deg=float(off), amplitude_deg=float(amp),
                    frequency_Hz=f, nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]),
                                                 amplitude_deg=float(c["amplitude_deg"][0])),
                    phase_shift=float(shift), cycles=float(cycles), n_samples=int(t.size), first_row=first,
                    torque_bins=tb, angle_bins=ab, phase_bins=pb, counts=counts, torque_noise=robust_noise(res_t),
-                   angle_noise=robust_noise(res_a))
+                   angle_noise=robust_noise(res_a), drift=drift, outliers=n_out)
 
 
 # --------------------------------------------------------------------------------- (ii) dynamic stiffness

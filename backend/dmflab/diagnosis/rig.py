@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .effects import DEG, EFFECTS, RPM, VOCABULARY, model_keys, rig_torque
+from .effects import DEG, EFFECTS, RPM, VOCABULARY, model_keys as _model_keys, rig_torque
 from .fitting import fit_multistart
 from .measurements import RigDataset
 
@@ -31,6 +31,8 @@ class Context:
     n_freqs: int
     crosses_zero: bool
     freq_max: float = 1.0  # Hz
+    amp_min: float = 1.0   # °, smallest amplitude
+    th_min: float = 0.0    # °, smallest |twist| reached (≤ 0 when a test passes zero)
 
 
 class RigProblem:
@@ -56,7 +58,71 @@ class RigProblem:
                            n_speeds=len({round(t.speed_rpm, 6) for t in ts}),
                            n_freqs=len({round(t.frequency_Hz, 6) for t in ts}),
                            crosses_zero=any(abs(t.pretwist_deg) < t.amplitude_deg for t in ts),
-                           freq_max=float(max(t.frequency_Hz for t in ts)))
+                           freq_max=float(max(t.frequency_Hz for t in ts)),
+                           amp_min=float(min(t.amplitude_deg for t in ts)),
+                           th_min=float(min(abs(t.pretwist_deg) - t.amplitude_deg for t in ts)))
+
+    #: nuisance terms of a real rig (issue 14 item 3): the friction's presliding compliance is part of
+    #: every friction effect, the angle-sensor offset comes with the twist-dependent effects, and a
+    #: torque-sensor offset per test is projected out of every residual (variable projection: for a
+    #: given model the best offset of test i is the count-weighted mean of measured − model)
+    presliding = True
+    angle_offset = True
+    torque_offsets = True
+
+    def keys(self, effects) -> list[str]:
+        return _model_keys(effects, presliding=self.presliding, angle_offset=self.angle_offset)
+
+    @property
+    def n_items(self) -> int:
+        """Tests (the unit residual_fn's idx counts)."""
+        return len(self.data)
+
+    def bins_of(self, i: int) -> int:
+        return int(np.count_nonzero(self.counts[i]))
+
+    def twist_range_deg(self) -> tuple[float, float]:
+        """|twist| the tests cover [°]: from 0 when a test passes zero."""
+        return max(0.0, self.ctx.th_min), self.ctx.th_max
+
+    def nuisance_report(self, effects, values) -> dict:
+        """The rig's nuisance terms of the final model (issue 14 item 3), per test by test_id."""
+        from .intervals import interval_table
+        ids = [t.test_id for t in self.data.tests]
+        off = self.offsets(self.predict(effects, values))
+        out = dict(torque_offset_Nm=dict(zip(ids, map(float, off))),
+                   torque_drift_Nm_per_s={t.test_id: float(t.drift) for t in self.data.tests},
+                   outliers_removed={t.test_id: int(t.outliers) for t in self.data.tests},
+                   samples_used={t.test_id: int(np.sum(t.counts)) for t in self.data.tests})
+        key = "nuisance.angle_offset_deg"
+        if key in values:
+            tab = interval_table(self.residual_fn(effects, np.arange(len(ids))), values, self.bounds(effects), [key],
+                                 units={key: "°"}, dof_lost=self.nuisance_dof)[key]
+            out["angle_offset_deg"] = dict(value=tab["value"], stderr=tab["stderr"], ci95=tab["ci95"], fitted=True)
+        else:
+            out["angle_offset_deg"] = dict(value=0.0, fitted=False,
+                                           reason="no effect of the model depends on the twist itself: an angle "
+                                                  "offset is a constant torque per test, carried by the torque offsets")
+        return out
+
+    @property
+    def nuisance_dof(self) -> int:
+        """Degrees of freedom the per-test torque offsets take out of the χ²."""
+        return len(self.data) if self.torque_offsets else 0
+
+    def offsets(self, pred, idx=None) -> np.ndarray:
+        """Torque-sensor offset per test [N·m] that best aligns the model `pred` (rows idx) with the
+        measured bins: Σ_k n_ik·(T_ik − T_model,ik) / Σ_k n_ik (zeros without torque offsets)."""
+        T = self.T if idx is None else self.T[np.asarray(idx)]
+        c = self.counts if idx is None else self.counts[np.asarray(idx)]
+        if not self.torque_offsets:
+            return np.zeros(T.shape[0])
+        return np.sum(c * (T - pred), axis=1) / np.sum(c, axis=1)
+
+    def predict_measured(self, effects, values, idx=None) -> np.ndarray:
+        """The model as the sensor would read it: predict() plus each test's fitted torque offset."""
+        pred = self.predict(effects, values, idx)
+        return pred + self.offsets(pred, idx)[:, None]
 
     # -------------------------------------------------------------- model on the bins
     def predict(self, effects, values, idx=None) -> np.ndarray:
@@ -75,7 +141,7 @@ class RigProblem:
         Tm, w = self.T[idx], self.w[idx]
 
         def fn(values):
-            return ((self.predict(effects, values, idx) - Tm) * w).ravel()
+            return ((self.predict_measured(effects, values, idx) - Tm) * w).ravel()
         return fn
 
     # -------------------------------------------------------------- bounds and starts
@@ -114,7 +180,12 @@ class RigProblem:
             # up to half the spring's own resonance ω_m² = 4k/J at the highest test frequency
             "spring_mass.inertia_kgm2": (0.0, 2.0 * (50.0 * c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2),
         }
-        for k in model_keys(effects)[1:]:
+        # presliding: up to a twist of the smallest amplitude at a tenth of the torque half range
+        table["friction.compliance_deg_per_Nm"] = (0.0, c.amp_min / (0.1 * c.t_half))
+        table["friction.dahl_exponent"] = (0.0, 2.0)
+        # an angle sensor a few tenths of a degree off is common; ±1° (or a tenth of the twist) covers it
+        table["nuisance.angle_offset_deg"] = (-max(1.0, 0.1 * c.th_max), max(1.0, 0.1 * c.th_max))
+        for k in self.keys(effects)[1:]:
             b[k] = table[k]
         return b
 
@@ -133,8 +204,12 @@ class RigProblem:
              "stiction.stribeck_speed_deg_s": 0.03 * c.rate_max,
              "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.05 * c.k_est,
              "fractional_damping.order": 0.5,
-             "spring_mass.inertia_kgm2": 0.05 * (c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2}
-        return {k: x[k] for k in model_keys(effects)}
+             "spring_mass.inertia_kgm2": 0.05 * (c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2,
+             # a presliding twist of ~0.05° at a tenth of the torque half range, halfway between the shapes
+             "friction.compliance_deg_per_Nm": 0.05 / (0.1 * c.t_half),
+             "friction.dahl_exponent": 0.5,
+             "nuisance.angle_offset_deg": 0.0}
+        return {k: x[k] for k in self.keys(effects)}
 
     def starts(self, effects, base: dict | None = None, new: str | None = None) -> list[dict]:
         """Starts: the current fit (or the defaults) with the new effect's shape parameters on a grid."""
@@ -152,6 +227,10 @@ class RigProblem:
         for name in ([new] if new else effects):
             for g in grids.get(name, []):
                 out.append({**x, **g})
+        # the first friction effect brings the presliding compliance: start it rigid and soft too
+        if "friction.compliance_deg_per_Nm" in x and not (base and "friction.compliance_deg_per_Nm" in base):
+            cmax = self.bounds(effects)["friction.compliance_deg_per_Nm"][1]
+            out += [{**x, "friction.compliance_deg_per_Nm": f * cmax} for f in (0.0, 0.05)]
         return out
 
 
@@ -213,8 +292,8 @@ class RigProblem:
         return out
 
     def comparisons(self, base, bv, cur, cv):
-        before = self.predict(base, bv)
-        after = self.predict(cur, cv)
+        before = self.predict_measured(base, bv)
+        after = self.predict_measured(cur, cv)
         out = []
         close = lambda y: np.append(y, y[0]).tolist()  # noqa: E731
         for i, t in enumerate(self.data.tests):
@@ -235,6 +314,7 @@ class CVResult:
     gap_tests: np.ndarray
     prediction: np.ndarray      # held-out bin means (n, M) [N·m]
     n_params: int
+    values: dict = None         # the fit to all tests
 
 
 def folds_for(n: int, k: int, seed: int) -> list[np.ndarray]:
@@ -267,17 +347,24 @@ def fit(problem: RigProblem, effects, idx=None, *, base=None, new=None, maxiter=
 
 
 def cross_validate(problem: RigProblem, effects, folds, *, base=None, new=None, maxiter=100, seed=0, cancel=None) -> CVResult:
+    """Held-out χ² of `effects`: the model is first fitted to all tests from every start (the
+    multi-start finds the basin; the fit is kept as CVResult.values), then each fold's training tests
+    are fitted from that optimum — one start per fold — and predict the held-out tests."""
     n = len(problem.data)
+    full, _, _ = fit(problem, effects, None, base=base, new=new, maxiter=maxiter, seed=seed, cancel=cancel)
+    values = dict(full.values)
     pred = np.zeros_like(problem.T)
     for hold in folds:
         train = np.setdiff1d(np.arange(n), hold)
-        ident, _, _ = fit(problem, effects, train, base=base, new=new, maxiter=maxiter, seed=seed, cancel=cancel)
-        pred[hold] = problem.predict(effects, dict(ident.values), hold)
+        fn = problem.residual_fn(effects, train)
+        ident, _, _ = fit_multistart(fn, problem.bounds(effects), [values], maxiter=maxiter, seed=seed, cancel=cancel)
+        # the held-out tests' torque offsets are sensor nuisances fitted on their own data
+        pred[hold] = problem.predict_measured(effects, dict(ident.values), hold)
     r = (pred - problem.T) * problem.w
     chi_t = np.sum(r * r, axis=1)
     g, g_t = gaps(problem, pred)
     return CVResult(effects=tuple(effects), chi2=float(chi_t.sum()), chi2_tests=chi_t, gap=g, gap_tests=g_t,
-                    prediction=pred, n_params=len(model_keys(effects)))
+                    prediction=pred, n_params=len(problem.keys(effects)), values=values)
 
 
 def with_effect(effects, name) -> tuple[str, ...]:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Cancelled
-from .effects import DEG, EFFECTS, SPRING, VOCABULARY, effect, model_keys, parse_effects
+from .effects import DEG, EFFECTS, SPRING, VOCABULARY, effect, parse_effects
 from .measurements import RigDataset, detect_kind, read_rig_tests
 from .rig import RigProblem, _candidate_task, with_effect
 
@@ -225,19 +225,75 @@ def diagnose_rig(data: RigDataset, *, baseline=(), **kw) -> DiagnosisReport:
     return run_workflow(RigProblem(data), baseline=baseline, **kw)
 
 
-def run_workflow(prob, *, baseline=(), max_steps=2, folds=4, candidates=None, seed=0, maxiter=100,
+#: nested candidates (issue 14 item 2): the first contains the second as a special case (fractional
+#: damping of order 1 is viscous damping; stiction with ΔT = 0 is Coulomb friction) and is named over
+#: it only when its extra parameters are significant on top of it
+NESTS = {"fractional_damping": "viscous_damping", "stiction": "coulomb_friction"}
+
+
+def _units() -> dict:
+    from .effects import FRICTION, NUISANCE
+    u = dict(UNITS)
+    for e in (FRICTION, NUISANCE):
+        for p in e.params:
+            u[f"{e.name}.{p.name}"] = p.unit
+    return u
+
+
+def _intervals(prob, effects, values, keys, *, profile=True):
+    """95 % intervals of `keys` in the model `effects` fitted to all data (intervals.interval_table)."""
+    from .intervals import interval_table
+    idx = np.arange(prob.n_items)
+    return interval_table(prob.residual_fn(effects, idx), values, prob.bounds(effects), keys, units=_units(),
+                          dof_lost=prob.nuisance_dof, profile=profile)
+
+
+def _check_own_evidence(prob, name, effects, values, keys):
+    """(passes, reason, parameter table) for candidate `name` fitted as `effects` with `values`: the
+    defining parameters' intervals must exclude their vanishing values (own_evidence). A value
+    sitting at its vanishing bound fails without a profile (its interval reaches the bound)."""
+    bounds = prob.bounds(effects)
+    for k in keys:
+        for z in VANISHING.get(k, ()):
+            lo, hi = bounds[k]
+            if abs(values[k] - z) <= 1e-6 * (hi - lo):
+                return False, f"{k} is fitted at {z:g}, where the effect vanishes", None
+    table = _intervals(prob, effects, values, keys)
+    ok, why = own_evidence(name, table, twist_range_deg=prob.twist_range_deg())
+    return ok, why, table
+
+
+def _worst(prob, cv, per_test, dof_nuis):
+    """The tests and loop regions with the largest held-out misfit of the final model."""
+    tests = []
+    for i, t in enumerate(per_test):
+        dof_i = max(1.0, prob.bins_of(i) - (1 if dof_nuis else 0))
+        tests.append(dict(name=t["name"], reduced_chi2=float(cv.chi2_tests[i] / dof_i), gap=float(t["gap_after"])))
+    tests.sort(key=lambda d: -d["reduced_chi2"])
+    regions = {}
+    for t in per_test:
+        for r in t.get("regions", []):
+            regions.setdefault(r["name"], []).append(r["gap_after"])
+    reg = [dict(name=k, gap=float(np.sqrt(np.mean(np.square(v))))) for k, v in regions.items()]
+    reg.sort(key=lambda d: -d["gap"])
+    return tests, reg
+
+
+def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, seed=0, maxiter=100,
                  executor=None, progress=None, cancel=None) -> DiagnosisReport:
     """Steps a–e on a problem (RigProblem, dynamic.DynProblem): calibrate the baseline, localise,
-    rank the candidates by held-out χ² with a parameter penalty, name the best significant one (or
-    "none"), add it and look again, up to max_steps times."""
+    rank the candidates by held-out χ² with a parameter penalty, name the best significant one that
+    stands on its own evidence (or "none"), add it and look again, up to max_steps times; then the
+    verdict: does the final model reach the noise floor?"""
     t_start = time.perf_counter()
     baseline = tuple(baseline)
-    N = prob.N
+    N = prob.N - prob.nuisance_dof          # residuals less the per-test offsets projected out
     fold_idx = prob.folds(folds, seed)
     pool = [c for c in (candidates or VOCABULARY)]
     for c in pool:
         effect(c)
     report_progress = progress or (lambda f, m: None)
+    keys = prob.keys
 
     def check():
         if _is_cancelled(cancel):
@@ -245,11 +301,11 @@ def run_workflow(prob, *, baseline=(), max_steps=2, folds=4, candidates=None, se
 
     current = baseline
     report_progress(0.0, "calibrating the baseline")
-    ident0, _, source = prob.fit(current, maxiter=maxiter, seed=seed)
-    base_values = dict(ident0.values)
-    cv_cur = prob.cross_validate(current, fold_idx, base=base_values, maxiter=maxiter, seed=seed)
+    cv_cur = prob.cross_validate(current, fold_idx, maxiter=maxiter, seed=seed)
+    base_values = dict(cv_cur.values)
+    source = "dmflab.calibration.identify"
     cv_base = cv_cur
-    cur_values, cur_ident = base_values, ident0
+    cur_values = base_values
     steps, added, first_ranking = [], [], None
     for step in range(max_steps):
         check()
@@ -283,56 +339,112 @@ def run_workflow(prob, *, baseline=(), max_steps=2, folds=4, candidates=None, se
             ranking.append(dict(name=c, gap=cv.gap, gap_cv=cv.gap, chi2_cv=cv.chi2, reduced_chi2=cv.chi2 / N,
                                 added_parameters=p_extra, score=cv.chi2 + math.log(N) * p_extra,
                                 significance=sig, threshold=threshold(N, p_extra),
-                                significant=bool(sig > threshold(N, p_extra)), _cv=cv))
+                                significant=bool(sig > threshold(N, p_extra)), own_evidence=False,
+                                own_evidence_reason="", _cv=cv))
         ranking.sort(key=lambda r: r["score"])
-        winner = next((r for r in ranking if r["significant"]), None)
+        by_name = {r["name"]: r for r in ranking}
+        # nested candidates: the richer one must be significant over the simpler one as well
+        for r in ranking:
+            simple = by_name.get(NESTS.get(r["name"], ""))
+            if r["significant"] and simple is not None and simple["significant"]:
+                dp = max(1, r["_cv"].n_params - simple["_cv"].n_params)
+                over = significance(simple["chi2_cv"], r["chi2_cv"], N)
+                if not over > threshold(N, dp):
+                    r["significant"] = False
+                    r["own_evidence_reason"] = (f"contains {simple['name']} and does not improve on it significantly "
+                                                f"(χ² drop {over:.0f} against a threshold of {threshold(N, dp):.0f})")
+        winner, rejected, fitted = None, [], None
+        for r in ranking:
+            if not r["significant"]:
+                if not r["own_evidence_reason"]:
+                    r["own_evidence_reason"] = (f"not significant: held-out χ² drop {r['significance']:.0f} against a "
+                                                f"threshold of {r['threshold']:.0f}")
+                continue
+            if winner is not None:
+                r["own_evidence_reason"] = "not checked: a better-scoring candidate was named"
+                continue
+            check()
+            name = r["name"]
+            new_effects = with_effect(current, name)
+            vals = dict(r["_cv"].values)            # its fit to all data (cross_validate)
+            own_keys = [k for k in keys(new_effects) if k.startswith(name + ".")]
+            ok, why, _ = _check_own_evidence(prob, name, new_effects, vals, own_keys)
+            r["own_evidence"], r["own_evidence_reason"] = bool(ok), why
+            if ok:
+                winner, fitted = r, (new_effects, vals)
+            else:
+                rejected.append(dict(name=name, reason=why))
         public_rank = [{k: v for k, v in r.items() if k != "_cv"} for r in ranking]
         if first_ranking is None:
             first_ranking = public_rank
         st = dict(step=step + 1, model=["spring", *current], gap_cv=cv_cur.gap, chi2_cv=cv_cur.chi2,
                   reduced_chi2=cv_cur.chi2 / N, localisation=loc, ranking=public_rank, skipped=skipped,
-                  named=winner["name"] if winner else "none")
+                  rejected=rejected, named=winner["name"] if winner else "none")
         if winner is None:
             steps.append(st)
             break
         name = winner["name"]
-        new_effects = with_effect(current, name)
-        ident, _, _ = prob.fit(new_effects, base=cur_values, new=name, maxiter=maxiter, seed=seed)
-        st["evidence"] = prob.evidence(name, current, cur_values, new_effects, dict(ident.values), loc)
-        st["parameters"] = param_table(ident, [k for k in model_keys(new_effects) if k not in model_keys(current)])
+        new_effects, new_values = fitted
+        new_keys = [k for k in keys(new_effects) if k not in keys(current)]
+        st["evidence"] = prob.evidence(name, current, cur_values, new_effects, new_values, loc)
+        st["parameters"] = _intervals(prob, new_effects, new_values, new_keys)
         st["gap_cv_after"] = winner["_cv"].gap
+        st["reduced_chi2_after"] = winner["_cv"].chi2 / N
         steps.append(st)
         added.append(name)
-        current, cur_values, cur_ident, cv_cur = new_effects, dict(ident.values), ident, winner["_cv"]
+        current, cur_values, cv_cur = new_effects, new_values, winner["_cv"]
     report_progress(1.0, "done")
     missing = added[0] if added else "none"
     gn, _ = prob.noise_gap()
+    added_keys = [k for k in keys(current) if k not in keys(baseline)]
+    params = _intervals(prob, current, cur_values, added_keys) if added else {}
     if added:
-        added_keys = [k for k in model_keys(current) if k not in model_keys(baseline)]
-        params = param_table(cur_ident, added_keys)
         evidence = [s for st in steps if "evidence" in st for s in st["evidence"]]
         evidence.append(f"Held-out gap {cv_base.gap:.2%} before, {cv_cur.gap:.2%} after ({gn:.2%} expected from the "
                         "measurement noise).")
     else:
-        params = {}
         evidence = [f"The calibrated baseline (spring{''.join(', ' + e for e in baseline)}) leaves a held-out gap of "
                     f"{cv_base.gap:.2%} against {gn:.2%} expected from the measurement noise "
                     f"(reduced χ² {cv_base.chi2 / N:.2f}); no candidate lowers it by more than noise and its extra "
-                    "parameters allow."]
+                    "parameters allow on its own evidence."]
         if first_ranking:
             b = first_ranking[0]
             evidence.append(f"Best candidate {b['name']}: held-out gap {b['gap']:.2%}, χ² drop {b['significance']:.0f} "
-                            f"against a threshold of {b['threshold']:.0f}.")
+                            f"against a threshold of {b['threshold']:.0f}"
+                            + (f" ({b['own_evidence_reason']})" if b.get("own_evidence_reason") else "") + ".")
     tests = prob.per_test(baseline, base_values, current, cur_values, cv_base, cv_cur)
     comps = prob.comparisons(baseline, base_values, current, cur_values)
-    noise = dict(prob.noise_info(), residuals=N,
-                 criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N)")
-    desc = (f"{missing} named: held-out gap {cv_base.gap:.2%} → {cv_cur.gap:.2%} (noise {gn:.2%})" if added else
-            f"nothing missing: held-out gap {cv_base.gap:.2%} (noise {gn:.2%})")
+    worst_tests, worst_regions = _worst(prob, cv_cur, tests, prob.nuisance_dof)
+    verdict = verdict_for(reduced_chi2=cv_cur.chi2 / N, N=N, named=bool(added), gap_after=cv_cur.gap, gap_noise=gn,
+                          worst_tests=worst_tests, worst_regions=worst_regions)
+    evidence.append(verdict["text"])
+    noise = dict(prob.noise_info(), residuals=prob.N, degrees_of_freedom=N,
+                 criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N) and the effect's own "
+                           "parameters are identified away from the values that make it vanish")
+    desc = (f"{' + '.join(added)} named: held-out gap {cv_base.gap:.2%} → {cv_cur.gap:.2%} (noise {gn:.2%}); "
+            f"{verdict['status']}" if added else
+            f"nothing named: held-out gap {cv_base.gap:.2%} (noise {gn:.2%}); {verdict['status']}")
+    all_keys = keys(current)
+    model_params = _intervals(prob, current, cur_values, all_keys, profile=False)
+    model_params.update(params)
+    extras = dict(verdict=verdict["status"], verdict_detail=verdict, nuisance=prob.nuisance_report(current, cur_values))
     return DiagnosisReport(kind=prob.kind, baseline=baseline, missing_effect=missing, effects_added=tuple(added),
                            gap_before=cv_base.gap, gap_after=cv_cur.gap, gap_noise=gn, gap_unit=prob.gap_unit,
-                           parameters=params, model_parameters=param_table(cur_ident, model_keys(current)),
-                           baseline_parameters=param_table(ident0, model_keys(baseline)), ranking=first_ranking or [],
-                           evidence=evidence, steps=steps, tests=tests, comparisons=comps, noise=noise,
-                           data=prob.summary(), identify=source, elapsed_s=time.perf_counter() - t_start,
-                           description=desc)
+                           parameters=params, model_parameters=_finite(model_params),
+                           baseline_parameters=_finite(_intervals(prob, baseline, base_values, keys(baseline),
+                                                                  profile=False)),
+                           ranking=first_ranking or [], evidence=evidence, steps=steps, tests=tests, comparisons=comps,
+                           noise=noise, data=prob.summary(), identify=source, elapsed_s=time.perf_counter() - t_start,
+                           description=desc, extras=extras)
+
+
+def _finite(table: dict) -> dict:
+    """Parameters the data cannot pin down (a nuisance at a bound, a shape the data do not see) keep
+    their value; their missing interval is left out rather than written as null or infinity."""
+    out = {}
+    for k, d in table.items():
+        if math.isfinite(d.get("stderr", math.inf)):
+            out[k] = d
+        else:
+            out[k] = dict(value=d["value"], unit=d["unit"], interval="not identified")
+    return out
