@@ -66,6 +66,11 @@ DMF = dict(a="primary", b="secondary", spring="arc_spring", k_soft="k1_arc", t_h
 #: Stribeck speeds [°/s] and fractional orders [-] scanned (the shape parameters of stiction and fractional damping)
 STRIBECK_SCAN = (5.0, 50.0)
 FRACTIONAL_SCAN = (0.3, 0.7)
+#: a profile-likelihood 95 % interval: where χ² rises by this (χ²₁ quantile) times max(1, reduced χ²)
+PROFILE_RISE = 3.84
+#: where a scanned shape parameter's interval ends when the profile has not risen at the scan's edge
+#: (order 0 is a spring, 1 viscous damping; a Stribeck speed between 0 and 10× the scan's top)
+SCAN_LIMITS = {"fractional_damping.order": (0.0, 1.0), "stiction.stribeck_speed_deg_s": (0.0, 500.0)}
 
 
 def dmf_elements(effects, p, *, values=None, band=(1.0, 500.0)):
@@ -307,6 +312,72 @@ class _Surface:
         return self.f(np.clip(x, self.lo, self.hi))
 
 
+def profile_interval(chi2_of, x_hat, lo, hi, *, rise, n_grid=121):
+    """Profile-likelihood interval {x ∈ [lo, hi] : χ²(x) ≤ min χ² + rise}, the connected piece around
+    the minimum (chi2_of: x → χ² minimised over the other parameters). The crossings are found on a
+    grid and refined by bisection; a side without a crossing ends at its bound.
+    Returns (low, high, open_low, open_high) — open: the bound was reached without the rise."""
+    grid = np.unique(np.concatenate([np.linspace(lo, hi, n_grid), [float(np.clip(x_hat, lo, hi))]]))
+    f = np.array([chi2_of(float(x)) for x in grid])
+    i0 = int(np.argmin(f))
+    level = float(f[i0]) + rise
+
+    def cross(a, b):                  # f(a) ≤ level < f(b)
+        fa = chi2_of(a) - level
+        for _ in range(40):
+            m = 0.5 * (a + b)
+            fm = chi2_of(m) - level
+            if (fm <= 0) == (fa <= 0):
+                a, fa = m, fm
+            else:
+                b = m
+        return 0.5 * (a + b)
+    i = i0
+    while i > 0 and f[i - 1] <= level:
+        i -= 1
+    low, open_low = (float(grid[0]), True) if i == 0 else (cross(float(grid[i]), float(grid[i - 1])), False)
+    j = i0
+    while j < grid.size - 1 and f[j + 1] <= level:
+        j += 1
+    high, open_high = (float(grid[-1]), True) if j == grid.size - 1 else (cross(float(grid[j]), float(grid[j + 1])), False)
+    return low, high, open_low, open_high
+
+
+def _scan_interval(points, x_best, level, limits):
+    """Interval of a scanned parameter from its profile χ² at the scanned values [(x, χ²)]: the
+    connected accepted run around x_best (χ² ≤ level), ended by linear interpolation of χ² towards
+    the first rejected neighbour, or at `limits` where the scan ends accepted."""
+    pts = sorted(points)
+    xs = [p[0] for p in pts]
+    cs = [p[1] for p in pts]
+    i0 = min(range(len(xs)), key=lambda i: abs(xs[i] - x_best))
+
+    def between(i, j):               # i accepted, j rejected
+        if cs[j] == cs[i]:
+            return xs[j]
+        t = (level - cs[i]) / (cs[j] - cs[i])
+        return xs[i] + max(0.0, min(1.0, t)) * (xs[j] - xs[i])
+    i = i0
+    while i > 0 and cs[i - 1] <= level:
+        i -= 1
+    low = limits[0] if i == 0 else between(i, i - 1)
+    j = i0
+    while j < len(xs) - 1 and cs[j + 1] <= level:
+        j += 1
+    high = limits[1] if j == len(xs) - 1 else between(j, j + 1)
+    return (float(min(low, x_best)), float(max(high, x_best)))
+
+
+class _Additive:
+    """A first-step surface added to another model: ln A_current + (S(x) − S(x0)) (the screen of later steps)."""
+
+    def __init__(self, S, lnA, x0):
+        self.S, self.lnA, self.y0 = S, lnA, S(x0)
+
+    def __call__(self, x):
+        return self.lnA + self.S(x) - self.y0
+
+
 @dataclass(frozen=True)
 class BaselineCalibration:
     """Step (a) on order tracks: the calibrated preset parameters and the local model around them."""
@@ -364,16 +435,24 @@ def calibrate_baseline(om: OrderModel, y, sig, *, keys=BASELINE_CALIBRATION, exe
                                ident=ident)
 
 
-def _designs(om, cal, twist, pool, data):
-    """Surfaces to build: [(candidate, fixed values, free key, nodes, zero-node job or None)] and the
-    candidates left out with the reason."""
+def _designs(om, cal, twist, pool, data, *, base=None, current=(), cur_p=None):
+    """Surfaces to build on top of the model `current` (effects with values cur_p, damping `base`,
+    default the calibrated one): [(candidate, fixed values, free key, nodes, zero-node job or None)]
+    and the candidates left out with the reason. A node x of a design is the core evaluation
+    (current + (candidate,), {**cur_p, **fixed, key: x}, base); node 0 is the current model itself
+    unless a zero-node job is given (stiction at ΔT = 0 replaces the Coulomb hysteresis by LuGre)."""
     designs, not_ranked = [], []
-    vals = om.values(cal.values)
-    names = {e.name for e in om.preset.build({**om.overrides, **cal.values}).elements}
+    base = dict(cal.values if base is None else base)
+    cur_p = dict(cur_p or {})
+    vals = om.values(base)
+    names = {e.name for e in om.preset.build({**om.overrides, **base}).elements}
     tw = sorted(twist.values())
     for c in VOCABULARY:
         if c not in pool:
             not_ranked.append(dict(name=c, reason="left out by the candidates option"))
+            continue
+        if c in current:
+            not_ranked.append(dict(name=c, reason="already in the model (named in an earlier step)"))
             continue
         if c in REDUNDANT_WITH and REDUNDANT_WITH[c] in cal.keys:
             k = REDUNDANT_WITH[c]
@@ -426,7 +505,7 @@ def _designs(om, cal, twist, pool, data):
                 not_ranked.append(dict(name=c, reason=f"the (calibrated) DMF has no hysteresis friction "
                                        f"({DMF['t_hyst']} = {tc:.3g} N·m) for a breakaway to build on"))
                 continue
-            zero = (("stiction",), {"stiction.breakaway_excess_Nm": 0.0}, cal.values)
+            zero = (tuple(current) + ("stiction",), {**cur_p, "stiction.breakaway_excess_Nm": 0.0}, base)
             for vs in STRIBECK_SCAN:
                 designs.append((c, {"stiction.stribeck_speed_deg_s": vs}, "stiction.breakaway_excess_Nm",
                                 [0.0, 1.0 * tc, 3.0 * tc], zero))
@@ -448,11 +527,11 @@ def _param_entry(value, unit, se):
 
 def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, load_parameter="throttle",
                           folds=4, seed=0, progress=None, cancel=None, candidates=None, executor=None,
-                          calibrate=BASELINE_CALIBRATION, delimiter=",", decimal="."):
+                          calibrate=BASELINE_CALIBRATION, delimiter=",", decimal=".", max_steps=2):
     """Steps a–d on order tracks against a preset (module docstring). calibrate: the preset
     parameters fitted in step (a) (default: the DMF damping; () leaves the preset as given);
     executor: concurrent.futures executor for the core evaluations (at most its workers in parallel)."""
-    from .workflow import DiagnosisReport, _is_cancelled, significance, threshold
+    from .workflow import DiagnosisReport, _is_cancelled, own_evidence, significance, threshold, verdict_for
     from ..errors import Cancelled
 
     if not model:
@@ -519,81 +598,315 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     g0, g0_rows = gap_of(np.exp(pred0))
     say(0.3, f"baseline calibrated: gap {g_pre:.1%} → {g_cal_in:.1%}")
 
-    # ---------------------------------------------------------------- (c) candidate surfaces
+    # ---------------------------------------------------------------- (c)–(e) steps on response surfaces
     pool = [c for c in (candidates or VOCABULARY)]
-    designs, not_ranked = _designs(om, cal, twist, pool, data)
-    jobs = []
-    for c, fixed, key, xs, zero in designs:
-        jobs += ([zero] if zero else []) + [((c,), {**fixed, key: x}, cal.values) for x in xs[1:]]
-    batch.run(jobs, label="candidate surfaces", frac=(0.3, 0.8))
+    all_rows = np.arange(n)
 
-    def node_values(c, fixed, key, xs, zero):
-        ys = [om.amplitudes(*zero[:2], base=zero[2]) if zero else A0]
-        ys += [om.amplitudes((c,), {**fixed, key: x}, base=cal.values) for x in xs[1:]]
-        return ys
+    def box_around(ref):
+        box = {}
+        for kk in cal.keys:
+            lo, hi = om.preset.parameter(kk).low, om.preset.parameter(kk).high
+            d = max(0.5 * abs(ref[kk]), 0.05 * (hi - lo))
+            box[kk] = (max(lo, ref[kk] - d), min(hi, ref[kk] + d))
+        return box
 
-    def fit_surface(surf, rows, x0):
-        c, fixed, key, xs, S = surf
+    def shift(v, ref):
+        if not cal.keys:
+            return 0.0
+        return cal.J @ np.array([v[kk] - ref[kk] for kk in cal.keys])
+
+    def damping_profile(lnA, ref, rows=all_rows):
+        """min over the damping (linear in it, within the box around ref) of χ²(rows) of lnA + shift."""
+        b = (y[rows] - lnA[rows]) / sig
+        if not cal.keys:
+            return float(b @ b)
+        from scipy.optimize import lsq_linear
+        box = box_around(ref)
+        lo = np.array([box[kk][0] - ref[kk] for kk in cal.keys])
+        hi = np.array([box[kk][1] - ref[kk] for kk in cal.keys])
+        A = cal.J[rows] / sig
+        r = lsq_linear(A, b, bounds=(np.minimum(lo, -1e-12), np.maximum(hi, 1e-12)), method="bvls")
+        res = A @ r.x - b
+        return float(res @ res)
+
+    def fit_surface(surf, rows):
+        S, key, xs, ref = surf["S"], surf["key"], surf["xs"], surf["ref"]
+
         def res(v):
-            return (S(v[key])[rows] + (cal.shift(v)[rows] if cal.keys else 0.0) - y[rows]) / sig
-        bounds = {**cal.box, key: (xs[0], xs[-1])}
+            return (S(v[key])[rows] + shift(v, ref)[rows] - y[rows]) / sig if cal.keys else (S(v[key])[rows] - y[rows]) / sig
+        bounds = {**box_around(ref), key: (xs[0], xs[-1])}
         # started from every node: with the damping free the surface has local minima (a weak stage
         # plus more damping against the true stage with the damping as it was); surface fits are cheap
-        starts = [{**cal.values, key: x0}] + [{**cal.values, key: x} for x in xs[1:]]
+        starts = [{**ref, key: x} for x in xs[1:]]
         return fit_multistart(res, bounds, starts, maxiter=50, seed=seed)
 
-    # one refinement per surface that could be named: a core evaluation at the surface's optimum on
-    # all rows becomes a node (only where the in-sample χ² drop reaches half the naming threshold)
-    chi0_in = chi2(lnA0)
-    surfaces, refine = [], []
-    for c, fixed, key, xs, zero in designs:
-        surf = (c, fixed, key, list(xs), _Surface(xs, node_values(c, fixed, key, xs, zero)))
-        ident, cost, _ = fit_surface(surf, np.arange(n), xs[1])
-        x_opt = float(ident.values[key])
-        far = min(abs(x_opt - x) for x in xs) > 0.02 * (xs[-1] - xs[0])
-        promising = chi0_in - cost > 0.5 * threshold(n, len(EFFECTS[c].params))
-        if far and promising:
-            refine.append(((c,), {**fixed, key: x_opt}, cal.values))
-        surfaces.append((surf, zero, x_opt, far and promising))
-    batch.run(refine, label="refined surfaces", frac=(0.8, 0.95))
-    final = []
-    for (c, fixed, key, xs, S), zero, x_opt, refined in surfaces:
-        if refined:
-            xs = sorted(list(xs) + [x_opt])
-            S = _Surface(xs, node_values(c, fixed, key, xs, zero))
-        final.append((c, fixed, key, xs, S))
-    check()
-
-    ranking = []
-    for surf in final:
-        c, fixed, key, xs, S = surf
+    def cv_of(predict_fold):
         pred = np.zeros(n)
         for hold in fold_rows:
-            train = np.setdiff1d(np.arange(n), hold)
-            ident, _, src = fit_surface(surf, train, xs[1])
+            pred[hold] = predict_fold(np.setdiff1d(all_rows, hold))[hold]
+        return pred
+
+    def cv_current(lnA, ref):
+        """held-out ln A of a model whose only free parameters are the damping (linearised around ref)."""
+        def fold(train):
+            if not cal.keys:
+                return lnA
+            def res(v):
+                return (lnA[train] + shift(v, ref)[train] - y[train]) / sig
+            ident, _, _ = fit_multistart(res, box_around(ref), [dict(ref)], maxiter=50, seed=seed)
+            return lnA + shift(dict(ident.values), ref)
+        return cv_of(fold)
+
+    def node_job(cur, c, fixed, key, x):
+        return (tuple(cur["effects"]) + (c,), {**cur["p"], **fixed, key: x}, cur["base"])
+
+    def make_surface(cur, c, fixed, key, xs, zero):
+        """ln A on top of the current model through its (already evaluated) core nodes xs."""
+        ys = [om.amplitudes(*zero[:2], base=zero[2]) if zero else np.exp(cur["lnA"])]
+        ys += [om.amplitudes(*node_job(cur, c, fixed, key, x)[:2], base=cur["base"]) for x in xs[1:]]
+        return dict(c=c, fixed=fixed, key=key, xs=list(xs), S=_Surface(xs, ys), ref=dict(cur["base"]),
+                    kind="core", zero=zero)
+
+    def exact_surfaces(designs, cur, label, frac):
+        """Surfaces of `designs` on top of the current model by core evaluations, each refined once."""
+        jobs = []
+        for c, fixed, key, xs, zero in designs:
+            jobs += ([zero] if zero else []) + [node_job(cur, c, fixed, key, x) for x in xs[1:]]
+        batch.run(jobs, label=label, frac=frac)
+
+        def make(c, fixed, key, xs, zero):
+            return make_surface(cur, c, fixed, key, xs, zero)
+
+        # one refinement per surface that could be named: a core evaluation at the surface's optimum on
+        # all rows becomes a node (only where the in-sample χ² drop reaches half the naming threshold)
+        out, refine = [], []
+        for d in designs:
+            surf = make(*d)
+            ident, cost, _ = fit_surface(surf, all_rows)
+            x_opt = float(ident.values[surf["key"]])
+            xs = surf["xs"]
+            far = min(abs(x_opt - x) for x in xs) > 0.02 * (xs[-1] - xs[0])
+            promising = cur["chi2_in"] - cost > 0.5 * threshold(n, len(EFFECTS[surf["c"]].params))
+            if far and promising:
+                refine.append(node_job(cur, surf["c"], surf["fixed"], surf["key"], x_opt))
+            out.append((d, surf, x_opt, far and promising))
+        batch.run(refine, label=f"{label}: refinements", frac=(frac[1], frac[1]))
+        final = []
+        for d, surf, x_opt, refined in out:
+            if refined:
+                c, fixed, key, xs, zero = d
+                final.append(make(c, fixed, key, sorted(list(xs) + [x_opt]), zero))
+            else:
+                final.append(surf)
+        return final
+
+    def track_stats(pred):
+        """per track (load, signal, order): held-out reduced χ² and gap; per speed third: gap."""
+        e = np.exp(pred) / data.amplitude - 1.0
+        r2 = ((pred - y) / sig) ** 2
+        worst = []
+        for load in np.unique(data.load):
+            for s in dict.fromkeys(data.signal[data.load == load].tolist()):
+                for o in np.unique(data.order[(data.load == load) & (data.signal == s)]):
+                    m = (data.load == load) & (data.signal == s) & (data.order == o)
+                    worst.append(dict(name=f"{s} order {o:g} at load {load:g}", reduced_chi2=float(np.mean(r2[m])),
+                                      gap=float(np.sqrt(np.mean(e[m] ** 2)))))
+        worst.sort(key=lambda t: -t["reduced_chi2"])
+        lo_s, hi_s = float(speeds.min()), float(speeds.max())
+        edges = [lo_s + (hi_s - lo_s) * i / 3.0 for i in range(4)]
+        regions = []
+        for i, nm in enumerate(("low", "mid", "high")):
+            m = (data.speed_rpm >= edges[i]) & ((data.speed_rpm < edges[i + 1]) if i < 2 else (data.speed_rpm <= edges[3]))
+            if m.any():
+                regions.append(dict(name=f"{nm} speeds {edges[i]:.0f}–{edges[i + 1]:.0f} rpm",
+                                    gap=float(np.sqrt(np.mean(e[m] ** 2))), reduced_chi2=float(np.mean(r2[m]))))
+        regions.sort(key=lambda r: -r["gap"])
+        return worst, regions
+
+    def cv_entry(surf, cur):
+        """The held-out figures of one surface: every fold refits its parameter and the damping."""
+        def fold(train):
+            ident, _, _ = fit_surface(surf, train)
             v = dict(ident.values)
-            pred[hold] = (S(v[key]) + (cal.shift(v) if cal.keys else 0.0))[hold]
+            return surf["S"](v[surf["key"]]) + shift(v, surf["ref"])
+        pred = cv_of(fold)
         chi = chi2(pred)
         g, g_rows = gap_of(np.exp(pred))
-        p_extra = len(EFFECTS[c].params)
-        ranking.append(dict(name=c, fixed=fixed, gap=g, gap_cv=g, chi2_cv=chi, reduced_chi2=chi / n,
-                            added_parameters=p_extra, score=chi + math.log(n) * p_extra,
-                            significance=significance(chi0, chi, n), threshold=threshold(n, p_extra),
-                            _surf=surf, _pred=pred, _rows=g_rows))
-    for r in ranking:
-        r["significant"] = bool(r["significance"] > r["threshold"])
-    ranking.sort(key=lambda r: r["score"])
-    # one entry per effect (the best knee / Stribeck speed / order)
-    seen, ranked = set(), []
-    for r in ranking:
-        if r["name"] not in seen:
-            seen.add(r["name"])
-            ranked.append(r)
-    winner = next((r for r in ranked if r["significant"]), None)
-    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranked]
+        p_extra = len(EFFECTS[surf["c"]].params)
+        sgn = significance(cur["chi2_cv"], chi, n)
+        return dict(name=surf["c"], fixed=surf["fixed"], gap=g, gap_cv=g, chi2_cv=chi, reduced_chi2=chi / n,
+                    added_parameters=p_extra, score=chi + math.log(n) * p_extra, significance=sgn,
+                    threshold=threshold(n, p_extra), significant=bool(sgn > threshold(n, p_extra)),
+                    surface=surf["kind"], _surf=surf, _pred=pred, _rows=g_rows)
 
-    # ---------------------------------------------------------------- (d) name, re-evaluate, report
+    def judge(entry, family, cur, tw_range):
+        fit = named_fit(entry["_surf"], family, cur)
+        entry["_fit"], entry["parameters"] = fit, fit["params"]
+        ok, why = own_evidence(entry["name"], fit["params"], twist_range_deg=tw_range)
+        entry["own_evidence"], entry["own_evidence_reason"] = bool(ok), why
+        return entry
+
+    def polish(win, surfaces, cur, tw_range):
+        """Two more core nodes at the winner's optimum ± half its 95 % interval, so that the folds'
+        refits interpolate close to core evaluations; the entry recomputed on the polished surface
+        (kept only if it still passes both rules — else the unpolished one stands)."""
+        surf = win["_surf"]
+        key, xs = surf["key"], surf["xs"]
+        p = win["_fit"]["params"][key]
+        h = 0.5 * (p["ci95"][1] - p["ci95"][0])
+        span = xs[-1] - xs[0]
+        new = [x for x in (p["value"] - h, p["value"] + h)
+               if xs[0] < x < xs[-1] and min(abs(x - u) for u in xs) > 0.02 * span]
+        if surf["kind"] != "core" or not new:
+            return win
+        batch.run([node_job(cur, surf["c"], surf["fixed"], key, x) for x in new], label="polishing the named effect")
+        s2 = make_surface(cur, surf["c"], surf["fixed"], key, sorted(xs + new), surf["zero"])
+        family = [s2 if s_ is surf else s_ for s_ in surfaces if s_["c"] == surf["c"]]
+        entry = judge(cv_entry(s2, cur), family, cur, tw_range)
+        if entry["significant"] and entry["own_evidence"]:
+            entry["polished_nodes"] = [float(x) for x in new]
+            return entry
+        return win
+
+    def rank(surfaces, cur, tw_range):
+        """Cross-validate every surface, one entry per effect (its best design), own evidence for each;
+        the winner's surface polished → (ranked entries, winner or None, rejected)."""
+        entries = sorted((cv_entry(surf, cur) for surf in surfaces), key=lambda r: r["score"])
+        seen, ranked = set(), []
+        for r in entries:
+            if r["name"] not in seen:
+                seen.add(r["name"])
+                ranked.append(judge(r, [s_ for s_ in surfaces if s_["c"] == r["name"]], cur, tw_range))
+        rejected = [dict(name=r["name"], reason=r["own_evidence_reason"]) for r in ranked
+                    if r["significant"] and not r["own_evidence"]]
+        winner = next((r for r in ranked if r["significant"] and r["own_evidence"]), None)
+        if winner is not None:
+            i = ranked.index(winner)
+            winner = ranked[i] = polish(winner, surfaces, cur, tw_range)
+        return ranked, winner, rejected
+
+    def named_fit(surf, family, cur):
+        """All-data fit of a surface with every parameter's 95 % interval (Wald where finite and off
+        the bounds, else the profile on the surface) and the shape parameter's profile over the scan."""
+        ident, cost, _ = fit_surface(surf, all_rows)
+        key, xs, ref = surf["key"], surf["xs"], surf["ref"]
+        v = dict(ident.values)
+        x_hat = float(v[key])
+        dof = max(1, n - len(cal.keys) - len(EFFECTS[surf["c"]].params))
+        rise = PROFILE_RISE * max(1.0, cost / dof)
+        params = {}
+        se = float(ident.stderr.get(key, math.nan))
+        at_bound = key in ident.at_bound
+        if math.isfinite(se) and se > 0 and not at_bound:
+            params[key] = dict(_param_entry(x_hat, _unit(key), se), interval="wald")
+        else:
+            lo, hi, open_lo, open_hi = profile_interval(lambda x: damping_profile(surf["S"](x), ref), x_hat,
+                                                        xs[0], xs[-1], rise=rise)
+            params[key] = dict(value=x_hat, unit=_unit(key), stderr=(hi - lo) / (2 * 1.96), ci95=[lo, hi],
+                               interval="profile")
+            if open_hi:
+                params[key]["note"] = "the profile does not rise enough within the surface's nodes: at least this wide"
+        # shape parameters fixed per design: profile χ² over the scanned values (each fitted on all rows)
+        costs = []
+        for s in family:
+            _, cst, _ = fit_surface(s, all_rows)
+            costs.append((s["fixed"], cst))
+        best = min(cst for _, cst in costs)
+        for kk, vv in surf["fixed"].items():
+            if kk.endswith("knee_deg"):
+                tw = sorted(cur["twist"].values())
+                ok = [_knee_interval(f[kk], tw) for f, cst in costs if cst <= best + rise]
+                lo_hi = _knee_interval(vv, tw)
+                lo_hi = (min([lo_hi[0]] + [a for a, _ in ok]), max([lo_hi[1]] + [b for _, b in ok]))
+                note = ("between the mean DMF twists of the loads: order tracks at these loads cannot place it closer "
+                        "(profile over the scanned knees)")
+            else:
+                pts = sorted((f[kk], cst) for f, cst in costs)
+                if kk == "fractional_damping.order":
+                    # order 1 is viscous damping: the current model with its c_dmf refitted
+                    pts.append((1.0, damping_profile(cur["lnA"], cur["base"])))
+                lo_hi = _scan_interval(pts, vv, best + rise, SCAN_LIMITS.get(kk, (pts[0][0], pts[-1][0])))
+                note = f"the best of the scanned values {_scan_of(kk)}; interval from the profile χ² over the scan"
+            params[kk] = dict(value=vv, unit=_unit(kk), stderr=(lo_hi[1] - lo_hi[0]) / (2 * 1.96), ci95=list(lo_hi),
+                              interval="profile", note=note)
+        return dict(ident=ident, cost=cost, values={**surf["fixed"], key: x_hat},
+                    base={kk: float(v[kk]) for kk in cal.keys}, params=params)
+
+    # the current model of each step: effects and values, damping, exact ln A, twists, χ² in and held out
+    cur = dict(effects=(), p={}, base=dict(cal.values), lnA=lnA0, twist=twist, chi2_in=chi2(lnA0), chi2_cv=chi0,
+               gap_cv=g0, rows=g0_rows, pred=pred0)
+    steps, added, params, evidence = [], [], {}, []
+    first_ranking, first_surfaces, exact = None, {}, None
+    final = dict(gap=g0, chi2=chi0, pred=pred0, rows=g0_rows)
     loc = _localise(data, A0, twist)
+    step_frac = [(0.3, 0.8), (0.85, 0.95)]
+    for step in range(max(1, int(max_steps))):
+        check()
+        tw_range = (min(cur["twist"].values()), max(cur["twist"].values())) if cur["twist"] else None
+        designs, not_ranked_s = _designs(om, cal, cur["twist"], pool, data, base=cur["base"], current=cur["effects"],
+                                         cur_p=cur["p"])
+        screened = []
+        if step == 0:
+            surfaces = exact_surfaces(designs, cur, "candidate surfaces", step_frac[0])
+            first_surfaces = {}
+            for s_ in surfaces:
+                first_surfaces.setdefault(s_["c"], []).append(s_)
+        else:
+            # screen with the first step's surfaces added to the current model (no core evaluation);
+            # only a candidate that could be significant gets surfaces rebuilt on the current model
+            surfaces, rebuild = [], []
+            for c in dict.fromkeys(d[0] for d in designs):
+                add = [dict(s_, S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]), ref=dict(cur["base"]), kind="additive")
+                       for s_ in first_surfaces.get(c, [])]
+                drop = max((cur["chi2_in"] - fit_surface(a, all_rows)[1] for a in add), default=-math.inf)
+                promising = drop > 0.5 * threshold(n, len(EFFECTS[c].params))
+                screened.append(dict(name=c, chi2_drop_in_sample=float(drop), rebuilt=bool(promising)))
+                if promising:
+                    rebuild += [d for d in designs if d[0] == c]
+                else:
+                    surfaces += add
+            surfaces += exact_surfaces(rebuild, cur, f"step {step + 1} surfaces",
+                                       step_frac[min(step, 1)]) if rebuild else []
+        check()
+        ranked, winner, rejected = rank(surfaces, cur, tw_range)
+        public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranked]
+        if first_ranking is None:
+            first_ranking = public
+        st = dict(step=step + 1, model=[model] + [f"calibrated {kk}" for kk in cal.keys] + list(cur["effects"]),
+                  gap_cv=cur["gap_cv"], chi2_cv=cur["chi2_cv"], reduced_chi2=cur["chi2_cv"] / n,
+                  localisation=loc if step == 0 else _localise(data, np.exp(cur["lnA"]), cur["twist"]),
+                  ranking=public, skipped=not_ranked_s, rejected=rejected, named=winner["name"] if winner else "none")
+        if step > 0:
+            st["screened"] = screened
+        if step == 0:
+            not_ranked = not_ranked_s
+        if winner is None:
+            st["gap_cv_after"] = cur["gap_cv"]
+            steps.append(st)
+            break
+        c, fit = winner["name"], winner["_fit"]
+        check()
+        new_p = {**cur["p"], **fit["values"]}
+        A_new, tw_new = om.amplitudes(tuple(cur["effects"]) + (c,), new_p, base=fit["base"], with_means=True)
+        exact = gap_of(A_new)[0]
+        params.update(fit["params"])
+        evidence += _evidence(c, fit["values"], st["localisation"], cur["twist"])
+        st.update(gap_cv_after=winner["gap"], chi2_cv_after=winner["chi2_cv"], gap_after_exact=exact,
+                  parameters=fit["params"])
+        steps.append(st)
+        added.append(c)
+        final = dict(gap=winner["gap"], chi2=winner["chi2_cv"], pred=winner["_pred"], rows=winner["_rows"])
+        lnA_new = np.log(A_new)
+        cur = dict(effects=tuple(cur["effects"]) + (c,), p=new_p, base=fit["base"], lnA=lnA_new, twist=tw_new,
+                   chi2_in=chi2(lnA_new), chi2_cv=winner["chi2_cv"], gap_cv=winner["gap"], rows=winner["_rows"],
+                   pred=winner["_pred"], ident=fit["ident"])
+        if step + 1 < max_steps:
+            # the next step compares against the exact current model with its damping refitted per fold
+            # (the named effects' parameters stay at their all-data fit, for the candidates too)
+            pred_c = cv_current(lnA_new, fit["base"])
+            cur.update(chi2_cv=chi2(pred_c), pred=pred_c)
+            cur["gap_cv"], cur["rows"] = gap_of(np.exp(pred_c))
+    # ---------------------------------------------------------------- report
     units = {k: om.preset.parameter(k).unit for k in cal.keys}
     base_params = {}
     for kk in cal.keys:
@@ -601,28 +914,14 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         base_params[kk] = dict(_param_entry(cal.values[kk], units[kk], se), preset_value=cal.nominal[kk],
                                ci95=[float(v) for v in cal.ident.ci95[kk]],
                                description=om.preset.parameter(kk).description)
-    params, model_params, evidence = {}, dict(base_params), []
-    gap_after, rows_after, A_after, exact = g0, g0_rows, A0, None
-    if winner is not None:
-        c, fixed, key, xs, S = winner["_surf"]
-        ident, _, src = fit_surface(winner["_surf"], np.arange(n), xs[1])
-        vals = {**fixed, key: float(ident.values[key])}
-        base_after = {kk: float(ident.values[kk]) for kk in cal.keys}
-        check()
-        A_after = om.amplitudes((c,), vals, base=base_after)
-        exact = gap_of(A_after)[0]
-        gap_after, rows_after = winner["gap"], winner["_rows"]
-        params[key] = _param_entry(vals[key], _unit(key), ident.stderr.get(key, math.nan))
-        for kk, vv in fixed.items():
-            lo_hi = _knee_interval(vv, sorted(twist.values())) if kk.endswith("knee_deg") else (vv, vv)
-            note = ("between the mean DMF twists of the loads: order tracks at these loads cannot place it closer"
-                    if kk.endswith("knee_deg") else f"the best of the scanned values {_scan_of(kk)}")
-            params[kk] = dict(value=vv, unit=_unit(kk), stderr=math.nan, ci95=list(lo_hi), note=note)
-        model_params = {**params}
+    model_params = {**params} if added else dict(base_params)
+    # the final model's held-out figures: the last named candidate's cross-validation
+    gap_after, chi_after, fin_pred, rows_after = final["gap"], final["chi2"], final["pred"], final["rows"]
+    A_after = np.exp(cur["lnA"]) if added else A0
+    if added:
         for kk in cal.keys:
-            model_params[kk] = dict(_param_entry(base_after[kk], units[kk], ident.stderr.get(kk, math.nan)),
-                                    preset_value=cal.nominal[kk])
-        evidence = _evidence(c, vals, loc, twist)
+            se = float(cur["ident"].stderr.get(kk, math.nan))
+            model_params[kk] = dict(_param_entry(cur["base"][kk], units[kk], se), preset_value=cal.nominal[kk])
     gn = float(sig)
     if cal.keys:
         evidence.insert(0, "Baseline calibrated to the tracks (damping only, so that it cannot stand in for a stiffness "
@@ -631,12 +930,20 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                         + f"; gap of the preset {g_pre:.2%} → {g_cal_in:.2%} ({g0:.2%} held-out). Measured/preset as "
                         "given: " + ", ".join(f"×{math.exp(float(np.mean(y[data.load == ld] - np.log(A_pre[data.load == ld])))):.2f}"
                                               f" at load {ld:g}" for ld in np.unique(data.load)) + ".")
+    for st in steps:
+        for rj in st["rejected"]:
+            evidence.append(f"Step {st['step']}: {rj['name']} lowers the held-out χ² by more than the noise allows but is "
+                            f"not named: {rj['reason']}.")
     evidence.append(f"Held-out gap {g0:.2%} before, {gap_after:.2%} after (noise {gn:.2%} per amplitude); "
                     + (f"exact re-evaluation at the fitted values: {exact:.2%}." if exact is not None else
-                       "no candidate beats what the noise allows."))
-    if not_ranked:
-        evidence.append("Not ranked: " + "; ".join(f"{r['name']} ({r['reason']})" for r in not_ranked
-                                                  if "candidates option" not in r["reason"]) + ".")
+                       "no candidate beats what the noise allows on its own evidence."))
+    listed = [f"{r['name']} ({r['reason']})" for r in not_ranked if "candidates option" not in r["reason"]]
+    if listed:
+        evidence.append("Not ranked: " + "; ".join(listed) + ".")
+    worst_tests, worst_regions = track_stats(fin_pred)
+    verdict = verdict_for(reduced_chi2=chi_after / n, N=n, named=bool(added), gap_after=gap_after, gap_noise=gn,
+                          worst_tests=worst_tests, worst_regions=worst_regions)
+    evidence.append(verdict["text"])
     tests = []
     for load in np.unique(data.load):
         m = data.load == load
@@ -661,7 +968,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                 comps.append(dict(name=f"{s} order {o:g} at load {load:g}", measured=dict(x=x, y=data.amplitude[m].tolist()),
                                   before=dict(x=x, y=A0[m].tolist()), after=dict(x=x, y=A_after[m].tolist()),
                                   preset=dict(x=x, y=A_pre[m].tolist())))
-    missing = winner["name"] if winner else "none"
+    missing = added[0] if added else "none"
     calib = dict(parameters=base_params, gap_preset=g_pre, gap_calibrated=g_cal_in, gap_calibrated_cv=g0,
                  chi2_preset=chi_pre, chi2_calibrated=chi2(lnA0), chi2_calibrated_cv=chi0,
                  method="dmflab.calibration.identify on the core (trust-region least squares from the preset's values, "
@@ -671,23 +978,23 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                  nfev=cal.ident.nfev if cal.ident is not None else 0)
     say(1.0, "done")
     return DiagnosisReport(kind="order_tracks", baseline=(), missing_effect=missing,
-                           effects_added=(missing,) if winner else (), gap_before=g0, gap_after=gap_after, gap_noise=gn,
+                           effects_added=tuple(added), gap_before=g0, gap_after=gap_after, gap_noise=gn,
                            gap_unit="RMS relative order-amplitude error on held-out speeds", parameters=params,
-                           model_parameters=model_params, baseline_parameters=base_params, ranking=public,
-                           evidence=evidence,
-                           steps=[dict(step=1, model=[model] + [f"calibrated {kk}" for kk in cal.keys], localisation=loc,
-                                       ranking=public, skipped=not_ranked, named=missing)],
-                           tests=tests, comparisons=comps,
+                           model_parameters=model_params, baseline_parameters=base_params, ranking=first_ranking,
+                           evidence=evidence, steps=steps, tests=tests, comparisons=comps,
                            noise=dict(relative_amplitude=sig, source=data.noise_source, residuals=n,
-                                      criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N)"),
+                                      criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N) "
+                                                "and every defining parameter's 95 % interval excludes the value at "
+                                                "which the effect vanishes (own evidence)"),
                            data=dict(rows=n, loads=np.unique(data.load).tolist(), speeds_rpm=speeds.tolist(),
                                      preset=model, load_parameter=load_parameter),
-                           identify=src or "response surface", elapsed_s=time.perf_counter() - t_start,
-                           description=(f"{missing} named against the calibrated {model}" if winner else
+                           identify=src + " on response surfaces", elapsed_s=time.perf_counter() - t_start,
+                           description=(" + ".join(added) + f" named against the calibrated {model}" if added else
                                         f"nothing missing against the calibrated {model}"),
                            extras=dict(gap_preset=g_pre, baseline_calibration=calib, not_ranked=not_ranked,
                                        gap_after_exact=exact, core_evaluations=om.evaluations,
-                                       core_seconds=om.seconds))
+                                       core_seconds=om.seconds, verdict=verdict["status"],
+                                       verdict_detail=verdict))
 
 
 def _scan_of(key):
