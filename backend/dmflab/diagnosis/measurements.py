@@ -221,14 +221,16 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
                                row=first, column="time_s")
     ang = c["angle_deg"]
     tq = c["torque_Nm"]
-    # spikes (a sensor glitch, a dropped bit) would move the angle fit and the bin means: left out
-    bad = spikes(tq) | spikes(ang)
-    n_out = int(bad.sum())
-    if n_out:
-        t, ang, tq = t[~bad], ang[~bad], tq[~bad]
     w = 2 * math.pi * f
     A = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)])
     off, a_s, a_c = _lsq(A, ang)
+    # spikes (a sensor glitch, a dropped bit) would move the fits and the bin means: found on the
+    # residuals of the angle's sinusoid and (below) of the torque's periodic part, and left out
+    bad = spikes(ang - A @ np.array([off, a_s, a_c]))
+    if bad.any():
+        t, ang, tq, A = t[~bad], ang[~bad], tq[~bad], A[~bad]
+        off, a_s, a_c = _lsq(A, ang)
+    n_out = int(bad.sum())
     amp = math.hypot(a_s, a_c)
     if not amp > 0.05 * c["amplitude_deg"][0]:
         raise MeasurementError(f"test {tid!r}: the angle does not oscillate at {f:g} Hz (fitted amplitude {amp:.3g}° for "
@@ -251,8 +253,16 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     tc = t - 0.5 * (t[0] + t[-1])
     B = np.column_stack(basis + [tc])
     coef = _lsq(B, tq)
-    drift = float(coef[-1])
     res_t = tq - B @ coef
+    spike = spikes(res_t)
+    if spike.any():
+        n_out += int(spike.sum())
+        ok = ~spike
+        t, tq, ang, phase, B, tc, res_a = t[ok], tq[ok], ang[ok], phase[ok], B[ok], tc[ok], res_a[ok]
+        keep = keep[ok]
+        coef = _lsq(B, tq)
+        res_t = tq - B @ coef
+    drift = float(coef[-1])
     tq = tq - drift * tc
     k = np.minimum((phase * bins).astype(int), bins - 1)
     kk = k[keep]
