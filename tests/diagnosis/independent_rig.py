@@ -57,9 +57,12 @@ angle-sensor offset [°]; Gaussian noise on the torque (σ = ``noise_Nm``) and o
 spikes on the torque (``outliers`` per test, ±10–20 σ); dropped samples (``dropped`` rows per test
 removed).
 
-Every test starts from rest (T_f = 0) at least ``warmup_cycles`` = 2 periods before the record (so the
-recorded cycles are periodic: Jenkins and Dahl forget their start at the first reversal) and records
-whole cycles: 4 at 1 Hz, 6 at 2 Hz, 12 at 5 Hz, 640 samples per test before dropping (160, 213⅓ and
+Every test starts from rest (T_f = 0) at least ``warmup_cycles`` = 4 periods before the record (the
+same number of samples for all tests, so the 5 Hz tests warm up for 12 periods), so that the recorded
+cycles are periodic: Jenkins forgets its start at the first reversal, Dahl and LuGre by a factor
+exp(−2σ·A/T_cap) per half cycle — 0.08 in the worst corner of the ranges (presliding 0.3°, T_c = 5 N·m,
+4° at 3000 rpm with T_1000 = 3 N·m), so after 8 half cycles less than 1e-8 of T_cap is left. It records
+whole cycles: 4 at 1 Hz, 6 at 2 Hz, 12 at 5 Hz, 640 samples per test before dropping (160, 106⅔ and
 53⅓ samples per cycle; over the record every one of 64 phase bins gets samples).
 
 Test plan: 16 tests = speeds {0, 1000, 2000, 3000} rpm × {10° at 1 Hz, 4° at 1 Hz, 10° at 5 Hz, 8° at
@@ -111,7 +114,7 @@ CONDITIONS = ((0.0, 10.0, 1.0, 4), (0.0, 4.0, 1.0, 4), (0.0, 10.0, 5.0, 12), (12
 SPEEDS_RPM = (0.0, 1000.0, 2000.0, 3000.0)
 SAMPLES = 640                 # per test before dropping (≥ 400; the reader needs ≥ 256)
 SUBSTEPS = 40                 # internal friction steps per output sample (≥ 20)
-WARMUP_CYCLES = 2.0
+WARMUP_CYCLES = 4.0
 NOISE_LEVELS = (0.25, 0.5)    # torque noise σ [N·m]
 ANGLE_NOISE = {0.25: 0.01, 0.5: 0.02}   # angle noise σ [°] paired with the torque noise
 HEADER = "test_id,speed_rpm,pretwist_deg,amplitude_deg,frequency_Hz,time_s,angle_deg,torque_Nm"
@@ -373,14 +376,14 @@ def rig_csv(values: dict, *, law: str, nuisance: dict, rng: np.random.Generator,
         tq = tq + nuisance.get("torque_drift_Nm_per_s", 0.0) * drift_t
         tq = tq + sig * rng.standard_normal(ti.size)
         ang = theta[i] + nuisance.get("angle_offset_deg", 0.0) + nuisance.get("angle_noise_deg", 0.0) * rng.standard_normal(ti.size)
-        n_out = nuisance.get("outliers_per_test", 0)
-        if n_out and sig > 0:
-            j = rng.choice(ti.size, n_out, replace=False)
-            tq[j] += rng.choice([-1.0, 1.0], n_out) * rng.uniform(10.0, 20.0, n_out) * sig
         keep = np.ones(ti.size, dtype=bool)
         n_drop = nuisance.get("dropped_per_test", 0)
         if n_drop:
             keep[rng.choice(np.arange(1, ti.size - 1), n_drop, replace=False)] = False
+        n_out = nuisance.get("outliers_per_test", 0)
+        if n_out and sig > 0:                        # on rows that are kept: n_out spikes per test in the file
+            j = rng.choice(np.flatnonzero(keep), n_out, replace=False)
+            tq[j] += rng.choice([-1.0, 1.0], n_out) * rng.uniform(10.0, 20.0, n_out) * sig
         time_col = ti + clock if nuisance.get("drift_clock", "test") == "global" else ti
         tid = f"t{i + 1:02d}"
         for tt, a, q in zip(time_col[keep], ang[keep], tq[keep]):

@@ -191,6 +191,48 @@ def test_record_is_periodic(law):
     assert np.max(np.abs(T[1, :320] - T[1, 320:])) < 1e-6
 
 
+def _table(text):
+    rows = [r.split(",") for r in text.strip().splitlines()[1:]]
+    ids = np.array([r[0] for r in rows])
+    return ids, np.array([[float(x) for x in r[1:]] for r in rows])
+
+
+@pytest.mark.parametrize("clock", ["test", "global"])
+def test_sensor_nuisances(clock):
+    """Offset, drift (per-test or global clock), angle offset, outliers and dropped rows are what they
+    say: with the noise off the torque is the clean torque + offset + drift·time to the CSV's 4
+    decimals (tolerance 1e-4 N·m), the angle the clean angle + offset (1e-5°), exactly `dropped` rows
+    per test are missing, and with noise on exactly `outliers` samples per test lie beyond 8σ."""
+    vals = rig.draw_values(["coulomb_friction"], np.random.default_rng(3))
+    plan = rig.test_plan()
+    base = dict(torque_offset_Nm=1.0, torque_drift_Nm_per_s=0.05, drift_clock=clock, angle_offset_deg=0.1)
+    ids, tab = _table(rig.rig_csv(vals, law="dahl", nuisance=base, rng=np.random.default_rng(9), plan=plan))
+    t, th, T = rig.held_side_torques(vals, law="dahl", conditions=plan,
+                                     phases=np.random.default_rng(9).uniform(0, 2 * math.pi, 16), n_samples=640)
+    clock0 = 0.0
+    for i in range(16):
+        sel = tab[ids == f"t{i + 1:02d}"]
+        assert sel.shape[0] == 640
+        tt = sel[:, 4]
+        t_test = tt - tt[0]
+        assert t_test == pytest.approx(t[i], abs=1e-6)
+        if clock == "global":
+            assert tt[0] == pytest.approx(clock0, abs=1e-6)
+            clock0 = tt[-1] + (tt[1] - tt[0]) + 5.0
+        assert np.max(np.abs(sel[:, 6] - (T[i] + 1.0 + 0.05 * tt))) < 1e-4
+        assert np.max(np.abs(sel[:, 5] - (th[i] + 0.1))) < 1e-5
+    noisy = dict(base, torque_noise_Nm=0.25, angle_noise_deg=0.01, outliers_per_test=3, dropped_per_test=5)
+    ids, tab = _table(rig.rig_csv(vals, law="dahl", nuisance=noisy, rng=np.random.default_rng(9), plan=plan))
+    for i in range(16):
+        sel = tab[ids == f"t{i + 1:02d}"]
+        assert sel.shape[0] == 635
+        idx = np.rint((sel[:, 4] - sel[0, 4]) / (t[i, 1] - t[i, 0])).astype(int)     # the rows kept
+        assert np.unique(idx).size == 635 and idx[-1] == 639
+        dev = sel[:, 6] - (T[i][idx] + 1.0 + 0.05 * sel[:, 4])
+        assert np.count_nonzero(np.abs(dev) > 8 * 0.25) == 3          # 8σ: ~1e-15 chance per sample
+        assert np.std(dev[np.abs(dev) < 8 * 0.25]) == pytest.approx(0.25, rel=0.12)   # ~630 samples: ±3 %·4
+
+
 def test_catalogue_covers_the_brief():
     cases = rig.CASES
     assert len(cases) == 16
