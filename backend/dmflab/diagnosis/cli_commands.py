@@ -16,7 +16,9 @@ def _args(p):
     p.add_argument("--kind", default=None, choices=["torsion_rig", "dynamic_stiffness", "order_tracks"],
                    help="measurement type (default: from the header)")
     p.add_argument("--candidates", default=None, help="restrict the candidates (comma-separated; default: all)")
-    p.add_argument("--max-steps", type=int, default=2, help="effects named one after another at most")
+    p.add_argument("--max-steps", type=int, default=3, help="effects named one after another at most")
+    p.add_argument("--delimiter", default=",", help="the CSV's field separator (';' for a German-locale export)")
+    p.add_argument("--decimal", default=".", help="the CSV's decimal mark (',' for a German-locale export)")
     p.add_argument("--folds", type=int, default=4, help="cross-validation folds (over tests / conditions)")
     p.add_argument("--bins", type=int, default=64, help="phase bins per loop (multiple of 4)")
     p.add_argument("--seed", type=int, default=0)
@@ -40,7 +42,7 @@ def _run(args):
         overrides = dict(parse_assignment(s, preset) for s in args.sets)
     kw = dict(baseline=args.baseline, kind=args.kind, model=args.model, overrides=overrides, max_steps=args.max_steps,
               folds=args.folds,
-              bins=args.bins, candidates=cands, seed=args.seed)
+              bins=args.bins, candidates=cands, seed=args.seed, delimiter=args.delimiter, decimal=args.decimal)
     if args.workers > 1:
         from concurrent.futures import ProcessPoolExecutor
         with ProcessPoolExecutor(max_workers=args.workers) as ex:
@@ -75,6 +77,16 @@ def _print(out):
         print(f"    {r['name']:26s} {r['gap']:.2%}  {'significant' if r['significant'] else ''}")
     for r in out.get("not_ranked", []):
         print(f"    not ranked: {r['name']:16s} {r['reason']}")
+    nz = out.get("nuisance") or {}
+    if nz.get("torque_offset_Nm"):
+        offs = list(nz["torque_offset_Nm"].values())
+        drifts = list(nz.get("torque_drift_Nm_per_s", {}).values())
+        ao = nz.get("angle_offset_deg", {})
+        print(f"nuisance: torque offsets {min(offs):+.3g} … {max(offs):+.3g} N·m, drifts {min(drifts):+.3g} … "
+              f"{max(drifts):+.3g} N·m/s, {sum(nz.get('outliers_removed', {}).values())} spikes left out"
+              + (f", angle offset {ao['value']:+.3g}° ± {ao['stderr']:.2g}" if ao.get("fitted") else ""))
+    if out.get("verdict_detail"):
+        print("verdict: " + out["verdict_detail"]["text"])
     print("evidence: " + out["evidence"])
     print(f"({out['elapsed_s']:.1f} s)")
 
