@@ -144,6 +144,14 @@ TWO_HIDDEN = {"stiffening_stage": {"stiffening_stage.stiffness_Nm_per_deg": 40.0
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "not identifiable on these tracks (measured 2026-12-17, docs/diagnosis.md 'Order tracks'): p1·|θ| "
+    "with θ oscillating well under a degree about each load's mean twist is a nearly constant extra "
+    "hysteresis per load (0.3 N·m/° × 9–16° = 2.7–4.8 N·m); the calibrated T_hyst takes up its level "
+    "(11.3 instead of 8 N·m) and the stage's stiffness its growth with load (46 instead of 40 N·m/°). "
+    "After the stage the held-out χ² of the 16 amplitudes is 18.4 — below the naming threshold of "
+    "25.4 itself — so no second effect can be significant; with three loads the same (p1 screens at "
+    "an in-sample χ² drop of 0.5)."))
 def test_two_hidden_effects_are_both_named():
     """A hidden stage (40 N·m/° beyond 13°) and angle-dependent friction (p1 = 0.3 N·m/°) at once
     (2 % noise, seed 7, the plan of test_order_tracks_name_hidden_dmf_effects): the stage is named

@@ -38,6 +38,28 @@ column `amplitude_std` (relative), else from the scatter of ln A about a quadrat
 track with the worst point left out (pooled), at least 0.2 %. Gap: RMS relative amplitude error on held-out speeds
 (folds over interleaved speeds).
 
+(d) Naming on its own evidence (issue 14 item 2). A candidate is significant by the workflow's χ²
+rule, and named only when its defining parameters' 95 % intervals exclude the value at which it
+vanishes (workflow.own_evidence, VANISHING; a stage's knee must lie inside the loads' mean DMF twists).
+The interval is Wald (the surface fit's Jacobian) where finite and off the surface's bounds, else the
+profile likelihood on the surface — the damping refitted (linear, bounded) at every value, the rise
+PROFILE_RISE·max(1, reduced χ²) — and the scanned shape parameters (knee, Stribeck speed, order) get
+their interval from the profile χ² over the scan (fractional order 1 is the current model with its
+c_dmf refitted, i.e. viscous damping; stiction at ΔT = 0 is the Coulomb hysteresis). Significant
+candidates that fail are listed in the step's `rejected`. The named candidate's surface gets two more
+core nodes at its optimum ± half its interval before it is cross-validated again ("polished").
+
+(e) A second step (max_steps, default 2): with the named effect in the model (exact, at its fitted
+values; the damping refitted), every other candidate is screened by adding its first-step surface
+to the current model (no core evaluation); a candidate whose in-sample χ² drop reaches half the
+naming threshold gets its surfaces rebuilt on the core on top of the current model, then the same
+rules. In that step the first effect's parameters stay at their all-data fit (for the current model
+and the candidates alike); the damping and the new candidate are refitted per fold.
+
+Verdict (issue 14 item 5): workflow.verdict_for on the final model's held-out reduced χ², the tracks
+(load, signal, order) as tests and the low/mid/high thirds of the speed range as regions
+(extras `verdict`, `verdict_detail`).
+
 With an `executor` (concurrent.futures) the core evaluations of a batch (surface nodes, refinements,
 the Jacobian columns of the calibration) run in parallel, one order track per task.
 """
@@ -528,9 +550,10 @@ def _param_entry(value, unit, se):
 def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, load_parameter="throttle",
                           folds=4, seed=0, progress=None, cancel=None, candidates=None, executor=None,
                           calibrate=BASELINE_CALIBRATION, delimiter=",", decimal=".", max_steps=2):
-    """Steps a–d on order tracks against a preset (module docstring). calibrate: the preset
+    """Steps a–e on order tracks against a preset (module docstring). calibrate: the preset
     parameters fitted in step (a) (default: the DMF damping; () leaves the preset as given);
-    executor: concurrent.futures executor for the core evaluations (at most its workers in parallel)."""
+    max_steps: effects named at most (one per step); executor: concurrent.futures executor for the
+    core evaluations (at most its workers in parallel)."""
     from .workflow import DiagnosisReport, _is_cancelled, own_evidence, significance, threshold, verdict_for
     from ..errors import Cancelled
 
@@ -725,9 +748,12 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
 
     def cv_entry(surf, cur):
         """The held-out figures of one surface: every fold refits its parameter and the damping."""
+        fold_values = []
+
         def fold(train):
             ident, _, _ = fit_surface(surf, train)
             v = dict(ident.values)
+            fold_values.append(float(v[surf["key"]]))
             return surf["S"](v[surf["key"]]) + shift(v, surf["ref"])
         pred = cv_of(fold)
         chi = chi2(pred)
@@ -737,7 +763,8 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         return dict(name=surf["c"], fixed=surf["fixed"], gap=g, gap_cv=g, chi2_cv=chi, reduced_chi2=chi / n,
                     added_parameters=p_extra, score=chi + math.log(n) * p_extra, significance=sgn,
                     threshold=threshold(n, p_extra), significant=bool(sgn > threshold(n, p_extra)),
-                    surface=surf["kind"], _surf=surf, _pred=pred, _rows=g_rows)
+                    surface=surf["kind"], fold_values={surf["key"]: fold_values}, _surf=surf, _pred=pred,
+                    _rows=g_rows)
 
     def judge(entry, family, cur, tw_range):
         fit = named_fit(entry["_surf"], family, cur)
@@ -842,6 +869,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     step_frac = [(0.3, 0.8), (0.85, 0.95)]
     for step in range(max(1, int(max_steps))):
         check()
+        t_step = time.perf_counter()
         tw_range = (min(cur["twist"].values()), max(cur["twist"].values())) if cur["twist"] else None
         designs, not_ranked_s = _designs(om, cal, cur["twist"], pool, data, base=cur["base"], current=cur["effects"],
                                          cur_p=cur["p"])
@@ -881,7 +909,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         if step == 0:
             not_ranked = not_ranked_s
         if winner is None:
-            st["gap_cv_after"] = cur["gap_cv"]
+            st.update(gap_cv_after=cur["gap_cv"], elapsed_s=time.perf_counter() - t_step)
             steps.append(st)
             break
         c, fit = winner["name"], winner["_fit"]
@@ -906,6 +934,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             pred_c = cv_current(lnA_new, fit["base"])
             cur.update(chi2_cv=chi2(pred_c), pred=pred_c)
             cur["gap_cv"], cur["rows"] = gap_of(np.exp(pred_c))
+        st["elapsed_s"] = time.perf_counter() - t_step
     # ---------------------------------------------------------------- report
     units = {k: om.preset.parameter(k).unit for k in cal.keys}
     base_params = {}
@@ -943,6 +972,10 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     worst_tests, worst_regions = track_stats(fin_pred)
     verdict = verdict_for(reduced_chi2=chi_after / n, N=n, named=bool(added), gap_after=gap_after, gap_noise=gn,
                           worst_tests=worst_tests, worst_regions=worst_regions)
+    # for comparison: the final model held out with only the damping refitted per fold (the named
+    # effects' parameters at their all-data fit) — what the next step compared against
+    if added and len(steps) > len(added):
+        verdict["reduced_chi2_named_fixed"] = steps[-1]["chi2_cv"] / n
     evidence.append(verdict["text"])
     tests = []
     for load in np.unique(data.load):
