@@ -76,24 +76,30 @@ def robust_noise(y: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
 
 
-#: a sample is a spike when it lies further than this many σ (the sample noise, robust_noise) from the
-#: median of its five neighbours in time (itself included): white noise stays within ~6σ of it in 10^9
-#: samples; a friction jump is a step, and the median of five follows a step, so jumps are never
-#: taken for spikes
+#: a sample is a spike when its residual about the fitted periodic part lies further than this many σ
+#: (the residual's robust_noise) from the median of its five neighbours in time (itself included):
+#: white noise stays within ~7σ of that median in 10^12 samples (the median of five scatters by
+#: ~0.5σ); a friction jump is a step, which the median of five follows
 SPIKE_SIGMAS = 8.0
+#: ... and further than this fraction of the torque range: a Fourier fit rings at a loop's corners,
+#: which on data with little noise would otherwise be taken for spikes; a spike below it moves a bin
+#: mean by less than the noise of a bin mean at σ ≥ 0.1 % of the range
+SPIKE_FLOOR = 0.005
 
 
-def spikes(y: np.ndarray) -> np.ndarray:
-    """Mask of isolated outliers (one or two samples) of a sampled signal in time order."""
+def _median5(y):
     n = y.size
-    if n < 5:
-        return np.zeros(n, bool)
     pad = np.concatenate([y[:1].repeat(2), y, y[-1:].repeat(2)])
-    med = np.median(np.stack([pad[i:i + n] for i in range(5)]), axis=0)
-    # the scale is the sample noise σ from second differences (robust_noise): the deviations from
-    # the median themselves are 0 for a fifth of white-noise samples, which makes their MAD too small
-    s = robust_noise(y)
-    return np.abs(y - med) > SPIKE_SIGMAS * s if s > 0 else np.zeros(n, bool)
+    return np.median(np.stack([pad[i:i + n] for i in range(5)]), axis=0)
+
+
+def spikes(residual: np.ndarray, floor: float = 0.0) -> np.ndarray:
+    """Mask of isolated outliers (one or two samples) in time order, from a signal's residual about its
+    fitted periodic part; σ is the residual's robust_noise; deviations under `floor` never count."""
+    if residual.size < 5:
+        return np.zeros(residual.size, bool)
+    lim = max(SPIKE_SIGMAS * robust_noise(residual), floor)
+    return np.abs(residual - _median5(residual)) > lim
 
 
 @dataclass(frozen=True)
@@ -116,6 +122,7 @@ class RigTest:
     counts: np.ndarray            # (bins,) samples per bin
     torque_noise: float           # σ of one torque sample [N·m]
     angle_noise: float            # σ of one angle sample [°]
+    sample_phases: np.ndarray = None  # cycle phase of every sample in the bin means [-]
     drift: float = 0.0            # torque-sensor drift removed [N·m/s] (issue 14 item 3)
     outliers: int = 0             # samples left out as spikes (torque or angle)
 
@@ -226,7 +233,7 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     off, a_s, a_c = _lsq(A, ang)
     # spikes (a sensor glitch, a dropped bit) would move the fits and the bin means: found on the
     # residuals of the angle's sinusoid and (below) of the torque's periodic part, and left out
-    bad = spikes(ang - A @ np.array([off, a_s, a_c]))
+    bad = spikes(ang - A @ np.array([off, a_s, a_c]), floor=SPIKE_FLOOR * math.hypot(a_s, a_c))
     if bad.any():
         t, ang, tq, A = t[~bad], ang[~bad], tq[~bad], A[~bad]
         off, a_s, a_c = _lsq(A, ang)
@@ -254,7 +261,7 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     B = np.column_stack(basis + [tc])
     coef = _lsq(B, tq)
     res_t = tq - B @ coef
-    spike = spikes(res_t)
+    spike = spikes(res_t, floor=SPIKE_FLOOR * float(np.ptp(tq)))
     if spike.any():
         n_out += int(spike.sum())
         ok = ~spike
@@ -278,7 +285,8 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
                    frequency_Hz=f, nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]),
                                                 amplitude_deg=float(c["amplitude_deg"][0])),
                    phase_shift=float(shift), cycles=float(cycles), n_samples=int(t.size), first_row=first,
-                   torque_bins=tb, angle_bins=ab, phase_bins=pb, counts=counts, torque_noise=robust_noise(res_t),
+                   torque_bins=tb, angle_bins=ab, phase_bins=pb, counts=counts, sample_phases=phase[keep],
+                   torque_noise=robust_noise(res_t),
                    angle_noise=robust_noise(res_a), drift=drift, outliers=n_out)
 
 

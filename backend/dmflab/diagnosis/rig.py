@@ -45,8 +45,8 @@ class RigProblem:
         self.T, self.counts, self.sigma, self.half = data.arrays()
         self.M = data.bins
         self.w = np.sqrt(self.counts) / self.sigma[:, None]
-        centre = (np.arange(self.M) + 0.5) / self.M
-        self.dphi = np.array([np.where(t.counts > 0, t.phase_bins - centre, 0.0) for t in data.tests])
+        self._bin_map = _bin_map(data, self.M * self.r)
+        self._selections = {}          # tests → the samples' flat indices (folds reuse theirs)
         ts = data.tests
         th = self.grid.theta[:, self.r // 2::self.r] / DEG
         self.theta_bins = th
@@ -127,14 +127,16 @@ class RigProblem:
     # -------------------------------------------------------------- model on the bins
     def predict(self, effects, values, idx=None) -> np.ndarray:
         grid = self.grid if idx is None else self.grid.subset(idx)
-        T = rig_torque(effects, values, grid).reshape(-1, self.M, self.r)
-        # the bin mean of the samples is the model at their mean phase: the uniform mean of the bin's
-        # fine phases plus the in-bin slope times the offset of that mean phase from the bin centre
-        # (the loop's slope moves the torque by ~k·A·2π/M across a bin, many times the noise of a
-        # bin mean); the reversals sit on bin edges, so the slope inside a bin is smooth
-        slope = (T[:, :, -1] - T[:, :, 0]) * (self.M * self.r / (self.r - 1))
-        dphi = self.dphi if idx is None else self.dphi[np.asarray(idx)]
-        return T.mean(axis=2) + slope * dphi
+        T = rig_torque(effects, values, grid)
+        # the model's bin mean is the mean of the model at the bin's own samples (linear interpolation
+        # on the fine grid, never across a reversal): a bin mean of a steep presliding transition is
+        # not the model at the bin's mean phase (measured: 0.26 N·m off on a Dahl reversal)
+        tests = np.arange(len(self.data)) if idx is None else np.asarray(idx)
+        key = tests.tobytes()
+        sel = self._selections.get(key)
+        if sel is None:
+            sel = self._selections[key] = _selection(self._bin_map, tests, self.M)
+        return _bin_means(self._bin_map, T, sel, len(tests), self.M, tests)
 
     def residual_fn(self, effects, idx):
         idx = np.asarray(idx)
@@ -365,6 +367,61 @@ def cross_validate(problem: RigProblem, effects, folds, *, base=None, new=None, 
     g, g_t = gaps(problem, pred)
     return CVResult(effects=tuple(effects), chi2=float(chi_t.sum()), chi2_tests=chi_t, gap=g, gap_tests=g_t,
                     prediction=pred, n_params=len(problem.keys(effects)), values=values)
+
+
+@dataclass(frozen=True)
+class BinMap:
+    """Where every binned sample of every test sits on the fine model grid (m phases (j + ½)/m)."""
+
+    test: np.ndarray      # (S,) test index of each sample
+    flat: np.ndarray      # (S,) bin index test·M + k
+    j0: np.ndarray        # (S,) lower grid node
+    j1: np.ndarray        # (S,) upper grid node
+    w1: np.ndarray        # (S,) weight of j1 (1 − w1 on j0)
+    inv_count: np.ndarray  # (n, M) 1 / samples per bin (0 where empty)
+    starts: np.ndarray    # (n + 1,) first sample of each test in the arrays above
+
+
+def _bin_map(data: RigDataset, m: int) -> BinMap:
+    """Interpolation of the model on its grid to each sample's phase. The extremes (phases ¼, ¾) lie
+    midway between two grid nodes; a sample there takes its own side's node only, so friction that
+    reverses there (a jump without presliding) is never averaged across the reversal."""
+    M = data.bins
+    parts, starts = [], [0]
+    for i, t in enumerate(data.tests):
+        ph = np.asarray(t.sample_phases, float)
+        x = ph * m - 0.5
+        j0 = np.floor(x).astype(int)
+        w1 = x - j0
+        for edge in (m // 4, 3 * m // 4):            # nodes edge − 1 and edge straddle the extreme
+            at = j0 == edge - 1
+            before = ph < edge / m
+            w1 = np.where(at & before, 0.0, np.where(at & ~before, 1.0, w1))
+        k = np.minimum((ph * M).astype(int), M - 1)
+        parts.append((np.full(ph.size, i), i * M + k, np.mod(j0, m), np.mod(j0 + 1, m), w1))
+        starts.append(starts[-1] + ph.size)
+    cat = [np.concatenate([p[c] for p in parts]) for c in range(5)]
+    counts = np.array([t.counts for t in data.tests], float)
+    inv = np.where(counts > 0, 1.0 / np.maximum(counts, 1), 0.0)
+    return BinMap(test=cat[0], flat=cat[1], j0=cat[2], j1=cat[3], w1=cat[4], inv_count=inv, starts=np.array(starts))
+
+
+def _selection(bm: BinMap, tests: np.ndarray, M: int):
+    """Flat indices for _bin_means over `tests`: (samples, their row, output bin, weight of j1)."""
+    sel = np.concatenate([np.arange(bm.starts[i], bm.starts[i + 1]) for i in tests])
+    row = np.repeat(np.arange(tests.size), [bm.starts[i + 1] - bm.starts[i] for i in tests])
+    k = bm.flat[sel] - bm.test[sel] * M
+    return sel, row, row * M + k, bm.w1[sel]
+
+
+def _bin_means(bm: BinMap, T: np.ndarray, selection, n: int, M: int, tests: np.ndarray) -> np.ndarray:
+    """Bin means (n, M) of the model T (n, m) at the samples of `tests` (selection from _selection)."""
+    sel, row, out_bin, w1 = selection
+    m = T.shape[1]
+    Tf = T.ravel()
+    v = (1.0 - w1) * Tf[row * m + bm.j0[sel]] + w1 * Tf[row * m + bm.j1[sel]]
+    out = np.bincount(out_bin, weights=v, minlength=n * M).reshape(n, M)
+    return out * bm.inv_count[tests]
 
 
 def with_effect(effects, name) -> tuple[str, ...]:
