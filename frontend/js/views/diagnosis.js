@@ -144,7 +144,8 @@ export function mountDiagnosisView(root, ctx) {
     const vd = r.verdict;
     const badge = vd ? h(`span.verdict.verdict-${vd.status.replace(/\s+/g, '-')}`, { text: vd.status }) : h('span.verdict.verdict-unknown', { text: 'no verdict' });
     const named = r.effectsAdded.length ? r.effectsAdded : ['none'];
-    summary.append(
+    // Element.append writes a null child as the text "null": leave the optional lines out instead
+    summary.append(...[
       h('div.diag-head', {}, h('span.effect-label', { text: 'Verdict' }), badge,
         h('span.effect-label', { text: r.effectsAdded.length > 1 ? 'Named effects' : 'Named effect' }),
         ...named.map((n, i) => h('span.effect-chip', {}, i ? '+ ' : '', h('strong.effect-name', { text: n }), n !== 'none' ? h('span.muted', { text: ` ${effectTitle(n, vocabulary.effects)}` }) : null))),
@@ -154,7 +155,7 @@ export function mountDiagnosisView(root, ctx) {
         `, measurement noise alone ${percent(r.gapNoise)}`, typeof r.gapPreset === 'number' ? `, preset as given ${percent(r.gapPreset)}` : '',
         r.gapUnit ? h('span.muted', { text: ` (${r.gapUnit})` }) : null),
       h('p.muted', { text: `baseline: spring${r.baseline.length ? ` + ${r.baseline.join(' + ')}` : ' only'}${r.kind ? ` · measurement: ${r.kind}` : ''}` }),
-    );
+    ].filter(Boolean));
   }
 
   function renderSteps() {
