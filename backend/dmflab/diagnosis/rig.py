@@ -133,10 +133,10 @@ class RigProblem:
         # not the model at the bin's mean phase (measured: 0.26 N·m off on a Dahl reversal)
         tests = np.arange(len(self.data)) if idx is None else np.asarray(idx)
         key = tests.tobytes()
-        sel = self._selections.get(key)
-        if sel is None:
-            sel = self._selections[key] = _selection(self._bin_map, tests, self.M)
-        return _bin_means(self._bin_map, T, sel, len(tests), self.M, tests)
+        W = self._selections.get(key)
+        if W is None:
+            W = self._selections[key] = _selection(self._bin_map, tests, self.M, T.shape[1])
+        return _bin_means(W, T, self.M)
 
     def residual_fn(self, effects, idx):
         idx = np.asarray(idx)
@@ -406,22 +406,26 @@ def _bin_map(data: RigDataset, m: int) -> BinMap:
     return BinMap(test=cat[0], flat=cat[1], j0=cat[2], j1=cat[3], w1=cat[4], inv_count=inv, starts=np.array(starts))
 
 
-def _selection(bm: BinMap, tests: np.ndarray, M: int):
-    """Flat indices for _bin_means over `tests`: (samples, their row, output bin, weight of j1)."""
+def _selection(bm: BinMap, tests: np.ndarray, M: int, m: int):
+    """The averaging matrix of _bin_means over `tests`: sparse (len·M, len·m), each row the mean of its
+    bin's samples, each sample two interpolation weights on the fine grid."""
+    from scipy.sparse import csr_matrix
+
     sel = np.concatenate([np.arange(bm.starts[i], bm.starts[i + 1]) for i in tests])
     row = np.repeat(np.arange(tests.size), [bm.starts[i + 1] - bm.starts[i] for i in tests])
-    k = bm.flat[sel] - bm.test[sel] * M
-    return sel, row, row * M + k, bm.w1[sel]
+    out_bin = row * M + (bm.flat[sel] - bm.test[sel] * M)
+    inv = bm.inv_count[tests].ravel()[out_bin]
+    w1 = bm.w1[sel]
+    W = csr_matrix((np.concatenate([(1.0 - w1) * inv, w1 * inv]),
+                    (np.concatenate([out_bin, out_bin]), np.concatenate([row * m + bm.j0[sel], row * m + bm.j1[sel]]))),
+                   shape=(tests.size * M, tests.size * m))
+    W.sum_duplicates()
+    return W
 
 
-def _bin_means(bm: BinMap, T: np.ndarray, selection, n: int, M: int, tests: np.ndarray) -> np.ndarray:
-    """Bin means (n, M) of the model T (n, m) at the samples of `tests` (selection from _selection)."""
-    sel, row, out_bin, w1 = selection
-    m = T.shape[1]
-    Tf = T.ravel()
-    v = (1.0 - w1) * Tf[row * m + bm.j0[sel]] + w1 * Tf[row * m + bm.j1[sel]]
-    out = np.bincount(out_bin, weights=v, minlength=n * M).reshape(n, M)
-    return out * bm.inv_count[tests]
+def _bin_means(W, T: np.ndarray, M: int) -> np.ndarray:
+    """Bin means (n, M) of the model T (n, m) at the samples (W from _selection)."""
+    return (W @ T.ravel()).reshape(T.shape[0], M)
 
 
 def with_effect(effects, name) -> tuple[str, ...]:
