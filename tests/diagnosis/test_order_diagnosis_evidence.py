@@ -164,3 +164,26 @@ def test_two_hidden_effects_are_both_named():
     assert d["parameters"]["stiffening_stage.stiffness_Nm_per_deg"]["value"] == pytest.approx(40.0, rel=0.2)
     assert d["parameters"]["angle_dependent_friction.p1_Nm_per_deg"]["value"] == pytest.approx(0.3, rel=0.2)
     assert d["gap_after"] < d["steps"][0]["gap_cv_after"]
+
+
+@pytest.mark.slow
+def test_stage_and_centrifugal_friction_are_named_in_two_steps():
+    """A hidden stage (40 N·m/° beyond 13°) and centrifugal friction (0.5 N·m at 1000 rpm) at once
+    (2 % noise, seed 7): the stage is named first; the friction's step-1 surface added to the model
+    screens as promising, is rebuilt on the core on top of the stage and named in the second step. The
+    friction grows with speed, the stage with load, so they do not trade as the angle-dependent
+    friction does; its level trades against the calibrated T_hyst (both act at 1000 rpm; measured
+    0.70 ± 0.12 N·m), so it is checked to a factor of two."""
+    from dmflab.diagnosis.orders import simulate_order_tracks
+
+    hidden = {"stiffening_stage": TWO_HIDDEN["stiffening_stage"],
+              "centrifugal_friction": {"centrifugal_friction.torque_at_1000rpm_Nm": 0.5}}
+    rep, d = _diagnose(simulate_order_tracks(hidden=hidden, seed=7))
+    _check_report_shape(d)
+    assert d["effects_added"] == ["stiffening_stage", "centrifugal_friction"], _why(d)
+    screened = {s["name"]: s for s in d["steps"][1]["screened"]}
+    assert screened["centrifugal_friction"]["rebuilt"]
+    assert d["parameters"]["stiffening_stage.stiffness_Nm_per_deg"]["value"] == pytest.approx(40.0, rel=0.2)
+    t = d["parameters"]["centrifugal_friction.torque_at_1000rpm_Nm"]
+    assert t["ci95"][0] > 0 and 0.25 < t["value"] < 1.0
+    assert d["gap_after"] < d["steps"][0]["gap_cv_after"] and d["verdict"] == "explained"
