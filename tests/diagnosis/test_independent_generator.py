@@ -291,14 +291,12 @@ def test_dmflab_reader_accepts_a_generated_dataset(name, noise):
         assert t.n_samples >= 400
 
 
-@pytest.mark.xfail(strict=True, reason="dmflab's robust σ estimate sees the loop's own shape at 5 Hz: 0.18–0.20 N·m "
-                   "from data with σ = 0.01 N·m on the 10°/5 Hz tests of this case (53⅓ samples per cycle, 25 "
-                   "harmonics removed; the Dahl reversals and the stage's knee are sharper than that), so σ = "
-                   "0.25 N·m reads 0.31–0.35 N·m there")
 def test_dmflab_reader_noise_estimate():
     """The reader's robust torque-noise estimate on every test within 25 % of the σ put in (a MAD of
     second differences over ~600 samples scatters by ~5 %; the friction reversals and the outliers are
-    what the robust estimate is there to ignore)."""
+    what the robust estimate is there to ignore). Taken in time order it read 0.31–0.35 N·m on the
+    10°/5 Hz tests (53⅓ samples per cycle: the loop's corners left by 25 harmonics); in phase order
+    it is within the band on every test."""
     from dmflab.diagnosis.measurements import read_rig_tests
 
     text, truth = rig.rig_case("stiffening_stage", noise_Nm=0.25)

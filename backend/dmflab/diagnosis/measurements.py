@@ -280,13 +280,16 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     tb = np.bincount(kk, weights=tq[keep], minlength=bins) / counts
     ab = np.bincount(kk, weights=ang[keep], minlength=bins) / counts
     pb = np.bincount(kk, weights=phase[keep], minlength=bins) / counts
-    # noise: the residual of the periodic part and the drift, by robust second differences
+    # noise: the residual of the periodic part and the drift, by robust second differences in phase
+    # order — neighbours in phase come from other cycles, so what the 25 harmonics leave of the loop's
+    # corners changes between them several times less than between neighbours in time (at 5 Hz the
+    # time-order estimate read 0.31–0.35 N·m for σ = 0.25)
     return RigTest(test_id=tid, speed_rpm=float(c["speed_rpm"][0]), pretwist_deg=float(off), amplitude_deg=float(amp),
                    frequency_Hz=f, nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]),
                                                 amplitude_deg=float(c["amplitude_deg"][0])),
                    phase_shift=float(shift), cycles=float(cycles), n_samples=int(t.size), first_row=first,
                    torque_bins=tb, angle_bins=ab, phase_bins=pb, counts=counts, sample_phases=phase[keep],
-                   torque_noise=robust_noise(res_t),
+                   torque_noise=robust_noise(res_t[np.argsort(phase, kind="stable")]),
                    angle_noise=robust_noise(res_a), drift=drift, outliers=n_out)
 
 
