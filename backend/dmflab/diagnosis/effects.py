@@ -336,6 +336,8 @@ def _dahl_periodic(dtheta, cap, sigma0, alpha):
                             mag = math.exp(math.log(u) / (1.0 - alpha)) if u > 0.0 else 0.0
                         else:
                             mag = (math.exp((1.0 - alpha) * math.log(mag)) + (alpha - 1.0) * h) ** (-1.0 / (alpha - 1.0))
+                        if mag < 1e-12:
+                            mag = 0.0       # at the capacity to 1e-12 of it: sliding (no long tail to step)
                         e = mag if e >= 0.0 else -mag
                     F = s * g * (1.0 - e)
                 if rep == 1:

@@ -184,7 +184,9 @@ class RigProblem:
         }
         # presliding: up to a twist of the smallest amplitude at a tenth of the torque half range
         table["friction.compliance_deg_per_Nm"] = (0.0, c.amp_min / (0.1 * c.t_half))
-        table["friction.dahl_exponent"] = (0.0, 2.0)
+        # Jenkins (0) to exponential (1): the two laws presliding friction is described with; α > 1
+        # approaches the capacity algebraically, a tail no rig loop resolves
+        table["friction.dahl_exponent"] = (0.0, 1.0)
         # an angle sensor a few tenths of a degree off is common; ±1° (or a tenth of the twist) covers it
         table["nuisance.angle_offset_deg"] = (-max(1.0, 0.1 * c.th_max), max(1.0, 0.1 * c.th_max))
         for k in self.keys(effects)[1:]:
