@@ -626,6 +626,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     all_rows = np.arange(n)
 
     def box_around(ref):
+        """bounds of the damping refits around ref (calibrate_baseline's box, recentred on each step's damping)"""
         box = {}
         for kk in cal.keys:
             lo, hi = om.preset.parameter(kk).low, om.preset.parameter(kk).high
@@ -633,12 +634,13 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             box[kk] = (max(lo, ref[kk] - d), min(hi, ref[kk] + d))
         return box
 
-    def shift(v, ref):
+    def shift(v, ref, J=None):
+        """ln A change from the damping ref → v, linear through J (default the baseline's ∂ln A/∂damping)."""
         if not cal.keys:
             return 0.0
-        return cal.J @ np.array([v[kk] - ref[kk] for kk in cal.keys])
+        return (cal.J if J is None else J) @ np.array([v[kk] - ref[kk] for kk in cal.keys])
 
-    def damping_profile(lnA, ref, rows=all_rows):
+    def damping_profile(lnA, ref, rows=all_rows, J=None):
         """min over the damping (linear in it, within the box around ref) of χ²(rows) of lnA + shift."""
         b = (y[rows] - lnA[rows]) / sig
         if not cal.keys:
@@ -647,7 +649,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         box = box_around(ref)
         lo = np.array([box[kk][0] - ref[kk] for kk in cal.keys])
         hi = np.array([box[kk][1] - ref[kk] for kk in cal.keys])
-        A = cal.J[rows] / sig
+        A = (cal.J if J is None else J)[rows] / sig
         r = lsq_linear(A, b, bounds=(np.minimum(lo, -1e-12), np.maximum(hi, 1e-12)), method="bvls")
         res = A @ r.x - b
         return float(res @ res)
@@ -656,7 +658,8 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         S, key, xs, ref = surf["S"], surf["key"], surf["xs"], surf["ref"]
 
         def res(v):
-            return (S(v[key])[rows] + shift(v, ref)[rows] - y[rows]) / sig if cal.keys else (S(v[key])[rows] - y[rows]) / sig
+            return ((S(v[key])[rows] + shift(v, ref, surf.get("J"))[rows] - y[rows]) / sig if cal.keys else
+                    (S(v[key])[rows] - y[rows]) / sig)
         bounds = {**box_around(ref), key: (xs[0], xs[-1])}
         # started from every node: with the damping free the surface has local minima (a weak stage
         # plus more damping against the true stage with the damping as it was); surface fits are cheap
@@ -669,15 +672,15 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             pred[hold] = predict_fold(np.setdiff1d(all_rows, hold))[hold]
         return pred
 
-    def cv_current(lnA, ref):
+    def cv_current(lnA, ref, J=None):
         """held-out ln A of a model whose only free parameters are the damping (linearised around ref)."""
         def fold(train):
             if not cal.keys:
                 return lnA
             def res(v):
-                return (lnA[train] + shift(v, ref)[train] - y[train]) / sig
+                return (lnA[train] + shift(v, ref, J)[train] - y[train]) / sig
             ident, _, _ = fit_multistart(res, box_around(ref), [dict(ref)], maxiter=50, seed=seed)
-            return lnA + shift(dict(ident.values), ref)
+            return lnA + shift(dict(ident.values), ref, J)
         return cv_of(fold)
 
     def node_job(cur, c, fixed, key, x):
@@ -688,7 +691,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         ys = [om.amplitudes(*zero[:2], base=zero[2]) if zero else np.exp(cur["lnA"])]
         ys += [om.amplitudes(*node_job(cur, c, fixed, key, x)[:2], base=cur["base"]) for x in xs[1:]]
         return dict(c=c, fixed=fixed, key=key, xs=list(xs), S=_Surface(xs, ys), ref=dict(cur["base"]),
-                    kind="core", zero=zero)
+                    J=cur.get("J"), kind="core", zero=zero)
 
     def exact_surfaces(designs, cur, label, frac):
         """Surfaces of `designs` on top of the current model by core evaluations, each refined once."""
@@ -754,7 +757,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             ident, _, _ = fit_surface(surf, train)
             v = dict(ident.values)
             fold_values.append(float(v[surf["key"]]))
-            return surf["S"](v[surf["key"]]) + shift(v, surf["ref"])
+            return surf["S"](v[surf["key"]]) + shift(v, surf["ref"], surf.get("J"))
         pred = cv_of(fold)
         chi = chi2(pred)
         g, g_rows = gap_of(np.exp(pred))
@@ -774,24 +777,41 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         return entry
 
     def polish(win, surfaces, cur, tw_range):
-        """Two more core nodes at the winner's optimum ± half its 95 % interval, so that the folds'
-        refits interpolate close to core evaluations; the entry recomputed on the polished surface
-        (kept only if it still passes both rules — else the unpolished one stands)."""
+        """Recentre the winner's surface on its optimum: core nodes at x̂ and x̂ ± half its 95 % interval,
+        evaluated with the damping as fitted with it, and ∂ln A/∂damping there (the first surfaces
+        carry the damping through the baseline's Jacobian, which a large damping change — the shipped
+        example's stage moves c_dmf 4.6 → 3.2 — makes inaccurate). The entry is cross-validated and
+        judged again on that surface and kept if it still passes both rules (else the first stands)."""
         surf = win["_surf"]
-        key, xs = surf["key"], surf["xs"]
-        p = win["_fit"]["params"][key]
-        h = 0.5 * (p["ci95"][1] - p["ci95"][0])
-        span = xs[-1] - xs[0]
-        new = [x for x in (p["value"] - h, p["value"] + h)
-               if xs[0] < x < xs[-1] and min(abs(x - u) for u in xs) > 0.02 * span]
-        if surf["kind"] != "core" or not new:
+        if surf["kind"] != "core":
             return win
-        batch.run([node_job(cur, surf["c"], surf["fixed"], key, x) for x in new], label="polishing the named effect")
-        s2 = make_surface(cur, surf["c"], surf["fixed"], key, sorted(xs + new), surf["zero"])
-        family = [s2 if s_ is surf else s_ for s_ in surfaces if s_["c"] == surf["c"]]
+        c, fixed, key, xs = surf["c"], surf["fixed"], surf["key"], surf["xs"]
+        p = win["_fit"]["params"][key]
+        x_hat = float(p["value"])
+        h = 0.5 * (p["ci95"][1] - p["ci95"][0])
+        nodes = sorted({max(xs[0], x_hat - h), x_hat, min(xs[-1], x_hat + h)})
+        if len(nodes) < 3 or not math.isfinite(h) or h <= 0:
+            return win
+        base_w = dict(win["_fit"]["base"])
+        cw = dict(cur, base=base_w)
+        steps_ = {}
+        for kk in cal.keys:
+            lo, hi = om.preset.parameter(kk).low, om.preset.parameter(kk).high
+            d = 0.01 * (hi - lo)
+            steps_[kk] = d if base_w[kk] + d <= hi else -d
+        jobs = [node_job(cw, c, fixed, key, x) for x in nodes]
+        centre = node_job(cw, c, fixed, key, x_hat)
+        jobs += [(centre[0], centre[1], {**base_w, kk: base_w[kk] + steps_[kk]}) for kk in cal.keys]
+        outs = batch.run(jobs, label="recentring the named effect's surface")
+        ys, A_c = outs[:3], outs[1]
+        J = (np.column_stack([(np.log(o) - np.log(A_c)) / steps_[kk] for kk, o in zip(cal.keys, outs[3:])])
+             if cal.keys else None)
+        s2 = dict(c=c, fixed=fixed, key=key, xs=nodes, S=_Surface(nodes, ys), ref=base_w, J=J, kind="core",
+                  zero=None)
+        family = [s2 if s_ is surf else s_ for s_ in surfaces if s_["c"] == c]
         entry = judge(cv_entry(s2, cur), family, cur, tw_range)
         if entry["significant"] and entry["own_evidence"]:
-            entry["polished_nodes"] = [float(x) for x in new]
+            entry["recentred_nodes"] = [float(x) for x in nodes]
             return entry
         return win
 
@@ -827,7 +847,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         if math.isfinite(se) and se > 0 and not at_bound:
             params[key] = dict(_param_entry(x_hat, _unit(key), se), interval="wald")
         else:
-            lo, hi, open_lo, open_hi = profile_interval(lambda x: damping_profile(surf["S"](x), ref), x_hat,
+            lo, hi, open_lo, open_hi = profile_interval(lambda x: damping_profile(surf["S"](x), ref, J=surf.get("J")), x_hat,
                                                         xs[0], xs[-1], rise=rise)
             params[key] = dict(value=x_hat, unit=_unit(key), stderr=(hi - lo) / (2 * 1.96), ci95=[lo, hi],
                                interval="profile")
@@ -851,7 +871,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                 pts = sorted((f[kk], cst) for f, cst in costs)
                 if kk == "fractional_damping.order":
                     # order 1 is viscous damping: the current model with its c_dmf refitted
-                    pts.append((1.0, damping_profile(cur["lnA"], cur["base"])))
+                    pts.append((1.0, damping_profile(cur["lnA"], cur["base"], J=cur.get("J"))))
                 lo_hi = _scan_interval(pts, vv, best + rise, SCAN_LIMITS.get(kk, (pts[0][0], pts[-1][0])))
                 note = f"the best of the scanned values {_scan_of(kk)}; interval from the profile χ² over the scan"
             params[kk] = dict(value=vv, unit=_unit(kk), stderr=(lo_hi[1] - lo_hi[0]) / (2 * 1.96), ci95=list(lo_hi),
@@ -876,7 +896,6 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         screened = []
         if step == 0:
             surfaces = exact_surfaces(designs, cur, "candidate surfaces", step_frac[0])
-            first_surfaces = {}
             for s_ in surfaces:
                 first_surfaces.setdefault(s_["c"], []).append(s_)
         else:
@@ -884,7 +903,8 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             # only a candidate that could be significant gets surfaces rebuilt on the current model
             surfaces, rebuild = [], []
             for c in dict.fromkeys(d[0] for d in designs):
-                add = [dict(s_, S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]), ref=dict(cur["base"]), kind="additive")
+                add = [dict(s_, S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]), ref=dict(cur["base"]), J=cur.get("J"),
+                            kind="additive")
                        for s_ in first_surfaces.get(c, [])]
                 drop = max((cur["chi2_in"] - fit_surface(a, all_rows)[1] for a in add), default=-math.inf)
                 promising = drop > 0.5 * threshold(n, len(EFFECTS[c].params))
@@ -925,13 +945,14 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         added.append(c)
         final = dict(gap=winner["gap"], chi2=winner["chi2_cv"], pred=winner["_pred"], rows=winner["_rows"])
         lnA_new = np.log(A_new)
+        J_new = winner["_surf"].get("J")
         cur = dict(effects=tuple(cur["effects"]) + (c,), p=new_p, base=fit["base"], lnA=lnA_new, twist=tw_new,
                    chi2_in=chi2(lnA_new), chi2_cv=winner["chi2_cv"], gap_cv=winner["gap"], rows=winner["_rows"],
-                   pred=winner["_pred"], ident=fit["ident"])
+                   pred=winner["_pred"], ident=fit["ident"], J=J_new)
         if step + 1 < max_steps:
             # the next step compares against the exact current model with its damping refitted per fold
             # (the named effects' parameters stay at their all-data fit, for the candidates too)
-            pred_c = cv_current(lnA_new, fit["base"])
+            pred_c = cv_current(lnA_new, fit["base"], J_new)
             cur.update(chi2_cv=chi2(pred_c), pred=pred_c)
             cur["gap_cv"], cur["rows"] = gap_of(np.exp(pred_c))
         st["elapsed_s"] = time.perf_counter() - t_step

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Cancelled
-from .effects import DEG, EFFECTS, SPRING, VOCABULARY, effect, parse_effects
+from .effects import DEG, EFFECTS, FRICTION, NUISANCE, SPRING, VOCABULARY, effect, parse_effects
 from .measurements import RigDataset, detect_kind, read_rig_tests
 from .rig import RigProblem, _candidate_task, with_effect
 
@@ -71,19 +71,9 @@ class DiagnosisReport:
 
 
 UNITS = {}
-for _e in (SPRING, *EFFECTS.values()):
+for _e in (SPRING, *EFFECTS.values(), FRICTION, NUISANCE):
     for _p in _e.params:
         UNITS[f"{_e.name}.{_p.name}"] = _p.unit
-
-
-def param_table(ident, keys) -> dict:
-    out = {}
-    for k in keys:
-        v = float(ident.values[k])
-        se = ident.stderr.get(k, math.nan) if getattr(ident, "stderr", None) else math.nan
-        ci = ident.ci95.get(k, (math.nan, math.nan)) if getattr(ident, "ci95", None) else (math.nan, math.nan)
-        out[k] = dict(value=v, unit=UNITS.get(k, ""), stderr=float(se), ci95=[float(ci[0]), float(ci[1])])
-    return out
 
 
 def _is_cancelled(cancel) -> bool:
@@ -122,7 +112,7 @@ VANISHING = {
 
 def own_evidence(name: str, params: dict, *, twist_range_deg: tuple[float, float] | None = None) -> tuple[bool, str]:
     """Is effect `name` backed by its own parameters? params: {key: {value, ci95, unit}} of the fitted
-    model (param_table). Every defining parameter's 95 % interval must exclude the value(s) at which
+    model (intervals.interval_table). Every defining parameter's 95 % interval must exclude the value(s) at which
     the effect vanishes (VANISHING); a stiffening stage's knee must lie inside the measured twist
     range [°] (beyond it the stage is never engaged, below it it is a stiffer spring)."""
     for key, zeros in VANISHING.items():
@@ -231,20 +221,11 @@ def diagnose_rig(data: RigDataset, *, baseline=(), **kw) -> DiagnosisReport:
 NESTS = {"fractional_damping": "viscous_damping", "stiction": "coulomb_friction"}
 
 
-def _units() -> dict:
-    from .effects import FRICTION, NUISANCE
-    u = dict(UNITS)
-    for e in (FRICTION, NUISANCE):
-        for p in e.params:
-            u[f"{e.name}.{p.name}"] = p.unit
-    return u
-
-
 def _intervals(prob, effects, values, keys, *, profile=True):
     """95 % intervals of `keys` in the model `effects` fitted to all data (intervals.interval_table)."""
     from .intervals import interval_table
     idx = np.arange(prob.n_items)
-    return interval_table(prob.residual_fn(effects, idx), values, prob.bounds(effects), keys, units=_units(),
+    return interval_table(prob.residual_fn(effects, idx), values, prob.bounds(effects), keys, units=UNITS,
                           dof_lost=prob.nuisance_dof, profile=profile)
 
 
