@@ -110,17 +110,32 @@ def main():
     jobs = [(n, s) for n in names for s in noises]
     t_all = time.perf_counter()
     rows = []
+    order = {j: i for i, j in enumerate(jobs)}
+
+    def write(final: bool):
+        # written after every dataset too: a run that is stopped keeps what it measured
+        if not args.json:
+            return
+        rows.sort(key=lambda r: order[(r["case"], r["noise_Nm"])])
+        out = dict(benchmark="diagnosis_independent", workers=args.workers, complete=final,
+                   total_s=time.perf_counter() - t_all,
+                   machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load_average=os.getloadavg()),
+                   summary=summary(rows), results=rows)
+        pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(args.json).write_text(json.dumps(out, indent=2, default=float) + "\n")
+
     if args.workers > 1:
         with ProcessPoolExecutor(max_workers=args.workers) as ex:
             futs = {ex.submit(run_one, n, s): (n, s) for n, s in jobs}
             for fut in as_completed(futs):
                 rows.append(fut.result())
                 print(line(rows[-1]), flush=True)
+                write(False)
     else:
         for n, s in jobs:
             rows.append(run_one(n, s))
             print(line(rows[-1]), flush=True)
-    order = {j: i for i, j in enumerate(jobs)}
+            write(False)
     rows.sort(key=lambda r: order[(r["case"], r["noise_Nm"])])
     s = summary(rows)
     total = time.perf_counter() - t_all
@@ -131,12 +146,7 @@ def main():
           f"{s['median_cpu_s']:.1f} s, max {s['max_cpu_s']:.1f} s (target <= 30 s on one core); total {total:.0f} s")
     for w in s["wrong"]:
         print("  not right:", w)
-    out = dict(benchmark="diagnosis_independent", workers=args.workers, total_s=total,
-               machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load_average=os.getloadavg()),
-               summary=s, results=rows)
-    if args.json:
-        pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        pathlib.Path(args.json).write_text(json.dumps(out, indent=2, default=float) + "\n")
+    write(True)
 
 
 if __name__ == "__main__":
