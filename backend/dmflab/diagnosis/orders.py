@@ -46,8 +46,10 @@ profile likelihood on the surface — the damping refitted (linear, bounded) at 
 PROFILE_RISE·max(1, reduced χ²) — and the scanned shape parameters (knee, Stribeck speed, order) get
 their interval from the profile χ² over the scan (fractional order 1 is the current model with its
 c_dmf refitted, i.e. viscous damping; stiction at ΔT = 0 is the Coulomb hysteresis). Significant
-candidates that fail are listed in the step's `rejected`. The named candidate's surface gets two more
-core nodes at its optimum ± half its interval before it is cross-validated again ("polished").
+candidates that fail are listed in the step's `rejected`. The named candidate's surface is then
+recentred: core nodes at its optimum and ± half its interval with the damping as fitted with it, and
+∂ln A/∂damping there (the first surfaces carry the damping through the baseline's Jacobian), and it is
+cross-validated and judged again on that surface; the next step uses that Jacobian.
 
 (e) A second step (max_steps, default 2): with the named effect in the model (exact, at its fitted
 values; the damping refitted), every other candidate is screened by adding its first-step surface
@@ -817,7 +819,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
 
     def rank(surfaces, cur, tw_range):
         """Cross-validate every surface, one entry per effect (its best design), own evidence for each;
-        the winner's surface polished → (ranked entries, winner or None, rejected)."""
+        the winner's surface recentred → (ranked entries, winner or None, rejected)."""
         entries = sorted((cv_entry(surf, cur) for surf in surfaces), key=lambda r: r["score"])
         seen, ranked = set(), []
         for r in entries:
