@@ -28,7 +28,10 @@ def check_named(rep, truth):
         assert rep.effects_added == () and rep.gap_after == rep.gap_before
         return
     assert rep.effects_added == (hidden,), rep.effects_added          # nothing spurious added after it
-    assert rep.gap_after <= 0.5 * rep.gap_before
+    # the gap at least halves — or ends at the noise floor: with the friction's presliding compliance
+    # in the baseline (issue 14) a hidden stiction leaves little above the noise to remove
+    assert rep.gap_after <= 0.5 * rep.gap_before or rep.gap_after <= 1.1 * rep.gap_noise, (
+        rep.gap_before, rep.gap_after, rep.gap_noise)
     for k, v in truth["values"].items():
         if k.startswith(hidden + "."):
             got = rep.parameters[k]
