@@ -20,9 +20,15 @@ time per dataset (target ≤ 30 s on one core).
 
 from __future__ import annotations
 
+import os
+
+# one core per dataset: BLAS threads would spin on the second core (CPU time 34 s for 26 s of wall on
+# the slowest dataset) and two datasets at a time would contend for both cores
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
 import argparse
 import json
-import os
 import pathlib
 import platform
 import statistics

@@ -76,14 +76,14 @@ def robust_noise(y: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
 
 
-#: a sample is a spike when its residual about the fitted periodic part lies further than this many σ
-#: (the residual's robust_noise) from the median of its five neighbours in time (itself included):
-#: white noise stays within ~7σ of that median in 10^12 samples (the median of five scatters by
-#: ~0.5σ); a friction jump is a step, which the median of five follows
+#: a sample is a spike when its residual about the fitted periodic part is isolated — further than
+#: this many σ (the residual's robust_noise) from the median of its five neighbours in time, and more
+#: than twice each adjacent sample's residual: white noise stays within ~7σ of that median in 10^12
+#: samples (the median of five scatters by ~0.5σ); a friction jump, and the ringing a Fourier fit
+#: leaves at it, span several samples of like size, so they are never taken for spikes
 SPIKE_SIGMAS = 8.0
-#: ... and further than this fraction of the torque range: a Fourier fit rings at a loop's corners,
-#: which on data with little noise would otherwise be taken for spikes; a spike below it moves a bin
-#: mean by less than the noise of a bin mean at σ ≥ 0.1 % of the range
+#: ... and further than this fraction of the signal's range: on data with little noise σ is the
+#: rounding; a spike below it moves a bin mean by less than the noise of a bin mean at σ ≥ 0.1 %
 SPIKE_FLOOR = 0.005
 
 
@@ -94,12 +94,16 @@ def _median5(y):
 
 
 def spikes(residual: np.ndarray, floor: float = 0.0) -> np.ndarray:
-    """Mask of isolated outliers (one or two samples) in time order, from a signal's residual about its
-    fitted periodic part; σ is the residual's robust_noise; deviations under `floor` never count."""
-    if residual.size < 5:
-        return np.zeros(residual.size, bool)
-    lim = max(SPIKE_SIGMAS * robust_noise(residual), floor)
-    return np.abs(residual - _median5(residual)) > lim
+    """Mask of single-sample outliers in time order, from a signal's residual about its fitted periodic
+    part; σ is the residual's robust_noise; deviations under `floor` never count."""
+    r = np.asarray(residual, float)
+    if r.size < 5:
+        return np.zeros(r.size, bool)
+    lim = max(SPIKE_SIGMAS * robust_noise(r), floor)
+    a = np.abs(r)
+    prev = np.concatenate([[0.0], a[:-1]])
+    nxt = np.concatenate([a[1:], [0.0]])
+    return (np.abs(r - _median5(r)) > lim) & (a > lim) & (prev < 0.5 * a) & (nxt < 0.5 * a)
 
 
 @dataclass(frozen=True)
