@@ -49,13 +49,14 @@ c_dmf refitted, i.e. viscous damping; stiction at ΔT = 0 is the Coulomb hystere
 candidates that fail are listed in the step's `rejected`. The named candidate's surface is then
 recentred: core nodes at its optimum and ± half its interval with the damping as fitted with it, and
 ∂ln A/∂damping there (the first surfaces carry the damping through the baseline's Jacobian), and it is
-cross-validated and judged again on that surface; the next step uses that Jacobian.
+cross-validated and judged again on that surface, until the damping stops moving (at most 3 passes);
+the next step uses that Jacobian.
 
 (e) A second step (max_steps, default 2): with the named effect in the model (exact, at its fitted
 values; the damping refitted), every other candidate is screened by adding its first-step surface
 to the current model (no core evaluation); a candidate whose in-sample χ² drop reaches half the
-naming threshold gets its surfaces rebuilt on the core on top of the current model, then the same
-rules. In that step the first effect's parameters stay at their all-data fit (for the current model
+naming threshold, and the best-screening one in any case, gets its surfaces rebuilt on the core on
+top of the current model, then the same rules. In that step the first effect's parameters stay at their all-data fit (for the current model
 and the candidates alike); the damping and the new candidate are refitted per fold.
 
 Verdict (issue 14 item 5): workflow.verdict_for on the final model's held-out reduced χ², the tracks
@@ -751,6 +752,8 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         regions.sort(key=lambda r: -r["gap"])
         return worst, regions
 
+    first_domain = {}
+
     def cv_entry(surf, cur):
         """The held-out figures of one surface: every fold refits its parameter and the damping."""
         fold_values = []
@@ -778,22 +781,19 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         entry["own_evidence"], entry["own_evidence_reason"] = bool(ok), why
         return entry
 
-    def polish(win, surfaces, cur, tw_range):
-        """Recentre the winner's surface on its optimum: core nodes at x̂ and x̂ ± half its 95 % interval,
-        evaluated with the damping as fitted with it, and ∂ln A/∂damping there (the first surfaces
-        carry the damping through the baseline's Jacobian, which a large damping change — the shipped
-        example's stage moves c_dmf 4.6 → 3.2 — makes inaccurate). The entry is cross-validated and
-        judged again on that surface and kept if it still passes both rules (else the first stands)."""
+    def recentre(win, surfaces, cur, tw_range):
+        """One Gauss–Newton-like pass on the core for the winner: core nodes at x̂ and x̂ ± half its
+        95 % interval, evaluated with the damping as fitted with it, and ∂ln A/∂damping there; the
+        entry cross-validated and judged again on that local surface → (entry or None if it fails)."""
         surf = win["_surf"]
-        if surf["kind"] != "core":
-            return win
         c, fixed, key, xs = surf["c"], surf["fixed"], surf["key"], surf["xs"]
         p = win["_fit"]["params"][key]
         x_hat = float(p["value"])
         h = 0.5 * (p["ci95"][1] - p["ci95"][0])
-        nodes = sorted({max(xs[0], x_hat - h), x_hat, min(xs[-1], x_hat + h)})
+        lo_x, hi_x = first_domain[id(win["_root"])]
+        nodes = sorted({max(lo_x, x_hat - h), x_hat, min(hi_x, x_hat + h)})
         if len(nodes) < 3 or not math.isfinite(h) or h <= 0:
-            return win
+            return None
         base_w = dict(win["_fit"]["base"])
         cw = dict(cur, base=base_w)
         steps_ = {}
@@ -810,12 +810,37 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
              if cal.keys else None)
         s2 = dict(c=c, fixed=fixed, key=key, xs=nodes, S=_Surface(nodes, ys), ref=base_w, J=J, kind="core",
                   zero=None)
-        family = [s2 if s_ is surf else s_ for s_ in surfaces if s_["c"] == c]
+        family = [s2 if s_["c"] == c and s_["fixed"] == fixed else s_ for s_ in surfaces if s_["c"] == c]
         entry = judge(cv_entry(s2, cur), family, cur, tw_range)
-        if entry["significant"] and entry["own_evidence"]:
-            entry["recentred_nodes"] = [float(x) for x in nodes]
-            return entry
-        return win
+        entry["_root"] = win["_root"]
+        return entry if entry["significant"] and entry["own_evidence"] else None
+
+    def polish(win, surfaces, cur, tw_range, passes=3):
+        """Recentre the winner's surface on its optimum until its damping stops moving (the first
+        surfaces carry the damping through the baseline's Jacobian, which a large damping change —
+        the shipped example's stage moves c_dmf 4.6 → 3.1 — makes inaccurate, and one pass can move
+        it far again): at most `passes` passes, stopping when every damping value moved by less than
+        2 % of its refit box; the last entry that passes both rules is kept (else the first stands)."""
+        if win["_surf"]["kind"] != "core":
+            return win
+        win["_root"] = win
+        first_domain[id(win)] = (win["_surf"]["xs"][0], win["_surf"]["xs"][-1])
+        best, history = win, []
+        for _ in range(passes):
+            entry = recentre(best, surfaces, cur, tw_range)
+            if entry is None:
+                break
+            box = box_around(best["_fit"]["base"])
+            moved = max((abs(entry["_fit"]["base"][kk] - best["_fit"]["base"][kk]) / max(1e-12, box[kk][1] - box[kk][0])
+                         for kk in cal.keys), default=0.0)
+            history.append(dict(nodes=[float(x) for x in entry["_surf"]["xs"]], damping=dict(entry["_fit"]["base"]),
+                                gap_cv=entry["gap"], damping_moved=float(moved)))
+            best = entry
+            if moved < 0.02:
+                break
+        if best is not win:
+            best["recentring"] = history
+        return best
 
     def rank(surfaces, cur, tw_range):
         """Cross-validate every surface, one entry per effect (its best design), own evidence for each;
@@ -903,18 +928,23 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         else:
             # screen with the first step's surfaces added to the current model (no core evaluation);
             # only a candidate that could be significant gets surfaces rebuilt on the current model
-            surfaces, rebuild = [], []
+            # (the screen is approximate — the first surfaces were made without the named effect and at the
+            # baseline's damping — so the best-screening candidate is always rebuilt)
+            surfaces, rebuild, adds = [], [], {}
             for c in dict.fromkeys(d[0] for d in designs):
-                add = [dict(s_, S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]), ref=dict(cur["base"]), J=cur.get("J"),
-                            kind="additive")
-                       for s_ in first_surfaces.get(c, [])]
-                drop = max((cur["chi2_in"] - fit_surface(a, all_rows)[1] for a in add), default=-math.inf)
-                promising = drop > 0.5 * threshold(n, len(EFFECTS[c].params))
-                screened.append(dict(name=c, chi2_drop_in_sample=float(drop), rebuilt=bool(promising)))
-                if promising:
+                adds[c] = [dict(s_, S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]), ref=dict(cur["base"]),
+                                J=cur.get("J"), kind="additive") for s_ in first_surfaces.get(c, [])]
+                drop = max((cur["chi2_in"] - fit_surface(a, all_rows)[1] for a in adds[c]), default=-math.inf)
+                screened.append(dict(name=c, chi2_drop_in_sample=float(drop)))
+            top = max(screened, key=lambda r: r["chi2_drop_in_sample"], default=None)
+            for r in screened:
+                c = r["name"]
+                r["rebuilt"] = bool(r["chi2_drop_in_sample"] > 0.5 * threshold(n, len(EFFECTS[c].params))
+                                    or (r is top and r["chi2_drop_in_sample"] > 0))
+                if r["rebuilt"]:
                     rebuild += [d for d in designs if d[0] == c]
                 else:
-                    surfaces += add
+                    surfaces += adds[c]
             surfaces += exact_surfaces(rebuild, cur, f"step {step + 1} surfaces",
                                        step_frac[min(step, 1)]) if rebuild else []
         check()
