@@ -46,7 +46,7 @@ class RigProblem:
         self.M = data.bins
         self.w = np.sqrt(self.counts) / self.sigma[:, None]
         self._bin_map = _bin_map(data, self.M * self.r)
-        self._selections = {}          # tests → the samples' flat indices (folds reuse theirs)
+        self._selections = {}          # tests → their sparse bin-averaging matrix (folds reuse theirs)
         ts = data.tests
         th = self.grid.theta[:, self.r // 2::self.r] / DEG
         self.theta_bins = th
