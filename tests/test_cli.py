@@ -49,7 +49,7 @@ def test_analysis_commands_print_json():
                           "--speed-rpm", "0,2000", "--json").stdout)
     assert len(loop["loops"]) == 2 and loop["loops"][1]["metrics"]["dissipated_energy_J"] > 0
     modes = json.loads(run("modes", "--model", "driveline-4cyl", "--json").stdout)
-    assert modes["frequencies_Hz"]
+    assert modes["modal_frequencies_Hz"] and len(modes["damped_frequencies_Hz"]) == len(modes["modal_frequencies_Hz"])
     ds = json.loads(run("dynamic-stiffness", "--model", "equivalent-fractional", "--frequencies-hz", "2,10,20",
                         "--amplitudes-deg", "2.5", "--json").stdout)
     assert ds["method"] == "harmonic-balance" and len(ds["k_dyn_Nm_per_deg"][0][0]) == 3

@@ -175,44 +175,81 @@ def _grid(a) -> list:
     return [_grid(x) for x in arr]
 
 
+def _linear_kw(req, model) -> dict:
+    """linearize keywords of a modes/Campbell request: friction, stiffness and, for
+    friction='equivalent', the twist amplitudes in rad (element names checked against the model)."""
+    kw = dict(friction=req.friction, stiffness=req.stiffness)
+    if req.friction != "equivalent":
+        return kw
+    from dmflab.analyses.linear import equivalent_elements
+
+    names = equivalent_elements(model)
+    per = dict(req.amplitudes_deg or {})
+    for n in per:
+        if n not in names:
+            raise field_error(f"body.amplitudes_deg.{n}", "names no friction or clearance element of the model "
+                                                          f"(those are: {', '.join(names) or 'none'})")
+    missing = [n for n in names if n not in per]
+    if missing and req.amplitude_deg is None:
+        raise field_error("body.amplitude_deg", f"needed for the elements without an amplitude: {', '.join(missing)}")
+    kw["amplitude"] = None if req.amplitude_deg is None else float(units.deg_to_rad(req.amplitude_deg))
+    kw["amplitudes"] = {n: float(units.deg_to_rad(a)) for n, a in per.items()}
+    return kw
+
+
+def _amplitudes_deg(res):
+    return None if res.amplitudes is None else {k: float(units.rad_to_deg(v)) for k, v in res.amplitudes.items()}
+
+
 def modes_inputs(req):
     """(preset, Model at the requested speed, linearize keywords, f_max [Hz])."""
     preset, _, model = model_from_spec(req.model)
     if req.speed_rpm is not None:
         model = model.with_speed(float(units.rpm_to_rad_s(req.speed_rpm)))
-    return preset, model, dict(friction=req.friction, stiffness=req.stiffness), float(req.f_max_Hz)
+    return preset, model, _linear_kw(req, model), float(req.f_max_Hz)
 
 
 def modes_response(preset, model, res) -> dict:
-    from dmflab.analyses.linear import mode_label
+    from dmflab.analyses.linear import mac, mode_label
 
     nodes = list(res.nodes)
-    modes = [{"index": i + 1, "frequency_Hz": float(f), "damping_ratio": float(min(1.0, max(0.0, z))),
+
+    def undamped_match(shape):
+        if len(res.undamped_frequencies) == 0:
+            return None
+        m = [mac(shape, u) for u in res.undamped_shapes]
+        return float(res.undamped_frequencies[int(np.argmax(m))])
+
+    modes = [{"index": i + 1, "modal_frequency_Hz": float(f), "damped_frequency_Hz": float(fd),
+              "undamped_frequency_Hz": undamped_match(res.shapes[i]),
+              "damping_ratio": float(min(1.0, max(0.0, z))),
               "label": mode_label(res.shapes[i], res.nodes),
               "shape": _finite_list(res.shapes[i].real), "shape_imag": _finite_list(res.shapes[i].imag)}
-             for i, (f, z) in enumerate(zip(res.frequencies, res.damping_ratios))]
-    undamped = [{"frequency_Hz": float(f), "shape": _finite_list(res.undamped_shapes[i])}
+             for i, (f, fd, z) in enumerate(zip(res.modal_frequencies, res.damped_frequencies, res.damping_ratios))]
+    undamped = [{"undamped_frequency_Hz": float(f), "shape": _finite_list(res.undamped_shapes[i])}
                 for i, f in enumerate(res.undamped_frequencies)]
     return {"model": preset.name, "speed_rpm": float(units.rad_s_to_rpm(model.speed)), "friction": res.friction,
-            "stiffness": res.stiffness, "nodes": nodes, "modes": modes, "undamped": undamped}
+            "stiffness": res.stiffness, "amplitudes_deg": _amplitudes_deg(res), "nodes": nodes, "modes": modes,
+            "undamped": undamped}
 
 
 def campbell_inputs(req):
     preset, _, model = model_from_spec(req.model)
-    kw = dict(orders=tuple(float(q) for q in req.orders), friction=req.friction, stiffness=req.stiffness,
-              f_max=float(req.f_max_Hz), n_modes=req.n_modes)
+    kw = dict(orders=tuple(float(q) for q in req.orders), f_max=float(req.f_max_Hz), n_modes=req.n_modes,
+              **_linear_kw(req, model))
     return preset, model, np.asarray(units.rpm_to_rad_s(np.asarray(req.speeds_rpm, float))), kw
 
 
 def campbell_response(preset, c) -> dict:
     labels = list(c.mode_labels)
     return {"model": preset.name, "speeds_rpm": _finite_list(units.rad_s_to_rpm(c.speeds)),
-            "orders": [float(q) for q in c.orders], "frequencies_Hz": _grid(c.frequencies),
+            "orders": [float(q) for q in c.orders], "modal_frequencies_Hz": _grid(c.modal_frequencies),
+            "damped_frequencies_Hz": _grid(c.damped_frequencies),
             "damping_ratios": _grid(np.clip(c.damping_ratios, 0.0, 1.0)), "mac_min": _finite_list(c.mac_min),
             "mode_labels": labels,
             "crossings": [{"order": float(o), "mode": int(m), "mode_label": labels[m] if m < len(labels) else f"mode {m + 1}",
-                           "speed_rpm": float(s), "frequency_Hz": float(f)} for o, m, s, f in c.crossings],
-            "friction": c.friction, "stiffness": c.stiffness}
+                           "speed_rpm": float(s), "modal_frequency_Hz": float(f)} for o, m, s, f in c.crossings],
+            "friction": c.friction, "stiffness": c.stiffness, "amplitudes_deg": _amplitudes_deg(c)}
 
 
 # ------------------------------------------------------------------------ rig back-calculation

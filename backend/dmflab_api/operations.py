@@ -234,7 +234,7 @@ def _study_run(preset, overrides, spec):
         if spec.speed_rpm is not None:
             model = model.with_speed(spec.speed_rpm * math.pi / 30)
         r = modes(linearize(model, friction=spec.friction), f_max=spec.f_max_Hz)
-        f = list(r.frequencies[:spec.n_modes]) + [math.nan] * max(0, spec.n_modes - len(r.frequencies))
+        f = list(r.modal_frequencies[:spec.n_modes]) + [math.nan] * max(0, spec.n_modes - len(r.modal_frequencies))
         return [f"f{i + 1}_Hz" for i in range(spec.n_modes)], ["Hz"] * spec.n_modes, f
     loop = hysteresis_loop(model, amplitude=math.radians(spec.amplitude_deg), frequency=spec.frequency_Hz,
                            pretwist=math.radians(spec.pretwist_deg), speed=spec.speed_rpm * math.pi / 30,

@@ -16,8 +16,8 @@ def test_two_inertia_closed_form():
     m = Model(name="2", inertias=(Inertia(name="a", inertia=J1), Inertia(name="b", inertia=J2)),
               elements=(Spring(name="k", a="a", b="b", stiffness=k),))
     r = modes(linearize(m))
-    assert r.frequencies.size == 1
-    assert r.frequencies[0] == pytest.approx(math.sqrt(k * (1 / J1 + 1 / J2)) / (2 * math.pi), rel=1e-6)
+    assert r.modal_frequencies.size == 1
+    assert r.modal_frequencies[0] == pytest.approx(math.sqrt(k * (1 / J1 + 1 / J2)) / (2 * math.pi), rel=1e-6)
     shape = r.shapes[0]
     assert shape[1] / shape[0] == pytest.approx(-J1 / J2, rel=1e-6)   # momentum: J1·x1 + J2·x2 = 0
 
@@ -37,8 +37,8 @@ def test_three_dof_against_scipy_and_damping():
     A = np.block([[np.zeros((3, 3)), np.eye(3)], [-np.linalg.solve(np.diag(J), K), -np.linalg.solve(np.diag(J), C)]])
     lam = np.linalg.eigvals(A)
     lam = lam[lam.imag > 1e-6]
-    np.testing.assert_allclose(np.sort(np.abs(lam)) / (2 * np.pi), r.frequencies, rtol=1e-6)
-    np.testing.assert_allclose(np.sort(-lam.real / np.abs(lam))[::-1][: r.frequencies.size].min(),
+    np.testing.assert_allclose(np.sort(np.abs(lam)) / (2 * np.pi), r.modal_frequencies, rtol=1e-6)
+    np.testing.assert_allclose(np.sort(-lam.real / np.abs(lam))[::-1][: r.modal_frequencies.size].min(),
                                r.damping_ratios.min(), rtol=1e-5)
 
 
@@ -52,12 +52,12 @@ def test_campbell_tracks_an_order_tuned_absorber():
               motions=(PrescribedMotion(node="carrier"),), speed=100.0)
     speeds = np.linspace(100, 400, 7)
     c = campbell(m, speeds, orders=(2.0,), f_max=500)
-    k = int(np.nanargmin(np.abs(c.frequencies[0] - 2 * speeds[0] / (2 * np.pi))))
-    np.testing.assert_allclose(c.frequencies[:, k], 2 * speeds / (2 * np.pi), rtol=1e-5)
+    k = int(np.nanargmin(np.abs(c.modal_frequencies[0] - 2 * speeds[0] / (2 * np.pi))))
+    np.testing.assert_allclose(c.modal_frequencies[:, k], 2 * speeds / (2 * np.pi), rtol=1e-5)
     assert c.mac_min[k] > 0.99
     # the shaft mode (rotor on 2e5 N·m/rad) does not depend on speed
     j = 1 - k
-    np.testing.assert_allclose(c.frequencies[:, j], math.sqrt(2e5 / 0.2) / (2 * np.pi), rtol=1e-6)
+    np.testing.assert_allclose(c.modal_frequencies[:, j], math.sqrt(2e5 / 0.2) / (2 * np.pi), rtol=1e-6)
 
 
 def test_mac_properties():
@@ -73,7 +73,7 @@ def test_driveline_fundamental_below_800_rpm_in_every_order():
     model = build_preset("driveline-4cyl", {"speed": 800})
     for friction in ("stuck", "sliding"):
         r = modes(linearize(model, friction=friction), f_max=300)
-        light = r.frequencies[r.damping_ratios < 0.2]
+        light = r.modal_frequencies[r.damping_ratios < 0.2]
         f1 = light.min()
         assert f1 * 60 / 2 < 800      # crossing of order 2 [rpm]
         assert f1 * 60 < 800          # and of order 1

@@ -26,9 +26,10 @@ def test_modes_match_the_core(client):
     assert out["model"] == "driveline-4cyl" and out["speed_rpm"] == pytest.approx(2000)
     assert out["nodes"] == list(ref.nodes)
     # the same computation in a worker process: equal to round-off
-    np.testing.assert_allclose([m["frequency_Hz"] for m in out["modes"]], ref.frequencies, rtol=1e-9)
+    np.testing.assert_allclose([m["modal_frequency_Hz"] for m in out["modes"]], ref.modal_frequencies, rtol=1e-9)
+    np.testing.assert_allclose([m["damped_frequency_Hz"] for m in out["modes"]], ref.damped_frequencies, rtol=1e-9)
     np.testing.assert_allclose([m["damping_ratio"] for m in out["modes"]], ref.damping_ratios, rtol=1e-9, atol=1e-12)
-    f = [m["frequency_Hz"] for m in out["modes"]]
+    f = [m["modal_frequency_Hz"] for m in out["modes"]]
     assert f == sorted(f) and all(0 < x <= 300 for x in f)
     for m, shape in zip(out["modes"], ref.shapes):
         assert len(m["shape"]) == len(out["nodes"])
@@ -37,7 +38,7 @@ def test_modes_match_the_core(client):
         assert m["label"]
     assert [m["index"] for m in out["modes"]] == list(range(1, len(f) + 1))
     # undamped modes from M, K: the lightly damped ones lie close to their damped counterparts
-    assert out["undamped"] and all(u["frequency_Hz"] > 0 for u in out["undamped"])
+    assert out["undamped"] and all(u["undamped_frequency_Hz"] > 0 for u in out["undamped"])
 
 
 def test_modes_follow_the_parameters(client):
@@ -47,8 +48,8 @@ def test_modes_follow_the_parameters(client):
     base = client.post("/api/modes", json=body).json()
     body["model"] = {"preset": "driveline-4cyl", "parameters": {"k_input": 4 * 15000.0}}
     stiff = client.post("/api/modes", json=body).json()
-    f0 = np.array([u["frequency_Hz"] for u in base["undamped"]])
-    f1 = np.array([u["frequency_Hz"] for u in stiff["undamped"]])
+    f0 = np.array([u["undamped_frequency_Hz"] for u in base["undamped"]])
+    f1 = np.array([u["undamped_frequency_Hz"] for u in stiff["undamped"]])
     assert f0.size == f1.size > 3
     assert np.all(f1 >= f0 * (1 - 1e-6)) and np.all(f1 <= 2 * f0 * (1 + 1e-6))
     assert np.max(f1 / f0) > 1.05
@@ -57,7 +58,7 @@ def test_modes_follow_the_parameters(client):
 def test_modes_options_and_errors(client):
     r = client.post("/api/modes", json={"model": SHOE, "friction": "sliding", "stiffness": "secant", "f_max_Hz": 150})
     assert r.status_code == 200, r.text
-    assert r.json()["friction"] == "sliding" and all(m["frequency_Hz"] <= 150 for m in r.json()["modes"])
+    assert r.json()["friction"] == "sliding" and all(m["modal_frequency_Hz"] <= 150 for m in r.json()["modes"])
     assert_problem(client.post("/api/modes", json={"model": SHOE, "friction": "greasy"}), 422, "body.friction")
     assert_problem(client.post("/api/modes", json={"model": SHOE, "speed_rpm": -1}), 422, "body.speed_rpm")
     assert_problem(client.post("/api/modes", json={"model": SHOE, "speed_rpm": True}), 422, "body.speed_rpm")
@@ -72,7 +73,7 @@ def test_modes_options_and_errors(client):
     # bounded least squares had stalled at a 3 N·m residual and this was a 422): its modes are served
     r = client.post("/api/modes", json={"model": {"preset": "heavy-duty-rig"}})
     assert r.status_code == 200, r.text
-    assert r.json()["modes"] and all(m["frequency_Hz"] > 0 for m in r.json()["modes"])
+    assert r.json()["modes"] and all(m["modal_frequency_Hz"] > 0 for m in r.json()["modes"])
 
 
 def test_campbell_matches_the_core_and_crossings_lie_on_order_lines(client):
@@ -82,12 +83,13 @@ def test_campbell_matches_the_core_and_crossings_lie_on_order_lines(client):
     out = r.json()
     ref = campbell(get_preset("heavy-duty-sliding-shoe").build(), np.array(speeds) * RPM, orders=(2.0, 4.0, 6.0))
     np.testing.assert_allclose(out["speeds_rpm"], speeds)
-    np.testing.assert_allclose(np.array(out["frequencies_Hz"], dtype=float), ref.frequencies, rtol=1e-9)
+    np.testing.assert_allclose(np.array(out["modal_frequencies_Hz"], dtype=float), ref.modal_frequencies, rtol=1e-9)
+    np.testing.assert_allclose(np.array(out["damped_frequencies_Hz"], dtype=float), ref.damped_frequencies, rtol=1e-9)
     assert out["mode_labels"] == list(ref.mode_labels) and out["orders"] == [2.0, 4.0, 6.0]
-    assert len(out["frequencies_Hz"]) == len(speeds)
+    assert len(out["modal_frequencies_Hz"]) == len(speeds)
     for c in out["crossings"]:
         # a crossing is where the order line f = k·n/60 is met
-        assert c["frequency_Hz"] == pytest.approx(c["order"] * c["speed_rpm"] / 60, rel=1e-9)
+        assert c["modal_frequency_Hz"] == pytest.approx(c["order"] * c["speed_rpm"] / 60, rel=1e-9)
         assert speeds[0] <= c["speed_rpm"] <= speeds[-1]
         assert c["mode_label"] == out["mode_labels"][c["mode"]]
     assert len(out["crossings"]) == len(ref.crossings)

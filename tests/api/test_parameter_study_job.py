@@ -36,7 +36,7 @@ def test_fractional_factorial_modes_and_main_effects(client):
     run = d["runs"][2]
     ref = modes(linearize(get_preset("heavy-duty-sliding-shoe").build({k: run[k] for k in ("k_2a", "k_3a", "k_4a")})),
                 f_max=1000.0)
-    np.testing.assert_allclose(y[2], ref.frequencies[:3], rtol=1e-9)
+    np.testing.assert_allclose(y[2], ref.modal_frequencies[:3], rtol=1e-9)
     # main effect = mean at + minus mean at −, per response
     coded = np.array(d["coded"])
     for j, f in enumerate(d["factors"]):

@@ -39,10 +39,12 @@ def _run_job(page, view: str, button: str, *, timeout: float = 180_000) -> None:
 def test_modes_view_draws_the_servers_modes_and_follows_the_speed(dash, server, screenshots):
     open_view(dash, "modes", "preset=driveline-4cyl")
     wait_traces(dash, MODES_PLOT, 1)
-    ref = _post(server, "/api/modes", {"model": {"preset": "driveline-4cyl", "parameters": {}}, "speed_rpm": 2000})
+    # the view's default friction state is sliding (issue 15)
+    ref = _post(server, "/api/modes", {"model": {"preset": "driveline-4cyl", "parameters": {}}, "speed_rpm": 2000,
+                                       "friction": "sliding"})
     names = [t["name"] for t in traces(dash, MODES_PLOT)]
-    assert len(names) == len(ref["modes"]) and all("Hz" in n for n in names)
-    assert f"{ref['modes'][0]['frequency_Hz']:.3}"[:3] in names[0]
+    assert len(names) == len(ref["modes"]) and all("Hz modal" in n for n in names)
+    assert f"{ref['modes'][0]['modal_frequency_Hz']:.3}"[:3] in names[0]
     lay = layout(dash, MODES_PLOT)
     assert lay["xaxis"]["type"] == "category"
     assert list(traces(dash, MODES_PLOT)[0]["x"]) == ref["nodes"]

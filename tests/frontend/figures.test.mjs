@@ -180,7 +180,7 @@ test('mode shapes: normalised to max |x| = 1 with the largest entry positive', (
   assert.deepEqual(m.modes[1].shape, [-0.25, 0.05, 1]);
   const fig = modeShapeFigure(m);
   assert.equal(fig.data.length, 1, 'the rigid-body mode is hidden by default');
-  assert.match(fig.data[0].name, /mode 2 — 42 Hz, ζ 5 %/);
+  assert.match(fig.data[0].name, /mode 2 — 42 Hz modal, ζ 5 %/, 'a bare frequency_Hz (older servers) is |λ|/2π: the modal frequency');
   assert.equal(modeShapeFigure(m, { showRigid: true }).data.length, 2);
   assert.equal(modeRows(m)[1].frequency_rpm_order2, 1260);
   assertUnitsOnAxes(fig);
@@ -246,7 +246,7 @@ test('curveXY recognises the API\'s curve shapes', () => {
 test('modes in the core\'s ModalResult shape', () => {
   const m = normalizeModes({ nodes: ['primary', 'secondary'], frequencies_Hz: [12.5, 80], damping_ratios: [0.02, 0.1], shapes_real: [[1, 0.5], [-0.2, 1]] });
   assert.equal(m.modes.length, 2);
-  assert.equal(m.modes[1].frequency_Hz, 80);
+  assert.equal(m.modes[1].modal_frequency_Hz, 80);
   assert.deepEqual(m.modes[0].shape, [1, 0.5]);
   assert.equal(m.modes[1].damping_ratio, 0.1);
 });
@@ -294,7 +294,7 @@ test('server shapes: modes, Campbell, dynamic stiffness, order tracks, observer'
   const modes = normalizeModes({ model: 'x', speed_rpm: 2000, friction: 'stuck', stiffness: 'tangent', nodes: ['primary', 'secondary'],
     modes: [{ index: 1, frequency_Hz: 12.5, damping_ratio: 0.1, label: 'secondary / primary', shape: [-0.4, 1], shape_imag: [0, 0] }], undamped: [] });
   assert.deepEqual(modes.nodes, ['primary', 'secondary']);
-  assert.equal(modes.modes[0].frequency_Hz, 12.5);
+  assert.equal(modes.modes[0].modal_frequency_Hz, 12.5);
   assert.deepEqual(modes.modes[0].shape, [-0.4, 1]);
   assertUnitsOnAxes(modeShapeFigure(modes), { except: ['x'] });
 

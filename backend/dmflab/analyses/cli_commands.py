@@ -164,9 +164,36 @@ register("run-up", "simulated slow run-up analysed in the angle domain (003)", _
 def _modes_args(p):
     add_model_args(p)
     p.add_argument("--speed-rpm", type=float, default=None)
-    p.add_argument("--friction", default="stuck", choices=["stuck", "sliding"])
+    p.add_argument("--friction", default="stuck", choices=["stuck", "sliding", "equivalent"],
+                   help="stuck, sliding, or equivalent: friction and clearance elements by their describing "
+                        "function at the twist amplitude --amplitude-deg / --element-amplitude")
     p.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
+    p.add_argument("--amplitude-deg", type=float, default=None,
+                   help="friction=equivalent: twist amplitude across every friction/clearance element [°]")
+    p.add_argument("--element-amplitude", action="append", default=[], metavar="NAME=DEG",
+                   help="friction=equivalent: twist amplitude of one element [°] (repeatable)")
     p.add_argument("--f-max-hz", type=float, default=300.0)
+
+
+def _linear_kw(args) -> dict:
+    """linearize keywords from the CLI options (amplitudes in rad)."""
+    kw = dict(friction=args.friction, stiffness=args.stiffness)
+    per = {}
+    for item in args.element_amplitude:
+        name, sep, val = item.partition("=")
+        try:
+            per[name.strip()] = float(val) * DEG
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise ParameterError("--element-amplitude", "expects NAME=DEG", item)
+    if args.friction == "equivalent":
+        if args.amplitude_deg is None and not per:
+            raise ParameterError("--amplitude-deg", "friction=equivalent needs a twist amplitude")
+        kw.update(amplitude=None if args.amplitude_deg is None else args.amplitude_deg * DEG, amplitudes=per)
+    elif args.amplitude_deg is not None or per:
+        raise ParameterError("--amplitude-deg", "a twist amplitude only applies to --friction equivalent")
+    return kw
 
 
 def _modes_run(args):
@@ -174,7 +201,7 @@ def _modes_run(args):
     _, _, model = model_from_args(args)
     if args.speed_rpm is not None:
         model = model.with_speed(args.speed_rpm * RPM)
-    r = modes(linearize(model, friction=args.friction, stiffness=args.stiffness), f_max=args.f_max_hz)
+    r = modes(linearize(model, **_linear_kw(args)), f_max=args.f_max_hz)
     return dict(model=model.name, speed_rpm=model.speed / RPM, **r.as_dict())
 
 
@@ -191,8 +218,7 @@ def _camp_run(args):
     from .linear import campbell
     _, _, model = model_from_args(args)
     c = campbell(model, parse_values(args.speeds_rpm, "--speeds-rpm") * RPM,
-                 orders=tuple(parse_values(args.orders, "--orders")), friction=args.friction,
-                 stiffness=args.stiffness, f_max=args.f_max_hz)
+                 orders=tuple(parse_values(args.orders, "--orders")), f_max=args.f_max_hz, **_linear_kw(args))
     return dict(model=model.name, **c.as_dict())
 
 

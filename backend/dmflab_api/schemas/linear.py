@@ -9,21 +9,45 @@ from pydantic import Field, model_validator
 from ..problems import field_error
 from .common import Integer, ModelSpec, Out, Schema, integer, num, onum
 
-Friction = Literal["stuck", "sliding"]
+Friction = Literal["stuck", "sliding", "equivalent"]
 Stiffness = Literal["tangent", "secant"]
 
 SpeedRpm = Annotated[float, Field(ge=0, le=10_000.0, strict=True, allow_inf_nan=False,
                                   description="engine speed [rpm], range >= 0 and <= 10000")]
 Order = Annotated[float, Field(gt=0, le=48.0, strict=True, allow_inf_nan=False,
                                description="engine order [-], range > 0 and <= 48")]
+AmplitudeDeg = Annotated[float, Field(gt=0, le=180.0, strict=True, allow_inf_nan=False,
+                                      description="twist amplitude across the element [°], range > 0 and <= 180")]
 
 
 class _LinearOptions(Schema):
-    friction: Friction = Field("stuck", description="friction contacts held stuck (their stiffness acts) or "
-                                                    "sliding (only their viscous part acts)")
+    friction: Friction = Field("stuck", description="friction contacts held stuck (their stiffness acts), "
+                                                    "sliding (only their viscous part acts), or equivalent: every "
+                                                    "friction and clearance element replaced by its describing "
+                                                    "function at the twist amplitude amplitude_deg / amplitudes_deg "
+                                                    "(friction as the equivalent damper 4F/(π·ω·A) at each mode's "
+                                                    "own frequency, plus presliding stiffness for Jenkins/LuGre; "
+                                                    "backlash, contacts, end stops, staged springs as their "
+                                                    "first-harmonic stiffness about the operating twist)")
     stiffness: Stiffness = Field("tangent", description="spring stiffness at the operating point: tangent "
                                                         "(local slope) or secant (force/deflection)")
+    amplitude_deg: float | None = num("friction='equivalent': twist amplitude across every friction and clearance "
+                                      "element not named in amplitudes_deg", "°", None, gt=0.0, le=180.0)
+    amplitudes_deg: dict[str, AmplitudeDeg] | None = Field(
+        None, max_length=200, description="friction='equivalent': twist amplitude per element name [°], range > 0 "
+                                          "and <= 180 (overrides amplitude_deg for that element)")
     f_max_Hz: float = num("highest natural frequency reported", "Hz", 300.0, gt=0.0, le=100_000.0)
+
+    @model_validator(mode="after")
+    def _amplitude_with_equivalent(self):
+        if self.friction == "equivalent":
+            if self.amplitude_deg is None and not self.amplitudes_deg:
+                raise field_error("body.amplitude_deg", "friction='equivalent' needs a twist amplitude "
+                                                        "(amplitude_deg, or amplitudes_deg per element)")
+        elif self.amplitude_deg is not None or self.amplitudes_deg:
+            field = "body.amplitude_deg" if self.amplitude_deg is not None else "body.amplitudes_deg"
+            raise field_error(field, "a twist amplitude only applies to friction='equivalent'")
+        return self
 
 
 class ModesRequest(_LinearOptions):
@@ -36,8 +60,14 @@ class ModesRequest(_LinearOptions):
 
 
 class ModeOut(Out):
-    index: int = integer("mode number, ascending frequency", "-", ge=1)
-    frequency_Hz: float = onum("damped natural frequency |λ|/2π", "Hz", range="> 0")
+    index: int = integer("mode number, ascending modal frequency", "-", ge=1)
+    modal_frequency_Hz: float = onum("modal frequency |λ|/2π of the eigenvalue λ (the undamped natural "
+                                     "frequency of this damped mode)", "Hz", range="> 0")
+    damped_frequency_Hz: float = onum("damped natural frequency Im λ/2π = |λ|·√(1−ζ²)/2π (what the free decay "
+                                      "rings at)", "Hz", range=">= 0")
+    undamped_frequency_Hz: float | None = onum("frequency of the undamped normal mode (eigenproblem of K, M) "
+                                               "whose shape matches this mode best (MAC); null if none",
+                                               "Hz", range="> 0")
     damping_ratio: float = onum("damping ratio −Re λ/|λ|", "-", range="0 … 1")
     label: str = Field(..., description="the inertias that move most in this mode")
     shape: list[float] = Field(..., description="mode shape, real part, one entry per node of `nodes`, "
@@ -47,7 +77,7 @@ class ModeOut(Out):
 
 
 class UndampedModeOut(Out):
-    frequency_Hz: float = onum("undamped natural frequency from M and K", "Hz", range="> 0")
+    undamped_frequency_Hz: float = onum("undamped natural frequency: eigenproblem K·φ = ω²·M·φ", "Hz", range="> 0")
     shape: list[float] = Field(..., description="normal mode, one entry per node, largest entry +1 [-], range -1 … 1")
 
 
@@ -56,8 +86,10 @@ class ModesResponse(Out):
     speed_rpm: float = onum("engine speed of the operating point", "rpm", range=">= 0")
     friction: Friction
     stiffness: Stiffness
+    amplitudes_deg: dict[str, float] | None = Field(None, description="friction='equivalent': the twist amplitude "
+                                                                      "used per element [°]")
     nodes: list[str] = Field(..., description="the free inertias, engine side first")
-    modes: list[ModeOut] = Field(..., description="oscillatory modes up to f_max_Hz, ascending frequency")
+    modes: list[ModeOut] = Field(..., description="oscillatory modes up to f_max_Hz, ascending modal frequency")
     undamped: list[UndampedModeOut] = Field(..., description="undamped normal modes up to f_max_Hz")
 
 
@@ -87,18 +119,24 @@ class CrossingOut(Out):
     mode: int = integer("mode track (index into mode_labels, from 0)", "-", ge=0)
     mode_label: str
     speed_rpm: float = onum("speed where the order line meets the mode", "rpm", range=">= 0")
-    frequency_Hz: float = onum("frequency there", "Hz", range=">= 0")
+    modal_frequency_Hz: float = onum("modal frequency |λ|/2π there (= order·speed/60)", "Hz", range=">= 0")
 
 
 class CampbellResponse(Out):
     model: str = Field(..., description="preset name")
     speeds_rpm: list[float] = Field(..., description="engine speeds [rpm], range >= 0")
     orders: list[float] = Field(..., description="engine orders [-], range > 0")
-    frequencies_Hz: list[list[float | None]] = Field(..., description="[speed][mode] natural frequency [Hz], range > 0; "
-                                                                      "null where the mode was lost")
+    modal_frequencies_Hz: list[list[float | None]] = Field(..., description="[speed][mode] modal frequency |λ|/2π "
+                                                                            "[Hz], range > 0; null where the mode "
+                                                                            "was lost (the tracks and crossings)")
+    damped_frequencies_Hz: list[list[float | None]] = Field(..., description="[speed][mode] damped natural frequency "
+                                                                             "Im λ/2π [Hz], range >= 0; null where "
+                                                                             "the mode was lost")
     damping_ratios: list[list[float | None]] = Field(..., description="[speed][mode] damping ratio [-], range 0 … 1")
     mac_min: list[float] = Field(..., description="smallest MAC along each track [-], range 0 … 1")
     mode_labels: list[str] = Field(..., description="per track: the inertias that move most at the first speed")
     crossings: list[CrossingOut]
     friction: Friction
     stiffness: Stiffness
+    amplitudes_deg: dict[str, float] | None = Field(None, description="friction='equivalent': the twist amplitude "
+                                                                      "used per element [°]")

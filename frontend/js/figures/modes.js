@@ -1,18 +1,30 @@
 // Mode shapes (POST /api/modes): each mode's relative amplitude at every inertia, from the engine side
-// to the gearbox side, with its natural frequency in the legend.
+// to the gearbox side, with its frequencies in the legend. Each frequency says what it is: modal |λ|/2π
+// (the undamped natural frequency of the damped mode), damped Im λ/2π (what its free decay rings at),
+// undamped (eigenproblem of K and M alone).
 
 import { axisTitle, formatNumber } from '../units.js';
 import { baseLayout, color, emptyFigure } from './common.js';
 
-/** Normalise to {nodes[], modes: [{index, frequency_Hz, damping_ratio, shape[]}]}; shapes scaled to max |x| = 1. */
+const num = (x) => (typeof x === 'number' && Number.isFinite(x) ? x : null);
+
+/**
+ * Normalise to {nodes[], modes: [{index, modal_frequency_Hz, damped_frequency_Hz, undamped_frequency_Hz,
+ * damping_ratio, shape[]}], friction, amplitudes_deg}; shapes scaled to max |x| = 1. A bare `frequency_Hz`
+ * (servers before issue 15) was |λ|/2π: it is read as the modal frequency.
+ */
 export function normalizeModes(result) {
   if (!result) return { nodes: [], modes: [] };
   const nodes = result.nodes || result.node_names || result.free_nodes || [];
   let list = result.modes;
-  if (!Array.isArray(list) && Array.isArray(result.frequencies_Hz)) {
+  const modal = result.modal_frequencies_Hz || result.frequencies_Hz;
+  if (!Array.isArray(list) && Array.isArray(modal)) {
     // the core's ModalResult shape: parallel arrays, shapes [n_modes][n_nodes]
     const shapes = result.shapes_real || result.shapes || result.undamped_shapes || [];
-    list = result.frequencies_Hz.map((f, i) => ({ frequency_Hz: f, damping_ratio: result.damping_ratios ? result.damping_ratios[i] : null, shape: shapes[i] || [] }));
+    list = modal.map((f, i) => ({
+      modal_frequency_Hz: f, damped_frequency_Hz: result.damped_frequencies_Hz ? result.damped_frequencies_Hz[i] : null,
+      damping_ratio: result.damping_ratios ? result.damping_ratios[i] : null, shape: shapes[i] || [],
+    }));
   }
   const modes = (list || []).map((m, i) => {
     let shape = m.shape || m.mode_shape || m.vector || [];
@@ -23,22 +35,32 @@ export function normalizeModes(result) {
     const sgn = peak > 0 && shape[iPeak] < 0 ? -1 : 1;
     return {
       index: m.index ?? i + 1,
-      frequency_Hz: m.frequency_Hz ?? m.natural_frequency_Hz,
+      modal_frequency_Hz: num(m.modal_frequency_Hz ?? m.frequency_Hz ?? m.natural_frequency_Hz),
+      damped_frequency_Hz: num(m.damped_frequency_Hz),
+      undamped_frequency_Hz: num(m.undamped_frequency_Hz),
       damping_ratio: m.damping_ratio ?? null,
       shape: peak > 0 ? shape.map((v) => (sgn * v) / peak) : shape.slice(),
     };
   });
-  return { nodes, modes };
+  return { nodes, modes, friction: result.friction ?? null, amplitudes_deg: result.amplitudes_deg ?? null };
+}
+
+/** Legend text of a mode: modal and damped frequency and damping ratio. */
+export function modeLegend(m) {
+  const parts = [`mode ${m.index} — ${formatNumber(m.modal_frequency_Hz, 4)} Hz modal`];
+  if (m.damped_frequency_Hz !== null && m.damped_frequency_Hz !== undefined) parts.push(`${formatNumber(m.damped_frequency_Hz, 4)} Hz damped`);
+  if (m.damping_ratio !== null && m.damping_ratio !== undefined) parts.push(`ζ ${formatNumber(m.damping_ratio * 100, 3)} %`);
+  return parts.join(', ');
 }
 
 /** modeShapeFigure(modes, {include}) -> lines over the inertias; rigid-body modes (f ≈ 0) hidden by default. */
 export function modeShapeFigure({ nodes, modes }, { showRigid = false, uirevision = 'modes' } = {}) {
   const x = 'inertia (engine side → gearbox side)';
   const y = axisTitle('relative amplitude', '–');
-  const shown = (modes || []).filter((m) => showRigid || !(m.frequency_Hz < 1e-3));
+  const shown = (modes || []).filter((m) => showRigid || !(m.modal_frequency_Hz < 1e-3));
   if (shown.length === 0) return emptyFigure('no modes computed yet', { x, y, uirevision });
   const data = shown.map((m, i) => ({
-    type: 'scatter', mode: 'lines+markers', name: `mode ${m.index} — ${formatNumber(m.frequency_Hz, 4)} Hz${m.damping_ratio !== null ? `, ζ ${formatNumber(m.damping_ratio * 100, 3)} %` : ''}`,
+    type: 'scatter', mode: 'lines+markers', name: modeLegend(m),
     x: nodes, y: m.shape, line: { color: color(i), width: 2 }, marker: { size: 7, color: color(i) },
   }));
   const layout = baseLayout({ uirevision, x, y });
@@ -50,14 +72,18 @@ export function modeShapeFigure({ nodes, modes }, { showRigid = false, uirevisio
 
 export const MODE_COLUMNS = [
   { key: 'index', label: 'mode', unit: '' },
-  { key: 'frequency_Hz', label: 'natural frequency', unit: 'Hz' },
-  { key: 'frequency_rpm_order2', label: 'resonance speed, order 2', unit: 'rpm' },
+  { key: 'modal_frequency_Hz', label: 'modal |λ|/2π', unit: 'Hz' },
+  { key: 'damped_frequency_Hz', label: 'damped Im λ/2π', unit: 'Hz' },
+  { key: 'undamped_frequency_Hz', label: 'undamped (K, M)', unit: 'Hz' },
+  { key: 'frequency_rpm_order2', label: 'order-2 speed', unit: 'rpm' },
   { key: 'damping_pct', label: 'damping ratio', unit: '%' },
 ];
 
 export function modeRows({ modes }) {
   return (modes || []).map((m) => ({
-    index: m.index, frequency_Hz: m.frequency_Hz, frequency_rpm_order2: (m.frequency_Hz * 60) / 2,
+    index: m.index, modal_frequency_Hz: m.modal_frequency_Hz, damped_frequency_Hz: m.damped_frequency_Hz,
+    undamped_frequency_Hz: m.undamped_frequency_Hz,
+    frequency_rpm_order2: m.modal_frequency_Hz === null ? null : (m.modal_frequency_Hz * 60) / 2,
     damping_pct: m.damping_ratio === null ? null : m.damping_ratio * 100,
   }));
 }

@@ -85,20 +85,26 @@ export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision
   return { data, layout };
 }
 
-/** Normalise a Campbell answer: {speed_rpm[], modes: [{name, frequency_Hz[]}], orders: [k]}. */
+/**
+ * Normalise a Campbell answer: {speed_rpm[], modes: [{name, frequency_Hz[]}], orders: [k]}. A track's
+ * frequency_Hz is the modal frequency |λ|/2π (the server's modal_frequencies_Hz; a bare frequencies_Hz
+ * of servers before issue 15 was the same quantity), damped_frequency_Hz[] Im λ/2π when given.
+ */
 export function normalizeCampbell(result, orders = []) {
   if (!result) return { speed_rpm: [], modes: [], orders };
   const speed = result.speed_rpm || result.speeds_rpm || [];
-  if (!result.modes && Array.isArray(result.frequencies_Hz) && Array.isArray(result.frequencies_Hz[0])) {
-    // the core's CampbellDiagram shape: frequencies_Hz[speed][mode], null where a mode was lost
-    const nModes = result.frequencies_Hz[0].length;
+  const grid = result.modal_frequencies_Hz || result.frequencies_Hz;
+  if (!result.modes && Array.isArray(grid) && Array.isArray(grid[0])) {
+    // the core's CampbellDiagram shape: modal_frequencies_Hz[speed][mode], null where a mode was lost
+    const nModes = grid[0].length;
     const labels = result.mode_labels || [];
+    const col = (g, k) => (Array.isArray(g) ? g.map((row) => (row[k] === null ? NaN : row[k])) : null);
     const modes = Array.from({ length: nModes }, (_, k) => ({
-      name: labels[k] || `mode ${k + 1}`, frequency_Hz: result.frequencies_Hz.map((row) => (row[k] === null ? NaN : row[k])),
+      name: labels[k] || `mode ${k + 1}`, frequency_Hz: col(grid, k), damped_frequency_Hz: col(result.damped_frequencies_Hz, k),
     }));
     const ord = (result.orders || orders).map((o) => (typeof o === 'object' ? o.order : o));
-    const crossings = Array.isArray(result.crossings) ? result.crossings.map((c) => ({ ...c, mode: typeof c.mode === 'number' ? (labels[c.mode] || `mode ${c.mode + 1}`) : c.mode })) : undefined;
-    return { speed_rpm: speed, modes, orders: ord, crossings };
+    const crossings = Array.isArray(result.crossings) ? result.crossings.map((c) => ({ ...c, frequency_Hz: c.modal_frequency_Hz ?? c.frequency_Hz, mode: typeof c.mode === 'number' ? (labels[c.mode] || `mode ${c.mode + 1}`) : c.mode })) : undefined;
+    return { speed_rpm: speed, modes, orders: ord, crossings, friction: result.friction ?? null };
   }
   const modes = (result.modes || result.natural_frequencies || []).map((m, i) => {
     if (Array.isArray(m)) return { name: `mode ${i + 1}`, frequency_Hz: m };
@@ -132,10 +138,10 @@ export function campbellCrossings({ speed_rpm: n, modes, orders }) {
   return out;
 }
 
-/** campbellFigure(campbell) -> natural frequencies against speed, order lines dashed, crossings marked. */
+/** campbellFigure(campbell) -> modal frequencies |λ|/2π against speed, order lines dashed, crossings marked. */
 export function campbellFigure(campbell, { uirevision = 'campbell' } = {}) {
   const x = axisTitle('engine speed', 'rpm');
-  const y = axisTitle('frequency', 'Hz');
+  const y = axisTitle('modal frequency |λ|/2π', 'Hz');
   if (!campbell || campbell.speed_rpm.length === 0) return emptyFigure('no Campbell diagram computed yet', { x, y, uirevision });
   const n = campbell.speed_rpm;
   const data = campbell.modes.map((m, i) => ({ type: 'scatter', mode: 'lines', name: m.name, x: n, y: finiteOnly(m.frequency_Hz), line: { color: color(i), width: 2.5 } }));

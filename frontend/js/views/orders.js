@@ -3,13 +3,14 @@
 // overlaid on them, and the Campbell diagram (POST /api/campbell, recomputed as the model changes).
 
 import { isAbort } from '../api.js';
-import { JobRunner, numberField, numberListField, optionField, PlotPanel, setFieldError } from '../components.js';
+import { JobRunner, numberField, numberListField, optionField, PlotPanel, selectField, setFieldError } from '../components.js';
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../figures/orders.js';
 import { frequencyGrid } from '../figures/stiffness.js';
 import { emptyFigure } from '../figures/common.js';
 import { debouncedCompute, scaffold } from './common.js';
+import { FRICTION_CHOICES, FRICTION_HELP, frictionRequest } from './modes.js';
 
 const emptyFigureFor = (x, y = 'order amplitude') => emptyFigure('', { x, y });
 
@@ -25,6 +26,9 @@ export const ORDER_OPTIONS = {
   upTo: { type: 'num', default: 6000 },
   upRate: { type: 'num', default: 14 },
   upRevs: { type: 'num', default: 8 },
+  // the Campbell diagram's linearisation: sliding by default, so the arc-spring DMF mode is on it
+  friction: { type: 'str', default: 'sliding' },
+  amplitude: { type: 'num', default: 10 },
 };
 
 /** The server's bound of a run-up job: at most this much simulated time [s]. */
@@ -61,7 +65,7 @@ export function runUpErrors(o) {
 
 export function campbellRequest(model, o) {
   const n = Math.min(Math.max(o.points, 24), CAMPBELL_MAX_SPEEDS);
-  return { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, n, false), orders: o.orders };
+  return { model, speeds_rpm: frequencyGrid(o.nmin, o.nmax, n, false), orders: o.orders, ...frictionRequest(o) };
 }
 
 export function mountOrdersView(root, ctx) {
@@ -101,6 +105,13 @@ export function mountOrdersView(root, ctx) {
     h('span.group-label', { text: 'simulated run-up, angle domain' }),
     ...Object.values(upFields),
     h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startRunUp() }, 'Run run-up'))));
+  const campAmplitude = numberField({ label: 'twist amplitude', unit: '°', field: 'amplitude_deg', value: o.amplitude, min: 0.01, max: 180, help: 'across each friction/clearance element', onChange: (x) => { v.setOpt('amplitude', x); if (o.friction === 'equivalent') { runCampbell(); runCampbell.flush(); } } });
+  const syncCampAmplitude = () => { campAmplitude.hidden = o.friction !== 'equivalent'; };
+  syncCampAmplitude();
+  v.controls.append(h('div.control-group.campbell-controls', { role: 'group', 'aria-label': 'Campbell diagram' },
+    h('span.group-label', { text: 'Campbell diagram: modal frequency |λ|/2π' }),
+    selectField({ label: 'friction', field: 'friction', value: o.friction, choices: FRICTION_CHOICES, help: FRICTION_HELP, onChange: (x) => { v.setOpt('friction', x); syncCampAmplitude(); runCampbell(); runCampbell.flush(); } }),
+    campAmplitude));
   const outdated = h('div.message.message-info.tracks-outdated', { hidden: true }, 'The model changed since these tracks: run them again to update.');
   const resultFor = { stepped: null, runUp: null };
   const markOutdated = () => { const key = JSON.stringify(ctx.model()); outdated.hidden = !Object.values(resultFor).some((k) => k && k !== key); };
