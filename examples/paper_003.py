@@ -173,7 +173,7 @@ def fig7(g: Gallery, s: dict):
         model = get_preset(PRESET).build({**ov, "throttle": LOADS["high"]})
         c = campbell(model, speeds * RPM, orders=(0.5, 1.0, 1.5, 2.0, 4.0), friction="sliding", stiffness="tangent",
                      f_max=150.0)
-        p = Panel(f"{label}, 40 % throttle", SPEED, "frequency [Hz]")
+        p = Panel(f"{label}, 40 % throttle", SPEED, "modal frequency |λ|/2π [Hz]")
         for k in range(c.modal_frequencies.shape[1]):
             p.add(f"mode {k + 1} ({c.mode_labels[k]})", speeds, c.modal_frequencies[:, k], "line")
         for q in c.orders:      # order lines up to the modes' range (f_max)
