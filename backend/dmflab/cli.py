@@ -116,8 +116,8 @@ def _load_extensions():
     """Analyses and the server register their commands on import (kept out of the core import path)."""
     import importlib
 
-    for mod in ("dmflab.analyses.cli_commands", "dmflab.calibration.cli_commands", "dmflab.diagnosis.cli_commands",
-                "dmflab_api.cli_commands"):
+    for mod in ("dmflab.analyses.cli_commands", "dmflab.analyses.engine_start_cli", "dmflab.calibration.cli_commands",
+                "dmflab.diagnosis.cli_commands", "dmflab_api.cli_commands"):
         try:
             importlib.import_module(mod)
         except ModuleNotFoundError as exc:

@@ -658,3 +658,30 @@ def calibration_response(preset, ident, x0, comparisons) -> dict:
             "history": [dict(iteration=i + 1, stage=h["stage"], cost=h["cost"]) for i, h in enumerate(d["history"])],
             "cost_before": d["initial_cost"], "cost_after": d["cost"], "comparisons": json_safe(comparisons),
             "identification": d}
+
+# ------------------------------------------------------------------------------ engine start
+def engine_start_inputs(req):
+    """(preset name, the core's keyword arguments) of an EngineStartRequest."""
+    from dmflab.analyses.engine_start import StartSettings
+
+    preset, values, _model = model_from_spec(req.model)
+    overrides = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+    kw = {k: v for k, v in req.settings.model_dump(exclude_unset=True).items() if v is not None}
+    if req.cylinder_factors is not None:
+        kw["cylinder_factors"] = tuple(req.cylinder_factors)
+    if req.misfire is not None:
+        kw["misfire"] = req.misfire
+    try:
+        settings = StartSettings(**kw)
+    except ParameterError as exc:
+        raise field_error(f"body.settings.{exc.parameter}", exc.rule, detail=str(exc)) from None
+    return preset.name, dict(case=req.case, settings=settings, overrides=overrides, duration=req.duration_s,
+                             output_step=req.output_step_s)
+
+
+def engine_start_response(result) -> dict:
+    """The core's one serializer (EngineStartResult.as_dict), non-finite numbers as null."""
+    from dmflab.cli import _jsonable
+
+    return _jsonable(result.as_dict(histories=True))
+

@@ -7,6 +7,7 @@ import { allowPlotly, loadPlotly } from './plotly-loader.js';
 import { decodeState, defaultOptions, encodeState } from './state.js';
 import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
 import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
+import { mountEngineStartView, START_OPTIONS } from './views/engineStart.js';
 import { GALLERY_OPTIONS, mountGalleryView } from './views/gallery.js';
 import { HYSTERESIS_OPTIONS, mountHysteresisView } from './views/hysteresis.js';
 import { mountModelPanel } from './views/modelPanel.js';
@@ -30,6 +31,7 @@ const VIEWS = {
   study: ['view-study', mountStudyView, STUDY_OPTIONS],
   diagnosis: ['view-diagnosis', mountDiagnosisView, DIAGNOSIS_OPTIONS],
   observer: ['view-observer', mountObserverView, OBSERVER_OPTIONS],
+  start: ['view-start', mountEngineStartView, START_OPTIONS],
   gallery: ['view-gallery', mountGalleryView, GALLERY_OPTIONS],
 };
 const DEFAULT_VIEW = 'hysteresis';

@@ -286,7 +286,9 @@ class EngineTorque(TorqueExcitation):
     cylinder pressure p(ψ) from a single-zone closed cycle (polytropic compression and expansion,
     Wiebe heat release scaled by the throttle, so p = p_motored + throttle·p_combustion exactly).
     Cylinder c fires at crank angle 4π·k_c/N (k_c its place in the firing order), so the sum keeps the
-    orders N/2, N, … for equal cylinders; `cylinder_factors` scale single cylinders (misfire = 0).
+    orders N/2, N, … for equal cylinders; `cylinder_factors` scale the heat released in single
+    cylinders (IMEP variation; 0 = misfire) and `misfire` (a cylinder number 1..N, or None) cuts the
+    fuel of one cylinder, which then only compresses and expands: orders 0.5, 1, 1.5, … appear.
     The result is kept as a half-order Fourier series up to `max_order`:
         T(θ, ω) = Σ_k [a_k + ω²·c_k]·cos(kθ/2) + [b_k + ω²·d_k]·sin(kθ/2) − T_friction
     [N·m], θ the crank angle of the node (0 = firing TDC of cylinder 1).
@@ -300,6 +302,7 @@ class EngineTorque(TorqueExcitation):
     cylinder_factors: tuple[float, ...] = ()
     friction_torque: float = 0.0
     max_order: float = 12.0
+    misfire: int | None = None
 
     def _validate(self):
         if isinstance(self.cylinders, bool) or int(self.cylinders) != self.cylinders or not 1 <= self.cylinders <= 16:
@@ -317,6 +320,19 @@ class EngineTorque(TorqueExcitation):
                 v.nonnegative(f"torque[{self.node}].cylinder_factors[{i}]", f)
         v.nonnegative(f"torque[{self.node}].friction_torque", self.friction_torque)
         v.in_range(f"torque[{self.node}].max_order", self.max_order, 0.5, 48.0)
+        if self.misfire is not None:
+            if (isinstance(self.misfire, bool) or int(self.misfire) != self.misfire
+                    or not 1 <= self.misfire <= self.cylinders):
+                raise ParameterError(f"torque[{self.node}].misfire",
+                                     f"must be a cylinder number 1..{self.cylinders} or None", self.misfire)
+            object.__setattr__(self, "misfire", int(self.misfire))
+
+    def combustion_factors(self) -> tuple[float, ...]:
+        """Heat-release factor of each cylinder 1..N [-]: `cylinder_factors` (default 1), 0 if misfiring."""
+        f = list(self.cylinder_factors or (1.0,) * self.cylinders)
+        if self.misfire is not None:
+            f[self.misfire - 1] = 0.0
+        return tuple(float(x) for x in f)
 
     # The series is a pure function of the (immutable) parameters; computed on demand by assembly.
     def fourier_series(self, n_grid: int = 2880):
@@ -385,9 +401,29 @@ def _cylinder_curves(g: EngineGeometry, n: int):
     return psi, t_motored, t_comb, t_mass
 
 
-def engine_fourier_series(e: EngineTorque, n_grid: int = 2880):
+@dataclass(frozen=True)
+class EngineSeriesParts:
+    """Half-order Fourier coefficients of a multi-cylinder engine's torque, by part [N·m].
+
+    T(θ, ω, u) = Σ_k [mot_a + u·comb_a + ω²·mass_a]_k·cos(kθ/2) + [mot_b + u·comb_b + ω²·mass_b]_k·sin(kθ/2)
+    mot: gas torque of the motored engine (compression and expansion, no fuel); comb: the combustion
+    part at throttle (fuel) u = 1 with the cylinders' factors; mass: oscillating-mass torque per ω²
+    [N·m·s²/rad²]. θ: crank angle, 0 at firing TDC of cylinder 1.
+    """
+
+    k: np.ndarray
+    mot_a: np.ndarray
+    mot_b: np.ndarray
+    comb_a: np.ndarray
+    comb_b: np.ndarray
+    mass_a: np.ndarray
+    mass_b: np.ndarray
+
+
+def engine_series_parts(e: EngineTorque, n_grid: int = 2880) -> EngineSeriesParts:
+    """Motored, combustion (per unit throttle) and mass parts of the engine's half-order series."""
     psi, t_mot, t_comb, t_mass = _cylinder_curves(e.geometry, n_grid)
-    factors = e.cylinder_factors or tuple(1.0 for _ in range(e.cylinders))
+    factors = e.combustion_factors()
     kmax = int(round(2 * e.max_order))
     k = np.arange(kmax + 1)
     # single-cylinder half-order coefficients: T(ψ) = Σ A_k cos(kψ/2) + B_k sin(kψ/2)
@@ -399,10 +435,7 @@ def engine_fourier_series(e: EngineTorque, n_grid: int = 2880):
     def coeffs(curve):
         return w * (basis_c @ curve), w * (basis_s @ curve)
 
-    gas_a = np.zeros(k.size)
-    gas_b = np.zeros(k.size)
-    mass_a = np.zeros(k.size)
-    mass_b = np.zeros(k.size)
+    out = {name: np.zeros(k.size) for name in ("mot_a", "mot_b", "comb_a", "comb_b", "mass_a", "mass_b")}
     ga_m, gb_m = coeffs(t_mot)
     ga_c, gb_c = coeffs(t_comb)
     ma, mb = coeffs(t_mass)
@@ -412,14 +445,46 @@ def engine_fourier_series(e: EngineTorque, n_grid: int = 2880):
         f = factors[cyl - 1]
         cs, sn = np.cos(k * shift / 2), np.sin(k * shift / 2)
         # T_c(θ) = T_1(θ − shift): rotate the coefficients
-        ga = ga_m + e.throttle * f * ga_c
-        gb = gb_m + e.throttle * f * gb_c
-        gas_a += ga * cs - gb * sn
-        gas_b += ga * sn + gb * cs
-        mass_a += ma * cs - mb * sn
-        mass_b += ma * sn + mb * cs
+        for name, (a, b) in (("mot", (ga_m, gb_m)), ("comb", (f * ga_c, f * gb_c)), ("mass", (ma, mb))):
+            out[name + "_a"] += a * cs - b * sn
+            out[name + "_b"] += a * sn + b * cs
+    return EngineSeriesParts(k=k, **out)
+
+
+def engine_fourier_series(e: EngineTorque, n_grid: int = 2880):
+    p = engine_series_parts(e, n_grid)
+    gas_a = p.mot_a + e.throttle * p.comb_a
+    gas_b = p.mot_b + e.throttle * p.comb_b
     gas_a[0] -= e.friction_torque
-    return k, gas_a, gas_b, mass_a, mass_b
+    return p.k, gas_a, gas_b, p.mass_a.copy(), p.mass_b.copy()
+
+
+def cylinder_torque_curves(g: EngineGeometry, n: int = 2880):
+    """One cylinder over its cycle ψ ∈ [0, 4π) on n points (ψ = 0 at its firing TDC): returns ψ [rad],
+    the motored gas torque [N·m], the combustion gas torque at full load [N·m] and the mass torque
+    per ω² [N·m·s²/rad²]."""
+    return _cylinder_curves(g, n)
+
+
+def cylinder_pressure(g: EngineGeometry, n: int = 2880, *, throttle: float = 0.0):
+    """Cylinder pressure [Pa] over ψ ∈ [0, 4π) (ψ [rad], 0 at firing TDC) at a throttle [-], and the
+    cylinder volume [m³]: the closed cycle of `_cylinder_curves` (polytropic, Wiebe heat release)."""
+    psi, t_mot, t_comb, _ = _cylinder_curves(g, n)
+    r = g.stroke / 2
+    lam = r / g.conrod
+    area = np.pi * g.bore ** 2 / 4
+    s = np.sin(psi)
+    root = np.sqrt(1 - lam ** 2 * s ** 2)
+    dx = -r * s - r * lam * s * np.cos(psi) / root
+    x = r * np.cos(psi) + g.conrod * root
+    vol = area * g.stroke / (g.compression_ratio - 1) + area * (g.conrod + r - x)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = np.where(np.abs(dx) > 1e-9 * r, -(t_mot + throttle * t_comb) / (area * dx), np.nan) + g.crankcase_pressure
+    # at the dead centres dx = 0: the torque carries no pressure information; interpolate
+    bad = ~np.isfinite(p)
+    if bad.any():
+        p[bad] = np.interp(psi[bad], psi[~bad], p[~bad])
+    return psi, p, vol
 
 
 def engine_mean_torque(e: EngineTorque) -> float:
@@ -428,4 +493,97 @@ def engine_mean_torque(e: EngineTorque) -> float:
     return float(a[0])
 
 
-TORQUE_TYPES = {c.kind: c for c in (ConstantTorque, OrderTorque, SpeedLoad, SpeedControl, TorqueSeries, EngineTorque)}
+@dataclass(frozen=True, kw_only=True)
+class StartingEngine(TorqueExcitation):
+    """The engine of `engine` at low speed: starter, fuel window with an idle-speed governor, friction.
+
+    T = T_mot(θ) + u·T_comb(θ) + ω²·T_mass(θ) + T_st − T_fr     (series of `EngineSeriesParts`)
+    u  = clip(u_ff + k_gov·(ω_idle − ω), 0, u_max)  for t_fuel_on ≤ t < t_fuel_off, else 0 (fuel cut)
+    T_st = T_stall·max(0, 1 − ω/ω_free)·min(1, t/t_rise)  for t < t_starter_off, else 0
+         (a series-wound DC starter's falling torque/speed line seen through the ring gear, rising over
+          t_rise as the pinion engages and the current builds up; the pinion's overrunning clutch means
+          it never brakes the engine)
+    T_fr = T_f0·tanh(ω/ω_ε) + c_f·ω  (Coulomb part smoothed over ω_ε so the engine can come to rest
+          and rock back against the last compression)
+    ω: the node's absolute speed; θ its absolute angle (run the model with zero reference speed).
+    u_ff defaults to the fuel that balances T_fr at idle (no steady governor error without load).
+    The governor acts on the instantaneous speed (no state): a proportional idle-speed controller.
+    Oscillating-mass torque at constant speed only (the θ̈-term of the variable inertia is omitted).
+    Units: [N·m, rad/s, s, 1/(rad/s), N·m·s/rad].
+    """
+
+    kind: ClassVar[str] = "engine_start"
+    engine: EngineTorque
+    starter_stall_torque: float = 250.0
+    starter_free_speed: float = 350.0 * 2 * math.pi / 60
+    starter_off_time: float = 1.0
+    starter_rise_time: float = 0.03
+    fuel_on_time: float = 0.25
+    fuel_off_time: float = 1e30
+    idle_speed: float = 800.0 * 2 * math.pi / 60
+    governor_gain: float = 0.005
+    fuel_feedforward: float | None = None
+    max_fuel: float = 0.35
+    friction_torque: float = 12.0
+    friction_viscous: float = 0.02
+    friction_smoothing: float = 2.0
+
+    def _validate(self):
+        n = self.node
+        if not isinstance(self.engine, EngineTorque):
+            raise ParameterError(f"torque[{n}].engine", "must be an EngineTorque", type(self.engine).__name__)
+        for a in ("starter_stall_torque", "starter_off_time", "fuel_on_time", "governor_gain",
+                  "friction_torque", "friction_viscous"):
+            v.nonnegative(f"torque[{n}].{a}", getattr(self, a))
+        for a in ("starter_free_speed", "idle_speed", "friction_smoothing", "starter_rise_time"):
+            v.positive(f"torque[{n}].{a}", getattr(self, a))
+        v.in_range(f"torque[{n}].max_fuel", self.max_fuel, 0.0, 1.0)
+        if not self.fuel_off_time > self.fuel_on_time:
+            raise ParameterError(f"torque[{n}].fuel_off_time", "must be after fuel_on_time", self.fuel_off_time)
+        if self.fuel_feedforward is not None:
+            v.in_range(f"torque[{n}].fuel_feedforward", self.fuel_feedforward, 0.0, 1.0)
+
+    def series(self) -> EngineSeriesParts:
+        return engine_series_parts(self.engine)
+
+    def friction(self, omega):
+        """Engine friction torque T_fr(ω) [N·m] (positive against positive ω)."""
+        return self.friction_torque * np.tanh(np.asarray(omega) / self.friction_smoothing) + self.friction_viscous * np.asarray(omega)
+
+    def feedforward_fuel(self) -> float:
+        """u_ff [-]: given, or the fuel whose mean combustion torque balances T_fr(ω_idle)."""
+        if self.fuel_feedforward is not None:
+            return float(self.fuel_feedforward)
+        comb = float(self.series().comb_a[0])
+        if comb <= 0:
+            return 0.0
+        return float(min(max(self.friction(self.idle_speed) / comb, 0.0), 1.0))
+
+    def fuel(self, t, omega):
+        """Fuel (throttle) command u(t, ω) [-]."""
+        t = np.asarray(t, float)
+        u = np.clip(self.feedforward_fuel() + self.governor_gain * (self.idle_speed - np.asarray(omega)), 0.0, self.max_fuel)
+        return np.where((t >= self.fuel_on_time) & (t < self.fuel_off_time), u, 0.0)
+
+    def starter(self, t, omega):
+        """Starter torque at the crankshaft T_st(t, ω) [N·m]."""
+        t = np.asarray(t, float)
+        ts = (self.starter_stall_torque * np.maximum(0.0, 1.0 - np.asarray(omega) / self.starter_free_speed)
+              * np.minimum(1.0, t / self.starter_rise_time))
+        return np.where(t < self.starter_off_time, ts, 0.0)
+
+    def torque(self, t, theta, omega):
+        """T(t, θ, ω) [N·m] evaluated in numpy (the kernel evaluates the same expression)."""
+        p = self.series()
+        th = np.asarray(theta, float)[..., None]
+        c = np.cos(p.k * th / 2)
+        sn = np.sin(p.k * th / 2)
+        w2 = np.asarray(omega, float) ** 2
+        mot = c @ p.mot_a + sn @ p.mot_b
+        comb = c @ p.comb_a + sn @ p.comb_b
+        mass = c @ p.mass_a + sn @ p.mass_b
+        return mot + self.fuel(t, omega) * comb + w2 * mass + self.starter(t, omega) - self.friction(omega)
+
+
+TORQUE_TYPES = {c.kind: c for c in (ConstantTorque, OrderTorque, SpeedLoad, SpeedControl, TorqueSeries, EngineTorque,
+                                    StartingEngine)}

@@ -40,7 +40,9 @@ class Model:
 
     speed: the mean (reference) speed Ω of the root node [rad/s]; every node turns at n·Ω on average,
     n its speed ratio from the gear ratios. speed_ramp: dΩ/dt [rad/s²] for run-ups. The DMF's
-    centrifugal effects use n·Ω (the issue's "the DMF spins at its mean speed").
+    centrifugal effects use n·Ω (the issue's "the DMF spins at its mean speed"); with
+    centrifugal="absolute" the friction normal forces use the node's absolute speed instead (engine
+    start and stop, run at zero reference speed, where the mean speed is the unknown).
     """
 
     name: str
@@ -53,6 +55,7 @@ class Model:
     root: str | None = None
     description: str = ""
     signals: dict = field(default_factory=dict, compare=False, hash=False)
+    centrifugal: str = "reference"
 
     def __post_init__(self):
         object.__setattr__(self, "inertias", tuple(self.inertias))
@@ -61,6 +64,8 @@ class Model:
         object.__setattr__(self, "torques", tuple(self.torques))
         object.__setattr__(self, "speed", v.finite("speed", self.speed))
         object.__setattr__(self, "speed_ramp", v.finite("speed_ramp", self.speed_ramp))
+        if self.centrifugal not in ("reference", "absolute"):
+            raise ParameterError("centrifugal", "must be 'reference' or 'absolute'", self.centrifugal)
         self._check()
 
     # ------------------------------------------------------------------ structure

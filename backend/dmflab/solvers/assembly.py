@@ -24,7 +24,7 @@ from ..models.elements import (
 )
 from ..models.excitations import (
     CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque,
-    SpeedControl, SpeedLoad, TorqueSeries,
+    SpeedControl, SpeedLoad, StartingEngine, TorqueSeries,
 )
 from ..models.network import Model
 from . import layout as L
@@ -366,6 +366,15 @@ def assemble(model: Model) -> AssembledModel:
             kind = L.TQ_ENGINE
             ks, ga, gb, ma, mb = _engine_series(tq)
             vals = [float(len(ks))] + list(ga) + list(gb) + list(ma) + list(mb)
+        elif isinstance(tq, StartingEngine):
+            kind = L.TQ_ENGINE_START
+            sp = tq.series()
+            vals = ([float(len(sp.k))] + list(sp.mot_a) + list(sp.mot_b) + list(sp.comb_a) + list(sp.comb_b)
+                    + list(sp.mass_a) + list(sp.mass_b)
+                    + [tq.starter_stall_torque, tq.starter_free_speed, tq.starter_off_time, tq.fuel_on_time,
+                       tq.fuel_off_time, tq.idle_speed, tq.governor_gain, tq.feedforward_fuel(), tq.max_fuel,
+                       tq.friction_torque, tq.friction_viscous, tq.friction_smoothing, tq.starter_rise_time])
+            rates.append(tq.friction_torque / tq.friction_smoothing / inertia[tq.node])
         else:  # pragma: no cover
             raise ModelError(f"torque type {type(tq).__name__} is not supported by the kernel")
         trecs.append((kind, nidx[tq.node], len(fvals)))
@@ -411,7 +420,8 @@ def assemble(model: Model) -> AssembledModel:
         ip[p:p + L.TORQUE_ISTRIDE] = (kind, node, param_base + fo)
         p += L.TORQUE_ISTRIDE
 
-    fp = np.array([model.speed, model.speed_ramp, 0.0, float(node_foff)] + node_f + fvals, dtype=float)
+    fp = np.array([model.speed, model.speed_ramp, 0.0, float(node_foff),
+                   1.0 if model.centrifugal == "absolute" else 0.0] + node_f + fvals, dtype=float)
     if not np.all(np.isfinite(fp)):
         raise ModelError("assembled parameters contain non-finite values")
 

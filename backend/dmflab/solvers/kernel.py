@@ -22,6 +22,7 @@ from .layout import (
     MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, NODE_SCRATCH, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
     TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
 )
+from .layout import F_CENTRIFUGAL_ABS, TQ_ENGINE_START
 
 _PI = math.pi
 
@@ -300,7 +301,8 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
         work[o_ed + e] = d
         work[o_edd + e] = dd
         if typ == ET_COULOMB:
-            work[o_aux + e] = fp[off + 1] * _normal_force(fp, off + 4, work, o_et, o_ed, ratio_a * omega)
+            w_n = ratio_a * omega + fp[F_CENTRIFUGAL_ABS] * work[o_w + na]
+            work[o_aux + e] = fp[off + 1] * _normal_force(fp, off + 4, work, o_et, o_ed, w_n)
         else:
             work[o_aux + e] = 0.0
         if frozen:
@@ -851,6 +853,32 @@ def rhs(t, y, ip, fp, work, dy):
         elif kind == TQ_SERIES:
             n = int(fp[off])
             tq = _linear(t, fp[off + 1:off + 1 + n], fp[off + 1 + n:off + 1 + 2 * n], n)
+        elif kind == TQ_ENGINE_START:
+            # excitations.StartingEngine: motored + u·combustion + ω²·mass series, starter, friction
+            theta = ratio * theta_ref + phi
+            nk = int(fp[off])
+            a = off + 1
+            half = 0.5 * theta
+            c1 = math.cos(half)
+            s1 = math.sin(half)
+            ck = 1.0
+            sk = 0.0
+            w2 = w_abs * w_abs
+            t_mot = 0.0
+            t_comb = 0.0
+            for k in range(nk):
+                t_mot += (fp[a + k] + w2 * fp[a + 4 * nk + k]) * ck + (fp[a + nk + k] + w2 * fp[a + 5 * nk + k]) * sk
+                t_comb += fp[a + 2 * nk + k] * ck + fp[a + 3 * nk + k] * sk
+                ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            c = a + 6 * nk
+            u = 0.0
+            if fp[c + 3] <= t < fp[c + 4]:
+                u = fp[c + 7] + fp[c + 6] * (fp[c + 5] - w_abs)
+                u = min(max(u, 0.0), fp[c + 8])
+            t_st = 0.0
+            if t < fp[c + 2]:
+                t_st = fp[c] * max(0.0, 1.0 - w_abs / fp[c + 1]) * min(1.0, t / fp[c + 12])
+            tq = t_mot + u * t_comb + t_st - fp[c + 9] * math.tanh(w_abs / fp[c + 11]) - fp[c + 10] * w_abs
         else:  # TQ_ENGINE: half-order Fourier series, gas part + ω²·mass part
             theta = ratio * theta_ref + phi
             nk = int(fp[off])
@@ -1035,7 +1063,7 @@ def rhs(t, y, ip, fp, work, dy):
         elif e < ncoul0:
             # ---- pass 2a: state-based friction (LuGre, Jenkins); T_need only caps LuGre's F_s
             t_need = _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_T, o_acc)
-            omega_node = ratio_a * omega
+            omega_node = ratio_a * omega + fp[F_CENTRIFUGAL_ABS] * work[o_w + na]
             if typ == ET_LUGRE:
                 s0 = fp[off + 1]
                 s1 = fp[off + 2]

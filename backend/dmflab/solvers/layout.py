@@ -12,7 +12,8 @@ IP_HEADER = 13
 
 # ---- fp header
 F_OMEGA0, F_ALPHA, F_THETA0, F_NODE_OFF = 0, 1, 2, 3
-FP_HEADER = 4
+F_CENTRIFUGAL_ABS = 4   # 1: friction normal forces from the node's absolute speed (Model.centrifugal)
+FP_HEADER = 5
 
 NODE_ISTRIDE = 2     # [free index or -1, motion index or -1]
 NODE_FSTRIDE = 2     # [J, ratio]
@@ -31,6 +32,7 @@ MC_HARMONIC, MC_ORDER, MC_CARDAN, MC_SERIES = 1, 2, 3, 4
 
 # ---- torque excitation kinds
 TQ_CONST, TQ_ORDERS, TQ_SPEEDLOAD, TQ_SPEEDCTRL, TQ_SERIES, TQ_ENGINE = 1, 2, 3, 4, 5, 6
+TQ_ENGINE_START = 7   # excitations.StartingEngine: engine series by part + starter, governor, friction
 
 # ---- integrator status codes
 ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4

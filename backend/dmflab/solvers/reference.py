@@ -21,7 +21,7 @@ from ..models.elements import (
 )
 from ..models.excitations import (
     CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque, SpeedControl,
-    SpeedLoad, TorqueSeries,
+    SpeedLoad, StartingEngine, TorqueSeries,
 )
 from ..models.network import Model
 from .assembly import RIGID_CONTACT_RATE, AssembledModel, assemble, fractional_fit
@@ -151,6 +151,8 @@ class ReferenceRHS:
                 theta = r * th + phi[n]
                 c, s = np.cos(k * theta / 2), np.sin(k * theta / 2)
                 val = float(np.dot(ga + w_abs ** 2 * ma, c) + np.dot(gb + w_abs ** 2 * mb, s))
+            elif isinstance(tq, StartingEngine):
+                val = float(tq.torque(t, r * th + phi[n], w_abs))
             else:
                 raise TypeError(type(tq))
             torque[n] += val
@@ -248,7 +250,8 @@ class ReferenceRHS:
         self.last_torque.update(spring_T)
 
         def normal_force(nf: NormalForce, node):
-            f = nf.bias + nf.mass * nf.radius * (self.ratio[node] * om) ** 2
+            w_n = self.ratio[node] * om + (w[node] if m.centrifugal == "absolute" else 0.0)
+            f = nf.bias + nf.mass * nf.radius * w_n ** 2
             for tap in nf.taps:
                 T = spring_T[tap.element]
                 if tap.kind == "linear":

@@ -31,6 +31,7 @@ from pydantic import BaseModel
 from .. import operations
 from ..schemas.calibration import CalibrationRequest
 from ..schemas.diagnosis import DiagnoseRequest
+from ..schemas.engine_start import EngineStartRequest
 from ..schemas.hysteresis import HysteresisJobRequest, HysteresisRequest
 from ..schemas.linear import CampbellRequest, ModesRequest
 from ..schemas.rig import BackCalculationRequest
@@ -79,6 +80,9 @@ register_kind("run-up", RunUpRequest, operations.run_run_up,
               "order tracks of a simulated run-up (≤ 600 s simulated), angle domain")
 register_kind("observer", ObserverRequest, operations.run_observer,
               "torque observer on a simulated engine launch (≤ 60 s)")
+
+register_kind("engine-start", EngineStartRequest, operations.run_engine_start,
+              "engine start (cranking → idle) or stop (fuel cut → rest) through the DMF resonance (≤ 10 s simulated)")
 
 register_kind("calibration", CalibrationRequest, operations.run_calibration,
               "identify ≤ 6 preset parameters from ≤ 8 measured loops or stiffness tables, with uncertainty")

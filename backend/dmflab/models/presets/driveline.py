@@ -47,6 +47,11 @@ PARAMETERS = (
     P(name="throttle", value=0.4, unit="-", low=0.0, high=1.0, rule="fraction", source="003 §3 (20 % and 40 %)", description="throttle (fuel) position", group="excitation"),
     P(name="full_load_imep", value=26.0, unit="bar", low=5.0, high=30.0, si_scale=1e5, source="assumed (chosen with J_secondary, c_dmf, c_shaft: see the docstring)", description="indicated mean effective pressure at full throttle", group="engine"),
     P(name="engine_friction", value=10.0, unit="N·m", low=0.0, high=50.0, rule="nonnegative", source="assumed", description="mean engine friction torque", group="engine"),
+    P(name="misfire", value=0.0, unit="-", low=0.0, high=4.0, rule="nonnegative", source="issue 15 item 8 (0 = all cylinders fire)", description="misfiring cylinder 1–4 (its fuel cut: it only compresses and expands; orders 0.5, 1, 1.5 appear), 0 = none", group="engine"),
+    P(name="imep_factor_1", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (cylinder-to-cylinder IMEP variation of a passenger-car Diesel, ±2–10 %)", description="heat released in cylinder 1 relative to the others (half orders when ≠ 1)", group="engine"),
+    P(name="imep_factor_2", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (as imep_factor_1)", description="heat released in cylinder 2", group="engine"),
+    P(name="imep_factor_3", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (as imep_factor_1)", description="heat released in cylinder 3", group="engine"),
+    P(name="imep_factor_4", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (as imep_factor_1)", description="heat released in cylinder 4", group="engine"),
     P(name="J_primary", value=0.17, unit="kg·m²", low=0.05, high=0.5, source="assumed", description="crankshaft, pulley and DMF primary", group="inertias"),
     P(name="J_secondary", value=0.06, unit="kg·m²", low=0.02, high=0.3, source="assumed (chosen: see the docstring)", description="DMF secondary and clutch cover", group="inertias"),
     P(name="J_absorber", value=0.008, unit="kg·m²", low=0.0005, high=0.05, source="assumed", description="pendulum absorber, equivalent inertia", group="absorber"),
@@ -82,9 +87,13 @@ PARAMETERS = (
 
 
 def engine_of(p) -> EngineTorque:
+    misfire = int(round(p.get("misfire", 0.0)))
+    factors = tuple(p.get(f"imep_factor_{c}", 1.0) for c in range(1, 5))
     return EngineTorque(node="primary", cylinders=4, firing_order=(1, 3, 4, 2), throttle=p["throttle"],
                         geometry=EngineGeometry(full_load_imep=p["full_load_imep"]),
-                        friction_torque=p["engine_friction"], max_order=12.0)
+                        friction_torque=p["engine_friction"], max_order=12.0,
+                        cylinder_factors=() if all(f == 1.0 for f in factors) else factors,
+                        misfire=misfire or None)
 
 
 def build(p) -> Model:

@@ -1,0 +1,57 @@
+"""Job kind `engine-start`: engine start or stop through the DMF resonance (issue 15 item 7)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, create_model, model_validator
+
+from dmflab.analyses.engine_start import ASSUMED, PRESETS
+
+from ..problems import field_error
+from .common import Integer, ModelSpec, Schema, integer, num
+
+#: accepted values: the plausible range widened by this factor on both sides (exploration, not nonsense)
+_WIDEN = 3.0
+
+
+def _settings_fields():
+    fields = {}
+    for name, (default, low, high, unit, why) in ASSUMED.items():
+        lo = 0.0 if name in ("friction_viscous", "friction_torque", "starter_stall_torque", "gearbox_drag",
+                             "downstream_inertia") else low / _WIDEN
+        hi = min(high * _WIDEN, 1.0) if name == "max_fuel" else high * _WIDEN
+        fields[name] = (float | None, num(f"{why}; default {default:g}, plausible {low:g} … {high:g}", unit, None,
+                                          ge=lo, le=hi))
+    return fields
+
+
+EngineStartSettings = create_model(
+    "EngineStartSettings", __base__=Schema,
+    __doc__="Assumed values of the start/stop case; omitted ones keep their default (GET the kind's schema "
+            "for the plausible ranges).", **_settings_fields())
+
+
+class EngineStartRequest(Schema):
+    """Simulate an engine start (starter cranking → firing → idle) or stop (fuel cut at idle → rest) of a
+    DMF with the gearbox in neutral; report the peak twist, block impacts and the resonance crossing."""
+
+    model: ModelSpec
+    case: Literal["start", "stop"] = Field("start", description="start or stop")
+    settings: EngineStartSettings = Field(default_factory=EngineStartSettings,  # type: ignore[valid-type]
+                                          description="assumed values of the load case")
+    misfire: Integer | None = integer("misfiring cylinder (none if omitted)", "-", None, ge=1, le=4)
+    cylinder_factors: list[float] | None = Field(None, min_length=4, max_length=4,
+                                                 description="heat-release factor per cylinder 1–4 [-], each >= 0 and <= 2")
+    duration_s: float | None = num("simulated time (default 2 s start, fuel cut + 2 s stop)", "s", None, ge=0.2, le=10.0)
+    output_step_s: float = num("output step", "s", 5e-4, ge=1e-4, le=1e-2)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.model.preset not in PRESETS:
+            raise field_error("body.model.preset", f"engine start is defined for {', '.join(PRESETS)}")
+        if self.cylinder_factors is not None:
+            for i, f in enumerate(self.cylinder_factors):
+                if isinstance(f, bool) or not (0.0 <= f <= 2.0):
+                    raise field_error(f"body.cylinder_factors.{i}", "must be >= 0 and <= 2")
+        return self
