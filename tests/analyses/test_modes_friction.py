@@ -105,7 +105,7 @@ ELEMENTS = [
     (JenkinsFriction(name="j", a="a", b="ground", stiffness=2000.0, mu=1.0, radius=1.0, normal=F10), (0.004, 0.008, 0.02, 0.2), 0.0, 2e-3),
     (LuGreFriction(name="l", a="a", b="ground", sigma0=1e5, sigma1=0.0, sigma2=0.0, mu_c=0.1, mu_s=0.1, v_s=0.01,
                    radius=0.1, normal=NormalForce.constant(1000.0)), (0.002, 0.02, 0.2), 0.0, 2e-3),
-    (ContactSpring(name="cs", a="a", b="ground", stiffness=1e4, gap=0.005, rigid=False, damping=2.0), (0.003, 0.02), 0.002, 5e-3),
+    (ContactSpring(name="cs", a="a", b="ground", stiffness=1e4, gap=0.005, rigid=False, damping=2.0), (0.004, 0.02), 0.002, 5e-3),
     (EndStop(name="es", a="a", b="ground", stiffness=1e4, stop_angle=0.012, damping=1.0), (0.01, 0.02, 0.05), 0.004, 5e-3),
     (StagedSpring(name="ss", a="a", b="ground", stiffnesses=(1000.0, 5000.0), gaps=(0.0, 0.01), compression_only=False),
      (0.005, 0.02), 0.003, 5e-3),
