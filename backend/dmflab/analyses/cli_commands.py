@@ -175,18 +175,25 @@ def _modes_args(p):
     p.add_argument("--f-max-hz", type=float, default=300.0)
 
 
-def _linear_kw(args) -> dict:
-    """linearize keywords from the CLI options (amplitudes in rad)."""
+def _linear_kw(args, model) -> dict:
+    """linearize keywords from the CLI options (amplitudes in rad, element names checked)."""
+    from .linear import equivalent_elements
     kw = dict(friction=args.friction, stiffness=args.stiffness)
     per = {}
+    names = equivalent_elements(model)
     for item in args.element_amplitude:
         name, sep, val = item.partition("=")
         try:
             per[name.strip()] = float(val) * DEG
         except ValueError:
             sep = ""
-        if not sep or not name.strip():
-            raise ParameterError("--element-amplitude", "expects NAME=DEG", item)
+        if not sep or not name.strip() or not (math.isfinite(per[name.strip()]) and per[name.strip()] > 0):
+            raise ParameterError("--element-amplitude", "expects NAME=DEG with a finite amplitude > 0", item)
+        if name.strip() not in names:
+            raise ParameterError("--element-amplitude", "names no friction or clearance element of the model "
+                                 f"(those are: {', '.join(names) or 'none'})", item)
+    if args.amplitude_deg is not None and not (math.isfinite(args.amplitude_deg) and args.amplitude_deg > 0):
+        raise ParameterError("--amplitude-deg", "must be a finite twist amplitude > 0 [°]", args.amplitude_deg)
     if args.friction == "equivalent":
         if args.amplitude_deg is None and not per:
             raise ParameterError("--amplitude-deg", "friction=equivalent needs a twist amplitude")
@@ -201,7 +208,7 @@ def _modes_run(args):
     _, _, model = model_from_args(args)
     if args.speed_rpm is not None:
         model = model.with_speed(args.speed_rpm * RPM)
-    r = modes(linearize(model, **_linear_kw(args)), f_max=args.f_max_hz)
+    r = modes(linearize(model, **_linear_kw(args, model)), f_max=args.f_max_hz)
     return dict(model=model.name, speed_rpm=model.speed / RPM, **r.as_dict())
 
 
@@ -218,7 +225,7 @@ def _camp_run(args):
     from .linear import campbell
     _, _, model = model_from_args(args)
     c = campbell(model, parse_values(args.speeds_rpm, "--speeds-rpm") * RPM,
-                 orders=tuple(parse_values(args.orders, "--orders")), f_max=args.f_max_hz, **_linear_kw(args))
+                 orders=tuple(parse_values(args.orders, "--orders")), f_max=args.f_max_hz, **_linear_kw(args, model))
     return dict(model=model.name, **c.as_dict())
 
 
