@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, create_model, model_validator
 
@@ -10,6 +10,9 @@ from dmflab.analyses.engine_start import ASSUMED, PRESETS
 
 from ..problems import field_error
 from .common import Integer, ModelSpec, Schema, integer, num
+
+Factor = Annotated[float, Field(ge=0.0, le=2.0, strict=True, allow_inf_nan=False,
+                                description="heat-release factor of one cylinder [-], range >= 0 and <= 2")]
 
 #: accepted values: the plausible range widened by this factor on both sides (exploration, not nonsense)
 _WIDEN = 3.0
@@ -41,8 +44,8 @@ class EngineStartRequest(Schema):
     settings: EngineStartSettings = Field(default_factory=EngineStartSettings,  # type: ignore[valid-type]
                                           description="assumed values of the load case")
     misfire: Integer | None = integer("misfiring cylinder (none if omitted)", "-", None, ge=1, le=4)
-    cylinder_factors: list[float] | None = Field(None, min_length=4, max_length=4,
-                                                 description="heat-release factor per cylinder 1–4 [-], each >= 0 and <= 2")
+    cylinder_factors: list[Factor] | None = Field(None, min_length=4, max_length=4,
+                                                  description="heat-release factor per cylinder 1–4 [-], each >= 0 and <= 2")
     duration_s: float | None = num("simulated time (default 2 s start, fuel cut + 2 s stop)", "s", None, ge=0.2, le=10.0)
     output_step_s: float = num("output step", "s", 5e-4, ge=1e-4, le=1e-2)
 
@@ -50,8 +53,4 @@ class EngineStartRequest(Schema):
     def _check(self):
         if self.model.preset not in PRESETS:
             raise field_error("body.model.preset", f"engine start is defined for {', '.join(PRESETS)}")
-        if self.cylinder_factors is not None:
-            for i, f in enumerate(self.cylinder_factors):
-                if isinstance(f, bool) or not (0.0 <= f <= 2.0):
-                    raise field_error(f"body.cylinder_factors.{i}", "must be >= 0 and <= 2")
         return self
