@@ -1,7 +1,7 @@
 """Issue 15 item 7 in the browser: the Engine start / stop view runs the `engine-start` job for
 driveline-4cyl, plots the speeds and the DMF twist with the predicted resonance speed and the observed
 crossing marked, and lists peak twist, impacts and crossing speeds. A stop follows on the same page.
-The finished start is kept as docs/screenshots/engine-start-view.png (1600×900)."""
+The finished start is kept as docs/screenshots/engine-start-view.png (1600×1150)."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def test_engine_start_and_stop_view(dash, server):
     assert "peak twist" in text and "block impacts" in text and "predicted at" in text
     # the run reached idle
     assert 600 < res["final_speed_rpm"] < 1000
-    dash.set_viewport_size({"width": 1600, "height": 900})
+    dash.set_viewport_size({"width": 1600, "height": 1150})
     dash.wait_for_timeout(400)
     out = ROOT / "docs" / "screenshots"
     out.mkdir(parents=True, exist_ok=True)

@@ -7,7 +7,7 @@ const model = { preset: 'driveline-4cyl', parameters: {} };
 const RESULT = {
   preset: 'driveline-4cyl', case: 'start',
   time_s: [0, 0.1, 0.2, 0.3], primary_speed_rpm: [0, 200, 400, 700], secondary_speed_rpm: [0, 180, 420, 690],
-  twist_deg: [0, 5, -8, 2], envelope_time_s: [0.1, 0.2], envelope_twist_deg: [4, 7],
+  twist_deg: [0, 5, -8, 2], envelope_time_s: [0.1, 0.2], envelope_speed_rpm: [250, 400], envelope_twist_deg: [4, 7],
   peak_twist_deg: 8, peak_twist_time_s: 0.2, peak_envelope_twist_deg: 7, impacts: 2, peak_stop_torque_Nm: 900,
   stop_angle_deg: 60, mode_frequency_Hz: 12.66, order: 2, predicted_crossing_rpm: 379.7, observed_crossing_rpm: 400,
   observed_crossing_time_s: 0.2, observed_frequency_Hz: 13.3, observed_order: 2.0, final_speed_rpm: 780,
@@ -23,7 +23,11 @@ test('request: case, settings in engineering units, misfire only when a cylinder
 
 test('figure: speeds on top, twist and envelope below, the predicted crossing speed and the observed time marked', () => {
   const f = engineStartFigure(RESULT);
-  assert.deepEqual(f.data.map((t) => t.name), ['primary speed', 'secondary speed', 'DMF twist θ_p − θ_s', 'twist envelope (½ peak-to-peak)']);
+  assert.deepEqual(f.data.map((t) => t.name), ['primary speed', 'secondary speed', 'DMF twist θ_p − θ_s', 'twist envelope (½ peak-to-peak)', 'envelope vs speed']);
+  assert.deepEqual(f.data[4].x, [250, 400]);
+  assert.equal(f.data[4].xaxis, 'x3');
+  assert.ok(f.layout.shapes.some((s) => s.xref === 'x3' && s.x0 === 379.7));
+  assert.match(f.layout.xaxis3.title.text, /primary speed \[rpm\]/);
   assert.equal(f.data[2].yaxis, 'y2');
   const horiz = f.layout.shapes.find((s) => s.yref === 'y' && s.y0 === s.y1);
   assert.equal(horiz.y0, 379.7);

@@ -37,12 +37,13 @@ export function engineStartSummary(r) {
   ];
 }
 
-/** engineStartFigure(result) -> two stacked panels sharing time: speeds (top), DMF twist (bottom). */
+/** engineStartFigure(result) -> three stacked panels: speeds and DMF twist against time, the twist envelope
+ * against the primary speed (the passage's resonance curve), the predicted and observed crossing marked. */
 export function engineStartFigure(r, { uirevision = 'engine-start' } = {}) {
   if (!r || !Array.isArray(r.time_s) || r.time_s.length === 0) {
     return emptyFigure('run a start or a stop', { x: axisTitle('time', 's'), y: axisTitle('speed', 'rpm'), uirevision });
   }
-  const [top, bottom] = stackedDomains(2, 0.08);
+  const [top, middle, bottom] = stackedDomains(3, 0.09);
   const line = (name, x, y, i, extra = {}) => {
     const d = decimateMinMax(x, y, 4000);
     return { type: 'scatter', mode: 'lines', name, x: d.x, y: finiteOnly(d.y), line: { color: color(i), width: 1.4 }, ...extra };
@@ -56,6 +57,9 @@ export function engineStartFigure(r, { uirevision = 'engine-start' } = {}) {
   if (Array.isArray(r.envelope_time_s) && r.envelope_time_s.length) {
     data.push({ type: 'scatter', mode: 'lines', name: 'twist envelope (½ peak-to-peak)', x: r.envelope_time_s, y: finiteOnly(r.envelope_twist_deg),
       xaxis: 'x2', yaxis: 'y2', line: { color: '#1d2430', width: 2 } });
+    // the envelope against the engine speed: the resonance curve of the passage
+    data.push({ type: 'scatter', mode: 'lines+markers', name: 'envelope vs speed', x: finiteOnly(r.envelope_speed_rpm), y: finiteOnly(r.envelope_twist_deg),
+      xaxis: 'x3', yaxis: 'y3', line: { color: '#1d2430', width: 1.5 }, marker: { size: 4 }, showlegend: false });
   }
   const tEnd = t[t.length - 1];
   const shapes = [];
@@ -72,6 +76,12 @@ export function engineStartFigure(r, { uirevision = 'engine-start' } = {}) {
     annotations.push({ xref: 'x2', yref: 'y2 domain', x: r.observed_crossing_time_s, y: 1, xanchor: 'left', yanchor: 'top', showarrow: false,
       text: `observed: ${fx(r.observed_crossing_rpm, 0)} rpm`, font: { size: 11, color: '#c0392b' } });
   }
+  if (Number.isFinite(r.predicted_crossing_rpm)) {
+    shapes.push({ type: 'line', xref: 'x3', yref: 'y3 domain', x0: r.predicted_crossing_rpm, x1: r.predicted_crossing_rpm, y0: 0, y1: 1, line: { color: '#c0392b', width: 1.5, dash: 'dash' } });
+  }
+  if (Number.isFinite(r.observed_crossing_rpm)) {
+    shapes.push({ type: 'line', xref: 'x3', yref: 'y3 domain', x0: r.observed_crossing_rpm, x1: r.observed_crossing_rpm, y0: 0, y1: 1, line: { color: '#c0392b', width: 1, dash: 'dot' } });
+  }
   if (Number.isFinite(r.stop_angle_deg)) {
     for (const s of [1, -1]) {
       shapes.push({ type: 'line', xref: 'x2', yref: 'y2', x0: t[0], x1: tEnd, y0: s * r.stop_angle_deg, y1: s * r.stop_angle_deg, line: { color: '#8a8f98', width: 1, dash: 'dashdot' } });
@@ -82,7 +92,9 @@ export function engineStartFigure(r, { uirevision = 'engine-start' } = {}) {
   layout.xaxis = axis('', { domain: [0, 1], anchor: 'y', matches: 'x2', showticklabels: false });
   layout.yaxis = axis(axisTitle('speed', 'rpm'), { domain: top });
   layout.xaxis2 = axis(axisTitle('time', 's'), { domain: [0, 1], anchor: 'y2' });
-  layout.yaxis2 = axis(axisTitle('twist', '°'), { domain: bottom });
+  layout.yaxis2 = axis(axisTitle('twist', '°'), { domain: middle });
+  layout.xaxis3 = axis(axisTitle('primary speed', 'rpm'), { domain: [0, 1], anchor: 'y3' });
+  layout.yaxis3 = axis(axisTitle('envelope', '°'), { domain: bottom, rangemode: 'tozero' });
   layout.shapes = shapes;
   layout.annotations = annotations;
   return { data, layout };

@@ -22,7 +22,7 @@ export const START_OPTIONS = {
 export function mountEngineStartView(root, ctx) {
   const v = scaffold(root, ctx, 'start', { title: 'Engine start / stop', help: 'The classic DMF load case with the gearbox in neutral: the starter cranks the engine (compression of each cylinder, crank-slider kinematics), firing begins and an idle governor runs it up to idle; or the fuel is cut at idle and the engine coasts down against compression. The order-2 excitation crosses the DMF resonance on the way. Presets arc-spring-5-mass and driveline-4cyl.' });
   const o = v.opts;
-  const plot = new PlotPanel({ title: 'Speeds and DMF twist', exportName: () => exportName('engine-start', ctx.presetName(), o.case).replace(/\.$/, ''), height: 560, cls: 'plot-engine-start' });
+  const plot = new PlotPanel({ title: 'Speeds and DMF twist', exportName: () => exportName('engine-start', ctx.presetName(), o.case).replace(/\.$/, ''), height: 720, cls: 'plot-engine-start' });
   const job = new JobRunner(ctx.api, { label: 'engine start' });
   const summary = h('ul.stats.start-summary', { 'aria-live': 'polite' });
   const note = h('p.muted.start-note');
