@@ -120,3 +120,17 @@ def test_start_model_rhs_equals_the_reference(preset):
         d_ref = ref(t, y)
         scale = np.maximum(np.abs(d_kernel), 1.0)
         assert np.max(np.abs(d_kernel - d_ref) / scale) < 1e-8
+
+
+def test_settings_validation():
+    from dmflab.errors import ParameterError
+
+    with pytest.raises(ParameterError):
+        StartSettings(idle_rpm=0.0)
+    with pytest.raises(ParameterError):
+        StartSettings(max_fuel=1.5)
+    with pytest.raises(ParameterError):
+        StartSettings(polytropic=float("nan"))
+    assert StartSettings(starter_stall_torque=0.0, gearbox_drag=0.0).gearbox_drag == 0.0
+    with pytest.raises(ParameterError):
+        engine_start("heavy-duty-rig")

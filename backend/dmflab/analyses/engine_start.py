@@ -69,6 +69,11 @@ ASSUMED = {
 }
 
 
+#: assumed values that may be switched off (0); the others must be positive
+MAY_BE_ZERO = frozenset({"friction_viscous", "friction_torque", "starter_stall_torque", "gearbox_drag",
+                         "downstream_inertia"})
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class StartSettings:
     """Assumed values of the start/stop case (defaults and plausible ranges in `ASSUMED`).
@@ -100,12 +105,10 @@ class StartSettings:
             val = getattr(self, name)
             if val is None:
                 continue
-            if not (isinstance(val, (int, float)) and math.isfinite(val)):
+            if isinstance(val, bool) or not (isinstance(val, (int, float)) and math.isfinite(val)):
                 raise ParameterError(name, "must be a finite number", val)
-            lo = 0.0 if name in ("friction_viscous",) else 0.0
-            if val < lo or (val == 0 and name not in ("friction_viscous", "friction_torque", "starter_stall_torque",
-                                                       "gearbox_drag", "downstream_inertia")):
-                raise ParameterError(name, "must be > 0", val)
+            if val < 0 or (val == 0 and name not in MAY_BE_ZERO):
+                raise ParameterError(name, "must be >= 0" if name in MAY_BE_ZERO else "must be > 0", val)
         if self.max_fuel > 1:
             raise ParameterError("max_fuel", "must be ≤ 1", self.max_fuel)
         object.__setattr__(self, "cylinder_factors", tuple(float(f) for f in self.cylinder_factors))

@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, create_model, model_validator
 
-from dmflab.analyses.engine_start import ASSUMED, PRESETS
+from dmflab.analyses.engine_start import ASSUMED, MAY_BE_ZERO, PRESETS
 
 from ..problems import field_error
 from .common import Integer, ModelSpec, Schema, integer, num
@@ -21,8 +21,7 @@ _WIDEN = 3.0
 def _settings_fields():
     fields = {}
     for name, (default, low, high, unit, why) in ASSUMED.items():
-        lo = 0.0 if name in ("friction_viscous", "friction_torque", "starter_stall_torque", "gearbox_drag",
-                             "downstream_inertia") else low / _WIDEN
+        lo = 0.0 if name in MAY_BE_ZERO else low / _WIDEN
         hi = min(high * _WIDEN, 1.0) if name == "max_fuel" else high * _WIDEN
         fields[name] = (float | None, num(f"{why}; default {default:g}, plausible {low:g} … {high:g}", unit, None,
                                           ge=lo, le=hi))
