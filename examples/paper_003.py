@@ -7,6 +7,8 @@
   Fig 5      003 Table 2's 2^(4−1) factorial mode study at 100 N·m and 1000 rpm: modes of each run and
              the main effects (factorial_mode_study)
   Fig 7      Campbell diagram at 40 % throttle (analyses.linear.campbell), nominal and scale 3.4
+  §2/§5      the nonlinear pendulum absorber (preset default) against its pendulums locked: tracks at
+             both loads for stiff-stage scale 1–3.4 at the three pickups (study_003_absorber.run)
   Figs 8–10  uncalibrated and calibrated input-shaft tracks at both loads, ring-gear validation and
              the objective φ of 003 eqs 1–8 before and after (calibrate_and_validate: calibrate
              stiff_scale on the input shaft, validate on the ring gear)
@@ -22,9 +24,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from _gallery import RPM, Figure, Gallery, Panel, parse_args
+from study_003_absorber import SCALES, WINDOW as STUDY_WINDOW, run as absorber_study
 
 import dmflab
 from dmflab.analyses.linear import campbell
+from dmflab.analyses.order_tracking import irregular_points
 from dmflab.calibration.driveline import (LOADS, PICKUPS, TABLE_2, calibrate_and_validate, driveline_tracks,
                                           factorial_mode_study, resonance_near)
 from dmflab.models import get_preset
@@ -43,9 +47,19 @@ SPEED = "engine speed [rpm]"
 def settings(fast: bool) -> dict:
     if fast:
         return dict(sweep=np.linspace(800, 2000, 13), cal=np.linspace(1000, 1500, 6),
-                    campbell=np.linspace(800, 4000, 12), scan_points=6, max_nfev=4)
+                    campbell=np.linspace(800, 4000, 12), scan_points=6, max_nfev=4, study=np.linspace(800, 2000, 7),
+                    study_scales=(3.4,), study_loads={"high": LOADS["high"]})
     return dict(sweep=np.linspace(800, 4000, 65), cal=np.linspace(800, 2000, 25),
-                campbell=np.linspace(800, 4000, 33), scan_points=8, max_nfev=4)
+                campbell=np.linspace(800, 4000, 33), scan_points=8, max_nfev=4, study=np.linspace(800, 2000, 25),
+                study_scales=SCALES, study_loads=dict(LOADS))
+
+
+def _add_irregular(p: Panel, label, speeds, amplitude, kinds):
+    """The points whose steady state is period-2 or irregular, drawn apart: they never count as a peak."""
+    irr = irregular_points(kinds)
+    if irr.any():
+        p.add(f"{label}: irregular / period-2 (not a peak)", np.asarray(speeds)[irr], np.asarray(amplitude)[irr],
+              "markers")
 
 
 def _orders_options(speeds, signals):
@@ -66,6 +80,8 @@ def fig4(g: Gallery, s: dict, pool):
         p = Panel(f"({'a' if load == 'low' else 'b'}) {LOAD_LABEL[load]}, scale 3.4", SPEED, NORM)
         for pk, style in (("input_shaft", "line+markers"), ("ring_gear", "dashed"), ("primary", "dotted")):
             p.add(PICKUP_LABEL[pk], meas.speeds_rpm, meas.normalised(load, pk).amplitude, style)
+        for pk in ("input_shaft", "ring_gear"):
+            _add_irregular(p, PICKUP_LABEL[pk], meas.speeds_rpm, meas.normalised(load, pk).amplitude, meas.kinds[load])
         panels.append(p)
     pa = Panel("2nd-order amplitude at the input shaft (not normalised)", SPEED, "2nd-order speed amplitude [rpm]")
     for load in LOADS:
@@ -77,8 +93,10 @@ def fig4(g: Gallery, s: dict, pool):
                  caption="003's rig measurements are not published. The stand-in 'measurement' is DMF Lab's "
                          "driveline-4cyl preset with the stiff arc-spring stage scaled by 3.4 (003 §5's calibrated "
                          "value): stepped steady states, 2nd-order speed amplitude at the three pickups of 003 "
-                         "Table 1, each track normalised by its own maximum. At 40 % throttle the input shaft and "
-                         "ring gear show a resonance near 1200 rpm, the primary does not; at 20 % none.",
+                         "Table 1, each track normalised by its own maximum. With the preset's nonlinear pendulum "
+                         "absorber no track shows a 2nd-order resonance (003: one near 1250 rpm at 40 % at the input "
+                         "shaft and ring gear); markers: period-2 / irregular steady states, which are never counted "
+                         "as a peak.",
                  source="003 §3, Fig 4, Table 1", preset=PRESET, parameters=dict(MEASURED),
                  analysis="driveline_tracks (order_track, cold steady states)", panels=panels, open_view="orders",
                  open_options=_orders_options(s["sweep"], ("primary", "input_shaft", "ring_gear"))))
@@ -113,6 +131,52 @@ def scale_study(g: Gallery, s: dict, pool):
              window_rpm=list(WIDE))
     g.details["003.s5.scale_study"] = {f"{k:g}": v for k, v in out.items()}
     return p
+
+
+def absorber_figure(g: Gallery, s: dict, pool):
+    """003 §2 / issue 15: the tracks with the nonlinear pendulum absorber and with its pendulums locked,
+    both loads, stiff-stage scale 1–3.4, three pickups; which show a resonance in 1000–1500 rpm."""
+    rows = absorber_study(s["study"], pool, scales=s["study_scales"], loads=s["study_loads"])
+    panels = []
+    for ab, title in (("nonlinear", "nonlinear absorber (preset)"), ("locked", "absorber's pendulums locked")):
+        for load in s["study_loads"]:
+            p = Panel(f"input shaft, {LOAD_LABEL[load]}, {title}", SPEED, "2nd-order speed amplitude [rpm]")
+            for r in rows:
+                if r["absorber"] == ab and r["load"] == load:
+                    a = r["pickups"]["input_shaft"]["amplitude_rpm"]
+                    p.add(f"scale {r['stiff_scale']:g}", r["speeds_rpm"], a,
+                          "line+markers" if r["stiff_scale"] == 3.4 else "line")
+                    _add_irregular(p, f"scale {r['stiff_scale']:g}", r["speeds_rpm"], a, r["kinds"])
+            panels.append(p)
+    ps = Panel("pendulum swing (2nd order of the pendulum angle)", SPEED, "swing amplitude [°]")
+    for r in rows:
+        if r["absorber"] == "nonlinear" and r["stiff_scale"] in (1.0, 3.4):
+            ps.add(f"scale {r['stiff_scale']:g}, {LOAD_LABEL[r['load']]}", r["speeds_rpm"], r["swing_deg"])
+    panels.append(ps)
+    g.add(Figure(id="003-absorber", paper="003", paper_figure="§2 / §5",
+                 title="Tracks with the nonlinear pendulum absorber and with it locked",
+                 caption="2nd-order speed amplitude at the gearbox input shaft for stiff-stage scale factors "
+                         f"{', '.join(f'{x:g}' for x in s['study_scales'])}, at {' and '.join(LOAD_LABEL[k] for k in s['study_loads'])}, with the preset's centrifugal pendulum "
+                         "absorber (epicycloidal path, order 2.05, end stops at ±40° pendulum angle, all assumed) and with "
+                         "its pendulums locked to the secondary. Markers: points whose steady state is period-2 or "
+                         "irregular (averaged over 8 periods); they are never counted as a peak. Last panel: the "
+                         "pendulum's 2nd-order swing.",
+                 source="003 §2, §5", preset=PRESET, parameters={"absorber": 2},
+                 analysis="order_track (cold steady states), resonance_near on the regular points", panels=panels,
+                 open_view="orders", open_options=_orders_options(s["study"], ("primary", "input_shaft", "ring_gear"))))
+    table = {}
+    for r in rows:
+        table[f"{r['absorber']}/{r['stiff_scale']:g}/{r['load']}"] = {
+            p: dict(resonance=v["resonance"], peak_speed_rpm=v["peak_speed_rpm"], peak_over_median=v["peak_over_median"],
+                    max_rpm=v["max_rpm"], max_amplitude_rpm=v["max_amplitude_rpm"], irregular_rpm=v["irregular_rpm"])
+            for p, v in r["pickups"].items()}
+    nl_any = [k for k, v in table.items() if k.startswith("nonlinear/") and
+              (v["input_shaft"]["resonance"] or v["ring_gear"]["resonance"])]
+    lk_any = [k for k, v in table.items() if k.startswith("locked/") and
+              (v["input_shaft"]["resonance"] or v["ring_gear"]["resonance"])]
+    g.number("003.absorber.resonant_cases", len(nl_any), cases=nl_any, window_rpm=list(STUDY_WINDOW))
+    g.number("003.absorber.locked_resonant_cases", len(lk_any), cases=lk_any, window_rpm=list(STUDY_WINDOW))
+    g.details["003.absorber.study"] = dict(window_rpm=list(STUDY_WINDOW), table=table, rows=rows)
 
 
 def fig5(g: Gallery):
@@ -220,7 +284,7 @@ def figs8_10(g: Gallery, s: dict, pool, scale_panel):
     opts = _orders_options(s["cal"], ("input_shaft", "ring_gear"))
     g.add(Figure(id="003-fig8", paper="003", paper_figure="Fig 8", title="Uncalibrated input-shaft tracks",
                  caption="The nominal model (stiff stage × 1) against the stand-in measurement at the gearbox input "
-                         "shaft, both loads, normalised: the resonance near 1200 rpm at 40 % is not captured. "
+                         "shaft, both loads, normalised (with the nonlinear absorber neither shows the resonance 003 reports). "
                          "φ (003 eq 8) is 1 here by construction (w5).",
                  source="003 §4, Fig 8, eqs 1–8", preset=PRESET, parameters={"stiff_scale": 1.0},
                  analysis="calibrate_and_validate", panels=pair("input_shaft", ("nominal",), "uncalibrated"),
@@ -274,11 +338,13 @@ def main(argv=None):
     with ProcessPoolExecutor(2, initializer=dmflab.warmup) as pool:
         fig4(g, s, pool)
         scale_panel = scale_study(g, s, pool)
+        absorber_figure(g, s, pool)
         fig5(g)
         fig7(g, s)
         figs8_10(g, s, pool, scale_panel)
     # figures in the paper's order
-    g.figures.sort(key=lambda f: ["003-fig4", "003-fig5", "003-fig7", "003-fig8", "003-fig9", "003-fig10"].index(f.id))
+    g.figures.sort(key=lambda f: ["003-fig4", "003-absorber", "003-fig5", "003-fig7", "003-fig8", "003-fig9",
+                                  "003-fig10"].index(f.id))
     return g.write()
 
 

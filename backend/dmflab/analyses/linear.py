@@ -431,7 +431,7 @@ def _jacobian(asm: AssembledModel, y: np.ndarray, statuses: np.ndarray | None) -
     rhs(0.0, y, asm.ip, asm.fp, work, f0)
     if statuses is not None:
         work[o_st:o_st + ne] = statuses
-    work[-1] = 1.0   # freeze the constraint modes
+    work[L.freeze_offset(nn, ne)] = 1.0   # freeze the constraint modes
     J = np.zeros((n, n))
     fp_, fm = np.zeros(n), np.zeros(n)
     for j in range(n):

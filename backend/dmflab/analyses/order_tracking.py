@@ -385,11 +385,29 @@ def run_up(model: Model, *, speed_start: float, speed_end: float, rate: float, o
                       method=f"run-up {rate * 30 / np.pi:.1f} rpm/s, angle domain, {window_revs}-rev windows")
 
 
-def track_peak(speeds, amplitude):
+REGULAR_KINDS = ("periodic", "run-up")
+
+
+def irregular_points(kinds) -> np.ndarray:
+    """Mask of the track points whose response is not one periodic steady state (period-2, irregular,
+    diverged, …: `OrderTrack.kinds`); their amplitudes are averages over several forcing periods."""
+    return np.array([str(k) not in REGULAR_KINDS for k in kinds], dtype=bool)
+
+
+def track_peak(speeds, amplitude, kinds=None):
     """Speed and value of the largest peak of a track (slope sign changes, 003 §4): (speed, value) or
-    (nan, nan) when the track has no interior peak."""
+    (nan, nan) when the track has no interior peak.
+
+    With `kinds` (one steady-state kind per point, OrderTrack.kinds) the irregular points
+    (`irregular_points`) are left out before the slope test: a peak is a maximum of the regular points
+    and is never made of, or bounded by, an averaged irregular response."""
     a = np.asarray(amplitude, float)
     s = np.asarray(speeds, float)
+    if kinds is not None:
+        keep = ~irregular_points(kinds)
+        if keep.size != a.size:
+            raise ValueError("kinds must have one entry per track point")
+        a, s = a[keep], s[keep]
     d = np.diff(a)
     idx = [i for i in range(1, a.size - 1) if d[i - 1] > 0 and d[i] <= 0]
     if not idx:

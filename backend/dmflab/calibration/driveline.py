@@ -52,7 +52,7 @@ class DrivelineTracks:
     def normalised(self, load: str, pickup: str) -> Track:
         a = self.amplitude_rpm[(load, pickup)]
         peak = np.nanmax(a) if np.any(np.isfinite(a)) else 1.0
-        return Track.of(self.speeds_rpm, a / peak)
+        return Track.of(self.speeds_rpm, a / peak, self.kinds.get(load))
 
     def tracks(self, pickup: str) -> tuple[Track, ...]:
         """Normalised tracks of one pickup, low load first (the load cases I, II of 003 eq 6)."""
@@ -105,17 +105,26 @@ def driveline_tracks(overrides: dict | None = None, *, speeds_rpm=None, loads: d
 
 def resonance_near(track: Track, *, window=(1150.0, 1350.0), prominence: float = 2.0) -> dict:
     """Whether the track's largest interior peak lies in `window` [rpm] and stands `prominence`
-    times above the track's median (a resonance, not a ripple)."""
-    from ..analyses.order_tracking import track_peak
+    times above the track's median (a resonance, not a ripple).
+
+    Points whose steady state is not periodic (track.kinds: period-2, irregular) never count: they
+    are left out of the peak test and the median and returned as `irregular_rpm` (with their
+    amplitudes), so that a plot can show them apart."""
+    from ..analyses.order_tracking import irregular_points, track_peak
 
     v, a = track.speeds, track.amplitude
-    ok = np.isfinite(a)
-    speed, value = track_peak(v[ok], a[ok])
-    median = float(np.median(a[ok]))
+    irregular = irregular_points(track.kinds) if track.kinds is not None else np.zeros(v.size, dtype=bool)
+    ok = np.isfinite(a) & ~irregular
+    if not np.any(ok):
+        speed, value, median = math.nan, math.nan, math.nan
+    else:
+        speed, value = track_peak(v[ok], a[ok])
+        median = float(np.median(a[ok]))
     found = bool(np.isfinite(speed) and window[0] <= speed <= window[1] and value >= prominence * median)
     return dict(resonance=found, peak_speed_rpm=None if math.isnan(speed) else speed,
-                peak_over_median=None if math.isnan(value) or median <= 0 else value / median,
-                window_rpm=list(window))
+                peak_over_median=None if math.isnan(value) or not median > 0 else value / median,
+                window_rpm=list(window), irregular_rpm=[float(x) for x in v[irregular]],
+                irregular_amplitude=[float(x) for x in a[irregular]])
 
 
 @dataclass(frozen=True)

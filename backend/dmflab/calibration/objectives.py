@@ -94,10 +94,12 @@ class Track:
 
     speeds: np.ndarray
     amplitude: np.ndarray
+    kinds: tuple | None = None     # steady-state kind per point (OrderTrack.kinds), None if unknown
 
     @staticmethod
-    def of(speeds, amplitude) -> "Track":
-        return Track(np.asarray(speeds, float).ravel(), np.asarray(amplitude, float).ravel())
+    def of(speeds, amplitude, kinds=None) -> "Track":
+        return Track(np.asarray(speeds, float).ravel(), np.asarray(amplitude, float).ravel(),
+                     None if kinds is None else tuple(str(k) for k in kinds))
 
 
 def track_components(measured: Track, simulated: Track) -> tuple[np.ndarray, float]:

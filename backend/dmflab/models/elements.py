@@ -536,11 +536,16 @@ class CardanJoint(TwoNode):
 
 @dataclass(frozen=True, kw_only=True)
 class PendulumAbsorber(TwoNode):
-    """Centrifugal pendulum vibration absorber tuned to order n (003 §2), linearised in its path.
+    """Centrifugal pendulum vibration absorber tuned to order n (003 §2), linearised in its path: the
+    small-swing limit of `CentrifugalPendulum`.
 
     a = carrier (the secondary flywheel), b = the absorber's equivalent inertia J_b. Its restoring
     stiffness is centrifugal, k = J_b·n²·ω_a², so its natural frequency is n times the carrier speed
     ω_a [rad/s] at every speed. T = k·δ + c·δ̇.
+    A `CentrifugalPendulum` of mass m, vertex radius r0 and order n reduces to this element with
+    J_b = m·r0² (node b) and δ = −s/r0 for swings small enough that the order does not change; it has
+    no travel limit and its order does not fall with swing amplitude, so at large swings (tens of
+    degrees of pendulum angle) it is no longer a model of a real absorber.
     """
 
     kind: ClassVar[str] = "pendulum_absorber"
@@ -556,9 +561,143 @@ class PendulumAbsorber(TwoNode):
         self._set("damping", v.nonnegative(self._p("damping"), self.damping))
 
 
+PENDULUM_PATHS = ("circular", "epicycloid")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CentrifugalPendulum(TwoNode):
+    """Centrifugal pendulum vibration absorber with its exact path kinematics (003 §2: pendulums
+    "parametrically modelled as hinged rigid rods whose centre-of-gravity position is constrained to
+    follow a specified curve-type"), end stops and damping.
+
+    a = carrier (the DMF secondary), b = "ground" (the element has no second node: the pendulum's
+    motion is the element's own state). The pendulums are lumped into one point mass m [kg] (identical
+    pendulums swinging in phase act as one with their total mass); their centre of gravity (CG) moves on
+    a path fixed in the carrier, parametrised by its arc length s [m] from the vertex, the point of the
+    path farthest from the rotation axis. G(s) = r(s)² [m²] is the squared distance of the CG from the
+    axis, θ the carrier's absolute angle [rad]. With the polar angle β(s) of the CG in the carrier,
+    r²β' = h(s) = sqrt(G − G'²/4) [m] (from r'² + r²β'² = 1 on an arc-length parameter), and
+        KE = ½·m·(ṡ² + G·θ̇² + 2·h·θ̇·ṡ)                                     [J]
+    Lagrange's equations (the pendulum's rotary inertia about its CG, for a bifilar pendulum that
+    translates in the carrier, turns with the carrier and belongs in the carrier's inertia J_a):
+        path:     m·s̈ + m·h·θ̈ − ½·m·G'·θ̇² = Q,   Q = −c·ṡ − F_c·tanh(ṡ/v_c) − F_stop       [N]
+        carrier:  J_a·θ̈ = T_ext − dH/dt,   H = m·(G·θ̇ + h·ṡ)                               [N·m]
+    Eliminating s̈ (G − h² = G'²/4):
+        (J_a + m·G'²/4)·θ̈ = T_ext − T,   T = m·G'·ṡ·θ̇ + m·h'·ṡ² + ½·m·h·G'·θ̇² + h·Q
+    so the carrier carries a state-dependent added inertia m·G'²/4 (m·R²·sin²φ on the circular path)
+    which the kernel adds to node a where it turns torques into accelerations (also in the constraint
+    solver's cluster inertias and the impact momenta; through an impact the pendulum's momentum
+    m·(ṡ + h·θ̇) is kept, so ṡ jumps by −h·Δθ̇); s̈ then follows from θ̈. The element's recorded torque
+    is the whole torque the pendulum exerts on the carrier, T + m·G'²/4·θ̈ (sign as for any element:
+    −T on a). Angular momentum J_a·θ̇ + H and, without damping and external torque, the energy
+    ½·J_a·θ̇² + KE are conserved.
+
+    Paths, both given by the vertex radius r0 [m] and the small-swing tuning order n [-]
+    (natural frequency n·θ̇ for small swings at constant speed):
+    * "circular" (the classic hinged rod / bifilar pendulum with circular tracks): the CG moves on a
+      circle of radius ℓ about a point at R from the axis, R + ℓ = r0, R/ℓ = n² (order n = sqrt(R/ℓ)),
+      pendulum angle φ = s/ℓ:  G = R² + ℓ² + 2·R·ℓ·cos φ,  h = ℓ + R·cos φ.
+      Its order falls with amplitude (the circular pendulum is softening, like a plain pendulum in a
+      gravity field R·Ω²).
+    * "epicycloid" (tautochronic): G = r0² − n²·s², h = sqrt(r0² − n²(1 + n²)·s²); the path equation
+      at constant speed is m·s̈ = −m·n²·Ω²·s exactly: order n at every amplitude as long as
+      G − G'²/4 ≥ 0, i.e. |s| < r0/(n·sqrt(1 + n²)).
+    Pendulum angle: φ = s/ℓ with ℓ = r0/(1 + n²) for both paths (exact for the circular path; for the
+    epicycloid the angle on its osculating circle at the vertex, which has the same ℓ).
+
+    Damping: viscous c [N·s/m] along the path and Coulomb friction F_c [N], regularised as
+    F_c·tanh(ṡ/v_c) with the velocity scale v_c [m/s] (within 1 % of F_c·sign(ṡ) for |ṡ| > 2.65·v_c;
+    with the default 0.01 m/s a pendulum swinging 10° at 1000 rpm moves at ~1 m/s, so it acts as
+    Coulomb friction except within ~0.03 m/s of its reversals, where it is a viscous c = F_c/v_c).
+    End stops: at |φ| > φ_max (arc s_max = φ_max·ℓ) a Kelvin–Voigt contact
+    F_stop = k_stop·(s ∓ s_max) + c_stop·ṡ, compressive only, c_stop = 2·ζ_stop·sqrt(k_stop·m).
+    Signals: <name>.twist = φ [rad], .twist_rate = φ̇ [rad/s], .capacity = s [m], .state = ±1 at a
+    stop, 0 in free swing; .torque as above [N·m].
+    """
+
+    kind: ClassVar[str] = "centrifugal_pendulum"
+    n_states: ClassVar[int] = 2
+    b: str = GROUND
+    mass: float                      # m, all pendulums together [kg]
+    radius: float                    # r0, CG radius at the vertex [m]
+    order: float                     # n, small-swing tuning order [-]
+    path: str = "circular"           # "circular" | "epicycloid"
+    travel: float = math.radians(45.0)   # φ_max, pendulum angle at the stops [rad]
+    damping: float = 0.0             # c [N·s/m]
+    friction: float = 0.0            # F_c [N]
+    friction_velocity: float = 0.01  # v_c [m/s]
+    stop_stiffness: float = 1e6      # k_stop [N/m]
+    stop_damping_ratio: float = 0.3  # ζ_stop [-]
+
+    @classmethod
+    def circular(cls, *, name: str, a: str, mass: float, pivot_radius: float, length: float, **kw):
+        """The circular path from its pivot radius R [m] and pendulum length ℓ [m]."""
+        R = v.positive(f"{name}.pivot_radius", pivot_radius)
+        ell = v.positive(f"{name}.length", length)
+        return cls(name=name, a=a, mass=mass, radius=R + ell, order=math.sqrt(R / ell), path="circular", **kw)
+
+    @property
+    def length(self) -> float:
+        """ℓ = r0/(1 + n²) [m]."""
+        return self.radius / (1.0 + self.order ** 2)
+
+    @property
+    def pivot_radius(self) -> float:
+        """R = r0 − ℓ [m] (the circular path's centre)."""
+        return self.radius - self.length
+
+    @property
+    def stop_arc(self) -> float:
+        """s_max = φ_max·ℓ [m]."""
+        return self.travel * self.length
+
+    @property
+    def equivalent_inertia(self) -> float:
+        """m·r0² [kg·m²]: the absorber inertia J_b of the small-swing limit (PendulumAbsorber)."""
+        return self.mass * self.radius ** 2
+
+    def state_names(self):
+        return (f"{self.name}.arc", f"{self.name}.arc_rate")
+
+    def path_terms(self, s: float) -> tuple[float, float, float, float]:
+        """(G [m²], G' [m], h [m], h' [-]) at the arc s [m]."""
+        r0, n = self.radius, self.order
+        if self.path == "circular":
+            ell = self.length
+            R = r0 - ell
+            phi = s / ell
+            c, sn = math.cos(phi), math.sin(phi)
+            return R * R + ell * ell + 2 * R * ell * c, -2 * R * sn, ell + R * c, -R / ell * sn
+        q = n * n * (1 + n * n)
+        h2 = max(r0 * r0 - q * s * s, 0.0)
+        h = math.sqrt(h2)
+        return r0 * r0 - n * n * s * s, -2 * n * n * s, h, (-q * s / h if h > 0 else 0.0)
+
+    def _validate(self):
+        if self.b != GROUND:
+            raise ParameterError(self._p("b"), "a centrifugal pendulum has no second node; leave b as ground", self.b)
+        if self.ratio != 1.0:
+            raise ParameterError(self._p("ratio"), "must be 1", self.ratio)
+        if self.path not in PENDULUM_PATHS:
+            raise ParameterError(self._p("path"), f"must be one of {', '.join(PENDULUM_PATHS)}", self.path)
+        self._set("mass", v.positive(self._p("mass"), self.mass))
+        self._set("radius", v.positive(self._p("radius"), self.radius))
+        self._set("order", v.in_range(self._p("order"), self.order, 0.0, 10.0, lo_open=True))
+        hi = math.pi * 0.95
+        if self.path == "epicycloid":
+            # the path exists while G − G'²/4 ≥ 0: φ < sqrt(1 + n²)/n; keep 5 % for the stop's penetration
+            hi = 0.95 * math.sqrt(1 + self.order ** 2) / self.order
+        self._set("travel", v.in_range(self._p("travel"), self.travel, 0.0, hi, lo_open=True))
+        self._set("damping", v.nonnegative(self._p("damping"), self.damping))
+        self._set("friction", v.nonnegative(self._p("friction"), self.friction))
+        self._set("friction_velocity", v.positive(self._p("friction_velocity"), self.friction_velocity))
+        self._set("stop_stiffness", v.positive(self._p("stop_stiffness"), self.stop_stiffness))
+        self._set("stop_damping_ratio", v.nonnegative(self._p("stop_damping_ratio"), self.stop_damping_ratio))
+
+
 ELEMENT_TYPES: dict[str, type[Element]] = {
     cls.kind: cls
     for cls in (Spring, StagedSpring, ContactSpring, EndStop, Backlash, TabulatedSpring, ArcSpringEnd,
                 ViscousDamper, FractionalDamper, CoulombFriction, LuGreFriction, JenkinsFriction,
-                CardanJoint, PendulumAbsorber)
+                CardanJoint, PendulumAbsorber, CentrifugalPendulum)
 }

@@ -18,9 +18,9 @@ from scipy.optimize import nnls
 
 from ..errors import ModelError
 from ..models.elements import (
-    GROUND, ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
-    JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring, TabulatedSpring,
-    ViscousDamper,
+    GROUND, ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop,
+    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring,
+    TabulatedSpring, ViscousDamper,
 )
 from ..models.excitations import (
     CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque,
@@ -244,6 +244,10 @@ def assemble(model: Model) -> AssembledModel:
             u_scale = SPEED_SCALE if e.order > 1 else ANGLE_SCALE
             scale += [u_scale / max(p, 1e-6) for p in poles]
             limit += [1e12] * len(names)
+        elif isinstance(e, CentrifugalPendulum):
+            # the arc's tolerance as the angles' at the pendulum's radius [m, m/s]
+            scale += [ANGLE_SCALE * e.radius, SPEED_SCALE * e.radius]
+            limit += [1e3 * e.radius, SPEED_LIMIT * e.radius]
         off += len(names)
     n_state = off
 
@@ -320,6 +324,15 @@ def assemble(model: Model) -> AssembledModel:
                 k2 = inertia[e.b] * e.order ** 2
                 params = [r, k2, e.damping]
                 add_rate(k2 * (ratios[e.a] * max(abs(model.speed), 1.0)) ** 2, e.a, e.b)
+            elif isinstance(e, CentrifugalPendulum):
+                typ = L.ET_CPVA
+                path = L.CP_CIRCULAR if e.path == "circular" else L.CP_EPICYCLOID
+                c_stop = 2.0 * e.stop_damping_ratio * math.sqrt(e.stop_stiffness * e.mass)
+                params = [r, float(path), e.mass, e.radius, e.order, e.stop_arc, e.damping, e.friction,
+                          e.friction_velocity, e.stop_stiffness, c_stop]
+                rates.append(e.order * abs(ratios[e.a]) * max(abs(model.speed), 1.0))
+                rates.append(math.sqrt(e.stop_stiffness / e.mass))
+                rates.append((e.damping + e.friction / e.friction_velocity) / e.mass)
             elif isinstance(e, CoulombFriction):
                 typ = L.ET_COULOMB
                 params = [r, e.mu * e.radius, e.v_min, e.stick_time] + _pack_normal(e.normal, elem_pos, pass1_names, e.name)
@@ -399,6 +412,7 @@ def assemble(model: Model) -> AssembledModel:
     ip[L.H_NPASS1] = len(pass1)
     ip[L.H_NCOULOMB0] = len(pass1) + len(pass2a)
     ip[L.H_NSTATE] = n_state
+    ip[L.H_NCPVA] = sum(1 for e in ordered if isinstance(e, CentrifugalPendulum))
     p = L.IP_HEADER
     ip[L.H_NODE_OFF] = p
     for n in node_names:

@@ -22,6 +22,7 @@ from .layout import (
     MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, NODE_SCRATCH, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
     TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
 )
+from .layout import CP_CIRCULAR, ET_CPVA, H_NCPVA
 from .layout import F_CENTRIFUGAL_ABS, TQ_ENGINE_START
 
 _PI = math.pi
@@ -174,6 +175,67 @@ def _normal_force(fp, off, work, o_et, o_ed, omega_node):
 
 
 @njit(cache=True, inline="always")
+def _added_inertia_off(ip):
+    """Offset of the per-node added inertia in `work` (layout.added_inertia_offset)."""
+    nn = ip[H_NNODE]
+    ne = ip[H_NELEM]
+    return 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 3 * ne
+
+
+@njit(cache=True, inline="always")
+def _inertia(ip, fp, work, node_f, i):
+    """Inertia of node i as its acceleration sees it: J_i plus what centrifugal pendulums add (m·G'²/4)."""
+    j = fp[node_f + NODE_FSTRIDE * i]
+    if ip[H_NCPVA] > 0:
+        j += work[_added_inertia_off(ip) + i]
+    return j
+
+
+@njit(cache=True)
+def _cpva_path(fp, off, s):
+    """(G [m²], G' [m], h [m], h' [-]) of a centrifugal pendulum's path at the arc s [m]
+    (elements.CentrifugalPendulum)."""
+    r0 = fp[off + 3]
+    n2 = fp[off + 4] * fp[off + 4]
+    if int(fp[off + 1]) == CP_CIRCULAR:
+        ell = r0 / (1.0 + n2)
+        R = r0 - ell
+        phi = s / ell
+        c = math.cos(phi)
+        sn = math.sin(phi)
+        return R * R + ell * ell + 2.0 * R * ell * c, -2.0 * R * sn, ell + R * c, -R / ell * sn
+    q = n2 * (1.0 + n2)
+    h2 = r0 * r0 - q * s * s
+    if h2 <= 0.0:   # beyond the cusp the path does not exist; the validated stops keep s well inside
+        return r0 * r0 - n2 * s * s, -2.0 * n2 * s, 0.0, 0.0
+    h = math.sqrt(h2)
+    return r0 * r0 - n2 * s * s, -2.0 * n2 * s, h, -q * s / h
+
+
+@njit(cache=True)
+def _cpva_force(fp, off, s, sd):
+    """Generalised force Q [N] on a centrifugal pendulum's arc (damping, friction, stops) and the
+    stop flag (±1 at a stop)."""
+    smax = fp[off + 5]
+    q = -fp[off + 6] * sd
+    fc = fp[off + 7]
+    if fc > 0.0:
+        q -= fc * math.tanh(sd / fp[off + 8])
+    flag = 0.0
+    if s > smax:
+        f = fp[off + 9] * (s - smax) + fp[off + 10] * sd
+        if f > 0.0:
+            q -= f
+        flag = 1.0
+    elif s < -smax:
+        f = fp[off + 9] * (s + smax) + fp[off + 10] * sd
+        if f < 0.0:
+            q -= f
+        flag = -1.0
+    return q, flag
+
+
+@njit(cache=True, inline="always")
 def _abs_acc(ip, fp, work, node_i, node_f, i, alpha, o_acc):
     """Absolute acceleration of a prescribed node (deviation + n·α)."""
     return work[o_acc + i] + fp[node_f + NODE_FSTRIDE * i + 1] * alpha
@@ -184,11 +246,11 @@ def _pair_need(ip, fp, work, node_i, node_f, na, nb, ratio_a, alpha, o_T, o_acc)
     """Torque a friction contact a→b must carry for equal accelerations, from the other torques on a
     and b only (exact for an isolated pair)."""
     pa = ip[node_i + NODE_ISTRIDE * na] < 0
-    ja = fp[node_f + NODE_FSTRIDE * na]
+    ja = _inertia(ip, fp, work, node_f, na)
     fa = work[o_T + na]
     if nb >= 0:
         pb = ip[node_i + NODE_ISTRIDE * nb] < 0
-        jb = fp[node_f + NODE_FSTRIDE * nb]
+        jb = _inertia(ip, fp, work, node_f, nb)
         fb = work[o_T + nb]
     else:
         pb = True
@@ -216,12 +278,12 @@ def _find(work, o_par, i):
 
 
 @njit(cache=True)
-def _j_eff(ip, fp, node_i, node_f, na, nb):
+def _j_eff(ip, fp, work, node_i, node_f, na, nb):
     pa = ip[node_i + NODE_ISTRIDE * na] < 0
-    ja = fp[node_f + NODE_FSTRIDE * na]
+    ja = _inertia(ip, fp, work, node_f, na)
     if nb >= 0:
         pb = ip[node_i + NODE_ISTRIDE * nb] < 0
-        jb = fp[node_f + NODE_FSTRIDE * nb]
+        jb = _inertia(ip, fp, work, node_f, nb)
     else:
         pb = True
         jb = 1.0
@@ -279,8 +341,8 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     o_tg = o_st + ne
     o_lock = o_tg + ne
     o_flag = o_aux + ne
-    frozen = work[o_lock + ne + 1] > 0.5
-    o_viol = o_lock + ne
+    o_viol = o_lock + ne + nn   # layout.violation_offset (after the added inertias); freeze follows
+    frozen = work[o_viol + 1] > 0.5
     n_cand = 0
     for e in range(ncoul0, ne):
         rec = el_i + ELEM_ISTRIDE * e
@@ -460,7 +522,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                     work[o_ac + r] = 0.0 if i == nn else _abs_acc(ip, fp, work, node_i, node_f, i, alpha, o_acc)
                     work[o_ac + r] -= work[o_off + i]
             else:
-                ji = fp[node_f + NODE_FSTRIDE * i]
+                ji = _inertia(ip, fp, work, node_f, i)
                 work[o_ac + r] += work[o_F + i] - ji * work[o_off + i]
                 work[o_kn + r] += ji
         for j in range(n_order):
@@ -487,7 +549,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             nb = ip[rec + 2]
             bi = nb if nb >= 0 else nn
             a_k = work[o_ac + _find(work, o_par, k)] + work[o_off + k]
-            resid = work[o_F + k] - fp[node_f + NODE_FSTRIDE * k] * a_k
+            resid = work[o_F + k] - _inertia(ip, fp, work, node_f, k) * a_k
             if na == k:
                 tq = resid          # −T on a
                 work[o_F + bi] += tq
@@ -507,7 +569,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                 nb = ip[rec + 2]
                 off = ip[rec + 4]
                 tau = fp[off + 2]
-                je = _j_eff(ip, fp, node_i, node_f, na, nb)
+                je = _j_eff(ip, fp, work, node_i, node_f, na, nb)
                 tq = je * (2.0 * work[o_edd + e] / tau + (work[o_ed + e] - fp[off + 1]) / (tau * tau))
                 work[o_et + e] = tq if tq > 0.0 else 0.0
             if frozen:
@@ -683,7 +745,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
         if n_cand == 0:
             return 0
         for i in range(nn):
-            work[o_P + i] = fp[node_f + NODE_FSTRIDE * i] * work[o_w + i]
+            work[o_P + i] = _inertia(ip, fp, work, node_f, i) * work[o_w + i]
         work[o_P + nn] = 0.0
         for i in range(n1):
             work[o_par + i] = i
@@ -727,7 +789,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
             if work[o_in + i] > 0.0 and ip[node_i + NODE_ISTRIDE * i] >= 0:
                 r = _find(work, o_par, i)
                 if work[o_pre + r] == 0.0:
-                    work[o_J + r] += fp[node_f + NODE_FSTRIDE * i]
+                    work[o_J + r] += _inertia(ip, fp, work, node_f, i)
                     work[o_v + r] += work[o_P + i]
         for i in range(n1):
             if int(work[o_par + i]) == i and work[o_pre + i] == 0.0 and work[o_J + i] > 0.0:
@@ -749,7 +811,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
                     if na != k and bi != k:
                         continue
                     v_c = work[o_v + _find(work, o_par, k)]
-                    resid = work[o_P + k] - fp[node_f + NODE_FSTRIDE * k] * v_c
+                    resid = work[o_P + k] - _inertia(ip, fp, work, node_f, k) * v_c
                     if na == k:
                         imp = resid          # −imp on a
                         other = bi
@@ -773,6 +835,18 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
                 changed = True
         if not changed:
             carried = 0
+            if ip[H_NCPVA] > 0:
+                # a pendulum keeps its momentum m·(ṡ + h·θ̇) through the carrier's impact
+                for e in range(ne):
+                    rec = el_i + ELEM_ISTRIDE * e
+                    if ip[rec] != ET_CPVA:
+                        continue
+                    na = ip[rec + 1]
+                    fi = ip[node_i + NODE_ISTRIDE * na]
+                    if fi >= 0 and work[o_in + na] > 0.0:
+                        soff = ip[rec + 5]
+                        _, _, h, _ = _cpva_path(fp, ip[rec + 4], y[soff])
+                        y[soff + 1] -= h * (work[o_v + _find(work, o_par, na)] - work[o_w + na])
             for i in range(nn):
                 fi = ip[node_i + NODE_ISTRIDE * i]
                 if fi >= 0 and work[o_in + i] > 0.0:
@@ -803,6 +877,11 @@ def rhs(t, y, ip, fp, work, dy):
     o_edd = o_ed + ne
     o_aux = o_edd + ne
     o_flag = o_aux + ne
+    ncpva = ip[H_NCPVA]
+    o_add = _added_inertia_off(ip)
+    if ncpva > 0:
+        for i in range(nn):
+            work[o_add + i] = 0.0
 
     omega0 = fp[F_OMEGA0]
     alpha = fp[F_ALPHA]
@@ -906,6 +985,26 @@ def rhs(t, y, ip, fp, work, dy):
         soff = ip[rec + 5]
         flag = 0.0
         aux = 0.0
+        if typ == ET_CPVA:
+            # centrifugal pendulum (elements.CentrifugalPendulum): the torque on the carrier without
+            # its added-inertia part, which joins the carrier's inertia; s̈ follows after the accelerations
+            w_a = fp[node_f + NODE_FSTRIDE * na + 1] * omega + work[o_w + na]
+            sp = y[soff]
+            sd = y[soff + 1]
+            _, g1, h, h1 = _cpva_path(fp, off, sp)
+            m = fp[off + 2]
+            q, flag = _cpva_force(fp, off, sp, sd)
+            tq = m * g1 * sd * w_a + m * h1 * sd * sd + 0.5 * m * h * g1 * w_a * w_a + h * q
+            work[o_T + na] -= tq
+            work[o_add + na] += 0.25 * m * g1 * g1
+            ell = fp[off + 3] / (1.0 + fp[off + 4] * fp[off + 4])
+            work[o_et + e] = tq
+            work[o_ed + e] = sp / ell
+            work[o_edd + e] = sd / ell
+            work[o_aux + e] = sp
+            work[o_flag + e] = flag
+            dy[soff] = sd
+            continue
         if typ == ET_ARCEND:
             nc = ip[rec + 3]
             c = fp[off]
@@ -1127,10 +1226,36 @@ def rhs(t, y, ip, fp, work, dy):
         fi = ip[node_i + NODE_ISTRIDE * i]
         if fi >= 0:
             ratio = fp[node_f + NODE_FSTRIDE * i + 1]
-            acc = work[o_T + i] / fp[node_f + NODE_FSTRIDE * i] - ratio * alpha
+            ji = fp[node_f + NODE_FSTRIDE * i]
+            if ncpva > 0:
+                ji += work[o_add + i]
+            acc = work[o_T + i] / ji - ratio * alpha
             work[o_acc + i] = acc
             dy[fi] = y[nf + fi]
             dy[nf + fi] = acc
+
+    # ---- centrifugal pendulums: s̈ from the carrier's acceleration; the added-inertia torque m·G'²/4·θ̈
+    # joins the element torque (then the whole reaction) and leaves the node torque (then J_a·θ̈)
+    if ncpva > 0:
+        for e in range(npass1):
+            rec = el_i + ELEM_ISTRIDE * e
+            if ip[rec] != ET_CPVA:
+                continue
+            na = ip[rec + 1]
+            off = ip[rec + 4]
+            soff = ip[rec + 5]
+            ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
+            w_a = ratio_a * omega + work[o_w + na]
+            th_dd = work[o_acc + na] + ratio_a * alpha
+            sp = y[soff]
+            _, g1, h, _ = _cpva_path(fp, off, sp)
+            m = fp[off + 2]
+            q, _ = _cpva_force(fp, off, sp, y[soff + 1])
+            dy[soff + 1] = q / m - h * th_dd + 0.5 * g1 * w_a * w_a
+            extra = 0.25 * m * g1 * g1 * th_dd
+            work[o_et + e] += extra
+            work[o_T + na] -= extra
+
 
 
 @njit(cache=True, nogil=True)

@@ -8,7 +8,8 @@ Keeping the layout in one place lets both sides agree without passing dozens of 
 H_NNODE, H_NFREE, H_NEXTRA, H_NELEM, H_NMOTION, H_NTORQUE = 0, 1, 2, 3, 4, 5
 H_NODE_OFF, H_ELEM_OFF, H_MOTION_OFF, H_TORQUE_OFF, H_NPASS1, H_NSTATE = 6, 7, 8, 9, 10, 11
 H_NCOULOMB0 = 12   # first constraint element (Karnopp friction, rigid contact); LuGre/Jenkins before
-IP_HEADER = 13
+H_NCPVA = 13       # number of centrifugal pendulums (0: no added inertia anywhere, the kernel skips it)
+IP_HEADER = 14
 
 # ---- fp header
 F_OMEGA0, F_ALPHA, F_THETA0, F_NODE_OFF = 0, 1, 2, 3
@@ -24,8 +25,12 @@ TORQUE_ISTRIDE = 3   # [type, node, foff]
 # ---- element types (pass 1: no dependence on other torques; pass 2: friction)
 ET_SPRING, ET_STAGED, ET_CONTACT, ET_ENDSTOP, ET_BACKLASH, ET_TABLE = 1, 2, 3, 4, 5, 6
 ET_ARCEND, ET_VISCOUS, ET_FRACTIONAL, ET_CARDAN, ET_ABSORBER = 7, 8, 9, 10, 11
+ET_CPVA = 12   # elements.CentrifugalPendulum: states s, ṡ at soff; adds inertia to node a
 ET_COULOMB, ET_LUGRE, ET_JENKINS, ET_RIGID = 20, 21, 22, 23
 FIRST_PASS2_TYPE = 20
+
+# ---- centrifugal pendulum paths (fp record: [ratio, path, m, r0, n, s_max, c, F_c, v_c, k_stop, c_stop])
+CP_CIRCULAR, CP_EPICYCLOID = 1, 2
 
 # ---- motion component kinds
 MC_HARMONIC, MC_ORDER, MC_CARDAN, MC_SERIES = 1, 2, 3, 4
@@ -49,11 +54,13 @@ def work_size(n_nodes: int, n_elem: int) -> int:
     """Scratch floats the kernel needs: node φ, φ̇, φ̈, torque; element T, δ, δ̇, aux, flag; the
     constraint solver's scratch (NODE_SCRATCH per node incl. ground); per element its constraint
     status, tree tag and lock (1 = a rigid contact that was open at the start of the step may not
-    close inside it: the integrator handles the closing as an impact event); then the "violation"
+    close inside it: the integrator handles the closing as an impact event); per node the inertia
+    centrifugal pendulums add to it (written only when the model has some); then the "violation"
     flag (set by a locked evaluation whose state would leave a locked mode: the integrator then checks
     the natural modes there) and last the "freeze" flag (1 = reuse the constraint modes of the
-    previous call, for Jacobians)."""
-    return lock_offset(n_nodes, n_elem) + n_elem + 2
+    previous call, for Jacobians). The integrators address the two flags from the end of the array
+    (work.size − 2, work.size − 1)."""
+    return freeze_offset(n_nodes, n_elem) + 1
 
 
 def status_offset(n_nodes: int, n_elem: int) -> int:
@@ -62,3 +69,18 @@ def status_offset(n_nodes: int, n_elem: int) -> int:
 
 def lock_offset(n_nodes: int, n_elem: int) -> int:
     return status_offset(n_nodes, n_elem) + 2 * n_elem
+
+
+def added_inertia_offset(n_nodes: int, n_elem: int) -> int:
+    """Per node the inertia the centrifugal pendulums add to it at this state, m·G'²/4 [kg·m²]."""
+    return lock_offset(n_nodes, n_elem) + n_elem
+
+
+def violation_offset(n_nodes: int, n_elem: int) -> int:
+    """The "violation" flag (see work_size)."""
+    return added_inertia_offset(n_nodes, n_elem) + n_nodes
+
+
+def freeze_offset(n_nodes: int, n_elem: int) -> int:
+    """The "freeze" flag (see work_size), the last float of the work array."""
+    return violation_offset(n_nodes, n_elem) + 1

@@ -15,9 +15,9 @@ import math
 import numpy as np
 
 from ..models.elements import (
-    GROUND, ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
-    JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring, TabulatedSpring,
-    ViscousDamper,
+    GROUND, ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop,
+    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring,
+    TabulatedSpring, ViscousDamper,
 )
 from ..models.excitations import (
     CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque, SpeedControl,
@@ -129,6 +129,9 @@ class ReferenceRHS:
         torque = {n: 0.0 for n in self.nodes}
         dy = np.zeros_like(y)
         self.last_torque = {}
+        # inertia as the accelerations see it: J plus the pendulums' m·G'²/4 (elements.CentrifugalPendulum)
+        J = dict(self.J)
+        pendulums = []
 
         # ---- applied torques
         for tq in m.torques:
@@ -177,6 +180,27 @@ class ReferenceRHS:
                 torque[act] -= e.side * val
                 spring_T[e.name] = val
                 spring_d[e.name] = -min(span, e.free_length)
+                continue
+            if isinstance(e, CentrifugalPendulum):
+                o = self.soff[e.name]
+                s_, sd = y[o], y[o + 1]
+                G, G1, h, h1 = e.path_terms(s_)
+                wa = self.ratio[e.a] * om + w[e.a]
+                Q = -e.damping * sd - e.friction * math.tanh(sd / e.friction_velocity)
+                smax = e.stop_arc
+                c_stop = 2 * e.stop_damping_ratio * math.sqrt(e.stop_stiffness * e.mass)
+                if abs(s_) > smax:
+                    f = e.stop_stiffness * (s_ - math.copysign(smax, s_)) + c_stop * sd
+                    if f * s_ > 0:
+                        Q -= f
+                m_ = e.mass
+                val = m_ * G1 * sd * wa + m_ * h1 * sd * sd + 0.5 * m_ * h * G1 * wa * wa + h * Q
+                torque[e.a] -= val
+                J[e.a] += 0.25 * m_ * G1 * G1
+                pendulums.append((e, o, Q, G1, h, wa))
+                dy[o] = sd
+                spring_T[e.name] = val
+                spring_d[e.name] = s_ / e.length
                 continue
             a, b, r = e.a, e.b, e.ratio
             if b == GROUND:
@@ -272,10 +296,10 @@ class ReferenceRHS:
             if is_presc(a) and is_presc(b):
                 return 0.0
             if is_presc(a):
-                return self.J[b] * abs_acc(a) - fb_
+                return J[b] * abs_acc(a) - fb_
             if is_presc(b):
-                return fa_ - self.J[a] * abs_acc(b)
-            ja, jb = self.J[a], self.J[b]
+                return fa_ - J[a] * abs_acc(b)
+            ja, jb = J[a], J[b]
             return (jb * fa_ - ja * fb_) / (ja + jb)
 
         def rel(e):
@@ -359,7 +383,7 @@ class ReferenceRHS:
             K = np.zeros((nb + nc, nb + nc))
             rhs_v = np.zeros(nb + nc)
             for n, k in bi.items():
-                K[k, k] = self.J[n]
+                K[k, k] = J[n]
                 rhs_v[k] = F[n]
             for c, e in enumerate(cand):
                 d, dd, _ = info[e.name]
@@ -406,8 +430,15 @@ class ReferenceRHS:
 
         for k, n in enumerate(self.free):
             dy[k] = w[n]
-            dy[self.nf + k] = torque[n] / self.J[n] - self.ratio[n] * al
+            dy[self.nf + k] = torque[n] / J[n] - self.ratio[n] * al
+            dy[self.nf + k] = torque[n] / J[n] - self.ratio[n] * al
+            acc[n] = dy[self.nf + k]
+        for e, o, Q, G1, h, wa in pendulums:
+            th_dd = acc[e.a] + self.ratio[e.a] * al
+            dy[o + 1] = Q / e.mass - h * th_dd + 0.5 * G1 * wa * wa
+            self.last_torque[e.name] = spring_T[e.name] + 0.25 * e.mass * G1 * G1 * th_dd
         self.last_kin = (phi, w)
+        self.last_inertia = J
         return dy
 
     # ----------------------------------------------------------------- rigid-contact impacts
@@ -445,9 +476,10 @@ class ReferenceRHS:
             nb, nc = len(bodies), len(closed)
             K = np.zeros((nb + nc, nb + nc))
             r = np.zeros(nb + nc)
+            Ji = self.last_inertia
             for n, k in bi.items():
-                K[k, k] = self.J[n]
-                r[k] = self.J[n] * w[n]
+                K[k, k] = Ji[n]
+                r[k] = Ji[n] * w[n]
             for c, e in enumerate(closed):
                 row = nb + c
                 if e.a in bi:
@@ -461,6 +493,10 @@ class ReferenceRHS:
             sol = np.linalg.lstsq(K, r, rcond=None)[0]
             imp = sol[nb:]
             if np.all(imp >= -1e-14):
+                for e in self.elements:   # a pendulum keeps its momentum m·(ṡ + h·θ̇) through the impact
+                    if isinstance(e, CentrifugalPendulum) and e.a in bi:
+                        o = self.soff[e.name]
+                        y[o + 1] -= e.path_terms(y[o])[2] * (sol[bi[e.a]] - w[e.a])
                 for n, k in bi.items():
                     y[self.nf + self.free.index(n)] = sol[k]
                 break
