@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import logging
+import secrets
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -100,9 +102,21 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception):
-        log.exception("unhandled error on %s %s", request.method, request.url.path)
-        return problem_response(ApiProblem(500, "internal-error", "Internal server error",
-                                           f"{type(exc).__name__}: {exc}"))
+        return problem_response(internal_error(request, exc))
+
+
+def internal_error(request: Request, exc: BaseException) -> ApiProblem:
+    """The generic 500: nothing of the exception (its text may carry SQL, hosts, paths) reaches the
+    client, only a correlation id; the details go to the log as one JSON record with that id."""
+    from .security import REQUEST_ID_KEY
+
+    rid = request.scope.get(REQUEST_ID_KEY) or secrets.token_hex(8)
+    record = {"event": "internal_error", "request_id": rid, "method": request.method, "path": request.url.path,
+              "error": type(exc).__name__, "message": str(exc)[:4000]}
+    log.error(json.dumps(record, default=str), exc_info=exc, extra={"request_id": rid})
+    return ApiProblem(500, "internal-error", "Internal server error",
+                      f"an internal error occurred; the server log has the details under request id {rid}",
+                      headers={"X-Request-ID": rid}, request_id=rid)
 
 
 def _leaf_routes(routes):

@@ -4,10 +4,15 @@ boundary as plain problem dicts: the core's exceptions have constructors pickle 
 
 from __future__ import annotations
 
+import json
+import logging
 import math
+import secrets
 
 from dmflab.errors import (Cancelled, DMFLabError, MeasurementError, ModelError, ParameterError, SimulationDiverged,
                            SimulationError, StepSizeTooSmall)
+
+log = logging.getLogger("dmflab_api.errors")
 
 PROBLEM_BASE = "https://dmflab.dev/problems/"
 PROBLEM_JSON = "application/problem+json"
@@ -90,7 +95,14 @@ def from_exception(exc: BaseException, *, parameter_prefix: str = "body.") -> Ap
         return ApiProblem(409, "cancelled", "Computation cancelled", str(exc))
     if isinstance(exc, DMFLabError):
         return ApiProblem(422, "analysis-error", "Analysis error", str(exc))
-    return ApiProblem(500, "internal-error", "Internal server error", f"{type(exc).__name__}: {exc}")
+    # an unexpected error (a bug, a database or file-system fault): its text may name SQL, hosts or
+    # paths, so the answer carries an id and the details go to this process's log under it
+    eid = secrets.token_hex(8)
+    log.error(json.dumps({"event": "internal_error", "error_id": eid, "error": type(exc).__name__,
+                          "message": str(exc)[:4000]}, default=str), exc_info=exc)
+    return ApiProblem(500, "internal-error", "Internal server error",
+                      f"an internal error occurred; the server log has the details under error id {eid}",
+                      error_id=eid)
 
 
 def too_much_work(limit_s: float) -> ApiProblem:

@@ -35,6 +35,14 @@ def _float(env: dict, name: str, default: float, low: float, high: float) -> flo
     return v
 
 
+def _list(env: dict, name: str) -> tuple[str, ...]:
+    """A comma-separated list (blank items dropped)."""
+    return tuple(x.strip() for x in (env.get(name) or "").split(",") if x.strip())
+
+
+AUTH_MODES = ("none", "token")
+
+
 @dataclass(frozen=True, kw_only=True)
 class Settings:
     """Everything the server can be told. Sizes in their unit's name; times in seconds."""
@@ -51,10 +59,24 @@ class Settings:
     max_upload_mb: int = 50                  # dataset upload limit [MiB]
     frontend_dir: Path = field(default=_REPO_FRONTEND)
     warmup: bool = True                      # load the compiled kernels at start-up
+    # security (docs/security.md)
+    auth: str = "none"                       # "none" | "token": Bearer tokens (API tokens, OIDC JWTs) required
+    allowed_hosts: tuple[str, ...] = ()      # Host names accepted besides the loopback names and the bind host
+    cors_origins: tuple[str, ...] = ()       # origins granted CORS (and trusted for state-changing requests)
+    bind_host: str | None = None             # the address `dmflab serve` listens on (its Host is accepted)
+    oidc_jwks: str | None = None             # JWKS file path or https URL: OIDC bearer JWTs accepted too
+    oidc_issuer: str | None = None           # required `iss` of those JWTs
+    oidc_audience: str | None = None         # required `aud` of those JWTs
+    oidc_user_claim: str = "sub"             # claim naming the user
+    oidc_admin_claim: str | None = None      # "claim=value": a JWT whose claim holds (or lists) value is admin
 
     def __post_init__(self):
         object.__setattr__(self, "data_dir", Path(self.data_dir))
         object.__setattr__(self, "frontend_dir", Path(self.frontend_dir))
+        if self.auth not in AUTH_MODES:
+            raise ValueError(f"auth={self.auth!r}: must be one of {', '.join(AUTH_MODES)}")
+        object.__setattr__(self, "allowed_hosts", tuple(h.strip().lower() for h in self.allowed_hosts if h.strip()))
+        object.__setattr__(self, "cors_origins", tuple(o.strip().rstrip("/") for o in self.cors_origins if o.strip()))
 
     @classmethod
     def from_env(cls, env: dict | None = None) -> "Settings":
@@ -71,10 +93,22 @@ class Settings:
             max_body_kb=_int(env, "DMFLAB_MAX_BODY_KB", 2048, 1, 1_048_576),
             max_upload_mb=_int(env, "DMFLAB_MAX_UPLOAD_MB", 50, 1, 100_000),
             frontend_dir=Path(env.get("DMFLAB_FRONTEND_DIR") or _REPO_FRONTEND),
+            auth=(env.get("DMFLAB_AUTH") or "none").strip().lower(),
+            allowed_hosts=_list(env, "DMFLAB_ALLOWED_HOSTS"),
+            cors_origins=_list(env, "DMFLAB_CORS_ORIGINS"),
+            oidc_jwks=env.get("DMFLAB_OIDC_JWKS") or None,
+            oidc_issuer=env.get("DMFLAB_OIDC_ISSUER") or None,
+            oidc_audience=env.get("DMFLAB_OIDC_AUDIENCE") or None,
+            oidc_user_claim=env.get("DMFLAB_OIDC_USER_CLAIM") or "sub",
+            oidc_admin_claim=env.get("DMFLAB_OIDC_ADMIN_CLAIM") or None,
         )
 
     def with_(self, **changes) -> "Settings":
         return replace(self, **changes)
+
+    @property
+    def auth_on(self) -> bool:
+        return self.auth != "none"
 
     @property
     def resolved_database_url(self) -> str:

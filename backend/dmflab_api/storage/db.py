@@ -55,6 +55,8 @@ class JobRow(Base):
     created: Mapped[dt.datetime] = mapped_column(UTCDateTime, index=True)
     started: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
     finished: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
+    # the user who submitted it (None: made without authentication; only an admin sees it then)
+    owner: Mapped[str | None] = mapped_column(String(128), nullable=True, index=True)
 
 
 class ResultRow(Base):
@@ -84,10 +86,29 @@ class DatasetRow(Base):
     csv_delimiter: Mapped[str] = mapped_column(String(1), default=",", server_default=",")
     csv_decimal: Mapped[str] = mapped_column(String(1), default=".", server_default=".")
     csv_unit_row: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    owner: Mapped[str | None] = mapped_column(String(128), nullable=True, index=True)
+
+
+class TokenRow(Base):
+    """An API token (docs/security.md). Only the SHA-256 of the token is stored: the token is 256 random
+    bits, so a fast hash is as good as a slow KDF here (no dictionary to try, 2^256 guesses to invert)
+    and lets every request be checked with one indexed lookup."""
+
+    __tablename__ = "api_tokens"
+    id: Mapped[str] = mapped_column(String(16), primary_key=True)          # public handle (list, revoke)
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True, index=True)
+    user: Mapped[str] = mapped_column(String(128), index=True)
+    admin: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    note: Mapped[str] = mapped_column(Text, default="", server_default="")
+    created: Mapped[dt.datetime] = mapped_column(UTCDateTime)
+    revoked: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
 
 
 #: columns added after the first release: (table, column) added by create_all to an older database
-ADDED_COLUMNS = (("datasets", "csv_delimiter"), ("datasets", "csv_decimal"), ("datasets", "csv_unit_row"))
+ADDED_COLUMNS = (("datasets", "csv_delimiter"), ("datasets", "csv_decimal"), ("datasets", "csv_unit_row"),
+                 ("jobs", "owner"), ("datasets", "owner"))
+#: indexes on added columns (create_all makes the indexes of new tables only)
+ADDED_INDEXES = (("ix_jobs_owner", "jobs", "owner"), ("ix_datasets_owner", "datasets", "owner"))
 
 
 class Snapshot:
@@ -133,6 +154,8 @@ class Store:
                 if col not in have[table]:
                     ddl = CreateColumn(Base.metadata.tables[table].c[col]).compile(dialect=self.engine.dialect)
                     c.exec_driver_sql(f"ALTER TABLE {table} ADD COLUMN {ddl}")
+            for name, table, col in ADDED_INDEXES:
+                c.exec_driver_sql(f"CREATE INDEX IF NOT EXISTS {name} ON {table} ({col})")
 
     def dispose(self) -> None:
         self.engine.dispose()
@@ -158,9 +181,13 @@ class Store:
             row = s.get(JobRow, job_id)
             return Snapshot(row) if row is not None else None
 
-    def list_jobs(self, limit: int = 200) -> list[Snapshot]:
+    def list_jobs(self, limit: int = 200, *, owner: str | None = None) -> list[Snapshot]:
+        """Newest first; `owner` given: that user's jobs only."""
         with self._session() as s:
-            rows = s.scalars(select(JobRow).order_by(JobRow.created.desc()).limit(limit)).all()
+            q = select(JobRow)
+            if owner is not None:
+                q = q.where(JobRow.owner == owner)
+            rows = s.scalars(q.order_by(JobRow.created.desc()).limit(limit)).all()
             return [Snapshot(r) for r in rows]
 
     def delete_job(self, job_id: str) -> bool:
@@ -198,14 +225,50 @@ class Store:
             row = s.get(DatasetRow, dataset_id)
             return Snapshot(row) if row is not None else None
 
-    def list_datasets(self, limit: int = 1000) -> list[Snapshot]:
+    def list_datasets(self, limit: int = 1000, *, owner: str | None = None) -> list[Snapshot]:
+        """Newest first; `owner` given: that user's datasets only."""
         with self._session() as s:
-            rows = s.scalars(select(DatasetRow).order_by(DatasetRow.created.desc()).limit(limit)).all()
+            q = select(DatasetRow)
+            if owner is not None:
+                q = q.where(DatasetRow.owner == owner)
+            rows = s.scalars(q.order_by(DatasetRow.created.desc()).limit(limit)).all()
             return [Snapshot(r) for r in rows]
 
     def delete_dataset(self, dataset_id: str) -> bool:
         with self._session.begin() as s:
             return s.execute(delete(DatasetRow).where(DatasetRow.id == dataset_id)).rowcount > 0
 
+    # --------------------------------------------------------------------------- tokens
+    def insert_token(self, **fields) -> Snapshot:
+        with self._session.begin() as s:
+            row = TokenRow(**fields)
+            s.add(row)
+            s.flush()
+            return Snapshot(row)
 
-__all__ = ["Store", "JobRow", "ResultRow", "DatasetRow", "utcnow", "RUNNING_STATES", "FINISHED_STATES", "Session"]
+    def token_by_hash(self, token_hash: str) -> Snapshot | None:
+        """The live (not revoked) token with this hash."""
+        with self._session() as s:
+            row = s.scalars(select(TokenRow).where(TokenRow.token_hash == token_hash,
+                                                   TokenRow.revoked.is_(None))).first()
+            return Snapshot(row) if row is not None else None
+
+    def list_tokens(self, *, include_revoked: bool = False) -> list[Snapshot]:
+        with self._session() as s:
+            q = select(TokenRow)
+            if not include_revoked:
+                q = q.where(TokenRow.revoked.is_(None))
+            return [Snapshot(r) for r in s.scalars(q.order_by(TokenRow.created)).all()]
+
+    def revoke_tokens(self, *, token_id: str | None = None, user: str | None = None) -> list[str]:
+        """Revoke one token (by id) or all of a user's; returns the ids revoked now."""
+        with self._session.begin() as s:
+            q = select(TokenRow.id).where(TokenRow.revoked.is_(None))
+            q = q.where(TokenRow.id == token_id) if token_id is not None else q.where(TokenRow.user == user)
+            ids = list(s.scalars(q).all())
+            if ids:
+                s.execute(update(TokenRow).where(TokenRow.id.in_(ids)).values(revoked=utcnow()))
+            return ids
+
+
+__all__ = ["Store", "JobRow", "ResultRow", "DatasetRow", "TokenRow", "utcnow", "RUNNING_STATES", "FINISHED_STATES", "Session"]

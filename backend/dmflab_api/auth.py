@@ -1,0 +1,101 @@
+"""Who is asking: API tokens (and OIDC bearer JWTs when configured), the principal of a request, and the
+ownership rule every route applies (docs/security.md).
+
+API tokens are `dmf_` + 43 URL-safe characters (256 random bits from `secrets`). The database keeps only
+their SHA-256: a slow password KDF (bcrypt, scrypt, argon2) exists to make guessing a *low-entropy* secret
+expensive; a 256-bit random token cannot be guessed or brute-forced from its hash anyway, and a fast hash
+lets each request be checked by one indexed lookup instead of a ~100 ms KDF per request.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import re
+import secrets
+from dataclasses import dataclass
+
+TOKEN_PREFIX = "dmf_"
+USER_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._@+-]{0,127}$")
+SCOPE_KEY = "dmflab.principal"
+
+
+@dataclass(frozen=True, slots=True)
+class Principal:
+    """The user behind a request. `user` None: authentication is off (everything is visible)."""
+
+    user: str | None
+    admin: bool = False
+    via: str = "none"            # none | token | oidc
+    token_id: str | None = None
+
+    @property
+    def sees_all(self) -> bool:
+        return self.user is None or self.admin
+
+    @property
+    def owner(self) -> str | None:
+        """What a new object records as its owner."""
+        return self.user
+
+
+ANONYMOUS = Principal(user=None, admin=True, via="none")
+
+
+def hash_token(token: str) -> str:
+    return hashlib.sha256(token.encode("utf-8")).hexdigest()
+
+
+def new_token() -> str:
+    return TOKEN_PREFIX + secrets.token_urlsafe(32)
+
+
+def check_user(name: str) -> str:
+    if not isinstance(name, str) or not USER_RE.match(name):
+        raise ValueError(f"user {name!r}: 1 to 128 characters of letters, digits and . _ @ + - "
+                         "(starting with a letter or digit)")
+    return name
+
+
+def create_token(store, user: str, *, admin: bool = False, note: str = "") -> tuple[str, object]:
+    """A new token for `user`: returns (the token, shown once; its stored row)."""
+    check_user(user)
+    token = new_token()
+    row = store.insert_token(id=secrets.token_hex(6), token_hash=hash_token(token), user=user, admin=bool(admin),
+                             note=note or "", created=dt.datetime.now(dt.timezone.utc), revoked=None)
+    return token, row
+
+
+def principal_for_token(store, token: str) -> Principal | None:
+    """The principal of a live API token, or None."""
+    if not token.startswith(TOKEN_PREFIX) or len(token) > 200:
+        return None
+    row = store.token_by_hash(hash_token(token))
+    if row is None:
+        return None
+    return Principal(user=row.user, admin=bool(row.admin), via="token", token_id=row.id)
+
+
+def principal(request) -> Principal:
+    """The principal the security middleware attached to this request (ANONYMOUS with auth off).
+    Fails closed: with auth on, a request that reached a route without one is refused."""
+    p = request.scope.get(SCOPE_KEY)
+    if p is not None:
+        return p
+    st = getattr(request.app.state, "dmf", None)
+    if st is None or st.settings.auth_on:
+        from .problems import ApiProblem
+
+        raise ApiProblem(401, "unauthorized", "Unauthorized", "a valid bearer token is required",
+                         headers={"WWW-Authenticate": 'Bearer realm="dmflab"'})
+    return ANONYMOUS
+
+
+def visible(p: Principal, owner: str | None) -> bool:
+    """May `p` see an object owned by `owner`? Objects made with auth off (owner None) are the admin's."""
+    return p.sees_all or owner == p.user
+
+
+def owner_filter(p: Principal) -> str | None:
+    """The owner to filter a list by (None: no filter)."""
+    return None if p.sees_all else p.user
