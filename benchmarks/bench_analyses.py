@@ -69,7 +69,7 @@ def bench_loop(repeat):
         tb.append(t2)
     t, t_before = float(np.median(ts)), float(np.median(tb))
     return dict(median_s=t, target_s=0.05, periods=loop.periods, kind=loop.steady_kind,
-                dissipated_energy_J=loop.metrics.dissipated_energy,
+                loop_area_J=loop.metrics.loop_area,
                 yardstick_3_periods=dict(median_s=t_before, ratio_to_loop=t_before / t))
 
 

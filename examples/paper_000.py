@@ -121,7 +121,7 @@ def fig7_fig8(g: Gallery):
             dp.add(f"{j:g}°", ang, raw.twist / DEG)
             filt = running_loop(model, max_order=12.0, y0=raw.final_state)
             lp.add(f"{j:g}°", filt.twist / DEG, filt.torque)
-            energy[(n, j)] = filt.metrics.dissipated_energy
+            energy[(n, j)] = filt.metrics.loop_area
             stiff[(n, j)] = abs(filt.metrics.secant_stiffness)
         disp_panels.append(dp)
         loop_panels.append(lp)
@@ -174,9 +174,9 @@ def fig9(g: Gallery):
             p.add(label, loop.twist / DEG, loop.torque, "line" if not over else "dashed")
         panels.append(p)
     ref, mu0 = loops["μ = 0.08 (Table 2)"], loops["μ = 0"]
-    de = abs(mu0.metrics.dissipated_energy - ref.metrics.dissipated_energy) / ref.metrics.dissipated_energy
-    g.number("000.fig9a.mu_effect_energy", de, energy_mu008_J=ref.metrics.dissipated_energy,
-             energy_mu0_J=mu0.metrics.dissipated_energy)
+    de = abs(mu0.metrics.loop_area - ref.metrics.loop_area) / ref.metrics.loop_area
+    g.number("000.fig9a.mu_effect_energy", de, energy_mu008_J=ref.metrics.loop_area,
+             energy_mu0_J=mu0.metrics.loop_area)
     t_ref = _small_twist_torque(ref)
     t_nov = _small_twist_torque(loops["σ2 = 0, μ = 0.08"])
     g.number("000.fig9b.no_viscous_small_twist_ratio", t_nov / t_ref, with_sigma2_Nm=t_ref, without_Nm=t_nov,

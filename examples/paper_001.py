@@ -86,7 +86,7 @@ def fig5_fig7(g: Gallery):
                  source=SOURCE, preset=PRESET, parameters={}, analysis="hysteresis_loop", panels=[p7],
                  open_view="hysteresis",
                  open_options={"speeds": list(speeds), "amplitudes": [amp], "frequency": 0.5}))
-    e = {n: loops[n].metrics.dissipated_energy for n in speeds}
+    e = {n: loops[n].metrics.loop_area for n in speeds}
     g.number("001.fig7.100rpm_like_standstill", abs(e[100.0] - e[0.0]) / e[0.0], energy_J=e)
     g.number("001.fig7.friction_grows_with_speed",
              bool(all(e[b] > e[a] for a, b in zip(speeds[1:], speeds[2:]))), energy_J=e)

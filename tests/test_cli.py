@@ -47,7 +47,7 @@ def test_bad_parameters_exit_2_naming_the_parameter(args, param):
 def test_analysis_commands_print_json():
     loop = json.loads(run("hysteresis", "--model", "arc-spring-5-mass", "--amplitude-deg", "30", "--frequency-hz", "2",
                           "--speed-rpm", "0,2000", "--json").stdout)
-    assert len(loop["loops"]) == 2 and loop["loops"][1]["metrics"]["dissipated_energy_J"] > 0
+    assert len(loop["loops"]) == 2 and loop["loops"][1]["metrics"]["loop_area_J"] > 0
     modes = json.loads(run("modes", "--model", "driveline-4cyl", "--json").stdout)
     assert modes["modal_frequencies_Hz"] and len(modes["damped_frequencies_Hz"]) == len(modes["modal_frequencies_Hz"])
     ds = json.loads(run("dynamic-stiffness", "--model", "equivalent-fractional", "--frequencies-hz", "2,10,20",

@@ -156,14 +156,28 @@ def loop_response(loop, echo: dict) -> dict:
     return dict(echo,
                 twist_deg=_finite_list(units.rad_to_deg(np.asarray(loop.twist))),
                 torque_Nm=_finite_list(loop.torque),
-                metrics={"dissipated_energy_J": _finite(m.dissipated_energy),
+                metrics={"loop_area_J": _finite(m.loop_area),
                          "complex_stiffness_Nm_per_deg": _finite(k(m.complex_stiffness)),
                          "dynamic_stiffness_Nm_per_deg": _finite(k(m.dynamic_stiffness)),
                          "lag_deg": _finite(units.rad_to_deg(m.lag_angle)),
                          "secant_stiffness_Nm_per_deg": _finite(k(m.secant_stiffness)),
                          "torque_at_zero_Nm": _finite(m.torque_at_zero),
                          "width_at_zero_Nm": _finite(m.width_at_zero)},
+                drive_work_J=_finite(loop.drive_work),
+                energy_balance=energy_balance_response(loop.energy),
                 steady={"kind": loop.steady_kind, "converged": bool(loop.converged), "periods": int(loop.periods)})
+
+
+def energy_balance_response(eb) -> dict | None:
+    """analyses.energy.EnergyBalance → EnergyBalanceOut (None stays None)."""
+    if eb is None:
+        return None
+    g = eb.groups
+    return {"drive_work_J": float(eb.drive_work), "other_input_work_J": float(eb.other_input_work),
+            "dissipated_J": float(eb.dissipated), "impact_loss_J": float(eb.impact_loss), "impacts": int(eb.impacts),
+            "closure_error": _finite(eb.closure_error),
+            "groups": {f"{k}_J": float(g[k]) for k in ("friction", "viscous", "contacts", "fractional",
+                                                        "conservative", "other")}}
 
 
 # ------------------------------------------------------------------------- modes and Campbell
@@ -317,7 +331,7 @@ def dynamic_stiffness_response(preset, sw) -> dict:
            "complex_stiffness_Nm_per_deg": _grid(k(sw.complex_stiffness)),
            "storage_stiffness_Nm_per_deg": _grid(k(sw.storage_stiffness)),
            "lag_deg": _grid(units.rad_to_deg(sw.lag_angle)), "phase_deg": _grid(units.rad_to_deg(sw.phase)),
-           "energy_J": _grid(sw.energy), "kinds": np.asarray(sw.kinds).tolist(), "periods": _grid(sw.periods),
+           "loop_area_J": _grid(sw.loop_area), "drive_work_J": _grid(sw.drive_work), "kinds": np.asarray(sw.kinds).tolist(), "periods": _grid(sw.periods),
            "analytic": None}
     if sw.analytic is not None:
         out["analytic"] = {"dynamic_stiffness_Nm_per_deg": _finite_list(k(sw.analytic.real)),
@@ -658,6 +672,7 @@ def calibration_response(preset, ident, x0, comparisons) -> dict:
             "history": [dict(iteration=i + 1, stage=h["stage"], cost=h["cost"]) for i, h in enumerate(d["history"])],
             "cost_before": d["initial_cost"], "cost_after": d["cost"], "comparisons": json_safe(comparisons),
             "identification": d}
+
 
 # ------------------------------------------------------------------------------ engine start
 def engine_start_inputs(req):

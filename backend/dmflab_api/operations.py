@@ -241,9 +241,10 @@ def _study_run(preset, overrides, spec):
                            samples=spec.samples)
     m = loop.metrics
     k = math.pi / 180
-    return (["dynamic_stiffness_Nm_per_deg", "lag_deg", "dissipated_energy_J", "secant_stiffness_Nm_per_deg"],
-            ["N·m/°", "°", "J", "N·m/°"],
-            [m.dynamic_stiffness * k, math.degrees(m.lag_angle), m.dissipated_energy, m.secant_stiffness * k])
+    return (["dynamic_stiffness_Nm_per_deg", "lag_deg", "loop_area_J", "drive_work_J", "secant_stiffness_Nm_per_deg"],
+            ["N·m/°", "°", "J", "J", "N·m/°"],
+            [m.dynamic_stiffness * k, math.degrees(m.lag_angle), m.loop_area, loop.drive_work,
+             m.secant_stiffness * k])
 
 
 def run_parameter_study(req, progress=None, cancel=None) -> dict:

@@ -26,8 +26,8 @@ def test_loop_area_equals_friction_work():
                         CoulombFriction.constant_torque(name="f", a="mid", b="secondary", torque=Tf)))
     loop = hysteresis_loop(m, amplitude=th0, frequency=0.5, driven="primary", held="secondary", samples=2000)
     friction_work = 4 * Tf * (th0 - Tf / 1e5)   # slip amplitude: the series spring takes T_f/1e5
-    assert loop.metrics.dissipated_energy == pytest.approx(friction_work, rel=5e-3)
-    assert loop.driven_work == pytest.approx(loop.metrics.dissipated_energy, rel=5e-3)
+    assert loop.metrics.loop_area == pytest.approx(friction_work, rel=5e-3)
+    assert loop.drive_work == pytest.approx(loop.metrics.loop_area, rel=5e-3)
     assert loop.metrics.width_at_zero == pytest.approx(2 * Tf, rel=5e-3)
     # at the turning points the friction adds ±T_f: secant = k + T_f/θ0
     assert loop.metrics.secant_stiffness == pytest.approx(k + Tf / th0, rel=1e-2)
@@ -73,13 +73,18 @@ def test_dynamic_stiffness_sweep_of_002():
 
 def test_running_loop_of_000_fig8():
     """000 Fig 8: at higher speed more energy is dissipated per cycle and the effective stiffness is
-    higher; the order filter keeps orders ≤ 12."""
+    higher; the order filter keeps orders ≤ 12.
+
+    800 and 900 rpm: from 1000–1100 rpm on, the caps' contacts with the preset's assumed damping
+    (ζ = 0.05, restitution 0.86) make the response period-2 or irregular, with rigid contacts and with
+    the same contacts compliant at b = 3e9 N·m/rad alike (measured at 1100 rpm: drive work 26.05 J
+    either way); 1100 rpm was periodic only while rigid impacts were fully plastic (issue 15 item 4)."""
     model = build_preset("heavy-duty-sliding-shoe", {"joint_angle": 15})
     low = running_loop(model, speed=800 * math.pi / 30)
-    high = running_loop(model, speed=1100 * math.pi / 30)
+    high = running_loop(model, speed=900 * math.pi / 30)
     assert low.steady_kind == "periodic" and high.steady_kind == "periodic"
     # torque per radian of twist (the loops' extent differs with speed)
     assert high.metrics.complex_stiffness > low.metrics.complex_stiffness
-    e_low = low.metrics.dissipated_energy / low.metrics.twist_amplitude ** 2
-    e_high = high.metrics.dissipated_energy / high.metrics.twist_amplitude ** 2
+    e_low = low.metrics.loop_area / low.metrics.twist_amplitude ** 2
+    e_high = high.metrics.loop_area / high.metrics.twist_amplitude ** 2
     assert e_high > e_low

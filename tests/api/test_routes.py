@@ -143,13 +143,21 @@ def test_hysteresis_doc_example(client):
         assert len(lp["twist_deg"]) == len(lp["torque_Nm"]) == 361
         assert max(lp["twist_deg"]) == pytest.approx(40, rel=1e-3)
         m = lp["metrics"]
-        assert m["dissipated_energy_J"] > 0 and 0 < m["lag_deg"] < 90
+        assert m["loop_area_J"] > 0 and 0 < m["lag_deg"] < 90
         # |k_T| = T0/θ0 in N·m/° (the core works in N·m/rad)
         t0 = (max(lp["torque_Nm"]) - min(lp["torque_Nm"])) / 2
         assert m["complex_stiffness_Nm_per_deg"] == pytest.approx(t0 / 40, rel=1e-3)
         assert lp["steady"]["kind"] == "periodic" and lp["steady"]["converged"]
+        # drive work and loop area side by side, and where the drive work goes (issue 15 item 5)
+        eb = lp["energy_balance"]
+        assert eb["drive_work_J"] == lp["drive_work_J"] > 0
+        assert abs(eb["closure_error"]) < 5e-3
+        assert eb["dissipated_J"] == pytest.approx(sum(eb["groups"].values()), rel=1e-12)
+        assert eb["groups"]["friction_J"] > 0.99 * eb["dissipated_J"]
+        assert lp["drive_work_J"] == pytest.approx(m["loop_area_J"], rel=0.02)   # a quasi-static rig loop
     # the spinning DMF dissipates more per cycle (centrifugal friction on the arc spring, 001 §III B)
-    assert loops[1]["metrics"]["dissipated_energy_J"] > loops[0]["metrics"]["dissipated_energy_J"]
+    assert loops[1]["drive_work_J"] > loops[0]["drive_work_J"]
+    assert loops[1]["metrics"]["loop_area_J"] > loops[0]["metrics"]["loop_area_J"]
 
 
 @pytest.mark.parametrize("body, field", [

@@ -43,7 +43,7 @@ def test_dynamic_stiffness_job_matches_the_core(client):
     lag = np.array(out["lag_deg"], dtype=float)
     assert np.all((lag >= 0) & (lag <= 90))
     # friction: the loop encloses energy, and |k_T| ≥ k_dyn = |k_T|·cos ψ
-    assert np.all(np.array(out["energy_J"], dtype=float) > 0)
+    assert np.all(np.array(out["loop_area_J"], dtype=float) > 0)
     assert np.all(np.array(out["complex_stiffness_Nm_per_deg"], dtype=float) >= kd - 1e-12)
     assert out["driven"] and out["held"] and out["method"] in ("harmonic-balance", "integration", "mixed")
 

@@ -5,7 +5,7 @@ import {
   calibrationCostFigure, comparisonFigure, curveXY, gapBarsFigure, normalizeCalibration, normalizeDiagnosis, normalizeObserver,
   observerFigure, parameterChangeRows, rmsError,
 } from '../../frontend/js/figures/compare.js';
-import { hysteresisFigure, hysteresisRequest, loopLabel, loopMetricsRows, measuredLoop } from '../../frontend/js/figures/hysteresis.js';
+import { ENERGY_COLUMNS, energyBalanceRows, hysteresisFigure, hysteresisRequest, loopLabel, loopMetricsRows, measuredLoop, METRIC_COLUMNS } from '../../frontend/js/figures/hysteresis.js';
 import { modeRows, modeShapeFigure, normalizeModes } from '../../frontend/js/figures/modes.js';
 import { campbellCrossings, campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../../frontend/js/figures/orders.js';
 import { frequencyGrid, normalizeStiffness, stiffnessFigure } from '../../frontend/js/figures/stiffness.js';
@@ -34,7 +34,12 @@ function loop(speed, amp, k = 10) {
   }
   return {
     speed_rpm: speed, amplitude_deg: amp, frequency_Hz: 0.5, pretwist_deg: 0, twist_deg: twist, torque_Nm: torque,
-    metrics: { dissipated_energy_J: 1.2, complex_stiffness_Nm_per_deg: 10.5, dynamic_stiffness_Nm_per_deg: 10, lag_deg: 3, secant_stiffness_Nm_per_deg: 10, torque_at_zero_Nm: 0, width_at_zero_Nm: 40 },
+    metrics: { loop_area_J: 1.2, complex_stiffness_Nm_per_deg: 10.5, dynamic_stiffness_Nm_per_deg: 10, lag_deg: 3, secant_stiffness_Nm_per_deg: 10, torque_at_zero_Nm: 0, width_at_zero_Nm: 40 },
+    drive_work_J: 1.3,
+    energy_balance: {
+      drive_work_J: 1.3, other_input_work_J: 0, dissipated_J: 1.299, impact_loss_J: 0.1, impacts: 3, closure_error: 0.001,
+      groups: { friction_J: 0.9, viscous_J: 0.2, contacts_J: 0.199, fractional_J: 0, conservative_J: 0, other_J: 0 },
+    },
     steady: { kind: 'periodic', converged: true, periods: 4 },
   };
 }
@@ -67,6 +72,17 @@ test('metrics rows and the request carry engineering units', () => {
   assert.equal(rows[0].speed_rpm, 2000);
   assert.equal(rows[0].dynamic_stiffness_Nm_per_deg, 10);
   assert.equal(rows[0].steady, 'periodic, 4 periods');
+  // the drive work and the loop area are two columns with names that cannot be confused
+  assert.equal(rows[0].drive_work_J, 1.3);
+  assert.equal(rows[0].loop_area_J, 1.2);
+  assert.ok(!METRIC_COLUMNS.some((c) => /dissipat/i.test(c.label)));
+  assert.deepEqual(METRIC_COLUMNS.filter((c) => c.unit === 'J').map((c) => c.label), ['drive work ∮T_in dθ_in', 'loop area']);
+  const e = energyBalanceRows([loop(2000, 40), { ...loop(0, 40), energy_balance: null }]);
+  assert.equal(e.length, 1);
+  assert.equal(e[0].friction_J, 0.9);
+  assert.equal(e[0].impact_loss_J, 0.1);
+  assert.ok(Math.abs(e[0].closure_pct - 0.1) < 1e-12);
+  assert.deepEqual(ENERGY_COLUMNS.map((c) => c.key).filter((k) => !(k in e[0])), []);
   const body = hysteresisRequest({ preset: 'p', parameters: { c_spring: 600 } }, { speeds: [0], amplitudes: [40], frequency: 0.5, pretwist: 0, samples: 360 });
   assert.deepEqual(body, { model: { preset: 'p', parameters: { c_spring: 600 } }, amplitudes_deg: [40], frequency_Hz: 0.5, pretwist_deg: 0, speeds_rpm: [0], samples: 360 });
 });

@@ -102,14 +102,14 @@ test('study figures: responses per run with units, main effects as grouped bars'
 
 test('study figures: mixed units get one panel each; the runs table carries units', () => {
   const s = normalizeStudy({ design: { kind: 'one-at-a-time', factors: ['c_spring'], runs: [{ run: 1, c_spring: 500 }, { run: 2, c_spring: 300 }] },
-    response_names: ['dynamic_stiffness_Nm_per_deg', 'lag_deg', 'dissipated_energy_J'], response_units: ['N·m/°', '°', 'J'],
+    response_names: ['dynamic_stiffness_Nm_per_deg', 'lag_deg', 'loop_area_J'], response_units: ['N·m/°', '°', 'J'],
     responses: [[10, 5, 1], [6, 4, 0.8]], main_effects: null });
   const fig = studyResponseFigure(s);
   assert.deepEqual(fig.data.map((t) => t.yaxis), ['y', 'y2', 'y3']);
   assert.equal(fig.layout.yaxis.title.text, 'dynamic stiffness [N·m/°]');
   const { columns, rows } = studyRows(s, () => 'N·m/rad');
   assert.deepEqual(columns.map((c) => c.unit), [undefined, 'N·m/rad', 'N·m/°', '°', 'J']);
-  assert.deepEqual(rows[1], { run: 2, 'x:c_spring': 300, 'y:dynamic_stiffness_Nm_per_deg': 6, 'y:lag_deg': 4, 'y:dissipated_energy_J': 0.8 });
+  assert.deepEqual(rows[1], { run: 2, 'x:c_spring': 300, 'y:dynamic_stiffness_Nm_per_deg': 6, 'y:lag_deg': 4, 'y:loop_area_J': 0.8 });
 });
 
 test('run-up request and its client-side checks', () => {

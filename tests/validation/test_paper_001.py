@@ -71,12 +71,12 @@ def test_standstill_width_grows_with_twist(loops):
 
 
 def test_friction_grows_with_speed(loops):
-    e = [loops[r].metrics.dissipated_energy for r in (0, 1000, 2000, 3000)]
+    e = [loops[r].metrics.loop_area for r in (0, 1000, 2000, 3000)]
     assert all(b > a for a, b in zip(e, e[1:]))
     assert e[3] > 2.0 * e[0]
     # the loop area equals the actuator's work per cycle (steady state: nothing stored)
     for loop in loops.values():
-        assert loop.driven_work == pytest.approx(loop.metrics.dissipated_energy, rel=0.02)
+        assert loop.drive_work == pytest.approx(loop.metrics.loop_area, rel=0.02)
 
 
 def test_stiction_plateau_at_high_speed(loops):

@@ -36,11 +36,13 @@ def _loop_dict(loop):
     m = loop.metrics
     return dict(speed_rpm=loop.speed / RPM, amplitude_deg=loop.amplitude / DEG, frequency_Hz=loop.frequency,
                 pretwist_deg=loop.pretwist / DEG, twist_deg=(loop.twist / DEG).tolist(), torque_Nm=loop.torque.tolist(),
-                metrics=dict(dissipated_energy_J=m.dissipated_energy,
+                metrics=dict(loop_area_J=m.loop_area,
                              complex_stiffness_Nm_per_deg=m.complex_stiffness * DEG,
                              dynamic_stiffness_Nm_per_deg=m.dynamic_stiffness * DEG, lag_deg=m.lag_angle / DEG,
                              phase_deg=m.phase / DEG, secant_stiffness_Nm_per_deg=m.secant_stiffness * DEG,
                              torque_at_zero_Nm=m.torque_at_zero, width_at_zero_Nm=m.width_at_zero),
+                drive_work_J=loop.drive_work,
+                energy_balance=None if loop.energy is None else loop.energy.as_dict(),
                 steady=dict(kind=loop.steady_kind, converged=loop.converged, periods=loop.periods))
 
 

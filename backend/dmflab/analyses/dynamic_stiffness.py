@@ -41,7 +41,8 @@ class DynamicStiffnessSweep:
     lag_angle: np.ndarray           # ψ (SAE, 0..90°) [rad]
     phase: np.ndarray               # arg(T1/θ1) [rad]
     storage_stiffness: np.ndarray   # Re(T1/θ1)
-    energy: np.ndarray              # loop area [J]
+    loop_area: np.ndarray           # |∮ T_held dθ| of each loop (not the dissipation) [J]
+    drive_work: np.ndarray          # ∮ T_in dθ_in of the driven side over the loop's samples [J]
     kinds: np.ndarray               # steady-state classification per point
     periods: np.ndarray             # periods of simulation per point (0 for harmonic balance)
     method: str
@@ -57,7 +58,8 @@ class DynamicStiffnessSweep:
         out = dict(frequencies_Hz=self.frequencies, amplitudes_rad=self.amplitudes, pretwists_rad=self.pretwists,
                    speed_rad_s=self.speed, complex_stiffness_Nm_per_rad=self.complex_stiffness,
                    dynamic_stiffness_Nm_per_rad=self.dynamic_stiffness, lag_angle_rad=self.lag_angle,
-                   phase_rad=self.phase, storage_stiffness_Nm_per_rad=self.storage_stiffness, energy_J=self.energy,
+                   phase_rad=self.phase, storage_stiffness_Nm_per_rad=self.storage_stiffness,
+                   loop_area_J=self.loop_area, drive_work_J=self.drive_work,
                    kinds=self.kinds.tolist(), periods=self.periods, method=self.method, driven=self.driven,
                    held=self.held, mean_periods_per_point=self.mean_periods_per_point)
         if self.analytic is not None:
@@ -94,18 +96,26 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
                 tw = hb.signal(f"{driven}.angle") - hb.signal(f"{held}.angle")
                 tq = hb.signal(f"{held}.torque")
                 m = loop_metrics(tw, tq)
-                rows.append((m, "periodic", 0))
+                rows.append((m, "periodic", 0, _drive_work(hb, driven)))
                 done = True
         if not done:
             if len(history) >= 2:
                 (f1, y1), (f2, y2) = history[-2], history[-1]
                 y0 = y2 + (f - f2) / (f2 - f1) * (y2 - y1)
             loop = rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=float(f),
-                            pretwist=pretwist, speed=rig.speed, y0=y0, tol=tol, samples=samples)
+                            pretwist=pretwist, speed=rig.speed, y0=y0, tol=tol, samples=samples, energy=False)
             y0 = loop.final_state
             history.append((float(f), loop.final_state))
-            rows.append((loop.metrics, loop.steady_kind, loop.periods))
+            rows.append((loop.metrics, loop.steady_kind, loop.periods, loop.drive_work))
     return rows
+
+
+def _drive_work(ss, driven) -> float:
+    """∮ T_in dθ_in of the driven side over the samples of one period (its actuator torque is the
+    reaction to the element torques on it) [J]."""
+    tq = -ss.signal(f"{driven}.torque")
+    th = ss.signal(f"{driven}.angle")
+    return float(np.sum(0.5 * (tq[1:] + tq[:-1]) * np.diff(th)))
 
 
 def _series_task(args):
@@ -161,9 +171,10 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
             if progress is not None:
                 progress((k + 1) / len(jobs), f"series {k + 1} of {len(jobs)}")
     shape = (pres.size, amps.size, freqs.size)
-    get = lambda attr: np.array([[getattr(m, attr) for m, _, _ in rows] for rows in results]).reshape(shape)  # noqa: E731
-    kinds = np.array([[kind for _, kind, _ in rows] for rows in results]).reshape(shape)
-    periods = np.array([[p for _, _, p in rows] for rows in results], dtype=float).reshape(shape)
+    get = lambda attr: np.array([[getattr(r[0], attr) for r in rows] for rows in results]).reshape(shape)  # noqa: E731
+    kinds = np.array([[r[1] for r in rows] for rows in results]).reshape(shape)
+    periods = np.array([[r[2] for r in rows] for rows in results], dtype=float).reshape(shape)
+    drive = np.array([[r[3] for r in rows] for rows in results], dtype=float).reshape(shape)
     analytic = None
     try:
         analytic = complex_stiffness(model, freqs, driven=driven, held=held, side="held")
@@ -173,7 +184,8 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
     return DynamicStiffnessSweep(frequencies=freqs, amplitudes=amps, pretwists=pres, speed=speed,
                                  complex_stiffness=get("complex_stiffness"), dynamic_stiffness=get("dynamic_stiffness"),
                                  lag_angle=get("lag_angle"), phase=get("phase"),
-                                 storage_stiffness=get("storage_stiffness"), energy=get("dissipated_energy"),
+                                 storage_stiffness=get("storage_stiffness"), loop_area=get("loop_area"),
+                                 drive_work=drive,
                                  kinds=kinds, periods=periods, method=used, analytic=analytic, driven=driven, held=held)
 
 

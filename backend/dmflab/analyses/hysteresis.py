@@ -1,9 +1,14 @@
 """Hysteresis loops (torque against relative twist) and their metrics (issue 3 item 2; 002 §4.2).
 
 Metrics of a loop traversed once:
-    dissipated energy per cycle  E = ∮ T dθ  (the loop area) [J]
+    loop area                    A = |∮ T dθ| of the measured torque against the twist [J]. It is
+                                 not the dissipation: the torque measured at the held side differs
+                                 from the drive torque by the inertia and the losses between them,
+                                 and a loop of filtered orders misses part of the work. The drive
+                                 work ∮ T_in dθ_in of the driven side and the energy balance per
+                                 element group (analyses/energy.py) are reported beside it.
     complex stiffness            |k_T| = T0/θ0 = 2T0/2θ0 (002 eq 25; T0, θ0 the half ranges) [N·m/rad]
-    lag angle                    sin ψ = 2·S1/(π·S2), S1 = E, S2 = ½·(2θ0)(2T0)  (002 eq 26, SAE J1085)
+    lag angle                    sin ψ = 2·S1/(π·S2), S1 = A, S2 = ½·(2θ0)(2T0)  (002 eq 26, SAE J1085)
     dynamic stiffness            k_d = |k_T|·cos ψ  (002 eq 26) [N·m/rad]
     first harmonic               K1 = T1/θ1 (DFT of one period): storage stiffness Re K1 and phase
                                  arg K1, which also tells a lag beyond 90° (mass-like response) that
@@ -25,13 +30,14 @@ import numpy as np
 from ..errors import ParameterError
 from ..models.network import Model
 from ..solvers.assembly import AssembledModel, assemble
+from .energy import EnergyBalance, energy_balance
 from .rig import rig_sides, torsion_rig
 from .steady_state import SteadyState, _nonsmooth, periodic_steady_state
 
 
 @dataclass(frozen=True)
 class LoopMetrics:
-    dissipated_energy: float      # [J]
+    loop_area: float              # |∮ T dθ| of the loop (not the dissipation, see the module docstring) [J]
     complex_stiffness: float      # |k_T| [N·m/rad]
     dynamic_stiffness: float      # k_d [N·m/rad]
     lag_angle: float              # ψ [rad]
@@ -91,7 +97,7 @@ def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
     # the loading branch (twist increasing) carries the larger torque in a dissipative loop
     rising_inner = i_min < i_max
     up, down = (v1, v2) if rising_inner else (v2, v1)
-    return LoopMetrics(dissipated_energy=energy, complex_stiffness=k_t, dynamic_stiffness=k_d, lag_angle=psi,
+    return LoopMetrics(loop_area=energy, complex_stiffness=k_t, dynamic_stiffness=k_d, lag_angle=psi,
                        secant_stiffness=secant, torque_at_zero=0.5 * (up + down), width_at_zero=up - down,
                        zero_reference=ref, twist_amplitude=th0, torque_amplitude=t0, storage_stiffness=storage,
                        phase=phase)
@@ -100,7 +106,12 @@ def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
 @dataclass(frozen=True)
 class HysteresisLoop:
     """A steady-state loop on the torsion rig: twist θ_driven − θ_held [rad] against the torque at the
-    held side [N·m] over one period, with its metrics and how the steady state was reached."""
+    held side [N·m] over one period, with its metrics and how the steady state was reached.
+
+    `drive_work` is ∮ T_in dθ_in of the driven side (the actuator's work per cycle, impulses
+    included), `metrics.loop_area` the area of the measured loop; `energy` the balance per element
+    group over the same period (None when not asked for; then drive_work is the trapezoid over the
+    loop's samples)."""
 
     twist: np.ndarray
     torque: np.ndarray
@@ -110,24 +121,32 @@ class HysteresisLoop:
     pretwist: float       # [rad]
     speed: float          # [rad/s]
     metrics: LoopMetrics
-    driven_work: float    # ∮ T_driven dθ: the actuator's work per cycle [J]
+    drive_work: float     # ∮ T_in dθ_in of the driven side: the actuator's work per cycle [J]
     steady_kind: str
     converged: bool
     periods: float
     contraction: float | None
     final_state: np.ndarray
+    energy: EnergyBalance | None = None
+
+    @property
+    def loop_area(self) -> float:
+        return self.metrics.loop_area
 
     def as_dict(self):
         return dict(twist_rad=self.twist, torque_Nm=self.torque, time_s=self.time, amplitude_rad=self.amplitude,
                     frequency_Hz=self.frequency, pretwist_rad=self.pretwist, speed_rad_s=self.speed,
-                    metrics=self.metrics.as_dict(), driven_work_J=self.driven_work, steady_kind=self.steady_kind,
-                    converged=self.converged, periods=self.periods, contraction=self.contraction)
+                    metrics=self.metrics.as_dict(), drive_work_J=self.drive_work, loop_area_J=self.loop_area,
+                    energy_balance=None if self.energy is None else self.energy.as_dict(),
+                    steady_kind=self.steady_kind, converged=self.converged, periods=self.periods,
+                    contraction=self.contraction)
 
 
 def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequency, pretwist, speed,
              y0=None, tol=1e-4, samples=512, method="auto", max_periods=400, progress=None,
-             cancel=None, rtol=None) -> HysteresisLoop:
-    """Loop of an already assembled rig model (see hysteresis_loop)."""
+             cancel=None, rtol=None, energy: bool = True) -> HysteresisLoop:
+    """Loop of an already assembled rig model (see hysteresis_loop); `energy`: also integrate the
+    period once more for the energy balance (analyses/energy.py), which then gives drive_work."""
     # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs).
     # Integrator at tol/5: against loops at rtol 1e-8, rtol 2e-5 leaves ≤ 4e-5 in the loop area,
     # ≤ 1.5e-5 in |k_T| and ≤ 1e-4 of the torque range (arc-spring-5-mass and heavy-duty, 0 and
@@ -148,16 +167,27 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
     th_d = ss.signal(f"{driven}.angle")
     work = float(np.sum(0.5 * (driven_torque[1:] + driven_torque[:-1]) * np.diff(th_d)))
     metrics = loop_metrics(twist[: samples + 1], torque[: samples + 1])
+    balance = None
+    if energy:
+        balance = energy_balance(asm, ss.states[0], float(ss.time[0]), 1.0 / frequency, driven=driven,
+                                 method=method, rtol=_balance_rtol(ss, tol / 5 if rtol is None else rtol))
+        work = balance.drive_work
     return HysteresisLoop(twist=twist, torque=torque, time=ss.time, amplitude=amplitude, frequency=frequency,
-                          pretwist=pretwist, speed=speed, metrics=metrics, driven_work=work, steady_kind=ss.kind,
+                          pretwist=pretwist, speed=speed, metrics=metrics, drive_work=work, steady_kind=ss.kind,
                           converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
-                          final_state=ss.final_state)
+                          final_state=ss.final_state, energy=balance)
+
+
+def _balance_rtol(ss: SteadyState, rtol: float) -> float:
+    # the balance period at the steady state's final rtol (tightened on a noise floor), at most 1e-6
+    r = ss.rtol if ss.rtol is not None else rtol
+    return min(r, 1e-6)
 
 
 def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
                     speed: float | None = None, driven: str | None = None, held: str | None = None,
                     y0=None, tol: float = 1e-4, samples: int = 512, method: str = "auto", progress=None,
-                    cancel=None) -> HysteresisLoop:
+                    cancel=None, energy: bool = True) -> HysteresisLoop:
     """Steady-state torque–twist loop of `model` on the torsion rig [rad, Hz, rad, rad/s].
 
     One side driven with θ = Θ + θ0·sin ωt, the other held (002 §4.1), at standstill or while the DMF
@@ -169,7 +199,7 @@ def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwis
     asm = assemble(rig)
     return rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=frequency, pretwist=pretwist,
                     speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method, progress=progress,
-                    cancel=cancel)
+                    cancel=cancel, energy=energy)
 
 
 def hysteresis_loops(model: Model, cases: list[dict], *, threads: int | None = None, progress=None,
@@ -218,13 +248,30 @@ def order_filter(signal: np.ndarray, max_order: float, orders_per_period: float)
     return np.append(out, out[0])
 
 
+def order_derivative(signal: np.ndarray, max_order: float, orders_per_period: float, period: float) -> np.ndarray:
+    """Time derivative of the harmonics up to `max_order` of a signal sampled uniformly over one
+    period (first == last sample) [unit/s]: iω_k times each kept Fourier coefficient. Unlike a
+    difference quotient it takes a jump of the signal (an impact) as the impulse it stands for."""
+    y = np.asarray(signal, dtype=float)[:-1]
+    spec = np.fft.rfft(y)
+    k_max = int(math.floor(max_order * orders_per_period + 1e-9))
+    spec[k_max + 1:] = 0.0
+    spec *= 2j * math.pi * np.arange(spec.size) / period
+    out = np.fft.irfft(spec, n=y.size)
+    return np.append(out, out[0])
+
+
 def running_loop(model: Model, *, speed: float | None = None, primary: str = "primary", secondary: str = "secondary",
                  max_order: float | None = 12.0, tol: float = 1e-4, samples: int = 720, y0=None,
-                 progress=None, cancel=None) -> HysteresisLoop:
+                 progress=None, cancel=None, energy: bool = True) -> HysteresisLoop:
     """Loop of the running DMF (000 Fig 8): the torque into the secondary flywheel against the relative
     displacement θ_secondary − θ_primary over one revolution of the steady state, optionally
     filtered to orders ≤ max_order (000 keeps 12 to filter out noise and high-frequency vibration).
-    The model keeps its own excitation (e.g. the rig's joint motion at the primary) [rad/s]."""
+    Filtered, the torque is J_s·dω_s/dt from the secondary's speed (order_derivative), impacts
+    included; unfiltered it is the sampled net torque on the secondary, which carries no impulses.
+    The model keeps its own excitation (e.g. the rig's joint motion at the primary) [rad/s].
+    drive_work is the work of the primary's prescribed motion (∮ T_in dφ_in, impulses included) with
+    `energy`, else the trapezoid over the samples; never the (filtered) loop's area."""
     m = model if speed is None else model.with_speed(float(speed))
     if m.speed <= 0:
         raise ParameterError("speed", "the running loop needs a positive speed", m.speed)
@@ -238,10 +285,26 @@ def running_loop(model: Model, *, speed: float | None = None, primary: str = "pr
     torque = ss.signal(f"{secondary}.torque")
     if max_order is not None:
         twist = order_filter(twist, max_order, revs)
-        torque = order_filter(torque, max_order, revs)
+        if secondary in asm.free_nodes:
+            # the torque into the secondary as 000 obtains it, J_s·dω_s/dt of the measured speed: the
+            # spectral derivative of the sampled speed keeps the impulses of rigid contacts, which the
+            # sampled torque (finite between impacts) misses
+            torque = m.inertia(secondary).inertia * order_derivative(ss.signal(f"{secondary}.speed"), max_order,
+                                                                        revs, period)
+        else:
+            torque = order_filter(torque, max_order, revs)
     metrics = loop_metrics(twist, torque)
+    balance = None
+    driven = m.motions[0].node if m.motions else primary
+    if energy:
+        balance = energy_balance(asm, ss.states[0], float(ss.time[0]), period, driven=driven,
+                                 rtol=_balance_rtol(ss, tol / 10))
+        work = balance.drive_work
+    else:
+        tq_in = -ss.signal(f"{driven}.torque")
+        work = float(np.sum(0.5 * (tq_in[1:] + tq_in[:-1]) * np.diff(ss.signal(f"{driven}.angle"))))
     return HysteresisLoop(twist=twist, torque=torque, time=ss.time, amplitude=metrics.twist_amplitude,
                           frequency=1.0 / period, pretwist=0.5 * (twist.max() + twist.min()), speed=m.speed,
-                          metrics=metrics, driven_work=metrics.dissipated_energy, steady_kind=ss.kind,
+                          metrics=metrics, drive_work=work, steady_kind=ss.kind,
                           converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
-                          final_state=ss.final_state)
+                          final_state=ss.final_state, energy=balance)

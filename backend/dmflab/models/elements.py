@@ -137,9 +137,11 @@ class ContactSpring(TwoNode):
     Rigid contact (rigid=True, or rigid=None and the contact mode sqrt(b/J) above 10 kHz): the contact
     is a unilateral constraint, as 000 §4.1 treats it (a complementarity problem per step): while
     δ ≥ g − ε the contact torque is whatever keeps the relative acceleration zero, provided it pushes
-    (T ≥ 0), else the contact opens; closing impacts are perfectly inelastic. Drift is removed by the
+    (T ≥ 0), else the contact opens; a closing impact restitutes with the coefficient e(ζ) of this
+    compliant law (ζ = c/(2·sqrt(b·J_eff)), assembly.contact_restitution), so both regimes are one
+    contact law and c acts in both (docs/numerics.md). Drift is removed by the
     critically damped stabilisation J_eff·(2·δ̇/τ + (δ − g)/τ²) with τ = `settle_time`, so closing
-    at speed v costs a penetration of about v·τ. b then only documents the contact; the 50–70 kHz
+    at speed v costs a penetration of about v·τ. b then enters only through ζ; the 50–70 kHz
     contact mode of 000's b = 3e9 N·m/rad disappears and the step follows the dynamics of interest.
     """
 

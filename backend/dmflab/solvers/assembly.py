@@ -36,6 +36,29 @@ SPEED_LIMIT = 1e5       # [rad/s]
 RIGID_CONTACT_RATE = 2 * math.pi * 10e3   # contacts with a faster contact mode become constraints
 
 
+def contact_restitution(zeta: float) -> float:
+    """Coefficient of restitution e of a Kelvin–Voigt contact T = max(0, b·x + c·ẋ) of damping ratio
+    ζ = c/(2·sqrt(b·J_eff)), x the penetration, hitting at any speed (it is speed-independent) [-].
+
+    The contact force never pulls (elements.ContactSpring), so the bodies separate where b·x + c·ẋ
+    returns to zero, i.e. where ẍ = 0, not where x does. With x = v0/ω_d·e^(−ζω_n t)·sin ω_d t this
+    happens at ω_d·t* = 2·arccos ζ, and there ẋ = −v0·e^(−ζω_n t*), so
+        e = exp(−2ζ·arccos(ζ)/sqrt(1 − ζ²))          (ζ < 1)
+        e = exp(−2)                                  (ζ = 1)
+        e = exp(−2ζ·arccosh(ζ)/sqrt(ζ² − 1))         (ζ > 1; e → 1/(4ζ²), never 0)
+    one analytic function of ζ. (A contact that may pull — no clipping — would instead give
+    exp(−ζπ/sqrt(1 − ζ²)) and e = 0 from ζ = 1 on; the clipped law is the one the compliant kernel
+    evaluates, so its rigid limit is this e.) Verified against the compiled contact in
+    tests/solvers/test_contact_law.py.
+    """
+    z = max(float(zeta), 0.0)
+    if z < 1.0 - 1e-6:
+        return math.exp(-2.0 * z * math.acos(z) / math.sqrt(1.0 - z * z))
+    if z > 1.0 + 1e-6:
+        return math.exp(-2.0 * z * math.acosh(z) / math.sqrt(z * z - 1.0))
+    return math.exp(-2.0)
+
+
 @functools.lru_cache(maxsize=256)
 def fractional_fit(alpha: float, band_low: float, band_high: float, n_terms: int):
     """Poles p_k [rad/s] and weights w_k ≥ 0 with Σ w_k·iω/(iω + p_k) ≈ (iω)^α on the band [Hz].
@@ -291,7 +314,14 @@ def assemble(model: Model) -> AssembledModel:
                     params += [g, kk]
                 add_rate(sum(e.stiffnesses), e.a, e.b)
             elif isinstance(e, ContactSpring) and e.name in cnames:
-                typ, params = L.ET_RIGID, [r, e.gap, e.settle_time, e.capture]
+                # one contact law on both sides of RIGID_CONTACT_RATE: the rigid limit of the
+                # Kelvin–Voigt contact rebounds with its coefficient of restitution (contact_restitution)
+                inv = inv_j(e.a) + inv_j(e.b)
+                zeta = e.damping * math.sqrt(inv) / (2.0 * math.sqrt(e.stiffness)) if inv > 0 and e.stiffness > 0 else 0.0
+                # [.., e, lowest bounce speed ε/τ, 1/sqrt(b·J_eff): lift-off speed per N·m of pressing torque]
+                lift = 1.0 / math.sqrt(e.stiffness / inv) if inv > 0 and e.stiffness > 0 else 0.0
+                typ, params = L.ET_RIGID, [r, e.gap, e.settle_time, e.capture, contact_restitution(zeta),
+                                           e.capture / e.settle_time, lift]
                 rates.append(2.0 / e.settle_time)
             elif isinstance(e, ContactSpring):
                 typ, params = L.ET_CONTACT, [r, e.stiffness, e.gap, e.damping]

@@ -338,9 +338,9 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 # a located event that cut the step to under 1 % counts towards chattering
                 nchain = nchain + 1 if th_end < 0.01 else 0
                 natural_modes(t, y, ip, fp, work, scratch, nat)
-                if mode_event(ip, locked, nat) == 1:   # a contact closed: plastic impact
+                if mode_event(ip, locked, nat) == 1:   # a contact closed: impact with restitution
                     rigid_gaps(ip, fp, work, xg)
-                    apply_impacts(t, y, ip, fp, work, xg, k2)
+                    apply_impacts(t, y, ip, fp, work, xg, k2, stats)
                     natural_modes(t, y, ip, fp, work, scratch, nat)
                     nfev += 2
                 _log_events(evlog, stats, t, locked, nat)
@@ -664,9 +664,9 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 nevent += 1
                 nchain = nchain + 1 if th_end < 0.01 else 0
                 natural_modes(t, y, ip, fp, work, scratch, nat)
-                if mode_event(ip, locked, nat) == 1:   # a contact closed: plastic impact
+                if mode_event(ip, locked, nat) == 1:   # a contact closed: impact with restitution
                     rigid_gaps(ip, fp, work, xg)
-                    apply_impacts(t, y, ip, fp, work, xg, fu)
+                    apply_impacts(t, y, ip, fp, work, xg, fu, stats)
                     natural_modes(t, y, ip, fp, work, scratch, nat)
                     nfev += 2
                 _log_events(evlog, stats, t, locked, nat)

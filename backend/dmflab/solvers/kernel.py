@@ -22,8 +22,9 @@ from .layout import (
     MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, NODE_SCRATCH, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
     TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
 )
-from .layout import CP_CIRCULAR, ET_CPVA, H_NCPVA
 from .layout import F_CENTRIFUGAL_ABS, TQ_ENGINE_START
+from .layout import CP_CIRCULAR, ET_CPVA, H_NCPVA
+from .layout import S_IMPACT_LOSS, S_IMPULSE_WORK, S_NIMPACT
 
 _PI = math.pi
 
@@ -699,14 +700,17 @@ def mode_event(ip, locked, modes):
 
 
 @njit(cache=True)
-def apply_impacts(t, y, ip, fp, work, x, dy):
-    """Perfectly inelastic impact of the rigid contacts closed at (t, y) (x[e] ≥ 0, see rigid_gaps).
+def apply_impacts(t, y, ip, fp, work, x, dy, stats):
+    """Impact of the rigid contacts closed at (t, y) (x[e] ≥ 0, see rigid_gaps), with the
+    restitution of the compliant contact they stand for (assembly.contact_restitution).
 
-    Velocity-level analogue of the constraint solve: closed contacts join bodies into clusters that
-    leave the impact with one common speed (momentum conserved; a prescribed or ground member imposes
-    its speed); the impulses follow from peeling each cluster's tree; a contact whose impulse would
-    pull is released and the clusters are solved again. Friction transmits no impulse. Modifies the
-    speed states of y in place; returns the number of contacts that carry an impulse.
+    Velocity-level analogue of the constraint solve: closed contacts join bodies into clusters whose
+    perfectly inelastic impact leaves them with one common speed v_c (momentum conserved; a prescribed
+    or ground member imposes its speed); the impulses follow from peeling each cluster's tree; a
+    contact whose impulse would pull is released and the clusters are solved again. Restitution then
+    scales the impulses by (1 + e) (see below). Friction transmits no impulse. Modifies the speed
+    states of y in place; adds the impact loss, the prescribed nodes' impulse work and the impact count
+    to `stats` (layout.S_IMPACT_LOSS ...); returns the number of contacts that carry an impulse.
     """
     nn = ip[H_NNODE]
     nf = ip[H_NFREE]
@@ -716,6 +720,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
     el_i = ip[H_ELEM_OFF]
     o_w = nn
     o_imp = 4 * nn + 3 * ne   # aux region: impulses
+    o_et = 4 * nn             # element torques (the lift-off probe's pressing torques)
     n1 = nn + 1
     o_s = 4 * nn + 5 * ne
     o_P = o_s            # momentum of each body
@@ -835,6 +840,93 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
                 changed = True
         if not changed:
             carried = 0
+            # restitution: Newton's law at every closed contact through Poisson's hypothesis — the
+            # inelastic impulses times (1 + e), v⁺ = v⁻ + (1 + e)·(v_c − v⁻) for each free body, so
+            # every closed contact of a cluster leaves with δ̇⁺ = −e·δ̇⁻ (resting ones stay at rest).
+            # e per cluster: the smallest of its contacts that lift off again; none does: e = 0.
+            # Lift-off as in the compliant law: a contact pressed with T_c after the plastic impact
+            # (its constraint torque) stays on unless it closed faster than T_c/sqrt(b·J_eff) (the
+            # Kelvin–Voigt contact's oscillation about its static penetration T_c/b must reach zero
+            # force), and never below ε/τ. This ends the bounce sequence of a body pressed on a stop
+            # where the compliant contact ends it.
+            wv = np.empty(nn)
+            vc = np.empty(nn)
+            rep = np.empty(n1, np.int64)
+            for i in range(n1):
+                rep[i] = _find(work, o_par, i)
+            for i in range(nn):
+                wv[i] = work[o_w + i]
+                free_in = ip[node_i + NODE_ISTRIDE * i] >= 0 and work[o_in + i] > 0.0
+                vc[i] = work[o_v + rep[i]] if free_in else wv[i]
+            cand = np.empty(ne)
+            impc = np.empty(ne)
+            for e in range(ne):
+                cand[e] = work[o_st + e]
+                impc[e] = work[o_imp + e]
+            # probe: the plastic state with these contacts closed gives their pressing torques
+            o_lock = o_st + 2 * ne
+            lk = np.empty(ne)
+            yp = y.copy()
+            for i in range(nn):
+                fi = ip[node_i + NODE_ISTRIDE * i]
+                if fi >= 0:
+                    yp[nf + fi] = vc[i]
+            for e in range(ne):
+                lk[e] = work[o_lock + e]
+                if cand[e] == 1.0:
+                    work[o_lock + e] = 0.0
+            rhs(t, yp, ip, fp, work, dy)
+            t_c = np.empty(ne)
+            for e in range(ne):
+                t_c[e] = work[o_et + e] if cand[e] == 1.0 else 0.0
+                work[o_lock + e] = lk[e]
+            ecl = np.full(n1, -1.0)
+            for e in range(ne):
+                if cand[e] != 1.0:
+                    continue
+                rec = el_i + ELEM_ISTRIDE * e
+                na = ip[rec + 1]
+                nb = ip[rec + 2]
+                off = ip[rec + 4]
+                vb = wv[nb] if nb >= 0 else -fp[node_f + NODE_FSTRIDE * na + 1] * omega
+                v_lift = fp[off + 5]
+                if t_c[e] * fp[off + 6] > v_lift:
+                    v_lift = t_c[e] * fp[off + 6]
+                if wv[na] - vb > v_lift:
+                    r = rep[na]
+                    if ecl[r] < 0.0 or fp[off + 4] < ecl[r]:
+                        ecl[r] = fp[off + 4]
+            for i in range(n1):
+                if ecl[i] < 0.0:
+                    ecl[i] = 0.0
+            # losses Σ p·(δ̇⁻ + δ̇⁺)/2 and the impulse work of prescribed nodes and the ground
+            loss = 0.0
+            imp_work = 0.0
+            for e in range(ne):
+                if cand[e] != 1.0:
+                    continue
+                rec = el_i + ELEM_ISTRIDE * e
+                na = ip[rec + 1]
+                nb = ip[rec + 2]
+                q = 1.0 + ecl[rep[na]]
+                pimp = q * impc[e]
+                work[o_imp + e] = pimp
+                va = wv[na]
+                vap = va + q * (vc[na] - va)
+                if nb >= 0:
+                    vb = wv[nb]
+                    vbp = vb + q * (vc[nb] - vb)
+                    if ip[node_i + NODE_ISTRIDE * nb] < 0:
+                        imp_work -= pimp * vb
+                else:
+                    vb = -fp[node_f + NODE_FSTRIDE * na + 1] * omega
+                    vbp = vb
+                    imp_work -= pimp * vb
+                if ip[node_i + NODE_ISTRIDE * na] < 0:
+                    imp_work += pimp * va
+                loss += 0.5 * pimp * ((va - vb) + (vap - vbp))
+            stats[S_IMPACT_LOSS] += loss
+            stats[S_IMPULSE_WORK] += imp_work
             if ip[H_NCPVA] > 0:
                 # a pendulum keeps its momentum m·(ṡ + h·θ̇) through the carrier's impact
                 for e in range(ne):
@@ -843,17 +935,19 @@ def apply_impacts(t, y, ip, fp, work, x, dy):
                         continue
                     na = ip[rec + 1]
                     fi = ip[node_i + NODE_ISTRIDE * na]
-                    if fi >= 0 and work[o_in + na] > 0.0:
+                    if fi >= 0 and vc[na] != wv[na]:
                         soff = ip[rec + 5]
                         _, _, h, _ = _cpva_path(fp, ip[rec + 4], y[soff])
-                        y[soff + 1] -= h * (work[o_v + _find(work, o_par, na)] - work[o_w + na])
+                        y[soff + 1] -= h * (1.0 + ecl[rep[na]]) * (vc[na] - wv[na])
             for i in range(nn):
                 fi = ip[node_i + NODE_ISTRIDE * i]
-                if fi >= 0 and work[o_in + i] > 0.0:
-                    y[nf + fi] = work[o_v + _find(work, o_par, i)]
+                if fi >= 0:
+                    y[nf + fi] = wv[i] + (1.0 + ecl[rep[i]]) * (vc[i] - wv[i])
             for e in range(ne):
-                if work[o_st + e] == 1.0:
+                if cand[e] == 1.0:
                     carried += 1
+            if carried > 0:
+                stats[S_NIMPACT] += 1.0
             return carried
     return 0
 
@@ -1255,7 +1349,6 @@ def rhs(t, y, ip, fp, work, dy):
             extra = 0.25 * m * g1 * g1 * th_dd
             work[o_et + e] += extra
             work[o_T + na] -= extra
-
 
 
 @njit(cache=True, nogil=True)

@@ -44,7 +44,11 @@ ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4
 
 # ---- stats vector of the integrators
 S_NSTEP, S_NREJ, S_NFEV, S_NJAC, S_T, S_H, S_BADSTATE, S_NEVENT, S_NLOG, S_NCHATTER = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
-N_STATS = 10
+# rigid-contact impacts (kernel.apply_impacts), summed over the integration: the energy the impacts
+# dissipate, Σ p·(δ̇⁻ + δ̇⁺)/2 [J], the work of the impulses that prescribed nodes (actuators) and the
+# ground deliver, Σ p_i·φ̇_i in the rotating frame [J], and the number of impacts
+S_IMPACT_LOSS, S_IMPULSE_WORK, S_NIMPACT = 10, 11, 12
+N_STATS = 13
 
 
 NODE_SCRATCH = 10   # floats of constraint-solver scratch per node (ground included)

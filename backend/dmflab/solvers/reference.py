@@ -24,7 +24,7 @@ from ..models.excitations import (
     SpeedLoad, StartingEngine, TorqueSeries,
 )
 from ..models.network import Model
-from .assembly import RIGID_CONTACT_RATE, AssembledModel, assemble, fractional_fit
+from .assembly import RIGID_CONTACT_RATE, AssembledModel, assemble, contact_restitution, fractional_fit
 
 
 def _cardan(theta, beta):
@@ -431,7 +431,6 @@ class ReferenceRHS:
         for k, n in enumerate(self.free):
             dy[k] = w[n]
             dy[self.nf + k] = torque[n] / J[n] - self.ratio[n] * al
-            dy[self.nf + k] = torque[n] / J[n] - self.ratio[n] * al
             acc[n] = dy[self.nf + k]
         for e, o, Q, G1, h, wa in pendulums:
             th_dd = acc[e.a] + self.ratio[e.a] * al
@@ -458,10 +457,46 @@ class ReferenceRHS:
         d = phi[e.a] - (0.0 if e.b == GROUND else phi[e.b])
         return d - e.gap + e.capture
 
+    def _restitution_factors(self, t, y, closed, w, om, sol, bi):
+        """1 + e per free body of the closed contacts: bodies joined by closed contacts share the
+        smallest e of those that lift off again (Poisson's hypothesis, as the kernel), 0 if none. A
+        contact lifts off when it closed faster than max(ε/τ, T_c/sqrt(b·J_eff)), T_c its pressing
+        torque in the plastic state (the compliant law's oscillation about its static penetration)."""
+        yp = np.array(y, dtype=float)
+        for n, k in bi.items():
+            yp[self.nf + self.free.index(n)] = sol[k]
+        inv_j = {e.name: sum(1.0 / self.last_inertia[n] for n in (e.a, e.b) if n != GROUND and n not in self.motion)
+                 for e in closed}
+        saved = self.locked
+        self.locked = saved - {e.name for e in closed}
+        self(t, yp)
+        t_c = {e.name: self.last_torque.get(e.name, 0.0) for e in closed}
+        self.locked = saved
+        parent = {}
+
+        def find(n):
+            while parent.setdefault(n, n) != n:
+                n = parent[n]
+            return n
+
+        for e in closed:
+            parent[find(e.a)] = find(e.b)
+        e_of = {}
+        for e in closed:
+            inv = inv_j[e.name]
+            zeta = e.damping * math.sqrt(inv) / (2.0 * math.sqrt(e.stiffness)) if inv > 0 and e.stiffness > 0 else 0.0
+            vb = -self.ratio[e.a] * om if e.b == GROUND else w[e.b]
+            lift = t_c[e.name] * math.sqrt(inv / e.stiffness) if inv > 0 and e.stiffness > 0 else 0.0
+            if w[e.a] - vb > max(e.capture / e.settle_time, lift):
+                r = find(e.a)
+                e_of[r] = min(e_of.get(r, 1.0), contact_restitution(zeta))
+        return {n: 1.0 + e_of.get(find(n), 0.0) for e in closed for n in (e.a, e.b)}
+
     def impact(self, t, y, closing: str | None = None):
-        """Plastic impact of the closed rigid contacts (and of `closing`, located by the event to
-        within the root finder's tolerance): velocity-level KKT, contacts that would pull are
-        released. Returns the new state."""
+        """Impact of the closed rigid contacts (and of `closing`, located by the event to within the
+        root finder's tolerance): velocity-level KKT for the plastic impulses, contacts that would
+        pull are released; then the impulses times 1 + e (assembly.contact_restitution). Returns the
+        new state."""
         self(t, y)
         phi, w = self.last_kin
         om = self.model.speed + self.model.speed_ramp * t
@@ -493,12 +528,13 @@ class ReferenceRHS:
             sol = np.linalg.lstsq(K, r, rcond=None)[0]
             imp = sol[nb:]
             if np.all(imp >= -1e-14):
+                q = self._restitution_factors(t, y, closed, w, om, sol, bi)
                 for e in self.elements:   # a pendulum keeps its momentum m·(ṡ + h·θ̇) through the impact
                     if isinstance(e, CentrifugalPendulum) and e.a in bi:
                         o = self.soff[e.name]
-                        y[o + 1] -= e.path_terms(y[o])[2] * (sol[bi[e.a]] - w[e.a])
+                        y[o + 1] -= e.path_terms(y[o])[2] * q[e.a] * (sol[bi[e.a]] - w[e.a])
                 for n, k in bi.items():
-                    y[self.nf + self.free.index(n)] = sol[k]
+                    y[self.nf + self.free.index(n)] = w[n] + q[n] * (sol[k] - w[n])
                 break
             closed = [e for e, p in zip(closed, imp) if p >= -1e-14]
         return y
@@ -511,7 +547,8 @@ def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | No
 
     Rigid contacts follow the kernel's semantics: a contact open at the start of a step is locked for
     that step; if it is closed at the step's end, the closing is located on the solver's dense output
-    (bisection), the plastic impact is applied and the solver restarts there."""
+    (bisection), the impact (with the compliant contact's restitution) is applied and the solver
+    restarts there."""
     from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau
 
     solvers = {"RK45": RK45, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}

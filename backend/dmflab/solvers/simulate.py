@@ -43,11 +43,15 @@ class IntegrationStats:
     events: int = 0   # located mode events: contact closings (impacts), friction stick/slip changes
     event_log: tuple = ()  # (time [s], element, new mode) when asked for with event_log=N
     chattering_steps: int = 0  # steps taken whole because located events chattered (integrators.CHATTER_EVENTS)
+    impacts: int = 0           # rigid-contact impacts (kernel.apply_impacts)
+    impact_loss: float = 0.0   # energy the impacts dissipated, Σ p·(δ̇⁻ + δ̇⁺)/2 [J]
+    impulse_work: float = 0.0  # work of the impulses on prescribed nodes and the ground (rotating frame) [J]
 
     def as_dict(self):
         return dict(method=self.method, steps=self.steps, rejected=self.rejected,
                     rhs_evaluations=self.rhs_evaluations, jacobians=self.jacobians, wall_time_s=self.wall_time,
-                    events=self.events, chattering_steps=self.chattering_steps)
+                    events=self.events, chattering_steps=self.chattering_steps, impacts=self.impacts,
+                    impact_loss_J=self.impact_loss, impulse_work_J=self.impulse_work)
 
 
 @dataclass(frozen=True)
@@ -181,7 +185,9 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
     wall = _time.perf_counter() - started
     st = IntegrationStats(method=method, steps=int(stats[L.S_NSTEP]), rejected=int(stats[L.S_NREJ]),
                           rhs_evaluations=int(stats[L.S_NFEV]), jacobians=int(stats[L.S_NJAC]), wall_time=wall,
-                          events=int(stats[L.S_NEVENT]), chattering_steps=int(stats[L.S_NCHATTER]))
+                          events=int(stats[L.S_NEVENT]), chattering_steps=int(stats[L.S_NCHATTER]),
+                          impacts=int(stats[L.S_NIMPACT]), impact_loss=float(stats[L.S_IMPACT_LOSS]),
+                          impulse_work=float(stats[L.S_IMPULSE_WORK]))
     if event_log:
         n_log = min(int(stats[L.S_NLOG]), evlog.shape[0])
         st = dataclasses.replace(st, event_log=tuple(

@@ -56,7 +56,8 @@ class HysteresisJobRequest(HysteresisRequest):
 
 
 class LoopMetricsOut(Out):
-    dissipated_energy_J: float | None = onum("loop area: energy dissipated per cycle", "J", range=">= 0")
+    loop_area_J: float | None = onum("loop area |∮ T_held dθ| of the measured loop (not the dissipation: see "
+                                     "drive_work_J and energy_balance)", "J", range=">= 0")
     complex_stiffness_Nm_per_deg: float | None = onum("|k_T| = T0/θ0", "N·m/°", range=">= 0; null if undefined")
     dynamic_stiffness_Nm_per_deg: float | None = onum("k_d = |k_T|·cos ψ", "N·m/°", range="any; null if undefined")
     lag_deg: float | None = onum("lag angle ψ", "°", range="0 … 90; null if undefined")
@@ -64,6 +65,25 @@ class LoopMetricsOut(Out):
                                                      range="any; null if undefined")
     torque_at_zero_Nm: float | None = onum("mean of both branches at zero twist (or the loop centre)", "N·m")
     width_at_zero_Nm: float | None = onum("loading minus unloading branch at zero twist", "N·m")
+
+
+class EnergyGroupsOut(Out):
+    friction_J: float = onum("dissipated in friction elements (LuGre, Jenkins, Coulomb) per period", "J")
+    viscous_J: float = onum("dissipated in viscous dampers per period", "J")
+    contacts_J: float = onum("dissipated in contacts, end stops and backlash, impacts included, per period", "J")
+    fractional_J: float = onum("dissipated in fractional dampers per period", "J")
+    conservative_J: float = onum("net work into springs per period (zero up to the quadrature error)", "J")
+    other_J: float = onum("net work into the other elements (absorbers, joints, pendulums) per period", "J")
+
+
+class EnergyBalanceOut(Out):
+    drive_work_J: float = onum("∮ T_in dθ_in of the driven side per period, impulses included", "J")
+    other_input_work_J: float = onum("work of every other input per period (held side, applied torques, ground)", "J")
+    dissipated_J: float = onum("sum of the groups: energy dissipated per period", "J")
+    impact_loss_J: float = onum("of contacts_J: the rigid-contact impacts' loss per period", "J", range=">= 0")
+    impacts: int = integer("rigid-contact impacts in the period", "-", ge=0)
+    closure_error: float | None = onum("(inputs − dissipated)/|inputs|", "-", range="any; null if no input")
+    groups: EnergyGroupsOut
 
 
 class SteadyInfo(Out):
@@ -80,6 +100,10 @@ class LoopOut(Out):
     twist_deg: list[float] = Field(..., description="twist driven − held over one period [°], range any finite value")
     torque_Nm: list[float] = Field(..., description="torque at the held side [N·m], range any finite value")
     metrics: LoopMetricsOut
+    drive_work_J: float | None = onum("drive work ∮ T_in dθ_in of the driven side per cycle", "J",
+                                      range="any finite value; null if undefined")
+    energy_balance: EnergyBalanceOut | None = Field(None, description="energy balance per element group over the "
+                                                                      "loop's period")
     steady: SteadyInfo
 
 

@@ -86,7 +86,10 @@ class DynamicStiffnessResponse(Out):
     storage_stiffness_Nm_per_deg: Grid = Field(..., description="[p][a][f] Re(T1/θ1) [N·m/°], range any finite value")
     lag_deg: Grid = Field(..., description="[p][a][f] lag angle ψ [°], range 0 … 90")
     phase_deg: Grid = Field(..., description="[p][a][f] arg(T1/θ1) [°], range -180 … 180")
-    energy_J: Grid = Field(..., description="[p][a][f] loop area: energy dissipated per cycle [J], range >= 0")
+    loop_area_J: Grid = Field(..., description="[p][a][f] loop area |∮ T_held dθ| (not the dissipation) [J], "
+                                               "range >= 0")
+    drive_work_J: Grid = Field(..., description="[p][a][f] drive work ∮ T_in dθ_in of the driven side per cycle [J], "
+                                                "range any finite value")
     kinds: list[list[list[str]]] = Field(..., description="[p][a][f] periodic | period-2 | irregular")
     periods: Grid = Field(..., description="[p][a][f] periods integrated (0: harmonic balance) [-], range >= 0")
     analytic: AnalyticStiffnessOut | None = Field(None, description="the linear model's K*(iω) (linear models only)")

@@ -50,7 +50,8 @@ export const METRIC_COLUMNS = [
   { key: 'amplitude_deg', label: 'amplitude', unit: '°' },
   { key: 'pretwist_deg', label: 'pretwist', unit: '°' },
   { key: 'frequency_Hz', label: 'frequency', unit: 'Hz' },
-  { key: 'dissipated_energy_J', label: 'dissipated energy', unit: 'J' },
+  { key: 'drive_work_J', label: 'drive work ∮T_in dθ_in', unit: 'J' },
+  { key: 'loop_area_J', label: 'loop area', unit: 'J' },
   { key: 'complex_stiffness_Nm_per_deg', label: '|k_T|', unit: 'N·m/°' },
   { key: 'dynamic_stiffness_Nm_per_deg', label: 'k_dyn', unit: 'N·m/°' },
   { key: 'lag_deg', label: 'lag ψ', unit: '°' },
@@ -67,11 +68,42 @@ export function loopMetricsRows(loops) {
     const s = l.steady || {};
     return {
       speed_rpm: l.speed_rpm, amplitude_deg: l.amplitude_deg, pretwist_deg: l.pretwist_deg, frequency_Hz: l.frequency_Hz,
-      dissipated_energy_J: m.dissipated_energy_J, complex_stiffness_Nm_per_deg: m.complex_stiffness_Nm_per_deg,
+      drive_work_J: l.drive_work_J, loop_area_J: m.loop_area_J, complex_stiffness_Nm_per_deg: m.complex_stiffness_Nm_per_deg,
       dynamic_stiffness_Nm_per_deg: m.dynamic_stiffness_Nm_per_deg, lag_deg: m.lag_deg,
       secant_stiffness_Nm_per_deg: m.secant_stiffness_Nm_per_deg, torque_at_zero_Nm: m.torque_at_zero_Nm,
       width_at_zero_Nm: m.width_at_zero_Nm,
       steady: s.kind ? `${s.kind}${s.converged === false ? ' (not converged)' : ''}${s.periods ? `, ${s.periods} periods` : ''}` : '',
+    };
+  });
+}
+
+/** Columns of the energy-balance table: where the drive work goes over one period, per element group. */
+export const ENERGY_COLUMNS = [
+  { key: 'speed_rpm', label: 'speed', unit: 'rpm' },
+  { key: 'amplitude_deg', label: 'amplitude', unit: '°' },
+  { key: 'drive_work_J', label: 'drive work', unit: 'J' },
+  { key: 'other_input_work_J', label: 'other inputs', unit: 'J' },
+  { key: 'friction_J', label: 'friction', unit: 'J' },
+  { key: 'viscous_J', label: 'viscous', unit: 'J' },
+  { key: 'contacts_J', label: 'contacts (incl. impacts)', unit: 'J' },
+  { key: 'impact_loss_J', label: 'of which impacts', unit: 'J' },
+  { key: 'fractional_J', label: 'fractional', unit: 'J' },
+  { key: 'other_J', label: 'other elements', unit: 'J' },
+  { key: 'conservative_J', label: 'springs (≈ 0)', unit: 'J' },
+  { key: 'closure_pct', label: 'balance error', unit: '%' },
+];
+
+/** Rows of the energy-balance table, one per loop that carries a balance (raw numbers). */
+export function energyBalanceRows(loops) {
+  return (loops || []).filter((l) => l.energy_balance).map((l) => {
+    const e = l.energy_balance;
+    const g = e.groups || {};
+    return {
+      speed_rpm: l.speed_rpm, amplitude_deg: l.amplitude_deg, drive_work_J: e.drive_work_J,
+      other_input_work_J: e.other_input_work_J, friction_J: g.friction_J, viscous_J: g.viscous_J,
+      contacts_J: g.contacts_J, impact_loss_J: e.impact_loss_J, fractional_J: g.fractional_J, other_J: g.other_J,
+      conservative_J: g.conservative_J,
+      closure_pct: e.closure_error == null ? null : 100 * e.closure_error,
     };
   });
 }

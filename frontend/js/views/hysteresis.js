@@ -4,7 +4,9 @@
 import { DataTable, numberField, numberListField, PlotPanel } from '../components.js';
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
-import { hysteresisFigure, hysteresisRequest, loopMetricsRows, measuredLoop, METRIC_COLUMNS } from '../figures/hysteresis.js';
+import {
+  ENERGY_COLUMNS, energyBalanceRows, hysteresisFigure, hysteresisRequest, loopMetricsRows, measuredLoop, METRIC_COLUMNS,
+} from '../figures/hysteresis.js';
 import { DatasetPicker, debouncedCompute, scaffold } from './common.js';
 
 export const HYSTERESIS_OPTIONS = {
@@ -24,6 +26,7 @@ export function mountHysteresisView(root, ctx) {
   const o = v.opts;
   const plot = new PlotPanel({ title: 'Torque–twist loops', exportName: () => exportName('hysteresis', ctx.presetName(), ''), height: 430, cls: 'plot-hysteresis' });
   const table = new DataTable({ caption: 'Loop metrics', exportName: () => `${exportName('hysteresis-metrics', ctx.presetName(), '')}`.replace(/\.$/, '') });
+  const energyTable = new DataTable({ caption: 'Energy per period: drive work and where it is dissipated', exportName: () => `${exportName('hysteresis-energy', ctx.presetName(), '')}`.replace(/\.$/, '') });
   let loops = [];
   let measured = [];
   let stale = true;
@@ -44,11 +47,16 @@ export function mountHysteresisView(root, ctx) {
     onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); },
   });
   v.controls.append(picker.el);
-  v.body.append(h('div.plot-grid', {}, plot.el), table.el);
+  v.body.append(h('div.plot-grid', {}, plot.el), table.el, energyTable.el);
+
+  function tables() {
+    table.render(METRIC_COLUMNS, loopMetricsRows(loops));
+    energyTable.render(ENERGY_COLUMNS, energyBalanceRows(loops));
+  }
 
   function draw() {
     plot.render(hysteresisFigure(loops, { measured }));
-    table.render(METRIC_COLUMNS, loopMetricsRows(loops));
+    tables();
   }
 
   async function loadMeasured(d) {
@@ -81,7 +89,7 @@ export function mountHysteresisView(root, ctx) {
       stale = false;
       v.ok();
       await plot.render(hysteresisFigure(loops, { measured }));
-      table.render(METRIC_COLUMNS, loopMetricsRows(loops));
+      tables();
       ctx.timing('hysteresis', performance.now() - t0);
       plot.setBusy(false);
     } catch (err) {
