@@ -16,7 +16,8 @@ from . import handlers
 from .jobs.executors import IsolatedPool, make_job_executor
 from .jobs.manager import JobManager
 from .middleware import BodyLimitMiddleware
-from .routes import analyses, datasets, diagnosis, health, jobs, presets
+from .security import SecurityMiddleware
+from .routes import analyses, datasets, diagnosis, health, jobs, presets, session
 from .routes.common import AppState
 from .settings import Settings
 from .static import DashboardFiles, placeholder_index
@@ -69,8 +70,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     handlers.install(app)
     app.add_middleware(BodyLimitMiddleware, max_body=settings.max_body_kb * 1024,
                        max_upload=settings.max_upload_mb * 1024 * 1024)
+    if settings.cors_origins:
+        # CORS is closed unless origins are configured (docs/security.md); bearer tokens, no cookies
+        from fastapi.middleware.cors import CORSMiddleware
+
+        app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins), allow_credentials=False,
+                           allow_methods=["GET", "POST", "PUT", "PATCH", "DELETE"],
+                           allow_headers=["Authorization", "Content-Type", "Accept", "X-Request-ID"],
+                           expose_headers=["Location", "Retry-After", "X-Request-ID"], max_age=600)
+    # outermost: Host, Origin and authentication are checked before anything reads the body
+    app.add_middleware(SecurityMiddleware, settings=settings, verifier=_oidc_verifier(settings))
 
     app.include_router(health.router)
+    app.include_router(session.router)
     app.include_router(presets.router)
     app.include_router(analyses.router)
     app.include_router(jobs.submit_router())
@@ -81,6 +93,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.openapi = lambda: _openapi(app)
     _mount_dashboard(app, Path(settings.frontend_dir))
     return app
+
+
+def _oidc_verifier(settings: Settings):
+    if not (settings.auth_on and settings.oidc_jwks):
+        return None
+    from .auth_oidc import JwtVerifier
+
+    return JwtVerifier.from_settings(settings)
 
 
 def _mount_dashboard(app: FastAPI, root: Path) -> None:
@@ -94,6 +114,23 @@ def _mount_dashboard(app: FastAPI, root: Path) -> None:
 
     if root.is_dir():
         app.mount("/", DashboardFiles(directory=root, html=True), name="dashboard")
+
+
+def _openapi_security(schema: dict, problem_ref: dict) -> None:
+    """With authentication on: the bearer scheme, required by every operation but the health check,
+    each of which may answer 401."""
+    schema.setdefault("components", {}).setdefault("securitySchemes", {})["bearer"] = {
+        "type": "http", "scheme": "bearer",
+        "description": "an API token (`dmflab token create --user NAME`) or an OIDC access token"}
+    for path, item in schema.get("paths", {}).items():
+        for method, op in item.items():
+            if path == "/api/health":
+                op["security"] = []
+                continue
+            op["security"] = [{"bearer": []}]
+            op.setdefault("responses", {})["401"] = {
+                "description": "Missing or invalid bearer token (WWW-Authenticate: Bearer)",
+                "content": {"application/problem+json": {"schema": problem_ref}}}
 
 
 def _openapi(app: FastAPI) -> dict:
@@ -113,5 +150,7 @@ def _openapi(app: FastAPI) -> dict:
     comps = schema.get("components", {}).get("schemas", {})
     for name in ("HTTPValidationError", "ValidationError"):
         comps.pop(name, None)
+    if app.state.dmf.settings.auth_on:
+        _openapi_security(schema, problem_ref)
     app.openapi_schema = schema
     return schema

@@ -99,3 +99,33 @@ def visible(p: Principal, owner: str | None) -> bool:
 def owner_filter(p: Principal) -> str | None:
     """The owner to filter a list by (None: no filter)."""
     return None if p.sees_all else p.user
+
+
+def dataset_refs(payload, path: str = "body"):
+    """(field path, dataset id) of every `dataset` reference in a job's request body."""
+    if isinstance(payload, dict):
+        for k, v in payload.items():
+            if k == "dataset" and isinstance(v, str):
+                yield f"{path}.{k}", v
+            else:
+                yield from dataset_refs(v, f"{path}.{k}")
+    elif isinstance(payload, list):
+        for i, v in enumerate(payload):
+            yield from dataset_refs(v, f"{path}.{i}")
+
+
+async def check_dataset_refs(request, payload) -> None:
+    """With auth on, a job may read only datasets its submitter sees: another user's dataset is refused
+    exactly as a dataset that does not exist (422 naming the field), so its existence does not leak."""
+    import asyncio
+
+    p = principal(request)
+    if p.user is None:
+        return
+    store = request.app.state.dmf.store
+    for field, ds in dataset_refs(payload):
+        row = await asyncio.to_thread(store.get_dataset, ds)
+        if row is None or not visible(p, row.owner):
+            from .problems import field_error
+
+            raise field_error(field, f"no dataset {ds!r} (unknown or deleted; GET /api/datasets lists yours)")

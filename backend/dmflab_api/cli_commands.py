@@ -2,23 +2,55 @@
 
 from __future__ import annotations
 
+import sys
+
 from dmflab.cli import register
+
+from . import token_cli  # noqa: F401  (registers `dmflab token`)
 
 
 def _serve_args(p):
     p.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="TCP port (default 8000)")
     p.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
+    p.add_argument("--auth", choices=["none", "token"], default=None,
+                   help="token: every route but /api/health needs 'Authorization: Bearer <token>' "
+                        "(default: DMFLAB_AUTH, else none; required off loopback)")
+    p.add_argument("--insecure", action="store_true",
+                   help="allow a non-loopback --host without authentication (anyone reaching the port can read "
+                        "and delete everything)")
+
+
+def serve_settings(args, env=None):
+    """The server's settings for `dmflab serve`: DMFLAB_* variables, --auth, the bind address, and the
+    refusal to listen beyond loopback without authentication unless told --insecure (or DMFLAB_INSECURE=1)."""
+    import os
+
+    from .security import is_loopback
+    from .settings import Settings
+
+    env = dict(os.environ if env is None else env)
+    settings = Settings.from_env(env)
+    settings = settings.with_(bind_host=args.host, **({"auth": args.auth} if args.auth else {}))
+    insecure = args.insecure or env.get("DMFLAB_INSECURE", "").strip().lower() in ("1", "true", "yes")
+    if not is_loopback(args.host) and not settings.auth_on:
+        if not insecure:
+            print(f"dmflab serve: error: --host {args.host} is reachable from other machines and authentication "
+                  "is off: start with --auth token (create a token with `dmflab token create --user NAME`), or "
+                  "pass --insecure to serve everyone without authentication", file=sys.stderr)
+            raise SystemExit(2)
+        print(f"dmflab serve: warning: serving {args.host} WITHOUT authentication (--insecure): anyone reaching "
+              "the port can read and delete everything", file=sys.stderr)
+    return settings
 
 
 def _serve_run(args):
     import uvicorn
 
     from .app import create_app
-    from .settings import Settings
 
     # kernels are warmed in the app's lifespan (dmflab.warmup); settings come from DMFLAB_* variables
-    app = create_app(Settings.from_env())
+    app = create_app(serve_settings(args))
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=10)
     return None
 

@@ -18,7 +18,7 @@ def test_jobs_on_a_dask_local_cluster(settings, tmp_path):
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         s = settings.with_(data_dir=tmp_path, dask_scheduler=cluster.scheduler_address, analysis_workers=1,
                            warmup=False)
-        with TestClient(create_app(s)) as c:
+        with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
             h = c.get("/api/health").json()
             assert h["executor"] == "dask" and h["workers"] == 1
             body = {"model": ARC, "amplitudes_deg": [10], "frequency_Hz": 5, "samples": 64}
@@ -60,7 +60,7 @@ def test_dynamic_stiffness_series_fan_out_on_dask(settings, tmp_path):
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         s = settings.with_(data_dir=tmp_path, dask_scheduler=cluster.scheduler_address, analysis_workers=1,
                            warmup=False)
-        with TestClient(create_app(s)) as c:
+        with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
             jid = c.post("/api/jobs/dynamic-stiffness", json=body).json()["id"]
             assert wait_job(c, jid, 120)["status"] == "succeeded"
             out = c.get(f"/api/jobs/{jid}/result").json()

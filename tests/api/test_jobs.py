@@ -142,7 +142,7 @@ def test_queue_full_is_429_and_queued_jobs_cancel(client):
 
 def test_job_timeout(settings, tmp_path):
     s = settings.with_(data_dir=tmp_path, workers=1, analysis_workers=1, job_timeout_s=1.0, warmup=False)
-    with TestClient(create_app(s)) as c:
+    with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
         rec = c.post("/api/jobs/simulate", json=LONG_SIM).json()
         wait_job(c, rec["id"], 60, until=("running",))
         t0 = time.monotonic()

@@ -16,7 +16,7 @@ def test_static_cache_headers(settings, tmp_path):
     (front / "vendor" / "plotly-cartesian-4.1.1.min.js").write_text("/* plotly */")
     (front / "api").mkdir()  # a directory named like the API must not shadow it
     s = settings.with_(data_dir=tmp_path / "data", frontend_dir=front, warmup=False)
-    with TestClient(create_app(s)) as c:
+    with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
         r = c.get("/")
         assert r.status_code == 200 and "DMF Lab" in r.text and r.headers["cache-control"] == "no-cache"
         assert c.get("/index.html").headers["cache-control"] == "no-cache"
@@ -31,7 +31,7 @@ def test_static_cache_headers(settings, tmp_path):
 
 def test_placeholder_without_frontend(settings, tmp_path):
     s = settings.with_(data_dir=tmp_path / "data", frontend_dir=tmp_path / "missing", warmup=False)
-    with TestClient(create_app(s)) as c:
+    with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
         r = c.get("/")
         assert r.status_code == 200 and "/docs" in r.text
 

@@ -121,7 +121,7 @@ class JobManager:
         return int(min(60, max(1, math.ceil(self._mean_s))))
 
     # -------------------------------------------------------------------------------- API
-    async def submit(self, kind: str, payload: dict):
+    async def submit(self, kind: str, payload: dict, *, owner: str | None = None):
         if self.closing:
             raise ApiProblem(503, "shutting-down", "Server shutting down", "no new jobs are accepted",
                              headers={"Retry-After": "5"})
@@ -136,7 +136,7 @@ class JobManager:
         try:
             await asyncio.to_thread(write_json_atomic, a.dir / "params.json", {"kind": kind, "params": payload})
             row = await self._db(self.store.insert_job, id=jid, kind=kind, status="queued", progress=0.0,
-                                 message="queued", params=payload, created=utcnow(), attempts=0)
+                                 message="queued", params=payload, created=utcnow(), attempts=0, owner=owner)
         except BaseException:
             self.active.pop(jid, None)
             raise
@@ -155,8 +155,8 @@ class JobManager:
             row.started = a.started or row.started
         return row
 
-    async def list(self):
-        rows = await asyncio.to_thread(self.store.list_jobs)
+    async def list(self, *, owner: str | None = None):
+        rows = await asyncio.to_thread(self.store.list_jobs, owner=owner)
         for row in rows:
             a = self.active.get(row.id)
             if a is not None and a.status in ("queued", "running") and row.status not in FINISHED_STATES:

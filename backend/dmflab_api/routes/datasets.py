@@ -16,6 +16,7 @@ from .. import mappers
 from ..datasets.readers import import_dataset, source_path
 from ..problems import ApiProblem, field_error
 from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResponse, DatasetResponse
+from ..auth import owner_filter, principal, visible
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
 from .common import problems, state
@@ -36,6 +37,22 @@ async def require_multipart(request: Request) -> None:
 def _not_found(dataset_id: str) -> ApiProblem:
     return ApiProblem(404, "not-found", "Unknown dataset", f"no dataset {dataset_id!r}",
                       errors=[{"field": "path.dataset_id", "rule": "must name an existing dataset"}])
+
+
+async def _owned_dataset(request: Request) -> None:
+    """Every route of this router with a {dataset_id}: another user's dataset is answered as an unknown
+    one (404, the same body), so its existence does not leak; an admin sees all (docs/security.md)."""
+    ds = request.path_params.get("dataset_id")
+    p = principal(request)
+    if ds is None or p.sees_all:
+        return
+    row = await asyncio.to_thread(state(request).store.get_dataset, ds)
+    if row is not None and not visible(p, row.owner):
+        raise _not_found(ds)
+
+
+# appended before the routes below are declared: each of them gets the check
+router.dependencies.append(Depends(_owned_dataset))
 
 
 @router.post("/api/datasets", status_code=201, response_model=DatasetResponse,
@@ -98,14 +115,14 @@ async def upload_dataset(
         st.store.insert_dataset, id=dataset_id, name=name or file.filename or dataset_id, kind=kind,
         format=meta["format"], rows=meta["rows"], columns=meta["columns"], units=meta["units"],
         channels=meta["channels"], summary=meta["summary"], path=str(out_path), bytes=meta["bytes"], created=utcnow(),
-        csv_delimiter=delimiter, csv_decimal=decimal, csv_unit_row=bool(unit_row))
+        csv_delimiter=delimiter, csv_decimal=decimal, csv_unit_row=bool(unit_row), owner=principal(request).owner)
     response.headers["Location"] = f"/api/datasets/{dataset_id}"
     return mappers.dataset_response(row)
 
 
 @router.get("/api/datasets", response_model=DatasetListResponse, summary="All datasets, newest first")
 async def list_datasets(request: Request):
-    rows = await asyncio.to_thread(state(request).store.list_datasets)
+    rows = await asyncio.to_thread(state(request).store.list_datasets, owner=owner_filter(principal(request)))
     return {"datasets": [mappers.dataset_response(r) for r in rows]}
 
 

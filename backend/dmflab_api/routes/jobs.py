@@ -13,6 +13,7 @@ from .. import mappers
 from ..jobs.kinds import KINDS
 from ..problems import ApiProblem
 from ..schemas.jobs import JobKindsResponse, JobListResponse, JobResponse
+from ..auth import check_dataset_refs, owner_filter, principal, visible
 from .common import problems, require_json, state
 
 router = APIRouter(tags=["jobs"])
@@ -30,10 +31,27 @@ def _not_found(job_id: str) -> ApiProblem:
                       errors=[{"field": "path.job_id", "rule": "must name an existing job"}])
 
 
+async def _owned_job(request: Request) -> None:
+    """Every route of this router with a {job_id}: another user's job is answered as an unknown one
+    (404, the same body), so its existence does not leak; an admin sees all (docs/security.md)."""
+    jid = request.path_params.get("job_id")
+    p = principal(request)
+    if jid is None or p.sees_all:
+        return
+    row = await asyncio.to_thread(state(request).store.get_job, jid)
+    if row is not None and not visible(p, row.owner):
+        raise _not_found(jid)
+
+
+# appended before the routes below are declared: each of them gets the check
+router.dependencies.append(Depends(_owned_job))
+
+
 def _make_submit(kind: str, schema):
     async def submit(body: schema, request: Request, response: Response):
         payload = body.model_dump(mode="json", exclude_unset=True)
-        row = await state(request).jobs.submit(kind, payload)
+        await check_dataset_refs(request, payload)
+        row = await state(request).jobs.submit(kind, payload, owner=principal(request).owner)
         rec = mappers.job_response(row)
         response.headers["Location"] = rec["links"]["self"]
         return rec
@@ -59,7 +77,7 @@ def submit_router() -> APIRouter:
 
 @router.get("/api/jobs", response_model=JobListResponse, summary="All jobs, newest first")
 async def list_jobs(request: Request):
-    rows = await state(request).jobs.list()
+    rows = await state(request).jobs.list(owner=owner_filter(principal(request)))
     return {"jobs": [mappers.job_response(r) for r in rows]}
 
 
