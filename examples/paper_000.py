@@ -32,7 +32,7 @@ SOURCE = "000: Wramner, Berbyuk, Johansson, Tables 1–2, §4.2, §5"
 
 
 def fig5(g: Gallery):
-    joints = (9.0, 14.0, 15.0) if g.fast else (3.0, 6.0, 9.0, 12.0, 14.0, 15.0)
+    joints = (3.0, 14.0, 15.0) if g.fast else (3.0, 6.0, 9.0, 12.0, 14.0, 15.0)
     rpm = np.arange(200.0, 1200.01, 50.0) if g.fast else np.arange(100.0, 1200.01, 12.5)
     panel = Panel("2nd-order relative displacement (DMF only, primary motion imposed)", "speed [rpm]",
                   "2nd-order amplitude [°]")
@@ -81,27 +81,43 @@ def fig5(g: Gallery):
 
 
 def dmf_resonance(g: Gallery):
-    """000 §3.1: a resonance around 15 Hz involving mainly the DMF — the primary driven harmonically."""
+    """000 §3.1: a resonance around 15 Hz involving mainly the DMF — the primary driven harmonically.
+
+    At 0.5 mrad the shoes stay stuck (the LuGre presliding stiffness n_sets·σ0·r_f² holds them to the
+    primary), so that peak is not the springs'; the row is taken at a drive where the shoes slide
+    (5 mrad: the spring torque at resonance exceeds the shoes' μ·F_n·r_f at 800 rpm), with the stuck
+    value beside it."""
     model = dmflab.build_preset(PRESET)
-    freqs = np.arange(8.0, 24.01, 1.0 if g.fast else 0.25)
+    freqs = np.arange(6.0, 24.01, 1.0 if g.fast else 0.25)
     panel = Panel("relative displacement, primary driven θ0·sin ωt", "frequency [Hz]",
                   "relative displacement amplitude / θ0 [-]")
-    amp0 = 5e-4
-    y0, rel = None, []
-    for f in freqs:
-        m = model.with_motions(PrescribedMotion(node="primary", components=(Harmonic(amplitude=amp0, frequency=f),)))
-        ss = periodic_steady_state(assemble(m), 1 / f, y0=y0, tol=1e-4, samples=128,
-                                   observe=["primary.angle", "secondary.angle"])
-        y0 = ss.final_state
-        rel.append(0.5 * np.ptp(ss.signal("primary.angle") - ss.signal("secondary.angle")) / amp0)
-    rel = np.array(rel)
-    panel.add(f"θ0 = {amp0 * 1e3:g} mrad", freqs, rel, "line+markers")
-    f_peak, _ = track_peak(freqs, rel)
-    g.number("000.s31.dmf_resonance_Hz", f_peak, magnification=float(rel.max()))
+    peaks = {}
+    for amp0, label in ((5e-4, "shoes stuck"), (5e-3, "shoes sliding")):
+        y0, rel, slip = None, [], []
+        for f in freqs:
+            m = model.with_motions(PrescribedMotion(node="primary", components=(Harmonic(amplitude=amp0, frequency=f),)))
+            ss = periodic_steady_state(assemble(m), 1 / f, y0=y0, tol=1e-4, samples=128,
+                                       observe=["primary.angle", "secondary.angle", "shoe1.angle"])
+            y0 = ss.final_state
+            rel.append(0.5 * np.ptp(ss.signal("primary.angle") - ss.signal("secondary.angle")) / amp0)
+            slip.append(0.5 * np.ptp(ss.signal("shoe1.angle") - ss.signal("primary.angle")))
+        rel = np.array(rel)
+        panel.add(f"θ0 = {amp0 * 1e3:g} mrad ({label})", freqs, rel, "line+markers")
+        f_peak, _ = track_peak(freqs, rel)
+        i = int(np.argmin(abs(freqs - f_peak)))
+        peaks[label] = dict(f=f_peak, magnification=float(rel.max()), shoe_travel_mrad=1e3 * slip[i])
+    g.number("000.s31.dmf_resonance_Hz", peaks["shoes sliding"]["f"], drive_mrad=5.0,
+             magnification=peaks["shoes sliding"]["magnification"],
+             shoe_travel_at_peak_mrad=peaks["shoes sliding"]["shoe_travel_mrad"])
+    g.number("000.s31.dmf_resonance_stuck_Hz", peaks["shoes stuck"]["f"], drive_mrad=0.5,
+             magnification=peaks["shoes stuck"]["magnification"],
+             shoe_travel_at_peak_mrad=peaks["shoes stuck"]["shoe_travel_mrad"])
     g.add(Figure(id="000-resonance", paper="000", paper_figure="§3.1",
                  title="DMF resonance with the primary driven",
-                 caption="Relative displacement amplitude of the DMF with the primary flywheel driven harmonically "
-                         "(0.5 mrad), secondary free: the DMF mode 000 measured around 15 Hz.",
+                 caption="Relative displacement amplitude of the DMF with the primary flywheel driven harmonically, "
+                         "secondary free, at 800 rpm: at 0.5 mrad the sliding shoes stay stuck to the primary (the "
+                         "LuGre presliding stiffness carries the torque), at 5 mrad they slide and the springs set "
+                         "the DMF mode 000 measured around 15 Hz.",
                  source="000 §3.1", preset=PRESET, parameters={}, analysis="periodic_steady_state",
                  panels=[panel], open_view="time"))
 

@@ -45,9 +45,13 @@ def test_small_amplitude_only_a_springs():
 def test_dmf_resonance_with_primary_prescribed():
     model = build_preset("heavy-duty-sliding-shoe")
     freqs = np.arange(8.0, 24.01, 1.0)
-    for amp in (5e-4, 2e-3):
+    # 0.5 mrad: shoes held by the LuGre presliding stiffness; 5 mrad: shoes sliding (000 §3.1's 15 Hz row)
+    for amp in (5e-4, 5e-3):
         res = relative_amplitude(model, amp, freqs)
         amps = np.array([r[0] for r in res])
-        f_peak = freqs[int(np.argmax(amps))]
-        assert 11.0 <= f_peak <= 18.0
-        assert amps.max() > 2.5 * amp   # a real resonance, not a plateau
+        i_peak = int(np.argmax(amps))
+        assert 11.0 <= freqs[i_peak] <= 18.0
+        # a real resonance, not a plateau: well above the high-frequency asymptote (relative = drive
+        # amplitude with the secondary free) and above both ends of the sweep
+        assert amps.max() > 2.0 * amp
+        assert amps.max() > 1.3 * max(amps[0], amps[-1])

@@ -21,5 +21,8 @@ def test_second_order_resonance_window(joint_deg):
     tr = order_track(model, speeds=speeds, orders=(2.0,), signals=(REL,), tol=1e-4)
     rpm, peak = track_peak(tr.speeds * 30 / math.pi, tr.amplitude(REL, 2.0))
     assert 330 <= rpm <= 520
-    # a resonance: the peak stands well above the track at 1200 rpm
-    assert peak > 3 * tr.amplitude(REL, 2.0)[-1]
+    # a resonance: the peak stands well above both ends of the track (above it the relative
+    # displacement tends to the primary's own motion; with Table 2's friction per spring set, n_sets = 3,
+    # the peak is about 2× that, not 3× as with σ0–σ2 used once)
+    amp = tr.amplitude(REL, 2.0)
+    assert peak > 1.5 * max(amp[0], amp[-1])

@@ -7,9 +7,13 @@ with θ the twist imposed by the torsion rig (the primary driven, the secondary 
 stiffness the paper uses) follows from p1·θ′; we use p1·θ′ so that the time-domain model and K*(iω)
 agree — the friction of the arc spring then acts as a spring p1 from θ′ to the clamped side.
 
-Unit reading (002 gives no units for Table 4 and for C, p1): all in SI per radian — b [N·m·s^β/rad],
-c = C, c_eq, c_e [N·m·s/rad], p1 [N·m/rad]; k_e = 6.7 N·m/° (Table 3) converted to N·m/rad. With
-this reading the b·s^β term (β = 1.9, nearly an inertia of 0.12 kg·m², about J1 of Table 1) cancels
+Unit reading (002 gives no units for Table 4 and for C, p1): Table 4 in SI per radian — b [N·m·s^β/rad],
+c = C, c_eq, c_e [N·m·s/rad]; k_e = 6.7 N·m/° (Table 3) converted to N·m/rad; p1 = 0.5619 read per
+degree like k_e (= 32.2 N·m/rad): eq 8 fits the friction torque of eqs 5–7 against the twist in
+degrees (Fig 6's axis), and the discrete arc spring of eqs 1–7 (analyses/discrete_arc_spring.py) gives
+0.28 N·m/° for μ = 0.1 and 0.5619 N·m/° for μ ≈ 0.21 (10 elements on an assumed 140° arc),
+plausible for a greased steel spring in its channel (0.05–0.25); read per radian it would need
+μ ≈ 0.004. With this reading the b·s^β term (β = 1.9, nearly an inertia of 0.12 kg·m², about J1 of Table 1) cancels
 the stiffness near 8 Hz: the lag angle passes 90° there, close to the ≈10 Hz resonance 002 reports.
 c_ef2 = 0 (the tests run at standstill, 002 §4.3). Table 1's friction disc torque M0 = 10 N·m, static
 arc-spring stiffness k = 3.7 N·m/° and maximum angle 60° are not parameters: eq 22 does not use
@@ -42,7 +46,7 @@ PARAMETERS = (
     P(name="R", value=0.12, unit="m", low=0.05, high=0.3, source="002 Table 3", description="arc spring distribution radius", group="spring"),
     P(name="C", value=0.02, unit="N·m·s/rad", low=0.0, high=10.0, rule="nonnegative", source="002 Table 3 (unit assumed)", description="flywheel viscous damping c", group="damping"),
     P(name="k_e", value=6.7, unit="N·m/°", low=0.5, high=50.0, si_scale=NM_PER_DEG, source="002 Table 3", description="equivalent arc spring stiffness", group="spring"),
-    P(name="p1", value=0.5619, unit="N·m/rad", low=0.0, high=50.0, rule="nonnegative", source="002 Table 3, eq 8 (unit assumed)", description="friction-angle coefficient T_f1 = p1·θ", group="friction"),
+    P(name="p1", value=0.5619, unit="N·m/°", low=0.0, high=5.0, rule="nonnegative", si_scale=NM_PER_DEG, source="002 Table 3, eq 8 (no unit given; read per degree, see the docstring)", description="friction-angle coefficient T_f1 = p1·θ", group="friction"),
     P(name="b", value=0.12, unit="N·m·s^β/rad", low=0.0, high=2.0, rule="nonnegative", source="002 Table 4 (unit assumed)", description="viscoelastic torque coefficient", group="damping"),
     P(name="beta", value=1.9, unit="-", low=0.05, high=1.95, source="002 Table 4", description="fractional derivative order", group="damping"),
     P(name="c_eq", value=1.579, unit="N·m·s/rad", low=0.0, high=20.0, rule="nonnegative", source="002 Table 4 (unit assumed)", description="equivalent damping of the friction disc", group="damping"),

@@ -7,11 +7,19 @@ length (k_a engages at once, k_b after θ_b). Friction (Table 2, one spring set,
 on the sliding shoes with the normal force from spring compression and centrifugal action (§2.2),
 viscous on the spring caps, viscous f_ps = 5 N·m·s/rad between the flywheels.
 
+Friction per spring set (000 §2, Table 2): the model lumps the three parallel spring sets into one
+(j_1…j_4 and the spring stiffnesses are the set total), while Table 2 gives σ0–σ2 "for one spring set
+and for translational direction". The shoes' normal force below is the total of the three sets
+(their whole mass, the total spring torque), so each set carries F_n/n_sets and the friction torque is
+n_sets·r_f·F_set. LuGre (000 eq 1) is homogeneous in (σ0, σ1, σ2, F_c, F_s): with z the bristle state
+of one set, n_sets·F_set(σ_i, F_n/n_sets) = F(n_sets·σ_i, F_n), so one element with n_sets·σ_i and the
+total normal force is exact (`n_sets` = 3).
+
 Readings and assumptions (marked "assumed" below):
 * Shoe normal force: centrifugal m·r·Ω² with m = j/r² (centre of mass on the spring radius r) plus the
   radial components of the two adjacent straight spring packages, (T_left + T_right)·tan(α/2)/r
   (packages spanning α = 0.547 rad as chords of the circle of radius r).
-* Cap viscous coefficient: σ2·r_f² (Table 2 gives only the shoes' σ2).
+* Cap viscous coefficient: n_sets·σ2·r_f² (Table 2 gives only the shoes' σ2, per set).
 * Contact damping: 5 % of critical for the b-contact mode (000 gives no impact damping).
 * Default excitation: the primary turns at the rig speed with the 2nd-order motion of a rigid
   universal joint at joint angle β (000 §3; §4.2 "only the DMF, measured speed imposed"); the
@@ -59,6 +67,7 @@ DMF_PARAMETERS = (
     P(name="k_4a", value=2.10e4, unit="N·m/rad", low=1e3, high=1e5, source="000 Table 1", description="package 3, spring a", group="springs"),
     P(name="k_4b", value=5.35e4, unit="N·m/rad", low=0.0, high=2e5, rule="nonnegative", source="000 Table 1", description="package 3, spring b", group="springs"),
     P(name="theta_4b", value=0.0070, unit="rad", low=0.0, high=0.05, rule="nonnegative", source="000 Table 1", description="clearance of spring 4b", group="springs"),
+    P(name="n_sets", value=3.0, unit="-", low=1.0, high=6.0, source="000 §2 (three parallel spring sets; Table 2 per set)", description="spring sets lumped into the one modelled (multiplies σ0–σ2)", group="friction"),
     P(name="sigma0", value=1e5, unit="N/m", low=1e3, high=1e7, source="000 Table 2", description="LuGre bristle stiffness", group="friction"),
     P(name="sigma1", value=350.0, unit="N·s/m", low=0.0, high=5000.0, rule="nonnegative", source="000 Table 2", description="LuGre bristle damping", group="friction"),
     P(name="sigma2", value=120.0, unit="N·s/m", low=0.0, high=1000.0, rule="nonnegative", source="000 Table 2", description="LuGre viscous coefficient", group="friction"),
@@ -69,7 +78,7 @@ DMF_PARAMETERS = (
     P(name="r_f", value=0.191, unit="m", low=0.05, high=0.3, source="000 Table 2", description="friction contact radius", group="friction"),
     P(name="alpha", value=0.547, unit="rad", low=0.1, high=1.2, source="000 Table 2", description="angle spanned by a spring package", group="friction"),
     P(name="f_ps", value=5.0, unit="N·m·s/rad", low=0.0, high=50.0, rule="nonnegative", source="000 §2.2", description="viscous friction primary–secondary (bearings)", group="friction"),
-    P(name="c_cap", value=120.0 * 0.191 ** 2, unit="N·m·s/rad", low=0.0, high=50.0, rule="nonnegative", source="assumed (σ2·r_f², 000 §2.2: caps only viscous)", description="viscous friction of each spring cap on the primary", group="friction"),
+    P(name="c_cap", value=3 * 120.0 * 0.191 ** 2, unit="N·m·s/rad", low=0.0, high=50.0, rule="nonnegative", source="assumed (n_sets·σ2·r_f², 000 §2.2: caps only viscous)", description="viscous friction of each spring cap on the primary", group="friction"),
     P(name="speed", value=800.0, unit="rpm", low=0.0, high=2500.0, rule="nonnegative", si_scale=RPM, source="000 §3 (rig speeds up to 1200 rpm)", description="mean rig speed", group="excitation"),
     P(name="joint_angle", value=15.0, unit="°", low=0.0, high=30.0, rule="nonnegative", si_scale=DEG, source="000 §3 (3–15°)", description="propeller shaft joint angle β", group="excitation"),
     P(name="joint_phase", value=0.0, unit="°", low=-180.0, high=180.0, rule="any", si_scale=DEG, source="assumed", description="angular position of the universal joint", group="excitation"),
@@ -114,8 +123,10 @@ def _dmf(p, *, primary_motion: bool):
         normal = NormalForce(mass=j / p["r"] ** 2, radius=p["r"],
                              taps=(SpringTap(element=left, kind="linear", factor=factor),
                                    SpringTap(element=right, kind="linear", factor=factor)))
-        el.append(LuGreFriction(name=name, a=shoe, b="primary", sigma0=p["sigma0"], sigma1=p["sigma1"],
-                                sigma2=p["sigma2"], mu_c=p["mu_c"], mu_s=p["mu_s"], v_s=p["v_s"],
+        # Table 2's σ are per spring set, the normal force the total of n_sets (see the docstring)
+        sets = p["n_sets"]
+        el.append(LuGreFriction(name=name, a=shoe, b="primary", sigma0=sets * p["sigma0"], sigma1=sets * p["sigma1"],
+                                sigma2=sets * p["sigma2"], mu_c=p["mu_c"], mu_s=p["mu_s"], v_s=p["v_s"],
                                 radius=p["r_f"], normal=normal))
     motions = []
     if primary_motion:
