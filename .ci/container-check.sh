@@ -236,7 +236,9 @@ run_server() {
   PORT=$(free_port)
   log "run $APP_IMAGE on 127.0.0.1:$PORT"
   podman volume create "$VOL" >/dev/null
-  podman run -d --name "$CTR" -p "127.0.0.1:$PORT:8000" -v "$VOL:/data" "$APP_IMAGE" >/dev/null \
+  # published on loopback only: the server may run without authentication (docs/security.md)
+  podman run -d --name "$CTR" -p "127.0.0.1:$PORT:8000" -e DMFLAB_PUBLISHED_HOST=127.0.0.1 -v "$VOL:/data" \
+    "$APP_IMAGE" >/dev/null \
     2> >(grep -v 'systemd' >&2)   # no systemd here: podman cannot schedule the periodic healthcheck
   timed "server start to healthy" wait_healthy "http://127.0.0.1:$PORT/api/health" "$CTR" 120
 }

@@ -46,6 +46,11 @@ services:
     environment:
       DMFLAB_DATA_DIR: /data
       DMFLAB_WORKERS: ${DMFLAB_WORKERS:-2}
+      # the server listens on 0.0.0.0 inside the container and the port is published on DMFLAB_BIND:
+      # published beyond loopback, it refuses to start without DMFLAB_AUTH=token (docs/security.md)
+      DMFLAB_PUBLISHED_HOST: ${DMFLAB_BIND:-127.0.0.1}
+      DMFLAB_AUTH: ${DMFLAB_AUTH:-none}
+      DMFLAB_ALLOWED_HOSTS: ${DMFLAB_ALLOWED_HOSTS:-}
       # empty: jobs run in the app's process pool; tcp://scheduler:8786 with the cluster profile
       DMFLAB_DASK_SCHEDULER: ${DMFLAB_DASK_SCHEDULER:-}
     volumes:

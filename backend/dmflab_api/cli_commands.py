@@ -33,13 +33,17 @@ def serve_settings(args, env=None):
     settings = Settings.from_env(env)
     settings = settings.with_(bind_host=args.host, **({"auth": args.auth} if args.auth else {}))
     insecure = args.insecure or env.get("DMFLAB_INSECURE", "").strip().lower() in ("1", "true", "yes")
-    if not is_loopback(args.host) and not settings.auth_on:
+    # in a container the server must listen on 0.0.0.0; who reaches it is decided where the port is
+    # published, which the deployment states in DMFLAB_PUBLISHED_HOST (docker/compose.yaml)
+    exposed = env.get("DMFLAB_PUBLISHED_HOST", "").strip() or args.host
+    if not is_loopback(exposed) and not settings.auth_on:
         if not insecure:
-            print(f"dmflab serve: error: --host {args.host} is reachable from other machines and authentication "
+            where = f"--host {args.host}" if exposed == args.host else f"DMFLAB_PUBLISHED_HOST={exposed}"
+            print(f"dmflab serve: error: {where} is reachable from other machines and authentication "
                   "is off: start with --auth token (create a token with `dmflab token create --user NAME`), or "
                   "pass --insecure to serve everyone without authentication", file=sys.stderr)
             raise SystemExit(2)
-        print(f"dmflab serve: warning: serving {args.host} WITHOUT authentication (--insecure): anyone reaching "
+        print(f"dmflab serve: warning: serving {exposed} WITHOUT authentication (--insecure): anyone reaching "
               "the port can read and delete everything", file=sys.stderr)
     return settings
 

@@ -341,6 +341,11 @@ def test_serve_refuses_a_public_bind_without_auth(capsys):
     assert not serve_settings(_serve_args("127.0.0.1"), env={}).auth_on
     assert serve_settings(_serve_args("127.0.0.1", auth="token"), env={}).auth_on
     assert serve_settings(_serve_args("localhost"), env={}).bind_host == "localhost"
+    # a container listens on 0.0.0.0; its deployment says where the port is published
+    assert not serve_settings(_serve_args("0.0.0.0"), env={"DMFLAB_PUBLISHED_HOST": "127.0.0.1"}).auth_on
+    with pytest.raises(SystemExit):
+        serve_settings(_serve_args("0.0.0.0"), env={"DMFLAB_PUBLISHED_HOST": "192.168.1.9"})
+    assert "DMFLAB_PUBLISHED_HOST=192.168.1.9" in capsys.readouterr().err
     assert is_loopback("127.0.0.2") and is_loopback("::1") and not is_loopback("::") and not is_loopback("10.0.0.1")
 
 
