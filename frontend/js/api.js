@@ -116,9 +116,15 @@ export class RequestSlot {
   get busy() { return this.controller !== null; }
 }
 
-export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch(...a) } = {}) {
+/**
+ * The API client. `getToken()` returns the signed-in user's bearer token (or null: no Authorization
+ * header); `onUnauthorized(err)` is told of a 401 to a request that carried a token (revoked or expired).
+ */
+export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch(...a), getToken = () => null, onUnauthorized = () => {} } = {}) {
   async function request(method, path, { body, signal, form, headers = {} } = {}) {
     const init = { method, signal, headers: { Accept: 'application/json, application/problem+json', ...headers } };
+    const token = getToken();
+    if (token) init.headers.Authorization = `Bearer ${token}`;
     if (form) init.body = form;
     else if (body !== undefined) {
       init.body = JSON.stringify(body);
@@ -130,7 +136,9 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
     const text = await res.text();
     if (!res.ok) {
       const ra = res.headers.get('Retry-After');
-      throw problemFromResponse(res.status, res.headers.get('Content-Type') || '', text, { retryAfter: ra ? Number(ra) : null, url });
+      const err = problemFromResponse(res.status, res.headers.get('Content-Type') || '', text, { retryAfter: ra ? Number(ra) : null, url });
+      if (res.status === 401 && token) onUnauthorized(err);
+      throw err;
     }
     if (!text) return null;
     try { return JSON.parse(text); } catch {
@@ -141,7 +149,10 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
   const enc = encodeURIComponent;
   return {
     request,
+    /** True when requests carry a bearer token (EventSource cannot send one: jobs are polled then). */
+    authorized: () => Boolean(getToken()),
     health: (o) => request('GET', '/api/health', o),
+    whoami: (o) => request('GET', '/api/whoami', o),
     presets: (o) => request('GET', '/api/presets', o),
     preset: (name, o) => request('GET', `/api/presets/${enc(name)}`, o),
     signals: (name, o) => request('GET', `/api/presets/${enc(name)}/signals`, o),
@@ -215,7 +226,8 @@ export function followJob(api, record, { onProgress = () => {}, signal, EventSou
       }
       timer = setTimeout(poll, pollMs);
     };
-    if (!EventSourceImpl) { poll(); return; }
+    // an EventSource cannot carry the Authorization header: with a token the record is polled
+    if (!EventSourceImpl || (api.authorized && api.authorized())) { poll(); return; }
     es = new EventSourceImpl(api.jobEventsUrl(record.id));
     es.addEventListener('progress', (ev) => {
       try { const d = JSON.parse(ev.data); onProgress(d.progress ?? 0, d.message || ''); } catch { /* a malformed event is skipped */ }

@@ -1,6 +1,7 @@
 // DMF Lab dashboard: boots the app, binds mount functions to CSS classes, keeps the state in the URL.
 
 import { createClient } from './api.js';
+import { clearToken, getToken, mountSignIn } from './session.js';
 import { h } from './dom.js';
 import { overridesOf } from './sliders.js';
 import { allowPlotly, loadPlotly } from './plotly-loader.js';
@@ -40,8 +41,7 @@ const SCHEMAS = Object.fromEntries(Object.entries(VIEWS).map(([k, v]) => [k, v[2
 const perf = (globalThis.__dmf = globalThis.__dmf || { timings: [], marks: {} });
 function mark(name) { if (!(name in perf.marks)) { perf.marks[name] = performance.now(); try { performance.mark(`dmf:${name}`); } catch { /* old browsers */ } } }
 
-function boot() {
-  const api = createClient();
+function boot(api) {
   const initial = decodeState(location.hash, SCHEMAS, DEFAULT_VIEW);
   const app = {
     view: initial.view,
@@ -195,4 +195,54 @@ function boot() {
   globalThis.__dmf.app = { ctx, show, state: () => ({ view: app.view, preset: app.presetName, params: ctx.overrides(), options: app.options[app.view] }) };
 }
 
-boot();
+const ENDED = 'dmflab.signin-message';
+
+/** A server with authentication on answers GET /api/whoami 401 without a valid token: sign in first. */
+async function start() {
+  let booted = false;
+  const api = createClient({
+    getToken: () => getToken(),
+    onUnauthorized: () => {
+      // the token was revoked or expired while the dashboard ran: back to the sign-in
+      if (!booted) return;
+      clearToken();
+      try { sessionStorage.setItem(ENDED, 'The server no longer accepts your token: sign in again.'); } catch { /* no storage */ }
+      location.reload();
+    },
+  });
+  let me = null;
+  try {
+    me = await api.whoami();
+  } catch (err) {
+    if (err.status === 401) {
+      const hadToken = Boolean(getToken());
+      clearToken();
+      signIn(hadToken ? 'The server did not accept the stored token: sign in again.' : '');
+      return;
+    }
+    // an older server without /api/whoami, or none at all: the views report it
+  }
+  if (me && me.user) {
+    const user = document.querySelector('.js-user');
+    user.textContent = `${me.user}${me.admin ? ' (admin)' : ''}`;
+    user.hidden = false;
+    const out = document.querySelector('.js-signout');
+    out.hidden = false;
+    out.addEventListener('click', () => { clearToken(); location.reload(); });
+  }
+  booted = true;
+  boot(api);
+}
+
+function signIn(message) {
+  document.body.classList.add('signed-out');
+  const status = document.querySelector('.js-server');
+  status.textContent = 'sign-in required';
+  status.classList.add('bad');
+  let msg = message;
+  try { msg = sessionStorage.getItem(ENDED) || message; sessionStorage.removeItem(ENDED); } catch { /* no storage */ }
+  const check = (token) => createClient({ getToken: () => token }).whoami();
+  mountSignIn(document.querySelector('.js-signin'), { check, onSignedIn: () => location.reload(), message: msg });
+}
+
+start();
