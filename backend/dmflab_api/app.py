@@ -15,6 +15,7 @@ import dmflab
 from . import handlers
 from .jobs.executors import IsolatedPool, make_job_executor
 from .jobs.manager import JobManager
+from .lanes import CostModel, Lane
 from .middleware import BodyLimitMiddleware
 from .security import SecurityMiddleware
 from .routes import analyses, datasets, diagnosis, health, jobs, presets, session
@@ -41,9 +42,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI):
         data = Path(settings.data_dir)
         data.mkdir(parents=True, exist_ok=True)
-        st.store = Store(settings.resolved_database_url)
+        st.store = Store(settings.resolved_database_url, busy_timeout_s=settings.db_busy_timeout_s)
         await asyncio.to_thread(st.store.create_all)
         st.analysis_pool = IsolatedPool(settings.analysis_workers)
+        # bounded synchronous work (lanes.py): cheap requests have workers of their own
+        cheap_pool = IsolatedPool(settings.sync_cheap_workers)
+        st.extras["cost"] = CostModel()
+        st.extras["lanes"] = {"cheap": Lane("cheap", cheap_pool, workers=settings.sync_cheap_workers,
+                                            queue=settings.sync_queue),
+                              "heavy": Lane("heavy", st.analysis_pool, workers=settings.analysis_workers,
+                                            queue=settings.sync_queue)}
         executor = await asyncio.to_thread(make_job_executor, settings)
         st.jobs = JobManager(settings, st.store, executor)
         await st.jobs.start()
@@ -52,6 +60,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             secs = await asyncio.to_thread(dmflab.warmup)
             log.info("kernels warm in %.2f s", secs)
             st.analysis_pool.warm()
+            cheap_pool.warm()
             executor.warm()
         st.kernels_warm = settings.warmup
         st.status = "ok"
@@ -61,6 +70,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             st.status = "shutting-down"
             await st.jobs.stop()
             st.analysis_pool.shutdown()
+            cheap_pool.shutdown()
             await asyncio.to_thread(executor.shutdown)
             st.store.dispose()
 
@@ -152,5 +162,8 @@ def _openapi(app: FastAPI) -> dict:
         comps.pop(name, None)
     if app.state.dmf.settings.auth_on:
         _openapi_security(schema, problem_ref)
+    from .openapi_tools import json_schema_keywords
+
+    json_schema_keywords(schema)
     app.openapi_schema = schema
     return schema

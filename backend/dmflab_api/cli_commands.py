@@ -48,14 +48,27 @@ def serve_settings(args, env=None):
     return settings
 
 
+def uvicorn_limits(settings) -> dict:
+    """Connection limits of `dmflab serve` (docs/api.md, "Limits"): beyond limit_concurrency open
+    connections and tasks uvicorn answers 503 at once; a keep-alive connection idle for
+    timeout_keep_alive seconds is closed; a request's line and headers must arrive within
+    header_timeout_s (serving.py); a header block over 64 KiB is refused (h11)."""
+    from .serving import header_timeout_protocol
+
+    return {"limit_concurrency": settings.limit_concurrency, "timeout_keep_alive": settings.timeout_keep_alive_s,
+            "h11_max_incomplete_event_size": 64 * 1024, "http": header_timeout_protocol(settings.header_timeout_s)}
+
+
 def _serve_run(args):
     import uvicorn
 
     from .app import create_app
 
     # kernels are warmed in the app's lifespan (dmflab.warmup); settings come from DMFLAB_* variables
-    app = create_app(serve_settings(args))
-    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=10)
+    settings = serve_settings(args)
+    app = create_app(settings)
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=10,
+                **uvicorn_limits(settings))
     return None
 
 

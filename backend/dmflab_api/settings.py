@@ -59,6 +59,20 @@ class Settings:
     max_upload_mb: int = 50                  # dataset upload limit [MiB]
     frontend_dir: Path = field(default=_REPO_FRONTEND)
     warmup: bool = True                      # load the compiled kernels at start-up
+    # bounded work and storage (docs/api.md, "Limits")
+    sync_queue: int = 4                      # synchronous requests waiting per lane beyond its workers; beyond: 429
+    sync_cheap_workers: int = 1              # workers of the cheap lane (light requests never queue behind heavy)
+    sync_max_cost_s: float = 8.0             # estimated compute above which a request is sent to its job route [s]
+    sync_cheap_cost_s: float = 1.0           # estimated compute up to which a request takes the cheap lane [s]
+    limit_concurrency: int = 200             # open connections + tasks uvicorn serves; beyond: 503
+    timeout_keep_alive_s: int = 5            # idle keep-alive connection closed after [s]
+    header_timeout_s: float = 10.0           # a request's line and headers must arrive within [s]
+    db_busy_timeout_s: float = 5.0           # SQLite: a writer waits this long for the lock [s]
+    max_csv_columns: int = 64                # CSV upload: columns
+    max_csv_rows: int = 2_000_000            # CSV upload: data rows
+    max_cell_chars: int = 100                # CSV upload: characters of one cell (header names included)
+    quota_mb: int = 1024                     # storage per user (datasets + results); 0: no quota [MiB]
+    result_retention_days: float = 30.0      # finished jobs and their results are deleted after; 0: kept [days]
     # security (docs/security.md)
     auth: str = "none"                       # "none" | "token": Bearer tokens (API tokens, OIDC JWTs) required
     allowed_hosts: tuple[str, ...] = ()      # Host names accepted besides the loopback names and the bind host
@@ -93,6 +107,19 @@ class Settings:
             max_body_kb=_int(env, "DMFLAB_MAX_BODY_KB", 2048, 1, 1_048_576),
             max_upload_mb=_int(env, "DMFLAB_MAX_UPLOAD_MB", 50, 1, 100_000),
             frontend_dir=Path(env.get("DMFLAB_FRONTEND_DIR") or _REPO_FRONTEND),
+            sync_queue=_int(env, "DMFLAB_SYNC_QUEUE", 4, 0, 10_000),
+            sync_cheap_workers=_int(env, "DMFLAB_SYNC_CHEAP_WORKERS", 1, 1, 64),
+            sync_max_cost_s=_float(env, "DMFLAB_SYNC_MAX_COST_S", 8.0, 0.001, 1e6),
+            sync_cheap_cost_s=_float(env, "DMFLAB_SYNC_CHEAP_COST_S", 1.0, 0.0, 1e6),
+            limit_concurrency=_int(env, "DMFLAB_LIMIT_CONCURRENCY", 200, 4, 1_000_000),
+            timeout_keep_alive_s=_int(env, "DMFLAB_TIMEOUT_KEEP_ALIVE_S", 5, 1, 3600),
+            header_timeout_s=_float(env, "DMFLAB_HEADER_TIMEOUT_S", 10.0, 0.1, 3600.0),
+            db_busy_timeout_s=_float(env, "DMFLAB_DB_BUSY_TIMEOUT_S", 5.0, 0.01, 600.0),
+            max_csv_columns=_int(env, "DMFLAB_MAX_CSV_COLUMNS", 64, 1, 10_000),
+            max_csv_rows=_int(env, "DMFLAB_MAX_CSV_ROWS", 2_000_000, 1, 1_000_000_000),
+            max_cell_chars=_int(env, "DMFLAB_MAX_CELL_CHARS", 100, 8, 100_000),
+            quota_mb=_int(env, "DMFLAB_QUOTA_MB", 1024, 0, 100_000_000),
+            result_retention_days=_float(env, "DMFLAB_RESULT_RETENTION_DAYS", 30.0, 0.0, 36_500.0),
             auth=(env.get("DMFLAB_AUTH") or "none").strip().lower(),
             allowed_hosts=_list(env, "DMFLAB_ALLOWED_HOSTS"),
             cors_origins=_list(env, "DMFLAB_CORS_ORIGINS"),

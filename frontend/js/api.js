@@ -162,13 +162,14 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
     campbell: (body, o = {}) => request('POST', '/api/campbell', { ...o, body }),
     backCalculation: (body, o = {}) => request('POST', '/api/rig/back-calculation', { ...o, body }),
     jobKinds: (o) => request('GET', '/api/jobs/kinds', o),
-    jobs: (o) => request('GET', '/api/jobs', o),
+    jobs: (o) => request('GET', '/api/jobs?limit=200', o),
     submitJob: (kind, body, o = {}) => request('POST', `/api/jobs/${enc(kind)}`, { ...o, body }),
     job: (id, o) => request('GET', `/api/jobs/${enc(id)}`, o),
     jobResult: (id, o) => request('GET', `/api/jobs/${enc(id)}/result`, o),
-    cancelJob: (id, o) => request('DELETE', `/api/jobs/${enc(id)}`, o),
+    cancelJob: (id, o) => request('POST', `/api/jobs/${enc(id)}/cancel`, o),
+    deleteJob: (id, o) => request('DELETE', `/api/jobs/${enc(id)}`, o),
     jobEventsUrl: (id) => `${base}/api/jobs/${enc(id)}/events`,
-    datasets: (o) => request('GET', '/api/datasets', o),
+    datasets: (o) => request('GET', '/api/datasets?limit=200', o),
     dataset: (id, o) => request('GET', `/api/datasets/${enc(id)}`, o),
     datasetData: (id, { columns, maxRows } = {}, o) => {
       const q = new URLSearchParams();

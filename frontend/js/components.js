@@ -194,7 +194,7 @@ export class DataTable {
 }
 
 /**
- * Runs a job: POST /api/jobs/{kind}, progress from the event stream, Cancel sends DELETE.
+ * Runs a job: POST /api/jobs/{kind}, progress from the event stream, Cancel sends POST /api/jobs/{id}/cancel.
  * run() resolves with the result, or with null when cancelled; rejects with ApiError when the server refuses
  * (err.notAvailable when the kind does not exist) or the job failed.
  */

@@ -2,11 +2,23 @@
 
 import { axisTitle } from './units.js';
 
+const NUMBER = /^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/;
+const FORMULA = /^[=+\-@\t\r]/;
+
+/**
+ * Text that a spreadsheet would run as a formula (= + - @, tab, CR first: CSV injection) gets a
+ * leading apostrophe, as OWASP recommends; numbers — and texts that are plain numbers, such as
+ * "-1.5" — stay numbers.
+ */
+export function neutralise(s) {
+  return FORMULA.test(s) && !NUMBER.test(s) ? `'${s}` : s;
+}
+
 function cell(v) {
   if (v === null || v === undefined) return '';
   if (typeof v === 'number') return Number.isFinite(v) ? String(v) : '';
-  const s = String(v);
-  return /[",\n\r;]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;
+  const s = neutralise(String(v));
+  return /[",\n\r;\t]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;
 }
 
 function axisName(layout, axisRef, letter) {

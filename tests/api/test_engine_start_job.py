@@ -53,7 +53,7 @@ def test_engine_start_can_be_cancelled(client):
         if cur["status"] == "running" and cur["progress"] > 0.03:
             break
         time.sleep(0.1)
-    r = client.delete(f"/api/jobs/{rec['id']}")
+    r = client.post(f"/api/jobs/{rec['id']}/cancel")
     assert r.status_code == 200 and r.json()["status"] == "cancelled"
     final = wait_job(client, rec["id"], 30.0)
     assert final["status"] == "cancelled" and final["progress"] < 0.9

@@ -31,7 +31,7 @@ def test_jobs_on_a_dask_local_cluster(settings, tmp_path):
             jid = c.post("/api/jobs/simulate", json=long).json()["id"]
             wait_job(c, jid, 30, until=("running",))
             time.sleep(0.3)
-            assert c.delete(f"/api/jobs/{jid}").json()["status"] == "cancelled"
+            assert c.post(f"/api/jobs/{jid}/cancel").json()["status"] == "cancelled"
             st = c.app.state.dmf
             end = time.monotonic() + 5
             while st.jobs.n_running and time.monotonic() < end:

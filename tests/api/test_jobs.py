@@ -99,7 +99,7 @@ def test_cancel_stops_a_long_simulation(client):
         time.sleep(0.05)  # the worker is computing (its progress moved)
     pids = st.jobs.executor.pids()
     t0 = time.monotonic()
-    r = client.delete(f"/api/jobs/{rec['id']}")
+    r = client.post(f"/api/jobs/{rec['id']}/cancel")
     assert r.status_code == 200 and r.json()["status"] == "cancelled"
     # the computation stopped: the worker is free again within about a second, without being killed
     while st.jobs.n_running and time.monotonic() - t0 < 5:
@@ -110,8 +110,11 @@ def test_cancel_stops_a_long_simulation(client):
     final = client.get(f"/api/jobs/{rec['id']}").json()
     assert final["status"] == "cancelled" and final["progress"] < 0.5
     assert_problem(client.get(f"/api/jobs/{rec['id']}/result"), 409)
-    # cancelling a cancelled (finished) job deletes it
+    # cancel is idempotent: a finished job's record comes back unchanged
+    again = client.post(f"/api/jobs/{rec['id']}/cancel")
+    assert again.status_code == 200 and again.json() == final
     assert client.delete(f"/api/jobs/{rec['id']}").status_code == 204
+    assert_problem(client.delete(f"/api/jobs/{rec['id']}"), 404)
 
 
 def test_queue_full_is_429_and_queued_jobs_cancel(client):
@@ -129,7 +132,7 @@ def test_queue_full_is_429_and_queued_jobs_cancel(client):
         queued = ids[-1]
         assert client.get(f"/api/jobs/{queued}").json()["status"] == "queued"
         assert_problem(client.get(f"/api/jobs/{queued}/result"), 409)
-        r = client.delete(f"/api/jobs/{queued}")
+        r = client.post(f"/api/jobs/{queued}/cancel")
         assert r.json()["status"] == "cancelled"
     finally:
         for i in ids:

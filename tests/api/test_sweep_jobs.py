@@ -86,7 +86,7 @@ def test_cancel_stops_a_dynamic_stiffness_sweep(client):
         time.sleep(0.1)  # the worker has begun the sweep (it reported "started")
     time.sleep(0.5)
     t0 = time.monotonic()
-    r = client.delete(f"/api/jobs/{rec['id']}")
+    r = client.post(f"/api/jobs/{rec['id']}/cancel")
     assert r.status_code == 200 and r.json()["status"] == "cancelled"
     jobs = client.app.state.dmf.jobs
     while jobs.active.get(rec["id"]) is not None and time.monotonic() - t0 < 15:

@@ -69,6 +69,7 @@ test('the client sends JSON and maps errors, 204 and Retry-After', async () => {
       'POST /api/hysteresis': (init) => [200, { echo: JSON.parse(init.body) }],
       'POST /api/simulate': [422, JSON.parse(PROBLEM)],
       'POST /api/jobs/simulate': [429, { title: 'Queue full', status: 429, detail: 'queue full' }, { 'Retry-After': '3' }],
+      'POST /api/jobs/j1/cancel': [200, { id: 'j1', status: 'cancelled' }],
       'DELETE /api/jobs/j1': [204, null],
       'GET /api/datasets/d%201/data?columns=a%2Cb&max_rows=10': [200, { columns: { a: [1], b: [2] } }],
     }, log),
@@ -78,7 +79,8 @@ test('the client sends JSON and maps errors, 204 and Retry-After', async () => {
   assert.equal(log[0].init.headers['Content-Type'], 'application/json');
   await assert.rejects(api.simulate({}), (e) => e.status === 422 && e.errors[0].field === 'body.model.parameters.J_pri');
   await assert.rejects(api.submitJob('simulate', {}), (e) => e.status === 429 && e.retryAfter === 3);
-  assert.equal(await api.cancelJob('j1'), null);
+  assert.equal((await api.cancelJob('j1')).status, 'cancelled');
+  assert.equal(await api.deleteJob('j1'), null);
   assert.deepEqual(await api.datasetData('d 1', { columns: ['a', 'b'], maxRows: 10 }), { columns: { a: [1], b: [2] } });
   await assert.rejects(api.modes({}), (e) => e.notAvailable);
 });

@@ -94,3 +94,16 @@ test('leading: a single move runs at once, a burst ends with one trailing call',
   d(5);
   assert.deepEqual(calls, [1, 4, 5], 'quiet again: immediate');
 });
+
+test('CSV export neutralises formula cells; numbers stay numbers (OWASP CSV injection)', async () => {
+  const { neutralise } = await import('../../frontend/js/csv.js');
+  for (const evil of ['=1+1', '+SUM(A1)', '-2+3', '@cmd', '\tx', '\rx', '=HYPERLINK("http://x")']) {
+    assert.equal(neutralise(evil), `'${evil}`);
+  }
+  for (const plain of ['-1.5', '+2', '-3e-7', '1e3', 'torque', '', 'a=b']) assert.equal(neutralise(plain), plain);
+  const csv = tableToCSV([{ key: 'name', label: 'name' }, { key: 'v', label: 'v', unit: 'N·m' }],
+    [{ name: '=cmd|"/c calc"!A1', v: -12.5 }, { name: '-0.25', v: -1e-9 }]);
+  const lines = csv.trim().split('\n');
+  assert.equal(lines[1], `"'=cmd|""/c calc""!A1",-12.5`);
+  assert.equal(lines[2], '-0.25,-1e-9');
+});

@@ -47,10 +47,17 @@ def _decode(data: bytes) -> str:
     raise MeasurementError("the file is neither UTF-8 nor Windows-1252 text", row=1)
 
 
-def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False):
+#: default limits of an upload (settings max_csv_columns, max_csv_rows, max_cell_chars)
+LIMITS = {"columns": 64, "rows": 2_000_000, "cell": 100}
+
+
+def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False,
+             limits: dict | None = None):
     """(columns, units, arrays) of a delimited text file. Header line first; with `unit_row` a second
     line of units; otherwise a unit may be given in the header as `torque [N·m]` or `torque (N·m)`.
-    Empty cells are NaN; 'nan'/'inf' texts are rejected."""
+    Empty cells are NaN; 'nan'/'inf' texts are rejected. `limits` (LIMITS): most columns, data rows
+    and characters per cell — a 1 × 1 000 000 CSV is refused at its header, not stored."""
+    lim = {**LIMITS, **(limits or {})}
     if delimiter == decimal:
         raise MeasurementError(f"delimiter and decimal mark are both {delimiter!r}")
     text = _decode(data)
@@ -61,9 +68,15 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
         raise MeasurementError("the file is empty", row=1) from None
     except csv.Error as exc:
         raise MeasurementError(f"unreadable header: {exc}", row=1) from None
+    if len(header) > lim["columns"]:
+        raise MeasurementError(f"{len(header)} columns; at most {lim['columns']} are accepted", row=1,
+                               column=f"#{lim['columns'] + 1}")
     names, units = [], {}
     for j, raw in enumerate(header):
         h = raw.strip()
+        if len(h) > lim["cell"] or any(ord(c) < 32 or ord(c) == 127 for c in h):
+            raise MeasurementError(f"column name longer than {lim['cell']} characters or with control characters",
+                                   row=1, column=f"#{j + 1}")
         m = _UNIT_IN_NAME.match(h)
         name, unit = (m.group(1), m.group(2)) if m and m.group(1) else (h, "")
         if not name:
@@ -92,10 +105,18 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
     # codes 0, 1, … in order of appearance; the diagnosis reads the original file for the labels
     labels: dict[int, dict[str, int]] = {}
     line = start - 1
+    cell_max, rows_max, n_rows = lim["cell"], lim["rows"], 0
     try:
         for line, fields in enumerate(reader, start=start):
             if not fields or all(not f.strip() for f in fields):
                 continue
+            n_rows += 1
+            if n_rows > rows_max:
+                raise MeasurementError(f"more than {rows_max} data rows", row=line)
+            for j, f in enumerate(fields):
+                if len(f) > cell_max:
+                    raise MeasurementError(f"cell of {len(f)} characters; at most {cell_max} are accepted", row=line,
+                                           column=names[j] if j < ncol else f"#{j + 1}")
             if len(fields) != ncol:
                 raise MeasurementError(f"{len(fields)} fields, the header has {ncol}", row=line,
                                        column=names[min(len(fields), ncol) - 1] if len(fields) < ncol else None)
@@ -228,7 +249,7 @@ def source_path(columns_path) -> Path:
 
 
 def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: str, decimal: str, unit_row: bool,
-                   channels: dict | None, out_path: str) -> dict | tuple:
+                   channels: dict | None, out_path: str, limits: dict | None = None) -> dict | tuple:
     """Parse an upload and store its columns at `out_path` (.npz, atomically). Returns the metadata, or
     ("problem", kind, message) for errors that are not MeasurementErrors."""
     try:
@@ -237,7 +258,8 @@ def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: s
             columns, units, arrays = read_mdf(data, channels or {})
         else:
             fmt = "csv"
-            columns, units, arrays = read_csv(data, delimiter=delimiter, decimal=decimal, unit_row=unit_row)
+            columns, units, arrays = read_csv(data, delimiter=delimiter, decimal=decimal, unit_row=unit_row,
+                                              limits=limits)
         roles = assign_channels(kind, columns, channels, fmt)
     except UnsupportedFormat as exc:
         return ("unsupported", str(exc))

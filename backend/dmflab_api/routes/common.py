@@ -22,7 +22,8 @@ log = logging.getLogger("dmflab_api")
 _DESCRIPTIONS = {400: "Malformed request", 404: "Unknown resource", 409: "Conflict (job not finished)",
                  413: "Request body too large", 415: "Unsupported media type",
                  422: "Invalid request: the errors name each field and the rule",
-                 429: "Job queue full (see Retry-After)", 503: "Shutting down or a worker was lost"}
+                 429: "Too many requests waiting (see Retry-After)",
+                 503: "Shutting down, workers busy or lost, or the database unavailable (see Retry-After)"}
 
 
 def problems(*codes: int) -> dict:
@@ -47,10 +48,9 @@ def state(request: Request) -> AppState:
 
 #: a synchronous computation still running this long past its limit is stopped by killing its worker
 #: (the core checks its cancel signal between periods and chunks, and one period of an extreme
-#: request can take longer than the limit); counted from when the worker started it
+#: request can take longer than the limit); counted from when the worker started it. Only that
+#: computation's worker is killed — never the pool (a wait in the queue is answered 503 instead)
 RUN_MARGIN_S = 1.0
-#: a request not even started this long after submission stops waiting (all workers stuck)
-QUEUE_MARGIN_S = 60.0
 POLL_S = 0.05
 
 
@@ -61,55 +61,99 @@ def _started(mark: Path) -> int | None:
         return None
 
 
+def _lane_for(st, name: str, req):
+    """(lane, units, estimate [s]) of a request, or the 422 that sends it to its job route (lanes.py)."""
+    from ..lanes import too_heavy
+
+    lanes = st.extras.get("lanes")
+    cost = st.extras.get("cost")
+    if not lanes or cost is None:
+        return None, 0.0, 0.0
+    u, est = cost.estimate(name, req)
+    s = st.settings
+    if est > s.sync_max_cost_s:
+        raise too_heavy(name, est, s.sync_max_cost_s)
+    lane = lanes["cheap"] if est <= s.sync_cheap_cost_s else lanes["heavy"]
+    return lane, u, est
+
+
 async def run_sync(request: Request, name: str, req) -> Response:
-    """Run a registered synchronous analysis in the analysis pool; JSON bytes come back ready to send."""
+    """Run a registered synchronous analysis in its lane's workers; JSON bytes come back ready to send.
+    Bounded: too heavy → 422 naming the job route; lane full → 429 Retry-After; not started within the
+    lane's allowance → 503 Retry-After (taken off the queue, no worker harmed)."""
     st = state(request)
     limit = st.settings.sync_timeout_s
+    lane, u, est = _lane_for(st, name, req)
+    pool = lane.pool if lane is not None else st.analysis_pool
+    if lane is not None:
+        lane.admit(est)
     payload = req.model_dump(mode="json", exclude_unset=True)
     loop = asyncio.get_running_loop()
     marks = Path(st.settings.data_dir) / "sync"
     marks.mkdir(parents=True, exist_ok=True)
-    for attempt in range(3):
-        mark = marks / uuid.uuid4().hex
-        try:
-            fut = st.analysis_pool.submit(worker.run_sync, name, payload, limit, str(mark))
-        except RuntimeError:
-            raise ApiProblem(503, "shutting-down", "Server shutting down", "no new work is accepted",
-                             headers={"Retry-After": "5"}) from None
-        afut = asyncio.wrap_future(fut)
-        submitted, started, pid = loop.time(), None, None
-        try:
-            while not afut.done():
-                await asyncio.wait({afut}, timeout=POLL_S)
-                if afut.done():
-                    break
-                now = loop.time()
-                if pid is None:
-                    pid = _started(mark)
-                    if pid is not None:
-                        started = now
-                overdue = started is not None and now - started > limit + RUN_MARGIN_S
-                if overdue or (started is None and now - submitted > limit + QUEUE_MARGIN_S):
-                    log.warning("%s: computation ignored its %.3g s limit; %s", name, limit,
-                                f"worker {pid} stopped" if overdue else "analysis workers restarted")
-                    # kills only this computation's worker (the pool is rebuilt; requests that
-                    # shared it run again below)
-                    if not (overdue and st.analysis_pool.kill(pid)):
-                        st.analysis_pool.kill_all()
-                    afut.cancel()
-                    raise too_much_work(limit)
-            kind, out = afut.result()
-            break
-        except BrokenProcessPool:
-            # a worker was lost under this request (another one's hard stop, a crash): run it again
-            if attempt == 2:
-                raise ApiProblem(503, "worker-lost", "Worker process lost", "an analysis worker died; retry",
-                                 headers={"Retry-After": "1"}) from None
-        finally:
-            mark.unlink(missing_ok=True)
+    allowance = lane.wait_allowance(limit) if lane is not None else limit + 60.0
+    try:
+        for attempt in range(3):
+            mark = marks / uuid.uuid4().hex
+            try:
+                fut = pool.submit(worker.run_sync, name, payload, limit, str(mark))
+            except RuntimeError:
+                raise ApiProblem(503, "shutting-down", "Server shutting down", "no new work is accepted",
+                                 headers={"Retry-After": "5"}) from None
+            afut = asyncio.wrap_future(fut)
+            submitted, started, pid = loop.time(), None, None
+            try:
+                while not afut.done():
+                    await asyncio.wait({afut}, timeout=POLL_S)
+                    if afut.done():
+                        break
+                    now = loop.time()
+                    if pid is None:
+                        pid = _started(mark)
+                        if pid is not None:
+                            started = now
+                    if started is None and now - submitted > allowance:
+                        if fut.cancel():  # still queued: nothing runs it, nobody is killed
+                            log.warning("%s: not started within %.3g s; answered 503", name, allowance)
+                            raise ApiProblem(503, "too-busy", "Analysis workers busy",
+                                             f"the request waited {allowance:.3g} s without a free worker; retry",
+                                             headers={"Retry-After": str(int(min(60, max(1, limit))))})
+                    if started is not None and now - started > limit + RUN_MARGIN_S:
+                        log.warning("%s: computation ignored its %.3g s limit; worker %s stopped", name, limit, pid)
+                        pool.kill(pid)  # this computation's worker alone
+                        afut.cancel()
+                        raise too_much_work(limit)
+                kind, out = afut.result()
+                if started is not None and kind == "ok" and st.extras.get("cost") is not None:
+                    st.extras["cost"].observe(name, req, u, loop.time() - started)
+                break
+            except BrokenProcessPool:
+                # the worker was lost under this request (a crash): run it again
+                if attempt == 2:
+                    raise ApiProblem(503, "worker-lost", "Worker process lost", "an analysis worker died; retry",
+                                     headers={"Retry-After": "1"}) from None
+            finally:
+                mark.unlink(missing_ok=True)
+    finally:
+        if lane is not None:
+            lane.release(est)
     if kind == "problem":
         raise ApiProblem.from_dict(out)
     return Response(content=out, media_type="application/json")
+
+
+#: page size of the list endpoints: default and most
+PAGE_DEFAULT = 50
+PAGE_MAX = 200
+
+
+def page_info(request: Request, *, total: int, limit: int, offset: int) -> dict:
+    """The `page` object of a list answer: `next` keeps the request's other query parameters."""
+    nxt = None
+    if offset + limit < total:
+        nxt = str(request.url.include_query_params(limit=limit, offset=offset + limit))
+        nxt = nxt[nxt.index(request.url.path):] if request.url.path in nxt else nxt
+    return {"total": total, "limit": limit, "offset": offset, "next": nxt}
 
 
 async def require_json(request: Request) -> None:

@@ -19,7 +19,8 @@ from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResp
 from ..auth import owner_filter, principal, visible
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
-from .common import problems, state
+from ..limits import check_name, check_quota
+from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, state
 
 router = APIRouter(tags=["datasets"])
 
@@ -85,17 +86,22 @@ async def upload_dataset(
             raise field_error("body.channels", "must be a JSON object of role → column name (strings)")
     if delimiter == decimal:
         raise field_error("body.decimal", "must differ from the delimiter")
+    check_name("body.name", name)
+    check_name("body.file.filename", file.filename)
     limit = st.settings.max_upload_mb * 1024 * 1024
     data = await file.read(limit + 1)
     if len(data) > limit:
         raise ApiProblem(413, "body-too-large", "Upload too large", f"the limit is {st.settings.max_upload_mb} MB")
+    await check_quota(st, len(data), principal(request).owner)
     dataset_id = uuid.uuid4().hex
     ddir = FsPath(st.settings.data_dir) / "datasets"
     ddir.mkdir(parents=True, exist_ok=True)
     out_path = ddir / f"{dataset_id}.npz"
     try:
         fut = st.analysis_pool.submit(import_dataset, data, file.filename, kind=kind, delimiter=delimiter,
-                                      decimal=decimal, unit_row=unit_row, channels=mapping, out_path=str(out_path))
+                                      decimal=decimal, unit_row=unit_row, channels=mapping, out_path=str(out_path),
+                                      limits={"columns": st.settings.max_csv_columns, "rows": st.settings.max_csv_rows,
+                                              "cell": st.settings.max_cell_chars})
         meta = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=300)
     except Exception as exc:  # noqa: BLE001 - a lost worker or a timeout is the server's problem, not the file's
         raise ApiProblem(503, "worker-lost", "Import failed", f"the import worker failed: {type(exc).__name__}",
@@ -114,16 +120,24 @@ async def upload_dataset(
     row = await asyncio.to_thread(
         st.store.insert_dataset, id=dataset_id, name=name or file.filename or dataset_id, kind=kind,
         format=meta["format"], rows=meta["rows"], columns=meta["columns"], units=meta["units"],
-        channels=meta["channels"], summary=meta["summary"], path=str(out_path), bytes=meta["bytes"], created=utcnow(),
+        channels=meta["channels"], summary=meta["summary"], path=str(out_path),
+        bytes=meta["bytes"] + len(data), created=utcnow(),  # columns and the original upload (quota)
         csv_delimiter=delimiter, csv_decimal=decimal, csv_unit_row=bool(unit_row), owner=principal(request).owner)
     response.headers["Location"] = f"/api/datasets/{dataset_id}"
     return mappers.dataset_response(row)
 
 
-@router.get("/api/datasets", response_model=DatasetListResponse, summary="All datasets, newest first")
-async def list_datasets(request: Request):
-    rows = await asyncio.to_thread(state(request).store.list_datasets, owner=owner_filter(principal(request)))
-    return {"datasets": [mappers.dataset_response(r) for r in rows]}
+@router.get("/api/datasets", response_model=DatasetListResponse, responses=problems(422),
+            summary="Datasets, newest first, one page at a time (limit/offset; `page.next` links the next)")
+async def list_datasets(request: Request,
+                        limit: Annotated[int, Query(ge=1, le=PAGE_MAX, description=f"most items in the page [-], "
+                                                                                  f"range 1 … {PAGE_MAX}")] = PAGE_DEFAULT,
+                        offset: Annotated[int, Query(ge=0, le=10_000_000, description="items skipped [-], "
+                                                                                      "range 0 … 10000000")] = 0):
+    rows, total = await asyncio.to_thread(state(request).store.page, "datasets", limit=limit, offset=offset,
+                                          owner=owner_filter(principal(request)))
+    return {"datasets": [mappers.dataset_response(r) for r in rows],
+            "page": page_info(request, total=total, limit=limit, offset=offset)}
 
 
 @router.get("/api/datasets/{dataset_id}", response_model=DatasetResponse, responses=problems(404, 422),

@@ -5,7 +5,9 @@
 import asyncio
 import json
 
-from fastapi import APIRouter, Depends, Path, Request, Response
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Path, Query, Request, Response
 from fastapi.encoders import jsonable_encoder
 from fastapi.responses import FileResponse, StreamingResponse
 
@@ -14,7 +16,7 @@ from ..jobs.kinds import KINDS
 from ..problems import ApiProblem
 from ..schemas.jobs import JobKindsResponse, JobListResponse, JobResponse
 from ..auth import check_dataset_refs, owner_filter, principal, visible
-from .common import problems, require_json, state
+from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
 
 router = APIRouter(tags=["jobs"])
 
@@ -75,10 +77,16 @@ def submit_router() -> APIRouter:
     return r
 
 
-@router.get("/api/jobs", response_model=JobListResponse, summary="All jobs, newest first")
-async def list_jobs(request: Request):
-    rows = await state(request).jobs.list(owner=owner_filter(principal(request)))
-    return {"jobs": [mappers.job_response(r) for r in rows]}
+Limit = Annotated[int, Query(ge=1, le=PAGE_MAX, description=f"most items in the page [-], range 1 … {PAGE_MAX}")]
+Offset = Annotated[int, Query(ge=0, le=10_000_000, description="items skipped [-], range 0 … 10000000")]
+
+
+@router.get("/api/jobs", response_model=JobListResponse, responses=problems(422),
+            summary="Jobs, newest first, one page at a time (limit/offset; `page.next` links the next)")
+async def list_jobs(request: Request, limit: Limit = PAGE_DEFAULT, offset: Offset = 0):
+    rows, total = await state(request).jobs.page(limit=limit, offset=offset, owner=owner_filter(principal(request)))
+    return {"jobs": [mappers.job_response(r) for r in rows],
+            "page": page_info(request, total=total, limit=limit, offset=offset)}
 
 
 @router.get("/api/jobs/kinds", response_model=JobKindsResponse, summary="The job kinds this server runs")
@@ -117,14 +125,24 @@ async def get_result(request: Request, job_id: str = JobId):
     return FileResponse(res.path, media_type=res.media_type)
 
 
-@router.delete("/api/jobs/{job_id}", response_model=JobResponse,
-               responses={**problems(404, 422), 204: {"description": "finished job deleted with its result"}},
-               summary="Cancel a queued/running job, or delete a finished one")
-async def delete_job(request: Request, job_id: str = JobId):
-    row = await state(request).jobs.cancel(job_id)
+@router.post("/api/jobs/{job_id}/cancel", response_model=JobResponse, responses=problems(404, 422),
+             summary="Cancel a queued or running job (idempotent: a finished job's record is returned unchanged)")
+async def cancel_job(request: Request, job_id: str = JobId):
+    row = await state(request).jobs.cancel_job(job_id)
     if row is None:
-        return Response(status_code=204)
+        raise _not_found(job_id)
     return mappers.job_response(row)
+
+
+@router.delete("/api/jobs/{job_id}", status_code=204,
+               responses={**problems(404, 422), 204: {"description": "the job (cancelled first if it was queued or "
+                                                                     "running) is deleted with its result"}},
+               summary="Delete a job and its result; a queued or running job is cancelled first. "
+                       "A repeated DELETE answers 404 (the state is the same: no such job)")
+async def delete_job(request: Request, job_id: str = JobId):
+    if not await state(request).jobs.delete_job(job_id):
+        raise _not_found(job_id)
+    return Response(status_code=204)
 
 
 def _sse(event: str, data) -> str:

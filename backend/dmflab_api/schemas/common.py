@@ -24,9 +24,18 @@ class Out(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
+def bound_text(v) -> str:
+    """A bound as documented: the shortest text that reads back as exactly the enforced number
+    (`:g` keeps 6 digits, so 1.0000000000000001e-07 was documented as 1e-07 and 1e-07 refused)."""
+    if isinstance(v, int) and not isinstance(v, bool):
+        return str(v)
+    short = f"{v:g}"
+    return short if float(short) == v else repr(float(v))
+
+
 def _range_text(gt=None, ge=None, lt=None, le=None) -> str:
-    lo = f"> {gt:g}" if gt is not None else (f">= {ge:g}" if ge is not None else "")
-    hi = f"< {lt:g}" if lt is not None else (f"<= {le:g}" if le is not None else "")
+    lo = f"> {bound_text(gt)}" if gt is not None else (f">= {bound_text(ge)}" if ge is not None else "")
+    hi = f"< {bound_text(lt)}" if lt is not None else (f"<= {bound_text(le)}" if le is not None else "")
     return " and ".join(x for x in (lo, hi) if x) or "any finite value"
 
 
@@ -65,8 +74,19 @@ def integer(description: str, unit: str, default: Any = ..., *, ge=None, le=None
 HARD_FACTOR = 100.0
 
 
+def _decimal(v: float) -> float:
+    """`v` rounded to 12 significant digits: low/100 is 1.0000000000000001e-07 for a low of 1e-05 in
+    binary floating point, a bound no client can type; the rounded one is the number the docs show."""
+    return float(f"{v:.12g}")
+
+
 def hard_bounds(spec) -> dict:
-    """Field bounds (pydantic keywords) of a preset parameter from its rule and plausible range."""
+    """Field bounds (pydantic keywords) of a preset parameter from its rule and plausible range,
+    each a short decimal number (documented and enforced alike)."""
+    return {k: _decimal(v) for k, v in _hard_bounds(spec).items()}
+
+
+def _hard_bounds(spec) -> dict:
     span = max(spec.high - spec.low, abs(spec.high), 1.0)
     if spec.rule == "fraction":
         return {"ge": 0.0, "le": 1.0}
@@ -120,3 +140,12 @@ class Problem(Out):
     status: int = Field(..., description="HTTP status code [-], range 400 … 599")
     detail: str = ""
     errors: list[dict] = Field(default_factory=list, description="offending fields: {field, rule} (row, column for data)")
+
+
+class Page(Out):
+    """Pagination of a list answer: `next` is the URL of the following page (null on the last)."""
+
+    total: int = Field(..., description="items in the whole list [-], range >= 0")
+    limit: int = Field(..., description="most items in this page [-], range 1 … 200")
+    offset: int = Field(..., description="items skipped before this page [-], range >= 0")
+    next: str | None = Field(None, description="URL of the next page; null when this is the last")

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from .common import Out, integer
+from .common import Out, Page, integer
 
 #: the core's measurement kinds (dmflab.diagnosis: torsion_rig, dynamic_stiffness, order_tracks) plus
 #: time_series; the hyphenated names of earlier servers are refused at upload (422 naming these) and
@@ -39,7 +39,8 @@ class DatasetResponse(Out):
 
 
 class DatasetListResponse(Out):
-    datasets: list[DatasetResponse] = Field(..., description="newest first")
+    datasets: list[DatasetResponse] = Field(..., description="newest first, one page (see `page`)")
+    page: Page
 
 
 class DatasetDataResponse(Out):

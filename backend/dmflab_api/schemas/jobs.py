@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from .common import Out, Problem, onum
+from .common import Out, Page, Problem, onum
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
@@ -32,7 +32,8 @@ class JobResponse(Out):
 
 
 class JobListResponse(Out):
-    jobs: list[JobResponse] = Field(..., description="newest first")
+    jobs: list[JobResponse] = Field(..., description="newest first, one page (see `page`)")
+    page: Page
 
 
 class JobKindInfo(Out):

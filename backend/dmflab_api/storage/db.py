@@ -125,13 +125,13 @@ class Snapshot:
 class Store:
     """Repository of the three tables. Every method is one short transaction."""
 
-    def __init__(self, url: str):
+    def __init__(self, url: str, *, busy_timeout_s: float = 30.0):
         self.url = url
         sqlite = url.startswith("sqlite")
         kwargs: dict = {"pool_pre_ping": not sqlite}
         if sqlite:
             # threads share the file through the pool; a writer waits for a lock instead of failing
-            kwargs["connect_args"] = {"check_same_thread": False, "timeout": 30}
+            kwargs["connect_args"] = {"check_same_thread": False, "timeout": busy_timeout_s}
         self.engine = create_engine(url, **kwargs)
         if sqlite:
             @event.listens_for(self.engine, "connect")
@@ -237,6 +237,65 @@ class Store:
     def delete_dataset(self, dataset_id: str) -> bool:
         with self._session.begin() as s:
             return s.execute(delete(DatasetRow).where(DatasetRow.id == dataset_id)).rowcount > 0
+
+    # ------------------------------------------------- pages, usage, repair, retention, health
+    def page(self, table: str, *, limit: int, offset: int, owner: str | None = None) -> tuple[list[Snapshot], int]:
+        """(rows newest first, total) of "jobs" or "datasets"; `owner` given: that user's rows only."""
+        from sqlalchemy import func
+
+        model = {"jobs": JobRow, "datasets": DatasetRow}[table]
+        with self._session() as s:
+            q = select(model)
+            n = select(func.count()).select_from(model)
+            if owner is not None and hasattr(model, "owner"):
+                q, n = q.where(model.owner == owner), n.where(model.owner == owner)
+            rows = s.scalars(q.order_by(model.created.desc(), model.id).limit(limit).offset(offset)).all()
+            return [Snapshot(r) for r in rows], int(s.scalar(n) or 0)
+
+    def usage_bytes(self, owner: str | None = None) -> int:
+        """Bytes stored: datasets' columns plus job results (of `owner` when given)."""
+        from sqlalchemy import func
+
+        with self._session() as s:
+            qd = select(func.coalesce(func.sum(DatasetRow.bytes), 0))
+            qr = select(func.coalesce(func.sum(ResultRow.bytes), 0)).join(JobRow, JobRow.id == ResultRow.job_id)
+            if owner is not None:
+                if hasattr(DatasetRow, "owner"):
+                    qd = qd.where(DatasetRow.owner == owner)
+                if hasattr(JobRow, "owner"):
+                    qr = qr.where(JobRow.owner == owner)
+            return int(s.scalar(qd) or 0) + int(s.scalar(qr) or 0)
+
+    def running_job_ids(self) -> list[str]:
+        with self._session() as s:
+            return list(s.scalars(select(JobRow.id).where(JobRow.status.in_(RUNNING_STATES))).all())
+
+    def fail_jobs(self, ids: list[str], reason_problem: dict) -> int:
+        """Mark these jobs failed if they are still queued/running (a finished record is left alone)."""
+        with self._session.begin() as s:
+            return s.execute(update(JobRow).where(JobRow.id.in_(ids), JobRow.status.in_(RUNNING_STATES)).values(
+                status="failed", finished=utcnow(), error=reason_problem, message=reason_problem["detail"])).rowcount
+
+    def finished_job_ids_before(self, cutoff: dt.datetime) -> list[str]:
+        with self._session() as s:
+            return list(s.scalars(select(JobRow.id).where(JobRow.status.in_(FINISHED_STATES),
+                                                          JobRow.finished < cutoff)).all())
+
+    def ping(self, timeout_s: float = 1.0) -> None:
+        """Raise unless the database takes a write now: SQLite — the write lock within `timeout_s`
+        (readers go on under a writer's lock in WAL mode, so SELECT 1 would say ok); others — SELECT 1."""
+        if self.url.startswith("sqlite"):
+            import sqlite3
+
+            con = sqlite3.connect(self.engine.url.database, timeout=timeout_s, isolation_level=None)
+            try:
+                con.execute("BEGIN IMMEDIATE")
+                con.execute("ROLLBACK")
+            finally:
+                con.close()
+            return
+        with self.engine.connect() as c:
+            c.exec_driver_sql("SELECT 1")
 
     # --------------------------------------------------------------------------- tokens
     def insert_token(self, **fields) -> Snapshot:

@@ -1,0 +1,44 @@
+"""Input limits checked before anything is stored: names (length, control characters) and the storage
+quota (docs/api.md, "Limits"). The CSV's width, rows and cells are checked by its reader
+(datasets/readers.py) before the columns are written."""
+
+from __future__ import annotations
+
+import asyncio
+import unicodedata
+
+from .problems import ApiProblem, field_error
+
+MAX_NAME_CHARS = 200
+
+
+def name_rule(value: str | None, max_chars: int = MAX_NAME_CHARS) -> str | None:
+    """The rule a dataset or file name breaks, or None: at most `max_chars` characters, no NUL or other
+    control character (Unicode category C*: also DEL, the C1 range, bidi overrides' format chars)."""
+    if value is None:
+        return None
+    if len(value) > max_chars:
+        return f"must have at most {max_chars} characters (has {len(value)})"
+    for i, ch in enumerate(value):
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn"):
+            return f"must not contain control characters (U+{ord(ch):04X} at character {i + 1})"
+    return None
+
+
+def check_name(field: str, value: str | None) -> None:
+    rule = name_rule(value)
+    if rule is not None:
+        raise field_error(field, rule)
+
+
+async def check_quota(st, incoming: int, owner: str | None = None) -> None:
+    """413 quota-exceeded when the user's stored bytes plus `incoming` pass settings.quota_mb."""
+    quota = int(getattr(st.settings, "quota_mb", 0) or 0) * 1024 * 1024
+    if quota <= 0:
+        return
+    used = await asyncio.to_thread(st.store.usage_bytes, owner)
+    if used + incoming > quota:
+        raise ApiProblem(413, "quota-exceeded", "Storage quota exceeded",
+                         f"{used} bytes stored and {incoming} more would pass the quota of {quota} bytes; "
+                         "delete datasets or jobs first", errors=[{"field": "body", "rule": f"quota {quota} bytes"}],
+                         used_bytes=used, quota_bytes=quota)
