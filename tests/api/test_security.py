@@ -383,3 +383,41 @@ def test_token_cli_and_a_live_server_with_auth(tmp_path, live_server_factory):
         assert up.status_code == 201, up.text
         assert _dmflab("token", "revoke", listed[0]["id"], env=env).returncode == 0
         assert c.get("/api/jobs", headers=h).status_code == 401
+
+
+def test_job_errors_do_not_leak_executor_text(tmp_path, caplog):
+    """A job the executor refuses fails with a generic problem; the executor's text (a scheduler
+    address, a path) is only in the log."""
+    import asyncio
+
+    from dmflab_api.jobs.manager import JobManager
+
+    class Refusing:
+        kind, max_workers = "test", 1
+
+        def submit(self, *a, **k):
+            raise RuntimeError("scheduler tcp://10.9.8.7:8786 refused /srv/dmflab/jobs")
+
+        def kill(self, pid):
+            return False
+
+    async def run():
+        store = Store(f"sqlite:///{tmp_path / 'j.db'}")
+        store.create_all()
+        m = JobManager(Settings(data_dir=tmp_path), store, Refusing())
+        await m.start()
+        row = await m.submit("simulate", {}, owner="alice")
+        for _ in range(200):
+            rec = await m.record(row.id)
+            if rec.status == "failed":
+                break
+            await asyncio.sleep(0.02)
+        await m.stop()
+        store.dispose()
+        return rec
+
+    with caplog.at_level(logging.ERROR):
+        rec = asyncio.run(run())
+    assert rec.status == "failed" and rec.owner == "alice"
+    assert "10.9.8.7" not in json.dumps(rec.error) and "/srv" not in json.dumps(rec.error), rec.error
+    assert any("10.9.8.7" in (r.exc_text or "") or "10.9.8.7" in str(r.exc_info) for r in caplog.records)

@@ -344,7 +344,11 @@ class JobManager:
             try:
                 fut = asyncio.wrap_future(self.executor.submit(worker.run_job, a.kind, a.payload, str(a.dir), deadline))
             except Exception as exc:  # noqa: BLE001
-                self._spawn(self._finish(jid, "failed", problem("executor-error", "Job could not start", str(exc), 503),
+                # the executor's text may name a scheduler address or a path: the log has it (issue 18 item 8)
+                log.error("job %s: the executor refused it", jid, exc_info=exc)
+                self._spawn(self._finish(jid, "failed", problem("executor-error", "Job could not start",
+                                                                "the executor refused the job; the server log "
+                                                                f"has the details (job {jid})", 503),
                                          "could not start"))
                 continue
             fut.add_done_callback(lambda f, jid=jid: self._spawn(self._on_done(jid, f)))
@@ -378,8 +382,10 @@ class JobManager:
             self._dispatch()
             return
         else:
+            log.error("job %s: its worker failed", jid, exc_info=exc)
             out = {"status": "failed", "problem": problem("worker-lost", "Job failed",
-                                                          f"the worker process failed: {type(exc).__name__}: {exc}", 500)}
+                                                          f"the worker process failed ({type(exc).__name__}); the "
+                                                          f"server log has the details (job {jid})", 500)}
         self._mean_s = 0.7 * self._mean_s + 0.3 * (time.monotonic() - a.started_mono)
         status = out["status"]
         if status == "succeeded":
