@@ -30,8 +30,19 @@ def serve_settings(args, env=None):
     from .settings import Settings
 
     env = dict(os.environ if env is None else env)
-    settings = Settings.from_env(env)
-    settings = settings.with_(bind_host=args.host, **({"auth": args.auth} if args.auth else {}))
+    try:
+        settings = Settings.from_env(env)
+        settings = settings.with_(bind_host=args.host, **({"auth": args.auth} if args.auth else {}))
+    except ValueError as exc:
+        print(f"dmflab serve: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    if settings.oidc_jwks and settings.auth_on and not (settings.oidc_issuer and settings.oidc_audience):
+        print("dmflab serve: error: DMFLAB_OIDC_JWKS needs DMFLAB_OIDC_ISSUER and DMFLAB_OIDC_AUDIENCE",
+              file=sys.stderr)
+        raise SystemExit(2)
+    if settings.oidc_jwks and not settings.auth_on:
+        print("dmflab serve: warning: DMFLAB_OIDC_JWKS is ignored: authentication is off (--auth token)",
+              file=sys.stderr)
     insecure = args.insecure or env.get("DMFLAB_INSECURE", "").strip().lower() in ("1", "true", "yes")
     # in a container the server must listen on 0.0.0.0; who reaches it is decided where the port is
     # published, which the deployment states in DMFLAB_PUBLISHED_HOST (docker/compose.yaml)

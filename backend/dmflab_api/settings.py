@@ -88,7 +88,7 @@ class Settings:
         object.__setattr__(self, "data_dir", Path(self.data_dir))
         object.__setattr__(self, "frontend_dir", Path(self.frontend_dir))
         if self.auth not in AUTH_MODES:
-            raise ValueError(f"auth={self.auth!r}: must be one of {', '.join(AUTH_MODES)}")
+            raise ValueError(f"DMFLAB_AUTH / --auth {self.auth!r}: must be one of {', '.join(AUTH_MODES)}")
         object.__setattr__(self, "allowed_hosts", tuple(h.strip().lower() for h in self.allowed_hosts if h.strip()))
         object.__setattr__(self, "cors_origins", tuple(o.strip().rstrip("/") for o in self.cors_origins if o.strip()))
 

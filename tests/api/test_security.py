@@ -346,6 +346,12 @@ def test_serve_refuses_a_public_bind_without_auth(capsys):
     with pytest.raises(SystemExit):
         serve_settings(_serve_args("0.0.0.0"), env={"DMFLAB_PUBLISHED_HOST": "192.168.1.9"})
     assert "DMFLAB_PUBLISHED_HOST=192.168.1.9" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        serve_settings(_serve_args("127.0.0.1"), env={"DMFLAB_AUTH": "password"})
+    assert "DMFLAB_AUTH" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        serve_settings(_serve_args("127.0.0.1", auth="token"), env={"DMFLAB_OIDC_JWKS": "/x.json"})
+    assert "DMFLAB_OIDC_ISSUER" in capsys.readouterr().err
     assert is_loopback("127.0.0.2") and is_loopback("::1") and not is_loopback("::") and not is_loopback("10.0.0.1")
 
 
