@@ -21,6 +21,8 @@ from ..problems import from_exception, too_much_work
 from ..storage.files import write_bytes_atomic, write_json_atomic
 
 PROGRESS_INTERVAL_S = 0.1
+#: scheduling niceness added to every worker process
+WORKER_NICE = 5
 #: the running job's directory (<data dir>/jobs/<id>): operations find the data dir's datasets from it
 CURRENT_JOB_DIR: Path | None = None
 CANCEL_POLL_S = 0.02
@@ -31,6 +33,12 @@ def init_worker() -> None:
     import sys
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        # computations yield the CPU to the server's event loop: health and cheap answers stay fast
+        # while every core computes (issue 18 item 4)
+        os.nice(WORKER_NICE)
+    except OSError:
+        pass
     _watch_parent()
     if "dmflab_api.jobs.preload" in sys.modules:
         return  # forked from the fork server that loaded them already (executors._forkserver)

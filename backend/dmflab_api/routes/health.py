@@ -18,14 +18,32 @@ router = APIRouter(tags=["health"])
 DB_PROBE_S = 1.0
 
 
-async def _database(st) -> dict:
+#: an "ok" probe serves the health requests of this long; one probe in flight, however many ask [s]
+DB_PROBE_TTL_S = 0.5
+
+
+async def _probe(st) -> tuple[str, str]:
     try:
         await asyncio.wait_for(asyncio.to_thread(st.store.ping, DB_PROBE_S), DB_PROBE_S + 0.5)
-        status, detail = "ok", ""
+        return "ok", ""
     except asyncio.TimeoutError:
-        status, detail = "unavailable", f"no answer within {DB_PROBE_S:g} s"
+        return "unavailable", f"no answer within {DB_PROBE_S:g} s"
     except Exception as exc:  # noqa: BLE001 - any failure of the probe means unavailable
-        status, detail = "unavailable", type(exc).__name__
+        return "unavailable", type(exc).__name__
+
+
+async def _database(st) -> dict:
+    loop = asyncio.get_running_loop()
+    cached = st.extras.get("db_probe")
+    if cached is None or loop.time() - cached[0] > DB_PROBE_TTL_S:
+        task = st.extras.get("db_probe_task")
+        if task is None or task.done():
+            task = st.extras["db_probe_task"] = asyncio.ensure_future(_probe(st))
+        res = await asyncio.shield(task)
+        cached = (loop.time(), res)
+        # only a good answer is reused: recovery shows at the next call
+        st.extras["db_probe"] = cached if res[0] == "ok" else None
+    status, detail = cached[1]
     jobs = st.jobs
     return {"status": status, "detail": detail, "pending_writes": len(getattr(jobs, "pending", ())),
             "repaired": int(getattr(jobs, "repaired", 0))}
