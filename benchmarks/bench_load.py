@@ -15,6 +15,15 @@ any other non-2xx answer or transport error is an error. Only 127.0.0.1 is conta
     python benchmarks/bench_load.py [--clients 50] [--seconds 30] [--json benchmarks/results/load.json]
 
 Prints per request kind: count, errors, median and p95 latency [ms]; the target is no errors.
+
+Issue 18 item 4, mixed heavy + cheap load (`--heavy-clients N`): N more clients loop over the
+heaviest valid POST /api/hysteresis (12 loops at 0.05 Hz, 4096 samples: about a minute of computation,
+expected 422 too-much-work naming the job route at once) and a heavy-lane one (one loop at 0.2 Hz,
+~2 s: 200, or 429 with Retry-After when its lane is full — honoured by the client); the cheap
+clients meanwhile ask for health and modes. Targets: health p99 <= 200 ms, 0 5xx, no cheap request
+slowed by the heavy ones; 429 counted apart.
+
+    python benchmarks/bench_load.py --clients 8 --heavy-clients 24 --seconds 60
 """
 
 from __future__ import annotations
@@ -54,6 +63,59 @@ def pct(values, q):
         return None
     v = sorted(values)
     return v[min(len(v) - 1, int(round(q * (len(v) - 1))))]
+
+
+HEAVIEST = {"model": MODEL, "amplitudes_deg": [90, 80, 70, 60], "frequency_Hz": 0.05,
+            "speeds_rpm": [10000, 9000, 8000], "samples": 4096}
+HEAVY_LANE = {"model": MODEL, "amplitudes_deg": [10], "frequency_Hz": 0.2}
+CHEAP = [("health", "GET", "/api/health", None), ("modes", "POST", "/api/modes", {"model": MODEL, "speed_rpm": 2000})]
+
+
+def _record(stats, name, code, dt, *, expected=()):
+    st = stats.setdefault(name, {"ms": [], "errors": 0, "throttled": 0, "codes": {}})
+    st["codes"][str(code)] = st["codes"].get(str(code), 0) + 1
+    if code == 429:
+        st["throttled"] += 1
+    elif 200 <= code < 300 or code in expected:
+        st["ms"].append(dt)
+    else:
+        st["errors"] += 1
+
+
+async def heavy_client(cx: httpx.AsyncClient, k: int, until: float, stats: dict):
+    i = k
+    while time.perf_counter() < until:
+        name, body = ("heaviest", HEAVIEST) if i % 2 else ("heavy-lane", HEAVY_LANE)
+        t0 = time.perf_counter()
+        retry = 0.2
+        try:
+            r = await cx.post("/api/hysteresis", json=body)
+            code = r.status_code
+            if code == 429:
+                retry = float(r.headers.get("retry-after", 1))
+        except Exception:  # noqa: BLE001
+            code = -1
+        _record(stats, name, code, (time.perf_counter() - t0) * 1e3, expected=(422,) if name == "heaviest" else ())
+        if code == 429:
+            await asyncio.sleep(retry)
+        i += 1
+
+
+async def cheap_client(cx: httpx.AsyncClient, k: int, until: float, stats: dict):
+    i = k
+    while time.perf_counter() < until:
+        name, method, path, body = CHEAP[i % 2]
+        t0 = time.perf_counter()
+        try:
+            r = await (cx.get(path) if method == "GET" else cx.post(path, json=body))
+            code = r.status_code
+        except Exception:  # noqa: BLE001
+            code = -1
+        _record(stats, name, code, (time.perf_counter() - t0) * 1e3)
+        if code == 429:
+            await asyncio.sleep(0.2)
+        await asyncio.sleep(0.05)
+        i += 1
 
 
 async def client(cx: httpx.AsyncClient, k: int, until: float, stats: dict):
@@ -100,12 +162,17 @@ async def client(cx: httpx.AsyncClient, k: int, until: float, stats: dict):
         i += 1
 
 
-async def run(url, clients, seconds):
+async def run(url, clients, seconds, heavy=0):
     stats: dict = {}
-    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
-    async with httpx.AsyncClient(base_url=url, timeout=60.0, limits=limits) as cx:
+    n = clients + heavy
+    limits = httpx.Limits(max_connections=n, max_keepalive_connections=n)
+    async with httpx.AsyncClient(base_url=url, timeout=120.0, limits=limits) as cx:
         until = time.perf_counter() + seconds
-        await asyncio.gather(*(client(cx, k, until, stats) for k in range(clients)))
+        if heavy:
+            await asyncio.gather(*(heavy_client(cx, k, until, stats) for k in range(heavy)),
+                                 *(cheap_client(cx, k, until, stats) for k in range(clients)))
+        else:
+            await asyncio.gather(*(client(cx, k, until, stats) for k in range(clients)))
     return stats
 
 
@@ -114,6 +181,7 @@ def main():
     ap.add_argument("--clients", type=int, default=50)
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--heavy-clients", type=int, default=0, help="clients sending heavy hysteresis (issue 18)")
     args = ap.parse_args()
     port = free_port()
     data = tempfile.mkdtemp(prefix="dmflab-load-")
@@ -129,20 +197,22 @@ def main():
             except Exception:  # noqa: BLE001 - not up yet
                 pass
             time.sleep(0.5)
-        stats = asyncio.run(run(url, args.clients, args.seconds))
+        stats = asyncio.run(run(url, args.clients, args.seconds, args.heavy_clients))
     finally:
         proc.terminate()
         proc.wait(timeout=30)
-    out = {"clients": args.clients, "seconds": args.seconds, "cpus": os.cpu_count(), "load": os.getloadavg(),
+    out = {"clients": args.clients, "heavy_clients": args.heavy_clients, "seconds": args.seconds, "cpus": os.cpu_count(), "load": os.getloadavg(),
            "kinds": {}}
     total_err = 0
     for name, st in sorted(stats.items()):
         ms = st["ms"]
         out["kinds"][name] = dict(ok=len(ms), errors=st["errors"], throttled_429=st["throttled"], codes=st["codes"],
-                                  median_ms=statistics.median(ms) if ms else None, p95_ms=pct(ms, 0.95))
+                                  median_ms=statistics.median(ms) if ms else None, p95_ms=pct(ms, 0.95),
+                                  p99_ms=pct(ms, 0.99), max_ms=max(ms) if ms else None)
         total_err += st["errors"]
         print(f"{name:11s} ok {len(ms):5d}  errors {st['errors']:3d}  429 {st['throttled']:4d}  "
-              f"median {out['kinds'][name]['median_ms'] or 0:8.1f} ms  p95 {out['kinds'][name]['p95_ms'] or 0:8.1f} ms")
+              f"median {out['kinds'][name]['median_ms'] or 0:8.1f} ms  p95 {out['kinds'][name]['p95_ms'] or 0:8.1f} ms  "
+              f"p99 {out['kinds'][name]['p99_ms'] or 0:8.1f} ms  codes {st['codes']}")
     allms = [m for st in stats.values() for m in st["ms"]]
     out["all"] = dict(ok=len(allms), errors=total_err, p95_ms=pct(allms, 0.95), median_ms=statistics.median(allms))
     print(f"all         ok {len(allms):5d}  errors {total_err:3d}  p95 {out['all']['p95_ms']:.1f} ms")
