@@ -308,15 +308,25 @@ def _dahl_periodic(dtheta, cap, sigma0, alpha):
     alpha: Dahl's exponent. For frozen g the law has an exact solution over a substep of twist h:
         α = 1:  e ← e·exp(−σ0·h/g);   α ≠ 1:  |e|^(1−α) ← |e|^(1−α) − (1−α)·σ0·h/g   (floored at 0)
     (Jenkins, α = 0: e falls linearly — the stick spring — and stops at 0, sliding). The state starts
-    sliding forward (T_f = g) at phase 0, the fastest point of the cycle, and runs two periods; the
-    second is returned (the first forgets the start to within exp(−2A·σ0/g)). Returns T_f after each
-    substep of the second period (n, B)."""
+    sliding backward (T_f = −g) at the twist minimum, phase ¾ — the end of a whole half-stroke 2A of
+    sliding, exact once the presliding twist is below 2A — and runs the last quarter period; then it
+    repeats the period that is returned until its end state is its start state to 1e-10·g (once for
+    a presliding twist below 2A; the exponential law's memory exp(−4A·σ0/g) per period needs a few
+    more where C·g is comparable with A). Returns T_f after each substep of that period (n, B)."""
     n, B = dtheta.shape
     out = np.empty((n, B))
+    b_min = (3 * B) // 4          # substep starting at phase ¾, the twist minimum
     for i in range(n):
-        F = cap[i, 0]
-        for rep in range(2):
-            for b in range(B):
+        F = -cap[i, b_min]
+        F_start = F
+        for rep in range(12):
+            if rep == 1:
+                F_start = F
+            elif rep > 1:
+                if abs(F - F_start) <= 1e-10 * max(abs(cap[i, 0]), 1e-12):
+                    break
+                F_start = F
+            for b in range(b_min if rep == 0 else 0, B):
                 dth = dtheta[i, b]
                 g = max(cap[i, b], 1e-12)
                 if dth != 0.0:
@@ -340,7 +350,7 @@ def _dahl_periodic(dtheta, cap, sigma0, alpha):
                             mag = 0.0       # at the capacity to 1e-12 of it: sliding (no long tail to step)
                         e = mag if e >= 0.0 else -mag
                     F = s * g * (1.0 - e)
-                if rep == 1:
+                if rep >= 1:
                     out[i, b] = F
     return out
 

@@ -47,6 +47,7 @@ class RigProblem:
         self.w = np.sqrt(self.counts) / self.sigma[:, None]
         self._bin_map = _bin_map(data, self.M * self.r)
         self._selections = {}          # tests → their sparse bin-averaging matrix (folds reuse theirs)
+        self._subgrids = {}            # tests → their grid (its presliding substeps are computed once)
         ts = data.tests
         th = self.grid.theta[:, self.r // 2::self.r] / DEG
         self.theta_bins = th
@@ -126,13 +127,18 @@ class RigProblem:
 
     # -------------------------------------------------------------- model on the bins
     def predict(self, effects, values, idx=None) -> np.ndarray:
-        grid = self.grid if idx is None else self.grid.subset(idx)
+        tests = np.arange(len(self.data)) if idx is None else np.asarray(idx)
+        key = tests.tobytes()
+        if idx is None:
+            grid = self.grid
+        else:
+            grid = self._subgrids.get(key)
+            if grid is None:
+                grid = self._subgrids[key] = self.grid.subset(tests)
         T = rig_torque(effects, values, grid)
         # the model's bin mean is the mean of the model at the bin's own samples (linear interpolation
         # on the fine grid, never across a reversal): a bin mean of a steep presliding transition is
         # not the model at the bin's mean phase (measured: 0.26 N·m off on a Dahl reversal)
-        tests = np.arange(len(self.data)) if idx is None else np.asarray(idx)
-        key = tests.tobytes()
         W = self._selections.get(key)
         if W is None:
             W = self._selections[key] = _selection(self._bin_map, tests, self.M, T.shape[1])
