@@ -18,7 +18,9 @@ SLOW = {"model": ARC, "amplitudes_deg": [90, 80, 70, 60], "frequency_Hz": 0.05, 
 
 
 def test_sync_limit_answers_promptly_and_the_pool_recovers(settings, tmp_path):
-    s = settings.with_(data_dir=tmp_path, sync_timeout_s=0.5, analysis_workers=1)
+    # the cost estimate would refuse SLOW before it runs (test_bounded_work.py); admitted here, it
+    # exercises the compute limit behind the estimate
+    s = settings.with_(data_dir=tmp_path, sync_timeout_s=0.5, analysis_workers=1, sync_max_cost_s=1e6)
     with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
         assert c.post("/api/modes", json={"model": ARC}).status_code == 200  # the worker is up
         t0 = time.monotonic()
