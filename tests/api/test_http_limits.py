@@ -183,6 +183,13 @@ def test_storage_quota(settings, tmp_path):
         assert upload(c, data).status_code == 201
         body = assert_problem(upload(c, data), 413)
         assert body["type"].endswith("/quota-exceeded") and body["quota_bytes"] == 1024 * 1024
+        # results count too: past the quota no job is accepted
+        c.app.state.dmf.store.insert_dataset(id="big", name="big", kind="time_series", format="csv", rows=1,
+                                             columns=["t"], units={"t": ""}, channels={}, summary={},
+                                             path=str(tmp_path / "none.npz"), bytes=2 * 1024 * 1024,
+                                             created=dt.datetime.now(dt.timezone.utc))
+        r = c.post("/api/jobs/simulate", json=QUICK)
+        assert assert_problem(r, 413)["type"].endswith("/quota-exceeded")
 
 
 def test_retention_deletes_old_finished_jobs(settings, tmp_path):

@@ -16,6 +16,7 @@ from ..jobs.kinds import KINDS
 from ..problems import ApiProblem
 from ..schemas.jobs import JobKindsResponse, JobListResponse, JobResponse
 from ..auth import check_dataset_refs, owner_filter, principal, visible
+from ..limits import check_quota
 from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
 
 router = APIRouter(tags=["jobs"])
@@ -53,6 +54,8 @@ def _make_submit(kind: str, schema):
     async def submit(body: schema, request: Request, response: Response):
         payload = body.model_dump(mode="json", exclude_unset=True)
         await check_dataset_refs(request, payload)
+        # results count against the storage quota: a user already past it stores no new ones (413)
+        await check_quota(state(request), 0, principal(request).owner)
         row = await state(request).jobs.submit(kind, payload, owner=principal(request).owner)
         rec = mappers.job_response(row)
         response.headers["Location"] = rec["links"]["self"]
