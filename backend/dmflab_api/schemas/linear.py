@@ -87,7 +87,7 @@ class ModesResponse(Out):
     friction: Friction
     stiffness: Stiffness
     amplitudes_deg: dict[str, float] | None = Field(None, description="friction='equivalent': the twist amplitude "
-                                                                      "used per element [°]")
+                                                                      "used per element [°], range (0, 180]")
     nodes: list[str] = Field(..., description="the free inertias, engine side first")
     modes: list[ModeOut] = Field(..., description="oscillatory modes up to f_max_Hz, ascending modal frequency")
     undamped: list[UndampedModeOut] = Field(..., description="undamped normal modes up to f_max_Hz")
@@ -139,4 +139,4 @@ class CampbellResponse(Out):
     friction: Friction
     stiffness: Stiffness
     amplitudes_deg: dict[str, float] | None = Field(None, description="friction='equivalent': the twist amplitude "
-                                                                      "used per element [°]")
+                                                                      "used per element [°], range (0, 180]")
