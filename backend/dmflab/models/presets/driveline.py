@@ -41,12 +41,13 @@ Order tracks in the nonlinear steady states (examples/study_003_absorber.py, 800
 steps, scale 1, 1.5, 2, 2.5, 3.4, both loads, primary, input shaft, ring gear): no 2nd-order
 resonance (largest interior peak of the periodic points ≥ 2× the median, in 1000–1500 rpm) in any
 case, with or without the absorber. Every track falls from 800 rpm, where the pendulum works at its
-stops (2nd-order swing 36–40°); the absorber lowers the input-shaft amplitude above ≈ 1000 rpm by
-3–4× (scale 1, 40 %, 1200 rpm: 10.5 against 36.8 rpm locked). At 40 % and scale ≥ 2 the steady states
-between 1000 and 1450 rpm are irregular (period-2 or non-periodic; 5–8 of 25 points), with and
-without the absorber, not for scale 1–1.5: the dependence on scale that 003 §5 reports, but as
-irregular response, not as a resonance peak. Locked, scale 3.4 shows a 1.7× bump at 1250 rpm at the
-input shaft and the ring gear between irregular points, below the resonance test's 2×.
+stops (2nd-order swing 36–40°); above ≈ 1000 rpm the absorber lowers the input-shaft amplitude
+2.4–3.5× (40 %, 1250 rpm: 9.5 against 32.9 rpm locked at scale 1, 20.5 against 48.8 at scale
+3.4). At 40 % and scale ≥ 2 the steady states between 1000 and 1450 rpm are irregular (period-2
+or non-periodic; 5–8 of 25 points), with and without the absorber, not for scale 1–1.5: the
+dependence on scale that 003 §5 reports, but as irregular response, not as a resonance peak.
+Locked, scale 3.4 shows a 1.7× bump at 1250 rpm at the input shaft and the ring gear between
+irregular points, below the resonance test's 2×.
 """
 
 from __future__ import annotations
