@@ -27,9 +27,13 @@ def test_first_load_draws_loops_with_metrics(dash):
     lay = layout(dash, HYST_PLOT)
     assert lay["xaxis"]["title"]["text"] == "twist θ [°]"
     assert "[N·m]" in lay["yaxis"]["title"]["text"]
-    rows = dash.locator(".view-hysteresis .data-table tbody tr")
-    assert rows.count() == 2
-    assert "N·m/°" in dash.locator(".view-hysteresis .data-table thead").inner_text()
+    # two tables: the loop metrics, one row per loop, and the energy balance (drive work and where
+    # it is dissipated), also one row per loop
+    metrics, energy = dash.locator(".view-hysteresis .data-table").nth(0), dash.locator(".view-hysteresis .data-table").nth(1)
+    assert metrics.locator("tbody tr").count() == 2
+    assert "N·m/°" in metrics.locator("thead").inner_text()
+    assert energy.locator("tbody tr").count() == 2
+    assert "drive work" in energy.inner_text().lower()
     # plotly comes from the server itself, pinned by version
     assert dash.evaluate("() => [...document.scripts].some(s => /vendor\\/plotly-cartesian-4\\.1\\.1\\.min\\.js$/.test(s.src))")
     assert dash.evaluate("() => typeof Plotly.react") == "function"
