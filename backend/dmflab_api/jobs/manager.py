@@ -75,6 +75,7 @@ class Active:
     killed: bool = False
     progress_mtime: float = 0.0
     db_progress_at: float = 0.0
+    progress_writing: bool = False
     changed: asyncio.Event = field(default_factory=asyncio.Event)
     done: asyncio.Event = field(default_factory=asyncio.Event)
 
@@ -167,8 +168,9 @@ class JobManager:
         self.active[jid] = a  # reserve the slot before the first await
         try:
             await asyncio.to_thread(write_json_atomic, a.dir / "params.json", {"kind": kind, "params": payload})
-            row = await self._db(self.store.insert_job, id=jid, kind=kind, status="queued", progress=0.0,
-                                 message="queued", params=payload, created=utcnow(), attempts=0, owner=owner)
+            row = await self._db(self.store.insert_job, _retry=False, id=jid, kind=kind, status="queued",
+                                 progress=0.0, message="queued", params=payload, created=utcnow(), attempts=0,
+                                 owner=owner)
         except BaseException as exc:
             self.active.pop(jid, None)
             if _db_error(exc):
@@ -283,10 +285,11 @@ class JobManager:
         return await asyncio.to_thread(self.store.get_result, jid)
 
     # ------------------------------------------------------------------------- internals
-    async def _db(self, fn, *args, **kw):
-        """One store call, tried again after short pauses when the database fails (DB_RETRIES)."""
+    async def _db(self, fn, *args, _retry: bool = True, **kw):
+        """One store call, tried again after short pauses when the database fails (DB_RETRIES; not
+        with _retry=False: a submit answers 503 at once, a lost progress write does not matter)."""
         async with self._db_lock:  # FIFO: record updates land in the order they were made
-            for pause in (*DB_RETRIES, None):
+            for pause in (*(DB_RETRIES if _retry else ()), None):
                 try:
                     out = await asyncio.to_thread(fn, *args, **kw)
                     self.db_ok = True
@@ -301,7 +304,7 @@ class JobManager:
     async def _soft_db(self, fn, *args, **kw) -> bool:
         """A record write that may be lost (progress, "running"): logged, never raised."""
         try:
-            await self._db(fn, *args, **kw)
+            await self._db(fn, *args, _retry=False, **kw)
             return True
         except Exception as exc:  # noqa: BLE001
             log.warning("record write %s failed: %s", getattr(fn, "__name__", fn), type(exc).__name__)
@@ -548,6 +551,12 @@ class JobManager:
             except Exception:  # noqa: BLE001 - the monitor must survive anything
                 log.exception("job monitor")
 
+    async def _progress_write(self, a: Active) -> None:
+        try:
+            await self._soft_db(self.store.update_job, a.id, progress=a.progress, message=a.message)
+        finally:
+            a.progress_writing = False
+
     async def _guarded(self, fn) -> None:
         try:
             await fn()
@@ -570,9 +579,11 @@ class JobManager:
         a.progress = min(1.0, max(0.0, float(data.get("progress", 0.0))))
         a.message = str(data.get("message", ""))
         self._notify(a)
-        if now - a.db_progress_at > DB_PROGRESS_S and a.status == "running":
+        # one progress write per job in flight: in an outage a write per second would pile up behind the lock
+        if now - a.db_progress_at > DB_PROGRESS_S and a.status == "running" and not a.progress_writing:
             a.db_progress_at = now
-            self._spawn(self._soft_db(self.store.update_job, a.id, progress=a.progress, message=a.message))
+            a.progress_writing = True
+            self._spawn(self._progress_write(a))
 
     def _kill(self, a: Active) -> None:
         a.killed = True
