@@ -42,3 +42,17 @@ async def check_quota(st, incoming: int, owner: str | None = None) -> None:
                          f"{used} bytes stored and {incoming} more would pass the quota of {quota} bytes; "
                          "delete datasets or jobs first", errors=[{"field": "body", "rule": f"quota {quota} bytes"}],
                          used_bytes=used, quota_bytes=quota)
+
+
+def check_csv_width(data: bytes, delimiter: str, max_columns: int) -> None:
+    """422 at once for a CSV whose first line has more than `max_columns` fields: counted on the raw
+    bytes in the server (a 1 × 1 000 000 file is refused in milliseconds, before the parsing worker
+    gets it). Quoted delimiters can only make the count high by the quoted ones; the reader checks
+    the parsed header exactly."""
+    end = data.find(b"\n", 0, 64 * 1024 * 1024)
+    first = data if end < 0 else data[:end]
+    n = first.count(delimiter.encode()) + 1
+    if n > max_columns and first.count(b'"') == 0:
+        rule = f"{n} columns; at most {max_columns} are accepted"
+        raise ApiProblem(422, "malformed-measurement", "Malformed measurement file", f"row 1: {rule}",
+                         errors=[{"field": "body.file", "rule": rule, "row": 1, "column": f"#{max_columns + 1}"}])

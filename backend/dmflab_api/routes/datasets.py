@@ -13,13 +13,13 @@ from fastapi import APIRouter, Depends, File, Form, Query, Request, Response, Up
 from fastapi import Path as PathParam
 
 from .. import mappers
-from ..datasets.readers import import_dataset, source_path
+from ..datasets.readers import import_dataset, is_mdf, source_path
 from ..problems import ApiProblem, field_error
 from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResponse, DatasetResponse
 from ..auth import owner_filter, principal, visible
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
-from ..limits import check_name, check_quota
+from ..limits import check_csv_width, check_name, check_quota
 from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, state
 
 router = APIRouter(tags=["datasets"])
@@ -93,6 +93,8 @@ async def upload_dataset(
     if len(data) > limit:
         raise ApiProblem(413, "body-too-large", "Upload too large", f"the limit is {st.settings.max_upload_mb} MB")
     await check_quota(st, len(data), principal(request).owner)
+    if not is_mdf(file.filename, data[:8]):
+        check_csv_width(data, delimiter, st.settings.max_csv_columns)
     dataset_id = uuid.uuid4().hex
     ddir = FsPath(st.settings.data_dir) / "datasets"
     ddir.mkdir(parents=True, exist_ok=True)
