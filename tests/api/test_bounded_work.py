@@ -120,3 +120,33 @@ def test_header_timeout_closes_a_slow_client():
     finally:
         server.should_exit = True
         th.join(10)
+
+
+def test_cost_model_orders_requests_and_learns_within_bounds():
+    from dmflab_api.lanes import CostModel, Lane
+    from dmflab_api.problems import ApiProblem
+    from dmflab_api.schemas.hysteresis import HysteresisRequest
+
+    cm = CostModel()
+    req = lambda **kw: HysteresisRequest.model_validate({"model": ARC, "amplitudes_deg": [10],  # noqa: E731
+                                                         "frequency_Hz": 1.0, **kw})
+    _, one = cm.estimate("hysteresis", req())
+    _, slow = cm.estimate("hysteresis", req(frequency_Hz=0.05))
+    _, many = cm.estimate("hysteresis", req(speeds_rpm=[0, 1000, 2000]))
+    assert one < slow and many == pytest.approx(3 * one)
+    _, heavy_duty = cm.estimate("hysteresis", HysteresisRequest.model_validate(
+        {"model": {"preset": "heavy-duty-sliding-shoe"}, "amplitudes_deg": [10], "frequency_Hz": 1.0}))
+    assert heavy_duty > 10 * one
+    # an observation moves the estimate, a wild one at most ×4 × LEARN
+    u, est = cm.estimate("hysteresis", req())
+    cm.observe("hysteresis", req(), u, 1000.0)
+    _, after = cm.estimate("hysteresis", req())
+    assert est < after <= est * (0.7 + 0.3 * 4) + 1e-12
+    lane = Lane("heavy", None, workers=1, queue=1)
+    lane.admit(3.0)
+    lane.admit(3.0)
+    with pytest.raises(ApiProblem) as e:
+        lane.admit(3.0)
+    assert e.value.status == 429 and e.value.headers["Retry-After"] == "6"
+    lane.release(3.0)
+    lane.admit(1.0)
