@@ -1,12 +1,13 @@
 """Schemathesis over the whole OpenAPI document against a real server on 127.0.0.1: no 5xx, responses
 conform to their schemas, status codes and content types are documented, wrong methods get 405.
 
-Two checks are left out on purpose:
+One check is left out on purpose:
 * positive_data_acceptance — some valid-looking requests are rightly refused with 422 for reasons a
   JSON Schema cannot state: an upload's file content, signal and node names that depend on the chosen
-  preset, the product rule (speeds × amplitudes ≤ 12, samples × signals), a model the core rejects.
-* use_after_free — docs/api.md: DELETE of a queued or running job cancels it and returns the record
-  (status "cancelled"); only a second DELETE removes it. The record being visible is the contract.
+  preset, the product rule (speeds × amplitudes ≤ 12, samples × signals), a model the core rejects,
+  and a synchronous request whose estimated cost sends it to its job route (422 too-much-work).
+use_after_free runs: DELETE removes a job at once (a running one is cancelled first; cancel is
+POST /api/jobs/{id}/cancel), so nothing is visible after it (issue 18 item 9).
 
 Two runs, both bounded (short compute limits on the server):
 1. every operation: explicit examples, fuzzing (8 examples per operation) and the stateful links;
@@ -37,7 +38,7 @@ EXPENSIVE = ["/api/hysteresis", "/api/rig/back-calculation", "/api/campbell"]
 
 def _run(exe, server, tmp_path, name, extra):
     cmd = [exe, "run", f"{server.url}/openapi.json", "--max-examples", "8", "--seed", "20261214",
-           "--request-timeout", "30", "--exclude-checks", "positive_data_acceptance,use_after_free",
+           "--request-timeout", "30", "--exclude-checks", "positive_data_acceptance",
            "--report-junit-path", str(tmp_path / f"junit-{name}.xml"), "--no-color", *extra]
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=BUDGET_S)
