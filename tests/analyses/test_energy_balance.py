@@ -96,3 +96,26 @@ def test_as_dict_names_both_quantities():
     assert set(d["energy_balance"]["groups_J"]) == {"friction", "viscous", "contacts", "fractional", "conservative",
                                                      "other"}
     assert "dissipated_energy" not in d["metrics"]
+
+
+@pytest.mark.parametrize("absorber", [2.0, 1.0])
+def test_driveline_under_engine_torque_closes_with_the_pendulum(absorber):
+    """driveline-4cyl at 1250 rpm under its own engine torque, over one engine cycle (2 revolutions):
+    the engine's work (an applied torque, "other" input) equals the dissipation; the nonlinear
+    pendulum (absorber 2) dissipates ∮ T·θ̇_carrier dt at the carrier's absolute speed, part of it drawn
+    from the mean rotation — counted that way the balance closes as with the linear absorber (1)."""
+    from dmflab.analyses.energy import energy_balance
+    from dmflab.analyses.steady_state import periodic_steady_state
+    from dmflab.solvers.assembly import assemble
+
+    model = build_preset("driveline-4cyl", {"absorber": absorber})
+    asm = assemble(model)
+    period = 4 * math.pi / model.speed
+    ss = periodic_steady_state(asm, period, tol=1e-6)
+    assert ss.kind == "periodic"
+    eb = energy_balance(asm, ss.final_state, float(ss.time[-1]), period)
+    assert eb.input_work > 1.0
+    assert abs(eb.closure_error) < CLOSURE
+    assert abs(eb.groups["conservative"]) < 1e-3 * abs(eb.input_work)
+    # the absorber's own losses (viscous along the path, Coulomb, stops) are positive and small
+    assert 0.0 < eb.groups["other"] < 0.1 * eb.input_work

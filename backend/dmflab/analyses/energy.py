@@ -27,8 +27,9 @@ A Cardan joint's kinematic error e(θ) moves energy between the mean rotation an
 its twist rate δ̇ = (1 + e′)·φ̇_a − φ̇_b + e′·n_a·Ω holds the term e′·n_a·Ω that no node's deviation
 carries, so ∮ T·e′·n_a·Ω dt is an input (the drive's, when node a is the driven node: a rig motor
 at constant speed drives through the joint, 000 Table 3) and ∮ T·δ̇ dt the joint's dissipation.
-Limitation: an element that adds inertia to its carrier (elements.CentrifugalPendulum) stores
-energy that ½·J·φ̇² does not hold; its net over the period is reported in "other" as its T·δ̇.
+A centrifugal pendulum (elements.CentrifugalPendulum, carrier a only) stores its energy in the
+absolute frame: over a period it dissipates ∮ T·θ̇_a dt at the carrier's absolute speed, of which
+∮ T·n_a·Ω dt is drawn from the mean rotation (an input, "other"); its dissipation is in "other".
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..models.elements import (
-    ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
+    ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
     JenkinsFriction, LuGreFriction, Spring, StagedSpring, TabulatedSpring, ViscousDamper,
 )
 from ..solvers import layout as L
@@ -184,7 +185,15 @@ def energy_balance(asm: AssembledModel, y0: np.ndarray, t0: float, period: float
         e = by_name[name]
         tq = sig[:, col[f"{name}.torque"]]
         grounded = getattr(e, "b", None) == "ground" and not isinstance(e, CardanJoint)
-        if not grounded:
+        if isinstance(e, CentrifugalPendulum):
+            # the pendulum takes tq·θ̇_a from its carrier (−tq acts on a) at the absolute speed θ̇_a; over a
+            # period its own energy (kinetic, in the absolute frame) returns, so ∮ tq·θ̇_a dt is its
+            # dissipation (damping, friction, stops); the part ∮ tq·n_a·Ω dt comes from the mean
+            # rotation, an input no deviation φ̇ carries (as the ground reaction below)
+            w_abs = sig[:, col[f"{e.a}.speed"]]
+            d = _trapz(tq * w_abs, t)
+            other += _trapz(tq * ratios[e.a] * omega, t)
+        elif not grounded:
             # ∮ T dδ along the twist, which stays continuous where impacts make δ̇ jump (the trapezoid
             # of T·δ̇ across a jump leaves ~1e-3 of the drive work in the springs on heavy-duty); for
             # a spring T(δ) it closes to round-off. Arc-spring ends record δ = −span and no rate.
