@@ -304,6 +304,7 @@ def run_calibration(req, progress=None, cancel=None) -> dict:
     comparisons = [comparison(t, b, a) for t, b, a in zip(targets, before, after)]
     return mappers.calibration_response(preset, ident, x0, comparisons)
 
+
 def run_engine_start(req, progress=None, cancel=None) -> dict:
     """The `engine-start` job: engine start or stop through the DMF resonance (issue 15 item 7)."""
     from dmflab.analyses.engine_start import engine_start
