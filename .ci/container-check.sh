@@ -355,7 +355,10 @@ with Client("tcp://127.0.0.1:8786", timeout=30) as client:
     assert len(per_worker) == 2 and min(per_worker.values()) > 0, per_worker
 EOF
   if [ "$MODE" = server ]; then
-    podman run "${quiet[@]}" --name "$POD-app" -e DMFLAB_DASK_SCHEDULER=tcp://127.0.0.1:8786 "$APP_IMAGE" >/dev/null
+    # the scheduler's container publishes the port on 127.0.0.1 only: say so, or the image refuses to
+    # serve on 0.0.0.0 without authentication (issue 18)
+    podman run "${quiet[@]}" --name "$POD-app" -e DMFLAB_DASK_SCHEDULER=tcp://127.0.0.1:8786 \
+      -e DMFLAB_PUBLISHED_HOST=127.0.0.1 "$APP_IMAGE" >/dev/null
     wait_healthy "http://127.0.0.1:$port/api/health" "$POD-app" 120
     local health; health=$(http GET "http://127.0.0.1:$port/api/health")
     echo "$health"
