@@ -88,7 +88,7 @@ def dmf_resonance(g: Gallery):
     (5 mrad: the spring torque at resonance exceeds the shoes' μ·F_n·r_f at 800 rpm), with the stuck
     value beside it."""
     model = dmflab.build_preset(PRESET)
-    freqs = np.arange(6.0, 24.01, 1.0 if g.fast else 0.25)
+    freqs = np.arange(6.0, 24.01, 2.0 if g.fast else 0.25)
     panel = Panel("relative displacement, primary driven θ0·sin ωt", "frequency [Hz]",
                   "relative displacement amplitude / θ0 [-]")
     peaks = {}
@@ -124,7 +124,7 @@ def dmf_resonance(g: Gallery):
 
 def fig7_fig8(g: Gallery):
     speeds = (600.0, 1200.0) if g.fast else (600.0, 800.0, 1000.0, 1200.0)
-    joints = (12.0, 15.0) if g.fast else (9.0, 12.0, 14.0, 15.0)
+    joints = (15.0,) if g.fast else (9.0, 12.0, 14.0, 15.0)   # the rows read 15°
     disp_panels, loop_panels = [], []
     energy, stiff = {}, {}
     for n in speeds:
@@ -177,16 +177,18 @@ def _small_twist_torque(loop):
 def fig9(g: Gallery):
     base = {"joint_angle": 15.0, "speed": 800.0}
     cases_a = (("μ = 0.08 (Table 2)", {}), ("μ = 0", {"mu_c": 0.0, "mu_s": 0.0}))
-    cases_b = (("with σ2 (Table 2)", {}), ("σ2 = 0, μ = 0.08", {"sigma2": 0.0}),
-               ("σ2 = 0, μ = 0.16", {"sigma2": 0.0, "mu_c": 0.16, "mu_s": 0.16}))
-    loops = {}
+    cases_b = (("with σ2 (Table 2)", {}), ("σ2 = 0, μ = 0.08", {"sigma2": 0.0}))
+    if not g.fast:   # a detail beside the row (fast mode keeps what the rows judge)
+        cases_b += (("σ2 = 0, μ = 0.16", {"sigma2": 0.0, "mu_c": 0.16, "mu_s": 0.16}),)
+    loops, by_case = {}, {}
     panels = []
     for title, cases in (("(a) Coulomb coefficient", cases_a), ("(b) without the viscous part", cases_b)):
         p = Panel(f"800 rpm, 15°: {title}", "θ_secondary − θ_primary [°]", "torque into secondary [N·m]")
         for label, over in cases:
-            model = dmflab.build_preset(PRESET, {**base, **over})
-            loop = running_loop(model, max_order=12.0)
-            loops[label] = loop
+            key = tuple(sorted(over.items()))
+            if key not in by_case:   # Table 2's own loop is drawn in both panels: computed once
+                by_case[key] = running_loop(dmflab.build_preset(PRESET, {**base, **over}), max_order=12.0)
+            loop = loops[label] = by_case[key]
             p.add(label, loop.twist / DEG, loop.torque, "line" if not over else "dashed")
         panels.append(p)
     ref, mu0 = loops["μ = 0.08 (Table 2)"], loops["μ = 0"]
@@ -195,8 +197,8 @@ def fig9(g: Gallery):
              energy_mu0_J=mu0.metrics.loop_area)
     t_ref = _small_twist_torque(ref)
     t_nov = _small_twist_torque(loops["σ2 = 0, μ = 0.08"])
-    g.number("000.fig9b.no_viscous_small_twist_ratio", t_nov / t_ref, with_sigma2_Nm=t_ref, without_Nm=t_nov,
-             without_mu016_Nm=_small_twist_torque(loops["σ2 = 0, μ = 0.16"]))
+    more = {} if g.fast else dict(without_mu016_Nm=_small_twist_torque(loops["σ2 = 0, μ = 0.16"]))
+    g.number("000.fig9b.no_viscous_small_twist_ratio", t_nov / t_ref, with_sigma2_Nm=t_ref, without_Nm=t_nov, **more)
     g.add(Figure(id="000-fig9", paper="000", paper_figure="Fig 9",
                  title="Friction parameter study at 800 rpm and 15°",
                  caption="(a) Coulomb coefficient μ_c = μ_s = 0 against Table 2's 0.08; (b) LuGre without the viscous "

@@ -46,10 +46,10 @@ SPEED = "engine speed [rpm]"
 
 def settings(fast: bool) -> dict:
     if fast:
-        return dict(sweep=np.linspace(800, 2000, 13), cal=np.linspace(1000, 1500, 6),
+        return dict(fast=True, sweep=np.linspace(800, 2000, 13), cal=np.linspace(1000, 1500, 6),
                     campbell=np.linspace(800, 4000, 12), scan_points=6, max_nfev=4, study=np.linspace(800, 2000, 7),
                     study_scales=(3.4,), study_loads={"high": LOADS["high"]})
-    return dict(sweep=np.linspace(800, 4000, 65), cal=np.linspace(800, 2000, 25),
+    return dict(fast=False, sweep=np.linspace(800, 4000, 65), cal=np.linspace(800, 2000, 25),
                 campbell=np.linspace(800, 4000, 33), scan_points=8, max_nfev=4, study=np.linspace(800, 2000, 25),
                 study_scales=SCALES, study_loads=dict(LOADS))
 
@@ -120,7 +120,8 @@ def scale_study(g: Gallery, s: dict, pool):
     softer arcsprings than that' — scale 1.5 and 2.5 at high load."""
     out = {}
     p = Panel("input shaft, 40 % throttle, by stiff-stage scale factor", SPEED, NORM)
-    for sc in (1.0, 1.5, 2.5, 3.4):
+    # fast mode: the two scales the rows judge (1 and 3.4 are drawn for comparison in the full run)
+    for sc in ((1.5, 2.5) if s["fast"] else (1.0, 1.5, 2.5, 3.4)):
         tr = driveline_tracks({"stiff_scale": sc}, speeds_rpm=s["sweep"], loads={"high": LOADS["high"]},
                               pickups=("input_shaft", "ring_gear"), executor=pool)
         out[sc] = {pk: _res(tr, "high", pk, WIDE) for pk in ("input_shaft", "ring_gear")}

@@ -35,7 +35,11 @@ JOB_ROUTE = {"simulate": "/api/jobs/simulate", "hysteresis": "/api/jobs/hysteres
 PRESET_FACTOR = {"arc-spring-5-mass": 1.0, "equivalent-fractional": 2.0, "driveline-4cyl": 2.0,
                  "heavy-duty-sliding-shoe": 16.0, "heavy-duty-rig": 24.0}
 #: prior seconds per unit on arc-spring-5-mass, per analysis (2 cores, numba kernels warm)
-PRIOR_S_PER_UNIT = {"hysteresis": 0.2, "simulate": 0.05, "campbell": 0.05, "modes": 0.1, "back-calculation": 0.2}
+# hysteresis 0.1: measured on a quiet machine, arc-spring 0.05 Hz loops 1.3 s each (19 units) and
+# heavy-duty at 0 rpm, 10°, 1 Hz 0.6 s (3.3 units × 16): 0.2, taken at load 7–8, refused the dashboard's
+# own heavy-duty and slow arc-spring loops as too heavy (10.6 and 12 s estimated), and a refused request
+# never runs, so the average could not learn it back
+PRIOR_S_PER_UNIT = {"hysteresis": 0.1, "simulate": 0.05, "campbell": 0.05, "modes": 0.1, "back-calculation": 0.2}
 #: weight of a new observation in the learned seconds per unit
 LEARN = 0.3
 

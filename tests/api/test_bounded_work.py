@@ -16,7 +16,7 @@ from dmflab_api.app import create_app
 from .conftest import ARC, assert_problem, free_port
 
 #: ~1.5–2 s of computation, estimated 1.6 s: the heavy lane
-HEAVY = {"model": ARC, "amplitudes_deg": [10], "frequency_Hz": 0.2}
+HEAVY = {"model": ARC, "amplitudes_deg": [10], "frequency_Hz": 0.1}   # ≈ 1.2 s estimated: the heavy lane
 #: twelve loops at 0.05 Hz: about a minute
 TOO_HEAVY = {"model": ARC, "amplitudes_deg": [90, 80, 70, 60], "frequency_Hz": 0.05,
              "speeds_rpm": [10000, 9000, 8000], "samples": 4096}

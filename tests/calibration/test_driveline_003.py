@@ -21,7 +21,10 @@ def pool():
 
 
 @pytest.mark.parametrize("scale, load, expected", [
-    (3.4, "high", True),      # 003 §5: the calibrated model resonates near 1250 rpm at high load ...
+    # 003 §5: the calibrated model resonates near 1250 rpm at high load — not reproduced since the preset
+    # carries the nonlinear pendulum absorber (issue 15: no 2nd-order resonance at any scale or load; the
+    # bump existed only with a linear, exactly tuned, unlimited absorber; docs/gallery.md 003 rows) ...
+    (3.4, "high", False),
     (3.4, "low", False),      # ... but not at low load,
     (1.0, "high", False),     # the nominal model does not,
     (1.5, "high", False),     # nor do scale factors below about 2
