@@ -20,7 +20,9 @@ Readings and assumptions (marked "assumed" below):
   radial components of the two adjacent straight spring packages, (T_left + T_right)·tan(α/2)/r
   (packages spanning α = 0.547 rad as chords of the circle of radius r).
 * Cap viscous coefficient: n_sets·σ2·r_f² (Table 2 gives only the shoes' σ2, per set).
-* Contact damping: 5 % of critical for the b-contact mode (000 gives no impact damping).
+* Contact damping: 5 % of critical for the b-contact mode (000 gives no impact damping); at the rigid
+  limit of these 3e9 N·m/rad contacts it is a coefficient of restitution e = 0.86 (one contact law,
+  `assembly.contact_restitution`), so the caps rattle between the lugs.
 * Default excitation: the primary turns at the rig speed with the 2nd-order motion of a rigid
   universal joint at joint angle β (000 §3; §4.2 "only the DMF, measured speed imposed"); the
   secondary is free (the rig's zero-mean-torque tests).
