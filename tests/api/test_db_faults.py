@@ -22,8 +22,11 @@ from dmflab_api.storage.db import utcnow
 
 from .conftest import ARC, assert_problem, free_port, wait_job
 
-#: a job of about a second: long enough to take the database away while it runs
-SECOND = {"model": ARC, "duration_s": 3.0, "output_step_s": 0.001, "signals": ["primary.speed"]}
+#: a job of a few seconds: long enough to take the database away while it surely still runs (an
+#: arc-spring job of 3 simulated seconds is mostly executor overhead and could finish before the test
+#: took the lock when the machine was quiet; heavy-duty's cap contacts cost ≈ 0.3 s per simulated second)
+SECOND = {"model": {"preset": "heavy-duty-sliding-shoe"}, "duration_s": 8.0, "output_step_s": 0.004,
+          "signals": ["primary.speed"]}
 QUICK = {"model": ARC, "duration_s": 0.05, "signals": ["primary.speed"]}
 
 
