@@ -18,7 +18,7 @@ $(VENV)/.installed-server: pyproject.toml | $(BIN)/activate
 	touch $@
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/activate
-	$(BIN)/pip install --quiet -e '.[server,test,dask,mdf,plot,oidc]'
+	$(BIN)/pip install --quiet -e '.[server,test,dask,mdf,plot,oidc,postgres]'
 	touch $@
 
 venv: $(VENV)/.installed-test
