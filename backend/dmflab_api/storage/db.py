@@ -104,6 +104,20 @@ class TokenRow(Base):
     revoked: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
 
 
+class WorkspaceRow(Base):
+    """A saved dashboard workspace: its name and the dashboard's state (preset, parameters, view options,
+    dataset ids, pins) as the frontend wrote it; the server checks only its size and shape."""
+
+    __tablename__ = "workspaces"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    name: Mapped[str] = mapped_column(String(256))
+    state: Mapped[Any] = mapped_column(JSON)
+    bytes: Mapped[int] = mapped_column(Integer)
+    created: Mapped[dt.datetime] = mapped_column(UTCDateTime, index=True)
+    updated: Mapped[dt.datetime] = mapped_column(UTCDateTime)
+    owner: Mapped[str | None] = mapped_column(String(128), nullable=True, index=True)
+
+
 #: columns added after the first release: (table, column) added by create_all to an older database
 ADDED_COLUMNS = (("datasets", "csv_delimiter"), ("datasets", "csv_decimal"), ("datasets", "csv_unit_row"),
                  ("jobs", "owner"), ("datasets", "owner"))
@@ -238,12 +252,49 @@ class Store:
         with self._session.begin() as s:
             return s.execute(delete(DatasetRow).where(DatasetRow.id == dataset_id)).rowcount > 0
 
+    def update_dataset(self, dataset_id: str, **fields) -> Snapshot | None:
+        with self._session.begin() as s:
+            row = s.get(DatasetRow, dataset_id)
+            if row is None:
+                return None
+            for k, v in fields.items():
+                setattr(row, k, v)
+            s.flush()
+            return Snapshot(row)
+
+    # ----------------------------------------------------------------------- workspaces
+    def insert_workspace(self, **fields) -> Snapshot:
+        with self._session.begin() as s:
+            row = WorkspaceRow(**fields)
+            s.add(row)
+            s.flush()
+            return Snapshot(row)
+
+    def get_workspace(self, workspace_id: str) -> Snapshot | None:
+        with self._session() as s:
+            row = s.get(WorkspaceRow, workspace_id)
+            return Snapshot(row) if row is not None else None
+
+    def update_workspace(self, workspace_id: str, **fields) -> Snapshot | None:
+        with self._session.begin() as s:
+            row = s.get(WorkspaceRow, workspace_id)
+            if row is None:
+                return None
+            for k, v in fields.items():
+                setattr(row, k, v)
+            s.flush()
+            return Snapshot(row)
+
+    def delete_workspace(self, workspace_id: str) -> bool:
+        with self._session.begin() as s:
+            return s.execute(delete(WorkspaceRow).where(WorkspaceRow.id == workspace_id)).rowcount > 0
+
     # ------------------------------------------------- pages, usage, repair, retention, health
     def page(self, table: str, *, limit: int, offset: int, owner: str | None = None) -> tuple[list[Snapshot], int]:
         """(rows newest first, total) of "jobs" or "datasets"; `owner` given: that user's rows only."""
         from sqlalchemy import func
 
-        model = {"jobs": JobRow, "datasets": DatasetRow}[table]
+        model = {"jobs": JobRow, "datasets": DatasetRow, "workspaces": WorkspaceRow}[table]
         with self._session() as s:
             q = select(model)
             n = select(func.count()).select_from(model)
@@ -330,4 +381,4 @@ class Store:
             return ids
 
 
-__all__ = ["Store", "JobRow", "ResultRow", "DatasetRow", "TokenRow", "utcnow", "RUNNING_STATES", "FINISHED_STATES", "Session"]
+__all__ = ["Store", "JobRow", "ResultRow", "DatasetRow", "TokenRow", "WorkspaceRow", "utcnow", "RUNNING_STATES", "FINISHED_STATES", "Session"]
