@@ -25,6 +25,7 @@ from ..solvers.assembly import assemble, with_motions
 from .harmonic_balance import harmonic_balance, supports_harmonic_balance
 from .hysteresis import loop_metrics, rig_loop
 from .linear import complex_stiffness
+from .receptance import dynamic_stiffness_receptance, is_linear
 from .rig import rig_sides, torsion_rig
 
 
@@ -128,8 +129,8 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
                             progress=None, cancel=None) -> DynamicStiffnessSweep:
     """Dynamic stiffness and lag angle of `model` on the torsion rig [Hz, rad, rad, rad/s].
 
-    method: "auto" (harmonic balance for smooth models, else integration), "harmonic-balance" or
-    "integration". executor: optional concurrent.futures.Executor for the independent series."""
+    method: "auto" (the receptance fast path for linear models, harmonic balance for other smooth
+    models, else integration), "receptance", "harmonic-balance" or "integration". executor: optional concurrent.futures.Executor for the independent series."""
     freqs = np.asarray(frequencies, dtype=float).ravel()
     amps = np.asarray(amplitudes, dtype=float).ravel()
     pres = np.asarray(pretwists, dtype=float).ravel()
@@ -140,12 +141,17 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
         raise ParameterError("pretwists", "must be a non-empty list of finite values")
     if freqs.size > 400 or amps.size * pres.size > 40:
         raise ParameterError("frequencies", "at most 400 frequencies and 40 amplitude × pretwist series")
-    if method not in ("auto", "harmonic-balance", "integration"):
-        raise ParameterError("method", "must be auto, harmonic-balance or integration", method)
+    if method not in ("auto", "harmonic-balance", "integration", "receptance"):
+        raise ParameterError("method", "must be auto, harmonic-balance, integration or receptance", method)
     driven, held = rig_sides(model, driven, held)
     speed = model.speed if speed is None else float(speed)
     order = np.argsort(freqs)
     freqs = freqs[order]
+    # a linear model's loop is the ellipse of its complex stiffness: one batched solve (receptance.py)
+    if method == "receptance" or (method == "auto" and is_linear(torsion_rig(
+            model, amplitude=float(amps[0]), frequency=float(freqs[0]), speed=speed, driven=driven, held=held))):
+        return dynamic_stiffness_receptance(model, frequencies=freqs, amplitudes=amps, pretwists=pres, speed=speed,
+                                            driven=driven, held=held, progress=progress)
     jobs = [(model, driven, held, float(p), float(a), freqs, speed, method, tol, samples, n_harmonics)
             for p in pres for a in amps]
     results = []

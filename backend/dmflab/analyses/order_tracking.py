@@ -277,7 +277,7 @@ def _track_chunk(args):
 def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.speed",), normalise: str | None = None,
                 tol: float = 1e-5, samples_per_period: int = 256, observe=None, progress=None, cancel=None,
                 executor=None, warm_start: bool = True, max_periods: int = 400, chunks: int | None = None,
-                irregular_periods: int = 8) -> OrderTrack:
+                irregular_periods: int = 8, method: str = "auto") -> OrderTrack:
     """Stepped-speed order track [rad/s]: the periodic steady state at each speed, its orders by least
     squares over exactly one forcing period. normalise: name of a torque signal whose mean normalises
     the tracks (003 §3: the brake torque), or None.
@@ -288,7 +288,12 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
     (concurrent.futures-like: submit → future), the speeds are split into `chunks` contiguous runs
     (default: one per point when cold, else 2 × the executor's workers or 4) integrated in parallel;
     cancel then applies between chunks. Where a speed's response is period-2 or irregular (its `kinds`
-    entry says so), the orders are averaged over `irregular_periods` further forcing periods."""
+    entry says so), the orders are averaged over `irregular_periods` further forcing periods.
+
+    method: "auto" (the receptance fast path, receptance.py, for linear models; else the steady
+    states above), "receptance" (an error for a non-linear model) or "integration"."""
+    if method not in ("auto", "receptance", "integration"):
+        raise ParameterError("method", "must be auto, receptance or integration", method)
     speeds = np.asarray(speeds, dtype=float).ravel()
     if speeds.size == 0 or np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
         raise ParameterError("speeds", "must be positive finite speeds")
@@ -300,6 +305,12 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
         signal_getter(names, s)
     if normalise:
         signal_getter(names, normalise)
+    if method != "integration":
+        from .receptance import order_track_receptance
+        fast = order_track_receptance(model, speeds=speeds, orders=orders, signals=tuple(signals), normalise=normalise,
+                                      strict=method == "receptance", progress=progress)
+        if fast is not None:
+            return fast
     common = (orders, tuple(signals), normalise, tol, samples_per_period, observe, warm_start, max_periods,
               int(irregular_periods))
     if executor is None:
