@@ -60,7 +60,7 @@ def test_dynamic_stiffness_sweep_of_002():
     above 20 Hz; harmonic balance needs no periods of simulation."""
     model = build_preset("equivalent-fractional")
     sw = dynamic_stiffness_sweep(model, frequencies=np.arange(1.0, 31.0), amplitudes=np.array([2.5, 3.5, 5.0]) * DEG,
-                                 pretwists=np.array([20.0]) * DEG)
+                                 pretwists=np.array([20.0]) * DEG, method="harmonic-balance")
     assert sw.method == "harmonic-balance" and sw.mean_periods_per_point == 0
     kd = sw.dynamic_stiffness[0, 0]
     lag = np.degrees(sw.lag_angle[0, 0])
