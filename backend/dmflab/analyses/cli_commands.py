@@ -96,7 +96,7 @@ def _ds_args(p):
     p.add_argument("--amplitudes-deg", default="2.5,3.5,5")
     p.add_argument("--pretwists-deg", default="20")
     p.add_argument("--speed-rpm", type=float, default=None)
-    p.add_argument("--method", default="auto", choices=["auto", "harmonic-balance", "integration"])
+    p.add_argument("--method", default="auto", choices=["auto", "harmonic-balance", "integration", "receptance"])
 
 
 def _ds_run(args):

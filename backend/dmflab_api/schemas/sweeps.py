@@ -47,8 +47,9 @@ class DynamicStiffnessRequest(Schema):
                                                          "amplitudes × pretwists <= 40 series")
     speed_rpm: float | None = num("DMF speed during the sweep (default: the preset's)", "rpm", None, ge=0.0,
                                   le=10_000.0)
-    method: Literal["auto", "harmonic-balance", "integration"] = Field(
-        "auto", description="harmonic balance for smooth models (auto), or integration until the loop repeats")
+    method: Literal["auto", "harmonic-balance", "integration", "receptance"] = Field(
+        "auto", description="receptance (a direct complex solve) for linear models and harmonic balance for other "
+                            "smooth models (auto), or integration until the loop repeats")
     samples: Integer = integer("samples per loop", "-", 256, ge=32, le=2048)
     driven: str | None = Field(None, max_length=64, description="node to drive (default: the preset's rig side)")
     held: str | None = Field(None, max_length=64, description="node to hold (default: the preset's rig side)")
@@ -79,7 +80,7 @@ class DynamicStiffnessResponse(Out):
     speed_rpm: float = onum("DMF speed", "rpm", range=">= 0")
     driven: str
     held: str
-    method: str = Field(..., description="harmonic-balance | integration | mixed")
+    method: str = Field(..., description="harmonic-balance | integration | mixed | receptance")
     dynamic_stiffness_Nm_per_deg: Grid = Field(..., description="[pretwist][amplitude][frequency] k_dyn = |k_T|·cos ψ "
                                                                 "[N·m/°], range any finite value; null if undefined")
     complex_stiffness_Nm_per_deg: Grid = Field(..., description="[p][a][f] |k_T| = T0/θ0 [N·m/°], range >= 0")
