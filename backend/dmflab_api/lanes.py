@@ -82,7 +82,12 @@ class CostModel:
             got = self.learned.get((name, preset))
         if got is not None:
             return got
-        return PRIOR_S_PER_UNIT.get(name, 0.2) * PRESET_FACTOR.get(preset or "", 4.0)
+        # the preset factor is the cost of a simulated second (stiff contacts, small steps); a Campbell
+        # diagram integrates nothing — one linearisation and eigen-solve per speed, 24 speeds 0.04 s on
+        # the heavy-duty presets against 0.33 s on arc-spring-5-mass — so scaling it refused every
+        # heavy-duty Campbell (24 speeds estimated at 29 s)
+        factor = 1.0 if name == "campbell" else PRESET_FACTOR.get(preset or "", 4.0)
+        return PRIOR_S_PER_UNIT.get(name, 0.2) * factor
 
     def estimate(self, name: str, req) -> tuple[float, float]:
         """(units, estimated seconds) of a request."""
