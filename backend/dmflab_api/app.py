@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import time
 from contextlib import asynccontextmanager
 from pathlib import Path
+from typing import Callable
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
@@ -18,7 +20,7 @@ from .jobs.manager import JobManager
 from .lanes import CostModel, Lane
 from .middleware import BodyLimitMiddleware
 from .security import SecurityMiddleware
-from .routes import analyses, datasets, diagnosis, health, jobs, presets, session
+from .routes import analyses, datasets, diagnosis, health, jobs, presets, session, workspaces
 from .routes.common import AppState
 from .settings import Settings
 from .static import DashboardFiles, placeholder_index
@@ -33,10 +35,18 @@ Engineering units at the edge, the unit in the field name (`speed_rpm`, `amplitu
 RFC 9457 `application/problem+json` naming the field and the rule."""
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
-    """The DMF Lab app. `settings` default to the environment (Settings.from_env())."""
+def create_app(settings: Settings | None = None, *, warm_in_background: bool = False,
+               progress: Callable[[str], None] | None = None,
+               warmup: Callable[[], float] | None = None) -> FastAPI:
+    """The DMF Lab app. `settings` default to the environment (Settings.from_env()).
+
+    warm_in_background: serve at once and load the compiled kernels meanwhile (`dmflab serve`); else the
+    start-up waits for them (in-process use and tests: the first request is fast). `progress` receives a
+    line of text at each warm-up step; `warmup` replaces dmflab.warmup (returns its seconds)."""
     settings = settings or Settings.from_env()
     st = AppState(settings=settings)
+    warm = warmup or dmflab.warmup
+    say = progress or (lambda line: log.info("%s", line))
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -55,19 +65,22 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         executor = await asyncio.to_thread(make_job_executor, settings)
         st.jobs = JobManager(settings, st.store, executor)
         await st.jobs.start()
-        if settings.warmup:
-            # kernels load from numba's cache; the pools warm their workers in the background
-            secs = await asyncio.to_thread(dmflab.warmup)
-            log.info("kernels warm in %.2f s", secs)
-            st.analysis_pool.warm()
-            cheap_pool.warm()
-            executor.warm()
-        st.kernels_warm = settings.warmup
-        st.status = "ok"
+        warm_task = None
+        if settings.warmup and warm_in_background:
+            # the server answers at once: /api/health says "starting" (kernels_warm false) and the dashboard
+            # shows "warming up" until the kernels are loaded (first start: numba compiles them, ~2 min)
+            warm_task = asyncio.ensure_future(_warm(st, warm, [st.analysis_pool, cheap_pool, executor], say))
+        elif settings.warmup:
+            await _warm(st, warm, [st.analysis_pool, cheap_pool, executor], say, wait_workers=False)
+        else:
+            st.kernels_warm = False
+            st.status = "ok"
         try:
             yield
         finally:
             st.status = "shutting-down"
+            if warm_task is not None and not warm_task.done():
+                warm_task.cancel()
             await st.jobs.stop()
             st.analysis_pool.shutdown()
             cheap_pool.shutdown()
@@ -99,10 +112,48 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(jobs.router)
     app.include_router(datasets.router)
     app.include_router(diagnosis.router)
+    app.include_router(workspaces.router)
 
     app.openapi = lambda: _openapi(app)
     _mount_dashboard(app, Path(settings.frontend_dir))
     return app
+
+
+#: while the kernels load, a progress line this often [s]
+WARM_TICK_S = 10.0
+
+
+async def _warm(st: AppState, warm: Callable[[], float], pools: list, say: Callable[[str], None], *,
+                wait_workers: bool = True) -> None:
+    """Load the compiled kernels in this process (dmflab.warmup: numba's cache, or a compile on the first
+    start), then start every pool's workers (each loads them too; `wait_workers`: until they are ready);
+    `st` says "starting" until done."""
+    t0 = time.perf_counter()
+    say("warming up: loading the compiled kernels (the first start compiles them, about 2 min; "
+        "the dashboard answers meanwhile and shows 'warming up')")
+    task = asyncio.ensure_future(asyncio.to_thread(warm))
+    while True:
+        done, _ = await asyncio.wait({task}, timeout=WARM_TICK_S)
+        if done:
+            break
+        say(f"warming up: kernels still loading ({time.perf_counter() - t0:.0f} s)")
+    try:
+        secs = task.result()
+    except Exception as exc:  # noqa: BLE001 - a failed warm-up leaves a slower first request, not a dead server
+        say(f"warm-up failed ({type(exc).__name__}: {exc}); kernels load at the first request")
+        st.status = "ok"
+        return
+    say(f"warming up: kernels loaded in {secs:.1f} s; starting the worker processes")
+    futs = [f for pool in pools for f in (pool.warm() or [])]
+    pending = [asyncio.wrap_future(f) for f in futs] if wait_workers else []
+    n = len(pending)
+    while pending:
+        done, pending_set = await asyncio.wait(pending, timeout=WARM_TICK_S)
+        pending = list(pending_set)
+        say(f"warming up: {n - len(pending)}/{n} worker processes ready ({time.perf_counter() - t0:.0f} s)")
+    st.kernels_warm = True
+    st.status = "ok"
+    say(f"ready in {time.perf_counter() - t0:.1f} s")
 
 
 def _oidc_verifier(settings: Settings):

@@ -75,9 +75,15 @@ def _serve_run(args):
 
     from .app import create_app
 
-    # kernels are warmed in the app's lifespan (dmflab.warmup); settings come from DMFLAB_* variables
+    # settings come from DMFLAB_* variables; the server listens at once and warms the kernels meanwhile
+    # (dmflab.warmup), printing each step, while /api/health says "starting"
     settings = serve_settings(args)
-    app = create_app(settings)
+
+    def progress(line: str) -> None:
+        print(f"dmflab serve: {line}", file=sys.stderr, flush=True)
+
+    progress(f"starting on http://{args.host}:{args.port} (another port: --port N; another interface: --host ADDR)")
+    app = create_app(settings, warm_in_background=True, progress=progress)
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=10,
                 **uvicorn_limits(settings))
     return None

@@ -16,11 +16,12 @@ from .. import mappers
 from ..datasets.readers import import_dataset, is_mdf, source_path
 from ..problems import ApiProblem, field_error
 from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResponse, DatasetResponse
+from ..schemas.workspaces import DatasetPatch
 from ..auth import owner_filter, principal, visible
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
 from ..limits import check_csv_width, check_name, check_quota
-from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, state
+from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
 
 router = APIRouter(tags=["datasets"])
 
@@ -146,6 +147,17 @@ async def list_datasets(request: Request,
             summary="Dataset metadata")
 async def get_dataset(request: Request, dataset_id: str = DatasetId):
     row = await asyncio.to_thread(state(request).store.get_dataset, dataset_id)
+    if row is None:
+        raise _not_found(dataset_id)
+    return mappers.dataset_response(row)
+
+
+@router.patch("/api/datasets/{dataset_id}", response_model=DatasetResponse, dependencies=[Depends(require_json)],
+               responses=problems(404, 415, 422),
+               summary="Rename a dataset (its data, and the jobs and workspaces that name it by id, are unchanged)")
+async def rename_dataset(body: DatasetPatch, request: Request, dataset_id: str = DatasetId):
+    check_name("body.name", body.name)
+    row = await asyncio.to_thread(state(request).store.update_dataset, dataset_id, name=body.name)
     if row is None:
         raise _not_found(dataset_id)
     return mappers.dataset_response(row)
