@@ -103,6 +103,42 @@ class Spring(TwoNode):
 
 
 @dataclass(frozen=True, kw_only=True)
+class PolynomialSpring(TwoNode):
+    """Polynomial (hardening/softening) torsional spring, the Duffing oscillator's restoring torque.
+
+    T = k1·δ + k2·δ² + k3·δ³  [N·m]
+    k_t = dT/dδ = k1 + 2·k2·δ + 3·k3·δ²  [N·m/rad]   (tangent stiffness)
+    V = k1·δ²/2 + k2·δ³/3 + k3·δ⁴/4  [J]             (potential energy, T = dV/dδ)
+    with k1 [N·m/rad], k2 [N·m/rad²], k3 [N·m/rad³] (Nayfeh & Mook, *Nonlinear Oscillations*, 1979,
+    ch. 4: the Duffing equation J·φ̈ + c·φ̇ + k1·φ + k3·φ³ = F·cos ωt). Smooth, so harmonic balance
+    applies; k1 may be zero (a purely cubic spring) and k3 negative (softening) — then the spring has
+    no restoring torque beyond |δ| = sqrt(−k1/k3) and a response can escape.
+    """
+
+    kind: ClassVar[str] = "polynomial_spring"
+    k1: float = 0.0   # [N·m/rad]
+    k2: float = 0.0   # [N·m/rad²]
+    k3: float = 0.0   # [N·m/rad³]
+
+    def _validate(self):
+        self._set("k1", v.nonnegative(self._p("k1"), self.k1))
+        self._set("k2", v.finite(self._p("k2"), self.k2))
+        self._set("k3", v.finite(self._p("k3"), self.k3))
+
+    def torque(self, d: float) -> float:
+        """T(δ) [N·m]."""
+        return self.k1 * d + self.k2 * d * d + self.k3 * d * d * d
+
+    def tangent_stiffness(self, d: float) -> float:
+        """dT/dδ [N·m/rad]."""
+        return self.k1 + 2.0 * self.k2 * d + 3.0 * self.k3 * d * d
+
+    def potential_energy(self, d: float) -> float:
+        """V(δ) [J] with V(0) = 0."""
+        return self.k1 * d * d / 2.0 + self.k2 * d ** 3 / 3.0 + self.k3 * d ** 4 / 4.0
+
+
+@dataclass(frozen=True, kw_only=True)
 class StagedSpring(TwoNode):
     """Spring package whose springs engage one after another after their clearances (000 Table 1).
 
@@ -699,7 +735,7 @@ class CentrifugalPendulum(TwoNode):
 
 ELEMENT_TYPES: dict[str, type[Element]] = {
     cls.kind: cls
-    for cls in (Spring, StagedSpring, ContactSpring, EndStop, Backlash, TabulatedSpring, ArcSpringEnd,
+    for cls in (Spring, PolynomialSpring, StagedSpring, ContactSpring, EndStop, Backlash, TabulatedSpring, ArcSpringEnd,
                 ViscousDamper, FractionalDamper, CoulombFriction, LuGreFriction, JenkinsFriction,
                 CardanJoint, PendulumAbsorber, CentrifugalPendulum)
 }

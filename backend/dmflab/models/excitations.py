@@ -188,6 +188,25 @@ class OrderTorque(TorqueExcitation):
 
 
 @dataclass(frozen=True, kw_only=True)
+class HarmonicTorque(TorqueExcitation):
+    """T = T_mean + F·cos(2π·f·t + p) on a node, a torque harmonic in time [N·m, N·m, Hz, rad]:
+    the forcing of the Duffing oscillator J·φ̈ + c·φ̇ + k·φ + k3·φ³ = F·cos ωt (Nayfeh & Mook 1979, ch. 4)
+    and of a shaker on a rig. Unlike OrderTorque its phase does not follow the node's angle."""
+
+    kind: ClassVar[str] = "harmonic"
+    amplitude: float
+    frequency: float
+    phase: float = 0.0
+    mean: float = 0.0
+
+    def _validate(self):
+        v.finite(f"torque[{self.node}].amplitude", self.amplitude)
+        v.positive(f"torque[{self.node}].frequency", self.frequency)
+        v.finite(f"torque[{self.node}].phase", self.phase)
+        v.finite(f"torque[{self.node}].mean", self.mean)
+
+
+@dataclass(frozen=True, kw_only=True)
 class SpeedLoad(TorqueExcitation):
     """Load growing with speed: T = −(c0·sign ω + c1·ω + c2·ω·|ω|), ω the node's absolute speed.
 

@@ -19,11 +19,11 @@ from scipy.optimize import nnls
 from ..errors import ModelError
 from ..models.elements import (
     GROUND, ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop,
-    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring,
+    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, PolynomialSpring, Spring, StagedSpring,
     TabulatedSpring, ViscousDamper,
 )
 from ..models.excitations import (
-    CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque,
+    CardanMotion, ConstantTorque, EngineTorque, Harmonic, HarmonicTorque, MotionSeries, OrderMotion, OrderTorque,
     SpeedControl, SpeedLoad, StartingEngine, TorqueSeries,
 )
 from ..models.network import Model
@@ -305,6 +305,11 @@ def assemble(model: Model) -> AssembledModel:
             if isinstance(e, Spring):
                 typ, params = L.ET_SPRING, [r, e.stiffness, e.offset]
                 add_rate(e.stiffness, e.a, e.b)
+            elif isinstance(e, PolynomialSpring):
+                typ, params = L.ET_POLY, [r, e.k1, e.k2, e.k3]
+                # the stiffest rate the integrator may meet is not known before the amplitude; the
+                # linear part gives the small-motion rate
+                add_rate(e.k1, e.a, e.b)
             elif isinstance(e, ViscousDamper):
                 typ, params = L.ET_VISCOUS, [r, e.damping]
             elif isinstance(e, StagedSpring):
@@ -398,6 +403,8 @@ def assemble(model: Model) -> AssembledModel:
             vals = [tq.mean, float(len(tq.orders))]
             for q, amp, ph in zip(tq.orders, tq.amplitudes, tq.phases):
                 vals += [q, amp, ph]
+        elif isinstance(tq, HarmonicTorque):
+            kind, vals = L.TQ_HARMONIC, [tq.mean, tq.amplitude, tq.frequency, tq.phase]
         elif isinstance(tq, SpeedLoad):
             kind, vals = L.TQ_SPEEDLOAD, [tq.c0, tq.c1, tq.c2]
         elif isinstance(tq, SpeedControl):

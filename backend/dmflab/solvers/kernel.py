@@ -25,6 +25,7 @@ from .layout import (
 from .layout import F_CENTRIFUGAL_ABS, TQ_ENGINE_START
 from .layout import CP_CIRCULAR, ET_CPVA, H_NCPVA
 from .layout import S_IMPACT_LOSS, S_IMPULSE_WORK, S_NIMPACT
+from .layout import ET_POLY, TQ_HARMONIC
 
 _PI = math.pi
 
@@ -1019,6 +1020,8 @@ def rhs(t, y, ip, fp, work, dy):
             for q in range(nq):
                 b = off + 2 + 3 * q
                 tq += fp[b + 1] * math.cos(fp[b] * theta + fp[b + 2])
+        elif kind == TQ_HARMONIC:
+            tq = fp[off] + fp[off + 1] * math.cos(2.0 * _PI * fp[off + 2] * t + fp[off + 3])
         elif kind == TQ_SPEEDLOAD:
             tq = -(fp[off] * _sign(w_abs) + fp[off + 1] * w_abs + fp[off + 2] * w_abs * abs(w_abs))
         elif kind == TQ_SPEEDCTRL:
@@ -1159,6 +1162,8 @@ def rhs(t, y, ip, fp, work, dy):
         if e < npass1:
             if typ == ET_SPRING:
                 tq = fp[off + 1] * (d - fp[off + 2])
+            elif typ == ET_POLY:
+                tq = d * (fp[off + 1] + d * (fp[off + 2] + d * fp[off + 3]))
             elif typ == ET_VISCOUS:
                 tq = fp[off + 1] * dd
             elif typ == ET_STAGED:

@@ -26,6 +26,7 @@ TORQUE_ISTRIDE = 3   # [type, node, foff]
 ET_SPRING, ET_STAGED, ET_CONTACT, ET_ENDSTOP, ET_BACKLASH, ET_TABLE = 1, 2, 3, 4, 5, 6
 ET_ARCEND, ET_VISCOUS, ET_FRACTIONAL, ET_CARDAN, ET_ABSORBER = 7, 8, 9, 10, 11
 ET_CPVA = 12   # elements.CentrifugalPendulum: states s, ṡ at soff; adds inertia to node a
+ET_POLY = 13   # elements.PolynomialSpring: fp record [ratio, k1, k2, k3]
 ET_COULOMB, ET_LUGRE, ET_JENKINS, ET_RIGID = 20, 21, 22, 23
 FIRST_PASS2_TYPE = 20
 
@@ -37,7 +38,8 @@ MC_HARMONIC, MC_ORDER, MC_CARDAN, MC_SERIES = 1, 2, 3, 4
 
 # ---- torque excitation kinds
 TQ_CONST, TQ_ORDERS, TQ_SPEEDLOAD, TQ_SPEEDCTRL, TQ_SERIES, TQ_ENGINE = 1, 2, 3, 4, 5, 6
-TQ_ENGINE_START = 7   # excitations.StartingEngine: engine series by part + starter, governor, friction
+TQ_ENGINE_START = 7
+TQ_HARMONIC = 8       # excitations.HarmonicTorque: fp record [mean, amplitude, frequency [Hz], phase]   # excitations.StartingEngine: engine series by part + starter, governor, friction
 
 # ---- integrator status codes
 ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4

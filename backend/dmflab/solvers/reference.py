@@ -16,11 +16,11 @@ import numpy as np
 
 from ..models.elements import (
     GROUND, ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop,
-    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, Spring, StagedSpring,
+    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, PolynomialSpring, Spring, StagedSpring,
     TabulatedSpring, ViscousDamper,
 )
 from ..models.excitations import (
-    CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion, OrderTorque, SpeedControl,
+    CardanMotion, ConstantTorque, EngineTorque, Harmonic, HarmonicTorque, MotionSeries, OrderMotion, OrderTorque, SpeedControl,
     SpeedLoad, StartingEngine, TorqueSeries,
 )
 from ..models.network import Model
@@ -143,6 +143,8 @@ class ReferenceRHS:
             elif isinstance(tq, OrderTorque):
                 theta = r * th + phi[n]
                 val = tq.mean + sum(a * math.cos(q * theta + p) for q, a, p in zip(tq.orders, tq.amplitudes, tq.phases))
+            elif isinstance(tq, HarmonicTorque):
+                val = tq.mean + tq.amplitude * math.cos(2 * math.pi * tq.frequency * t + tq.phase)
             elif isinstance(tq, SpeedLoad):
                 val = -(tq.c0 * np.sign(w_abs) + tq.c1 * w_abs + tq.c2 * w_abs * abs(w_abs))
             elif isinstance(tq, SpeedControl):
@@ -212,6 +214,8 @@ class ReferenceRHS:
             fa = 1.0 / r
             if isinstance(e, Spring):
                 val = e.stiffness * (d - e.offset)
+            elif isinstance(e, PolynomialSpring):
+                val = e.k1 * d + e.k2 * d ** 2 + e.k3 * d ** 3
             elif isinstance(e, ViscousDamper):
                 val = e.damping * dd
             elif isinstance(e, StagedSpring):

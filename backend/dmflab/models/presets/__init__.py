@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from ...errors import ParameterError
 from ..parameters import Preset
-from . import arc_spring, driveline, fractional, heavy_duty
+from . import arc_spring, driveline, duffing, fractional, heavy_duty
 
 PRESETS: dict[str, Preset] = {p.name: p for p in (
-    arc_spring.PRESET, heavy_duty.PRESET_DMF, heavy_duty.PRESET_RIG, fractional.PRESET, driveline.PRESET)}
+    arc_spring.PRESET, heavy_duty.PRESET_DMF, heavy_duty.PRESET_RIG, fractional.PRESET, driveline.PRESET,
+    duffing.PRESET)}
 
 
 def get_preset(name: str) -> Preset:
