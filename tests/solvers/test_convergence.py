@@ -12,6 +12,7 @@ MAIN = {
     "heavy-duty-rig": ["secondary.speed", "k_tm.torque", "k3.twist"],
     "equivalent-fractional": ["secondary.torque", "arc_spring.angle"],
     "driveline-4cyl": ["input_gear.speed", "arc_spring.torque", "ring_gear.speed"],
+    "duffing": ["rotor.angle", "spring.torque"],
 }
 
 
