@@ -4,6 +4,7 @@ server calls it from worker threads). SQLite runs in WAL mode with foreign keys 
 from __future__ import annotations
 
 import datetime as dt
+from pathlib import Path
 from typing import Any
 
 from sqlalchemy import (JSON, Boolean, DateTime, Float, ForeignKey, Integer, String, Text, TypeDecorator, create_engine,
@@ -118,7 +119,13 @@ class WorkspaceRow(Base):
     owner: Mapped[str | None] = mapped_column(String(128), nullable=True, index=True)
 
 
-#: columns added after the first release: (table, column) added by create_all to an older database
+#: the Alembic revisions (a package directory shipped with dmflab_api)
+MIGRATIONS_DIR = Path(__file__).resolve().parents[1] / "migrations"
+#: pg_advisory_xact_lock key of the schema upgrade (any constant; "dmfl" in ASCII)
+MIGRATION_LOCK_KEY = 0x646D666C
+
+#: columns added after the first release, for SQLite without Alembic: (table, column) added to an
+#: older database (with Alembic, migrations/versions/0001_baseline.py adopts it)
 ADDED_COLUMNS = (("datasets", "csv_delimiter"), ("datasets", "csv_decimal"), ("datasets", "csv_unit_row"),
                  ("jobs", "owner"), ("datasets", "owner"))
 #: indexes on added columns (create_all makes the indexes of new tables only)
@@ -159,9 +166,45 @@ class Store:
         self._session = sessionmaker(self.engine, expire_on_commit=False)
 
     def create_all(self) -> None:
+        """Bring the schema to the newest revision: `alembic upgrade head` over migrations/ (docs/api.md,
+        "Database"). A database made before migrations existed is adopted by the first revision. On
+        PostgreSQL an advisory lock makes servers starting together migrate one after the other.
+
+        Without Alembic installed (the `postgres` extra) SQLite still gets today's tables the old way
+        (create_all + ADD COLUMN of ADDED_COLUMNS, no revision recorded; the next start with Alembic
+        adopts it); any other database refuses to start with a message naming the extra."""
+        try:
+            from alembic import command
+            from alembic.config import Config
+        except ImportError:
+            if not self.url.startswith("sqlite"):
+                raise RuntimeError(f"database {self.engine.url.get_backend_name()}: schema migrations need "
+                                   "Alembic — pip install 'dmflab[postgres]'") from None
+            self._create_all_without_migrations()
+            return
+        cfg = Config()
+        cfg.set_main_option("script_location", str(MIGRATIONS_DIR))
+        with self.engine.begin() as conn:
+            if conn.dialect.name == "postgresql":
+                # held to the end of this transaction (the whole upgrade)
+                conn.exec_driver_sql(f"SELECT pg_advisory_xact_lock({MIGRATION_LOCK_KEY})")
+            cfg.attributes["connection"] = conn
+            command.upgrade(cfg, "head")
+            # a model added without its revision (tests/api/test_migrations.py fails then) still gets
+            # its table, so the server runs; normally there is nothing left to create
+            Base.metadata.create_all(conn)
+
+    def schema_revision(self) -> str | None:
+        """The Alembic revision the database is at (None: not migrated, or no Alembic)."""
+        with self.engine.connect() as c:
+            if not inspect(c).has_table("alembic_version"):
+                return None
+            return c.exec_driver_sql("SELECT version_num FROM alembic_version").scalar()
+
+    def _create_all_without_migrations(self) -> None:
         Base.metadata.create_all(self.engine)
-        # a database made by an earlier server lacks the columns added since (no migration tool here:
-        # each is nullable or has a server default, so ADD COLUMN is enough)
+        # a database made by an earlier server lacks the columns added since: each is nullable or has a
+        # server default, so ADD COLUMN is enough
         have = {t: {c["name"] for c in inspect(self.engine).get_columns(t)} for t in {t for t, _ in ADDED_COLUMNS}}
         with self.engine.begin() as c:
             for table, col in ADDED_COLUMNS:
