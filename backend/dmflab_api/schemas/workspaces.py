@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from datetime import datetime
+from typing import Annotated
 
 from pydantic import Field, JsonValue, field_validator
 
@@ -27,7 +28,7 @@ class WorkspaceState(Schema):
     GET /api/presets), the open view and its options, the datasets in use and the pinned results."""
 
     preset: str = Field(..., min_length=1, max_length=64, description="preset name (GET /api/presets)")
-    parameters: dict[str, float] = Field(default_factory=dict, max_length=MAX_PARAMETERS,
+    parameters: dict[str, Annotated[float, Field(strict=True, allow_inf_nan=False)]] = Field(default_factory=dict, max_length=MAX_PARAMETERS,
                                          description="parameter → value [the parameter's own unit], range any "
                                                      "finite value (the analyses check the preset's bounds)")
     view: str | None = Field(None, max_length=64, description="the open view (tab name)")
