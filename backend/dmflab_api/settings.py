@@ -1,82 +1,95 @@
-"""Server settings, read once from the environment (docs/api.md, "Settings")."""
+"""Server settings, read once from the environment (docs/api.md, "Settings").
+
+`Settings.from_env()` reads the `DMFLAB_*` variables through pydantic-settings; `Settings(...)` takes
+keyword arguments only and never looks at the environment (tests and the CLI build their own). An
+empty variable means "the default". Every field's variable is `DMFLAB_<FIELD NAME IN CAPITALS>`,
+except `bind_host`, which only `dmflab serve --host` sets.
+"""
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from contextvars import ContextVar
 from pathlib import Path
+from typing import Annotated, Any, ClassVar
 
-_REPO_FRONTEND = Path(__file__).resolve().parents[2] / "frontend"
+from annotated_types import Ge, Le
+from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic_settings import (BaseSettings, EnvSettingsSource, NoDecode, PydanticBaseSettingsSource,
+                               SettingsConfigDict)
+from pydantic_settings.sources.utils import parse_env_vars
 
-
-def _int(env: dict, name: str, default: int, low: int, high: int) -> int:
-    raw = env.get(name)
-    if raw in (None, ""):
-        return default
-    try:
-        v = int(raw)
-    except ValueError:
-        raise ValueError(f"{name}={raw!r}: must be an integer in [{low}, {high}]") from None
-    if not low <= v <= high:
-        raise ValueError(f"{name}={raw!r}: must be an integer in [{low}, {high}]")
-    return v
-
-
-def _float(env: dict, name: str, default: float, low: float, high: float) -> float:
-    raw = env.get(name)
-    if raw in (None, ""):
-        return default
-    try:
-        v = float(raw)
-    except ValueError:
-        raise ValueError(f"{name}={raw!r}: must be a number in [{low}, {high}]") from None
-    if not low <= v <= high:
-        raise ValueError(f"{name}={raw!r}: must be a number in [{low}, {high}]")
-    return v
-
-
-def _list(env: dict, name: str) -> tuple[str, ...]:
-    """A comma-separated list (blank items dropped)."""
-    return tuple(x.strip() for x in (env.get(name) or "").split(",") if x.strip())
-
+from .static import default_frontend_dir
 
 AUTH_MODES = ("none", "token")
+ENV_PREFIX = "DMFLAB_"
+#: fields no environment variable sets (the CLI's bind address)
+_NOT_FROM_ENV = frozenset({"bind_host"})
+
+# the mapping `from_env` reads (os.environ unless a dict is given); a context variable so that two
+# threads reading different mappings do not see each other's
+_ENV: ContextVar[Mapping[str, str] | None] = ContextVar("dmflab_settings_env", default=None)
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
+def _comma_list(v: Any) -> tuple[str, ...]:
+    """A comma-separated list (blank items dropped); a sequence is taken as it is."""
+    if v is None:
+        return ()
+    items = v.split(",") if isinstance(v, str) else list(v)
+    return tuple(str(x).strip() for x in items if str(x).strip())
+
+
+class _MappingEnvSource(EnvSettingsSource):
+    """pydantic-settings' environment source over the mapping `from_env` was given."""
+
+    def _load_env_vars(self) -> Mapping[str, str | None]:
+        env = _ENV.get()
+        env = os.environ if env is None else env
+        names = {ENV_PREFIX + n.upper() for n in self.settings_cls.model_fields if n not in _NOT_FROM_ENV}
+        return parse_env_vars({k: v for k, v in env.items() if k.upper() in names}, self.case_sensitive,
+                              self.env_ignore_empty, self.env_parse_none_str)
+
+
+class Settings(BaseSettings):
     """Everything the server can be told. Sizes in their unit's name; times in seconds."""
+
+    # ignored_types: a subclass may keep a plain class attribute set to None (the test suite's
+    # PostgreSQL settings keep their cluster there) without pydantic taking it for a field
+    model_config = SettingsConfigDict(env_prefix=ENV_PREFIX, env_ignore_empty=True, frozen=True, extra="forbid",
+                                      case_sensitive=False, ignored_types=(type(None),))
+    _from_env: ClassVar[bool] = False
 
     data_dir: Path = Path("./data")
     database_url: str | None = None          # None: SQLite file data_dir/dmflab.db (WAL)
-    workers: int = 2                         # job worker processes
-    analysis_workers: int = 2                # worker processes for the synchronous analyses
+    workers: Annotated[int, Ge(1), Le(256)] = 2                      # job worker processes
+    analysis_workers: Annotated[int, Ge(1), Le(256)] = 2             # worker processes for the synchronous analyses
     dask_scheduler: str | None = None        # e.g. tcp://127.0.0.1:8786: jobs run on that cluster
-    job_timeout_s: float = 600.0             # hard limit of one job's run time [s]
-    max_queued: int = 8                      # queued + running jobs; beyond: 429
-    sync_timeout_s: float = 10.0             # compute limit of one synchronous analysis [s]
-    max_body_kb: int = 2048                  # JSON request body limit [KiB]
-    max_upload_mb: int = 50                  # dataset upload limit [MiB]
-    frontend_dir: Path = field(default=_REPO_FRONTEND)
+    job_timeout_s: Annotated[float, Ge(0.1), Le(7 * 86400.0)] = 600.0  # hard limit of one job's run time [s]
+    max_queued: Annotated[int, Ge(1), Le(100_000)] = 8               # queued + running jobs; beyond: 429
+    sync_timeout_s: Annotated[float, Ge(0.1), Le(3600.0)] = 10.0     # compute limit of one synchronous analysis [s]
+    max_body_kb: Annotated[int, Ge(1), Le(1_048_576)] = 2048         # JSON request body limit [KiB]
+    max_upload_mb: Annotated[int, Ge(1), Le(100_000)] = 50           # dataset upload limit [MiB]
+    frontend_dir: Path = Field(default_factory=default_frontend_dir)  # the dashboard's static files
     warmup: bool = True                      # load the compiled kernels at start-up
     # bounded work and storage (docs/api.md, "Limits")
-    sync_queue: int = 4                      # synchronous requests waiting per lane beyond its workers; beyond: 429
-    sync_cheap_workers: int = 1              # workers of the cheap lane (light requests never queue behind heavy)
-    sync_max_cost_s: float = 8.0             # estimated compute above which a request is sent to its job route [s]
-    sync_cheap_cost_s: float = 1.0           # estimated compute up to which a request takes the cheap lane [s]
-    limit_concurrency: int = 200             # open connections + tasks uvicorn serves; beyond: 503
-    timeout_keep_alive_s: int = 5            # idle keep-alive connection closed after [s]
-    header_timeout_s: float = 10.0           # a request's line and headers must arrive within [s]
-    db_busy_timeout_s: float = 5.0           # SQLite: a writer waits this long for the lock [s]
-    max_csv_columns: int = 64                # CSV upload: columns
-    max_csv_rows: int = 2_000_000            # CSV upload: data rows
-    max_cell_chars: int = 100                # CSV upload: characters of one cell (header names included)
-    quota_mb: int = 1024                     # storage per user (datasets + results); 0: no quota [MiB]
-    result_retention_days: float = 30.0      # finished jobs and their results are deleted after; 0: kept [days]
+    sync_queue: Annotated[int, Ge(0), Le(10_000)] = 4     # synchronous requests waiting per lane beyond its workers
+    sync_cheap_workers: Annotated[int, Ge(1), Le(64)] = 1  # workers of the cheap lane (light never queue behind heavy)
+    sync_max_cost_s: Annotated[float, Ge(0.001), Le(1e6)] = 8.0   # estimate above which a request goes to its job [s]
+    sync_cheap_cost_s: Annotated[float, Ge(0.0), Le(1e6)] = 1.0   # estimate up to which a request takes the cheap lane [s]
+    limit_concurrency: Annotated[int, Ge(4), Le(1_000_000)] = 200  # open connections + tasks uvicorn serves; beyond: 503
+    timeout_keep_alive_s: Annotated[int, Ge(1), Le(3600)] = 5     # idle keep-alive connection closed after [s]
+    header_timeout_s: Annotated[float, Ge(0.1), Le(3600.0)] = 10.0  # request line and headers must arrive within [s]
+    db_busy_timeout_s: Annotated[float, Ge(0.01), Le(600.0)] = 5.0  # SQLite: a writer waits this long for the lock [s]
+    max_csv_columns: Annotated[int, Ge(1), Le(10_000)] = 64       # CSV upload: columns
+    max_csv_rows: Annotated[int, Ge(1), Le(1_000_000_000)] = 2_000_000  # CSV upload: data rows
+    max_cell_chars: Annotated[int, Ge(8), Le(100_000)] = 100      # CSV upload: characters of one cell (header names too)
+    quota_mb: Annotated[int, Ge(0), Le(100_000_000)] = 1024       # storage per user (datasets + results); 0: none [MiB]
+    result_retention_days: Annotated[float, Ge(0.0), Le(36_500.0)] = 30.0  # finished jobs deleted after; 0: kept [days]
     # security (docs/security.md)
     auth: str = "none"                       # "none" | "token": Bearer tokens (API tokens, OIDC JWTs) required
-    allowed_hosts: tuple[str, ...] = ()      # Host names accepted besides the loopback names and the bind host
-    cors_origins: tuple[str, ...] = ()       # origins granted CORS (and trusted for state-changing requests)
+    allowed_hosts: Annotated[tuple[str, ...], NoDecode] = ()  # Host names accepted besides loopback and the bind host
+    cors_origins: Annotated[tuple[str, ...], NoDecode] = ()   # origins granted CORS (trusted for state-changing requests)
     bind_host: str | None = None             # the address `dmflab serve` listens on (its Host is accepted)
     oidc_jwks: str | None = None             # JWKS file path or https URL: OIDC bearer JWTs accepted too
     oidc_issuer: str | None = None           # required `iss` of those JWTs
@@ -84,54 +97,59 @@ class Settings:
     oidc_user_claim: str = "sub"             # claim naming the user
     oidc_admin_claim: str | None = None      # "claim=value": a JWT whose claim holds (or lists) value is admin
 
-    def __post_init__(self):
-        object.__setattr__(self, "data_dir", Path(self.data_dir))
-        object.__setattr__(self, "frontend_dir", Path(self.frontend_dir))
+    @classmethod
+    def settings_customise_sources(cls, settings_cls: type[BaseSettings], init_settings: PydanticBaseSettingsSource,
+                                   env_settings: PydanticBaseSettingsSource,
+                                   dotenv_settings: PydanticBaseSettingsSource,
+                                   file_secret_settings: PydanticBaseSettingsSource
+                                   ) -> tuple[PydanticBaseSettingsSource, ...]:
+        # keyword arguments only, unless from_env asked for the environment (no .env file, no secrets dir)
+        if _ENV.get() is None:
+            return (init_settings,)
+        return (init_settings, _MappingEnvSource(settings_cls))
+
+    @field_validator("allowed_hosts", mode="before")
+    @classmethod
+    def _hosts(cls, v: Any) -> tuple[str, ...]:
+        return tuple(h.lower() for h in _comma_list(v))
+
+    @field_validator("cors_origins", mode="before")
+    @classmethod
+    def _origins(cls, v: Any) -> tuple[str, ...]:
+        return tuple(o.rstrip("/") for o in _comma_list(v))
+
+    @field_validator("auth", mode="before")
+    @classmethod
+    def _auth_mode(cls, v: Any) -> Any:
+        return v.strip().lower() if isinstance(v, str) else v
+
+    @model_validator(mode="after")
+    def _check_auth(self) -> Settings:
         if self.auth not in AUTH_MODES:
             raise ValueError(f"DMFLAB_AUTH / --auth {self.auth!r}: must be one of {', '.join(AUTH_MODES)}")
-        object.__setattr__(self, "allowed_hosts", tuple(h.strip().lower() for h in self.allowed_hosts if h.strip()))
-        object.__setattr__(self, "cors_origins", tuple(o.strip().rstrip("/") for o in self.cors_origins if o.strip()))
+        return self
 
     @classmethod
-    def from_env(cls, env: dict | None = None) -> "Settings":
+    def from_env(cls, env: Mapping[str, str] | None = None) -> Settings:
+        """The settings the `DMFLAB_*` variables of `env` (default: os.environ) give; a bad value raises
+        ValueError naming the variable and its rule, e.g. "DMFLAB_WORKERS='zero': must be an integer in
+        [1, 256]"."""
         env = dict(os.environ if env is None else env)
-        return cls(
-            data_dir=Path(env.get("DMFLAB_DATA_DIR") or "./data"),
-            database_url=env.get("DMFLAB_DATABASE_URL") or None,
-            workers=_int(env, "DMFLAB_WORKERS", 2, 1, 256),
-            analysis_workers=_int(env, "DMFLAB_ANALYSIS_WORKERS", 2, 1, 256),
-            dask_scheduler=env.get("DMFLAB_DASK_SCHEDULER") or None,
-            job_timeout_s=_float(env, "DMFLAB_JOB_TIMEOUT_S", 600.0, 0.1, 7 * 86400.0),
-            max_queued=_int(env, "DMFLAB_MAX_QUEUED", 8, 1, 100_000),
-            sync_timeout_s=_float(env, "DMFLAB_SYNC_TIMEOUT_S", 10.0, 0.1, 3600.0),
-            max_body_kb=_int(env, "DMFLAB_MAX_BODY_KB", 2048, 1, 1_048_576),
-            max_upload_mb=_int(env, "DMFLAB_MAX_UPLOAD_MB", 50, 1, 100_000),
-            frontend_dir=Path(env.get("DMFLAB_FRONTEND_DIR") or _REPO_FRONTEND),
-            sync_queue=_int(env, "DMFLAB_SYNC_QUEUE", 4, 0, 10_000),
-            sync_cheap_workers=_int(env, "DMFLAB_SYNC_CHEAP_WORKERS", 1, 1, 64),
-            sync_max_cost_s=_float(env, "DMFLAB_SYNC_MAX_COST_S", 8.0, 0.001, 1e6),
-            sync_cheap_cost_s=_float(env, "DMFLAB_SYNC_CHEAP_COST_S", 1.0, 0.0, 1e6),
-            limit_concurrency=_int(env, "DMFLAB_LIMIT_CONCURRENCY", 200, 4, 1_000_000),
-            timeout_keep_alive_s=_int(env, "DMFLAB_TIMEOUT_KEEP_ALIVE_S", 5, 1, 3600),
-            header_timeout_s=_float(env, "DMFLAB_HEADER_TIMEOUT_S", 10.0, 0.1, 3600.0),
-            db_busy_timeout_s=_float(env, "DMFLAB_DB_BUSY_TIMEOUT_S", 5.0, 0.01, 600.0),
-            max_csv_columns=_int(env, "DMFLAB_MAX_CSV_COLUMNS", 64, 1, 10_000),
-            max_csv_rows=_int(env, "DMFLAB_MAX_CSV_ROWS", 2_000_000, 1, 1_000_000_000),
-            max_cell_chars=_int(env, "DMFLAB_MAX_CELL_CHARS", 100, 8, 100_000),
-            quota_mb=_int(env, "DMFLAB_QUOTA_MB", 1024, 0, 100_000_000),
-            result_retention_days=_float(env, "DMFLAB_RESULT_RETENTION_DAYS", 30.0, 0.0, 36_500.0),
-            auth=(env.get("DMFLAB_AUTH") or "none").strip().lower(),
-            allowed_hosts=_list(env, "DMFLAB_ALLOWED_HOSTS"),
-            cors_origins=_list(env, "DMFLAB_CORS_ORIGINS"),
-            oidc_jwks=env.get("DMFLAB_OIDC_JWKS") or None,
-            oidc_issuer=env.get("DMFLAB_OIDC_ISSUER") or None,
-            oidc_audience=env.get("DMFLAB_OIDC_AUDIENCE") or None,
-            oidc_user_claim=env.get("DMFLAB_OIDC_USER_CLAIM") or "sub",
-            oidc_admin_claim=env.get("DMFLAB_OIDC_ADMIN_CLAIM") or None,
-        )
+        token = _ENV.set(env)
+        try:
+            return cls()
+        except ValidationError as exc:
+            raise ValueError(_env_error(cls, exc, env)) from None
+        finally:
+            _ENV.reset(token)
 
-    def with_(self, **changes) -> "Settings":
-        return replace(self, **changes)
+    def with_(self, **changes: Any) -> Settings:
+        """A copy with `changes` applied and validated again (ValueError naming the rule broken)."""
+        try:
+            return type(self)(**{**{n: getattr(self, n) for n in type(self).model_fields}, **changes})
+        except ValidationError as exc:
+            raise ValueError("; ".join(str(e.get("ctx", {}).get("error") or f"{'.'.join(map(str, e['loc']))}: {e['msg']}")
+                                       for e in exc.errors())) from None
 
     @property
     def auth_on(self) -> bool:
@@ -142,3 +160,25 @@ class Settings:
         if self.database_url:
             return self.database_url
         return f"sqlite:///{(self.data_dir / 'dmflab.db').resolve()}"
+
+
+def _env_error(cls: type[Settings], exc: ValidationError, env: Mapping[str, str]) -> str:
+    """One line per bad variable, in the words of the rule it broke."""
+    lines = []
+    upper = {k.upper(): v for k, v in env.items()}
+    for err in exc.errors():
+        if not err["loc"]:
+            lines.append(str(err.get("ctx", {}).get("error", err["msg"])))
+            continue
+        name = str(err["loc"][0])
+        var = ENV_PREFIX + name.upper()
+        field = cls.model_fields.get(name)
+        low = next((m.ge for m in (field.metadata if field else ()) if isinstance(m, Ge)), None)
+        high = next((m.le for m in (field.metadata if field else ()) if isinstance(m, Le)), None)
+        kind = {int: "an integer", float: "a number"}.get(field.annotation if field else None)  # type: ignore[call-overload]
+        if kind is not None and low is not None and high is not None:
+            rule = f"must be {kind} in [{low}, {high}]"
+        else:
+            rule = err["msg"]
+        lines.append(f"{var}={upper.get(var)!r}: {rule}")
+    return "; ".join(lines)

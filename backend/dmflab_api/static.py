@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 from starlette.responses import HTMLResponse
 from starlette.staticfiles import StaticFiles
@@ -14,6 +15,20 @@ LONG_CACHE = "public, max-age=31536000, immutable"
 PLACEHOLDER = """<!doctype html><html lang="en"><head><meta charset="utf-8"><title>DMF Lab</title></head>
 <body><h1>DMF Lab</h1><p>The dashboard is not built into this checkout. The API is at
 <a href="/docs">/docs</a> (OpenAPI: <a href="/openapi.json">/openapi.json</a>).</p></body></html>"""
+
+
+#: the wheel's copy of the dashboard (setup.py copies frontend/ there when it builds the wheel)
+PACKAGED_FRONTEND = Path(__file__).resolve().parent / "frontend"
+#: the checkout's dashboard (development layout and editable installs)
+REPO_FRONTEND = Path(__file__).resolve().parents[2] / "frontend"
+
+
+def default_frontend_dir() -> Path:
+    """The dashboard directory served when DMFLAB_FRONTEND_DIR is not set: the installed package's
+    copy if there is one, else the checkout's frontend/ (which may be missing: placeholder page)."""
+    if (PACKAGED_FRONTEND / "index.html").is_file():
+        return PACKAGED_FRONTEND
+    return REPO_FRONTEND
 
 
 class DashboardFiles(StaticFiles):
