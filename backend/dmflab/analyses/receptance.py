@@ -246,6 +246,11 @@ def receptance(M, C, K, frequencies, F=None, *, H=None) -> np.ndarray:
         raise ParameterError("frequencies", "must be finite and ≥ 0 [Hz]")
     w = 2 * np.pi * f
     M, C, K = (np.asarray(a, float) for a in (M, C, K))
+    for name, a in (("M", M), ("C", C), ("K", K)) + ((("H", np.asarray(H, float)),) if H is not None else ()):
+        if a.ndim != 2 or a.shape != (K.shape[0], K.shape[0]) or K.shape[0] != K.shape[-1]:
+            raise ParameterError(name, f"must be a square matrix of the shape of K {K.shape}", a.shape)
+        if not np.all(np.isfinite(a)):
+            raise ParameterError(name, "must be finite")
     Z = K[None] - (w * w)[:, None, None] * M[None] + (1j * w)[:, None, None] * C[None]
     if H is not None:
         Z = Z + 1j * np.asarray(H, float)[None]
