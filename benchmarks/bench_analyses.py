@@ -25,13 +25,12 @@ import json
 import math
 import os
 import platform
-import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from _timing import timed
 
 import dmflab
-from _timing import timed
 from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
 from dmflab.analyses.hysteresis import hysteresis_loop
 from dmflab.analyses.order_tracking import order_track
@@ -62,15 +61,20 @@ def _three_periods(model):
 def bench_loop(repeat):
     model = build_preset("arc-spring-5-mass")
     ts, tb = [], []
-    for _ in range(repeat):     # interleaved, so that both see the same machine
+    for _ in range(repeat):  # interleaved, so that both see the same machine
         t1, loop = timed(lambda: hysteresis_loop(model, amplitude=40 * DEG, frequency=0.5, speed=0.0, samples=360), 1)
         t2, _ = timed(lambda: _three_periods(model), 1)
         ts.append(t1)
         tb.append(t2)
     t, t_before = float(np.median(ts)), float(np.median(tb))
-    return dict(median_s=t, target_s=0.05, periods=loop.periods, kind=loop.steady_kind,
-                loop_area_J=loop.metrics.loop_area,
-                yardstick_3_periods=dict(median_s=t_before, ratio_to_loop=t_before / t))
+    return dict(
+        median_s=t,
+        target_s=0.05,
+        periods=loop.periods,
+        kind=loop.steady_kind,
+        loop_area_J=loop.metrics.loop_area,
+        yardstick_3_periods=dict(median_s=t_before, ratio_to_loop=t_before / t),
+    )
 
 
 def bench_sweep(repeat):
@@ -80,8 +84,14 @@ def bench_sweep(repeat):
     t, sw = timed(lambda: dynamic_stiffness_sweep(model, **kw), repeat)
     # the same 90 points by warm-started integration, for reference (one run)
     t_int, sw_int = timed(lambda: dynamic_stiffness_sweep(model, method="integration", **kw), 1)
-    return dict(median_s=t, target_s=2.0, method=sw.method, kinds=sorted(set(sw.kinds.ravel().tolist())),
-                integration_s=t_int, integration_periods_per_point=sw_int.mean_periods_per_point)
+    return dict(
+        median_s=t,
+        target_s=2.0,
+        method=sw.method,
+        kinds=sorted(set(sw.kinds.ravel().tolist())),
+        integration_s=t_int,
+        integration_periods_per_point=sw_int.mean_periods_per_point,
+    )
 
 
 def _track(joint, tol=1e-4):
@@ -98,17 +108,27 @@ def bench_tracks(repeat):
     joints = [3.0, 6.0, 9.0, 12.0, 15.0]
     t_serial, serial = timed(lambda: [_track(j) for j in joints], 1)
     with ProcessPoolExecutor(2, initializer=dmflab.warmup) as ex:
-        list(ex.map(_track, [3.0, 3.0]))     # workers warm (kernels loaded) before timing
+        list(ex.map(_track, [3.0, 3.0]))  # workers warm (kernels loaded) before timing
         t_par, par = timed(lambda: list(ex.map(_track, joints)), repeat)
         # the same tracks at tol 1e-3: periods per point, and how far the amplitudes move
         t_coarse, coarse = timed(lambda: list(ex.map(_track_coarse, joints)), 1)
     same = all(np.allclose(a[0], b[0], rtol=1e-6, atol=1e-9) for a, b in zip(serial, par))
     dev = max(float(np.max(np.abs(c[0] - a[0]) / np.max(a[0]))) for a, c in zip(par, coarse))
-    return dict(median_s_2_workers=t_par, serial_s=t_serial, speedup=t_serial / t_par, target_s=5.0,
-                same_result=bool(same), mean_periods_per_point=float(np.mean([p for _, p in par])),
-                periods_per_point_by_joint=[round(p, 2) for _, p in par], target_periods_per_point=5,
-                tol_1e3=dict(s_2_workers=t_coarse, mean_periods_per_point=float(np.mean([p for _, p in coarse])),
-                             max_relative_amplitude_change=dev))
+    return dict(
+        median_s_2_workers=t_par,
+        serial_s=t_serial,
+        speedup=t_serial / t_par,
+        target_s=5.0,
+        same_result=bool(same),
+        mean_periods_per_point=float(np.mean([p for _, p in par])),
+        periods_per_point_by_joint=[round(p, 2) for _, p in par],
+        target_periods_per_point=5,
+        tol_1e3=dict(
+            s_2_workers=t_coarse,
+            mean_periods_per_point=float(np.mean([p for _, p in coarse])),
+            max_relative_amplitude_change=dev,
+        ),
+    )
 
 
 def bench_hb(repeat):
@@ -126,9 +146,15 @@ def bench_hb(repeat):
     t_hb, t_int = float(np.median(t_hbs)), float(np.median(t_ints))
     ratios = [b / a for a, b in zip(t_hbs, t_ints)]
     dev = float(np.max(np.abs(hb.dynamic_stiffness - it.dynamic_stiffness) / np.max(np.abs(it.dynamic_stiffness))))
-    return dict(harmonic_balance_s=t_hb, integration_s=t_int, ratio=t_int / t_hb, target_ratio=10.0,
-                ratio_per_round_min_max=[min(ratios), max(ratios)],
-                max_relative_difference_k_d=dev, integration_periods_per_point=it.mean_periods_per_point)
+    return dict(
+        harmonic_balance_s=t_hb,
+        integration_s=t_int,
+        ratio=t_int / t_hb,
+        target_ratio=10.0,
+        ratio_per_round_min_max=[min(ratios), max(ratios)],
+        max_relative_difference_k_d=dev,
+        integration_periods_per_point=it.mean_periods_per_point,
+    )
 
 
 def main():

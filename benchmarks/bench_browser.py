@@ -35,7 +35,8 @@ from conftest import CHROMIUM, start_server, stop_server  # noqa: E402
 PLOT = ".view-hysteresis .plot-hysteresis .plot"
 
 # installed once per page: times every keydown on a slider and the redraw that follows it
-PROBE = """() => {
+PROBE = (
+    """() => {
   const plot = document.querySelector('%s');
   window.__bench = { t0: null, samples: [] };
   document.addEventListener('keydown', (ev) => {
@@ -46,7 +47,9 @@ PROBE = """() => {
     if (t0 === null) return;
     requestAnimationFrame(() => { window.__bench.samples.push(performance.now() - t0); window.__bench.t0 = null; });
   }).observe(plot, { attributes: true, attributeFilter: ['data-revision'] });
-}""" % PLOT
+}"""
+    % PLOT
+)
 
 
 def percentile(values, q):
@@ -59,8 +62,13 @@ def percentile(values, q):
 
 
 def summary(values):
-    return {"n": len(values), "median_ms": round(statistics.median(values), 1), "p95_ms": round(percentile(values, 0.95), 1),
-            "min_ms": round(min(values), 1), "max_ms": round(max(values), 1)}
+    return {
+        "n": len(values),
+        "median_ms": round(statistics.median(values), 1),
+        "p95_ms": round(percentile(values, 0.95), 1),
+        "min_ms": round(min(values), 1),
+        "max_ms": round(max(values), 1),
+    }
 
 
 def measure_loads(browser, url, n):
@@ -95,7 +103,7 @@ def measure_moves(browser, url, moves, speeds, start="preset"):
     if start == "top":
         page.keyboard.press("End")
         page.wait_for_function("() => window.__bench.samples.length >= 1", timeout=60_000)
-    for _ in range(3):   # warm-up moves (worker processes, plotly code paths)
+    for _ in range(3):  # warm-up moves (worker processes, plotly code paths)
         n = page.evaluate("() => window.__bench.samples.length")
         page.keyboard.press(key)
         page.wait_for_function("(n) => window.__bench.samples.length > n", arg=n, timeout=60_000)
@@ -106,18 +114,30 @@ def measure_moves(browser, url, moves, speeds, start="preset"):
         page.wait_for_timeout(120)  # a quiet hand between moves, past the debounce window
     samples = page.evaluate("() => window.__bench.samples")
     value = page.locator('.model-panel .param[data-param="c_spring"] input[type=number]').input_value()
-    server_times = page.evaluate("() => window.__dmf.timings.filter(t => t.name === 'hysteresis').slice(-%d).map(t => t.ms)" % moves)
+    server_times = page.evaluate(
+        "() => window.__dmf.timings.filter(t => t.name === 'hysteresis').slice(-%d).map(t => t.ms)" % moves
+    )
     ctx.close()
-    return {"move_to_plot": summary(samples), "request_and_render": summary(server_times), "final_c_spring": float(value)}
+    return {
+        "move_to_plot": summary(samples),
+        "request_and_render": summary(server_times),
+        "final_c_spring": float(value),
+    }
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--moves", type=int, default=40)
     ap.add_argument("--loads", type=int, default=5)
-    ap.add_argument("--speeds", default="0,2000", help="speeds_rpm of the hysteresis view: the view's default 0,2000, or e.g. 0")
-    ap.add_argument("--start", choices=["preset", "top"], default="preset",
-                    help="walk the c_spring slider up from the preset value or down from the top of its range")
+    ap.add_argument(
+        "--speeds", default="0,2000", help="speeds_rpm of the hysteresis view: the view's default 0,2000, or e.g. 0"
+    )
+    ap.add_argument(
+        "--start",
+        choices=["preset", "top"],
+        default="preset",
+        help="walk the c_spring slider up from the preset value or down from the top of its range",
+    )
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
 
@@ -128,8 +148,11 @@ def main(argv=None):
     startup = time.perf_counter() - t
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                        args=["--no-sandbox", "--disable-gpu", "--disable-background-networking"])
+            browser = p.chromium.launch(
+                executable_path=CHROMIUM,
+                headless=True,
+                args=["--no-sandbox", "--disable-gpu", "--disable-background-networking"],
+            )
             loads = measure_loads(browser, server.url, args.loads)
             moves = measure_moves(browser, server.url, args.moves, args.speeds, args.start)
             version = browser.version
@@ -137,18 +160,31 @@ def main(argv=None):
     finally:
         stop_server(server)
     load_avg = [round(x, 2) for x in os.getloadavg()]
-    out = {"benchmark": "browser", "chromium": version, "python": platform.python_version(), "server_start_s": round(startup, 1),
-           "cpus": os.cpu_count(), "load_average_1_5_15": load_avg,
-           "speeds_rpm": args.speeds, "slider_start": args.start, "first_load": loads, "slider_move": moves,
-           "targets": {"slider_move_p95_ms": 200, "first_load_ms": 2000}}
+    out = {
+        "benchmark": "browser",
+        "chromium": version,
+        "python": platform.python_version(),
+        "server_start_s": round(startup, 1),
+        "cpus": os.cpu_count(),
+        "load_average_1_5_15": load_avg,
+        "speeds_rpm": args.speeds,
+        "slider_start": args.start,
+        "first_load": loads,
+        "slider_move": moves,
+        "targets": {"slider_move_p95_ms": 200, "first_load_ms": 2000},
+    }
     print(f"chromium {version}; server up in {startup:.1f} s; load average {load_avg} on {os.cpu_count()} cores")
-    print(f"first load (fresh context, n={args.loads}): ready {loads['ready']['median_ms']} ms median / {loads['ready']['max_ms']} max; "
-          f"first hysteresis plot {loads['first_hysteresis_plot']['median_ms']} ms median / {loads['first_hysteresis_plot']['max_ms']} max; "
-          f"load event {loads['load_event']['median_ms']} ms")
+    print(
+        f"first load (fresh context, n={args.loads}): ready {loads['ready']['median_ms']} ms median / {loads['ready']['max_ms']} max; "
+        f"first hysteresis plot {loads['first_hysteresis_plot']['median_ms']} ms median / {loads['first_hysteresis_plot']['max_ms']} max; "
+        f"load event {loads['load_event']['median_ms']} ms"
+    )
     m = moves["move_to_plot"]
     r = moves["request_and_render"]
-    print(f"slider move -> updated hysteresis plot (arc-spring-5-mass, speeds {args.speeds} rpm, n={m['n']}): "
-          f"median {m['median_ms']} ms, p95 {m['p95_ms']} ms (request + render alone: median {r['median_ms']} ms, p95 {r['p95_ms']} ms)")
+    print(
+        f"slider move -> updated hysteresis plot (arc-spring-5-mass, speeds {args.speeds} rpm, n={m['n']}): "
+        f"median {m['median_ms']} ms, p95 {m['p95_ms']} ms (request + render alone: median {r['median_ms']} ms, p95 {r['p95_ms']} ms)"
+    )
     if args.json:
         pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.json).write_text(json.dumps(out, indent=2) + "\n")

@@ -16,11 +16,11 @@ import argparse
 import json
 import os
 import platform
-import time
 from concurrent.futures import ProcessPoolExecutor
 
-import dmflab
 from _timing import timed
+
+import dmflab
 from dmflab.calibration.driveline import driveline_tracks
 from dmflab.calibration.fractional import NAMES, SweepResiduals, measured_sweep
 from dmflab.calibration.identification import identify
@@ -33,8 +33,14 @@ def bench_sweep(repeat):
         t_par, tr = timed(lambda: driveline_tracks(executor=ex), repeat)
     t_ser, _ = timed(lambda: driveline_tracks(), 1)
     kinds = [k for v in tr.kinds.values() for k in v]
-    return dict(median_s_2_workers=t_par, serial_s=t_ser, speedup=t_ser / t_par, target_s=30.0, points=len(kinds),
-                not_periodic=sum(k != "periodic" for k in kinds))
+    return dict(
+        median_s_2_workers=t_par,
+        serial_s=t_ser,
+        speedup=t_ser / t_par,
+        target_s=30.0,
+        points=len(kinds),
+        not_periodic=sum(k != "periodic" for k in kinds),
+    )
 
 
 def bench_identification(repeat):
@@ -42,11 +48,18 @@ def bench_identification(repeat):
     preset = get_preset("equivalent-fractional")
     bounds = {n: (preset.parameter(n).low, preset.parameter(n).high) for n in NAMES}
     bounds["b"] = (1e-3, bounds["b"][1])
-    t_id, ident = timed(lambda: identify(SweepResiduals(f, k, psi), bounds=bounds, global_search="de", maxiter=40,
-                                         seed=1), repeat)
+    t_id, ident = timed(
+        lambda: identify(SweepResiduals(f, k, psi), bounds=bounds, global_search="de", maxiter=40, seed=1), repeat
+    )
     truth = {n: preset.parameter(n).value for n in NAMES}
-    return dict(identification_median_s=t_id, target_s=30.0, measurement_generation_s=t_meas, points=int(f.size),
-                evaluations=ident.nfev, relative_errors={n: abs(ident.values[n] - truth[n]) / truth[n] for n in NAMES})
+    return dict(
+        identification_median_s=t_id,
+        target_s=30.0,
+        measurement_generation_s=t_meas,
+        points=int(f.size),
+        evaluations=ident.nfev,
+        relative_errors={n: abs(ident.values[n] - truth[n]) / truth[n] for n in NAMES},
+    )
 
 
 def main():

@@ -18,12 +18,11 @@ import argparse
 import json
 import os
 import platform
-import time
 
 import numpy as np
+from _timing import timed
 
 import dmflab
-from _timing import timed
 from dmflab.models import build_preset
 from dmflab.solvers.reference import simulate_reference
 from dmflab.solvers.simulate import simulate
@@ -38,8 +37,9 @@ def pin_one_core():
 
 def rel_error(result, truth, names):
     """Largest difference of the named signals relative to their range over the run."""
-    return max(float(np.max(np.abs(result.signal(n) - truth.signal(n))) / max(np.ptp(truth.signal(n)), 1e-12))
-               for n in names)
+    return max(
+        float(np.max(np.abs(result.signal(n) - truth.signal(n))) / max(np.ptp(truth.signal(n)), 1e-12)) for n in names
+    )
 
 
 def bench_model(name, signals, repeat, ref_repeat, duration=1.0):
@@ -52,25 +52,54 @@ def bench_model(name, signals, repeat, ref_repeat, duration=1.0):
     simulate(model, duration=0.01)  # warm-up: load the cached kernels
     truth = simulate(model, duration=duration, n_output=t.size, rtol=1e-11)
     ref_time, (t_ref, y_ref, info) = timed(
-        lambda: simulate_reference(model, duration=duration, t_eval=t, rtol=1e-6, method="RK45"), ref_repeat)
-    ref_res = SimulationResult(model_name=name, time=t_ref, states=y_ref, state_names=asm.state_names,
-                               signals=sample_signals(asm, t_ref, y_ref), signal_names=tuple(asm.signal_columns()),
-                               stats=truth.stats, final_state=y_ref[-1])
+        lambda: simulate_reference(model, duration=duration, t_eval=t, rtol=1e-6, method="RK45"), ref_repeat
+    )
+    ref_res = SimulationResult(
+        model_name=name,
+        time=t_ref,
+        states=y_ref,
+        state_names=asm.state_names,
+        signals=sample_signals(asm, t_ref, y_ref),
+        signal_names=tuple(asm.signal_columns()),
+        stats=truth.stats,
+        final_state=y_ref[-1],
+    )
     ref_err = rel_error(ref_res, truth, signals)
     rows = []
     for rtol in (1e-5, 3e-6, 1e-6, 1e-7):
-        tk, res = timed(lambda: simulate(model, duration=duration, n_output=t.size, rtol=rtol), repeat)
+        tk, res = timed(lambda: simulate(model, duration=duration, n_output=t.size, rtol=rtol), repeat)  # noqa: B023
         err = rel_error(res, truth, signals)
-        rows.append(dict(rtol=rtol, wall_ms=tk * 1e3, error=err, steps=res.stats.steps, rejected=res.stats.rejected,
-                         impacts=res.stats.events, method=res.stats.method, integrator_ms=res.stats.wall_time * 1e3))
+        rows.append(
+            dict(
+                rtol=rtol,
+                wall_ms=tk * 1e3,
+                error=err,
+                steps=res.stats.steps,
+                rejected=res.stats.rejected,
+                impacts=res.stats.events,
+                method=res.stats.method,
+                integrator_ms=res.stats.wall_time * 1e3,
+            )
+        )
     # the loosest compiled tolerance at least as accurate as solve_ivp(rtol=1e-6)
     matched = next((r for r in rows if r["error"] <= ref_err), rows[-1])
     same = next(r for r in rows if r["rtol"] == 1e-6)
-    return dict(model=name, duration_s=duration, signals=signals,
-                reference=dict(method="solve_ivp RK45, plain-Python RHS", rtol=1e-6, wall_ms=ref_time * 1e3,
-                               error=ref_err, nfev=info["nfev"]),
-                compiled=rows, matched_accuracy=matched, ratio_matched=ref_time / (matched["wall_ms"] / 1e3),
-                ratio_same_rtol=ref_time / (same["wall_ms"] / 1e3))
+    return dict(
+        model=name,
+        duration_s=duration,
+        signals=signals,
+        reference=dict(
+            method="solve_ivp RK45, plain-Python RHS",
+            rtol=1e-6,
+            wall_ms=ref_time * 1e3,
+            error=ref_err,
+            nfev=info["nfev"],
+        ),
+        compiled=rows,
+        matched_accuracy=matched,
+        ratio_matched=ref_time / (matched["wall_ms"] / 1e3),
+        ratio_same_rtol=ref_time / (same["wall_ms"] / 1e3),
+    )
 
 
 def main():
@@ -81,21 +110,32 @@ def main():
     args = ap.parse_args()
     pin_one_core()
     warm = dmflab.warmup()
-    results = dict(machine=dict(python=platform.python_version(), cpu=platform.processor() or platform.machine(),
-                                cores_used=1), warmup_s=warm, benchmarks=[])
-    specs = [("arc-spring-5-mass", ["primary.speed", "secondary.speed", "S6.torque", "m3.angle"]),
-             ("heavy-duty-sliding-shoe", ["secondary.speed", "secondary.angle", "k3.torque", "k2.twist"])]
+    results = dict(
+        machine=dict(python=platform.python_version(), cpu=platform.processor() or platform.machine(), cores_used=1),
+        warmup_s=warm,
+        benchmarks=[],
+    )
+    specs = [
+        ("arc-spring-5-mass", ["primary.speed", "secondary.speed", "S6.torque", "m3.angle"]),
+        ("heavy-duty-sliding-shoe", ["secondary.speed", "secondary.angle", "k3.torque", "k2.twist"]),
+    ]
     for name, states in specs:
         r = bench_model(name, states, args.repeat, args.ref_repeat)
         results["benchmarks"].append(r)
         print(f"\n{name}: one simulated second (medians of {args.repeat} runs, 1 core)")
-        print(f"  reference  solve_ivp RK45 rtol 1e-6: {r['reference']['wall_ms']:9.1f} ms   error {r['reference']['error']:.2e}")
+        print(
+            f"  reference  solve_ivp RK45 rtol 1e-6: {r['reference']['wall_ms']:9.1f} ms   error {r['reference']['error']:.2e}"
+        )
         for row in r["compiled"]:
-            print(f"  compiled   {row['method']} rtol {row['rtol']:.0e}:   {row['wall_ms']:9.2f} ms   error {row['error']:.2e}  "
-                  f"steps {row['steps']} (rejected {row['rejected']}, impacts {row['impacts']})")
+            print(
+                f"  compiled   {row['method']} rtol {row['rtol']:.0e}:   {row['wall_ms']:9.2f} ms   error {row['error']:.2e}  "
+                f"steps {row['steps']} (rejected {row['rejected']}, impacts {row['impacts']})"
+            )
         m = r["matched_accuracy"]
-        print(f"  at solve_ivp's accuracy: rtol {m['rtol']:.0e}, {m['wall_ms']:.2f} ms  → {r['ratio_matched']:.0f}× faster; "
-              f"same rtol: {r['ratio_same_rtol']:.0f}×")
+        print(
+            f"  at solve_ivp's accuracy: rtol {m['rtol']:.0e}, {m['wall_ms']:.2f} ms  → {r['ratio_matched']:.0f}× faster; "
+            f"same rtol: {r['ratio_same_rtol']:.0f}×"
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=2)

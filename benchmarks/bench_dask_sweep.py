@@ -47,11 +47,17 @@ def steady_point(speed_rpm: float) -> dict:
     asm = dmflab.assemble(model)
     # periodicity judged on the secondary's speed: the spring masses' stick-slip positions may creep
     ss = periodic_steady_state(asm, 60.0 / (ORDER * speed_rpm), observe=["secondary.speed"])
-    return {"speed_rpm": float(speed_rpm),
-            "secondary_speed_pp_rpm": float(np.ptp(ss.signal("secondary.speed")) / RPM),
-            "S6_torque_pp_Nm": float(np.ptp(ss.signal("S6.torque"))),
-            "kind": ss.kind, "converged": bool(ss.converged), "periods": int(ss.periods_integrated),
-            "pid": os.getpid(), "seconds": time.perf_counter() - t, "cpu_seconds": time.thread_time() - c}
+    return {
+        "speed_rpm": float(speed_rpm),
+        "secondary_speed_pp_rpm": float(np.ptp(ss.signal("secondary.speed")) / RPM),
+        "S6_torque_pp_Nm": float(np.ptp(ss.signal("S6.torque"))),
+        "kind": ss.kind,
+        "converged": bool(ss.converged),
+        "periods": int(ss.periods_integrated),
+        "pid": os.getpid(),
+        "seconds": time.perf_counter() - t,
+        "cpu_seconds": time.thread_time() - c,
+    }
 
 
 def sweep(speeds, executor=None) -> tuple[float, list[dict]]:
@@ -68,8 +74,16 @@ def sweep(speeds, executor=None) -> tuple[float, list[dict]]:
 def on_cluster(n_workers: int, speeds) -> tuple[float, list[dict]]:
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         client.wait_for_workers(n_workers)
         client.run(dmflab.warmup)  # kernels from numba's cache on every worker, outside the timing
         with client.get_executor(pure=False) as ex:
@@ -86,45 +100,75 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     speeds = np.linspace(args.speed_min, args.speed_max, args.points)
-    print(f"dmflab {dmflab.__version__}: {args.points} steady-state points of {PRESET}, "
-          f"{args.speed_min:.0f}-{args.speed_max:.0f} rpm; {os.cpu_count()} CPUs; kernels warm in {dmflab.warmup():.2f} s")
+    print(
+        f"dmflab {dmflab.__version__}: {args.points} steady-state points of {PRESET}, "
+        f"{args.speed_min:.0f}-{args.speed_max:.0f} rpm; {os.cpu_count()} CPUs; kernels warm in {dmflab.warmup():.2f} s"
+    )
 
     sweep(speeds[:4])
     t0, serial = sweep(speeds)
-    print(f"T0 in-process, no Dask: {t0:.2f} s ({1e3 * t0 / args.points:.1f} ms per point, "
-          f"{sum(r['cpu_seconds'] for r in serial):.1f} s CPU; load average {os.getloadavg()[0]:.1f})")
+    print(
+        f"T0 in-process, no Dask: {t0:.2f} s ({1e3 * t0 / args.points:.1f} ms per point, "
+        f"{sum(r['cpu_seconds'] for r in serial):.1f} s CPU; load average {os.getloadavg()[0]:.1f})"
+    )
     t1s, t2s = [], []
     for k in range(args.repeats):
         for n, store in ((1, t1s), (2, t2s)):
             t, results = on_cluster(n, speeds)
             for a, b in zip(results, serial):  # the cluster computes what this process computes
                 assert a["speed_rpm"] == b["speed_rpm"] and a["kind"] == b["kind"]
-                assert abs(a["secondary_speed_pp_rpm"] - b["secondary_speed_pp_rpm"]) <= 1e-9 * max(1.0, b["secondary_speed_pp_rpm"])
+                assert abs(a["secondary_speed_pp_rpm"] - b["secondary_speed_pp_rpm"]) <= 1e-9 * max(
+                    1.0, b["secondary_speed_pp_rpm"]
+                )
             store.append(t)
             used = len({r["pid"] for r in results})
             cpu = sum(r["cpu_seconds"] for r in results)
-            print(f"  repeat {k + 1}: {n} worker{'s' if n > 1 else ''}: {t:.2f} s (points ran in {used} "
-                  f"process{'es' if used > 1 else ''}, {cpu:.1f} s CPU in the tasks; load average {os.getloadavg()[0]:.1f})")
+            print(
+                f"  repeat {k + 1}: {n} worker{'s' if n > 1 else ''}: {t:.2f} s (points ran in {used} "
+                f"process{'es' if used > 1 else ''}, {cpu:.1f} s CPU in the tasks; load average {os.getloadavg()[0]:.1f})"
+            )
     t1, t2 = statistics.median(t1s), statistics.median(t2s)
     eff = t1 / (2 * t2)
     eff_best = min(t1s) / (2 * min(t2s))
     kinds = {k: sum(r["kind"] == k for r in serial) for k in ("periodic", "period-2", "irregular")}
     peak = max(serial, key=lambda r: r["secondary_speed_pp_rpm"])
     print(f"T1 = {t1:.2f} s, T2 = {t2:.2f} s (medians of {args.repeats}); Dask overhead T1/T0 = {t1 / t0:.3f}")
-    print(f"parallel efficiency T1/(2·T2) = {100 * eff:.1f} % from the medians, {100 * eff_best:.1f} % from the "
-          f"best runs (target >= 80 %)")
-    print(f"steady states: {kinds}; largest secondary speed fluctuation {peak['secondary_speed_pp_rpm']:.1f} rpm p-p "
-          f"at {peak['speed_rpm']:.0f} rpm")
+    print(
+        f"parallel efficiency T1/(2·T2) = {100 * eff:.1f} % from the medians, {100 * eff_best:.1f} % from the "
+        f"best runs (target >= 80 %)"
+    )
+    print(
+        f"steady states: {kinds}; largest secondary speed fluctuation {peak['secondary_speed_pp_rpm']:.1f} rpm p-p "
+        f"at {peak['speed_rpm']:.0f} rpm"
+    )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({
-            "benchmark": "dask_sweep", "preset": PRESET, "points": args.points,
-            "speed_rpm": [args.speed_min, args.speed_max], "repeats": args.repeats,
-            "T0_s": t0, "T1_s": t1s, "T2_s": t2s, "T1_median_s": t1, "T2_median_s": t2,
-            "efficiency": eff, "efficiency_best": eff_best, "dask_overhead_T1_over_T0": t1 / t0, "kinds": kinds,
-            "cpus": os.cpu_count(), "python": platform.python_version(), "dmflab": dmflab.__version__,
-            "sweep": [{k: v for k, v in r.items() if k != "pid"} for r in serial],
-        }, indent=1) + "\n")
+        args.json.write_text(
+            json.dumps(
+                {
+                    "benchmark": "dask_sweep",
+                    "preset": PRESET,
+                    "points": args.points,
+                    "speed_rpm": [args.speed_min, args.speed_max],
+                    "repeats": args.repeats,
+                    "T0_s": t0,
+                    "T1_s": t1s,
+                    "T2_s": t2s,
+                    "T1_median_s": t1,
+                    "T2_median_s": t2,
+                    "efficiency": eff,
+                    "efficiency_best": eff_best,
+                    "dask_overhead_T1_over_T0": t1 / t0,
+                    "kinds": kinds,
+                    "cpus": os.cpu_count(),
+                    "python": platform.python_version(),
+                    "dmflab": dmflab.__version__,
+                    "sweep": [{k: v for k, v in r.items() if k != "pid"} for r in serial],
+                },
+                indent=1,
+            )
+            + "\n"
+        )
     return 0 if eff >= 0.8 else 1
 
 

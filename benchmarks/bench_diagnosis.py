@@ -31,8 +31,10 @@ def main():
     ap.add_argument("--workers", default="1,2")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
-    cases = {"centrifugal_friction (example)": hidden_rig_dataset("centrifugal_friction", seed=2026),
-             "stiction (slowest)": hidden_rig_dataset("stiction", seed=2026)}
+    cases = {
+        "centrifugal_friction (example)": hidden_rig_dataset("centrifugal_friction", seed=2026),
+        "stiction (slowest)": hidden_rig_dataset("stiction", seed=2026),
+    }
     # compile / load the numba kernels once, outside the clock
     text, base, _ = hidden_rig_dataset("null-coulomb", seed=0, samples=300)
     diagnose(text, baseline=base, candidates=["stiction"], max_steps=1)
@@ -41,8 +43,9 @@ def main():
         ex = None
         if workers > 1:
             from concurrent.futures import ProcessPoolExecutor
+
             ex = ProcessPoolExecutor(max_workers=workers)
-            list(ex.map(abs, range(workers)))         # spawn the workers before timing
+            list(ex.map(abs, range(workers)))  # spawn the workers before timing
             ex.submit(diagnose, text, baseline=base, candidates=["stiction"], max_steps=1).result()
         for name, (csv_text, baseline, truth) in cases.items():
             times = []
@@ -51,15 +54,30 @@ def main():
                 rep = diagnose(csv_text, baseline=baseline, executor=ex)
                 times.append(time.perf_counter() - t0)
             n_rows = csv_text.count("\n") - 1
-            row = dict(case=name, workers=workers, rows=n_rows, tests=16, seconds=statistics.median(times),
-                       named=rep.missing_effect, truth=truth["hidden"], gap_before=rep.gap_before, gap_after=rep.gap_after)
+            row = dict(
+                case=name,
+                workers=workers,
+                rows=n_rows,
+                tests=16,
+                seconds=statistics.median(times),
+                named=rep.missing_effect,
+                truth=truth["hidden"],
+                gap_before=rep.gap_before,
+                gap_after=rep.gap_after,
+            )
             rows.append(row)
-            print(f"{name:32s} workers {workers}  {n_rows} rows  {row['seconds']:6.1f} s  named {rep.missing_effect:22s} "
-                  f"gap {rep.gap_before:.2%} -> {rep.gap_after:.2%}  (target <= 60 s)", flush=True)
+            print(
+                f"{name:32s} workers {workers}  {n_rows} rows  {row['seconds']:6.1f} s  named {rep.missing_effect:22s} "
+                f"gap {rep.gap_before:.2%} -> {rep.gap_after:.2%}  (target <= 60 s)",
+                flush=True,
+            )
         if ex is not None:
             ex.shutdown()
-    out = dict(benchmark="diagnosis", machine=dict(cpus=os.cpu_count(), python=platform.python_version(),
-                                                   load_average=os.getloadavg()), results=rows)
+    out = dict(
+        benchmark="diagnosis",
+        machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load_average=os.getloadavg()),
+        results=rows,
+    )
     if args.json:
         pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.json).write_text(json.dumps(out, indent=2) + "\n")

@@ -54,27 +54,55 @@ def run_one(name: str, noise: float) -> dict:
 
     text, truth = rig.rig_case(name, noise_Nm=noise)
     t0 = time.perf_counter()
-    c0 = time.process_time()      # this process's CPU: the one-core cost, whatever else the machine runs
+    c0 = time.process_time()  # this process's CPU: the one-core cost, whatever else the machine runs
     try:
         d = diagnose(text, baseline=truth["baseline"]).as_dict()
-    except Exception as exc:          # one failing dataset is a row of the table, not the end of the run
-        return dict(case=name, noise_Nm=noise, hidden=truth["hidden"], baseline=truth["baseline"],
-                    friction_law=truth["friction_law"], out_of_vocabulary=truth["out_of_vocabulary"], named="error",
-                    effects_added=[], verdict=None, right=False, gap_before=float("nan"), gap_after=float("nan"),
-                    gap_noise=float("nan"), ratio=float("nan"), wall_s=time.perf_counter() - t0,
-                    rows=text.count("\n") - 1, error=f"{type(exc).__name__}: {exc}")
+    except Exception as exc:  # one failing dataset is a row of the table, not the end of the run
+        return dict(
+            case=name,
+            noise_Nm=noise,
+            hidden=truth["hidden"],
+            baseline=truth["baseline"],
+            friction_law=truth["friction_law"],
+            out_of_vocabulary=truth["out_of_vocabulary"],
+            named="error",
+            effects_added=[],
+            verdict=None,
+            right=False,
+            gap_before=float("nan"),
+            gap_after=float("nan"),
+            gap_noise=float("nan"),
+            ratio=float("nan"),
+            wall_s=time.perf_counter() - t0,
+            rows=text.count("\n") - 1,
+            error=f"{type(exc).__name__}: {exc}",
+        )
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
     gb, ga = float(d["gap_before"]), float(d["gap_after"])
-    return dict(case=name, noise_Nm=noise, hidden=truth["hidden"], baseline=truth["baseline"],
-                friction_law=truth["friction_law"], out_of_vocabulary=truth["out_of_vocabulary"],
-                named=d["missing_effect"], effects_added=list(d["effects_added"]), verdict=_status(d.get("verdict")),
-                right=rig.named_right(d, truth), gap_before=gb, gap_after=ga, gap_noise=float(d["gap_noise"]),
-                ratio=ga / gb if gb > 0 else float("nan"), wall_s=wall, cpu_s=cpu, rows=text.count("\n") - 1,
-                parameters={k: v.get("value") for k, v in d["parameters"].items()}, truth_values=truth["values"],
-                nuisance=truth["nuisance"],
-                ranking=[dict(name=r["name"], significance=r["significance"], threshold=r["threshold"])
-                         for r in d["ranking"]])
+    return dict(
+        case=name,
+        noise_Nm=noise,
+        hidden=truth["hidden"],
+        baseline=truth["baseline"],
+        friction_law=truth["friction_law"],
+        out_of_vocabulary=truth["out_of_vocabulary"],
+        named=d["missing_effect"],
+        effects_added=list(d["effects_added"]),
+        verdict=_status(d.get("verdict")),
+        right=rig.named_right(d, truth),
+        gap_before=gb,
+        gap_after=ga,
+        gap_noise=float(d["gap_noise"]),
+        ratio=ga / gb if gb > 0 else float("nan"),
+        wall_s=wall,
+        cpu_s=cpu,
+        rows=text.count("\n") - 1,
+        parameters={k: v.get("value") for k, v in d["parameters"].items()},
+        truth_values=truth["values"],
+        nuisance=truth["nuisance"],
+        ranking=[dict(name=r["name"], significance=r["significance"], threshold=r["threshold"]) for r in d["ranking"]],
+    )
 
 
 def line(r: dict) -> str:
@@ -82,9 +110,11 @@ def line(r: dict) -> str:
         return f"{r['case']:42s} σ {r['noise_Nm']:.2f}  ERROR {r['error']}  {r['wall_s']:6.1f} s"
     hidden = "+".join(r["hidden"]) or ("(out of vocabulary)" if r["out_of_vocabulary"] else "none")
     named = "+".join(r["effects_added"]) or "none"
-    return (f"{r['case']:42s} σ {r['noise_Nm']:.2f}  hidden {hidden:40s} named {named:40s} "
-            f"{'ok ' if r['right'] else 'BAD'} verdict {str(r['verdict']):16s} gap {r['gap_before']:6.2%} -> "
-            f"{r['gap_after']:6.2%}  ratio {r['ratio']:.2f}  {r['wall_s']:6.1f} s wall {r['cpu_s']:6.1f} s CPU")
+    return (
+        f"{r['case']:42s} σ {r['noise_Nm']:.2f}  hidden {hidden:40s} named {named:40s} "
+        f"{'ok ' if r['right'] else 'BAD'} verdict {str(r['verdict']):16s} gap {r['gap_before']:6.2%} -> "
+        f"{r['gap_after']:6.2%}  ratio {r['ratio']:.2f}  {r['wall_s']:6.1f} s wall {r['cpu_s']:6.1f} s CPU"
+    )
 
 
 def summary(rows: list) -> dict:
@@ -92,13 +122,22 @@ def summary(rows: list) -> dict:
     walls = [r["wall_s"] for r in rows]
     cpus = [r["cpu_s"] for r in rows if "cpu_s" in r]
     worst = max(hid, key=lambda r: r["ratio"]) if hid else None
-    return dict(named_right=sum(r["right"] for r in rows), datasets=len(rows),
-                worst_ratio=worst["ratio"] if worst else None, worst_ratio_case=worst and f"{worst['case']} σ {worst['noise_Nm']}",
-                median_wall_s=statistics.median(walls) if walls else None, max_wall_s=max(walls) if walls else None,
-                median_cpu_s=statistics.median(cpus) if cpus else None, max_cpu_s=max(cpus) if cpus else None,
-                wrong=[f"{r['case']} σ {r['noise_Nm']}: named {'+'.join(r['effects_added']) or 'none'}"
-                       f" (verdict {r['verdict']})" + (f" error {r['error']}" if "error" in r else "")
-                       for r in rows if not r["right"]])
+    return dict(
+        named_right=sum(r["right"] for r in rows),
+        datasets=len(rows),
+        worst_ratio=worst["ratio"] if worst else None,
+        worst_ratio_case=worst and f"{worst['case']} σ {worst['noise_Nm']}",
+        median_wall_s=statistics.median(walls) if walls else None,
+        max_wall_s=max(walls) if walls else None,
+        median_cpu_s=statistics.median(cpus) if cpus else None,
+        max_cpu_s=max(cpus) if cpus else None,
+        wrong=[
+            f"{r['case']} σ {r['noise_Nm']}: named {'+'.join(r['effects_added']) or 'none'}"
+            f" (verdict {r['verdict']})" + (f" error {r['error']}" if "error" in r else "")
+            for r in rows
+            if not r["right"]
+        ],
+    )
 
 
 def main():
@@ -123,10 +162,15 @@ def main():
         if not args.json:
             return
         rows.sort(key=lambda r: order[(r["case"], r["noise_Nm"])])
-        out = dict(benchmark="diagnosis_independent", workers=args.workers, complete=final,
-                   total_s=time.perf_counter() - t_all,
-                   machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load_average=os.getloadavg()),
-                   summary=summary(rows), results=rows)
+        out = dict(
+            benchmark="diagnosis_independent",
+            workers=args.workers,
+            complete=final,
+            total_s=time.perf_counter() - t_all,
+            machine=dict(cpus=os.cpu_count(), python=platform.python_version(), load_average=os.getloadavg()),
+            summary=summary(rows),
+            results=rows,
+        )
         pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.json).write_text(json.dumps(out, indent=2, default=float) + "\n")
 
@@ -145,11 +189,13 @@ def main():
     rows.sort(key=lambda r: order[(r["case"], r["noise_Nm"])])
     s = summary(rows)
     total = time.perf_counter() - t_all
-    print(f"named right {s['named_right']}/{s['datasets']}; worst gap_after/gap_before with something hidden "
-          + (f"{s['worst_ratio']:.2f} ({s['worst_ratio_case']})" if s["worst_ratio"] is not None else "-")
-          + " (target <= 0.5); wall per dataset median "
-          f"{s['median_wall_s']:.1f} s, max {s['max_wall_s']:.1f} s (workers {args.workers}); CPU per dataset median "
-          f"{s['median_cpu_s']:.1f} s, max {s['max_cpu_s']:.1f} s (target <= 30 s on one core); total {total:.0f} s")
+    print(
+        f"named right {s['named_right']}/{s['datasets']}; worst gap_after/gap_before with something hidden "
+        + (f"{s['worst_ratio']:.2f} ({s['worst_ratio_case']})" if s["worst_ratio"] is not None else "-")
+        + " (target <= 0.5); wall per dataset median "
+        f"{s['median_wall_s']:.1f} s, max {s['max_wall_s']:.1f} s (workers {args.workers}); CPU per dataset median "
+        f"{s['median_cpu_s']:.1f} s, max {s['max_cpu_s']:.1f} s (target <= 30 s on one core); total {total:.0f} s"
+    )
     for w in s["wrong"]:
         print("  not right:", w)
     write(True)

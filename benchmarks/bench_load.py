@@ -47,8 +47,12 @@ REQUESTS = [
     ("presets", "GET", "/api/presets", None),
     ("modes", "POST", "/api/modes", {"model": MODEL, "speed_rpm": 2000}),
     ("simulate", "POST", "/api/simulate", {"model": MODEL, "duration_s": 0.05, "signals": ["primary.speed"]}),
-    ("hysteresis", "POST", "/api/hysteresis", {"model": MODEL, "amplitudes_deg": [40], "frequency_Hz": 0.5,
-                                               "samples": 180}),
+    (
+        "hysteresis",
+        "POST",
+        "/api/hysteresis",
+        {"model": MODEL, "amplitudes_deg": [40], "frequency_Hz": 0.5, "samples": 180},
+    ),
 ]
 
 
@@ -65,8 +69,13 @@ def pct(values, q):
     return v[min(len(v) - 1, int(round(q * (len(v) - 1))))]
 
 
-HEAVIEST = {"model": MODEL, "amplitudes_deg": [90, 80, 70, 60], "frequency_Hz": 0.05,
-            "speeds_rpm": [10000, 9000, 8000], "samples": 4096}
+HEAVIEST = {
+    "model": MODEL,
+    "amplitudes_deg": [90, 80, 70, 60],
+    "frequency_Hz": 0.05,
+    "speeds_rpm": [10000, 9000, 8000],
+    "samples": 4096,
+}
 HEAVY_LANE = {"model": MODEL, "amplitudes_deg": [10], "frequency_Hz": 0.2}
 CHEAP = [("health", "GET", "/api/health", None), ("modes", "POST", "/api/modes", {"model": MODEL, "speed_rpm": 2000})]
 
@@ -169,8 +178,10 @@ async def run(url, clients, seconds, heavy=0):
     async with httpx.AsyncClient(base_url=url, timeout=120.0, limits=limits) as cx:
         until = time.perf_counter() + seconds
         if heavy:
-            await asyncio.gather(*(heavy_client(cx, k, until, stats) for k in range(heavy)),
-                                 *(cheap_client(cx, k, until, stats) for k in range(clients)))
+            await asyncio.gather(
+                *(heavy_client(cx, k, until, stats) for k in range(heavy)),
+                *(cheap_client(cx, k, until, stats) for k in range(clients)),
+            )
         else:
             await asyncio.gather(*(client(cx, k, until, stats) for k in range(clients)))
     return stats
@@ -186,8 +197,12 @@ def main():
     port = free_port()
     data = tempfile.mkdtemp(prefix="dmflab-load-")
     env = dict(os.environ, DMFLAB_DATA_DIR=data)
-    proc = subprocess.Popen([sys.executable, "-m", "dmflab", "serve", "--host", "127.0.0.1", "--port", str(port)],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dmflab", "serve", "--host", "127.0.0.1", "--port", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     url = f"http://127.0.0.1:{port}"
     try:
         for _ in range(240):
@@ -201,18 +216,33 @@ def main():
     finally:
         proc.terminate()
         proc.wait(timeout=30)
-    out = {"clients": args.clients, "heavy_clients": args.heavy_clients, "seconds": args.seconds, "cpus": os.cpu_count(), "load": os.getloadavg(),
-           "kinds": {}}
+    out = {
+        "clients": args.clients,
+        "heavy_clients": args.heavy_clients,
+        "seconds": args.seconds,
+        "cpus": os.cpu_count(),
+        "load": os.getloadavg(),
+        "kinds": {},
+    }
     total_err = 0
     for name, st in sorted(stats.items()):
         ms = st["ms"]
-        out["kinds"][name] = dict(ok=len(ms), errors=st["errors"], throttled_429=st["throttled"], codes=st["codes"],
-                                  median_ms=statistics.median(ms) if ms else None, p95_ms=pct(ms, 0.95),
-                                  p99_ms=pct(ms, 0.99), max_ms=max(ms) if ms else None)
+        out["kinds"][name] = dict(
+            ok=len(ms),
+            errors=st["errors"],
+            throttled_429=st["throttled"],
+            codes=st["codes"],
+            median_ms=statistics.median(ms) if ms else None,
+            p95_ms=pct(ms, 0.95),
+            p99_ms=pct(ms, 0.99),
+            max_ms=max(ms) if ms else None,
+        )
         total_err += st["errors"]
-        print(f"{name:11s} ok {len(ms):5d}  errors {st['errors']:3d}  429 {st['throttled']:4d}  "
-              f"median {out['kinds'][name]['median_ms'] or 0:8.1f} ms  p95 {out['kinds'][name]['p95_ms'] or 0:8.1f} ms  "
-              f"p99 {out['kinds'][name]['p99_ms'] or 0:8.1f} ms  codes {st['codes']}")
+        print(
+            f"{name:11s} ok {len(ms):5d}  errors {st['errors']:3d}  429 {st['throttled']:4d}  "
+            f"median {out['kinds'][name]['median_ms'] or 0:8.1f} ms  p95 {out['kinds'][name]['p95_ms'] or 0:8.1f} ms  "
+            f"p99 {out['kinds'][name]['p99_ms'] or 0:8.1f} ms  codes {st['codes']}"
+        )
     allms = [m for st in stats.values() for m in st["ms"]]
     out["all"] = dict(ok=len(allms), errors=total_err, p95_ms=pct(allms, 0.95), median_ms=statistics.median(allms))
     print(f"all         ok {len(allms):5d}  errors {total_err:3d}  p95 {out['all']['p95_ms']:.1f} ms")

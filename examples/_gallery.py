@@ -22,7 +22,7 @@ from urllib.parse import urlencode
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT / "backend") not in sys.path:   # run from a checkout without installing
+if str(ROOT / "backend") not in sys.path:  # run from a checkout without installing
     sys.path.insert(0, str(ROOT / "backend"))
 
 import dmflab  # noqa: E402
@@ -64,11 +64,15 @@ class Series:
     label: str
     x: np.ndarray
     y: np.ndarray
-    style: str = "line"       # line | dashed | dotted | markers | line+markers
+    style: str = "line"  # line | dashed | dotted | markers | line+markers
 
     def as_dict(self):
-        return dict(label=self.label, x=np.round(np.asarray(self.x, float), 6),
-                    y=np.round(np.asarray(self.y, float), 6), style=self.style)
+        return dict(
+            label=self.label,
+            x=np.round(np.asarray(self.x, float), 6),
+            y=np.round(np.asarray(self.y, float), 6),
+            style=self.style,
+        )
 
 
 @dataclass
@@ -83,8 +87,9 @@ class Panel:
         return self
 
     def as_dict(self):
-        return dict(title=self.title, x_label=self.x_label, y_label=self.y_label,
-                    series=[s.as_dict() for s in self.series])
+        return dict(
+            title=self.title, x_label=self.x_label, y_label=self.y_label, series=[s.as_dict() for s in self.series]
+        )
 
 
 @dataclass
@@ -114,11 +119,27 @@ class Figure:
         return f"#/{self.open_view}?" + urlencode(q, safe=",.")
 
     def as_dict(self, png: str | None):
-        return dict(id=self.id, paper=self.paper, paper_figure=self.paper_figure, title=self.title,
-                    caption=self.caption, source=self.source, preset=self.preset, parameters=self.parameters,
-                    analysis=self.analysis, notes=self.notes, png=png, panels=[p.as_dict() for p in self.panels],
-                    open=dict(view=self.open_view, preset=self.preset, params=self.parameters,
-                              options=self.open_options, href=self.href()))
+        return dict(
+            id=self.id,
+            paper=self.paper,
+            paper_figure=self.paper_figure,
+            title=self.title,
+            caption=self.caption,
+            source=self.source,
+            preset=self.preset,
+            parameters=self.parameters,
+            analysis=self.analysis,
+            notes=self.notes,
+            png=png,
+            panels=[p.as_dict() for p in self.panels],
+            open=dict(
+                view=self.open_view,
+                preset=self.preset,
+                params=self.parameters,
+                options=self.open_options,
+                href=self.href(),
+            ),
+        )
 
 
 def _num(v):
@@ -128,12 +149,18 @@ def _num(v):
     return str(int(v)) if v.is_integer() else f"{v:.6g}"
 
 
-_STYLES = {"line": dict(ls="-"), "dashed": dict(ls="--"), "dotted": dict(ls=":"),
-           "markers": dict(ls="none", marker="o", ms=3), "line+markers": dict(ls="-", marker="o", ms=3)}
+_STYLES = {
+    "line": dict(ls="-"),
+    "dashed": dict(ls="--"),
+    "dotted": dict(ls=":"),
+    "markers": dict(ls="none", marker="o", ms=3),
+    "line+markers": dict(ls="-", marker="o", ms=3),
+}
 
 
 def render_png(fig: Figure, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -193,19 +220,31 @@ class Gallery:
                 png = f"paper_{self.paper}_{fig.id.split('-', 1)[1]}.png"
                 render_png(fig, out / png)
             figs.append(fig.as_dict(png))
-        doc = dict(paper=self.paper, title=self.title, mode="fast" if self.fast else "full",
-                   dmflab_version=dmflab.__version__, python=platform.python_version(),
-                   elapsed_s=round(time.perf_counter() - self.t0, 2), numbers=self.numbers,
-                   details=self.details, checks=evaluate(self.numbers, paper=self.paper), figures=figs)
+        doc = dict(
+            paper=self.paper,
+            title=self.title,
+            mode="fast" if self.fast else "full",
+            dmflab_version=dmflab.__version__,
+            python=platform.python_version(),
+            elapsed_s=round(time.perf_counter() - self.t0, 2),
+            numbers=self.numbers,
+            details=self.details,
+            checks=evaluate(self.numbers, paper=self.paper),
+            figures=figs,
+        )
         path = out / f"paper_{self.paper}.json"
         path.write_text(json.dumps(_clean(doc), indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
         bad = [c for c in doc["checks"] if c["status"] in ("fail", "missing")]
-        print(f"{path}: {len(figs)} figures, {len(self.numbers)} numbers, "
-              f"{sum(c['status'] == 'pass' for c in doc['checks'])} checks passed, {len(bad)} not "
-              f"({doc['elapsed_s']} s)")
+        print(
+            f"{path}: {len(figs)} figures, {len(self.numbers)} numbers, "
+            f"{sum(c['status'] == 'pass' for c in doc['checks'])} checks passed, {len(bad)} not "
+            f"({doc['elapsed_s']} s)"
+        )
         for c in bad:
             known = " [known non-reproduction, see docs/gallery.md]" if c["expected"] == "fail" else ""
-            print(f"  {c['status'].upper()} {c['id']}: {c['quantity']} = {c['value']} "
-                  f"(paper: {c['paper_value'] if c['paper_value'] is not None else c['paper_text'][:60]}; "
-                  f"{c['tolerance_text']}){known}")
+            print(
+                f"  {c['status'].upper()} {c['id']}: {c['quantity']} = {c['value']} "
+                f"(paper: {c['paper_value'] if c['paper_value'] is not None else c['paper_text'][:60]}; "
+                f"{c['tolerance_text']}){known}"
+            )
         return path

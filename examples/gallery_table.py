@@ -51,8 +51,10 @@ def build(out: Path) -> dict:
 
 
 def markdown(table: dict) -> str:
-    lines = ["| paper | figure | quantity | paper reports | DMF Lab | tolerance | status | note |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| paper | figure | quantity | paper reports | DMF Lab | tolerance | status | note |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in table["rows"]:
         pv = r["paper_text"]
         if r["paper_value"] is not None:
@@ -60,9 +62,16 @@ def markdown(table: dict) -> str:
         status = MARK[r["status"]]
         if r["status"] == "fail" and r["expected"] == "fail":
             status += " (known)"
-        cells = [r["paper"], r["figure"], r["quantity"], pv, _fmt(r["value"]) + (f" {r['unit']}" if r["value"] is not None
-                                                                                    and r["unit"] not in ("", "-") else ""),
-                 r["tolerance_text"], status, r["note"]]
+        cells = [
+            r["paper"],
+            r["figure"],
+            r["quantity"],
+            pv,
+            _fmt(r["value"]) + (f" {r['unit']}" if r["value"] is not None and r["unit"] not in ("", "-") else ""),
+            r["tolerance_text"],
+            status,
+            r["note"],
+        ]
         lines.append("| " + " | ".join(str(c).replace("|", "\\|").replace("\n", " ") for c in cells) + " |")
     runs = ", ".join(f"{p}: {v['mode']} mode, {v['elapsed_s']} s" for p, v in sorted(table["runs"].items()))
     return "\n".join(lines) + f"\n\nMeasured with {runs} (`examples/gallery_table.py --docs`).\n"
@@ -88,12 +97,21 @@ def dashboard(out: Path, dest: Path, table: dict) -> None:
             for panel in fig["panels"]:
                 panel["series"] = [_thin(s) for s in panel["series"]]
         doc.pop("details", None)
-        (dest / run["file"]).write_text(json.dumps(doc, ensure_ascii=False, separators=(",", ":")) + "\n",
-                                        encoding="utf-8")
-        papers.append(dict(paper=paper, title=doc["title"], file=run["file"], mode=run["mode"],
-                           figures=[dict(id=f["id"], paper_figure=f["paper_figure"], title=f["title"])
-                                    for f in doc["figures"]]))
-    index = dict(table, papers=papers, placeholder=[r["paper"] for r in table["rows"] if r["paper"] not in table["runs"]])
+        (dest / run["file"]).write_text(
+            json.dumps(doc, ensure_ascii=False, separators=(",", ":")) + "\n", encoding="utf-8"
+        )
+        papers.append(
+            dict(
+                paper=paper,
+                title=doc["title"],
+                file=run["file"],
+                mode=run["mode"],
+                figures=[dict(id=f["id"], paper_figure=f["paper_figure"], title=f["title"]) for f in doc["figures"]],
+            )
+        )
+    index = dict(
+        table, papers=papers, placeholder=[r["paper"] for r in table["rows"] if r["paper"] not in table["runs"]]
+    )
     (dest / "table.json").write_text(json.dumps(_clean(index), ensure_ascii=False, indent=1) + "\n", encoding="utf-8")
 
 
@@ -104,8 +122,9 @@ def main(argv=None):
     p.add_argument("--dashboard", type=Path, default=None, help="write the dashboard's static gallery files here")
     args = p.parse_args(argv)
     table = build(args.out)
-    (args.out / "table.json").write_text(json.dumps(_clean(table), indent=1, ensure_ascii=False) + "\n",
-                                          encoding="utf-8")
+    (args.out / "table.json").write_text(
+        json.dumps(_clean(table), indent=1, ensure_ascii=False) + "\n", encoding="utf-8"
+    )
     md = markdown(table)
     if args.dashboard:
         dashboard(args.out, args.dashboard, table)

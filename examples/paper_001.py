@@ -12,9 +12,7 @@ Figures reproduced with the `arc-spring-5-mass` preset (Table I; 5 masses, 6 seg
 
 from __future__ import annotations
 
-
 import numpy as np
-
 from _gallery import DEG, RPM, Figure, Gallery, Panel, parse_args
 
 import dmflab
@@ -64,15 +62,28 @@ def fig5_fig7(g: Gallery):
     amp = 40.0
     speeds = (0.0, 100.0, 1000.0, 2000.0, 3000.0)
     samples = 360 if g.fast else 720
-    loops = {n: hysteresis_loop(model, amplitude=amp * DEG, frequency=0.5, speed=n * RPM, samples=samples)
-             for n in speeds}
+    loops = {
+        n: hysteresis_loop(model, amplitude=amp * DEG, frequency=0.5, speed=n * RPM, samples=samples) for n in speeds
+    }
     p5 = Panel("standstill, primary fixed", TWIST, "transmitted torque [N·m]")
     p5.add("0 rpm", loops[0.0].twist / DEG, loops[0.0].torque)
-    g.add(Figure(id="001-fig5", paper="001", paper_figure="Fig 5", title="Torsion loop at standstill",
-                 caption="The secondary is turned ±40° at 0.5 Hz with the primary fixed; the hysteresis width grows "
-                         "with the twist (redirection forces, 001 eqs 11–14).",
-                 source=SOURCE, preset=PRESET, parameters={}, analysis="hysteresis_loop", panels=[p5],
-                 open_view="hysteresis", open_options={"speeds": [0], "amplitudes": [amp], "frequency": 0.5}))
+    g.add(
+        Figure(
+            id="001-fig5",
+            paper="001",
+            paper_figure="Fig 5",
+            title="Torsion loop at standstill",
+            caption="The secondary is turned ±40° at 0.5 Hz with the primary fixed; the hysteresis width grows "
+            "with the twist (redirection forces, 001 eqs 11–14).",
+            source=SOURCE,
+            preset=PRESET,
+            parameters={},
+            analysis="hysteresis_loop",
+            panels=[p5],
+            open_view="hysteresis",
+            open_options={"speeds": [0], "amplitudes": [amp], "frequency": 0.5},
+        )
+    )
     w15, w30 = branch_width(loops[0.0], 15 * DEG), branch_width(loops[0.0], 30 * DEG)
     g.number("001.fig5.width_grows_with_twist", bool(w30 > w15 > 0), width15_Nm=w15, width30_Nm=w30)
     g.number("001.fig5.spring_secant_Nm_per_rad", loops[0.0].metrics.secant_stiffness)
@@ -80,16 +91,28 @@ def fig5_fig7(g: Gallery):
     p7 = Panel("primary spinning, secondary twisted ±40°", TWIST, "transmitted torque [N·m]")
     for n in speeds:
         p7.add(f"{n:g} rpm", loops[n].twist / DEG, loops[n].torque)
-    g.add(Figure(id="001-fig7", paper="001", paper_figure="Fig 7", title="Torsion loops at speed",
-                 caption="Torsion loops while the DMF spins: centrifugal force raises the friction; at 2000–3000 rpm "
-                         "the torque stays nearly constant over a range of angles and jumps near 0° (stiction).",
-                 source=SOURCE, preset=PRESET, parameters={}, analysis="hysteresis_loop", panels=[p7],
-                 open_view="hysteresis",
-                 open_options={"speeds": list(speeds), "amplitudes": [amp], "frequency": 0.5}))
+    g.add(
+        Figure(
+            id="001-fig7",
+            paper="001",
+            paper_figure="Fig 7",
+            title="Torsion loops at speed",
+            caption="Torsion loops while the DMF spins: centrifugal force raises the friction; at 2000–3000 rpm "
+            "the torque stays nearly constant over a range of angles and jumps near 0° (stiction).",
+            source=SOURCE,
+            preset=PRESET,
+            parameters={},
+            analysis="hysteresis_loop",
+            panels=[p7],
+            open_view="hysteresis",
+            open_options={"speeds": list(speeds), "amplitudes": [amp], "frequency": 0.5},
+        )
+    )
     e = {n: loops[n].metrics.loop_area for n in speeds}
     g.number("001.fig7.100rpm_like_standstill", abs(e[100.0] - e[0.0]) / e[0.0], energy_J=e)
-    g.number("001.fig7.friction_grows_with_speed",
-             bool(all(e[b] > e[a] for a, b in zip(speeds[1:], speeds[2:]))), energy_J=e)
+    g.number(
+        "001.fig7.friction_grows_with_speed", bool(all(e[b] > e[a] for a, b in zip(speeds[1:], speeds[2:]))), energy_J=e
+    )
     flat = {n: longest_flat(loops[n]) / DEG for n in speeds}
     th, tq = loops[3000.0].twist[:-1], loops[3000.0].torque[:-1]
     # the loop jumps once on each branch, symmetric about 0 (±3.83° of equal size): the loading
@@ -114,10 +137,12 @@ def _load_change_model(rpm, t_end, levels, t_2):
         y += [y[-1], lv]
     t.append(t_end)
     y.append(y[-1])
-    torques = (TorqueSeries(node="primary", time=tuple(t), torque=tuple(y)),
-               OrderTorque(node="primary", mean=0.0, orders=(2.0,), amplitudes=(t_2,)),
-               TorqueSeries(node="secondary", time=tuple(t), torque=tuple(-v for v in y)),
-               SpeedControl(node="secondary", kp=2.0, ki=20.0))
+    torques = (
+        TorqueSeries(node="primary", time=tuple(t), torque=tuple(y)),
+        OrderTorque(node="primary", mean=0.0, orders=(2.0,), amplitudes=(t_2,)),
+        TorqueSeries(node="secondary", time=tuple(t), torque=tuple(-v for v in y)),
+        SpeedControl(node="secondary", kp=2.0, ki=20.0),
+    )
     return base.replace(torques=torques), (np.array(t), np.array(y))
 
 
@@ -139,15 +164,29 @@ def fig11(g: Gallery):
         # mean twist over the last 0.1 s of each level (after the transient)
         ends = [np.mean(tw[(res.time > 0.4 * (k + 1) - 0.08) & (res.time < 0.4 * (k + 1))]) for k in range(len(levels))]
         swing[rpm] = float(np.mean(np.abs(np.diff(ends))))
-    g.add(Figure(id="001-fig11", paper="001", paper_figure="Fig 11", title="Load changes at about 2200 rpm",
-                 caption="Engine and clutch torque step between 60 and 140 N·m (2nd-order fluctuation ±30 N·m). At "
-                         "2200 rpm centrifugal friction holds the arc spring (stiction): the same load change moves "
-                         "the DMF less than at 800 rpm.",
-                 source="001 §V, Fig 11 (load profile assumed: 001 shows measured data from Lux)", preset=PRESET,
-                 parameters={"speed": 2200.0}, analysis="simulate", panels=[pa, pb], open_view="time",
-                 open_options={"duration": 1.0, "signals": ["primary.speed", "secondary.speed"]}))
-    g.number("001.fig11.twist_swing_ratio_2200_vs_800", swing[2200.0] / swing[800.0],
-             twist_change_deg={f"{k:g}": v for k, v in swing.items()})
+    g.add(
+        Figure(
+            id="001-fig11",
+            paper="001",
+            paper_figure="Fig 11",
+            title="Load changes at about 2200 rpm",
+            caption="Engine and clutch torque step between 60 and 140 N·m (2nd-order fluctuation ±30 N·m). At "
+            "2200 rpm centrifugal friction holds the arc spring (stiction): the same load change moves "
+            "the DMF less than at 800 rpm.",
+            source="001 §V, Fig 11 (load profile assumed: 001 shows measured data from Lux)",
+            preset=PRESET,
+            parameters={"speed": 2200.0},
+            analysis="simulate",
+            panels=[pa, pb],
+            open_view="time",
+            open_options={"duration": 1.0, "signals": ["primary.speed", "secondary.speed"]},
+        )
+    )
+    g.number(
+        "001.fig11.twist_swing_ratio_2200_vs_800",
+        swing[2200.0] / swing[800.0],
+        twist_change_deg={f"{k:g}": v for k, v in swing.items()},
+    )
 
 
 def fig12(g: Gallery):
@@ -159,28 +198,43 @@ def fig12(g: Gallery):
     for pt in pretwists:
         p = Panel(f"pretwist {pt:g}°, ±2° at 10 Hz", TWIST, "transmitted torque [N·m]")
         for n in speeds:
-            loop = hysteresis_loop(model, amplitude=2 * DEG, frequency=10.0, pretwist=pt * DEG, speed=n * RPM,
-                                   samples=256)
+            loop = hysteresis_loop(
+                model, amplitude=2 * DEG, frequency=10.0, pretwist=pt * DEG, speed=n * RPM, samples=256
+            )
             p.add(f"{n:g} rpm", loop.twist / DEG, loop.torque)
             k[(pt, n)] = loop.metrics.complex_stiffness
         panels.append(p)
-    g.add(Figure(id="001-fig12", paper="001", paper_figure="Fig 12", title="Small displacement cycles",
-                 caption="Small cycles (±2°, 10 Hz) about several pretwists (transmitted torques) at several speeds: "
-                         "the effective stiffness rises with speed as friction locks the spring.",
-                 source=SOURCE, preset=PRESET, parameters={}, analysis="hysteresis_loop", panels=panels,
-                 open_view="hysteresis", open_options={"speeds": list(speeds), "amplitudes": [2], "frequency": 10,
-                                                       "pretwist": pretwists[-1]}))
+    g.add(
+        Figure(
+            id="001-fig12",
+            paper="001",
+            paper_figure="Fig 12",
+            title="Small displacement cycles",
+            caption="Small cycles (±2°, 10 Hz) about several pretwists (transmitted torques) at several speeds: "
+            "the effective stiffness rises with speed as friction locks the spring.",
+            source=SOURCE,
+            preset=PRESET,
+            parameters={},
+            analysis="hysteresis_loop",
+            panels=panels,
+            open_view="hysteresis",
+            open_options={"speeds": list(speeds), "amplitudes": [2], "frequency": 10, "pretwist": pretwists[-1]},
+        )
+    )
     # checked on the loaded spring (pretwist ≥ 20°): at 10° and 3000 rpm the spring, held compressed by
     # centrifugal friction, leaves the secondary's stopper and the small cycle runs in the gap (001 Fig 8's
     # mechanism), so its stiffness drops instead
     rises = all(k[(pt, b)] > k[(pt, a)] for pt in pretwists if pt >= 20.0 for a, b in zip(speeds, speeds[1:]))
-    g.number("001.fig12.stiffness_rises_with_speed", bool(rises),
-             k_Nm_per_rad={f"{pt:g}deg_{n:g}rpm": v for (pt, n), v in k.items()})
+    g.number(
+        "001.fig12.stiffness_rises_with_speed",
+        bool(rises),
+        k_Nm_per_rad={f"{pt:g}deg_{n:g}rpm": v for (pt, n), v in k.items()},
+    )
 
 
 def fig13(g: Gallery):
     model = dmflab.build_preset(PRESET)
-    r = launch_demo(model, start_rpm=900.0, end_rpm=4500.0, duration=4.0)   # 0.7 s: same in both modes
+    r = launch_demo(model, start_rpm=900.0, end_rpm=4500.0, duration=4.0)  # 0.7 s: same in both modes
     step = 5 if g.fast else 2
     pa = Panel("clutch torque", "time [s]", "T_clu [N·m]")
     pa.add("simulated (non-linear model)", r.time[::step], r.true_clutch[::step])
@@ -188,14 +242,26 @@ def fig13(g: Gallery):
     pb = Panel("primary flywheel speed", "time [s]", "speed [rpm]")
     pb.add("primary", r.time[::step], r.speed_rpm[::step])
     pc = Panel("observer error by speed band", "speed [rpm]", "relative RMS error of T_clu [-]")
-    pc.add("error", [0.5 * (a + b) for a, b, _, _ in r.error_by_speed], [q for *_, q in r.error_by_speed],
-           "line+markers")
-    g.add(Figure(id="001-fig13", paper="001", paper_figure="Fig 13", title="Torque observer on an engine launch",
-                 caption="Engine launch 900 → 4500 rpm of the non-linear arc-spring model with load changes, observed "
-                         "by the linear Kalman observer of eqs 18a–d (c from the standstill loop).",
-                 source="001 §VI, eqs 18a–d", preset=PRESET, parameters={}, analysis="launch_demo",
-                 panels=[pa, pb, pc], open_view="observer",
-                 open_options={"from": 900, "to": 4500, "duration": 4.0, "torque": 150}))
+    pc.add(
+        "error", [0.5 * (a + b) for a, b, _, _ in r.error_by_speed], [q for *_, q in r.error_by_speed], "line+markers"
+    )
+    g.add(
+        Figure(
+            id="001-fig13",
+            paper="001",
+            paper_figure="Fig 13",
+            title="Torque observer on an engine launch",
+            caption="Engine launch 900 → 4500 rpm of the non-linear arc-spring model with load changes, observed "
+            "by the linear Kalman observer of eqs 18a–d (c from the standstill loop).",
+            source="001 §VI, eqs 18a–d",
+            preset=PRESET,
+            parameters={},
+            analysis="launch_demo",
+            panels=[pa, pb, pc],
+            open_view="observer",
+            open_options={"from": 900, "to": 4500, "duration": 4.0, "torque": 150},
+        )
+    )
     errs = [q for *_, q in r.error_by_speed]
     g.number("001.fig13.low_speed_relative_error", errs[0], bands=r.error_by_speed, c_Nm_per_rad=r.c)
     g.number("001.fig13.degrades_at_high_speed", bool(errs[-1] > errs[0]), relative_errors=errs)

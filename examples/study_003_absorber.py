@@ -41,25 +41,51 @@ def run(speeds_rpm, executor, scales=SCALES, loads=LOADS, absorbers=ABSORBER):
                 t0 = time.time()
                 model = preset.build({"stiff_scale": sc, "absorber": ab, "throttle": throttle})
                 sig = [PICKUPS[p] for p in PICKUPS] + (["cpva.twist"] if ab == 2 else [])
-                tr = order_track(model, speeds=np.asarray(speeds_rpm) * RPM, orders=(2.0,), signals=sig, tol=1e-4,
-                                 warm_start=False, executor=executor, max_periods=200)
+                tr = order_track(
+                    model,
+                    speeds=np.asarray(speeds_rpm) * RPM,
+                    orders=(2.0,),
+                    signals=sig,
+                    tol=1e-4,
+                    warm_start=False,
+                    executor=executor,
+                    max_periods=200,
+                )
                 kinds = [str(k) for k in tr.kinds]
-                row = dict(absorber=ab_name, stiff_scale=sc, load=load, throttle=throttle, kinds=kinds,
-                           speeds_rpm=list(map(float, speeds_rpm)), seconds=round(time.time() - t0, 1), pickups={})
+                row = dict(
+                    absorber=ab_name,
+                    stiff_scale=sc,
+                    load=load,
+                    throttle=throttle,
+                    kinds=kinds,
+                    speeds_rpm=list(map(float, speeds_rpm)),
+                    seconds=round(time.time() - t0, 1),
+                    pickups={},
+                )
                 for p, name in PICKUPS.items():
                     a = tr.amplitude(name, 2.0) / RPM
                     res = resonance_near(Track.of(speeds_rpm, a / np.nanmax(a), kinds), window=WINDOW)
                     k = int(np.nanargmax(a))
-                    row["pickups"][p] = dict(amplitude_rpm=[float(x) for x in a], max_rpm=float(speeds_rpm[k]),
-                                             max_amplitude_rpm=float(a[k]), **res)
+                    row["pickups"][p] = dict(
+                        amplitude_rpm=[float(x) for x in a],
+                        max_rpm=float(speeds_rpm[k]),
+                        max_amplitude_rpm=float(a[k]),
+                        **res,
+                    )
                 if ab == 2:
                     row["swing_deg"] = [float(x) for x in np.degrees(tr.amplitude("cpva.twist", 2.0))]
                 rows.append(row)
-                print(f"{ab_name:9s} scale {sc:3.1f} {load:4s}: " + "  ".join(
-                    f"{p} {'RES @ %4.0f' % row['pickups'][p]['peak_speed_rpm'] if row['pickups'][p]['resonance'] else 'none      '}"
-                    for p in PICKUPS) + f"  irregular {sum(k != 'periodic' for k in kinds)}/{len(kinds)}"
-                    + (f"  swing max {max(row['swing_deg']):.1f}°" if ab == 2 else "") + f"  [{row['seconds']} s]",
-                    flush=True)
+                print(
+                    f"{ab_name:9s} scale {sc:3.1f} {load:4s}: "
+                    + "  ".join(
+                        f"{p} {'RES @ %4.0f' % row['pickups'][p]['peak_speed_rpm'] if row['pickups'][p]['resonance'] else 'none      '}"
+                        for p in PICKUPS
+                    )
+                    + f"  irregular {sum(k != 'periodic' for k in kinds)}/{len(kinds)}"
+                    + (f"  swing max {max(row['swing_deg']):.1f}°" if ab == 2 else "")
+                    + f"  [{row['seconds']} s]",
+                    flush=True,
+                )
     return rows
 
 

@@ -12,17 +12,40 @@ papers' tables (see `dmflab.get_preset(name).parameters`).
 from __future__ import annotations
 
 from . import solvers  # noqa: F401  (configures the numba cache before any kernel is compiled)
-from .errors import (Cancelled, DMFLabError, MeasurementError, ModelError, ParameterError, SimulationDiverged,
-                     SimulationError)
+from .errors import (
+    Cancelled,
+    DMFLabError,
+    MeasurementError,
+    ModelError,
+    ParameterError,
+    SimulationDiverged,
+    SimulationError,
+)
 from .models import PRESETS, Inertia, Model, build_preset, get_preset
 from .solvers.assembly import assemble
 from .solvers.simulate import SimulationResult, simulate
 
 __version__ = "0.1.0"
 
-__all__ = ["PRESETS", "Inertia", "Model", "build_preset", "get_preset", "simulate", "SimulationResult", "assemble",
-           "warmup", "DMFLabError", "ParameterError", "ModelError", "SimulationError", "SimulationDiverged",
-           "MeasurementError", "Cancelled", "__version__"]
+__all__ = [
+    "PRESETS",
+    "Inertia",
+    "Model",
+    "build_preset",
+    "get_preset",
+    "simulate",
+    "SimulationResult",
+    "assemble",
+    "warmup",
+    "DMFLabError",
+    "ParameterError",
+    "ModelError",
+    "SimulationError",
+    "SimulationDiverged",
+    "MeasurementError",
+    "Cancelled",
+    "__version__",
+]
 
 
 def warmup() -> float:
@@ -33,12 +56,16 @@ def warmup() -> float:
     from .models import ConstantTorque, ContactSpring, CoulombFriction, PrescribedMotion, Spring
 
     start = time.perf_counter()
-    m = Model(name="warmup", inertias=(Inertia(name="a", inertia=1.0), Inertia(name="b", inertia=0.5),
-                                       Inertia(name="c", inertia=0.1)),
-              elements=(Spring(name="k", a="a", b="b", stiffness=100.0),
-                        CoulombFriction.constant_torque(name="f", a="b", b="a", torque=1.0),
-                        ContactSpring(name="g", a="b", b="c", stiffness=1e12, gap=0.0)),
-              torques=(ConstantTorque(node="a", torque=1.0),))
+    m = Model(
+        name="warmup",
+        inertias=(Inertia(name="a", inertia=1.0), Inertia(name="b", inertia=0.5), Inertia(name="c", inertia=0.1)),
+        elements=(
+            Spring(name="k", a="a", b="b", stiffness=100.0),
+            CoulombFriction.constant_torque(name="f", a="b", b="a", torque=1.0),
+            ContactSpring(name="g", a="b", b="c", stiffness=1e12, gap=0.0),
+        ),
+        torques=(ConstantTorque(node="a", torque=1.0),),
+    )
     for method in ("dopri5", "rodas4"):
         simulate(m, duration=0.01, method=method, n_output=3)
     simulate(m.with_motions(PrescribedMotion(node="a")), duration=0.01, n_output=3)

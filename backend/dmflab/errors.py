@@ -25,7 +25,7 @@ class ParameterError(DMFLabError, ValueError):
         shown = "" if value is None else f" (got {value!r})"
         super().__init__(f"{parameter}: {rule}{shown}")
 
-    def __reduce__(self):   # errors cross process boundaries (executors): rebuild from the fields
+    def __reduce__(self):  # errors cross process boundaries (executors): rebuild from the fields
         return (type(self), (self.parameter, self.rule, self.value))
 
 

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-RPM = 2.0 * math.pi / 60.0           # 1 rpm in rad/s
-DEG = math.pi / 180.0                # 1 degree in rad
-NM_PER_DEG = 180.0 / math.pi         # 1 N·m/° in N·m/rad
+RPM = 2.0 * math.pi / 60.0  # 1 rpm in rad/s
+DEG = math.pi / 180.0  # 1 degree in rad
+NM_PER_DEG = 180.0 / math.pi  # 1 N·m/° in N·m/rad
 
 
 def rpm_to_rad_s(speed_rpm):

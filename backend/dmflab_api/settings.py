@@ -16,8 +16,7 @@ from typing import Annotated, Any, ClassVar
 
 from annotated_types import Ge, Le
 from pydantic import Field, ValidationError, field_validator, model_validator
-from pydantic_settings import (BaseSettings, EnvSettingsSource, NoDecode, PydanticBaseSettingsSource,
-                               SettingsConfigDict)
+from pydantic_settings import BaseSettings, EnvSettingsSource, NoDecode, PydanticBaseSettingsSource, SettingsConfigDict
 from pydantic_settings.sources.utils import parse_env_vars
 
 from .static import default_frontend_dir
@@ -47,8 +46,12 @@ class _MappingEnvSource(EnvSettingsSource):
         env = _ENV.get()
         env = os.environ if env is None else env
         names = {ENV_PREFIX + n.upper() for n in self.settings_cls.model_fields if n not in _NOT_FROM_ENV}
-        return parse_env_vars({k: v for k, v in env.items() if k.upper() in names}, self.case_sensitive,
-                              self.env_ignore_empty, self.env_parse_none_str)
+        return parse_env_vars(
+            {k: v for k, v in env.items() if k.upper() in names},
+            self.case_sensitive,
+            self.env_ignore_empty,
+            self.env_parse_none_str,
+        )
 
 
 class Settings(BaseSettings):
@@ -56,53 +59,68 @@ class Settings(BaseSettings):
 
     # ignored_types: a subclass may keep a plain class attribute set to None (the test suite's
     # PostgreSQL settings keep their cluster there) without pydantic taking it for a field
-    model_config = SettingsConfigDict(env_prefix=ENV_PREFIX, env_ignore_empty=True, frozen=True, extra="forbid",
-                                      case_sensitive=False, ignored_types=(type(None),))
+    model_config = SettingsConfigDict(
+        env_prefix=ENV_PREFIX,
+        env_ignore_empty=True,
+        frozen=True,
+        extra="forbid",
+        case_sensitive=False,
+        ignored_types=(type(None),),
+    )
     _from_env: ClassVar[bool] = False
 
     data_dir: Path = Path("./data")
-    database_url: str | None = None          # None: SQLite file data_dir/dmflab.db (WAL)
-    workers: Annotated[int, Ge(1), Le(256)] = 2                      # job worker processes
-    analysis_workers: Annotated[int, Ge(1), Le(256)] = 2             # worker processes for the synchronous analyses
-    dask_scheduler: str | None = None        # e.g. tcp://127.0.0.1:8786: jobs run on that cluster
+    database_url: str | None = None  # None: SQLite file data_dir/dmflab.db (WAL)
+    workers: Annotated[int, Ge(1), Le(256)] = 2  # job worker processes
+    analysis_workers: Annotated[int, Ge(1), Le(256)] = 2  # worker processes for the synchronous analyses
+    dask_scheduler: str | None = None  # e.g. tcp://127.0.0.1:8786: jobs run on that cluster
     job_timeout_s: Annotated[float, Ge(0.1), Le(7 * 86400.0)] = 600.0  # hard limit of one job's run time [s]
-    max_queued: Annotated[int, Ge(1), Le(100_000)] = 8               # queued + running jobs; beyond: 429
-    sync_timeout_s: Annotated[float, Ge(0.1), Le(3600.0)] = 10.0     # compute limit of one synchronous analysis [s]
-    max_body_kb: Annotated[int, Ge(1), Le(1_048_576)] = 2048         # JSON request body limit [KiB]
-    max_upload_mb: Annotated[int, Ge(1), Le(100_000)] = 50           # dataset upload limit [MiB]
+    max_queued: Annotated[int, Ge(1), Le(100_000)] = 8  # queued + running jobs; beyond: 429
+    sync_timeout_s: Annotated[float, Ge(0.1), Le(3600.0)] = 10.0  # compute limit of one synchronous analysis [s]
+    max_body_kb: Annotated[int, Ge(1), Le(1_048_576)] = 2048  # JSON request body limit [KiB]
+    max_upload_mb: Annotated[int, Ge(1), Le(100_000)] = 50  # dataset upload limit [MiB]
     frontend_dir: Path = Field(default_factory=default_frontend_dir)  # the dashboard's static files
-    warmup: bool = True                      # load the compiled kernels at start-up
+    warmup: bool = True  # load the compiled kernels at start-up
     # bounded work and storage (docs/api.md, "Limits")
-    sync_queue: Annotated[int, Ge(0), Le(10_000)] = 4     # synchronous requests waiting per lane beyond its workers
+    sync_queue: Annotated[int, Ge(0), Le(10_000)] = 4  # synchronous requests waiting per lane beyond its workers
     sync_cheap_workers: Annotated[int, Ge(1), Le(64)] = 1  # workers of the cheap lane (light never queue behind heavy)
-    sync_max_cost_s: Annotated[float, Ge(0.001), Le(1e6)] = 8.0   # estimate above which a request goes to its job [s]
-    sync_cheap_cost_s: Annotated[float, Ge(0.0), Le(1e6)] = 1.0   # estimate up to which a request takes the cheap lane [s]
-    limit_concurrency: Annotated[int, Ge(4), Le(1_000_000)] = 200  # open connections + tasks uvicorn serves; beyond: 503
-    timeout_keep_alive_s: Annotated[int, Ge(1), Le(3600)] = 5     # idle keep-alive connection closed after [s]
+    sync_max_cost_s: Annotated[float, Ge(0.001), Le(1e6)] = 8.0  # estimate above which a request goes to its job [s]
+    sync_cheap_cost_s: Annotated[float, Ge(0.0), Le(1e6)] = (
+        1.0  # estimate up to which a request takes the cheap lane [s]
+    )
+    limit_concurrency: Annotated[int, Ge(4), Le(1_000_000)] = (
+        200  # open connections + tasks uvicorn serves; beyond: 503
+    )
+    timeout_keep_alive_s: Annotated[int, Ge(1), Le(3600)] = 5  # idle keep-alive connection closed after [s]
     header_timeout_s: Annotated[float, Ge(0.1), Le(3600.0)] = 10.0  # request line and headers must arrive within [s]
     db_busy_timeout_s: Annotated[float, Ge(0.01), Le(600.0)] = 5.0  # SQLite: a writer waits this long for the lock [s]
-    max_csv_columns: Annotated[int, Ge(1), Le(10_000)] = 64       # CSV upload: columns
+    max_csv_columns: Annotated[int, Ge(1), Le(10_000)] = 64  # CSV upload: columns
     max_csv_rows: Annotated[int, Ge(1), Le(1_000_000_000)] = 2_000_000  # CSV upload: data rows
-    max_cell_chars: Annotated[int, Ge(8), Le(100_000)] = 100      # CSV upload: characters of one cell (header names too)
-    quota_mb: Annotated[int, Ge(0), Le(100_000_000)] = 1024       # storage per user (datasets + results); 0: none [MiB]
+    max_cell_chars: Annotated[int, Ge(8), Le(100_000)] = 100  # CSV upload: characters of one cell (header names too)
+    quota_mb: Annotated[int, Ge(0), Le(100_000_000)] = 1024  # storage per user (datasets + results); 0: none [MiB]
     result_retention_days: Annotated[float, Ge(0.0), Le(36_500.0)] = 30.0  # finished jobs deleted after; 0: kept [days]
     # security (docs/security.md)
-    auth: str = "none"                       # "none" | "token": Bearer tokens (API tokens, OIDC JWTs) required
+    auth: str = "none"  # "none" | "token": Bearer tokens (API tokens, OIDC JWTs) required
     allowed_hosts: Annotated[tuple[str, ...], NoDecode] = ()  # Host names accepted besides loopback and the bind host
-    cors_origins: Annotated[tuple[str, ...], NoDecode] = ()   # origins granted CORS (trusted for state-changing requests)
-    bind_host: str | None = None             # the address `dmflab serve` listens on (its Host is accepted)
-    oidc_jwks: str | None = None             # JWKS file path or https URL: OIDC bearer JWTs accepted too
-    oidc_issuer: str | None = None           # required `iss` of those JWTs
-    oidc_audience: str | None = None         # required `aud` of those JWTs
-    oidc_user_claim: str = "sub"             # claim naming the user
-    oidc_admin_claim: str | None = None      # "claim=value": a JWT whose claim holds (or lists) value is admin
+    cors_origins: Annotated[
+        tuple[str, ...], NoDecode
+    ] = ()  # origins granted CORS (trusted for state-changing requests)
+    bind_host: str | None = None  # the address `dmflab serve` listens on (its Host is accepted)
+    oidc_jwks: str | None = None  # JWKS file path or https URL: OIDC bearer JWTs accepted too
+    oidc_issuer: str | None = None  # required `iss` of those JWTs
+    oidc_audience: str | None = None  # required `aud` of those JWTs
+    oidc_user_claim: str = "sub"  # claim naming the user
+    oidc_admin_claim: str | None = None  # "claim=value": a JWT whose claim holds (or lists) value is admin
 
     @classmethod
-    def settings_customise_sources(cls, settings_cls: type[BaseSettings], init_settings: PydanticBaseSettingsSource,
-                                   env_settings: PydanticBaseSettingsSource,
-                                   dotenv_settings: PydanticBaseSettingsSource,
-                                   file_secret_settings: PydanticBaseSettingsSource
-                                   ) -> tuple[PydanticBaseSettingsSource, ...]:
+    def settings_customise_sources(
+        cls,
+        settings_cls: type[BaseSettings],
+        init_settings: PydanticBaseSettingsSource,
+        env_settings: PydanticBaseSettingsSource,
+        dotenv_settings: PydanticBaseSettingsSource,
+        file_secret_settings: PydanticBaseSettingsSource,
+    ) -> tuple[PydanticBaseSettingsSource, ...]:
         # keyword arguments only, unless from_env asked for the environment (no .env file, no secrets dir)
         if _ENV.get() is None:
             return (init_settings,)
@@ -148,8 +166,12 @@ class Settings(BaseSettings):
         try:
             return type(self)(**{**{n: getattr(self, n) for n in type(self).model_fields}, **changes})
         except ValidationError as exc:
-            raise ValueError("; ".join(str(e.get("ctx", {}).get("error") or f"{'.'.join(map(str, e['loc']))}: {e['msg']}")
-                                       for e in exc.errors())) from None
+            raise ValueError(
+                "; ".join(
+                    str(e.get("ctx", {}).get("error") or f"{'.'.join(map(str, e['loc']))}: {e['msg']}")
+                    for e in exc.errors()
+                )
+            ) from None
 
     @property
     def auth_on(self) -> bool:

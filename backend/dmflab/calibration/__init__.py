@@ -7,9 +7,29 @@ studies (fractional factorial designs with main effects, one-at-a-time, grids).
 
 from .design import Design, fractional_factorial, grid, main_effects, one_at_a_time
 from .identification import Identification, identify
-from .objectives import (Track, TrackObjective, loop_residuals, model_error_002, objective_002,
-                         relative_residuals_002, weighted_residuals)
+from .objectives import (
+    Track,
+    TrackObjective,
+    loop_residuals,
+    model_error_002,
+    objective_002,
+    relative_residuals_002,
+    weighted_residuals,
+)
 
-__all__ = ["identify", "Identification", "Track", "TrackObjective", "objective_002", "relative_residuals_002",
-           "model_error_002", "weighted_residuals", "loop_residuals", "Design", "fractional_factorial",
-           "one_at_a_time", "grid", "main_effects"]
+__all__ = [
+    "identify",
+    "Identification",
+    "Track",
+    "TrackObjective",
+    "objective_002",
+    "relative_residuals_002",
+    "model_error_002",
+    "weighted_residuals",
+    "loop_residuals",
+    "Design",
+    "fractional_factorial",
+    "one_at_a_time",
+    "grid",
+    "main_effects",
+]

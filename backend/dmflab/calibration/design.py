@@ -22,17 +22,21 @@ from ..errors import ParameterError
 @dataclass(frozen=True)
 class Design:
     factors: tuple[str, ...]
-    levels: dict                 # factor -> (low, high) or a tuple of grid values
-    coded: np.ndarray            # runs × factors, −1/+1 for two-level designs (nan for grids)
-    runs: tuple[dict, ...]       # factor -> value, per run
+    levels: dict  # factor -> (low, high) or a tuple of grid values
+    coded: np.ndarray  # runs × factors, −1/+1 for two-level designs (nan for grids)
+    runs: tuple[dict, ...]  # factor -> value, per run
     kind: str
     generators: dict
 
     def as_dict(self) -> dict:
-        return dict(kind=self.kind, factors=list(self.factors), generators=self.generators,
-                    levels={k: list(v) for k, v in self.levels.items()},
-                    runs=[dict(run=i + 1, **r) for i, r in enumerate(self.runs)],
-                    coded=np.nan_to_num(self.coded).astype(int).tolist() if self.kind != "grid" else None)
+        return dict(
+            kind=self.kind,
+            factors=list(self.factors),
+            generators=self.generators,
+            levels={k: list(v) for k, v in self.levels.items()},
+            runs=[dict(run=i + 1, **r) for i, r in enumerate(self.runs)],
+            coded=np.nan_to_num(self.coded).astype(int).tolist() if self.kind != "grid" else None,
+        )
 
 
 def _check_levels(levels):
@@ -64,11 +68,14 @@ def fractional_factorial(levels: dict, generators: dict | None = None) -> Design
     for g, word in generators.items():
         word = word.upper()
         if not word or any(ch not in letters for ch in word):
-            raise ParameterError(f"generators.{g}", f"must be a word of the base-factor letters {''.join(letters)}", word)
+            raise ParameterError(
+                f"generators.{g}", f"must be a word of the base-factor letters {''.join(letters)}", word
+            )
         cols[g] = np.prod([cols[letters[ch]] for ch in word], axis=0)
     coded = np.column_stack([cols[f] for f in factors]).astype(float)
-    runs = tuple({f: float(levels[f][0] if coded[r, j] < 0 else levels[f][1]) for j, f in enumerate(factors)}
-                 for r in range(n))
+    runs = tuple(
+        {f: float(levels[f][0] if coded[r, j] < 0 else levels[f][1]) for j, f in enumerate(factors)} for r in range(n)
+    )
     kind = f"2^({len(factors)}-{len(generators)})" if generators else f"2^{len(factors)}"
     return Design(factors, {k: tuple(map(float, v)) for k, v in levels.items()}, coded, runs, kind, generators)
 
@@ -90,8 +97,14 @@ def one_at_a_time(nominal: dict, levels: dict) -> Design:
             c = np.zeros(len(factors))
             c[j] = np.sign(v - nominal[f])
             coded.append(c)
-    return Design(factors, {k: tuple(map(float, v)) for k, v in levels.items()}, np.array(coded),
-                  tuple({f: r[f] for f in factors} for r in runs), "one-at-a-time", {})
+    return Design(
+        factors,
+        {k: tuple(map(float, v)) for k, v in levels.items()},
+        np.array(coded),
+        tuple({f: r[f] for f in factors} for r in runs),
+        "one-at-a-time",
+        {},
+    )
 
 
 def grid(levels: dict) -> Design:
@@ -103,8 +116,14 @@ def grid(levels: dict) -> Design:
     if total > 10_000:
         raise ParameterError("levels", f"the grid has {total} runs; at most 10 000")
     runs = tuple({f: float(v) for f, v in zip(factors, combo)} for combo in itertools.product(*levels.values()))
-    return Design(factors, {k: tuple(map(float, v)) for k, v in levels.items()}, np.full((total, len(factors)), np.nan),
-                  runs, "grid", {})
+    return Design(
+        factors,
+        {k: tuple(map(float, v)) for k, v in levels.items()},
+        np.full((total, len(factors)), np.nan),
+        runs,
+        "grid",
+        {},
+    )
 
 
 def main_effects(design: Design, responses) -> dict:

@@ -43,9 +43,9 @@ SWEEP_RPM = (800.0, 4000.0)
 @dataclass(frozen=True)
 class DrivelineTracks:
     speeds_rpm: np.ndarray
-    loads: dict                  # load name -> throttle
-    amplitude_rpm: dict          # (load, pickup) -> 2nd-order amplitude [rpm]
-    kinds: dict                  # load -> steady-state kind per speed
+    loads: dict  # load name -> throttle
+    amplitude_rpm: dict  # (load, pickup) -> 2nd-order amplitude [rpm]
+    kinds: dict  # load -> steady-state kind per speed
     order: float
     overrides: dict
 
@@ -59,11 +59,17 @@ class DrivelineTracks:
         return tuple(self.normalised(load, pickup) for load in self.loads)
 
     def as_dict(self) -> dict:
-        return dict(speeds_rpm=self.speeds_rpm, order=self.order, loads=self.loads, overrides=self.overrides,
-                    tracks=[dict(load=l, pickup=p, signal=PICKUPS[p], amplitude_rpm=a,
-                                 normalised=self.normalised(l, p).amplitude)
-                            for (l, p), a in self.amplitude_rpm.items()],
-                    kinds={k: list(v) for k, v in self.kinds.items()})
+        return dict(
+            speeds_rpm=self.speeds_rpm,
+            order=self.order,
+            loads=self.loads,
+            overrides=self.overrides,
+            tracks=[
+                dict(load=l, pickup=p, signal=PICKUPS[p], amplitude_rpm=a, normalised=self.normalised(l, p).amplitude)
+                for (l, p), a in self.amplitude_rpm.items()
+            ],
+            kinds={k: list(v) for k, v in self.kinds.items()},
+        )
 
 
 def _check_pickups(pickups):
@@ -72,9 +78,18 @@ def _check_pickups(pickups):
             raise ParameterError("pickups", f"unknown pickup {p!r}; known: {', '.join(PICKUPS)}", p)
 
 
-def driveline_tracks(overrides: dict | None = None, *, speeds_rpm=None, loads: dict | None = None,
-                     pickups=tuple(PICKUPS), order: float = 2.0, tol: float = 1e-4, executor=None,
-                     progress=None, cancel=None) -> DrivelineTracks:
+def driveline_tracks(
+    overrides: dict | None = None,
+    *,
+    speeds_rpm=None,
+    loads: dict | None = None,
+    pickups=tuple(PICKUPS),
+    order: float = 2.0,
+    tol: float = 1e-4,
+    executor=None,
+    progress=None,
+    cancel=None,
+) -> DrivelineTracks:
     """2nd-order tracks of the preset (with `overrides`) at each load and pickup (module docstring).
 
     Each speed starts cold from the linearised harmonic response: with the DMF's friction the
@@ -94,9 +109,18 @@ def driveline_tracks(overrides: dict | None = None, *, speeds_rpm=None, loads: d
             if progress is not None:
                 progress((li + frac) / len(loads), f"{load} load: {msg}")
 
-        tr = order_track(model, speeds=speeds * RPM, orders=(order,), signals=[PICKUPS[p] for p in pickups],
-                         tol=tol, warm_start=False, executor=executor, progress=prog, cancel=cancel,
-                         max_periods=200)
+        tr = order_track(
+            model,
+            speeds=speeds * RPM,
+            orders=(order,),
+            signals=[PICKUPS[p] for p in pickups],
+            tol=tol,
+            warm_start=False,
+            executor=executor,
+            progress=prog,
+            cancel=cancel,
+            max_periods=200,
+        )
         for p in pickups:
             amps[(load, p)] = tr.amplitude(PICKUPS[p], order) / RPM
         kinds[load] = [str(k) for k in tr.kinds]
@@ -121,15 +145,19 @@ def resonance_near(track: Track, *, window=(1150.0, 1350.0), prominence: float =
         speed, value = track_peak(v[ok], a[ok])
         median = float(np.median(a[ok]))
     found = bool(np.isfinite(speed) and window[0] <= speed <= window[1] and value >= prominence * median)
-    return dict(resonance=found, peak_speed_rpm=None if math.isnan(speed) else speed,
-                peak_over_median=None if math.isnan(value) or not median > 0 else value / median,
-                window_rpm=list(window), irregular_rpm=[float(x) for x in v[irregular]],
-                irregular_amplitude=[float(x) for x in a[irregular]])
+    return dict(
+        resonance=found,
+        peak_speed_rpm=None if math.isnan(speed) else speed,
+        peak_over_median=None if math.isnan(value) or not median > 0 else value / median,
+        window_rpm=list(window),
+        irregular_rpm=[float(x) for x in v[irregular]],
+        irregular_amplitude=[float(x) for x in a[irregular]],
+    )
 
 
 @dataclass(frozen=True)
 class CalibrationReport:
-    parameters: dict                 # name -> (before, after)
+    parameters: dict  # name -> (before, after)
     calibrate_on: str
     validate_on: str
     calibration_before: float
@@ -143,13 +171,22 @@ class CalibrationReport:
     history: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        return dict(calibrate_on=self.calibrate_on, validate_on=self.validate_on,
-                    parameters=[dict(name=k, before=b, after=a) for k, (b, a) in self.parameters.items()],
-                    objective={"calibration": {"before": self.calibration_before, "after": self.calibration_after},
-                               "validation": {"before": self.validation_before, "after": self.validation_after}},
-                    identification=self.identification.as_dict(), history=self.history,
-                    tracks={"measured": self.measured.as_dict(), "nominal": self.nominal.as_dict(),
-                            "calibrated": self.calibrated.as_dict()})
+        return dict(
+            calibrate_on=self.calibrate_on,
+            validate_on=self.validate_on,
+            parameters=[dict(name=k, before=b, after=a) for k, (b, a) in self.parameters.items()],
+            objective={
+                "calibration": {"before": self.calibration_before, "after": self.calibration_after},
+                "validation": {"before": self.validation_before, "after": self.validation_after},
+            },
+            identification=self.identification.as_dict(),
+            history=self.history,
+            tracks={
+                "measured": self.measured.as_dict(),
+                "nominal": self.nominal.as_dict(),
+                "calibrated": self.calibrated.as_dict(),
+            },
+        )
 
 
 class _TrackResiduals:
@@ -160,16 +197,28 @@ class _TrackResiduals:
         self.speeds, self.loads, self.tol = speeds, loads, tol
 
     def __call__(self, values):
-        tr = driveline_tracks({**self.base, **values}, speeds_rpm=self.speeds, loads=self.loads,
-                              pickups=(self.pickup,), tol=self.tol)
+        tr = driveline_tracks(
+            {**self.base, **values}, speeds_rpm=self.speeds, loads=self.loads, pickups=(self.pickup,), tol=self.tol
+        )
         return self.objective.error_vector(tr.tracks(self.pickup))
 
 
-def calibrate_and_validate(measured: DrivelineTracks, *, parameters: dict, x0: dict | None = None,
-                           nominal: dict | None = None, calibrate_on: str = "input_shaft",
-                           validate_on: str = "ring_gear", tol: float = 1e-4, global_search: str | None = "scan",
-                           scan_points: int = 8, max_nfev: int = 12, executor=None, progress=None,
-                           cancel=None) -> CalibrationReport:
+def calibrate_and_validate(
+    measured: DrivelineTracks,
+    *,
+    parameters: dict,
+    x0: dict | None = None,
+    nominal: dict | None = None,
+    calibrate_on: str = "input_shaft",
+    validate_on: str = "ring_gear",
+    tol: float = 1e-4,
+    global_search: str | None = "scan",
+    scan_points: int = 8,
+    max_nfev: int = 12,
+    executor=None,
+    progress=None,
+    cancel=None,
+) -> CalibrationReport:
     """003 §4–5 (module docstring). measured: tracks at both loads for (at least) the two pickups,
     e.g. from a rig CSV or another model; parameters: name -> (low, high) in the preset's units;
     nominal: the uncalibrated overrides (default: the preset's values)."""
@@ -184,35 +233,67 @@ def calibrate_and_validate(measured: DrivelineTracks, *, parameters: dict, x0: d
         def p(frac, msg):
             if progress is not None:
                 progress(lo + (hi - lo) * frac, msg)
+
         return p
 
-    nom = driveline_tracks(nominal, speeds_rpm=speeds, loads=loads, pickups=(calibrate_on, validate_on), tol=tol,
-                           executor=executor, progress=stage(0.0, 0.1), cancel=cancel)
+    nom = driveline_tracks(
+        nominal,
+        speeds_rpm=speeds,
+        loads=loads,
+        pickups=(calibrate_on, validate_on),
+        tol=tol,
+        executor=executor,
+        progress=stage(0.0, 0.1),
+        cancel=cancel,
+    )
     obj_cal = TrackObjective.calibrated_to(measured.tracks(calibrate_on), nom.tracks(calibrate_on))
     obj_val = TrackObjective.calibrated_to(measured.tracks(validate_on), nom.tracks(validate_on))
     residuals = _TrackResiduals(obj_cal, nominal, calibrate_on, speeds, loads, tol)
     start = {k: nominal.get(k, preset.parameter(k).value) for k in parameters}
     start.update(x0 or {})
-    ident = identify(residuals, bounds=parameters, x0=start, global_search=global_search, max_nfev=max_nfev,
-                     scan_points=scan_points, executor=executor, progress=stage(0.1, 0.9), cancel=cancel)
-    cal = driveline_tracks({**nominal, **ident.values}, speeds_rpm=speeds, loads=loads,
-                           pickups=(calibrate_on, validate_on), tol=tol, executor=executor,
-                           progress=stage(0.9, 1.0), cancel=cancel)
-    return CalibrationReport(parameters={k: (start[k], ident.values[k]) for k in parameters}, calibrate_on=calibrate_on,
-                             validate_on=validate_on, calibration_before=obj_cal(nom.tracks(calibrate_on)),
-                             calibration_after=obj_cal(cal.tracks(calibrate_on)),
-                             validation_before=obj_val(nom.tracks(validate_on)),
-                             validation_after=obj_val(cal.tracks(validate_on)), identification=ident,
-                             nominal=nom, calibrated=cal, measured=measured,
-                             history=[dict(stage=a, evaluations=b, phi=c) for a, b, c in ident.history])
+    ident = identify(
+        residuals,
+        bounds=parameters,
+        x0=start,
+        global_search=global_search,
+        max_nfev=max_nfev,
+        scan_points=scan_points,
+        executor=executor,
+        progress=stage(0.1, 0.9),
+        cancel=cancel,
+    )
+    cal = driveline_tracks(
+        {**nominal, **ident.values},
+        speeds_rpm=speeds,
+        loads=loads,
+        pickups=(calibrate_on, validate_on),
+        tol=tol,
+        executor=executor,
+        progress=stage(0.9, 1.0),
+        cancel=cancel,
+    )
+    return CalibrationReport(
+        parameters={k: (start[k], ident.values[k]) for k in parameters},
+        calibrate_on=calibrate_on,
+        validate_on=validate_on,
+        calibration_before=obj_cal(nom.tracks(calibrate_on)),
+        calibration_after=obj_cal(cal.tracks(calibrate_on)),
+        validation_before=obj_val(nom.tracks(validate_on)),
+        validation_after=obj_val(cal.tracks(validate_on)),
+        identification=ident,
+        nominal=nom,
+        calibrated=cal,
+        measured=measured,
+        history=[dict(stage=a, evaluations=b, phi=c) for a, b, c in ident.history],
+    )
 
 
 #: 003 Table 2: factor -> (preset parameters it sets, low, high); E levels relative to the nominal
 TABLE_2 = {
-    "arc_spring_stiffness": (("k1_arc", "k2_arc"), 6.0, 26.0),     # N·m/°
-    "input_shaft_stiffness": (("k_input",), 0.75, 1.25),            # × nominal
+    "arc_spring_stiffness": (("k1_arc", "k2_arc"), 6.0, 26.0),  # N·m/°
+    "input_shaft_stiffness": (("k_input",), 0.75, 1.25),  # × nominal
     "driveshaft_stiffness": (("k_ds_left", "k_ds_right"), 0.75, 1.25),
-    "rig_inertia": (("J_rig",), 1.5, 10.0),                          # kg·m²
+    "rig_inertia": (("J_rig",), 1.5, 10.0),  # kg·m²
 }
 RELATIVE = {"input_shaft_stiffness", "driveshaft_stiffness"}
 
@@ -220,16 +301,21 @@ RELATIVE = {"input_shaft_stiffness", "driveshaft_stiffness"}
 @dataclass(frozen=True)
 class ModeStudy:
     design: object
-    frequencies: np.ndarray          # runs × modes [Hz], undamped, sorted
-    effects: dict                    # factor -> effect on each mode frequency [Hz]
-    overrides: list                  # per run
+    frequencies: np.ndarray  # runs × modes [Hz], undamped, sorted
+    effects: dict  # factor -> effect on each mode frequency [Hz]
+    overrides: list  # per run
     static_load_Nm: float
     speed_rpm: float
 
     def as_dict(self) -> dict:
-        return dict(design=self.design.as_dict(), frequencies_Hz=self.frequencies,
-                    main_effects_Hz={k: v for k, v in self.effects.items()}, overrides=self.overrides,
-                    static_load_Nm=self.static_load_Nm, speed_rpm=self.speed_rpm)
+        return dict(
+            design=self.design.as_dict(),
+            frequencies_Hz=self.frequencies,
+            main_effects_Hz={k: v for k, v in self.effects.items()},
+            overrides=self.overrides,
+            static_load_Nm=self.static_load_Nm,
+            speed_rpm=self.speed_rpm,
+        )
 
 
 def throttle_for_mean_torque(torque_Nm: float, overrides: dict | None = None) -> float:
@@ -245,8 +331,16 @@ def throttle_for_mean_torque(torque_Nm: float, overrides: dict | None = None) ->
     return float(x)
 
 
-def factorial_mode_study(*, static_load_Nm: float = 100.0, speed_rpm: float = 1000.0, f_max: float = 150.0,
-                         base: dict | None = None, executor=None, progress=None, cancel=None) -> ModeStudy:
+def factorial_mode_study(
+    *,
+    static_load_Nm: float = 100.0,
+    speed_rpm: float = 1000.0,
+    f_max: float = 150.0,
+    base: dict | None = None,
+    executor=None,
+    progress=None,
+    cancel=None,
+) -> ModeStudy:
     """003 Table 2 and Fig 5 (module docstring): undamped linearised modes up to f_max [Hz] of each
     of the 8 runs (DMF friction sliding: its spring acts with the tangent stiffness at the static
     twist), and the main effect of each factor on each mode's frequency. base: other preset values
@@ -268,8 +362,9 @@ def factorial_mode_study(*, static_load_Nm: float = 100.0, speed_rpm: float = 10
     return ModeStudy(design, F, main_effects(design, F), runs, static_load_Nm, speed_rpm)
 
 
-def mode_study(preset_name: str, design, *, base: dict | None = None, f_max: float = 150.0, executor=None,
-               progress=None) -> ModeStudy:
+def mode_study(
+    preset_name: str, design, *, base: dict | None = None, f_max: float = 150.0, executor=None, progress=None
+) -> ModeStudy:
     """Linearised undamped modes of any preset over any design (factor = preset parameter, values in
     its unit), with main effects where the design is two-level (fractional/full factorial)."""
     preset = get_preset(preset_name)

@@ -49,8 +49,20 @@ def analytic_sweep(frequencies, values: dict) -> tuple[np.ndarray, np.ndarray]:
     from ..analyses.linear import complex_stiffness_002
 
     v = get_preset(PRESET).si_values(values)
-    K = complex_stiffness_002(frequencies, b=v["b"], beta=v["beta"], c=v["C"], c_eq=v["c_eq"], k_e=v["k_e"],
-                              m_e=v["m_e"], R=v["R"], c_e=v["c_e"], c_ef2=v["c_ef2"], p1=v["p1"], side="held")
+    K = complex_stiffness_002(
+        frequencies,
+        b=v["b"],
+        beta=v["beta"],
+        c=v["C"],
+        c_eq=v["c_eq"],
+        k_e=v["k_e"],
+        m_e=v["m_e"],
+        R=v["R"],
+        c_e=v["c_e"],
+        c_ef2=v["c_ef2"],
+        p1=v["p1"],
+        side="held",
+    )
     return sae_from_complex(K)
 
 
@@ -75,30 +87,51 @@ class SweepResiduals:
 @dataclass(frozen=True)
 class RoundTrip:
     truth: dict
-    identified: object            # Identification
-    relative_errors: dict         # name -> |identified − truth| / truth
-    model_error: dict             # 002 §4.4 figures of the identified model against the measurement
+    identified: object  # Identification
+    relative_errors: dict  # name -> |identified − truth| / truth
+    model_error: dict  # 002 §4.4 figures of the identified model against the measurement
     noise: float
     points: int
     measurement_method: str
 
     def as_dict(self) -> dict:
-        return dict(truth=self.truth, identified=self.identified.as_dict(), relative_errors=self.relative_errors,
-                    model_error=self.model_error, noise=self.noise, points=self.points,
-                    measurement_method=self.measurement_method)
+        return dict(
+            truth=self.truth,
+            identified=self.identified.as_dict(),
+            relative_errors=self.relative_errors,
+            model_error=self.model_error,
+            noise=self.noise,
+            points=self.points,
+            measurement_method=self.measurement_method,
+        )
 
 
-def measured_sweep(*, frequencies=None, amplitudes_deg=(2.5, 3.5, 5.0), pretwists_deg=(5.0, 20.0), noise: float = 0.02,
-                   seed: int = 0, executor=None, progress=None, cancel=None):
+def measured_sweep(
+    *,
+    frequencies=None,
+    amplitudes_deg=(2.5, 3.5, 5.0),
+    pretwists_deg=(5.0, 20.0),
+    noise: float = 0.02,
+    seed: int = 0,
+    executor=None,
+    progress=None,
+    cancel=None,
+):
     """A synthetic 002 test plan from the time-domain model (harmonic balance on the rig) with
     multiplicative Gaussian noise of relative size `noise`: flattened (f, k_d, ψ) arrays."""
     from ..analyses.dynamic_stiffness import dynamic_stiffness_sweep
 
     f = np.arange(1.0, 61.0) if frequencies is None else np.asarray(frequencies, float)
     model = get_preset(PRESET).build()
-    sw = dynamic_stiffness_sweep(model, frequencies=f, amplitudes=np.asarray(amplitudes_deg) * DEG,
-                                 pretwists=np.asarray(pretwists_deg) * DEG, executor=executor, progress=progress,
-                                 cancel=cancel)
+    sw = dynamic_stiffness_sweep(
+        model,
+        frequencies=f,
+        amplitudes=np.asarray(amplitudes_deg) * DEG,
+        pretwists=np.asarray(pretwists_deg) * DEG,
+        executor=executor,
+        progress=progress,
+        cancel=cancel,
+    )
     rng = np.random.default_rng(seed)
     k = sw.dynamic_stiffness.reshape(-1, f.size)
     psi = sw.lag_angle.reshape(-1, f.size)
@@ -108,19 +141,39 @@ def measured_sweep(*, frequencies=None, amplitudes_deg=(2.5, 3.5, 5.0), pretwist
     return ff, k, psi, sw.method
 
 
-def round_trip(*, noise: float = 0.02, seed: int = 0, frequencies=None, executor=None, progress=None,
-               cancel=None, maxiter: int = 40) -> RoundTrip:
+def round_trip(
+    *,
+    noise: float = 0.02,
+    seed: int = 0,
+    frequencies=None,
+    executor=None,
+    progress=None,
+    cancel=None,
+    maxiter: int = 40,
+) -> RoundTrip:
     """Identify 002's [b, β, c_eq, c_e] from a noisy sweep of the model itself (module docstring)."""
     preset = get_preset(PRESET)
     truth = {n: preset.parameter(n).value for n in NAMES}
-    f, k, psi, how = measured_sweep(frequencies=frequencies, noise=noise, seed=seed, executor=executor,
-                                    progress=None if progress is None else (lambda x, m: progress(0.3 * x, m)),
-                                    cancel=cancel)
+    f, k, psi, how = measured_sweep(
+        frequencies=frequencies,
+        noise=noise,
+        seed=seed,
+        executor=executor,
+        progress=None if progress is None else (lambda x, m: progress(0.3 * x, m)),
+        cancel=cancel,
+    )
     bounds = {n: (preset.parameter(n).low, preset.parameter(n).high) for n in NAMES}
     bounds["b"] = (1e-3, bounds["b"][1])
     bounds["beta"] = (0.05, 1.95)
-    ident = identify(SweepResiduals(f, k, psi), bounds=bounds, global_search="de", maxiter=maxiter, seed=seed,
-                     progress=None if progress is None else (lambda x, m: progress(0.3 + 0.7 * x, m)), cancel=cancel)
+    ident = identify(
+        SweepResiduals(f, k, psi),
+        bounds=bounds,
+        global_search="de",
+        maxiter=maxiter,
+        seed=seed,
+        progress=None if progress is None else (lambda x, m: progress(0.3 + 0.7 * x, m)),
+        cancel=cancel,
+    )
     rel = {n: abs(ident.values[n] - truth[n]) / abs(truth[n]) for n in NAMES}
     k_s, psi_s = analytic_sweep(f, ident.values)
     err = model_error_002(f, k, psi, k_s, psi_s)

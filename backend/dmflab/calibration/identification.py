@@ -30,8 +30,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -41,20 +41,20 @@ from ..errors import Cancelled, ParameterError
 @dataclass(frozen=True)
 class Identification:
     names: tuple[str, ...]
-    values: dict                    # identified values, in the units the residual function takes
-    initial: dict                   # start of the local refinement (global optimum or x0)
-    bounds: dict                    # name -> (low, high)
-    stderr: dict                    # name -> σ (inf where not identifiable)
-    ci95: dict                      # name -> (low, high)
-    correlation: np.ndarray         # n × n
-    cost: float                     # Σ r² at the optimum
-    initial_cost: float             # Σ r² at x0 (or the bounds' centre)
-    residuals: np.ndarray           # r at the optimum
+    values: dict  # identified values, in the units the residual function takes
+    initial: dict  # start of the local refinement (global optimum or x0)
+    bounds: dict  # name -> (low, high)
+    stderr: dict  # name -> σ (inf where not identifiable)
+    ci95: dict  # name -> (low, high)
+    correlation: np.ndarray  # n × n
+    cost: float  # Σ r² at the optimum
+    initial_cost: float  # Σ r² at x0 (or the bounds' centre)
+    residuals: np.ndarray  # r at the optimum
     nfev: int
     n_data: int
     message: str
     wall_time: float
-    history: list = field(default_factory=list)   # [(stage, evaluations, best Σ r²)]
+    history: list = field(default_factory=list)  # [(stage, evaluations, best Σ r²)]
 
     @property
     def at_bound(self) -> tuple[str, ...]:
@@ -70,14 +70,29 @@ class Identification:
         def fin(v):
             return float(v) if math.isfinite(v) else None
 
-        return dict(parameters=[dict(name=n, value=self.values[n], initial=self.initial[n], low=self.bounds[n][0],
-                                     high=self.bounds[n][1], stderr=fin(self.stderr[n]),
-                                     ci95=[fin(self.ci95[n][0]), fin(self.ci95[n][1])], at_bound=n in self.at_bound)
-                                for n in self.names],
-                    correlation=[[fin(c) for c in row] for row in self.correlation],
-                    cost=self.cost, initial_cost=self.initial_cost, nfev=self.nfev, n_data=self.n_data,
-                    message=self.message, wall_time_s=self.wall_time,
-                    history=[dict(stage=s, evaluations=e, cost=c) for s, e, c in self.history])
+        return dict(
+            parameters=[
+                dict(
+                    name=n,
+                    value=self.values[n],
+                    initial=self.initial[n],
+                    low=self.bounds[n][0],
+                    high=self.bounds[n][1],
+                    stderr=fin(self.stderr[n]),
+                    ci95=[fin(self.ci95[n][0]), fin(self.ci95[n][1])],
+                    at_bound=n in self.at_bound,
+                )
+                for n in self.names
+            ],
+            correlation=[[fin(c) for c in row] for row in self.correlation],
+            cost=self.cost,
+            initial_cost=self.initial_cost,
+            nfev=self.nfev,
+            n_data=self.n_data,
+            message=self.message,
+            wall_time_s=self.wall_time,
+            history=[dict(stage=s, evaluations=e, cost=c) for s, e, c in self.history],
+        )
 
 
 class _Scaled:
@@ -92,7 +107,7 @@ class _Scaled:
 
     def __call__(self, z) -> np.ndarray:
         r = np.asarray(self.residuals(self.values(z)), dtype=float).ravel()
-        return np.where(np.isfinite(r), r, 1e6)   # a failed model evaluation is a bad fit, not a crash
+        return np.where(np.isfinite(r), r, 1e6)  # a failed model evaluation is a bad fit, not a crash
 
     def cost(self, z) -> float:
         r = self(z)
@@ -111,11 +126,24 @@ def _check_bounds(bounds: Mapping[str, tuple[float, float]]):
     return names, lo, hi
 
 
-def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tuple[float, float]],
-             x0: Mapping[str, float] | None = None, global_search: str | None = "de", maxiter: int = 30,
-             popsize: int = 10, local: bool = True, max_nfev: int = 200, executor=None,
-             progress=None, cancel=None, seed: int = 0, diff_step: float = 1e-4,
-             scan_points: int = 8, tol: float = 1e-10) -> Identification:
+def identify(
+    residuals: Callable[[dict], np.ndarray],
+    *,
+    bounds: Mapping[str, tuple[float, float]],
+    x0: Mapping[str, float] | None = None,
+    global_search: str | None = "de",
+    maxiter: int = 30,
+    popsize: int = 10,
+    local: bool = True,
+    max_nfev: int = 200,
+    executor=None,
+    progress=None,
+    cancel=None,
+    seed: int = 0,
+    diff_step: float = 1e-4,
+    scan_points: int = 8,
+    tol: float = 1e-10,
+) -> Identification:
     """Identify the parameters in `bounds` that minimise Σ r² (see module docstring)."""
     start = time.perf_counter()
     names, lo, hi = _check_bounds(bounds)
@@ -155,19 +183,31 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
 
         gen = [0]
 
-        def callback(intermediate_result):   # scipy >= 1.12 passes the generation's OptimizeResult
+        def callback(intermediate_result):  # scipy >= 1.12 passes the generation's OptimizeResult
             gen[0] += 1
             stop()
             best = float(intermediate_result.fun)
             history.append(("global", gen[0], best))
-            report(g_share * gen[0] / maxiter, f"global search: generation {gen[0]} of at most {maxiter}, "
-                                               f"best Σr² {best:.4g}")
+            report(
+                g_share * gen[0] / maxiter,
+                f"global search: generation {gen[0]} of at most {maxiter}, best Σr² {best:.4g}",
+            )
 
         workers = (lambda f, xs: list(executor.map(f, list(xs)))) if executor is not None else 1
-        res = differential_evolution(scaled.cost, [(0.0, 1.0)] * n, maxiter=maxiter, popsize=popsize, seed=seed,
-                                     polish=False, tol=1e-6, init="sobol", x0=z0 if x0 else None,
-                                     updating="deferred" if executor is not None else "immediate",
-                                     workers=workers, callback=callback)
+        res = differential_evolution(
+            scaled.cost,
+            [(0.0, 1.0)] * n,
+            maxiter=maxiter,
+            popsize=popsize,
+            seed=seed,
+            polish=False,
+            tol=1e-6,
+            init="sobol",
+            x0=z0 if x0 else None,
+            updating="deferred" if executor is not None else "immediate",
+            workers=workers,
+            callback=callback,
+        )
         stop()
         nfev += int(res.nfev)
         z_start = np.clip(res.x, 0.0, 1.0)
@@ -201,8 +241,18 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
             report(g_share + (1 - g_share) * min(1.0, jac_calls[0] / 15), f"local refinement: Σr² {best:.4g}")
             return J
 
-        ls = least_squares(scaled, z_start, jac=jac, bounds=(0.0, 1.0), method="trf", x_scale="jac",
-                           max_nfev=max_nfev, ftol=tol, xtol=tol, gtol=tol)
+        ls = least_squares(
+            scaled,
+            z_start,
+            jac=jac,
+            bounds=(0.0, 1.0),
+            method="trf",
+            x_scale="jac",
+            max_nfev=max_nfev,
+            ftol=tol,
+            xtol=tol,
+            gtol=tol,
+        )
         z_opt = ls.x
         nfev += int(ls.nfev) + jac_calls[0] * (n + 1)
         message = str(ls.message)
@@ -214,7 +264,7 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
     nfev += n + 1
     values = scaled.values(z_opt)
     span = hi - lo
-    J = J_z / span            # ∂r/∂x in the residual function's units
+    J = J_z / span  # ∂r/∂x in the residual function's units
     stderr, corr = _uncertainty(J, r, n)
     x_opt = np.array([values[k] for k in names])
     from scipy.stats import t as student_t
@@ -222,11 +272,23 @@ def identify(residuals: Callable[[dict], np.ndarray], *, bounds: Mapping[str, tu
     dof = max(1, r.size - n)
     tq = float(student_t.ppf(0.975, dof))
     report(1.0, "identified")
-    return Identification(names=names, values=values, initial=scaled.values(z_start), bounds={k: (float(a), float(b)) for k, a, b in zip(names, lo, hi)},
-                          stderr={k: float(s) for k, s in zip(names, stderr)},
-                          ci95={k: (float(x - tq * s), float(x + tq * s)) for k, x, s in zip(names, x_opt, stderr)},
-                          correlation=corr, cost=float(r @ r), initial_cost=initial_cost, residuals=r, nfev=nfev,
-                          n_data=int(r.size), message=message, wall_time=time.perf_counter() - start, history=history)
+    return Identification(
+        names=names,
+        values=values,
+        initial=scaled.values(z_start),
+        bounds={k: (float(a), float(b)) for k, a, b in zip(names, lo, hi)},
+        stderr={k: float(s) for k, s in zip(names, stderr)},
+        ci95={k: (float(x - tq * s), float(x + tq * s)) for k, x, s in zip(names, x_opt, stderr)},
+        correlation=corr,
+        cost=float(r @ r),
+        initial_cost=initial_cost,
+        residuals=r,
+        nfev=nfev,
+        n_data=int(r.size),
+        message=message,
+        wall_time=time.perf_counter() - start,
+        history=history,
+    )
 
 
 def _jacobian_fd(fun, z, f0, diff_step, executor):
@@ -250,9 +312,9 @@ def _uncertainty(J: np.ndarray, r: np.ndarray, n: int):
         u, sv, vt = np.linalg.svd(J, full_matrices=False)
         if sv.size == 0 or sv[-1] <= 1e-12 * sv[0]:
             raise np.linalg.LinAlgError("singular")
-        cov = s2 * (vt.T / sv ** 2) @ vt
+        cov = s2 * (vt.T / sv**2) @ vt
     except np.linalg.LinAlgError:
-        cov = np.full((n, n), np.inf)   # not identifiable from these data: no precision claimed
+        cov = np.full((n, n), np.inf)  # not identifiable from these data: no precision claimed
     sd = np.sqrt(np.where(np.isfinite(np.diag(cov)), np.diag(cov), np.inf))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)

@@ -94,12 +94,15 @@ class Track:
 
     speeds: np.ndarray
     amplitude: np.ndarray
-    kinds: tuple | None = None     # steady-state kind per point (OrderTrack.kinds), None if unknown
+    kinds: tuple | None = None  # steady-state kind per point (OrderTrack.kinds), None if unknown
 
     @staticmethod
-    def of(speeds, amplitude, kinds=None) -> "Track":
-        return Track(np.asarray(speeds, float).ravel(), np.asarray(amplitude, float).ravel(),
-                     None if kinds is None else tuple(str(k) for k in kinds))
+    def of(speeds, amplitude, kinds=None) -> Track:
+        return Track(
+            np.asarray(speeds, float).ravel(),
+            np.asarray(amplitude, float).ravel(),
+            None if kinds is None else tuple(str(k) for k in kinds),
+        )
 
 
 def track_components(measured: Track, simulated: Track) -> tuple[np.ndarray, float]:
@@ -107,8 +110,9 @@ def track_components(measured: Track, simulated: Track) -> tuple[np.ndarray, flo
     grid = common_grid(measured.speeds, simulated.speeds)
     um = resample_track(measured.speeds, measured.amplitude, grid)
     us = resample_track(simulated.speeds, simulated.amplitude, grid)
-    return zero_mean_deviation(um, us), peak_speed_error(measured.speeds, measured.amplitude,
-                                                          simulated.speeds, simulated.amplitude)
+    return zero_mean_deviation(um, us), peak_speed_error(
+        measured.speeds, measured.amplitude, simulated.speeds, simulated.amplitude
+    )
 
 
 @dataclass(frozen=True)
@@ -122,7 +126,7 @@ class TrackObjective:
     scale: float
 
     @staticmethod
-    def calibrated_to(measured, nominal) -> "TrackObjective":
+    def calibrated_to(measured, nominal) -> TrackObjective:
         """Weights that give every weighted component of the nominal model's error vector equal
         magnitude (eq 7), and w5 so that φ(nominal) = 1 (003 §4)."""
         measured, nominal = tuple(measured), tuple(nominal)
@@ -189,10 +193,15 @@ def model_error_002(frequencies, k_measured, psi_measured, k_simulated, psi_simu
     ek = np.abs((km - ks) / km) * 100
     ep = np.abs((pm - ps) / pm) * 100
     hi = f > above
-    return dict(stiffness_error_pct=float(ek.mean()), lag_error_pct=float(ep.mean()),
-                stiffness_error_above_pct=float(ek[hi].mean()) if hi.any() else None,
-                lag_error_above_pct=float(ep[hi].mean()) if hi.any() else None, above_Hz=above,
-                points=int(f.size), points_above=int(hi.sum()))
+    return dict(
+        stiffness_error_pct=float(ek.mean()),
+        lag_error_pct=float(ep.mean()),
+        stiffness_error_above_pct=float(ek[hi].mean()) if hi.any() else None,
+        lag_error_above_pct=float(ep[hi].mean()) if hi.any() else None,
+        above_Hz=above,
+        points=int(f.size),
+        points_above=int(hi.sum()),
+    )
 
 
 def weighted_residuals(simulated, measured, *, sigma=None, weights=None) -> np.ndarray:
@@ -211,6 +220,7 @@ def weighted_residuals(simulated, measured, *, sigma=None, weights=None) -> np.n
 def loop_residuals(sim_torque, meas_torque, *, sigma=None, n: int = 128) -> np.ndarray:
     """Residuals between two hysteresis loops driven by the same twist θ(φ) over one period (same
     phase origin): both torques resampled at n equally spaced phases, the difference weighted by σ."""
+
     def at_phases(x):
         x = _finite_1d("loop", x)
         ph = np.linspace(0, 1, x.size, endpoint=False)

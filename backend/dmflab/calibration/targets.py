@@ -55,19 +55,37 @@ class PresetResiduals:
             if t["kind"] == "loop":
                 tw = t["twist_deg"]
                 amp, centre = (tw.max() - tw.min()) / 2, (tw.max() + tw.min()) / 2
-                loop = hysteresis_loop(model, amplitude=math.radians(amp), frequency=t["frequency"],
-                                       pretwist=math.radians(centre), speed=t["speed_rpm"] * math.pi / 30, samples=256)
-                out.append({"twist_deg": np.degrees(loop.twist), "torque_Nm": np.asarray(loop.torque),
-                            "centre": centre, "amplitude": amp})
+                loop = hysteresis_loop(
+                    model,
+                    amplitude=math.radians(amp),
+                    frequency=t["frequency"],
+                    pretwist=math.radians(centre),
+                    speed=t["speed_rpm"] * math.pi / 30,
+                    samples=256,
+                )
+                out.append(
+                    {
+                        "twist_deg": np.degrees(loop.twist),
+                        "torque_Nm": np.asarray(loop.torque),
+                        "centre": centre,
+                        "amplitude": amp,
+                    }
+                )
             else:
                 k = np.full(t["frequency_Hz"].size, np.nan)
                 lag = np.full_like(k, np.nan)
                 for a, p in sorted({(float(a), float(p)) for a, p in zip(t["amplitude_deg"], t["pretwist_deg"])}):
                     sel = (t["amplitude_deg"] == a) & (t["pretwist_deg"] == p)
-                    sw = dynamic_stiffness_sweep(model, frequencies=np.unique(t["frequency_Hz"][sel]),
-                                                 amplitudes=[math.radians(a)], pretwists=[math.radians(p)],
-                                                 speed=t["speed_rpm"] * math.pi / 30)
-                    k[sel] = np.interp(t["frequency_Hz"][sel], sw.frequencies, sw.dynamic_stiffness[0, 0] * math.pi / 180)
+                    sw = dynamic_stiffness_sweep(
+                        model,
+                        frequencies=np.unique(t["frequency_Hz"][sel]),
+                        amplitudes=[math.radians(a)],
+                        pretwists=[math.radians(p)],
+                        speed=t["speed_rpm"] * math.pi / 30,
+                    )
+                    k[sel] = np.interp(
+                        t["frequency_Hz"][sel], sw.frequencies, sw.dynamic_stiffness[0, 0] * math.pi / 180
+                    )
                     lag[sel] = np.interp(t["frequency_Hz"][sel], sw.frequencies, np.degrees(sw.lag_angle[0, 0]))
                 out.append({"k_dyn_Nm_per_deg": k, "lag_deg": lag})
         return out
@@ -95,10 +113,17 @@ def comparison(t, before, after) -> dict:
     """Measured, before and after curves of one target."""
     if t["kind"] == "loop":
         curve = lambda tw, tq: {"twist_deg": tw, "torque_Nm": tq}  # noqa: E731
-        return {"name": t["name"], "measured": curve(t["twist_deg"], t["torque_Nm"]),
-                "before": curve(before["twist_deg"], before["torque_Nm"]),
-                "after": curve(after["twist_deg"], after["torque_Nm"])}
+        return {
+            "name": t["name"],
+            "measured": curve(t["twist_deg"], t["torque_Nm"]),
+            "before": curve(before["twist_deg"], before["torque_Nm"]),
+            "after": curve(after["twist_deg"], after["torque_Nm"]),
+        }
     o = np.argsort(t["frequency_Hz"], kind="stable")
     curve = lambda k: {"frequency_Hz": t["frequency_Hz"][o], "k_dyn_Nm_per_deg": np.asarray(k)[o]}  # noqa: E731
-    return {"name": t["name"], "measured": curve(t["k_dyn_Nm_per_deg"]), "before": curve(before["k_dyn_Nm_per_deg"]),
-            "after": curve(after["k_dyn_Nm_per_deg"])}
+    return {
+        "name": t["name"],
+        "measured": curve(t["k_dyn_Nm_per_deg"]),
+        "before": curve(before["k_dyn_Nm_per_deg"]),
+        "after": curve(after["k_dyn_Nm_per_deg"]),
+    }

@@ -10,5 +10,16 @@ from .effects import EFFECTS, VOCABULARY, parse_effects, rig_model, rig_torque
 from .measurements import detect_kind, read_dynamic_stiffness, read_order_tracks, read_rig_tests
 from .workflow import DiagnosisReport, diagnose
 
-__all__ = ["diagnose", "DiagnosisReport", "EFFECTS", "VOCABULARY", "parse_effects", "rig_model", "rig_torque",
-           "read_rig_tests", "read_dynamic_stiffness", "read_order_tracks", "detect_kind"]
+__all__ = [
+    "diagnose",
+    "DiagnosisReport",
+    "EFFECTS",
+    "VOCABULARY",
+    "parse_effects",
+    "rig_model",
+    "rig_torque",
+    "read_rig_tests",
+    "read_dynamic_stiffness",
+    "read_order_tracks",
+    "detect_kind",
+]

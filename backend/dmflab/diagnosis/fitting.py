@@ -4,8 +4,8 @@ clearance, Stribeck speed, fractional order) whose least-squares cost is not con
 from __future__ import annotations
 
 import math
-import numpy as np
 
+import numpy as np
 
 #: relative change of the cost (and step) at which a fit stops: χ² of a 16-test dataset is ~10³, so
 #: 1e-8 leaves it within 1e-5 — far below the naming threshold's ~10²

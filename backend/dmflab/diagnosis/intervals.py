@@ -56,8 +56,9 @@ def wald(residuals, values: dict, bounds: dict, *, dof_lost: int = 0) -> tuple[d
     return se, chi2, s2
 
 
-def profile_interval(residuals, values: dict, bounds: dict, key: str, *, s2: float, chi2: float,
-                     maxiter: int = 30, steps: int = 5) -> tuple[float, float]:
+def profile_interval(
+    residuals, values: dict, bounds: dict, key: str, *, s2: float, chi2: float, maxiter: int = 30, steps: int = 5
+) -> tuple[float, float]:
     """Profile-likelihood 95 % interval of `key` (module docstring) [its unit]."""
     lo_b, hi_b = bounds[key]
     x0 = values[key]
@@ -72,6 +73,7 @@ def profile_interval(residuals, values: dict, bounds: dict, key: str, *, s2: flo
 
         def fn(v):
             return residuals({**values, **v, key: t})
+
         _, c, _ = fit_multistart(fn, others, [start], maxiter=maxiter)
         return c
 
@@ -104,8 +106,9 @@ def profile_interval(residuals, values: dict, bounds: dict, key: str, *, s2: flo
     return float(edge(-1)), float(edge(+1))
 
 
-def interval_table(residuals, values: dict, bounds: dict, keys, *, units: dict, dof_lost: int = 0,
-                   profile: bool = True) -> dict:
+def interval_table(
+    residuals, values: dict, bounds: dict, keys, *, units: dict, dof_lost: int = 0, profile: bool = True
+) -> dict:
     """{key: {value, unit, stderr, ci95, interval}} for `keys`: Wald where it exists, else the profile
     (interval "profile", stderr = half the interval's width / 1.96) — finite numbers throughout when
     profile is True; without it a missing Wald interval is [value, value] marked "none"."""
@@ -114,12 +117,14 @@ def interval_table(residuals, values: dict, bounds: dict, keys, *, units: dict, 
     for k in keys:
         v = float(values[k])
         if math.isfinite(se[k]):
-            out[k] = dict(value=v, unit=units.get(k, ""), stderr=se[k], ci95=[v - Z95 * se[k], v + Z95 * se[k]],
-                          interval="wald")
+            out[k] = dict(
+                value=v, unit=units.get(k, ""), stderr=se[k], ci95=[v - Z95 * se[k], v + Z95 * se[k]], interval="wald"
+            )
         elif profile:
             a, b = profile_interval(residuals, values, bounds, k, s2=s2, chi2=chi2)
-            out[k] = dict(value=v, unit=units.get(k, ""), stderr=float(0.5 * (b - a) / Z95), ci95=[a, b],
-                          interval="profile")
+            out[k] = dict(
+                value=v, unit=units.get(k, ""), stderr=float(0.5 * (b - a) / Z95), ci95=[a, b], interval="profile"
+            )
         else:
             out[k] = dict(value=v, unit=units.get(k, ""), stderr=math.inf, ci95=[v, v], interval="none")
     return out

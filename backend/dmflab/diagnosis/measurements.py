@@ -28,7 +28,16 @@ from ..errors import MeasurementError
 from ..measurements.csv import read_table
 from .effects import DEG, RPM, RigGrid
 
-RIG_COLUMNS = ["test_id", "speed_rpm", "pretwist_deg", "amplitude_deg", "frequency_Hz", "time_s", "angle_deg", "torque_Nm"]
+RIG_COLUMNS = [
+    "test_id",
+    "speed_rpm",
+    "pretwist_deg",
+    "amplitude_deg",
+    "frequency_Hz",
+    "time_s",
+    "angle_deg",
+    "torque_Nm",
+]
 RIG_NUMERIC = RIG_COLUMNS[1:]
 DYN_COLUMNS = ["frequency_Hz", "pretwist_deg", "amplitude_deg", "k_dyn_Nm_per_deg", "lag_deg"]
 ORDER_COLUMNS = ["load", "signal", "order", "speed_rpm", "amplitude"]
@@ -44,13 +53,17 @@ def detect_kind(source, *, delimiter: str = ",") -> str:
         return "dynamic_stiffness"
     if {"order", "signal", "amplitude"} <= header:
         return "order_tracks"
-    raise MeasurementError("cannot tell the measurement type from the header: expected the columns of torsion-rig "
-                           f"tests ({','.join(RIG_COLUMNS)}), a dynamic stiffness table ({','.join(DYN_COLUMNS)}) "
-                           f"or order tracks ({','.join(ORDER_COLUMNS)})", row=1)
+    raise MeasurementError(
+        "cannot tell the measurement type from the header: expected the columns of torsion-rig "
+        f"tests ({','.join(RIG_COLUMNS)}), a dynamic stiffness table ({','.join(DYN_COLUMNS)}) "
+        f"or order tracks ({','.join(ORDER_COLUMNS)})",
+        row=1,
+    )
 
 
 def _text(source) -> str:
     from pathlib import Path
+
     if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source):
         try:
             return Path(source).read_text(encoding="utf-8-sig")
@@ -90,7 +103,7 @@ SPIKE_FLOOR = 0.005
 def _median5(y):
     n = y.size
     pad = np.concatenate([y[:1].repeat(2), y, y[-1:].repeat(2)])
-    return np.median(np.stack([pad[i:i + n] for i in range(5)]), axis=0)
+    return np.median(np.stack([pad[i : i + n] for i in range(5)]), axis=0)
 
 
 def spikes(residual: np.ndarray, floor: float = 0.0) -> np.ndarray:
@@ -112,23 +125,23 @@ class RigTest:
 
     test_id: str
     speed_rpm: float
-    pretwist_deg: float           # fitted offset Θ of the measured angle
-    amplitude_deg: float          # fitted amplitude A
+    pretwist_deg: float  # fitted offset Θ of the measured angle
+    amplitude_deg: float  # fitted amplitude A
     frequency_Hz: float
-    nominal: dict                 # the test's own columns (pretwist_deg, amplitude_deg)
-    phase_shift: float            # p [rad]: angle = Θ + A·sin(2πft + p)
+    nominal: dict  # the test's own columns (pretwist_deg, amplitude_deg)
+    phase_shift: float  # p [rad]: angle = Θ + A·sin(2πft + p)
     cycles: float
     n_samples: int
     first_row: int
-    torque_bins: np.ndarray       # (bins,) mean torque per phase bin [N·m]
-    angle_bins: np.ndarray        # (bins,) mean measured angle per phase bin [°]
-    phase_bins: np.ndarray        # (bins,) mean cycle phase of the samples in each bin [-]
-    counts: np.ndarray            # (bins,) samples per bin
-    torque_noise: float           # σ of one torque sample [N·m]
-    angle_noise: float            # σ of one angle sample [°]
+    torque_bins: np.ndarray  # (bins,) mean torque per phase bin [N·m]
+    angle_bins: np.ndarray  # (bins,) mean measured angle per phase bin [°]
+    phase_bins: np.ndarray  # (bins,) mean cycle phase of the samples in each bin [-]
+    counts: np.ndarray  # (bins,) samples per bin
+    torque_noise: float  # σ of one torque sample [N·m]
+    angle_noise: float  # σ of one angle sample [°]
     sample_phases: np.ndarray = None  # cycle phase of every sample in the bin means [-]
-    drift: float = 0.0            # torque-sensor drift removed [N·m/s] (issue 14 item 3)
-    outliers: int = 0             # samples left out as spikes (torque or angle)
+    drift: float = 0.0  # torque-sensor drift removed [N·m/s] (issue 14 item 3)
+    outliers: int = 0  # samples left out as spikes (torque or angle)
 
     @property
     def torque_half_range(self) -> float:
@@ -136,9 +149,17 @@ class RigTest:
         return 0.5 * float(np.ptp(self.torque_bins[ok]))
 
     def conditions(self):
-        return dict(test_id=self.test_id, speed_rpm=self.speed_rpm, pretwist_deg=self.pretwist_deg,
-                    amplitude_deg=self.amplitude_deg, frequency_Hz=self.frequency_Hz, cycles=self.cycles,
-                    samples=self.n_samples, torque_noise_Nm=self.torque_noise, angle_noise_deg=self.angle_noise)
+        return dict(
+            test_id=self.test_id,
+            speed_rpm=self.speed_rpm,
+            pretwist_deg=self.pretwist_deg,
+            amplitude_deg=self.amplitude_deg,
+            frequency_Hz=self.frequency_Hz,
+            cycles=self.cycles,
+            samples=self.n_samples,
+            torque_noise_Nm=self.torque_noise,
+            angle_noise_deg=self.angle_noise,
+        )
 
 
 @dataclass(frozen=True)
@@ -155,9 +176,13 @@ class RigDataset:
 
     def grid(self, oversample: int) -> RigGrid:
         ts = self.tests
-        return RigGrid.build(pretwist=[t.pretwist_deg * DEG for t in ts], amplitude=[t.amplitude_deg * DEG for t in ts],
-                             frequency=[t.frequency_Hz for t in ts], speed=[t.speed_rpm * RPM for t in ts],
-                             m=self.bins * oversample)
+        return RigGrid.build(
+            pretwist=[t.pretwist_deg * DEG for t in ts],
+            amplitude=[t.amplitude_deg * DEG for t in ts],
+            frequency=[t.frequency_Hz for t in ts],
+            speed=[t.speed_rpm * RPM for t in ts],
+            m=self.bins * oversample,
+        )
 
     def arrays(self):
         """(torque bins (n, M), counts (n, M), σ per test (n,), half range per test (n,))."""
@@ -172,23 +197,28 @@ class RigDataset:
 
     def summary(self):
         ts = self.tests
-        return dict(tests=len(ts), bins=self.bins,
-                    speeds_rpm=sorted({round(t.speed_rpm, 6) for t in ts}),
-                    frequencies_Hz=sorted({round(t.frequency_Hz, 6) for t in ts}),
-                    amplitudes_deg=sorted({round(t.amplitude_deg, 2) for t in ts}),
-                    pretwists_deg=sorted({round(t.pretwist_deg, 2) for t in ts}))
+        return dict(
+            tests=len(ts),
+            bins=self.bins,
+            speeds_rpm=sorted({round(t.speed_rpm, 6) for t in ts}),
+            frequencies_Hz=sorted({round(t.frequency_Hz, 6) for t in ts}),
+            amplitudes_deg=sorted({round(t.amplitude_deg, 2) for t in ts}),
+            pretwists_deg=sorted({round(t.pretwist_deg, 2) for t in ts}),
+        )
 
 
-def read_rig_tests(source, *, bins: int = 64, noise_harmonics: int = 25, delimiter: str = ",",
-                   decimal: str = ".") -> RigDataset:
+def read_rig_tests(
+    source, *, bins: int = 64, noise_harmonics: int = 25, delimiter: str = ",", decimal: str = "."
+) -> RigDataset:
     """Read and reduce torsion-rig tests (format (i)); errors name row and column. `bins` is a
     multiple of 4 so that the twist extremes (the friction reversals) fall on bin edges."""
     if bins % 4 or bins < 16:
         from ..errors import ParameterError
+
         raise ParameterError("bins", "must be a multiple of 4 and at least 16", bins)
     cols, _ = read_table(source, required=RIG_COLUMNS, numeric=RIG_NUMERIC, delimiter=delimiter, decimal=decimal)
     ids = np.asarray(cols["test_id"], dtype=object)
-    rows = np.arange(ids.size) + 2       # data rows follow the header (blank lines are not counted)
+    rows = np.arange(ids.size) + 2  # data rows follow the header (blank lines are not counted)
     for j, tid in enumerate(ids):
         if not str(tid).strip():
             raise MeasurementError("empty test_id", row=int(rows[j]), column="test_id")
@@ -208,8 +238,11 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
         v = c[name]
         bad = np.nonzero(np.abs(v - v[0]) > 1e-9 * max(1.0, abs(v[0])))[0]
         if bad.size:
-            raise MeasurementError(f"test {tid!r} changes {name} from {v[0]:g} to {v[bad[0]]:g}: one test is one "
-                                   "steady condition", row=int(rows[bad[0]]), column=name)
+            raise MeasurementError(
+                f"test {tid!r} changes {name} from {v[0]:g} to {v[bad[0]]:g}: one test is one steady condition",
+                row=int(rows[bad[0]]),
+                column=name,
+            )
     f = float(c["frequency_Hz"][0])
     if f <= 0:
         raise MeasurementError(f"test {tid!r}: frequency must be > 0", row=first, column="frequency_Hz")
@@ -221,15 +254,23 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     dt = np.diff(t)
     bad = np.nonzero(dt <= 0)[0]
     if bad.size:
-        raise MeasurementError(f"test {tid!r}: time must increase within a test", row=int(rows[bad[0] + 1]), column="time_s")
+        raise MeasurementError(
+            f"test {tid!r}: time must increase within a test", row=int(rows[bad[0] + 1]), column="time_s"
+        )
     # the samples cover their span plus one sampling interval (n samples of a whole cycle)
     cycles = (t[-1] - t[0] + float(np.median(dt))) * f if t.size > 1 else 0.0
     if cycles < 1.0:
-        raise MeasurementError(f"test {tid!r} covers {cycles:.3g} cycles at {f:g} Hz; at least one cycle is needed",
-                               row=first, column="time_s")
+        raise MeasurementError(
+            f"test {tid!r} covers {cycles:.3g} cycles at {f:g} Hz; at least one cycle is needed",
+            row=first,
+            column="time_s",
+        )
     if t.size < 4 * bins:
-        raise MeasurementError(f"test {tid!r} has {t.size} samples; at least {4 * bins} are needed for {bins} phase bins",
-                               row=first, column="time_s")
+        raise MeasurementError(
+            f"test {tid!r} has {t.size} samples; at least {4 * bins} are needed for {bins} phase bins",
+            row=first,
+            column="time_s",
+        )
     ang = c["angle_deg"]
     tq = c["torque_Nm"]
     w = 2 * math.pi * f
@@ -244,8 +285,12 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     n_out = int(bad.sum())
     amp = math.hypot(a_s, a_c)
     if not amp > 0.05 * c["amplitude_deg"][0]:
-        raise MeasurementError(f"test {tid!r}: the angle does not oscillate at {f:g} Hz (fitted amplitude {amp:.3g}° for "
-                               f"{c['amplitude_deg'][0]:g}° stated)", row=first, column="angle_deg")
+        raise MeasurementError(
+            f"test {tid!r}: the angle does not oscillate at {f:g} Hz (fitted amplitude {amp:.3g}° for "
+            f"{c['amplitude_deg'][0]:g}° stated)",
+            row=first,
+            column="angle_deg",
+        )
     shift = math.atan2(a_c, a_s)
     phase = np.mod(f * t + shift / (2 * math.pi), 1.0)
     # samples closer to a twist extreme than the phase is known carry a friction torque of unknown
@@ -279,8 +324,12 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     kk = k[keep]
     counts = np.bincount(kk, minlength=bins)
     if np.count_nonzero(counts) < bins:
-        raise MeasurementError(f"test {tid!r}: {bins - np.count_nonzero(counts)} of {bins} phase bins have no sample "
-                               "(too few samples per cycle)", row=first, column="time_s")
+        raise MeasurementError(
+            f"test {tid!r}: {bins - np.count_nonzero(counts)} of {bins} phase bins have no sample "
+            "(too few samples per cycle)",
+            row=first,
+            column="time_s",
+        )
     tb = np.bincount(kk, weights=tq[keep], minlength=bins) / counts
     ab = np.bincount(kk, weights=ang[keep], minlength=bins) / counts
     pb = np.bincount(kk, weights=phase[keep], minlength=bins) / counts
@@ -288,13 +337,27 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     # order — neighbours in phase come from other cycles, so what the 25 harmonics leave of the loop's
     # corners changes between them several times less than between neighbours in time (at 5 Hz the
     # time-order estimate read 0.31–0.35 N·m for σ = 0.25)
-    return RigTest(test_id=tid, speed_rpm=float(c["speed_rpm"][0]), pretwist_deg=float(off), amplitude_deg=float(amp),
-                   frequency_Hz=f, nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]),
-                                                amplitude_deg=float(c["amplitude_deg"][0])),
-                   phase_shift=float(shift), cycles=float(cycles), n_samples=int(t.size), first_row=first,
-                   torque_bins=tb, angle_bins=ab, phase_bins=pb, counts=counts, sample_phases=phase[keep],
-                   torque_noise=robust_noise(res_t[np.argsort(phase, kind="stable")]),
-                   angle_noise=robust_noise(res_a), drift=drift, outliers=n_out)
+    return RigTest(
+        test_id=tid,
+        speed_rpm=float(c["speed_rpm"][0]),
+        pretwist_deg=float(off),
+        amplitude_deg=float(amp),
+        frequency_Hz=f,
+        nominal=dict(pretwist_deg=float(c["pretwist_deg"][0]), amplitude_deg=float(c["amplitude_deg"][0])),
+        phase_shift=float(shift),
+        cycles=float(cycles),
+        n_samples=int(t.size),
+        first_row=first,
+        torque_bins=tb,
+        angle_bins=ab,
+        phase_bins=pb,
+        counts=counts,
+        sample_phases=phase[keep],
+        torque_noise=robust_noise(res_t[np.argsort(phase, kind="stable")]),
+        angle_noise=robust_noise(res_a),
+        drift=drift,
+        outliers=n_out,
+    )
 
 
 # --------------------------------------------------------------------------------- (ii) dynamic stiffness
@@ -303,11 +366,11 @@ class DynStiffnessTable:
     frequency_Hz: np.ndarray
     pretwist_deg: np.ndarray
     amplitude_deg: np.ndarray
-    k_dyn: np.ndarray             # [N·m/°]
+    k_dyn: np.ndarray  # [N·m/°]
     lag_deg: np.ndarray
-    k_std: np.ndarray             # σ of one k_dyn value [N·m/°]
-    lag_std: np.ndarray           # σ of one lag value [°]
-    groups: np.ndarray            # condition index per row (replicates share one)
+    k_std: np.ndarray  # σ of one k_dyn value [N·m/°]
+    lag_std: np.ndarray  # σ of one lag value [°]
+    groups: np.ndarray  # condition index per row (replicates share one)
     noise_source: str
     rows: np.ndarray
 
@@ -315,8 +378,9 @@ class DynStiffnessTable:
         return int(self.k_dyn.size)
 
 
-def read_dynamic_stiffness(source, *, k_rel_noise: float = 0.01, lag_noise_deg: float = 0.5, delimiter: str = ",",
-                           decimal: str = ".") -> DynStiffnessTable:
+def read_dynamic_stiffness(
+    source, *, k_rel_noise: float = 0.01, lag_noise_deg: float = 0.5, delimiter: str = ",", decimal: str = "."
+) -> DynStiffnessTable:
     """Read a dynamic stiffness table (format (ii)); errors name row and column."""
     text = _text(source)
     header = [h.strip() for h in text.splitlines()[0].split(delimiter)] if text.strip() else []
@@ -331,7 +395,9 @@ def read_dynamic_stiffness(source, *, k_rel_noise: float = 0.01, lag_noise_deg: 
     bad = np.nonzero((cols["lag_deg"] < 0) | (cols["lag_deg"] > 90))[0]
     if bad.size:
         raise MeasurementError("the lag angle (002 eq 26) lies in [0, 90]°", row=int(rows[bad[0]]), column="lag_deg")
-    keys = list(zip(np.round(cols["frequency_Hz"], 9), np.round(cols["pretwist_deg"], 9), np.round(cols["amplitude_deg"], 9)))
+    keys = list(
+        zip(np.round(cols["frequency_Hz"], 9), np.round(cols["pretwist_deg"], 9), np.round(cols["amplitude_deg"], 9))
+    )
     uniq = {}
     groups = np.array([uniq.setdefault(k, len(uniq)) for k in keys])
     k, lag = cols["k_dyn_Nm_per_deg"], cols["lag_deg"]
@@ -359,9 +425,18 @@ def read_dynamic_stiffness(source, *, k_rel_noise: float = 0.01, lag_noise_deg: 
         src = f"assumed ({k_rel_noise:.0%} of k_dyn, {lag_noise_deg:g}°)"
     ks = np.maximum(ks, 1e-4 * k)
     ls = np.maximum(ls, 1e-3)
-    return DynStiffnessTable(frequency_Hz=cols["frequency_Hz"], pretwist_deg=cols["pretwist_deg"],
-                             amplitude_deg=cols["amplitude_deg"], k_dyn=k, lag_deg=lag, k_std=ks, lag_std=ls,
-                             groups=groups, noise_source=src, rows=rows)
+    return DynStiffnessTable(
+        frequency_Hz=cols["frequency_Hz"],
+        pretwist_deg=cols["pretwist_deg"],
+        amplitude_deg=cols["amplitude_deg"],
+        k_dyn=k,
+        lag_deg=lag,
+        k_std=ks,
+        lag_std=ls,
+        groups=groups,
+        noise_source=src,
+        rows=rows,
+    )
 
 
 # ------------------------------------------------------------------------------------- (iii) order tracks
@@ -388,6 +463,13 @@ def read_order_tracks(source, *, delimiter: str = ",", decimal: str = ".") -> Or
         raise MeasurementError("must be >= 0", row=int(rows[bad[0]]), column="amplitude")
     for j, s in enumerate(cols["signal"]):
         if not s or "." not in s:
-            raise MeasurementError(f"{s!r} is not a signal name like 'secondary.speed'", row=int(rows[j]), column="signal")
-    return OrderTracks(load=cols["load"], signal=tuple(cols["signal"]), order=cols["order"], speed_rpm=cols["speed_rpm"],
-                       amplitude=cols["amplitude"])
+            raise MeasurementError(
+                f"{s!r} is not a signal name like 'secondary.speed'", row=int(rows[j]), column="signal"
+            )
+    return OrderTracks(
+        load=cols["load"],
+        signal=tuple(cols["signal"]),
+        order=cols["order"],
+        speed_rpm=cols["speed_rpm"],
+        amplitude=cols["amplitude"],
+    )

@@ -84,8 +84,15 @@ from .measurements import read_order_tracks
 BASELINE_CALIBRATION = ("c_dmf", "T_hyst")
 #: candidates that would duplicate a calibrated baseline parameter (same element type in parallel)
 REDUNDANT_WITH = {"viscous_damping": "c_dmf", "coulomb_friction": "T_hyst"}
-ORDER_CANDIDATES = ("stiffening_stage", "viscous_damping", "coulomb_friction", "centrifugal_friction",
-                    "angle_dependent_friction", "stiction", "fractional_damping")
+ORDER_CANDIDATES = (
+    "stiffening_stage",
+    "viscous_damping",
+    "coulomb_friction",
+    "centrifugal_friction",
+    "angle_dependent_friction",
+    "stiction",
+    "fractional_damping",
+)
 #: the preset's DMF: its two sides, its arc spring and hysteresis elements, the parameters behind them
 DMF = dict(a="primary", b="secondary", spring="arc_spring", k_soft="k1_arc", t_hyst="T_hyst")
 #: Stribeck speeds [°/s] and fractional orders [-] scanned (the shape parameters of stiction and fractional damping)
@@ -107,39 +114,106 @@ def dmf_elements(effects, p, *, values=None, band=(1.0, 500.0)):
     the hysteresis torque T_hyst [N·m] is the sliding level of stiction's LuGre element, which then
     replaces the preset's Coulomb hysteresis: override T_hyst = 0). band [Hz]: where the fractional
     damper's (iω)^β is fitted (the data's forcing frequencies)."""
-    from ..models import CoulombFriction, FractionalDamper, LuGreFriction, NormalForce, SpringTap, StagedSpring, ViscousDamper
+    from ..models import (
+        CoulombFriction,
+        FractionalDamper,
+        LuGreFriction,
+        NormalForce,
+        SpringTap,
+        StagedSpring,
+        ViscousDamper,
+    )
 
     a, b = DMF["a"], DMF["b"]
     values = values or {}
     els, changes = [], {}
     if "stiffening_stage" in effects and p.get("stiffening_stage.stiffness_Nm_per_deg", 0.0) > 0:
-        els.append(StagedSpring(name="diag_stage", a=a, b=b, stiffnesses=(p["stiffening_stage.stiffness_Nm_per_deg"] / DEG,),
-                                gaps=(p["stiffening_stage.knee_deg"] * DEG,), compression_only=False))
+        els.append(
+            StagedSpring(
+                name="diag_stage",
+                a=a,
+                b=b,
+                stiffnesses=(p["stiffening_stage.stiffness_Nm_per_deg"] / DEG,),
+                gaps=(p["stiffening_stage.knee_deg"] * DEG,),
+                compression_only=False,
+            )
+        )
     if "viscous_damping" in effects and p.get("viscous_damping.damping_Nms_per_deg", 0.0) > 0:
         els.append(ViscousDamper(name="diag_viscous", a=a, b=b, damping=p["viscous_damping.damping_Nms_per_deg"] / DEG))
     if "coulomb_friction" in effects and p.get("coulomb_friction.torque_Nm", 0.0) > 0:
-        els.append(CoulombFriction.constant_torque(name="diag_friction", a=a, b=b, torque=p["coulomb_friction.torque_Nm"],
-                                                   v_min=0.05))
+        els.append(
+            CoulombFriction.constant_torque(
+                name="diag_friction", a=a, b=b, torque=p["coulomb_friction.torque_Nm"], v_min=0.05
+            )
+        )
     if "centrifugal_friction" in effects and p.get("centrifugal_friction.torque_at_1000rpm_Nm", 0.0) > 0:
         # normal force m·r·Ω² with Ω the DMF's mean speed: T = T_1000·(Ω / 1000 rpm)²
-        els.append(CoulombFriction(name="diag_centrifugal", a=a, b=b, mu=1.0, radius=1.0, v_min=0.05, normal=NormalForce(
-            mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000 ** 2, radius=1.0)))
+        els.append(
+            CoulombFriction(
+                name="diag_centrifugal",
+                a=a,
+                b=b,
+                mu=1.0,
+                radius=1.0,
+                v_min=0.05,
+                normal=NormalForce(mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000**2, radius=1.0),
+            )
+        )
     if "angle_dependent_friction" in effects and p.get("angle_dependent_friction.p1_Nm_per_deg", 0.0) > 0:
         k1 = float(values[DMF["k_soft"]])
-        els.append(CoulombFriction(name="diag_angle_friction", a=a, b=b, mu=1.0, radius=1.0, v_min=0.05, normal=NormalForce(
-            taps=(SpringTap(element=DMF["spring"], kind="linear", factor=p["angle_dependent_friction.p1_Nm_per_deg"] / k1),))))
+        els.append(
+            CoulombFriction(
+                name="diag_angle_friction",
+                a=a,
+                b=b,
+                mu=1.0,
+                radius=1.0,
+                v_min=0.05,
+                normal=NormalForce(
+                    taps=(
+                        SpringTap(
+                            element=DMF["spring"],
+                            kind="linear",
+                            factor=p["angle_dependent_friction.p1_Nm_per_deg"] / k1,
+                        ),
+                    )
+                ),
+            )
+        )
     if "stiction" in effects:
         tc = float(values[DMF["t_hyst"]])
         fs = tc + max(0.0, p.get("stiction.breakaway_excess_Nm", 0.0))
         vs = p.get("stiction.stribeck_speed_deg_s", STRIBECK_SCAN[0]) * DEG
-        els.append(LuGreFriction(name="diag_lugre", a=a, b=b, sigma0=fs / PRESLIDE, sigma1=0.0, sigma2=0.0,
-                                 mu_c=tc / fs, mu_s=1.0, v_s=vs, radius=1.0, normal=NormalForce(bias=fs)))
+        els.append(
+            LuGreFriction(
+                name="diag_lugre",
+                a=a,
+                b=b,
+                sigma0=fs / PRESLIDE,
+                sigma1=0.0,
+                sigma2=0.0,
+                mu_c=tc / fs,
+                mu_s=1.0,
+                v_s=vs,
+                radius=1.0,
+                normal=NormalForce(bias=fs),
+            )
+        )
         changes[DMF["t_hyst"]] = 0.0
     if "fractional_damping" in effects and p.get("fractional_damping.coefficient_1Hz_Nm_per_deg", 0.0) > 0:
         beta = p["fractional_damping.order"]
-        els.append(FractionalDamper(name="diag_fractional", a=a, b=b, order=beta, band_low=band[0], band_high=band[1],
-                                    n_terms=10,
-                                    coefficient=p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta))
+        els.append(
+            FractionalDamper(
+                name="diag_fractional",
+                a=a,
+                b=b,
+                order=beta,
+                band_low=band[0],
+                band_high=band[1],
+                n_terms=10,
+                coefficient=p["fractional_damping.coefficient_1Hz_Nm_per_deg"] / DEG / (2 * math.pi) ** beta,
+            )
+        )
     return tuple(els), changes
 
 
@@ -150,7 +224,7 @@ class OrderData:
     order: np.ndarray
     speed_rpm: np.ndarray
     amplitude: np.ndarray
-    sigma: float               # relative noise of one amplitude
+    sigma: float  # relative noise of one amplitude
     noise_source: str
 
 
@@ -158,8 +232,9 @@ class OrderModel:
     """The preset at each load, with baseline overrides `base` and extra DMF elements → amplitudes
     at the rows [the signals' SI units] and each load's mean |DMF twist| [°] (cached)."""
 
-    def __init__(self, data: OrderData, preset: str, overrides=None, load_parameter="throttle", tol=1e-3,
-                 samples_per_period=128):
+    def __init__(
+        self, data: OrderData, preset: str, overrides=None, load_parameter="throttle", tol=1e-3, samples_per_period=128
+    ):
         from ..models.presets import get_preset
 
         self.data = data
@@ -167,11 +242,11 @@ class OrderModel:
         self.preset = get_preset(preset)
         self.overrides = dict(overrides or {})
         self.load_parameter = load_parameter
-        self.preset.parameter(load_parameter)          # raises naming the parameter if the preset lacks it
+        self.preset.parameter(load_parameter)  # raises naming the parameter if the preset lacks it
         self.tol = tol
         self.samples = samples_per_period
         f = data.order * data.speed_rpm / 60.0
-        self.band = (max(0.05, float(f.min()) / 3.0), 3.0 * float(f.max()))   # forcing frequencies [Hz]
+        self.band = (max(0.05, float(f.min()) / 3.0), 3.0 * float(f.max()))  # forcing frequencies [Hz]
         self.cache = {}
         self.evaluations = 0
         self.seconds = 0.0
@@ -199,7 +274,9 @@ class OrderModel:
             els, changes = dmf_elements(effects, p, values=self.values(base), band=self.band)
             for load in np.unique(d.load):
                 rows = np.nonzero(d.load == load)[0]
-                model = self.preset.build({**self.overrides, **(base or {}), **changes, self.load_parameter: float(load)})
+                model = self.preset.build(
+                    {**self.overrides, **(base or {}), **changes, self.load_parameter: float(load)}
+                )
                 model = model.with_elements(*els)
                 speeds = np.unique(d.speed_rpm[rows])
                 orders = tuple(np.unique(d.order[rows]).tolist())
@@ -207,8 +284,14 @@ class OrderModel:
                 tw = f"{DMF['spring']}.twist"
                 has_spring = any(e.name == DMF["spring"] for e in model.elements)
                 sig_all = signals + ((tw,) if has_spring and tw not in signals else ())
-                tr = order_track(model, speeds=speeds * RPM, orders=orders, signals=sig_all, tol=self.tol,
-                                 samples_per_period=self.samples)
+                tr = order_track(
+                    model,
+                    speeds=speeds * RPM,
+                    orders=orders,
+                    signals=sig_all,
+                    tol=self.tol,
+                    samples_per_period=self.samples,
+                )
                 for i in rows:
                     si = int(np.searchsorted(speeds, d.speed_rpm[i]))
                     out[i] = tr.amplitudes[d.signal[i]][si, orders.index(d.order[i])]
@@ -257,12 +340,16 @@ class _Batch:
                 om.cache[om.key(*j)] = (out, twist)
                 om.evaluations += 1
                 om.seconds += s
-                self.say(frac[0] + (frac[1] - frac[0]) * (i + 1) / n, f"{label}: {i + 1} of {len(todo)} core evaluations")
+                self.say(
+                    frac[0] + (frac[1] - frac[0]) * (i + 1) / n, f"{label}: {i + 1} of {len(todo)} core evaluations"
+                )
         else:
             for i, j in enumerate(todo):
                 self.check()
                 om.amplitudes(j[0], j[1], base=j[2])
-                self.say(frac[0] + (frac[1] - frac[0]) * (i + 1) / n, f"{label}: {i + 1} of {len(todo)} core evaluations")
+                self.say(
+                    frac[0] + (frac[1] - frac[0]) * (i + 1) / n, f"{label}: {i + 1} of {len(todo)} core evaluations"
+                )
         return [om.amplitudes(j[0], j[1], base=j[2]) for j in jobs]
 
 
@@ -290,11 +377,12 @@ def read_order_data(source, *, delimiter: str = ",", decimal: str = ".") -> Orde
     amp = np.asarray(tr.amplitude, float)
     bad = np.nonzero(amp <= 0)[0]
     if bad.size:
-        raise MeasurementError("order amplitudes must be > 0 for the (logarithmic) comparison", row=int(bad[0]) + 2,
-                               column="amplitude")
+        raise MeasurementError(
+            "order amplitudes must be > 0 for the (logarithmic) comparison", row=int(bad[0]) + 2, column="amplitude"
+        )
     sig = np.array(tr.signal, dtype=object)
     if std is not None:
-        sigma, src = float(np.sqrt(np.mean(std ** 2))), "column amplitude_std"
+        sigma, src = float(np.sqrt(np.mean(std**2))), "column amplitude_std"
     else:
         # residual of a quadratic in ln(speed) of each track's ln A (a power law and a gentle bend are
         # signal, not noise), pooled with the degrees of freedom; conservative near a resonance
@@ -315,14 +403,24 @@ def read_order_data(source, *, delimiter: str = ",", decimal: str = ".") -> Orde
                 ss += best
                 dof += int(m.sum()) - 4
         if dof:
-            sigma, src = math.sqrt(ss / dof), (f"scatter about a quadratic in ln(speed) per track, the worst point left "
-                                               f"out ({dof} degrees of freedom)")
+            sigma, src = (
+                math.sqrt(ss / dof),
+                (
+                    f"scatter about a quadratic in ln(speed) per track, the worst point left "
+                    f"out ({dof} degrees of freedom)"
+                ),
+            )
         else:
             sigma, src = 0.02, "assumed (2 %)"
-    return OrderData(load=np.asarray(tr.load, float), signal=sig, order=np.asarray(tr.order, float),
-                     speed_rpm=np.asarray(tr.speed_rpm, float), amplitude=amp, sigma=max(sigma, 0.002),
-                     noise_source=src)
-
+    return OrderData(
+        load=np.asarray(tr.load, float),
+        signal=sig,
+        order=np.asarray(tr.order, float),
+        speed_rpm=np.asarray(tr.speed_rpm, float),
+        amplitude=amp,
+        sigma=max(sigma, 0.002),
+        noise_source=src,
+    )
 
 
 class _Surface:
@@ -330,6 +428,7 @@ class _Surface:
 
     def __init__(self, xs, ys):
         from scipy.interpolate import PchipInterpolator
+
         self.lo, self.hi = float(xs[0]), float(xs[-1])
         self.f = PchipInterpolator(np.asarray(xs), np.log(np.asarray(ys)), axis=0)
 
@@ -347,7 +446,7 @@ def profile_interval(chi2_of, x_hat, lo, hi, *, rise, n_grid=121):
     i0 = int(np.argmin(f))
     level = float(f[i0]) + rise
 
-    def cross(a, b):                  # f(a) ≤ level < f(b)
+    def cross(a, b):  # f(a) ≤ level < f(b)
         fa = chi2_of(a) - level
         for _ in range(40):
             m = 0.5 * (a + b)
@@ -357,6 +456,7 @@ def profile_interval(chi2_of, x_hat, lo, hi, *, rise, n_grid=121):
             else:
                 b = m
         return 0.5 * (a + b)
+
     i = i0
     while i > 0 and f[i - 1] <= level:
         i -= 1
@@ -364,7 +464,9 @@ def profile_interval(chi2_of, x_hat, lo, hi, *, rise, n_grid=121):
     j = i0
     while j < grid.size - 1 and f[j + 1] <= level:
         j += 1
-    high, open_high = (float(grid[-1]), True) if j == grid.size - 1 else (cross(float(grid[j]), float(grid[j + 1])), False)
+    high, open_high = (
+        (float(grid[-1]), True) if j == grid.size - 1 else (cross(float(grid[j]), float(grid[j + 1])), False)
+    )
     return low, high, open_low, open_high
 
 
@@ -377,11 +479,12 @@ def _scan_interval(points, x_best, level, limits):
     cs = [p[1] for p in pts]
     i0 = min(range(len(xs)), key=lambda i: abs(xs[i] - x_best))
 
-    def between(i, j):               # i accepted, j rejected
+    def between(i, j):  # i accepted, j rejected
         if cs[j] == cs[i]:
             return xs[j]
         t = (level - cs[i]) / (cs[j] - cs[i])
         return xs[i] + max(0.0, min(1.0, t)) * (xs[j] - xs[i])
+
     i = i0
     while i > 0 and cs[i - 1] <= level:
         i -= 1
@@ -407,13 +510,13 @@ class _Additive:
 class BaselineCalibration:
     """Step (a) on order tracks: the calibrated preset parameters and the local model around them."""
 
-    keys: tuple                 # calibrated preset parameters (BASELINE_CALIBRATION present in the preset)
-    values: dict                # calibrated values [preset units]
-    nominal: dict               # the preset's values (with overrides) [preset units]
-    box: dict                   # bounds of the per-fold refits [preset units]
-    J: np.ndarray               # ∂ln A/∂value at the calibrated point (rows × keys) [1/preset unit]
-    A: np.ndarray               # amplitudes of the calibrated baseline
-    ident: object               # dmflab.calibration.Identification (None when nothing is calibrated)
+    keys: tuple  # calibrated preset parameters (BASELINE_CALIBRATION present in the preset)
+    values: dict  # calibrated values [preset units]
+    nominal: dict  # the preset's values (with overrides) [preset units]
+    box: dict  # bounds of the per-fold refits [preset units]
+    J: np.ndarray  # ∂ln A/∂value at the calibrated point (rows × keys) [1/preset unit]
+    A: np.ndarray  # amplitudes of the calibrated baseline
+    ident: object  # dmflab.calibration.Identification (None when nothing is calibrated)
 
     def shift(self, v: dict) -> np.ndarray:
         """ln A(v) − ln A(values), linear in the calibrated parameters."""
@@ -422,8 +525,18 @@ class BaselineCalibration:
         return self.J @ np.array([v[k] - self.values[k] for k in self.keys])
 
 
-def calibrate_baseline(om: OrderModel, y, sig, *, keys=BASELINE_CALIBRATION, executor=None, batch=None, cancel=None,
-                       max_nfev: int = 5, diff_step: float = 0.01) -> BaselineCalibration:
+def calibrate_baseline(
+    om: OrderModel,
+    y,
+    sig,
+    *,
+    keys=BASELINE_CALIBRATION,
+    executor=None,
+    batch=None,
+    cancel=None,
+    max_nfev: int = 5,
+    diff_step: float = 0.01,
+) -> BaselineCalibration:
     """Fit the preset's DMF damping (`keys`, default c_dmf [N·m·s/rad] and T_hyst [N·m]) to the
     measured log-amplitudes y with dmflab.calibration.identify on the core (no global search: the
     preset's values start a trust-region least-squares fit within the preset's ranges; forward
@@ -439,8 +552,16 @@ def calibrate_baseline(om: OrderModel, y, sig, *, keys=BASELINE_CALIBRATION, exe
     bounds = {k: (om.preset.parameter(k).low, om.preset.parameter(k).high) for k in keys}
     x0 = {k: float(nominal[k]) for k in keys}
     res = _BaselineResiduals(om, y, sig)
-    ident = identify(res, bounds=bounds, x0=x0, global_search=None, max_nfev=max_nfev, diff_step=diff_step,
-                     executor=executor, cancel=cancel)
+    ident = identify(
+        res,
+        bounds=bounds,
+        x0=x0,
+        global_search=None,
+        max_nfev=max_nfev,
+        diff_step=diff_step,
+        executor=executor,
+        cancel=cancel,
+    )
     vals = {k: float(ident.values[k]) for k in keys}
     steps = {}
     for k in keys:
@@ -448,7 +569,11 @@ def calibrate_baseline(om: OrderModel, y, sig, *, keys=BASELINE_CALIBRATION, exe
         h = diff_step * (hi - lo)
         steps[k] = h if vals[k] + h <= hi else -h
     jobs = [((), {}, vals)] + [((), {}, {**vals, k: vals[k] + steps[k]}) for k in keys]
-    outs = batch.run(jobs, label="baseline Jacobian") if batch is not None else [om.amplitudes(*j[:2], base=j[2]) for j in jobs]
+    outs = (
+        batch.run(jobs, label="baseline Jacobian")
+        if batch is not None
+        else [om.amplitudes(*j[:2], base=j[2]) for j in jobs]
+    )
     A = outs[0]
     J = np.column_stack([(np.log(o) - np.log(A)) / steps[k] for k, o in zip(keys, outs[1:])])
     box = {}
@@ -456,8 +581,9 @@ def calibrate_baseline(om: OrderModel, y, sig, *, keys=BASELINE_CALIBRATION, exe
         lo, hi = bounds[k]
         d = max(0.5 * abs(vals[k]), 0.05 * (hi - lo))
         box[k] = (max(lo, vals[k] - d), min(hi, vals[k] + d))
-    return BaselineCalibration(keys=keys, values=vals, nominal={k: float(nominal[k]) for k in keys}, box=box, J=J, A=A,
-                               ident=ident)
+    return BaselineCalibration(
+        keys=keys, values=vals, nominal={k: float(nominal[k]) for k in keys}, box=box, J=J, A=A, ident=ident
+    )
 
 
 def _designs(om, cal, twist, pool, data, *, base=None, current=(), cur_p=None):
@@ -481,34 +607,62 @@ def _designs(om, cal, twist, pool, data, *, base=None, current=(), cur_p=None):
             continue
         if c in REDUNDANT_WITH and REDUNDANT_WITH[c] in cal.keys:
             k = REDUNDANT_WITH[c]
-            not_ranked.append(dict(name=c, reason=f"the calibrated baseline already fits the preset's own {k} "
-                                   f"({om.preset.parameter(k).description}); a second such element in parallel is "
-                                   "the same parameter"))
+            not_ranked.append(
+                dict(
+                    name=c,
+                    reason=f"the calibrated baseline already fits the preset's own {k} "
+                    f"({om.preset.parameter(k).description}); a second such element in parallel is "
+                    "the same parameter",
+                )
+            )
             continue
         if c == "clearance":
-            not_ranked.append(dict(name=c, reason="no load's DMF twist passes through zero (mean twists "
-                                   + ", ".join(f"{t:.1f}°" for t in tw) + ", oscillating by well under a degree): a free "
-                                   "play at zero twist only shifts the mean twist and leaves the order amplitudes as "
-                                   "they are" if tw and min(tw) > 1.0 else
-                                   "a free play would replace the preset's tabulated arc spring, which is not built here"))
+            not_ranked.append(
+                dict(
+                    name=c,
+                    reason="no load's DMF twist passes through zero (mean twists "
+                    + ", ".join(f"{t:.1f}°" for t in tw)
+                    + ", oscillating by well under a degree): a free "
+                    "play at zero twist only shifts the mean twist and leaves the order amplitudes as "
+                    "they are"
+                    if tw and min(tw) > 1.0
+                    else "a free play would replace the preset's tabulated arc spring, which is not built here",
+                )
+            )
             continue
         if c == "spring_mass":
-            not_ranked.append(dict(name=c, reason="the preset's arc spring is one tabulated two-stage element; splitting "
-                                   "it around an inertia is not built for presets"))
+            not_ranked.append(
+                dict(
+                    name=c,
+                    reason="the preset's arc spring is one tabulated two-stage element; splitting "
+                    "it around an inertia is not built for presets",
+                )
+            )
             continue
         if c not in ORDER_CANDIDATES:
             not_ranked.append(dict(name=c, reason="not expressible on the preset's DMF"))
             continue
         if c == "stiffening_stage":
             if not tw:
-                not_ranked.append(dict(name=c, reason=f"the preset has no element {DMF['spring']!r} whose twist places a knee"))
+                not_ranked.append(
+                    dict(name=c, reason=f"the preset has no element {DMF['spring']!r} whose twist places a knee")
+                )
                 continue
             edges = [0.5 * tw[0]] + [0.5 * (tw[i] + tw[i + 1]) for i in range(len(tw) - 1)]
             # the DMF's own stiffest stage sets the scale (driveline-4cyl: k2_arc × stiff_scale)
-            k_ref = max(float(vals.get("k1_arc", 10.0)), float(vals.get("k2_arc", 0.0)) * float(vals.get("stiff_scale", 1.0)))
+            k_ref = max(
+                float(vals.get("k1_arc", 10.0)), float(vals.get("k2_arc", 0.0)) * float(vals.get("stiff_scale", 1.0))
+            )
             for knee in edges:
-                designs.append((c, {"stiffening_stage.knee_deg": knee}, "stiffening_stage.stiffness_Nm_per_deg",
-                                [0.0, 0.25 * k_ref, 0.75 * k_ref, 1.5 * k_ref, 3.0 * k_ref], None))
+                designs.append(
+                    (
+                        c,
+                        {"stiffening_stage.knee_deg": knee},
+                        "stiffening_stage.stiffness_Nm_per_deg",
+                        [0.0, 0.25 * k_ref, 0.75 * k_ref, 1.5 * k_ref, 3.0 * k_ref],
+                        None,
+                    )
+                )
         elif c == "viscous_damping":
             designs.append((c, {}, "viscous_damping.damping_Nms_per_deg", [0.0, 0.002, 0.008, 0.03], None))
         elif c == "coulomb_friction":
@@ -520,27 +674,51 @@ def _designs(om, cal, twist, pool, data, *, base=None, current=(), cur_p=None):
             designs.append((c, {}, "centrifugal_friction.torque_at_1000rpm_Nm", [0.0, 0.3, 1.0, 3.0], None))
         elif c == "angle_dependent_friction":
             if DMF["spring"] not in names or DMF["k_soft"] not in vals:
-                not_ranked.append(dict(name=c, reason=f"the preset has no arc spring {DMF['spring']!r} with a soft rate "
-                                       f"{DMF['k_soft']!r} to take the normal force from"))
+                not_ranked.append(
+                    dict(
+                        name=c,
+                        reason=f"the preset has no arc spring {DMF['spring']!r} with a soft rate "
+                        f"{DMF['k_soft']!r} to take the normal force from",
+                    )
+                )
                 continue
             designs.append((c, {}, "angle_dependent_friction.p1_Nm_per_deg", [0.0, 0.1, 0.3, 1.0], None))
         elif c == "stiction":
             tc = float(vals.get(DMF["t_hyst"], 0.0))
             if tc <= 0.05:
-                not_ranked.append(dict(name=c, reason=f"the (calibrated) DMF has no hysteresis friction "
-                                       f"({DMF['t_hyst']} = {tc:.3g} N·m) for a breakaway to build on"))
+                not_ranked.append(
+                    dict(
+                        name=c,
+                        reason=f"the (calibrated) DMF has no hysteresis friction "
+                        f"({DMF['t_hyst']} = {tc:.3g} N·m) for a breakaway to build on",
+                    )
+                )
                 continue
             zero = (tuple(current) + ("stiction",), {**cur_p, "stiction.breakaway_excess_Nm": 0.0}, base)
             for vs in STRIBECK_SCAN:
-                designs.append((c, {"stiction.stribeck_speed_deg_s": vs}, "stiction.breakaway_excess_Nm",
-                                [0.0, 1.0 * tc, 3.0 * tc], zero))
+                designs.append(
+                    (
+                        c,
+                        {"stiction.stribeck_speed_deg_s": vs},
+                        "stiction.breakaway_excess_Nm",
+                        [0.0, 1.0 * tc, 3.0 * tc],
+                        zero,
+                    )
+                )
         elif c == "fractional_damping":
             f = data.order * data.speed_rpm / 60.0
             fc = float(np.exp(np.mean(np.log(f))))
             for beta in FRACTIONAL_SCAN:
                 # nodes by the magnitude |b(iω)^β| at the data's mean forcing frequency: 0, 3, 12 N·m/°
-                designs.append((c, {"fractional_damping.order": beta}, "fractional_damping.coefficient_1Hz_Nm_per_deg",
-                                [0.0, 3.0 / fc ** beta, 12.0 / fc ** beta], None))
+                designs.append(
+                    (
+                        c,
+                        {"fractional_damping.order": beta},
+                        "fractional_damping.coefficient_1Hz_Nm_per_deg",
+                        [0.0, 3.0 / fc**beta, 12.0 / fc**beta],
+                        None,
+                    )
+                )
     return designs, not_ranked
 
 
@@ -550,26 +728,44 @@ def _param_entry(value, unit, se):
     return dict(value=float(value), unit=unit, stderr=se, ci95=[float(value - 1.96 * se), float(value + 1.96 * se)])
 
 
-def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, load_parameter="throttle",
-                          folds=4, seed=0, progress=None, cancel=None, candidates=None, executor=None,
-                          calibrate=BASELINE_CALIBRATION, delimiter=",", decimal=".", max_steps=2):
+def diagnose_order_tracks(
+    source,
+    *,
+    baseline=(),
+    model=None,
+    overrides=None,
+    load_parameter="throttle",
+    folds=4,
+    seed=0,
+    progress=None,
+    cancel=None,
+    candidates=None,
+    executor=None,
+    calibrate=BASELINE_CALIBRATION,
+    delimiter=",",
+    decimal=".",
+    max_steps=2,
+):
     """Steps a–e on order tracks against a preset (module docstring). calibrate: the preset
     parameters fitted in step (a) (default: the DMF damping; () leaves the preset as given);
     max_steps: effects named at most (one per step); executor: concurrent.futures executor for the
     core evaluations (at most its workers in parallel)."""
-    from .workflow import DiagnosisReport, _is_cancelled, own_evidence, significance, threshold, verdict_for
     from ..errors import Cancelled
+    from .workflow import DiagnosisReport, _is_cancelled, own_evidence, significance, threshold, verdict_for
 
     if not model:
         raise ParameterError("model", "order tracks are diagnosed against a preset: give --model (e.g. driveline-4cyl)")
     if baseline:
-        raise ParameterError("baseline", "for order tracks the baseline is the preset itself (leave --baseline empty)",
-                             ",".join(baseline))
+        raise ParameterError(
+            "baseline",
+            "for order tracks the baseline is the preset itself (leave --baseline empty)",
+            ",".join(baseline),
+        )
     t_start = time.perf_counter()
     data = source if isinstance(source, OrderData) else read_order_data(source, delimiter=delimiter, decimal=decimal)
     om = OrderModel(data, model, overrides, load_parameter)
     for k in calibrate:
-        om.preset.parameter(k)                      # a clear error for a parameter the preset lacks
+        om.preset.parameter(k)  # a clear error for a parameter the preset lacks
     say = progress or (lambda f, m: None)
     n = data.amplitude.size
     y = np.log(data.amplitude)
@@ -597,8 +793,15 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
 
     # ---------------------------------------------------------------- (a) calibrate the baseline
     say(0.02, "calibrating the baseline: " + (", ".join(calibrate) or "nothing"))
-    cal = calibrate_baseline(om, y, sig, keys=tuple(calibrate), executor=executor, batch=batch,
-                             cancel=(lambda: _is_cancelled(cancel)) if cancel is not None else None)
+    cal = calibrate_baseline(
+        om,
+        y,
+        sig,
+        keys=tuple(calibrate),
+        executor=executor,
+        batch=batch,
+        cancel=(lambda: _is_cancelled(cancel)) if cancel is not None else None,
+    )
     A0, twist = om.amplitudes((), {}, base=cal.values, with_means=True)
     check()
     g_pre, g_pre_rows = gap_of(A_pre)
@@ -610,8 +813,10 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     def fit_base(rows):
         if not cal.keys:
             return {}
+
         def res(v):
             return (lnA0[rows] + cal.shift(v)[rows] - y[rows]) / sig
+
         ident, _, _ = fit_multistart(res, cal.box, [dict(cal.values)], maxiter=50, seed=seed)
         return dict(ident.values)
 
@@ -649,6 +854,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         if not cal.keys:
             return float(b @ b)
         from scipy.optimize import lsq_linear
+
         box = box_around(ref)
         lo = np.array([box[kk][0] - ref[kk] for kk in cal.keys])
         hi = np.array([box[kk][1] - ref[kk] for kk in cal.keys])
@@ -661,8 +867,12 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         S, key, xs, ref = surf["S"], surf["key"], surf["xs"], surf["ref"]
 
         def res(v):
-            return ((S(v[key])[rows] + shift(v, ref, surf.get("J"))[rows] - y[rows]) / sig if cal.keys else
-                    (S(v[key])[rows] - y[rows]) / sig)
+            return (
+                (S(v[key])[rows] + shift(v, ref, surf.get("J"))[rows] - y[rows]) / sig
+                if cal.keys
+                else (S(v[key])[rows] - y[rows]) / sig
+            )
+
         bounds = {**box_around(ref), key: (xs[0], xs[-1])}
         # started from every node: with the damping free the surface has local minima (a weak stage
         # plus more damping against the true stage with the damping as it was); surface fits are cheap
@@ -677,13 +887,17 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
 
     def cv_current(lnA, ref, J=None):
         """held-out ln A of a model whose only free parameters are the damping (linearised around ref)."""
+
         def fold(train):
             if not cal.keys:
                 return lnA
+
             def res(v):
                 return (lnA[train] + shift(v, ref, J)[train] - y[train]) / sig
+
             ident, _, _ = fit_multistart(res, box_around(ref), [dict(ref)], maxiter=50, seed=seed)
             return lnA + shift(dict(ident.values), ref, J)
+
         return cv_of(fold)
 
     def node_job(cur, c, fixed, key, x):
@@ -693,8 +907,17 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         """ln A on top of the current model through its (already evaluated) core nodes xs."""
         ys = [om.amplitudes(*zero[:2], base=zero[2]) if zero else np.exp(cur["lnA"])]
         ys += [om.amplitudes(*node_job(cur, c, fixed, key, x)[:2], base=cur["base"]) for x in xs[1:]]
-        return dict(c=c, fixed=fixed, key=key, xs=list(xs), S=_Surface(xs, ys), ref=dict(cur["base"]),
-                    J=cur.get("J"), kind="core", zero=zero)
+        return dict(
+            c=c,
+            fixed=fixed,
+            key=key,
+            xs=list(xs),
+            S=_Surface(xs, ys),
+            ref=dict(cur["base"]),
+            J=cur.get("J"),
+            kind="core",
+            zero=zero,
+        )
 
     def exact_surfaces(designs, cur, label, frac):
         """Surfaces of `designs` on top of the current model by core evaluations, each refined once."""
@@ -738,17 +961,29 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             for s in dict.fromkeys(data.signal[data.load == load].tolist()):
                 for o in np.unique(data.order[(data.load == load) & (data.signal == s)]):
                     m = (data.load == load) & (data.signal == s) & (data.order == o)
-                    worst.append(dict(name=f"{s} order {o:g} at load {load:g}", reduced_chi2=float(np.mean(r2[m])),
-                                      gap=float(np.sqrt(np.mean(e[m] ** 2)))))
+                    worst.append(
+                        dict(
+                            name=f"{s} order {o:g} at load {load:g}",
+                            reduced_chi2=float(np.mean(r2[m])),
+                            gap=float(np.sqrt(np.mean(e[m] ** 2))),
+                        )
+                    )
         worst.sort(key=lambda t: -t["reduced_chi2"])
         lo_s, hi_s = float(speeds.min()), float(speeds.max())
         edges = [lo_s + (hi_s - lo_s) * i / 3.0 for i in range(4)]
         regions = []
         for i, nm in enumerate(("low", "mid", "high")):
-            m = (data.speed_rpm >= edges[i]) & ((data.speed_rpm < edges[i + 1]) if i < 2 else (data.speed_rpm <= edges[3]))
+            m = (data.speed_rpm >= edges[i]) & (
+                (data.speed_rpm < edges[i + 1]) if i < 2 else (data.speed_rpm <= edges[3])
+            )
             if m.any():
-                regions.append(dict(name=f"{nm} speeds {edges[i]:.0f}–{edges[i + 1]:.0f} rpm",
-                                    gap=float(np.sqrt(np.mean(e[m] ** 2))), reduced_chi2=float(np.mean(r2[m]))))
+                regions.append(
+                    dict(
+                        name=f"{nm} speeds {edges[i]:.0f}–{edges[i + 1]:.0f} rpm",
+                        gap=float(np.sqrt(np.mean(e[m] ** 2))),
+                        reduced_chi2=float(np.mean(r2[m])),
+                    )
+                )
         regions.sort(key=lambda r: -r["gap"])
         return worst, regions
 
@@ -763,16 +998,30 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             v = dict(ident.values)
             fold_values.append(float(v[surf["key"]]))
             return surf["S"](v[surf["key"]]) + shift(v, surf["ref"], surf.get("J"))
+
         pred = cv_of(fold)
         chi = chi2(pred)
         g, g_rows = gap_of(np.exp(pred))
         p_extra = len(EFFECTS[surf["c"]].params)
         sgn = significance(cur["chi2_cv"], chi, n)
-        return dict(name=surf["c"], fixed=surf["fixed"], gap=g, gap_cv=g, chi2_cv=chi, reduced_chi2=chi / n,
-                    added_parameters=p_extra, score=chi + math.log(n) * p_extra, significance=sgn,
-                    threshold=threshold(n, p_extra), significant=bool(sgn > threshold(n, p_extra)),
-                    surface=surf["kind"], fold_values={surf["key"]: fold_values}, _surf=surf, _pred=pred,
-                    _rows=g_rows)
+        return dict(
+            name=surf["c"],
+            fixed=surf["fixed"],
+            gap=g,
+            gap_cv=g,
+            chi2_cv=chi,
+            reduced_chi2=chi / n,
+            added_parameters=p_extra,
+            score=chi + math.log(n) * p_extra,
+            significance=sgn,
+            threshold=threshold(n, p_extra),
+            significant=bool(sgn > threshold(n, p_extra)),
+            surface=surf["kind"],
+            fold_values={surf["key"]: fold_values},
+            _surf=surf,
+            _pred=pred,
+            _rows=g_rows,
+        )
 
     def judge(entry, family, cur, tw_range):
         fit = named_fit(entry["_surf"], family, cur)
@@ -786,7 +1035,7 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         95 % interval, evaluated with the damping as fitted with it, and ∂ln A/∂damping there; the
         entry cross-validated and judged again on that local surface → (entry or None if it fails)."""
         surf = win["_surf"]
-        c, fixed, key, xs = surf["c"], surf["fixed"], surf["key"], surf["xs"]
+        c, fixed, key = surf["c"], surf["fixed"], surf["key"]
         p = win["_fit"]["params"][key]
         x_hat = float(p["value"])
         h = 0.5 * (p["ci95"][1] - p["ci95"][0])
@@ -806,10 +1055,12 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         jobs += [(centre[0], centre[1], {**base_w, kk: base_w[kk] + steps_[kk]}) for kk in cal.keys]
         outs = batch.run(jobs, label="recentring the named effect's surface")
         ys, A_c = outs[:3], outs[1]
-        J = (np.column_stack([(np.log(o) - np.log(A_c)) / steps_[kk] for kk, o in zip(cal.keys, outs[3:])])
-             if cal.keys else None)
-        s2 = dict(c=c, fixed=fixed, key=key, xs=nodes, S=_Surface(nodes, ys), ref=base_w, J=J, kind="core",
-                  zero=None)
+        J = (
+            np.column_stack([(np.log(o) - np.log(A_c)) / steps_[kk] for kk, o in zip(cal.keys, outs[3:])])
+            if cal.keys
+            else None
+        )
+        s2 = dict(c=c, fixed=fixed, key=key, xs=nodes, S=_Surface(nodes, ys), ref=base_w, J=J, kind="core", zero=None)
         family = [s2 if s_["c"] == c and s_["fixed"] == fixed else s_ for s_ in surfaces if s_["c"] == c]
         entry = judge(cv_entry(s2, cur), family, cur, tw_range)
         entry["_root"] = win["_root"]
@@ -831,10 +1082,21 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             if entry is None:
                 break
             box = box_around(best["_fit"]["base"])
-            moved = max((abs(entry["_fit"]["base"][kk] - best["_fit"]["base"][kk]) / max(1e-12, box[kk][1] - box[kk][0])
-                         for kk in cal.keys), default=0.0)
-            history.append(dict(nodes=[float(x) for x in entry["_surf"]["xs"]], damping=dict(entry["_fit"]["base"]),
-                                gap_cv=entry["gap"], damping_moved=float(moved)))
+            moved = max(
+                (
+                    abs(entry["_fit"]["base"][kk] - best["_fit"]["base"][kk]) / max(1e-12, box[kk][1] - box[kk][0])
+                    for kk in cal.keys
+                ),
+                default=0.0,
+            )
+            history.append(
+                dict(
+                    nodes=[float(x) for x in entry["_surf"]["xs"]],
+                    damping=dict(entry["_fit"]["base"]),
+                    gap_cv=entry["gap"],
+                    damping_moved=float(moved),
+                )
+            )
             best = entry
             if moved < 0.02:
                 break
@@ -851,8 +1113,11 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             if r["name"] not in seen:
                 seen.add(r["name"])
                 ranked.append(judge(r, [s_ for s_ in surfaces if s_["c"] == r["name"]], cur, tw_range))
-        rejected = [dict(name=r["name"], reason=r["own_evidence_reason"]) for r in ranked
-                    if r["significant"] and not r["own_evidence"]]
+        rejected = [
+            dict(name=r["name"], reason=r["own_evidence_reason"])
+            for r in ranked
+            if r["significant"] and not r["own_evidence"]
+        ]
         winner = next((r for r in ranked if r["significant"] and r["own_evidence"]), None)
         if winner is not None:
             i = ranked.index(winner)
@@ -874,10 +1139,12 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         if math.isfinite(se) and se > 0 and not at_bound:
             params[key] = dict(_param_entry(x_hat, _unit(key), se), interval="wald")
         else:
-            lo, hi, open_lo, open_hi = profile_interval(lambda x: damping_profile(surf["S"](x), ref, J=surf.get("J")), x_hat,
-                                                        xs[0], xs[-1], rise=rise)
-            params[key] = dict(value=x_hat, unit=_unit(key), stderr=(hi - lo) / (2 * 1.96), ci95=[lo, hi],
-                               interval="profile")
+            lo, hi, open_lo, open_hi = profile_interval(
+                lambda x: damping_profile(surf["S"](x), ref, J=surf.get("J")), x_hat, xs[0], xs[-1], rise=rise
+            )
+            params[key] = dict(
+                value=x_hat, unit=_unit(key), stderr=(hi - lo) / (2 * 1.96), ci95=[lo, hi], interval="profile"
+            )
             if open_hi:
                 params[key]["note"] = "the profile does not rise enough within the surface's nodes: at least this wide"
         # shape parameters fixed per design: profile χ² over the scanned values (each fitted on all rows)
@@ -892,8 +1159,10 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                 ok = [_knee_interval(f[kk], tw) for f, cst in costs if cst <= best + rise]
                 lo_hi = _knee_interval(vv, tw)
                 lo_hi = (min([lo_hi[0]] + [a for a, _ in ok]), max([lo_hi[1]] + [b for _, b in ok]))
-                note = ("between the mean DMF twists of the loads: order tracks at these loads cannot place it closer "
-                        "(profile over the scanned knees)")
+                note = (
+                    "between the mean DMF twists of the loads: order tracks at these loads cannot place it closer "
+                    "(profile over the scanned knees)"
+                )
             else:
                 pts = sorted((f[kk], cst) for f, cst in costs)
                 if kk == "fractional_damping.order":
@@ -901,14 +1170,35 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                     pts.append((1.0, damping_profile(cur["lnA"], cur["base"], J=cur.get("J"))))
                 lo_hi = _scan_interval(pts, vv, best + rise, SCAN_LIMITS.get(kk, (pts[0][0], pts[-1][0])))
                 note = f"the best of the scanned values {_scan_of(kk)}; interval from the profile χ² over the scan"
-            params[kk] = dict(value=vv, unit=_unit(kk), stderr=(lo_hi[1] - lo_hi[0]) / (2 * 1.96), ci95=list(lo_hi),
-                              interval="profile", note=note)
-        return dict(ident=ident, cost=cost, values={**surf["fixed"], key: x_hat},
-                    base={kk: float(v[kk]) for kk in cal.keys}, params=params)
+            params[kk] = dict(
+                value=vv,
+                unit=_unit(kk),
+                stderr=(lo_hi[1] - lo_hi[0]) / (2 * 1.96),
+                ci95=list(lo_hi),
+                interval="profile",
+                note=note,
+            )
+        return dict(
+            ident=ident,
+            cost=cost,
+            values={**surf["fixed"], key: x_hat},
+            base={kk: float(v[kk]) for kk in cal.keys},
+            params=params,
+        )
 
     # the current model of each step: effects and values, damping, exact ln A, twists, χ² in and held out
-    cur = dict(effects=(), p={}, base=dict(cal.values), lnA=lnA0, twist=twist, chi2_in=chi2(lnA0), chi2_cv=chi0,
-               gap_cv=g0, rows=g0_rows, pred=pred0)
+    cur = dict(
+        effects=(),
+        p={},
+        base=dict(cal.values),
+        lnA=lnA0,
+        twist=twist,
+        chi2_in=chi2(lnA0),
+        chi2_cv=chi0,
+        gap_cv=g0,
+        rows=g0_rows,
+        pred=pred0,
+    )
     steps, added, params, evidence = [], [], {}, []
     first_ranking, first_surfaces, exact = None, {}, None
     final = dict(gap=g0, chi2=chi0, pred=pred0, rows=g0_rows)
@@ -918,8 +1208,9 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         check()
         t_step = time.perf_counter()
         tw_range = (min(cur["twist"].values()), max(cur["twist"].values())) if cur["twist"] else None
-        designs, not_ranked_s = _designs(om, cal, cur["twist"], pool, data, base=cur["base"], current=cur["effects"],
-                                         cur_p=cur["p"])
+        designs, not_ranked_s = _designs(
+            om, cal, cur["twist"], pool, data, base=cur["base"], current=cur["effects"], cur_p=cur["p"]
+        )
         screened = []
         if step == 0:
             surfaces = exact_surfaces(designs, cur, "candidate surfaces", step_frac[0])
@@ -932,30 +1223,49 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             # baseline's damping — so the best-screening candidate is always rebuilt)
             surfaces, rebuild, adds = [], [], {}
             for c in dict.fromkeys(d[0] for d in designs):
-                adds[c] = [dict(s_, S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]), ref=dict(cur["base"]),
-                                J=cur.get("J"), kind="additive") for s_ in first_surfaces.get(c, [])]
+                adds[c] = [
+                    dict(
+                        s_,
+                        S=_Additive(s_["S"], cur["lnA"], s_["xs"][0]),
+                        ref=dict(cur["base"]),
+                        J=cur.get("J"),
+                        kind="additive",
+                    )
+                    for s_ in first_surfaces.get(c, [])
+                ]
                 drop = max((cur["chi2_in"] - fit_surface(a, all_rows)[1] for a in adds[c]), default=-math.inf)
                 screened.append(dict(name=c, chi2_drop_in_sample=float(drop)))
             top = max(screened, key=lambda r: r["chi2_drop_in_sample"], default=None)
             for r in screened:
                 c = r["name"]
-                r["rebuilt"] = bool(r["chi2_drop_in_sample"] > 0.5 * threshold(n, len(EFFECTS[c].params))
-                                    or (r is top and r["chi2_drop_in_sample"] > 0))
+                r["rebuilt"] = bool(
+                    r["chi2_drop_in_sample"] > 0.5 * threshold(n, len(EFFECTS[c].params))
+                    or (r is top and r["chi2_drop_in_sample"] > 0)
+                )
                 if r["rebuilt"]:
                     rebuild += [d for d in designs if d[0] == c]
                 else:
                     surfaces += adds[c]
-            surfaces += exact_surfaces(rebuild, cur, f"step {step + 1} surfaces",
-                                       step_frac[min(step, 1)]) if rebuild else []
+            surfaces += (
+                exact_surfaces(rebuild, cur, f"step {step + 1} surfaces", step_frac[min(step, 1)]) if rebuild else []
+            )
         check()
         ranked, winner, rejected = rank(surfaces, cur, tw_range)
         public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranked]
         if first_ranking is None:
             first_ranking = public
-        st = dict(step=step + 1, model=[model] + [f"calibrated {kk}" for kk in cal.keys] + list(cur["effects"]),
-                  gap_cv=cur["gap_cv"], chi2_cv=cur["chi2_cv"], reduced_chi2=cur["chi2_cv"] / n,
-                  localisation=loc if step == 0 else _localise(data, np.exp(cur["lnA"]), cur["twist"]),
-                  ranking=public, skipped=not_ranked_s, rejected=rejected, named=winner["name"] if winner else "none")
+        st = dict(
+            step=step + 1,
+            model=[model] + [f"calibrated {kk}" for kk in cal.keys] + list(cur["effects"]),
+            gap_cv=cur["gap_cv"],
+            chi2_cv=cur["chi2_cv"],
+            reduced_chi2=cur["chi2_cv"] / n,
+            localisation=loc if step == 0 else _localise(data, np.exp(cur["lnA"]), cur["twist"]),
+            ranking=public,
+            skipped=not_ranked_s,
+            rejected=rejected,
+            named=winner["name"] if winner else "none",
+        )
         if step > 0:
             st["screened"] = screened
         if step == 0:
@@ -971,16 +1281,28 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
         exact = gap_of(A_new)[0]
         params.update(fit["params"])
         evidence += _evidence(c, fit["values"], st["localisation"], cur["twist"])
-        st.update(gap_cv_after=winner["gap"], chi2_cv_after=winner["chi2_cv"], gap_after_exact=exact,
-                  parameters=fit["params"])
+        st.update(
+            gap_cv_after=winner["gap"], chi2_cv_after=winner["chi2_cv"], gap_after_exact=exact, parameters=fit["params"]
+        )
         steps.append(st)
         added.append(c)
         final = dict(gap=winner["gap"], chi2=winner["chi2_cv"], pred=winner["_pred"], rows=winner["_rows"])
         lnA_new = np.log(A_new)
         J_new = winner["_surf"].get("J")
-        cur = dict(effects=tuple(cur["effects"]) + (c,), p=new_p, base=fit["base"], lnA=lnA_new, twist=tw_new,
-                   chi2_in=chi2(lnA_new), chi2_cv=winner["chi2_cv"], gap_cv=winner["gap"], rows=winner["_rows"],
-                   pred=winner["_pred"], ident=fit["ident"], J=J_new)
+        cur = dict(
+            effects=tuple(cur["effects"]) + (c,),
+            p=new_p,
+            base=fit["base"],
+            lnA=lnA_new,
+            twist=tw_new,
+            chi2_in=chi2(lnA_new),
+            chi2_cv=winner["chi2_cv"],
+            gap_cv=winner["gap"],
+            rows=winner["_rows"],
+            pred=winner["_pred"],
+            ident=fit["ident"],
+            J=J_new,
+        )
         if step + 1 < max_steps:
             # the next step compares against the exact current model with its damping refitted per fold
             # (the named effects' parameters stay at their all-data fit, for the candidates too)
@@ -993,9 +1315,12 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
     base_params = {}
     for kk in cal.keys:
         se = cal.ident.stderr.get(kk, math.nan)
-        base_params[kk] = dict(_param_entry(cal.values[kk], units[kk], se), preset_value=cal.nominal[kk],
-                               ci95=[float(v) for v in cal.ident.ci95[kk]],
-                               description=om.preset.parameter(kk).description)
+        base_params[kk] = dict(
+            _param_entry(cal.values[kk], units[kk], se),
+            preset_value=cal.nominal[kk],
+            ci95=[float(v) for v in cal.ident.ci95[kk]],
+            description=om.preset.parameter(kk).description,
+        )
     model_params = {**params} if added else dict(base_params)
     # the final model's held-out figures: the last named candidate's cross-validation
     gap_after, chi_after, fin_pred, rows_after = final["gap"], final["chi2"], final["pred"], final["rows"]
@@ -1006,25 +1331,49 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
             model_params[kk] = dict(_param_entry(cur["base"][kk], units[kk], se), preset_value=cal.nominal[kk])
     gn = float(sig)
     if cal.keys:
-        evidence.insert(0, "Baseline calibrated to the tracks (damping only, so that it cannot stand in for a stiffness "
-                        "change): " + ", ".join(f"{kk} {cal.nominal[kk]:.3g} → {cal.values[kk]:.3g} ± "
-                                                f"{base_params[kk]['stderr']:.2g} {units[kk]}" for kk in cal.keys)
-                        + f"; gap of the preset {g_pre:.2%} → {g_cal_in:.2%} ({g0:.2%} held-out). Measured/preset as "
-                        "given: " + ", ".join(f"×{math.exp(float(np.mean(y[data.load == ld] - np.log(A_pre[data.load == ld])))):.2f}"
-                                              f" at load {ld:g}" for ld in np.unique(data.load)) + ".")
+        evidence.insert(
+            0,
+            "Baseline calibrated to the tracks (damping only, so that it cannot stand in for a stiffness "
+            "change): "
+            + ", ".join(
+                f"{kk} {cal.nominal[kk]:.3g} → {cal.values[kk]:.3g} ± {base_params[kk]['stderr']:.2g} {units[kk]}"
+                for kk in cal.keys
+            )
+            + f"; gap of the preset {g_pre:.2%} → {g_cal_in:.2%} ({g0:.2%} held-out). Measured/preset as "
+            "given: "
+            + ", ".join(
+                f"×{math.exp(float(np.mean(y[data.load == ld] - np.log(A_pre[data.load == ld])))):.2f} at load {ld:g}"
+                for ld in np.unique(data.load)
+            )
+            + ".",
+        )
     for st in steps:
         for rj in st["rejected"]:
-            evidence.append(f"Step {st['step']}: {rj['name']} lowers the held-out χ² by more than the noise allows but is "
-                            f"not named: {rj['reason']}.")
-    evidence.append(f"Held-out gap {g0:.2%} before, {gap_after:.2%} after (noise {gn:.2%} per amplitude); "
-                    + (f"exact re-evaluation at the fitted values: {exact:.2%}." if exact is not None else
-                       "no candidate beats what the noise allows on its own evidence."))
+            evidence.append(
+                f"Step {st['step']}: {rj['name']} lowers the held-out χ² by more than the noise allows but is "
+                f"not named: {rj['reason']}."
+            )
+    evidence.append(
+        f"Held-out gap {g0:.2%} before, {gap_after:.2%} after (noise {gn:.2%} per amplitude); "
+        + (
+            f"exact re-evaluation at the fitted values: {exact:.2%}."
+            if exact is not None
+            else "no candidate beats what the noise allows on its own evidence."
+        )
+    )
     listed = [f"{r['name']} ({r['reason']})" for r in not_ranked if "candidates option" not in r["reason"]]
     if listed:
         evidence.append("Not ranked: " + "; ".join(listed) + ".")
     worst_tests, worst_regions = track_stats(fin_pred)
-    verdict = verdict_for(reduced_chi2=chi_after / n, N=n, named=bool(added), gap_after=gap_after, gap_noise=gn,
-                          worst_tests=worst_tests, worst_regions=worst_regions)
+    verdict = verdict_for(
+        reduced_chi2=chi_after / n,
+        N=n,
+        named=bool(added),
+        gap_after=gap_after,
+        gap_noise=gn,
+        worst_tests=worst_tests,
+        worst_regions=worst_regions,
+    )
     # for comparison: the final model held out with only the damping refitted per fold (the named
     # effects' parameters at their all-data fit) — what the next step compared against
     if added and len(steps) > len(added):
@@ -1036,14 +1385,28 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
 
         def rms(e, mm):
             return float(np.sqrt(np.mean(e[mm] ** 2)))
-        tests.append(dict(name=f"load {load:g}", load=float(load), mean_dmf_twist_deg=twist.get(float(load)),
-                          gap_preset=rms(g_pre_rows, m), gap_before=rms(g0_rows, m), gap_after=rms(rows_after, m),
-                          unit="relative amplitude error",
-                          regions=[dict(name=f"{s} order {o:g}",
-                                        gap_preset=rms(g_pre_rows, m & (data.signal == s) & (data.order == o)),
-                                        gap_before=rms(g0_rows, m & (data.signal == s) & (data.order == o)),
-                                        gap_after=rms(rows_after, m & (data.signal == s) & (data.order == o)))
-                                   for s in dict.fromkeys(data.signal[m].tolist()) for o in np.unique(data.order[m])]))
+
+        tests.append(
+            dict(
+                name=f"load {load:g}",
+                load=float(load),
+                mean_dmf_twist_deg=twist.get(float(load)),
+                gap_preset=rms(g_pre_rows, m),
+                gap_before=rms(g0_rows, m),
+                gap_after=rms(rows_after, m),
+                unit="relative amplitude error",
+                regions=[
+                    dict(
+                        name=f"{s} order {o:g}",
+                        gap_preset=rms(g_pre_rows, m & (data.signal == s) & (data.order == o)),
+                        gap_before=rms(g0_rows, m & (data.signal == s) & (data.order == o)),
+                        gap_after=rms(rows_after, m & (data.signal == s) & (data.order == o)),
+                    )
+                    for s in dict.fromkeys(data.signal[m].tolist())
+                    for o in np.unique(data.order[m])
+                ],
+            )
+        )
     comps = []
     for load in np.unique(data.load):
         for s in dict.fromkeys(data.signal[data.load == load].tolist()):
@@ -1051,45 +1414,93 @@ def diagnose_order_tracks(source, *, baseline=(), model=None, overrides=None, lo
                 m = np.nonzero((data.load == load) & (data.signal == s) & (data.order == o))[0]
                 m = m[np.argsort(data.speed_rpm[m])]
                 x = data.speed_rpm[m].tolist()
-                comps.append(dict(name=f"{s} order {o:g} at load {load:g}", measured=dict(x=x, y=data.amplitude[m].tolist()),
-                                  before=dict(x=x, y=A0[m].tolist()), after=dict(x=x, y=A_after[m].tolist()),
-                                  preset=dict(x=x, y=A_pre[m].tolist())))
+                comps.append(
+                    dict(
+                        name=f"{s} order {o:g} at load {load:g}",
+                        measured=dict(x=x, y=data.amplitude[m].tolist()),
+                        before=dict(x=x, y=A0[m].tolist()),
+                        after=dict(x=x, y=A_after[m].tolist()),
+                        preset=dict(x=x, y=A_pre[m].tolist()),
+                    )
+                )
     missing = added[0] if added else "none"
-    calib = dict(parameters=base_params, gap_preset=g_pre, gap_calibrated=g_cal_in, gap_calibrated_cv=g0,
-                 chi2_preset=chi_pre, chi2_calibrated=chi2(lnA0), chi2_calibrated_cv=chi0,
-                 method="dmflab.calibration.identify on the core (trust-region least squares from the preset's values, "
-                        "within its ranges); held-out gap with the damping refitted per fold (linearised)",
-                 correlation=(cal.ident.as_dict()["correlation"] if cal.ident is not None else []),
-                 message=cal.ident.message if cal.ident is not None else "nothing calibrated",
-                 nfev=cal.ident.nfev if cal.ident is not None else 0)
+    calib = dict(
+        parameters=base_params,
+        gap_preset=g_pre,
+        gap_calibrated=g_cal_in,
+        gap_calibrated_cv=g0,
+        chi2_preset=chi_pre,
+        chi2_calibrated=chi2(lnA0),
+        chi2_calibrated_cv=chi0,
+        method="dmflab.calibration.identify on the core (trust-region least squares from the preset's values, "
+        "within its ranges); held-out gap with the damping refitted per fold (linearised)",
+        correlation=(cal.ident.as_dict()["correlation"] if cal.ident is not None else []),
+        message=cal.ident.message if cal.ident is not None else "nothing calibrated",
+        nfev=cal.ident.nfev if cal.ident is not None else 0,
+    )
     say(1.0, "done")
-    return DiagnosisReport(kind="order_tracks", baseline=(), missing_effect=missing,
-                           effects_added=tuple(added), gap_before=g0, gap_after=gap_after, gap_noise=gn,
-                           gap_unit="RMS relative order-amplitude error on held-out speeds", parameters=params,
-                           model_parameters=model_params, baseline_parameters=base_params, ranking=first_ranking,
-                           evidence=evidence, steps=steps, tests=tests, comparisons=comps,
-                           noise=dict(relative_amplitude=sig, source=data.noise_source, residuals=n,
-                                      criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N) "
-                                                "and every defining parameter's 95 % interval excludes the value at "
-                                                "which the effect vanishes (own evidence)"),
-                           data=dict(rows=n, loads=np.unique(data.load).tolist(), speeds_rpm=speeds.tolist(),
-                                     preset=model, load_parameter=load_parameter),
-                           identify=src + " on response surfaces", elapsed_s=time.perf_counter() - t_start,
-                           description=(" + ".join(added) + f" named against the calibrated {model}" if added else
-                                        f"nothing missing against the calibrated {model}"),
-                           extras=dict(gap_preset=g_pre, baseline_calibration=calib, not_ranked=not_ranked,
-                                       gap_after_exact=exact, core_evaluations=om.evaluations,
-                                       core_seconds=om.seconds, verdict=verdict["status"],
-                                       verdict_detail=verdict))
+    return DiagnosisReport(
+        kind="order_tracks",
+        baseline=(),
+        missing_effect=missing,
+        effects_added=tuple(added),
+        gap_before=g0,
+        gap_after=gap_after,
+        gap_noise=gn,
+        gap_unit="RMS relative order-amplitude error on held-out speeds",
+        parameters=params,
+        model_parameters=model_params,
+        baseline_parameters=base_params,
+        ranking=first_ranking,
+        evidence=evidence,
+        steps=steps,
+        tests=tests,
+        comparisons=comps,
+        noise=dict(
+            relative_amplitude=sig,
+            source=data.noise_source,
+            residuals=n,
+            criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N) "
+            "and every defining parameter's 95 % interval excludes the value at "
+            "which the effect vanishes (own evidence)",
+        ),
+        data=dict(
+            rows=n,
+            loads=np.unique(data.load).tolist(),
+            speeds_rpm=speeds.tolist(),
+            preset=model,
+            load_parameter=load_parameter,
+        ),
+        identify=src + " on response surfaces",
+        elapsed_s=time.perf_counter() - t_start,
+        description=(
+            " + ".join(added) + f" named against the calibrated {model}"
+            if added
+            else f"nothing missing against the calibrated {model}"
+        ),
+        extras=dict(
+            gap_preset=g_pre,
+            baseline_calibration=calib,
+            not_ranked=not_ranked,
+            gap_after_exact=exact,
+            core_evaluations=om.evaluations,
+            core_seconds=om.seconds,
+            verdict=verdict["status"],
+            verdict_detail=verdict,
+        ),
+    )
 
 
 def _scan_of(key):
-    return {"stiction.stribeck_speed_deg_s": f"{', '.join(f'{v:g}' for v in STRIBECK_SCAN)} °/s",
-            "fractional_damping.order": ", ".join(f"{v:g}" for v in FRACTIONAL_SCAN)}.get(key, "")
+    return {
+        "stiction.stribeck_speed_deg_s": f"{', '.join(f'{v:g}' for v in STRIBECK_SCAN)} °/s",
+        "fractional_damping.order": ", ".join(f"{v:g}" for v in FRACTIONAL_SCAN),
+    }.get(key, "")
 
 
 def _unit(key):
     from .workflow import UNITS
+
     return UNITS.get(key, "")
 
 
@@ -1106,29 +1517,47 @@ def _localise(data, A0, twist):
         m = data.load == load
         g = float(np.sqrt(np.mean(e[m] ** 2)))
         bias = float(np.mean(np.log(data.amplitude[m] / A0[m])))
-        out["loads"].append(dict(load=float(load), gap=g, mean_log_ratio=bias, mean_dmf_twist_deg=twist.get(float(load))))
+        out["loads"].append(
+            dict(load=float(load), gap=g, mean_log_ratio=bias, mean_dmf_twist_deg=twist.get(float(load)))
+        )
     worst = max(out["loads"], key=lambda r: r["gap"])
     out["worst_load"] = worst["load"]
-    out["text"].append("By load: " + ", ".join(
-        f"{r['load']:g} ({r['mean_dmf_twist_deg']:.1f}° mean DMF twist) {r['gap']:.1%}, measured/model ×{math.exp(r['mean_log_ratio']):.2f}"
-        for r in out["loads"]) + ".")
+    out["text"].append(
+        "By load: "
+        + ", ".join(
+            f"{r['load']:g} ({r['mean_dmf_twist_deg']:.1f}° mean DMF twist) {r['gap']:.1%}, measured/model ×{math.exp(r['mean_log_ratio']):.2f}"
+            for r in out["loads"]
+        )
+        + "."
+    )
     return out
 
 
 #: what each named effect's fitted values mean, in words: template and the values it takes (in order)
 _EVIDENCE = {
-    "stiffening_stage": ("A stiffer DMF at the larger twist only — a further spring stage: +{:.3g} N·m/° beyond a "
-                         "knee between the loads' mean twists (placed at {:.3g}°).", ("stiffness_Nm_per_deg", "knee_deg")),
+    "stiffening_stage": (
+        "A stiffer DMF at the larger twist only — a further spring stage: +{:.3g} N·m/° beyond a "
+        "knee between the loads' mean twists (placed at {:.3g}°).",
+        ("stiffness_Nm_per_deg", "knee_deg"),
+    ),
     "viscous_damping": ("More damping in the DMF: c = {:.3g} N·m·s/°.", ("damping_Nms_per_deg",)),
     "coulomb_friction": ("More DMF hysteresis: T = {:.3g} N·m.", ("torque_Nm",)),
-    "centrifugal_friction": ("DMF friction growing with speed squared (arc springs pressed outward): {:.3g} N·m at "
-                             "1000 rpm.", ("torque_at_1000rpm_Nm",)),
-    "angle_dependent_friction": ("DMF friction growing with the spring torque (redirection forces): p1 = {:.3g} N·m/° "
-                                 "of soft-stage twist.", ("p1_Nm_per_deg",)),
-    "stiction": ("Breakaway above the sliding hysteresis: ΔT = {:.3g} N·m, Stribeck speed {:.3g} °/s (scanned).",
-                 ("breakaway_excess_Nm", "stribeck_speed_deg_s")),
-    "fractional_damping": ("Viscoelastic DMF damping: |b(iω)^β| = {:.3g} N·m/° at 1 Hz, β = {:.3g} (scanned).",
-                           ("coefficient_1Hz_Nm_per_deg", "order")),
+    "centrifugal_friction": (
+        "DMF friction growing with speed squared (arc springs pressed outward): {:.3g} N·m at 1000 rpm.",
+        ("torque_at_1000rpm_Nm",),
+    ),
+    "angle_dependent_friction": (
+        "DMF friction growing with the spring torque (redirection forces): p1 = {:.3g} N·m/° of soft-stage twist.",
+        ("p1_Nm_per_deg",),
+    ),
+    "stiction": (
+        "Breakaway above the sliding hysteresis: ΔT = {:.3g} N·m, Stribeck speed {:.3g} °/s (scanned).",
+        ("breakaway_excess_Nm", "stribeck_speed_deg_s"),
+    ),
+    "fractional_damping": (
+        "Viscoelastic DMF damping: |b(iω)^β| = {:.3g} N·m/° at 1 Hz, β = {:.3g} (scanned).",
+        ("coefficient_1Hz_Nm_per_deg", "order"),
+    ),
 }
 
 
@@ -1136,18 +1565,30 @@ def _evidence(name, vals, loc, twist):
     rows = {r["load"]: r for r in loc["loads"]}
     worst = rows[loc["worst_load"]]
     best = min(rows.values(), key=lambda r: r["gap"])
-    out = [f"The order amplitudes disagree most at load {worst['load']:g} (mean DMF twist {worst['mean_dmf_twist_deg']:.1f}°: "
-           f"measured ×{math.exp(worst['mean_log_ratio']):.2f} the model) and least at load {best['load']:g} "
-           f"({best['mean_dmf_twist_deg']:.1f}°: ×{math.exp(best['mean_log_ratio']):.2f})."]
+    out = [
+        f"The order amplitudes disagree most at load {worst['load']:g} (mean DMF twist {worst['mean_dmf_twist_deg']:.1f}°: "
+        f"measured ×{math.exp(worst['mean_log_ratio']):.2f} the model) and least at load {best['load']:g} "
+        f"({best['mean_dmf_twist_deg']:.1f}°: ×{math.exp(best['mean_log_ratio']):.2f})."
+    ]
     if name in _EVIDENCE:
         template, keys = _EVIDENCE[name]
         out.append(template.format(*(vals[f"{name}.{k}"] for k in keys)))
     return out
 
 
-def simulate_order_tracks(*, preset="driveline-4cyl", hidden: dict | None = None, loads=(0.2, 0.4),
-                          speeds_rpm=tuple(np.linspace(1000.0, 3000.0, 8)), signals=("secondary.speed",),
-                          orders=(2.0,), noise=0.02, seed=0, load_parameter="throttle", overrides=None) -> str:
+def simulate_order_tracks(
+    *,
+    preset="driveline-4cyl",
+    hidden: dict | None = None,
+    loads=(0.2, 0.4),
+    speeds_rpm=tuple(np.linspace(1000.0, 3000.0, 8)),  # noqa: B008 (an immutable tuple)
+    signals=("secondary.speed",),
+    orders=(2.0,),
+    noise=0.02,
+    seed=0,
+    load_parameter="throttle",
+    overrides=None,
+) -> str:
     """CSV text (format iii) of order tracks from the preset plus hidden DMF elements (`hidden`:
     {effect: {param: value}}), with relative noise on the amplitudes."""
     import io
@@ -1156,8 +1597,15 @@ def simulate_order_tracks(*, preset="driveline-4cyl", hidden: dict | None = None
     effects = tuple(hidden or {})
     p = {k: v for d in (hidden or {}).values() for k, v in d.items()}
     rows = np.array([(l, s, o, v) for l in loads for s in signals for o in orders for v in speeds_rpm], dtype=object)
-    data = OrderData(load=rows[:, 0].astype(float), signal=rows[:, 1], order=rows[:, 2].astype(float),
-                     speed_rpm=rows[:, 3].astype(float), amplitude=np.ones(len(rows)), sigma=noise, noise_source="")
+    data = OrderData(
+        load=rows[:, 0].astype(float),
+        signal=rows[:, 1],
+        order=rows[:, 2].astype(float),
+        speed_rpm=rows[:, 3].astype(float),
+        amplitude=np.ones(len(rows)),
+        sigma=noise,
+        noise_source="",
+    )
     A = OrderModel(data, preset, overrides, load_parameter=load_parameter).amplitudes(effects, p)
     out = io.StringIO()
     out.write("load,signal,order,speed_rpm,amplitude\n")

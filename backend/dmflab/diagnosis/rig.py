@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .effects import DEG, EFFECTS, RPM, VOCABULARY, model_keys as _model_keys, rig_torque
+from .effects import DEG, EFFECTS, RPM, VOCABULARY, rig_torque
+from .effects import model_keys as _model_keys
 from .fitting import fit_multistart
 from .measurements import RigDataset
 
@@ -22,17 +23,17 @@ from .measurements import RigDataset
 class Context:
     """Data-derived scales for bounds and starts (engineering units)."""
 
-    k_est: float          # N·m/°, least-squares slope of torque on twist
-    t_half: float         # N·m, largest torque half range
-    th_max: float         # °, largest |twist|
-    rate_max: float       # °/s, largest twist rate
-    speed_max: float      # rpm
+    k_est: float  # N·m/°, least-squares slope of torque on twist
+    t_half: float  # N·m, largest torque half range
+    th_max: float  # °, largest |twist|
+    rate_max: float  # °/s, largest twist rate
+    speed_max: float  # rpm
     n_speeds: int
     n_freqs: int
     crosses_zero: bool
     freq_max: float = 1.0  # Hz
-    amp_min: float = 1.0   # °, smallest amplitude
-    th_min: float = 0.0    # °, smallest |twist| reached (≤ 0 when a test passes zero)
+    amp_min: float = 1.0  # °, smallest amplitude
+    th_min: float = 0.0  # °, smallest |twist| reached (≤ 0 when a test passes zero)
 
 
 class RigProblem:
@@ -46,22 +47,25 @@ class RigProblem:
         self.M = data.bins
         self.w = np.sqrt(self.counts) / self.sigma[:, None]
         self._bin_map = _bin_map(data, self.M * self.r)
-        self._selections = {}          # tests → their sparse bin-averaging matrix (folds reuse theirs)
-        self._subgrids = {}            # tests → their grid (its presliding substeps are computed once)
+        self._selections = {}  # tests → their sparse bin-averaging matrix (folds reuse theirs)
+        self._subgrids = {}  # tests → their grid (its presliding substeps are computed once)
         ts = data.tests
-        th = self.grid.theta[:, self.r // 2::self.r] / DEG
+        th = self.grid.theta[:, self.r // 2 :: self.r] / DEG
         self.theta_bins = th
         k_est = float(np.sum(self.T * th * self.counts) / np.sum(th * th * self.counts))
-        self.ctx = Context(k_est=max(abs(k_est), 1e-6), t_half=float(np.max(self.half)),
-                           th_max=float(max(abs(t.pretwist_deg) + t.amplitude_deg for t in ts)),
-                           rate_max=float(max(2 * math.pi * t.frequency_Hz * t.amplitude_deg for t in ts)),
-                           speed_max=float(max(t.speed_rpm for t in ts)),
-                           n_speeds=len({round(t.speed_rpm, 6) for t in ts}),
-                           n_freqs=len({round(t.frequency_Hz, 6) for t in ts}),
-                           crosses_zero=any(abs(t.pretwist_deg) < t.amplitude_deg for t in ts),
-                           freq_max=float(max(t.frequency_Hz for t in ts)),
-                           amp_min=float(min(t.amplitude_deg for t in ts)),
-                           th_min=float(min(abs(t.pretwist_deg) - t.amplitude_deg for t in ts)))
+        self.ctx = Context(
+            k_est=max(abs(k_est), 1e-6),
+            t_half=float(np.max(self.half)),
+            th_max=float(max(abs(t.pretwist_deg) + t.amplitude_deg for t in ts)),
+            rate_max=float(max(2 * math.pi * t.frequency_Hz * t.amplitude_deg for t in ts)),
+            speed_max=float(max(t.speed_rpm for t in ts)),
+            n_speeds=len({round(t.speed_rpm, 6) for t in ts}),
+            n_freqs=len({round(t.frequency_Hz, 6) for t in ts}),
+            crosses_zero=any(abs(t.pretwist_deg) < t.amplitude_deg for t in ts),
+            freq_max=float(max(t.frequency_Hz for t in ts)),
+            amp_min=float(min(t.amplitude_deg for t in ts)),
+            th_min=float(min(abs(t.pretwist_deg) - t.amplitude_deg for t in ts)),
+        )
 
     #: nuisance terms of a real rig (issue 14 item 3): the friction's presliding compliance is part of
     #: every friction effect, the angle-sensor offset comes with the twist-dependent effects, and a
@@ -89,21 +93,33 @@ class RigProblem:
     def nuisance_report(self, effects, values) -> dict:
         """The rig's nuisance terms of the final model (issue 14 item 3), per test by test_id."""
         from .intervals import interval_table
+
         ids = [t.test_id for t in self.data.tests]
         off = self.offsets(self.predict(effects, values))
-        out = dict(torque_offset_Nm=dict(zip(ids, map(float, off))),
-                   torque_drift_Nm_per_s={t.test_id: float(t.drift) for t in self.data.tests},
-                   outliers_removed={t.test_id: int(t.outliers) for t in self.data.tests},
-                   samples_used={t.test_id: int(np.sum(t.counts)) for t in self.data.tests})
+        out = dict(
+            torque_offset_Nm=dict(zip(ids, map(float, off))),
+            torque_drift_Nm_per_s={t.test_id: float(t.drift) for t in self.data.tests},
+            outliers_removed={t.test_id: int(t.outliers) for t in self.data.tests},
+            samples_used={t.test_id: int(np.sum(t.counts)) for t in self.data.tests},
+        )
         key = "nuisance.angle_offset_deg"
         if key in values:
-            tab = interval_table(self.residual_fn(effects, np.arange(len(ids))), values, self.bounds(effects), [key],
-                                 units={key: "°"}, dof_lost=self.nuisance_dof)[key]
+            tab = interval_table(
+                self.residual_fn(effects, np.arange(len(ids))),
+                values,
+                self.bounds(effects),
+                [key],
+                units={key: "°"},
+                dof_lost=self.nuisance_dof,
+            )[key]
             out["angle_offset_deg"] = dict(value=tab["value"], stderr=tab["stderr"], ci95=tab["ci95"], fitted=True)
         else:
-            out["angle_offset_deg"] = dict(value=0.0, fitted=False,
-                                           reason="no effect of the model depends on the twist itself: an angle "
-                                                  "offset is a constant torque per test, carried by the torque offsets")
+            out["angle_offset_deg"] = dict(
+                value=0.0,
+                fitted=False,
+                reason="no effect of the model depends on the twist itself: an angle "
+                "offset is a constant torque per test, carried by the torque offsets",
+            )
         return out
 
     @property
@@ -150,11 +166,13 @@ class RigProblem:
 
         def fn(values):
             return ((self.predict_measured(effects, values, idx) - Tm) * w).ravel()
+
         return fn
 
     # -------------------------------------------------------------- bounds and starts
     def applicable(self, name: str, current=()) -> tuple[bool, str]:
         from .effects import compatible
+
         c = self.ctx
         ok, why = compatible(set(current) | {name})
         if not ok:
@@ -176,7 +194,7 @@ class RigProblem:
         table = {
             "viscous_damping.damping_Nms_per_deg": (0.0, 2.0 * c.t_half / c.rate_max),
             "coulomb_friction.torque_Nm": (0.0, c.t_half),
-            "centrifugal_friction.torque_at_1000rpm_Nm": (0.0, c.t_half / sp ** 2),
+            "centrifugal_friction.torque_at_1000rpm_Nm": (0.0, c.t_half / sp**2),
             "angle_dependent_friction.p1_Nm_per_deg": (0.0, 2.0 * c.t_half / c.th_max),
             "clearance.clearance_deg": (0.0, 0.5 * c.th_max),
             "stiffening_stage.stiffness_Nm_per_deg": (0.0, 20.0 * c.k_est),
@@ -202,23 +220,25 @@ class RigProblem:
     def default_start(self, effects) -> dict:
         c = self.ctx
         sp = max(c.speed_max, 1.0) / 1000.0
-        x = {"spring.stiffness_Nm_per_deg": c.k_est,
-             "viscous_damping.damping_Nms_per_deg": 0.05 * c.t_half / c.rate_max,
-             "coulomb_friction.torque_Nm": 0.05 * c.t_half,
-             "centrifugal_friction.torque_at_1000rpm_Nm": 0.05 * c.t_half / sp ** 2,
-             "angle_dependent_friction.p1_Nm_per_deg": 0.05 * c.t_half / c.th_max,
-             "clearance.clearance_deg": 0.05 * c.th_max,
-             "stiffening_stage.stiffness_Nm_per_deg": 0.5 * c.k_est,
-             "stiffening_stage.knee_deg": 0.6 * c.th_max,
-             "stiction.breakaway_excess_Nm": 0.05 * c.t_half,
-             "stiction.stribeck_speed_deg_s": 0.03 * c.rate_max,
-             "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.05 * c.k_est,
-             "fractional_damping.order": 0.5,
-             "spring_mass.inertia_kgm2": 0.05 * (c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2,
-             # a presliding twist of ~0.05° at a tenth of the torque half range, halfway between the shapes
-             "friction.compliance_deg_per_Nm": 0.05 / (0.1 * c.t_half),
-             "friction.dahl_exponent": 0.5,
-             "nuisance.angle_offset_deg": 0.0}
+        x = {
+            "spring.stiffness_Nm_per_deg": c.k_est,
+            "viscous_damping.damping_Nms_per_deg": 0.05 * c.t_half / c.rate_max,
+            "coulomb_friction.torque_Nm": 0.05 * c.t_half,
+            "centrifugal_friction.torque_at_1000rpm_Nm": 0.05 * c.t_half / sp**2,
+            "angle_dependent_friction.p1_Nm_per_deg": 0.05 * c.t_half / c.th_max,
+            "clearance.clearance_deg": 0.05 * c.th_max,
+            "stiffening_stage.stiffness_Nm_per_deg": 0.5 * c.k_est,
+            "stiffening_stage.knee_deg": 0.6 * c.th_max,
+            "stiction.breakaway_excess_Nm": 0.05 * c.t_half,
+            "stiction.stribeck_speed_deg_s": 0.03 * c.rate_max,
+            "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.05 * c.k_est,
+            "fractional_damping.order": 0.5,
+            "spring_mass.inertia_kgm2": 0.05 * (c.k_est / DEG) / (2 * math.pi * c.freq_max) ** 2,
+            # a presliding twist of ~0.05° at a tenth of the torque half range, halfway between the shapes
+            "friction.compliance_deg_per_Nm": 0.05 / (0.1 * c.t_half),
+            "friction.dahl_exponent": 0.5,
+            "nuisance.angle_offset_deg": 0.0,
+        }
         return {k: x[k] for k in self.keys(effects)}
 
     def starts(self, effects, base: dict | None = None, new: str | None = None) -> list[dict]:
@@ -234,7 +254,7 @@ class RigProblem:
             "fractional_damping": [{"fractional_damping.order": b} for b in (0.3, 0.7, 1.4)],
         }
         out = [dict(x)]
-        for name in ([new] if new else effects):
+        for name in [new] if new else effects:
             for g in grids.get(name, []):
                 out.append({**x, **g})
         # the first friction effect brings the presliding compliance: start it rigid and soft too
@@ -242,7 +262,6 @@ class RigProblem:
             cmax = self.bounds(effects)["friction.compliance_deg_per_Nm"][1]
             out += [{**x, "friction.compliance_deg_per_Nm": f * cmax} for f in (0.0, 0.05)]
         return out
-
 
     # -------------------------------------------------------------- the workflow's interface
     kind = "torsion_rig"
@@ -266,21 +285,27 @@ class RigProblem:
 
     def localise(self, effects, values):
         from .evidence import localise
+
         return localise(self, effects, values)
 
     def evidence(self, name, eb, vb, ea, va, loc):
         from .evidence import evidence_for
+
         return evidence_for(name, self, eb, vb, ea, va, loc)
 
     def summary(self):
         return self.data.summary()
 
     def noise_info(self):
-        return dict(torque_Nm=[t.torque_noise for t in self.data.tests], angle_deg=[t.angle_noise for t in self.data.tests],
-                    gap_noise_tests=noise_gap(self)[1].tolist())
+        return dict(
+            torque_Nm=[t.torque_noise for t in self.data.tests],
+            angle_deg=[t.angle_noise for t in self.data.tests],
+            gap_noise_tests=noise_gap(self)[1].tolist(),
+        )
 
     def per_test(self, base, bv, cur, cv, cv_base, cv_cur):
         from .evidence import REGIONS, region_masks
+
         out = []
         masks = region_masks(self)
         pb, pa = cv_base.prediction, cv_cur.prediction
@@ -292,13 +317,21 @@ class RigProblem:
                     continue
                 c = self.counts[i][m]
 
-                def g(pred):
-                    d = pred[i][m] - self.T[i][m]
-                    return float(np.sqrt(np.sum(c * d * d) / np.sum(c)) / self.half[i])
+                def g(pred):  # called at once, inside this iteration
+                    d = pred[i][m] - self.T[i][m]  # noqa: B023
+                    return float(np.sqrt(np.sum(c * d * d) / np.sum(c)) / self.half[i])  # noqa: B023
+
                 regions.append(dict(name=r, gap_before=g(pb), gap_after=g(pa)))
-            out.append(dict(name=t.test_id, **{k: v for k, v in t.conditions().items() if k != "test_id"},
-                            gap_before=float(cv_base.gap_tests[i]), gap_after=float(cv_cur.gap_tests[i]),
-                            unit="fraction of the torque half range", regions=regions))
+            out.append(
+                dict(
+                    name=t.test_id,
+                    **{k: v for k, v in t.conditions().items() if k != "test_id"},
+                    gap_before=float(cv_base.gap_tests[i]),
+                    gap_after=float(cv_cur.gap_tests[i]),
+                    unit="fraction of the torque half range",
+                    regions=regions,
+                )
+            )
         return out
 
     def comparisons(self, base, bv, cur, cv):
@@ -308,9 +341,14 @@ class RigProblem:
         close = lambda y: np.append(y, y[0]).tolist()  # noqa: E731
         for i, t in enumerate(self.data.tests):
             th = self.theta_bins[i]
-            out.append(dict(name=t.test_id, measured=dict(twist_deg=close(t.angle_bins), torque_Nm=close(t.torque_bins)),
-                            before=dict(twist_deg=close(th), torque_Nm=close(before[i])),
-                            after=dict(twist_deg=close(th), torque_Nm=close(after[i]))))
+            out.append(
+                dict(
+                    name=t.test_id,
+                    measured=dict(twist_deg=close(t.angle_bins), torque_Nm=close(t.torque_bins)),
+                    before=dict(twist_deg=close(th), torque_Nm=close(before[i])),
+                    after=dict(twist_deg=close(th), torque_Nm=close(after[i])),
+                )
+            )
         return out
 
 
@@ -318,13 +356,13 @@ class RigProblem:
 @dataclass(frozen=True)
 class CVResult:
     effects: tuple[str, ...]
-    chi2: float                 # Σ r² on held-out tests
-    chi2_tests: np.ndarray      # per test
-    gap: float                  # normalised RMS torque error on held-out tests
+    chi2: float  # Σ r² on held-out tests
+    chi2_tests: np.ndarray  # per test
+    gap: float  # normalised RMS torque error on held-out tests
     gap_tests: np.ndarray
-    prediction: np.ndarray      # held-out bin means (n, M) [N·m]
+    prediction: np.ndarray  # held-out bin means (n, M) [N·m]
     n_params: int
-    values: dict = None         # the fit to all tests
+    values: dict = None  # the fit to all tests
 
 
 def folds_for(n: int, k: int, seed: int) -> list[np.ndarray]:
@@ -351,12 +389,15 @@ def noise_gap(problem: RigProblem) -> tuple[float, np.ndarray]:
 def fit(problem: RigProblem, effects, idx=None, *, base=None, new=None, maxiter=100, seed=0, cancel=None):
     idx = np.arange(len(problem.data)) if idx is None else idx
     fn = problem.residual_fn(effects, idx)
-    ident, cost, source = fit_multistart(fn, problem.bounds(effects), problem.starts(effects, base, new),
-                                         maxiter=maxiter, seed=seed, cancel=cancel)
+    ident, cost, source = fit_multistart(
+        fn, problem.bounds(effects), problem.starts(effects, base, new), maxiter=maxiter, seed=seed, cancel=cancel
+    )
     return ident, cost, source
 
 
-def cross_validate(problem: RigProblem, effects, folds, *, base=None, new=None, maxiter=100, seed=0, cancel=None) -> CVResult:
+def cross_validate(
+    problem: RigProblem, effects, folds, *, base=None, new=None, maxiter=100, seed=0, cancel=None
+) -> CVResult:
     """Held-out χ² of `effects`: the model is first fitted to all tests from every start (the
     multi-start finds the basin; the fit is kept as CVResult.values), then each fold's training tests
     are fitted from that optimum — one start per fold — and predict the held-out tests."""
@@ -373,21 +414,29 @@ def cross_validate(problem: RigProblem, effects, folds, *, base=None, new=None, 
     r = (pred - problem.T) * problem.w
     chi_t = np.sum(r * r, axis=1)
     g, g_t = gaps(problem, pred)
-    return CVResult(effects=tuple(effects), chi2=float(chi_t.sum()), chi2_tests=chi_t, gap=g, gap_tests=g_t,
-                    prediction=pred, n_params=len(problem.keys(effects)), values=values)
+    return CVResult(
+        effects=tuple(effects),
+        chi2=float(chi_t.sum()),
+        chi2_tests=chi_t,
+        gap=g,
+        gap_tests=g_t,
+        prediction=pred,
+        n_params=len(problem.keys(effects)),
+        values=values,
+    )
 
 
 @dataclass(frozen=True)
 class BinMap:
     """Where every binned sample of every test sits on the fine model grid (m phases (j + ½)/m)."""
 
-    test: np.ndarray      # (S,) test index of each sample
-    flat: np.ndarray      # (S,) bin index test·M + k
-    j0: np.ndarray        # (S,) lower grid node
-    j1: np.ndarray        # (S,) upper grid node
-    w1: np.ndarray        # (S,) weight of j1 (1 − w1 on j0)
+    test: np.ndarray  # (S,) test index of each sample
+    flat: np.ndarray  # (S,) bin index test·M + k
+    j0: np.ndarray  # (S,) lower grid node
+    j1: np.ndarray  # (S,) upper grid node
+    w1: np.ndarray  # (S,) weight of j1 (1 − w1 on j0)
     inv_count: np.ndarray  # (n, M) 1 / samples per bin (0 where empty)
-    starts: np.ndarray    # (n + 1,) first sample of each test in the arrays above
+    starts: np.ndarray  # (n + 1,) first sample of each test in the arrays above
 
 
 def _bin_map(data: RigDataset, m: int) -> BinMap:
@@ -401,7 +450,7 @@ def _bin_map(data: RigDataset, m: int) -> BinMap:
         x = ph * m - 0.5
         j0 = np.floor(x).astype(int)
         w1 = x - j0
-        for edge in (m // 4, 3 * m // 4):            # nodes edge − 1 and edge straddle the extreme
+        for edge in (m // 4, 3 * m // 4):  # nodes edge − 1 and edge straddle the extreme
             at = j0 == edge - 1
             before = ph < edge / m
             w1 = np.where(at & before, 0.0, np.where(at & ~before, 1.0, w1))
@@ -424,9 +473,13 @@ def _selection(bm: BinMap, tests: np.ndarray, M: int, m: int):
     out_bin = row * M + (bm.flat[sel] - bm.test[sel] * M)
     inv = bm.inv_count[tests].ravel()[out_bin]
     w1 = bm.w1[sel]
-    W = csr_matrix((np.concatenate([(1.0 - w1) * inv, w1 * inv]),
-                    (np.concatenate([out_bin, out_bin]), np.concatenate([row * m + bm.j0[sel], row * m + bm.j1[sel]]))),
-                   shape=(tests.size * M, tests.size * m))
+    W = csr_matrix(
+        (
+            np.concatenate([(1.0 - w1) * inv, w1 * inv]),
+            (np.concatenate([out_bin, out_bin]), np.concatenate([row * m + bm.j0[sel], row * m + bm.j1[sel]])),
+        ),
+        shape=(tests.size * M, tests.size * m),
+    )
     W.sum_duplicates()
     return W
 

@@ -34,26 +34,38 @@ def random_truth(effects, rng: np.random.Generator) -> dict:
     u = lambda lo, hi: float(rng.uniform(lo, hi))  # noqa: E731
     k = u(6.0, 10.0)
     tc = u(6.0, 12.0)
-    p = {"spring.stiffness_Nm_per_deg": k, "coulomb_friction.torque_Nm": tc,
-         "viscous_damping.damping_Nms_per_deg": u(0.025, 0.045),
-         "centrifugal_friction.torque_at_1000rpm_Nm": u(1.2, 2.5),
-         "angle_dependent_friction.p1_Nm_per_deg": u(0.5, 0.9),
-         "clearance.clearance_deg": u(1.0, 2.0),
-         "stiffening_stage.stiffness_Nm_per_deg": u(1.0, 2.0) * k,
-         "stiffening_stage.knee_deg": u(13.0, 16.0),
-         "stiction.breakaway_excess_Nm": u(0.6, 1.0) * tc,
-         "stiction.stribeck_speed_deg_s": u(3.0, 6.0),
-         "fractional_damping.coefficient_1Hz_Nm_per_deg": u(0.4, 0.7),
-         "fractional_damping.order": u(0.3, 0.6),
-         # spring and intermediate flange: 10–17 % above the spring's stiffness at 20 Hz (tables), under 1 %
-         # at the 5 Hz of the rig plan
-         "spring_mass.inertia_kgm2": u(0.010, 0.016) * k / 8.0}
+    p = {
+        "spring.stiffness_Nm_per_deg": k,
+        "coulomb_friction.torque_Nm": tc,
+        "viscous_damping.damping_Nms_per_deg": u(0.025, 0.045),
+        "centrifugal_friction.torque_at_1000rpm_Nm": u(1.2, 2.5),
+        "angle_dependent_friction.p1_Nm_per_deg": u(0.5, 0.9),
+        "clearance.clearance_deg": u(1.0, 2.0),
+        "stiffening_stage.stiffness_Nm_per_deg": u(1.0, 2.0) * k,
+        "stiffening_stage.knee_deg": u(13.0, 16.0),
+        "stiction.breakaway_excess_Nm": u(0.6, 1.0) * tc,
+        "stiction.stribeck_speed_deg_s": u(3.0, 6.0),
+        "fractional_damping.coefficient_1Hz_Nm_per_deg": u(0.4, 0.7),
+        "fractional_damping.order": u(0.3, 0.6),
+        # spring and intermediate flange: 10–17 % above the spring's stiffness at 20 Hz (tables), under 1 %
+        # at the 5 Hz of the rig plan
+        "spring_mass.inertia_kgm2": u(0.010, 0.016) * k / 8.0,
+    }
     keep = {"spring.stiffness_Nm_per_deg"} | {k for k in p if k.split(".")[0] in set(effects)}
     return {k: v for k, v in p.items() if k in keep}
 
 
-def simulate_rig_tests(effects, values, plan, *, samples: int = 625, cycles: float = 3.0, torque_noise: float = 0.01,
-                       angle_noise_deg: float = 0.02, rng: np.random.Generator | None = None) -> str:
+def simulate_rig_tests(
+    effects,
+    values,
+    plan,
+    *,
+    samples: int = 625,
+    cycles: float = 3.0,
+    torque_noise: float = 0.01,
+    angle_noise_deg: float = 0.02,
+    rng: np.random.Generator | None = None,
+) -> str:
     """CSV text (format (i)) of the tests in `plan` simulated by the core; torque_noise is σ relative
     to the largest torque half range of the plan."""
     from ..analyses.hysteresis import rig_loop
@@ -66,13 +78,29 @@ def simulate_rig_tests(effects, values, plan, *, samples: int = 625, cycles: flo
     model = rig_model(effects, values, band_low=min(0.05, f_min / 20))
     runs = []
     for i, (rpm, th0, a, f) in enumerate(plan):
-        rig = torsion_rig(model, amplitude=a * DEG, frequency=f, pretwist=th0 * DEG, speed=rpm * RPM,
-                          driven="primary", held="secondary")
+        rig = torsion_rig(
+            model,
+            amplitude=a * DEG,
+            frequency=f,
+            pretwist=th0 * DEG,
+            speed=rpm * RPM,
+            driven="primary",
+            held="secondary",
+        )
         asm = assemble(rig)
         y0 = None
         if asm.y0.size:
-            y0 = rig_loop(asm, driven="primary", held="secondary", amplitude=a * DEG, frequency=f, pretwist=th0 * DEG,
-                          speed=rpm * RPM, samples=256, tol=1e-6).final_state
+            y0 = rig_loop(
+                asm,
+                driven="primary",
+                held="secondary",
+                amplitude=a * DEG,
+                frequency=f,
+                pretwist=th0 * DEG,
+                speed=rpm * RPM,
+                samples=256,
+                tol=1e-6,
+            ).final_state
         # start at a random phase: samples that fall exactly on a reversal (δ̇ = 0, no friction) would
         # be an artefact of the synthetic clock
         t0 = float(rng.uniform(0.0, 1.0 / f))
@@ -107,8 +135,15 @@ HIDDEN_BASELINE = {
 NULL_CASES = {"null-coulomb": ("coulomb_friction",), "null-coulomb-viscous": ("coulomb_friction", "viscous_damping")}
 
 
-def hidden_rig_dataset(hidden: str | None, *, seed: int = 0, baseline=None, samples: int = 625, cycles: float = 3.0,
-                       torque_noise: float = 0.01):
+def hidden_rig_dataset(
+    hidden: str | None,
+    *,
+    seed: int = 0,
+    baseline=None,
+    samples: int = 625,
+    cycles: float = 3.0,
+    torque_noise: float = 0.01,
+):
     """(CSV text, baseline effects, truth) of the 16-test plan with `hidden` (a vocabulary name, or
     None / a NULL_CASES key for data with nothing missing)."""
     rng = np.random.default_rng(seed)
@@ -121,19 +156,28 @@ def hidden_rig_dataset(hidden: str | None, *, seed: int = 0, baseline=None, samp
         base = tuple(baseline) if baseline is not None else HIDDEN_BASELINE[hidden]
         effects = tuple(sorted(set(base) | {hidden}))
     truth = random_truth(effects, rng)
-    text = simulate_rig_tests(effects, truth, rig_plan(), samples=samples, cycles=cycles, torque_noise=torque_noise,
-                              rng=rng)
+    text = simulate_rig_tests(
+        effects, truth, rig_plan(), samples=samples, cycles=cycles, torque_noise=torque_noise, rng=rng
+    )
     return text, base, dict(hidden=hidden if hidden in VOCABULARY else "none", effects=list(effects), values=truth)
 
 
 # ------------------------------------------------------------------------------ dynamic stiffness (ii)
 DYN_FREQUENCIES = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
-DYN_LOOPS = ((0.0, 5.0), (0.0, 10.0), (10.0, 5.0))      # (pretwist °, amplitude °)
+DYN_LOOPS = ((0.0, 5.0), (0.0, 10.0), (10.0, 5.0))  # (pretwist °, amplitude °)
 
 
-def simulate_dynamic_stiffness(effects, values, *, frequencies=DYN_FREQUENCIES, loops=DYN_LOOPS, replicates: int = 2,
-                               k_noise: float = 0.01, lag_noise_deg: float = 0.3,
-                               rng: np.random.Generator | None = None) -> str:
+def simulate_dynamic_stiffness(
+    effects,
+    values,
+    *,
+    frequencies=DYN_FREQUENCIES,
+    loops=DYN_LOOPS,
+    replicates: int = 2,
+    k_noise: float = 0.01,
+    lag_noise_deg: float = 0.3,
+    rng: np.random.Generator | None = None,
+) -> str:
     """CSV text (format (ii)): each loop's steady state from the core at standstill, its k_dyn and lag
     by dmflab.analyses.hysteresis.loop_metrics (002 eq 26), `replicates` noisy copies per condition."""
     from ..analyses.hysteresis import loop_metrics
@@ -155,9 +199,12 @@ def simulate_dynamic_stiffness(effects, values, *, frequencies=DYN_FREQUENCIES, 
     return out.getvalue()
 
 
-DYN_HIDDEN_BASELINE = {"fractional_damping": ("coulomb_friction",), "stiffening_stage": ("coulomb_friction",),
-                       "spring_mass": ("coulomb_friction",),
-                       "viscous_damping": ("coulomb_friction",)}
+DYN_HIDDEN_BASELINE = {
+    "fractional_damping": ("coulomb_friction",),
+    "stiffening_stage": ("coulomb_friction",),
+    "spring_mass": ("coulomb_friction",),
+    "viscous_damping": ("coulomb_friction",),
+}
 
 
 def hidden_dynamic_dataset(hidden: str | None, *, seed: int = 0, baseline=None):
@@ -172,6 +219,6 @@ def hidden_dynamic_dataset(hidden: str | None, *, seed: int = 0, baseline=None):
         effects = tuple(sorted(set(base) | {hidden}))
     truth = random_truth(effects, rng)
     if "stiffening_stage" in effects:
-        truth["stiffening_stage.knee_deg"] = float(rng.uniform(8.0, 11.0))   # the table reaches 15° of twist
+        truth["stiffening_stage.knee_deg"] = float(rng.uniform(8.0, 11.0))  # the table reaches 15° of twist
     text = simulate_dynamic_stiffness(effects, truth, rng=rng)
     return text, base, dict(hidden=hidden or "none", effects=list(effects), values=truth)

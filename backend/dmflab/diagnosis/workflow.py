@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Cancelled
-from .effects import DEG, EFFECTS, FRICTION, NUISANCE, SPRING, VOCABULARY, effect, parse_effects
+from .effects import EFFECTS, FRICTION, NUISANCE, SPRING, VOCABULARY, effect, parse_effects
 from .measurements import RigDataset, detect_kind, read_rig_tests
 from .rig import RigProblem, _candidate_task, with_effect
 
@@ -29,22 +29,22 @@ from .rig import RigProblem, _candidate_task, with_effect
 class DiagnosisReport:
     """Result of the discrepancy workflow (DESIGN.md §4: data). as_dict() is the CLI/API shape."""
 
-    kind: str                          # "torsion_rig" | "dynamic_stiffness" | "order_tracks"
+    kind: str  # "torsion_rig" | "dynamic_stiffness" | "order_tracks"
     baseline: tuple[str, ...]
-    missing_effect: str                # vocabulary name or "none"
-    effects_added: tuple[str, ...]     # every effect named, in order (iterations)
-    gap_before: float                  # held-out gap of the calibrated baseline
-    gap_after: float                   # held-out gap of the final model
-    gap_noise: float                   # the gap a perfect model would show (measurement noise)
+    missing_effect: str  # vocabulary name or "none"
+    effects_added: tuple[str, ...]  # every effect named, in order (iterations)
+    gap_before: float  # held-out gap of the calibrated baseline
+    gap_after: float  # held-out gap of the final model
+    gap_noise: float  # the gap a perfect model would show (measurement noise)
     gap_unit: str
-    parameters: dict                   # the added effect's fitted values (units, stderr, ci95)
-    model_parameters: dict             # every fitted value of the final model
+    parameters: dict  # the added effect's fitted values (units, stderr, ci95)
+    model_parameters: dict  # every fitted value of the final model
     baseline_parameters: dict
-    ranking: list                      # first step's candidates, best first
-    evidence: list                     # sentences
-    steps: list                        # every iteration
-    tests: list                        # per test: gaps before/after and per loop region
-    comparisons: list                  # measured / before / after curves
+    ranking: list  # first step's candidates, best first
+    evidence: list  # sentences
+    steps: list  # every iteration
+    tests: list  # per test: gaps before/after and per loop region
+    comparisons: list  # measured / before / after curves
     noise: dict
     data: dict
     identify: str
@@ -56,18 +56,48 @@ class DiagnosisReport:
         eff = None
         if self.missing_effect != "none":
             e = EFFECTS[self.missing_effect]
-            eff = dict(name=e.name, title=e.title, description=e.description, source=e.source,
-                       evidence=list(self.evidence), parameters=self.parameters)
+            eff = dict(
+                name=e.name,
+                title=e.title,
+                description=e.description,
+                source=e.source,
+                evidence=list(self.evidence),
+                parameters=self.parameters,
+            )
         else:
-            eff = dict(name="none", title="nothing missing", description="no candidate beats what the measurement noise "
-                       "allows", source="", evidence=list(self.evidence), parameters={})
-        return dict(kind=self.kind, baseline=list(self.baseline), missing_effect=self.missing_effect,
-                    effects_added=list(self.effects_added), gap_before=self.gap_before, gap_after=self.gap_after,
-                    gap_noise=self.gap_noise, gap_unit=self.gap_unit, parameters=self.parameters,
-                    model_parameters=self.model_parameters, baseline_parameters=self.baseline_parameters,
-                    ranking=self.ranking, evidence=" ".join(self.evidence), effect=eff, steps=self.steps,
-                    tests=self.tests, comparisons=self.comparisons, noise=self.noise, data=self.data,
-                    identify=self.identify, elapsed_s=self.elapsed_s, description=self.description, **self.extras)
+            eff = dict(
+                name="none",
+                title="nothing missing",
+                description="no candidate beats what the measurement noise allows",
+                source="",
+                evidence=list(self.evidence),
+                parameters={},
+            )
+        return dict(
+            kind=self.kind,
+            baseline=list(self.baseline),
+            missing_effect=self.missing_effect,
+            effects_added=list(self.effects_added),
+            gap_before=self.gap_before,
+            gap_after=self.gap_after,
+            gap_noise=self.gap_noise,
+            gap_unit=self.gap_unit,
+            parameters=self.parameters,
+            model_parameters=self.model_parameters,
+            baseline_parameters=self.baseline_parameters,
+            ranking=self.ranking,
+            evidence=" ".join(self.evidence),
+            effect=eff,
+            steps=self.steps,
+            tests=self.tests,
+            comparisons=self.comparisons,
+            noise=self.noise,
+            data=self.data,
+            identify=self.identify,
+            elapsed_s=self.elapsed_s,
+            description=self.description,
+            **self.extras,
+        )
 
 
 UNITS = {}
@@ -129,14 +159,16 @@ def own_evidence(name: str, params: dict, *, twist_range_deg: tuple[float, float
                 what = {0.0: "0 (the effect vanishes)", 1.0: "1 (viscous damping)"}.get(z, f"{z:g}")
                 if key.endswith(".order") and z == 0.0:
                     what = "0 (a spring)"
-                return False, (f"the 95 % interval of {key} [{lo:.3g}, {hi:.3g}] {p.get('unit', '')} includes "
-                               f"{what}").replace("  ", " ")
+                return False, (
+                    f"the 95 % interval of {key} [{lo:.3g}, {hi:.3g}] {p.get('unit', '')} includes {what}"
+                ).replace("  ", " ")
     if name == "stiffening_stage" and twist_range_deg is not None:
         knee = params.get("stiffening_stage.knee_deg")
         t_lo, t_hi = twist_range_deg
         if knee is not None and not (t_lo < knee["value"] < t_hi):
-            return False, (f"the knee {knee['value']:.3g}° lies outside the measured twist range "
-                           f"{t_lo:.3g}°–{t_hi:.3g}°")
+            return False, (
+                f"the knee {knee['value']:.3g}° lies outside the measured twist range {t_lo:.3g}°–{t_hi:.3g}°"
+            )
     return True, ""
 
 
@@ -148,33 +180,62 @@ def chi2_limit(N: int) -> float:
     return 1.0 + max(0.5, 4.0 * math.sqrt(2.0 / max(N, 1)))
 
 
-def verdict_for(*, reduced_chi2: float, N: int, named: bool, gap_after: float, gap_noise: float,
-                worst_tests=(), worst_regions=()) -> dict:
+def verdict_for(
+    *, reduced_chi2: float, N: int, named: bool, gap_after: float, gap_noise: float, worst_tests=(), worst_regions=()
+) -> dict:
     """The report's verdict (issue 14 item 5): 'explained' when the final model's held-out reduced χ²
     is within chi2_limit(N); otherwise 'partly explained' (something was named, misfit remains) or
     'not explained' (nothing named, misfit remains), with where the misfit is."""
     limit = chi2_limit(N)
     if reduced_chi2 <= limit:
         status = "explained"
-        text = (f"Explained: the final model reaches the measurement noise (held-out reduced χ² {reduced_chi2:.2f} "
-                f"≤ {limit:.2f}; gap {gap_after:.2%} against {gap_noise:.2%} from the noise alone).")
+        text = (
+            f"Explained: the final model reaches the measurement noise (held-out reduced χ² {reduced_chi2:.2f} "
+            f"≤ {limit:.2f}; gap {gap_after:.2%} against {gap_noise:.2%} from the noise alone)."
+        )
     else:
         status = "partly explained" if named else "not explained"
         where = ", ".join(f"{t['name']} (reduced χ² {t['reduced_chi2']:.1f})" for t in list(worst_tests)[:3])
         regions = ", ".join(f"{r['name']} ({r['gap']:.2%})" for r in list(worst_regions)[:2])
-        text = (f"{status[0].upper()}{status[1:]}: the final model stays above the measurement noise (held-out "
-                f"reduced χ² {reduced_chi2:.2f} > {limit:.2f}; gap {gap_after:.2%} against {gap_noise:.2%} from the "
-                "noise alone), so something the vocabulary does not express is still missing"
-                + (f"; the misfit is largest in {where}" if where else "")
-                + (f" and in the loop regions {regions}" if regions else "") + ".")
-    return dict(status=status, reduced_chi2=float(reduced_chi2), chi2_limit=float(limit), gap_after=float(gap_after),
-                gap_noise=float(gap_noise), text=text, worst_tests=list(worst_tests)[:5],
-                worst_regions=list(worst_regions)[:4])
+        text = (
+            f"{status[0].upper()}{status[1:]}: the final model stays above the measurement noise (held-out "
+            f"reduced χ² {reduced_chi2:.2f} > {limit:.2f}; gap {gap_after:.2%} against {gap_noise:.2%} from the "
+            "noise alone), so something the vocabulary does not express is still missing"
+            + (f"; the misfit is largest in {where}" if where else "")
+            + (f" and in the loop regions {regions}" if regions else "")
+            + "."
+        )
+    return dict(
+        status=status,
+        reduced_chi2=float(reduced_chi2),
+        chi2_limit=float(limit),
+        gap_after=float(gap_after),
+        gap_noise=float(gap_noise),
+        text=text,
+        worst_tests=list(worst_tests)[:5],
+        worst_regions=list(worst_regions)[:4],
+    )
 
 
-def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None = None, overrides=None, max_steps: int = 3,
-             folds: int = 4, bins: int = 64, candidates=None, seed: int = 0, maxiter: int = 100, executor=None,
-             progress=None, cancel=None, delimiter: str = ",", decimal: str = ".") -> DiagnosisReport:
+def diagnose(
+    source,
+    *,
+    baseline=(),
+    kind: str | None = None,
+    model: str | None = None,
+    overrides=None,
+    max_steps: int = 3,
+    folds: int = 4,
+    bins: int = 64,
+    candidates=None,
+    seed: int = 0,
+    maxiter: int = 100,
+    executor=None,
+    progress=None,
+    cancel=None,
+    delimiter: str = ",",
+    decimal: str = ".",
+) -> DiagnosisReport:
     """Run the discrepancy workflow on a measurement (path, CSV text or an already read dataset).
 
     baseline: effects the model already has ("a linear spring plus …"); kind: the measurement type
@@ -194,19 +255,58 @@ def diagnose(source, *, baseline=(), kind: str | None = None, model: str | None 
         kind = "dynamic_stiffness"
     base = parse_effects(baseline)
     if kind == "torsion_rig":
-        data = source if isinstance(source, RigDataset) else read_rig_tests(source, bins=bins, delimiter=delimiter, decimal=decimal)
-        return diagnose_rig(data, baseline=base, max_steps=max_steps, folds=folds, candidates=candidates, seed=seed,
-                            maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
+        data = (
+            source
+            if isinstance(source, RigDataset)
+            else read_rig_tests(source, bins=bins, delimiter=delimiter, decimal=decimal)
+        )
+        return diagnose_rig(
+            data,
+            baseline=base,
+            max_steps=max_steps,
+            folds=folds,
+            candidates=candidates,
+            seed=seed,
+            maxiter=maxiter,
+            executor=executor,
+            progress=progress,
+            cancel=cancel,
+        )
     if kind == "dynamic_stiffness":
-        table = source if hasattr(source, "k_dyn") else read_dynamic_stiffness(source, delimiter=delimiter, decimal=decimal)
-        return run_workflow(DynProblem(table), baseline=base, max_steps=max_steps, folds=folds, candidates=candidates,
-                            seed=seed, maxiter=maxiter, executor=executor, progress=progress, cancel=cancel)
+        table = (
+            source if hasattr(source, "k_dyn") else read_dynamic_stiffness(source, delimiter=delimiter, decimal=decimal)
+        )
+        return run_workflow(
+            DynProblem(table),
+            baseline=base,
+            max_steps=max_steps,
+            folds=folds,
+            candidates=candidates,
+            seed=seed,
+            maxiter=maxiter,
+            executor=executor,
+            progress=progress,
+            cancel=cancel,
+        )
     if kind == "order_tracks":
         from .orders import diagnose_order_tracks
-        return diagnose_order_tracks(source, baseline=base, model=model, overrides=overrides, folds=folds, seed=seed,
-                                     candidates=candidates, executor=executor, delimiter=delimiter, decimal=decimal,
-                                     progress=progress, cancel=cancel)
+
+        return diagnose_order_tracks(
+            source,
+            baseline=base,
+            model=model,
+            overrides=overrides,
+            folds=folds,
+            seed=seed,
+            candidates=candidates,
+            executor=executor,
+            delimiter=delimiter,
+            decimal=decimal,
+            progress=progress,
+            cancel=cancel,
+        )
     from ..errors import ParameterError
+
     raise ParameterError("kind", "must be torsion_rig, dynamic_stiffness or order_tracks", kind)
 
 
@@ -224,9 +324,17 @@ NESTS = {"fractional_damping": "viscous_damping", "stiction": "coulomb_friction"
 def _intervals(prob, effects, values, keys, *, profile=True):
     """95 % intervals of `keys` in the model `effects` fitted to all data (intervals.interval_table)."""
     from .intervals import interval_table
+
     idx = np.arange(prob.n_items)
-    return interval_table(prob.residual_fn(effects, idx), values, prob.bounds(effects), keys, units=UNITS,
-                          dof_lost=prob.nuisance_dof, profile=profile)
+    return interval_table(
+        prob.residual_fn(effects, idx),
+        values,
+        prob.bounds(effects),
+        keys,
+        units=UNITS,
+        dof_lost=prob.nuisance_dof,
+        profile=profile,
+    )
 
 
 def _check_own_evidence(prob, name, effects, values, keys):
@@ -260,15 +368,26 @@ def _worst(prob, cv, per_test, dof_nuis):
     return tests, reg
 
 
-def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, seed=0, maxiter=100,
-                 executor=None, progress=None, cancel=None) -> DiagnosisReport:
+def run_workflow(
+    prob,
+    *,
+    baseline=(),
+    max_steps=3,
+    folds=4,
+    candidates=None,
+    seed=0,
+    maxiter=100,
+    executor=None,
+    progress=None,
+    cancel=None,
+) -> DiagnosisReport:
     """Steps a–e on a problem (RigProblem, dynamic.DynProblem): calibrate the baseline, localise,
     rank the candidates by held-out χ² with a parameter penalty, name the best significant one that
     stands on its own evidence (or "none"), add it and look again, up to max_steps times; then the
     verdict: does the final model reach the noise floor?"""
     t_start = time.perf_counter()
     baseline = tuple(baseline)
-    N = prob.N - prob.nuisance_dof          # residuals less the per-test offsets projected out
+    N = prob.N - prob.nuisance_dof  # residuals less the per-test offsets projected out
     fold_idx = prob.folds(folds, seed)
     pool = [c for c in (candidates or VOCABULARY)]
     for c in pool:
@@ -312,16 +431,30 @@ def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, se
             for i, t in enumerate(tasks):
                 check()
                 results.append(_candidate_task(t))
-                report_progress((step + (i + 1) / len(tasks)) / max_steps, f"step {step + 1}: {todo[i]} cross-validated")
+                report_progress(
+                    (step + (i + 1) / len(tasks)) / max_steps, f"step {step + 1}: {todo[i]} cross-validated"
+                )
         ranking = []
         for c, cv in zip(todo, results):
             p_extra = cv.n_params - cv_cur.n_params
             sig = significance(cv_cur.chi2, cv.chi2, N)
-            ranking.append(dict(name=c, gap=cv.gap, gap_cv=cv.gap, chi2_cv=cv.chi2, reduced_chi2=cv.chi2 / N,
-                                added_parameters=p_extra, score=cv.chi2 + math.log(N) * p_extra,
-                                significance=sig, threshold=threshold(N, p_extra),
-                                significant=bool(sig > threshold(N, p_extra)), own_evidence=False,
-                                own_evidence_reason="", _cv=cv))
+            ranking.append(
+                dict(
+                    name=c,
+                    gap=cv.gap,
+                    gap_cv=cv.gap,
+                    chi2_cv=cv.chi2,
+                    reduced_chi2=cv.chi2 / N,
+                    added_parameters=p_extra,
+                    score=cv.chi2 + math.log(N) * p_extra,
+                    significance=sig,
+                    threshold=threshold(N, p_extra),
+                    significant=bool(sig > threshold(N, p_extra)),
+                    own_evidence=False,
+                    own_evidence_reason="",
+                    _cv=cv,
+                )
+            )
         ranking.sort(key=lambda r: r["score"])
         by_name = {r["name"]: r for r in ranking}
         # nested candidates: the richer one must be significant over the simpler one as well
@@ -332,14 +465,18 @@ def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, se
                 over = significance(simple["chi2_cv"], r["chi2_cv"], N)
                 if not over > threshold(N, dp):
                     r["significant"] = False
-                    r["own_evidence_reason"] = (f"contains {simple['name']} and does not improve on it significantly "
-                                                f"(χ² drop {over:.0f} against a threshold of {threshold(N, dp):.0f})")
+                    r["own_evidence_reason"] = (
+                        f"contains {simple['name']} and does not improve on it significantly "
+                        f"(χ² drop {over:.0f} against a threshold of {threshold(N, dp):.0f})"
+                    )
         winner, rejected, fitted = None, [], None
         for r in ranking:
             if not r["significant"]:
                 if not r["own_evidence_reason"]:
-                    r["own_evidence_reason"] = (f"not significant: held-out χ² drop {r['significance']:.0f} against a "
-                                                f"threshold of {r['threshold']:.0f}")
+                    r["own_evidence_reason"] = (
+                        f"not significant: held-out χ² drop {r['significance']:.0f} against a "
+                        f"threshold of {r['threshold']:.0f}"
+                    )
                 continue
             if winner is not None:
                 r["own_evidence_reason"] = "not checked: a better-scoring candidate was named"
@@ -347,7 +484,7 @@ def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, se
             check()
             name = r["name"]
             new_effects = with_effect(current, name)
-            vals = dict(r["_cv"].values)            # its fit to all data (cross_validate)
+            vals = dict(r["_cv"].values)  # its fit to all data (cross_validate)
             own_keys = [k for k in keys(new_effects) if k.startswith(name + ".")]
             ok, why, _ = _check_own_evidence(prob, name, new_effects, vals, own_keys)
             r["own_evidence"], r["own_evidence_reason"] = bool(ok), why
@@ -358,9 +495,18 @@ def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, se
         public_rank = [{k: v for k, v in r.items() if k != "_cv"} for r in ranking]
         if first_ranking is None:
             first_ranking = public_rank
-        st = dict(step=step + 1, model=["spring", *current], gap_cv=cv_cur.gap, chi2_cv=cv_cur.chi2,
-                  reduced_chi2=cv_cur.chi2 / N, localisation=loc, ranking=public_rank, skipped=skipped,
-                  rejected=rejected, named=winner["name"] if winner else "none")
+        st = dict(
+            step=step + 1,
+            model=["spring", *current],
+            gap_cv=cv_cur.gap,
+            chi2_cv=cv_cur.chi2,
+            reduced_chi2=cv_cur.chi2 / N,
+            localisation=loc,
+            ranking=public_rank,
+            skipped=skipped,
+            rejected=rejected,
+            named=winner["name"] if winner else "none",
+        )
         if winner is None:
             steps.append(st)
             break
@@ -381,42 +527,79 @@ def run_workflow(prob, *, baseline=(), max_steps=3, folds=4, candidates=None, se
     params = _intervals(prob, current, cur_values, added_keys) if added else {}
     if added:
         evidence = [s for st in steps if "evidence" in st for s in st["evidence"]]
-        evidence.append(f"Held-out gap {cv_base.gap:.2%} before, {cv_cur.gap:.2%} after ({gn:.2%} expected from the "
-                        "measurement noise).")
+        evidence.append(
+            f"Held-out gap {cv_base.gap:.2%} before, {cv_cur.gap:.2%} after ({gn:.2%} expected from the "
+            "measurement noise)."
+        )
     else:
-        evidence = [f"The calibrated baseline (spring{''.join(', ' + e for e in baseline)}) leaves a held-out gap of "
-                    f"{cv_base.gap:.2%} against {gn:.2%} expected from the measurement noise "
-                    f"(reduced χ² {cv_base.chi2 / N:.2f}); no candidate lowers it by more than noise and its extra "
-                    "parameters allow on its own evidence."]
+        evidence = [
+            f"The calibrated baseline (spring{''.join(', ' + e for e in baseline)}) leaves a held-out gap of "
+            f"{cv_base.gap:.2%} against {gn:.2%} expected from the measurement noise "
+            f"(reduced χ² {cv_base.chi2 / N:.2f}); no candidate lowers it by more than noise and its extra "
+            "parameters allow on its own evidence."
+        ]
         if first_ranking:
             b = first_ranking[0]
-            evidence.append(f"Best candidate {b['name']}: held-out gap {b['gap']:.2%}, χ² drop {b['significance']:.0f} "
-                            f"against a threshold of {b['threshold']:.0f}"
-                            + (f" ({b['own_evidence_reason']})" if b.get("own_evidence_reason") else "") + ".")
+            evidence.append(
+                f"Best candidate {b['name']}: held-out gap {b['gap']:.2%}, χ² drop {b['significance']:.0f} "
+                f"against a threshold of {b['threshold']:.0f}"
+                + (f" ({b['own_evidence_reason']})" if b.get("own_evidence_reason") else "")
+                + "."
+            )
     tests = prob.per_test(baseline, base_values, current, cur_values, cv_base, cv_cur)
     comps = prob.comparisons(baseline, base_values, current, cur_values)
     worst_tests, worst_regions = _worst(prob, cv_cur, tests, prob.nuisance_dof)
-    verdict = verdict_for(reduced_chi2=cv_cur.chi2 / N, N=N, named=bool(added), gap_after=cv_cur.gap, gap_noise=gn,
-                          worst_tests=worst_tests, worst_regions=worst_regions)
+    verdict = verdict_for(
+        reduced_chi2=cv_cur.chi2 / N,
+        N=N,
+        named=bool(added),
+        gap_after=cv_cur.gap,
+        gap_noise=gn,
+        worst_tests=worst_tests,
+        worst_regions=worst_regions,
+    )
     evidence.append(verdict["text"])
-    noise = dict(prob.noise_info(), residuals=prob.N, degrees_of_freedom=N,
-                 criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N) and the effect's own "
-                           "parameters are identified away from the values that make it vanish")
-    desc = (f"{' + '.join(added)} named: held-out gap {cv_base.gap:.2%} → {cv_cur.gap:.2%} (noise {gn:.2%}); "
-            f"{verdict['status']}" if added else
-            f"nothing named: held-out gap {cv_base.gap:.2%} (noise {gn:.2%}); {verdict['status']}")
+    noise = dict(
+        prob.noise_info(),
+        residuals=prob.N,
+        degrees_of_freedom=N,
+        criterion="named only when the held-out χ² drops by more than ln(N)·p + 4·√(2N) and the effect's own "
+        "parameters are identified away from the values that make it vanish",
+    )
+    desc = (
+        f"{' + '.join(added)} named: held-out gap {cv_base.gap:.2%} → {cv_cur.gap:.2%} (noise {gn:.2%}); "
+        f"{verdict['status']}"
+        if added
+        else f"nothing named: held-out gap {cv_base.gap:.2%} (noise {gn:.2%}); {verdict['status']}"
+    )
     all_keys = keys(current)
     model_params = _intervals(prob, current, cur_values, all_keys, profile=False)
     model_params.update(params)
     extras = dict(verdict=verdict["status"], verdict_detail=verdict, nuisance=prob.nuisance_report(current, cur_values))
-    return DiagnosisReport(kind=prob.kind, baseline=baseline, missing_effect=missing, effects_added=tuple(added),
-                           gap_before=cv_base.gap, gap_after=cv_cur.gap, gap_noise=gn, gap_unit=prob.gap_unit,
-                           parameters=params, model_parameters=_finite(model_params),
-                           baseline_parameters=_finite(_intervals(prob, baseline, base_values, keys(baseline),
-                                                                  profile=False)),
-                           ranking=first_ranking or [], evidence=evidence, steps=steps, tests=tests, comparisons=comps,
-                           noise=noise, data=prob.summary(), identify=source, elapsed_s=time.perf_counter() - t_start,
-                           description=desc, extras=extras)
+    return DiagnosisReport(
+        kind=prob.kind,
+        baseline=baseline,
+        missing_effect=missing,
+        effects_added=tuple(added),
+        gap_before=cv_base.gap,
+        gap_after=cv_cur.gap,
+        gap_noise=gn,
+        gap_unit=prob.gap_unit,
+        parameters=params,
+        model_parameters=_finite(model_params),
+        baseline_parameters=_finite(_intervals(prob, baseline, base_values, keys(baseline), profile=False)),
+        ranking=first_ranking or [],
+        evidence=evidence,
+        steps=steps,
+        tests=tests,
+        comparisons=comps,
+        noise=noise,
+        data=prob.summary(),
+        identify=source,
+        elapsed_s=time.perf_counter() - t_start,
+        description=desc,
+        extras=extras,
+    )
 
 
 def _finite(table: dict) -> dict:

@@ -71,9 +71,21 @@ def evaluate(numbers: dict, *, paper: str | None = None) -> list[dict]:
     for row in reference(paper):
         key = row.get("key")
         value = numbers.get(key) if key else None
-        out.append(dict(id=row["id"], paper=row["paper"], figure=row["figure"], quantity=row["quantity"],
-                        paper_value=row.get("paper_value"), paper_text=row.get("paper_text", ""),
-                        unit=row.get("unit", ""), key=key, value=value, tolerance_text=tolerance_text(row),
-                        status=_status(row, value) if key or row["check"]["kind"] == "none" else "info",
-                        expected=row.get("expected", "pass"), note=row.get("note", "")))
+        out.append(
+            dict(
+                id=row["id"],
+                paper=row["paper"],
+                figure=row["figure"],
+                quantity=row["quantity"],
+                paper_value=row.get("paper_value"),
+                paper_text=row.get("paper_text", ""),
+                unit=row.get("unit", ""),
+                key=key,
+                value=value,
+                tolerance_text=tolerance_text(row),
+                status=_status(row, value) if key or row["check"]["kind"] == "none" else "info",
+                expected=row.get("expected", "pass"),
+                note=row.get("note", ""),
+            )
+        )
     return out

@@ -12,8 +12,16 @@ import numpy as np
 from ..errors import MeasurementError
 
 
-def read_table(source, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False,
-               required: list[str] | None = None, numeric: list[str] | None = None, max_rows: int = 5_000_000):
+def read_table(
+    source,
+    *,
+    delimiter: str = ",",
+    decimal: str = ".",
+    unit_row: bool = False,
+    required: list[str] | None = None,
+    numeric: list[str] | None = None,
+    max_rows: int = 5_000_000,
+):
     """Read a CSV (path, text or file object) into {column: values}.
 
     delimiter and decimal are explicit (csv.Sniffer guesses German files wrongly); with unit_row the

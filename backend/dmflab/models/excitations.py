@@ -17,7 +17,6 @@ import numpy as np
 from ..errors import ParameterError
 from . import validation as v
 
-
 # ------------------------------------------------------------------------------- prescribed motion
 
 
@@ -104,7 +103,7 @@ class MotionSeries:
         object.__setattr__(self, "speed", tuple(s.tolist()))
 
     @staticmethod
-    def from_speed(time, speed_deviation) -> "MotionSeries":
+    def from_speed(time, speed_deviation) -> MotionSeries:
         """Integrate a measured speed deviation [rad/s] (trapezoid rule) to the angle it implies."""
         t = np.asarray(time, dtype=float)
         w = np.asarray(speed_deviation, dtype=float)
@@ -270,23 +269,34 @@ class EngineGeometry:
     Defaults: a 1.6 L 4-cylinder Diesel (003's downsized engine; values assumed, not in the paper).
     """
 
-    bore: float = 0.0795               # [m]
-    stroke: float = 0.0805             # [m]
-    conrod: float = 0.140              # [m]
-    compression_ratio: float = 16.5    # [-]
-    polytropic: float = 1.35           # κ [-]
-    intake_pressure: float = 1.6e5     # p at inlet valve closing [Pa] (boosted)
+    bore: float = 0.0795  # [m]
+    stroke: float = 0.0805  # [m]
+    conrod: float = 0.140  # [m]
+    compression_ratio: float = 16.5  # [-]
+    polytropic: float = 1.35  # κ [-]
+    intake_pressure: float = 1.6e5  # p at inlet valve closing [Pa] (boosted)
     crankcase_pressure: float = 1.0e5  # [Pa]
-    oscillating_mass: float = 0.55     # piston + ⅓ conrod [kg]
-    full_load_imep: float = 20.0e5     # IMEP at 100 % throttle [Pa]
-    start_of_combustion: float = math.radians(-4.0)   # [rad] crank angle from firing TDC
-    combustion_duration: float = math.radians(55.0)   # [rad]
+    oscillating_mass: float = 0.55  # piston + ⅓ conrod [kg]
+    full_load_imep: float = 20.0e5  # IMEP at 100 % throttle [Pa]
+    start_of_combustion: float = math.radians(-4.0)  # [rad] crank angle from firing TDC
+    combustion_duration: float = math.radians(55.0)  # [rad]
     wiebe_a: float = 6.9
     wiebe_m: float = 1.6
 
     def __post_init__(self):
-        for a in ("bore", "stroke", "conrod", "compression_ratio", "polytropic", "intake_pressure",
-                  "oscillating_mass", "full_load_imep", "combustion_duration", "wiebe_a", "wiebe_m"):
+        for a in (
+            "bore",
+            "stroke",
+            "conrod",
+            "compression_ratio",
+            "polytropic",
+            "intake_pressure",
+            "oscillating_mass",
+            "full_load_imep",
+            "combustion_duration",
+            "wiebe_a",
+            "wiebe_m",
+        ):
             v.positive(f"engine.{a}", getattr(self, a))
         v.nonnegative("engine.crankcase_pressure", self.crankcase_pressure)
         if self.conrod <= self.stroke / 2:
@@ -328,8 +338,11 @@ class EngineTorque(TorqueExcitation):
             raise ParameterError(f"torque[{self.node}].cylinders", "must be an integer in [1, 16]", self.cylinders)
         fo = tuple(int(c) for c in self.firing_order)
         if sorted(fo) != list(range(1, self.cylinders + 1)):
-            raise ParameterError(f"torque[{self.node}].firing_order",
-                                 f"must list cylinders 1..{self.cylinders} once each", self.firing_order)
+            raise ParameterError(
+                f"torque[{self.node}].firing_order",
+                f"must list cylinders 1..{self.cylinders} once each",
+                self.firing_order,
+            )
         object.__setattr__(self, "firing_order", fo)
         v.in_range(f"torque[{self.node}].throttle", self.throttle, 0.0, 1.0)
         if self.cylinder_factors:
@@ -340,10 +353,16 @@ class EngineTorque(TorqueExcitation):
         v.nonnegative(f"torque[{self.node}].friction_torque", self.friction_torque)
         v.in_range(f"torque[{self.node}].max_order", self.max_order, 0.5, 48.0)
         if self.misfire is not None:
-            if (isinstance(self.misfire, bool) or int(self.misfire) != self.misfire
-                    or not 1 <= self.misfire <= self.cylinders):
-                raise ParameterError(f"torque[{self.node}].misfire",
-                                     f"must be a cylinder number 1..{self.cylinders} or None", self.misfire)
+            if (
+                isinstance(self.misfire, bool)
+                or int(self.misfire) != self.misfire
+                or not 1 <= self.misfire <= self.cylinders
+            ):
+                raise ParameterError(
+                    f"torque[{self.node}].misfire",
+                    f"must be a cylinder number 1..{self.cylinders} or None",
+                    self.misfire,
+                )
             object.__setattr__(self, "misfire", int(self.misfire))
 
     def combustion_factors(self) -> tuple[float, ...]:
@@ -365,13 +384,13 @@ def _cylinder_curves(g: EngineGeometry, n: int):
     psi = np.arange(n) * (4 * np.pi / n)
     r = g.stroke / 2
     lam = r / g.conrod
-    area = np.pi * g.bore ** 2 / 4
+    area = np.pi * g.bore**2 / 4
     s = np.sin(psi)
     c = np.cos(psi)
-    root = np.sqrt(1 - lam ** 2 * s ** 2)
+    root = np.sqrt(1 - lam**2 * s**2)
     x = r * c + g.conrod * root
     dx = -r * s - r * lam * s * c / root
-    ddx = -r * c - r * lam * ((c ** 2 - s ** 2) / root + lam ** 2 * s ** 2 * c ** 2 / root ** 3)
+    ddx = -r * c - r * lam * ((c**2 - s**2) / root + lam**2 * s**2 * c**2 / root**3)
     v_disp = area * g.stroke
     v_clear = v_disp / (g.compression_ratio - 1)
     vol = v_clear + area * (g.conrod + r - x)
@@ -380,7 +399,7 @@ def _cylinder_curves(g: EngineGeometry, n: int):
     # unwrapped angle; open strokes at intake/crankcase pressure.
     psi_u = np.where(psi > np.pi * 2, psi - 4 * np.pi, psi)  # (−2π, 2π]
     order = np.argsort(psi_u)
-    pu, vu, dvu = psi_u[order], vol[order], dvol[order]
+    pu, vu = psi_u[order], vol[order]
     closed = (pu >= -np.pi) & (pu <= np.pi)
     kappa = g.polytropic
 
@@ -409,14 +428,14 @@ def _cylinder_curves(g: EngineGeometry, n: int):
         return out
 
     p_motored = pressure(0.0)
-    p_unit = pressure(1.0) - p_motored           # linear in the heat released
+    p_unit = pressure(1.0) - p_motored  # linear in the heat released
     t_motored = -(p_motored - g.crankcase_pressure) * area * dx
     t_unit = -p_unit * area * dx
     # scale combustion so that throttle 1 gives the full-load IMEP
     work_unit = np.sum(p_unit * dvol) * (4 * np.pi / n)
     q_full = g.full_load_imep * v_disp / work_unit
     t_comb = t_unit * q_full
-    t_mass = -g.oscillating_mass * ddx * dx      # × ω²
+    t_mass = -g.oscillating_mass * ddx * dx  # × ω²
     return psi, t_motored, t_comb, t_mass
 
 
@@ -460,7 +479,7 @@ def engine_series_parts(e: EngineTorque, n_grid: int = 2880) -> EngineSeriesPart
     ma, mb = coeffs(t_mass)
     n_cyl = e.cylinders
     for place, cyl in enumerate(e.firing_order):
-        shift = 4 * np.pi * place / n_cyl        # this cylinder fires `shift` after cylinder 1
+        shift = 4 * np.pi * place / n_cyl  # this cylinder fires `shift` after cylinder 1
         f = factors[cyl - 1]
         cs, sn = np.cos(k * shift / 2), np.sin(k * shift / 2)
         # T_c(θ) = T_1(θ − shift): rotate the coefficients
@@ -491,9 +510,9 @@ def cylinder_pressure(g: EngineGeometry, n: int = 2880, *, throttle: float = 0.0
     psi, t_mot, t_comb, _ = _cylinder_curves(g, n)
     r = g.stroke / 2
     lam = r / g.conrod
-    area = np.pi * g.bore ** 2 / 4
+    area = np.pi * g.bore**2 / 4
     s = np.sin(psi)
-    root = np.sqrt(1 - lam ** 2 * s ** 2)
+    root = np.sqrt(1 - lam**2 * s**2)
     dx = -r * s - r * lam * s * np.cos(psi) / root
     x = r * np.cos(psi) + g.conrod * root
     vol = area * g.stroke / (g.compression_ratio - 1) + area * (g.conrod + r - x)
@@ -551,8 +570,14 @@ class StartingEngine(TorqueExcitation):
         n = self.node
         if not isinstance(self.engine, EngineTorque):
             raise ParameterError(f"torque[{n}].engine", "must be an EngineTorque", type(self.engine).__name__)
-        for a in ("starter_stall_torque", "starter_off_time", "fuel_on_time", "governor_gain",
-                  "friction_torque", "friction_viscous"):
+        for a in (
+            "starter_stall_torque",
+            "starter_off_time",
+            "fuel_on_time",
+            "governor_gain",
+            "friction_torque",
+            "friction_viscous",
+        ):
             v.nonnegative(f"torque[{n}].{a}", getattr(self, a))
         for a in ("starter_free_speed", "idle_speed", "friction_smoothing", "starter_rise_time"):
             v.positive(f"torque[{n}].{a}", getattr(self, a))
@@ -567,7 +592,9 @@ class StartingEngine(TorqueExcitation):
 
     def friction(self, omega):
         """Engine friction torque T_fr(ω) [N·m] (positive against positive ω)."""
-        return self.friction_torque * np.tanh(np.asarray(omega) / self.friction_smoothing) + self.friction_viscous * np.asarray(omega)
+        return self.friction_torque * np.tanh(
+            np.asarray(omega) / self.friction_smoothing
+        ) + self.friction_viscous * np.asarray(omega)
 
     def feedforward_fuel(self) -> float:
         """u_ff [-]: given, or the fuel whose mean combustion torque balances T_fr(ω_idle)."""
@@ -581,14 +608,19 @@ class StartingEngine(TorqueExcitation):
     def fuel(self, t, omega):
         """Fuel (throttle) command u(t, ω) [-]."""
         t = np.asarray(t, float)
-        u = np.clip(self.feedforward_fuel() + self.governor_gain * (self.idle_speed - np.asarray(omega)), 0.0, self.max_fuel)
+        u = np.clip(
+            self.feedforward_fuel() + self.governor_gain * (self.idle_speed - np.asarray(omega)), 0.0, self.max_fuel
+        )
         return np.where((t >= self.fuel_on_time) & (t < self.fuel_off_time), u, 0.0)
 
     def starter(self, t, omega):
         """Starter torque at the crankshaft T_st(t, ω) [N·m]."""
         t = np.asarray(t, float)
-        ts = (self.starter_stall_torque * np.maximum(0.0, 1.0 - np.asarray(omega) / self.starter_free_speed)
-              * np.minimum(1.0, t / self.starter_rise_time))
+        ts = (
+            self.starter_stall_torque
+            * np.maximum(0.0, 1.0 - np.asarray(omega) / self.starter_free_speed)
+            * np.minimum(1.0, t / self.starter_rise_time)
+        )
         return np.where(t < self.starter_off_time, ts, 0.0)
 
     def torque(self, t, theta, omega):
@@ -604,5 +636,7 @@ class StartingEngine(TorqueExcitation):
         return mot + self.fuel(t, omega) * comb + w2 * mass + self.starter(t, omega) - self.friction(omega)
 
 
-TORQUE_TYPES = {c.kind: c for c in (ConstantTorque, OrderTorque, SpeedLoad, SpeedControl, TorqueSeries, EngineTorque,
-                                    StartingEngine)}
+TORQUE_TYPES = {
+    c.kind: c
+    for c in (ConstantTorque, OrderTorque, SpeedLoad, SpeedControl, TorqueSeries, EngineTorque, StartingEngine)
+}

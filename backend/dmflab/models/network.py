@@ -8,8 +8,8 @@ ratios and unphysical values raise errors that name the offending parameter.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable
 
 from ..errors import ModelError, ParameterError
 from . import validation as v
@@ -117,7 +117,9 @@ class Model:
             if isinstance(normal, NormalForce):
                 for tap in normal.taps:
                     if tap.element not in enames:
-                        raise ParameterError(f"{e.name}.normal.taps", f"unknown spring element {tap.element!r}", tap.element)
+                        raise ParameterError(
+                            f"{e.name}.normal.taps", f"unknown spring element {tap.element!r}", tap.element
+                        )
         seen = set()
         for m in self.motions:
             if m.node not in names:
@@ -163,37 +165,38 @@ class Model:
         return ratio
 
     # ------------------------------------------------------------------ edits (return new models)
-    def replace(self, **changes) -> "Model":
+    def replace(self, **changes) -> Model:
         return dataclasses.replace(self, **changes)
 
-    def with_speed(self, speed: float, *, ramp: float | None = None) -> "Model":
+    def with_speed(self, speed: float, *, ramp: float | None = None) -> Model:
         return dataclasses.replace(self, speed=speed, speed_ramp=self.speed_ramp if ramp is None else ramp)
 
-    def with_elements(self, *added: Element) -> "Model":
+    def with_elements(self, *added: Element) -> Model:
         return dataclasses.replace(self, elements=self.elements + tuple(added))
 
-    def without_elements(self, names: Iterable[str]) -> "Model":
+    def without_elements(self, names: Iterable[str]) -> Model:
         drop = set(names)
         return dataclasses.replace(self, elements=tuple(e for e in self.elements if e.name not in drop))
 
-    def replace_element(self, name: str, **changes) -> "Model":
+    def replace_element(self, name: str, **changes) -> Model:
         self.element(name)
-        return dataclasses.replace(self, elements=tuple(
-            dataclasses.replace(e, **changes) if e.name == name else e for e in self.elements))
+        return dataclasses.replace(
+            self, elements=tuple(dataclasses.replace(e, **changes) if e.name == name else e for e in self.elements)
+        )
 
-    def with_motions(self, *motions: PrescribedMotion) -> "Model":
+    def with_motions(self, *motions: PrescribedMotion) -> Model:
         nodes = {m.node for m in motions}
         kept = tuple(m for m in self.motions if m.node not in nodes)
         torques = tuple(t for t in self.torques if t.node not in nodes)
         return dataclasses.replace(self, motions=kept + tuple(motions), torques=torques)
 
-    def with_torques(self, *torques: TorqueExcitation, replace_nodes: bool = False) -> "Model":
+    def with_torques(self, *torques: TorqueExcitation, replace_nodes: bool = False) -> Model:
         base = self.torques
         if replace_nodes:
             nodes = {t.node for t in torques}
             base = tuple(t for t in base if t.node not in nodes)
         return dataclasses.replace(self, torques=base + tuple(torques))
 
-    def free(self, node: str) -> "Model":
+    def free(self, node: str) -> Model:
         """Remove the prescribed motion of `node` (it becomes a free inertia)."""
         return dataclasses.replace(self, motions=tuple(m for m in self.motions if m.node != node))

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
 
 from ..errors import ParameterError
 from .network import Model
@@ -38,7 +38,9 @@ class ParameterSpec:
         if self.rule not in RULES:
             raise ValueError(f"{self.name}: unknown rule {self.rule}")
         if not (self.low <= self.value <= self.high):
-            raise ValueError(f"preset parameter {self.name}: value {self.value} outside its range [{self.low}, {self.high}]")
+            raise ValueError(
+                f"preset parameter {self.name}: value {self.value} outside its range [{self.low}, {self.high}]"
+            )
 
     @property
     def assumed(self) -> bool:
@@ -63,9 +65,19 @@ class ParameterSpec:
         return v
 
     def as_dict(self) -> dict:
-        return dict(name=self.name, value=self.value, unit=self.unit, low=self.low, high=self.high,
-                    source=self.source, description=self.description, si_scale=self.si_scale,
-                    rule=self.rule, group=self.group, assumed=self.assumed)
+        return dict(
+            name=self.name,
+            value=self.value,
+            unit=self.unit,
+            low=self.low,
+            high=self.high,
+            source=self.source,
+            description=self.description,
+            si_scale=self.si_scale,
+            rule=self.rule,
+            group=self.group,
+            assumed=self.assumed,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -78,7 +90,7 @@ class Preset:
     description: str
     parameters: tuple[ParameterSpec, ...]
     builder: Callable[[Mapping[str, float]], Model] = field(repr=False)
-    signals: tuple[str, ...] = ()   # signals worth showing first (dashboard, CLI default)
+    signals: tuple[str, ...] = ()  # signals worth showing first (dashboard, CLI default)
 
     def parameter(self, name: str) -> ParameterSpec:
         for p in self.parameters:
@@ -108,8 +120,14 @@ class Preset:
         return self.builder(self.si_values(overrides))
 
     def metadata(self) -> dict:
-        return dict(name=self.name, title=self.title, source=self.source, description=self.description,
-                    signals=list(self.signals), parameters=[p.as_dict() for p in self.parameters])
+        return dict(
+            name=self.name,
+            title=self.title,
+            source=self.source,
+            description=self.description,
+            signals=list(self.signals),
+            parameters=[p.as_dict() for p in self.parameters],
+        )
 
 
 _UNIT_SUFFIX = {

@@ -20,11 +20,19 @@ from ..storage.files import write_arrays_atomic, write_bytes_atomic, write_json_
 
 ROLES = ("time", "angle", "torque", "speed")
 #: roles each kind of dataset needs (the analyses that use the data read these columns)
-REQUIRED_ROLES = {"torsion_rig": ("angle", "torque"), "order_tracks": ("speed",), "time_series": (),
-                  "dynamic_stiffness": ()}
+REQUIRED_ROLES = {
+    "torsion_rig": ("angle", "torque"),
+    "order_tracks": ("speed",),
+    "time_series": (),
+    "dynamic_stiffness": (),
+}
 #: dataset kinds of earlier servers → today's (the core's measurement kinds); stored rows are read through it
-LEGACY_KINDS = {"torsion-rig": "torsion_rig", "dynamic-stiffness": "dynamic_stiffness", "order-track": "order_tracks",
-                "time-series": "time_series"}
+LEGACY_KINDS = {
+    "torsion-rig": "torsion_rig",
+    "dynamic-stiffness": "dynamic_stiffness",
+    "order-track": "order_tracks",
+    "time-series": "time_series",
+}
 _ROLE_GUESS = {
     "time": re.compile(r"^(t|time|zeit|timestamps?)$", re.I),
     "angle": re.compile(r"(angle|twist|winkel|verdrehung)", re.I),
@@ -51,8 +59,9 @@ def _decode(data: bytes) -> str:
 LIMITS = {"columns": 64, "rows": 2_000_000, "cell": 100}
 
 
-def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False,
-             limits: dict | None = None):
+def read_csv(
+    data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False, limits: dict | None = None
+):
     """(columns, units, arrays) of a delimited text file. Header line first; with `unit_row` a second
     line of units; otherwise a unit may be given in the header as `torque [N·m]` or `torque (N·m)`.
     Empty cells are NaN; 'nan'/'inf' texts are rejected. `limits` (LIMITS): most columns, data rows
@@ -69,14 +78,18 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
     except csv.Error as exc:
         raise MeasurementError(f"unreadable header: {exc}", row=1) from None
     if len(header) > lim["columns"]:
-        raise MeasurementError(f"{len(header)} columns; at most {lim['columns']} are accepted", row=1,
-                               column=f"#{lim['columns'] + 1}")
+        raise MeasurementError(
+            f"{len(header)} columns; at most {lim['columns']} are accepted", row=1, column=f"#{lim['columns'] + 1}"
+        )
     names, units = [], {}
     for j, raw in enumerate(header):
         h = raw.strip()
         if len(h) > lim["cell"] or any(ord(c) < 32 or ord(c) == 127 for c in h):
-            raise MeasurementError(f"column name longer than {lim['cell']} characters or with control characters",
-                                   row=1, column=f"#{j + 1}")
+            raise MeasurementError(
+                f"column name longer than {lim['cell']} characters or with control characters",
+                row=1,
+                column=f"#{j + 1}",
+            )
         m = _UNIT_IN_NAME.match(h)
         name, unit = (m.group(1), m.group(2)) if m and m.group(1) else (h, "")
         if not name:
@@ -87,8 +100,12 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
         units[name] = unit
     ncol = len(names)
     if ncol == 1 and any(d in header[0] for d in ",;\t" if d != delimiter):
-        raise MeasurementError(f"only one column with delimiter {delimiter!r}; the header looks delimited "
-                               "differently (set the delimiter option)", row=1, column=names[0])
+        raise MeasurementError(
+            f"only one column with delimiter {delimiter!r}; the header looks delimited "
+            "differently (set the delimiter option)",
+            row=1,
+            column=names[0],
+        )
     start = 2
     if unit_row:
         try:
@@ -115,11 +132,17 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
                 raise MeasurementError(f"more than {rows_max} data rows", row=line)
             for j, f in enumerate(fields):
                 if len(f) > cell_max:
-                    raise MeasurementError(f"cell of {len(f)} characters; at most {cell_max} are accepted", row=line,
-                                           column=names[j] if j < ncol else f"#{j + 1}")
+                    raise MeasurementError(
+                        f"cell of {len(f)} characters; at most {cell_max} are accepted",
+                        row=line,
+                        column=names[j] if j < ncol else f"#{j + 1}",
+                    )
             if len(fields) != ncol:
-                raise MeasurementError(f"{len(fields)} fields, the header has {ncol}", row=line,
-                                       column=names[min(len(fields), ncol) - 1] if len(fields) < ncol else None)
+                raise MeasurementError(
+                    f"{len(fields)} fields, the header has {ncol}",
+                    row=line,
+                    column=names[min(len(fields), ncol) - 1] if len(fields) < ncol else None,
+                )
             for j, f in enumerate(fields):
                 s = f.strip()
                 if not s:
@@ -136,9 +159,12 @@ def read_csv(data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row:
                 try:
                     v = float(s)
                 except ValueError:
-                    raise MeasurementError(f"not a number: {f.strip()!r}" +
-                                           (" (decimal mark is '.', set decimal=',')" if "," in f and decimal == "." else ""),
-                                           row=line, column=names[j]) from None
+                    raise MeasurementError(
+                        f"not a number: {f.strip()!r}"
+                        + (" (decimal mark is '.', set decimal=',')" if "," in f and decimal == "." else ""),
+                        row=line,
+                        column=names[j],
+                    ) from None
                 if not math.isfinite(v):
                     raise MeasurementError(f"not a finite number: {f.strip()!r}", row=line, column=names[j])
                 cols[j].append(v)
@@ -171,8 +197,9 @@ def read_mdf(data: bytes, channels: dict[str, str]):
     except ModuleNotFoundError:
         raise UnsupportedFormat("reading MDF4 needs the `mdf` extra: pip install 'dmflab[mdf]'") from None
     if not channels:
-        raise MeasurementError("an MDF4 file needs `channels`: a JSON mapping of roles (angle, torque, speed, "
-                               "time) to channel names")
+        raise MeasurementError(
+            "an MDF4 file needs `channels`: a JSON mapping of roles (angle, torque, speed, time) to channel names"
+        )
     try:
         mdf = MDF(io.BytesIO(data))
     except Exception as exc:  # noqa: BLE001 - asammdf raises many kinds on a corrupt file
@@ -221,8 +248,10 @@ def assign_channels(kind: str, columns: list[str], channels: dict[str, str] | No
                 out[role] = hit
     missing = [r for r in REQUIRED_ROLES.get(kind, ()) if r not in out]
     if missing:
-        raise MeasurementError(f"a {kind} dataset needs column(s) for {', '.join(missing)}; map them with "
-                               f"channels={{\"{missing[0]}\": \"<column>\"}}")
+        raise MeasurementError(
+            f"a {kind} dataset needs column(s) for {', '.join(missing)}; map them with "
+            f'channels={{"{missing[0]}": "<column>"}}'
+        )
     return out
 
 
@@ -248,8 +277,18 @@ def source_path(columns_path) -> Path:
     return Path(columns_path).with_suffix(".src")
 
 
-def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: str, decimal: str, unit_row: bool,
-                   channels: dict | None, out_path: str, limits: dict | None = None) -> dict | tuple:
+def import_dataset(
+    data: bytes,
+    filename: str | None,
+    *,
+    kind: str,
+    delimiter: str,
+    decimal: str,
+    unit_row: bool,
+    channels: dict | None,
+    out_path: str,
+    limits: dict | None = None,
+) -> dict | tuple:
     """Parse an upload and store its columns at `out_path` (.npz, atomically). Returns the metadata, or
     ("problem", kind, message) for errors that are not MeasurementErrors."""
     try:
@@ -258,8 +297,9 @@ def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: s
             columns, units, arrays = read_mdf(data, channels or {})
         else:
             fmt = "csv"
-            columns, units, arrays = read_csv(data, delimiter=delimiter, decimal=decimal, unit_row=unit_row,
-                                              limits=limits)
+            columns, units, arrays = read_csv(
+                data, delimiter=delimiter, decimal=decimal, unit_row=unit_row, limits=limits
+            )
         roles = assign_channels(kind, columns, channels, fmt)
     except UnsupportedFormat as exc:
         return ("unsupported", str(exc))
@@ -270,14 +310,33 @@ def import_dataset(data: bytes, filename: str | None, *, kind: str, delimiter: s
     # and the columns' units and kind, for jobs that read the columns without the database
     write_bytes_atomic(source_path(out_path), data)
     # delimiter, decimal and unit row: a job re-reading the original (the diagnosis) parses it as uploaded
-    write_json_atomic(Path(out_path).with_suffix(".meta.json"),
-                      {"kind": kind, "columns": columns, "units": units, "format": fmt, "delimiter": delimiter,
-                       "decimal": decimal, "unit_row": bool(unit_row)})
+    write_json_atomic(
+        Path(out_path).with_suffix(".meta.json"),
+        {
+            "kind": kind,
+            "columns": columns,
+            "units": units,
+            "format": fmt,
+            "delimiter": delimiter,
+            "decimal": decimal,
+            "unit_row": bool(unit_row),
+        },
+    )
     rows = int(next(iter(arrays.values())).size)
     summary = {}
     for n, v in arrays.items():
         fin = v[np.isfinite(v)]
-        summary[n] = ({"min": float(fin.min()), "max": float(fin.max()), "mean": float(fin.mean())} if fin.size
-                      else {"min": None, "max": None, "mean": None})
-    return {"format": fmt, "columns": columns, "units": units, "channels": roles, "rows": rows, "bytes": nbytes,
-            "summary": summary}
+        summary[n] = (
+            {"min": float(fin.min()), "max": float(fin.max()), "mean": float(fin.mean())}
+            if fin.size
+            else {"min": None, "max": None, "mean": None}
+        )
+    return {
+        "format": fmt,
+        "columns": columns,
+        "units": units,
+        "channels": roles,
+        "rows": rows,
+        "bytes": nbytes,
+        "summary": summary,
+    }
