@@ -790,13 +790,6 @@ def mode_label(shape, nodes) -> str:
     return " / ".join(top)
 
 
-def mode_sensitivity(model_for_value, values, *, friction="stuck", stiffness="tangent", f_max=200.0, **amplitude_kw):
-    """Mode frequencies as a parameter varies (003 Fig 5): model_for_value(v) builds the model for each
-    value; returns (values, list of ModalResult)."""
-    return list(values), [modes(linearize(model_for_value(v), friction=friction, stiffness=stiffness, **amplitude_kw),
-                                f_max=f_max) for v in values]
-
-
 # ------------------------------------------------------------------ analytic complex stiffness
 
 

@@ -8,7 +8,6 @@ ratios and unphysical values raise errors that name the offending parameter.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from ..errors import ModelError, ParameterError
@@ -174,28 +173,11 @@ class Model:
     def with_elements(self, *added: Element) -> Model:
         return dataclasses.replace(self, elements=self.elements + tuple(added))
 
-    def without_elements(self, names: Iterable[str]) -> Model:
-        drop = set(names)
-        return dataclasses.replace(self, elements=tuple(e for e in self.elements if e.name not in drop))
-
-    def replace_element(self, name: str, **changes) -> Model:
-        self.element(name)
-        return dataclasses.replace(
-            self, elements=tuple(dataclasses.replace(e, **changes) if e.name == name else e for e in self.elements)
-        )
-
     def with_motions(self, *motions: PrescribedMotion) -> Model:
         nodes = {m.node for m in motions}
         kept = tuple(m for m in self.motions if m.node not in nodes)
         torques = tuple(t for t in self.torques if t.node not in nodes)
         return dataclasses.replace(self, motions=kept + tuple(motions), torques=torques)
-
-    def with_torques(self, *torques: TorqueExcitation, replace_nodes: bool = False) -> Model:
-        base = self.torques
-        if replace_nodes:
-            nodes = {t.node for t in torques}
-            base = tuple(t for t in base if t.node not in nodes)
-        return dataclasses.replace(self, torques=base + tuple(torques))
 
     def free(self, node: str) -> Model:
         """Remove the prescribed motion of `node` (it becomes a free inertia)."""

@@ -121,12 +121,6 @@ class AssembledModel:
     def work(self) -> np.ndarray:
         return np.zeros(self.work_len)
 
-    def node_index(self, name: str) -> int:
-        try:
-            return self.node_names.index(name)
-        except ValueError:
-            raise ModelError(f"no inertia named {name!r}; the model has {', '.join(self.node_names)}") from None
-
     def element_index(self, name: str) -> int:
         try:
             return self.element_names.index(name)
