@@ -366,7 +366,8 @@ def test_token_cli_and_a_live_server_with_auth(tmp_path, live_server_factory):
     403 for a foreign Origin; `token list` and `token revoke`."""
     import os
 
-    env = dict(os.environ, DMFLAB_DATA_DIR=str(tmp_path))
+    # the CLI and the server share the data dir's database (PostgreSQL in that run: tests/api/conftest.py)
+    env = dict(os.environ, DMFLAB_DATA_DIR=str(tmp_path), **live_server_factory.database_env(tmp_path))
     out = _dmflab("token", "create", "--user", "alice", env=env)
     assert out.returncode == 0, out.stderr
     token = out.stdout.strip()
