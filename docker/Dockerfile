@@ -11,8 +11,10 @@
 ARG BASE_IMAGE=docker.io/library/python:3.11-slim
 FROM ${BASE_IMAGE}
 
-# extras of pyproject.toml installed into the image (server: the API; dask: scheduler/worker/client)
-ARG DMFLAB_EXTRAS=server,dask
+# extras of pyproject.toml installed into the image (server: the API; dask: scheduler/worker/client;
+# postgres: the psycopg driver — its binary wheel carries libpq, so no system package — and Alembic,
+# which migrates the schema at start-up on SQLite and PostgreSQL alike)
+ARG DMFLAB_EXTRAS=server,dask,postgres
 
 ENV PYTHONUNBUFFERED=1 \
     PYTHONDONTWRITEBYTECODE=1 \

@@ -3,10 +3,14 @@
 #   docker compose -f docker/compose.yaml up                   # the server and dashboard on http://127.0.0.1:8000
 #   DMFLAB_DASK_SCHEDULER=tcp://scheduler:8786 \
 #     docker compose -f docker/compose.yaml --profile cluster up   # + a Dask scheduler and two workers
+#   DMFLAB_POSTGRES_PASSWORD=... \
+#   DMFLAB_DATABASE_URL='postgresql+psycopg://dmflab:...@db:5432/dmflab' \
+#     docker compose -f docker/compose.yaml --profile postgres up  # metadata in PostgreSQL 15 (service db)
 #
 # Every service runs the same image, so the workers have exactly the app's dmflab version and its
 # pre-compiled kernels. Variables (all optional): DMFLAB_IMAGE, BASE_IMAGE (build), DMFLAB_BIND,
-# DMFLAB_HOST_PORT, DMFLAB_WORKERS, DMFLAB_DASK_SCHEDULER. See docker/README.md.
+# DMFLAB_HOST_PORT, DMFLAB_WORKERS, DMFLAB_DASK_SCHEDULER, DMFLAB_DATABASE_URL, DMFLAB_POSTGRES_IMAGE,
+# DMFLAB_POSTGRES_PASSWORD. See docker/README.md.
 name: dmflab
 
 x-image: &image
@@ -53,8 +57,34 @@ services:
       DMFLAB_ALLOWED_HOSTS: ${DMFLAB_ALLOWED_HOSTS:-}
       # empty: jobs run in the app's process pool; tcp://scheduler:8786 with the cluster profile
       DMFLAB_DASK_SCHEDULER: ${DMFLAB_DASK_SCHEDULER:-}
+      # empty: SQLite in /data; postgresql+psycopg://dmflab:<password>@db:5432/dmflab with the postgres
+      # profile (the schema is created or upgraded by the app at start-up: Alembic, docs/api.md)
+      DMFLAB_DATABASE_URL: ${DMFLAB_DATABASE_URL:-}
+    depends_on:
+      db:
+        condition: service_healthy
+        required: false      # only with the postgres profile
     volumes:
       - dmflab-data:/data
+    restart: unless-stopped
+    stop_grace_period: 30s
+
+  db:
+    image: ${DMFLAB_POSTGRES_IMAGE:-docker.io/library/postgres:15-bookworm}
+    profiles: [postgres]
+    environment:
+      POSTGRES_USER: dmflab
+      POSTGRES_DB: dmflab
+      # the database has no published port (the compose network only); set a password of your own
+      POSTGRES_PASSWORD: ${DMFLAB_POSTGRES_PASSWORD:-dmflab}
+    volumes:
+      - dmflab-pg:/var/lib/postgresql/data
+    healthcheck:
+      test: ["CMD", "pg_isready", "-U", "dmflab", "-d", "dmflab"]
+      interval: 5s
+      timeout: 5s
+      start_period: 10s
+      retries: 10
     restart: unless-stopped
     stop_grace_period: 30s
 
@@ -84,3 +114,4 @@ services:
 
 volumes:
   dmflab-data:
+  dmflab-pg:

@@ -265,19 +265,28 @@ class LiveServer:
             os.killpg(self.proc.pid, signal.SIGKILL)
 
 
-@pytest.fixture
-def live_server_factory(tmp_path, db_backend, request):
-    servers: list[LiveServer] = []
-    cluster = request.getfixturevalue("pg_cluster") if db_backend == "postgresql" else None
+class LiveServerFactory:
+    """`factory(data_dir, **env)` makes a LiveServer (not started); in the PostgreSQL run its
+    DMFLAB_DATABASE_URL is the data directory's database, which `database_env(data_dir)` also gives
+    to other processes of the test (e.g. `dmflab token create`)."""
 
-    def make(data_dir=None, **env):
-        data_dir = data_dir or tmp_path
-        if cluster is not None and "DMFLAB_DATABASE_URL" not in env:
-            env["DMFLAB_DATABASE_URL"] = cluster.database_for(data_dir)
-        s = LiveServer(data_dir, env=env)
-        servers.append(s)
+    def __init__(self, default_dir, cluster):
+        self.default_dir, self.cluster, self.servers = default_dir, cluster, []
+
+    def database_env(self, data_dir) -> dict:
+        return {} if self.cluster is None else {"DMFLAB_DATABASE_URL": self.cluster.database_for(data_dir)}
+
+    def __call__(self, data_dir=None, **env) -> LiveServer:
+        data_dir = data_dir or self.default_dir
+        s = LiveServer(data_dir, env={**self.database_env(data_dir), **env})
+        self.servers.append(s)
         return s
 
-    yield make
-    for s in servers:
+
+@pytest.fixture
+def live_server_factory(tmp_path, db_backend, request):
+    cluster = request.getfixturevalue("pg_cluster") if db_backend == "postgresql" else None
+    factory = LiveServerFactory(tmp_path, cluster)
+    yield factory
+    for s in factory.servers:
         s.cleanup()
