@@ -10,8 +10,8 @@ import pytest
 from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
 from dmflab.analyses.linear import complex_stiffness_002, linearize, modes
 from dmflab.analyses.order_tracking import order_track
-from dmflab.analyses.receptance import (frequency_response, is_linear, linear_network, nonlinear_parts,
-                                        receptance)
+from dmflab.analyses.receptance import (frequency_response, is_linear, linear_network, linearised_order_track,
+                                        nonlinear_parts, order_track_receptance, receptance)
 from dmflab.errors import ModelError
 from dmflab.models.elements import FractionalDamper, Spring, ViscousDamper
 from dmflab.models.excitations import OrderTorque, SpeedControl
@@ -258,3 +258,19 @@ def test_fractional_damper_enters_with_its_exact_complex_stiffness():
     X = 1.0 / (k + J * s ** 2 + b * s ** beta)
     np.testing.assert_allclose(fr.responses["r.angle"], X, rtol=1e-12)
     np.testing.assert_allclose(fr.responses["fd.torque"], b * s ** beta * X, rtol=1e-12)
+
+
+def test_linearised_order_track_of_a_linear_chain_equals_the_direct_assembly():
+    """Two assemblies that share no code: linearize's central-difference Jacobian of the compiled
+    kernel (M, C, K of the LinearModel) and receptance.linear_network's element matrices give the same
+    order track of a linear chain, to the Jacobian's rounding (h = 1e-6 of the state scale: ~1e-9)."""
+    m = _chain(3)
+    sp = np.array([300.0, 600.0, 900.0]) * math.pi / 30
+    sig = ("secondary.speed", "primary.angle - secondary.angle", "m1.acceleration")
+    a = linearised_order_track(m, speeds=sp, orders=(2.0,), signals=sig)
+    b = order_track_receptance(m, speeds=sp, orders=(2.0,), signals=sig)
+    assert a.method.startswith("receptance, linearised")
+    for s in sig:
+        np.testing.assert_allclose(a.amplitudes[s], b.amplitudes[s], rtol=1e-7, err_msg=s)
+        np.testing.assert_allclose(a.phases[s], b.phases[s], atol=1e-7, err_msg=s)
+        np.testing.assert_allclose(a.means[s], b.means[s], rtol=1e-7, atol=1e-12, err_msg=s)

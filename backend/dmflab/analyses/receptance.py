@@ -523,3 +523,79 @@ def order_track_receptance(model: Model, *, speeds, orders, signals, normalise=N
     return OrderTrack(speeds=speeds, orders=tuple(orders), signals=tuple(signals), amplitudes=amps, phases=phs,
                       means=means, normalisation=norm, kinds=np.array(["periodic"] * n_s), periods=np.zeros(n_s),
                       method="receptance")
+
+
+# ------------------------------------------------------------------ linearised models
+
+
+def linearised_order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.speed",),
+                           friction: str = "stuck", stiffness: str = "tangent", amplitude: float | None = None,
+                           amplitudes: dict | None = None) -> "OrderTrack":
+    """Order track of a non-linear model's linearisation (linear.linearize at each speed [rad/s]):
+    X = (K − ω²M + iωC + iH)⁻¹·F at ω = q·Ω on the free nodes, F the OrderTorques' amplitudes at
+    the operating point (phase p + q·φ̄, module docstring). friction, stiffness, amplitude(s) [rad]
+    as in `linearize` (friction="equivalent": H the friction's loss stiffness). An approximation by
+    construction — what the linearised DMF does, not the DMF: friction that slips, contacts that open
+    are not in it. friction="stuck" is further approximate: linearize holds a stuck Karnopp contact
+    by its constraint stabilisation (a stiff spring–damper in K, C), not rigidly — measured on
+    arc-spring-5-mass at 1500 and 2500 rpm with 2 % of its order torque, where the integrated
+    response is fully stuck (primary and secondary move as one), the linearised secondary speed
+    amplitude is 1.2 % and 3.3 % low and 0.16–0.26 rad off in phase, and primary and secondary
+    differ by 3–6 %. signals: node angles, speeds, accelerations or a difference "a - b" of two.
+    method of the result: "receptance, linearised (friction=…, stiffness=…)"."""
+    from .linear import linearize
+    from .order_tracking import OrderTrack
+
+    speeds = np.asarray(speeds, float).ravel()
+    if speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise ParameterError("speeds", "must be positive finite speeds [rad/s]")
+    if model.motions:
+        raise ModelError("linearised_order_track: prescribed motions are not in the LinearModel (its matrices "
+                         "cover the free nodes only); use order_track")
+    for t in model.torques:
+        if not isinstance(t, (ConstantTorque, OrderTorque, SpeedControl, SpeedLoad)):
+            raise ModelError(f"linearised_order_track: torque on {t.node} ({type(t).__name__}) has no order "
+                             "amplitudes here; use order_track")
+    orders = tuple(float(q) for q in np.atleast_1d(orders))
+    lin_kw = dict(friction=friction, stiffness=stiffness)
+    if friction == "equivalent":
+        lin_kw.update(amplitude=amplitude, amplitudes=amplitudes)
+    amps = {s: np.zeros((speeds.size, len(orders))) for s in signals}
+    phs = {s: np.zeros((speeds.size, len(orders))) for s in signals}
+    means = {s: np.zeros(speeds.size) for s in signals}
+    ratios = model.speed_ratios()
+    for i, W in enumerate(speeds):
+        lin = linearize(model.with_speed(float(W)), **lin_kw)
+        nodes = list(lin.free_nodes)
+        phi0 = np.array([lin.y_op[lin.state_names.index(f"{n}.angle")] for n in nodes])
+        for k, q in enumerate(orders):
+            F = np.zeros(len(nodes), complex)
+            for t in model.torques:
+                if isinstance(t, OrderTorque) and t.node in nodes:
+                    j = nodes.index(t.node)
+                    for qq, a, p in zip(t.orders, t.amplitudes, t.phases):
+                        if abs(qq * ratios[t.node] - q) <= 1e-9 * max(1.0, q):
+                            F[j] += a * np.exp(1j * (p + qq * phi0[j]))
+            w = q * W
+            X = receptance(lin.M, lin.C, lin.K, [w / (2 * np.pi)], F, H=lin.H)[0]
+
+            def one(name, X=X, w=w):
+                part, _, kind = name.rpartition(".")
+                if part not in nodes or kind not in ("angle", "speed", "acceleration"):
+                    raise ParameterError("signals", f"{name!r}: a linearised track has the free nodes' angle, "
+                                         f"speed and acceleration ({', '.join(nodes)})", name)
+                x = X[nodes.index(part)]
+                return x * {"angle": 1.0, "speed": 1j * w, "acceleration": -w * w}[kind]
+
+            for s in signals:
+                v = _combined(one, s)
+                amps[s][i, k], phs[s][i, k] = abs(v), float(np.angle(v))
+        for s in signals:
+            def mean(name):
+                part, _, kind = name.rpartition(".")
+                j = nodes.index(part)
+                return {"angle": phi0[j], "speed": ratios[part] * W, "acceleration": 0.0}[kind]
+            means[s][i] = _combined(mean, s)
+    return OrderTrack(speeds=speeds, orders=orders, signals=tuple(signals), amplitudes=amps, phases=phs, means=means,
+                      normalisation=None, kinds=np.array(["linearised"] * speeds.size), periods=np.zeros(speeds.size),
+                      method=f"receptance, linearised (friction={friction}, stiffness={stiffness})")
