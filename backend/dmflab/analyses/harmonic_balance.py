@@ -27,7 +27,7 @@ from ..solvers.kernel import rhs
 from ..solvers.simulate import sample_signals
 
 SMOOTH_TYPES = {L.ET_SPRING, L.ET_STAGED, L.ET_ENDSTOP, L.ET_BACKLASH, L.ET_TABLE, L.ET_VISCOUS,
-                L.ET_FRACTIONAL, L.ET_CARDAN, L.ET_ABSORBER, L.ET_ARCEND, L.ET_CONTACT}
+                L.ET_FRACTIONAL, L.ET_CARDAN, L.ET_ABSORBER, L.ET_ARCEND, L.ET_CONTACT, L.ET_POLY}
 
 
 def supports_harmonic_balance(asm: AssembledModel) -> bool:
@@ -123,7 +123,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
             g = res.coefficients
             H = min(2 * H, H_max)
     if not supports_harmonic_balance(asm):
-        raise ModelError("harmonic balance needs a smooth model (no friction, no rigid contacts)")
+        raise ModelError(_non_smooth_message(asm))
     if guess is None and n_harmonics > 4:
         # continuation in the number of harmonics: Newton from rest with many harmonics of a strongly
         # non-linear torque can wander; the low-order solution is a good start
@@ -334,3 +334,188 @@ def _twist_samples(asm, t, ys, work, nodes, mode):
     _twist_kernel(t, np.ascontiguousarray(ys), asm.ip, asm.fp, work, int(nodes[0]), int(nodes[1]),
                   len(asm.node_names), int(mode), vals)
     return vals
+
+
+# ------------------------------------------------------------------ AFT system for continuation and Hill's method
+
+
+def _harmonic_index(m: int) -> np.ndarray:
+    """Harmonic number of each column a0, a1, b1, ..., aH, bH."""
+    return np.concatenate([[0], np.repeat(np.arange(1, (m - 1) // 2 + 1), 2)])
+
+
+def _derivative_matrix(H: int) -> np.ndarray:
+    """∇ with (d/dt)(Bx·c) = ω·Bx·∇·c on the coefficients (a0, a1, b1, ..., aH, bH):
+    d/dt (a_k·cos kωt + b_k·sin kωt) = kω·(b_k·cos kωt − a_k·sin kωt)."""
+    m = 2 * H + 1
+    D = np.zeros((m, m))
+    for k in range(1, H + 1):
+        D[2 * k - 1, 2 * k] = k
+        D[2 * k, 2 * k - 1] = -k
+    return D
+
+
+class AFTSystem:
+    """Harmonic-balance residual, analytic-in-the-harmonics Jacobian and Hill stability of
+        J_i·φ̈_i = J_i·a_i(t, φ, φ̇; λ),   i = 1..n_f
+    for the truncated Fourier series φ_i = a_i0 + Σ_k a_ik·cos kωt + b_ik·sin kωt (AFT: Cameron &
+    Griffin, J. Appl. Mech. 56, 1989). `accel(t [N], X [N, n_f], V [N, n_f], lam) -> A [N, n_f]` is the
+    acceleration at the time samples t_j = j·T/N, T = 2π/ω [rad/s², s]; `inertia` [kg·m²] turns the
+    residual into torques [N·m]:
+        R = P·(J ⊙ (Ba·C − A(Bx·C, ω·Bx·∇·C)))      (P: projection on the harmonics, Bx: synthesis)
+    The Jacobian dR/dC = J ⊙ (Ba − P·Kx·Bx − P·Kv·ω·Bx·∇) uses the sample-wise tangents Kx = ∂a/∂φ,
+    Kv = ∂a/∂φ̇ from central differences in the time domain (2·2·n_f evaluations of `accel`, whatever
+    H), valid when a at a sample depends only on the state at that sample (no internal element states).
+
+    Hill's method (Hill 1886; von Groll & Ewins, J. Sound Vib. 241, 2001; Lazarus & Thomas,
+    C. R. Mécanique 338, 2010): a perturbation e^{st}·p(t), p T-periodic, of the solution obeys
+        (Δ0 + s·Δ1 + s²·Δ2)·P = 0,  Δ0 = dR/dC,  Δ1 = J ⊙ (2ω∇ − P·Kv·Bx),  Δ2 = J ⊙ I
+    whose 2·n_f·(2H+1) eigenvalues s are the Floquet exponents repeated by multiples of iω plus
+    truncation artefacts; the 2·n_f kept are those in the strip |Im s| ≤ ω/2 whose eigenvectors are
+    most concentrated on the low harmonics (Lazarus & Thomas 2010, §3.2). Multipliers μ = e^{sT}.
+    """
+
+    def __init__(self, accel, inertia, n_harmonics: int, *, n_samples: int | None = None):
+        H = int(n_harmonics)
+        if not 1 <= H <= 64:
+            raise ParameterError("n_harmonics", "must be an integer in [1, 64]", n_harmonics)
+        self.accel = accel
+        self.J = np.asarray(inertia, float).reshape(-1)
+        self.nf = self.J.size
+        self.H = H
+        self.m = 2 * H + 1
+        # a cubic term of H harmonics makes 3H: 8H+8 samples keep its aliasing off the retained ones
+        self.nt = int(n_samples) if n_samples is not None else max(8 * H + 8, 64)
+        if self.nt < 2 * self.m:
+            raise ParameterError("n_samples", f"must be ≥ 2·(2H+1) = {2 * self.m}", n_samples)
+        j = np.arange(self.nt)
+        k = np.arange(1, H + 1)
+        arg = 2 * np.pi * np.outer(j, k) / self.nt
+        c, s = np.cos(arg), np.sin(arg)
+        self.Bx = np.empty((self.nt, self.m))
+        self.Bx[:, 0] = 1.0
+        self.Bx[:, 1::2], self.Bx[:, 2::2] = c, s
+        self.D = _derivative_matrix(H)
+        self.Bv1 = self.Bx @ self.D             # ×ω: velocity synthesis
+        self.Ba1 = self.Bv1 @ self.D            # ×ω²: acceleration synthesis
+        self.P = _projector(self.nt, H, c, s)
+        self.hidx = _harmonic_index(self.m)
+
+    def times(self, omega: float) -> np.ndarray:
+        return np.arange(self.nt) * (2 * np.pi / omega) / self.nt
+
+    def _xv(self, C, omega):
+        return self.Bx @ C.T, omega * (self.Bv1 @ C.T)
+
+    def residual(self, u, omega: float, lam) -> np.ndarray:
+        """R (flattened [n_f, 2H+1], node-major) [N·m] for coefficients u (same layout) [rad]."""
+        C = np.asarray(u, float).reshape(self.nf, self.m)
+        X, V = self._xv(C, omega)
+        A = self.accel(self.times(omega), X, V, lam)
+        r = (omega ** 2 * (self.Ba1 @ C.T) - A) * self.J[None, :]
+        return (self.P @ r).T.reshape(-1)
+
+    def tangents(self, u, omega: float, lam):
+        """Kx[j, i, l] = ∂a_i/∂φ_l and Kv[j, i, l] = ∂a_i/∂φ̇_l at each sample j (central differences)."""
+        C = np.asarray(u, float).reshape(self.nf, self.m)
+        X, V = self._xv(C, omega)
+        t = self.times(omega)
+        Kx = np.empty((self.nt, self.nf, self.nf))
+        Kv = np.empty((self.nt, self.nf, self.nf))
+        hx = 1e-6 * max(1e-3, float(np.max(np.abs(X - X.mean(axis=0))) if X.size else 1.0))
+        hv = 1e-6 * max(1e-3 * max(omega, 1.0), float(np.max(np.abs(V))) if V.size else 1.0)
+        for l in range(self.nf):
+            Xp, Xm = X.copy(), X.copy()
+            Xp[:, l] += hx
+            Xm[:, l] -= hx
+            Kx[:, :, l] = (self.accel(t, Xp, V, lam) - self.accel(t, Xm, V, lam)) / (2 * hx)
+            Vp, Vm = V.copy(), V.copy()
+            Vp[:, l] += hv
+            Vm[:, l] -= hv
+            Kv[:, :, l] = (self.accel(t, X, Vp, lam) - self.accel(t, X, Vm, lam)) / (2 * hv)
+        return Kx, Kv
+
+    def _proj_tangent(self, K, B):
+        """[n_f, m, n_f, m] blocks P·diag(K[:, i, l])·B."""
+        out = np.empty((self.nf, self.m, self.nf, self.m))
+        for i in range(self.nf):
+            for l in range(self.nf):
+                out[i, :, l, :] = self.P @ (K[:, i, l, None] * B)
+        return out
+
+    def jacobian(self, u, omega: float, lam, tangents=None) -> np.ndarray:
+        """dR/du [N·m/rad], (n_f·m) × (n_f·m), node-major like u."""
+        Kx, Kv = self.tangents(u, omega, lam) if tangents is None else tangents
+        nf, m = self.nf, self.m
+        G = self._proj_tangent(Kx, self.Bx) + omega * self._proj_tangent(Kv, self.Bv1)
+        G = -G
+        for i in range(nf):
+            G[i, :, i, :] += omega ** 2 * self.D @ self.D
+        G *= self.J[:, None, None, None]
+        return G.reshape(nf * m, nf * m)
+
+    def hill(self, u, omega: float, lam, tangents=None, jac=None):
+        """Floquet exponents s [1/s] (2·n_f of them) and multipliers μ = e^{sT} [-] of the periodic
+        solution u by Hill's method (see the class docstring)."""
+        Kx, Kv = self.tangents(u, omega, lam) if tangents is None else tangents
+        nf, m = self.nf, self.m
+        n = nf * m
+        D0 = self.jacobian(u, omega, lam, (Kx, Kv)) if jac is None else jac
+        D1 = -self._proj_tangent(Kv, self.Bx)
+        for i in range(nf):
+            D1[i, :, i, :] += 2 * omega * self.D
+        D1 = (D1 * self.J[:, None, None, None]).reshape(n, n)
+        Jinv = np.repeat(1.0 / self.J, m)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -Jinv[:, None] * D0
+        A[n:, n:] = -Jinv[:, None] * D1
+        s, vec = np.linalg.eig(A)
+        w = np.abs(vec[:n]) ** 2
+        hid = np.tile(self.hidx, nf)
+        centroid = (hid @ w) / np.maximum(np.sum(w, axis=0), 1e-300)
+        in_strip = np.abs(s.imag) <= 0.5 * omega * (1 + 1e-6)
+        order = np.lexsort((centroid, ~in_strip))
+        keep = order[:2 * nf]
+        s = s[keep]
+        T = 2 * np.pi / omega
+        return s, np.exp(s * T)
+
+
+def kernel_accelerations(asm: AssembledModel, asm_for=None):
+    """accel(t, X, V, lam) of an assembled smooth model for AFTSystem: φ̈ of the free nodes from the
+    compiled kernel at the samples (the kernel evaluates the prescribed motions and excitations at t).
+    asm_for(lam) -> AssembledModel lets λ change the model (same layout); default: `asm` as it is."""
+    if not supports_harmonic_balance(asm):
+        raise ModelError(_non_smooth_message(asm))
+    if asm.n_state != 2 * asm.n_free:
+        raise ModelError("harmonic-balance continuation needs a model without internal element states "
+                         "(fractional dampers): use harmonic_balance point by point or shooting")
+    nf = asm.n_free
+    cache = {}
+
+    def accel(t, X, V, lam):
+        a = asm if asm_for is None else asm_for(lam)
+        key = id(a)
+        if key not in cache or cache[key][0].shape[0] != t.size:
+            cache.clear()
+            cache[key] = (np.zeros((t.size, a.n_state)), np.zeros((t.size, a.n_state)), a.work())
+        ys, out, work = cache[key]
+        ys[:, :nf] = X
+        ys[:, nf:2 * nf] = V
+        _accelerations(t, ys, a.ip, a.fp, work, out)
+        return out[:, nf:2 * nf].copy()
+
+    return accel
+
+
+def _non_smooth_message(asm: AssembledModel) -> str:
+    names = {v: k for k, v in vars(L).items() if k.startswith("ET_")}
+    off = asm.ip[L.H_ELEM_OFF]
+    bad = []
+    for e in range(int(asm.ip[L.H_NELEM])):
+        typ = int(asm.ip[off + L.ELEM_ISTRIDE * e])
+        if typ not in SMOOTH_TYPES:
+            bad.append(f"{asm.element_names[e]} ({names.get(typ, typ)})")
+    return ("harmonic balance needs a smooth model; non-smooth element(s): " + ", ".join(bad)
+            + " — friction and rigid contacts need shooting (time integration of the period)")

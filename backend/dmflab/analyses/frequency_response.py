@@ -1,0 +1,445 @@
+"""Nonlinear frequency response of smooth models: harmonic balance continued by pseudo-arclength.
+
+The periodic response φ(t) of the free nodes is a truncated Fourier series (harmonic balance with
+alternating frequency/time, analyses.harmonic_balance.AFTSystem); its coefficients u solve
+R(u, λ) = 0 with λ the excitation frequency ω [rad/s], the mean speed Ω [rad/s] of an order-excited
+model (response frequency q·Ω) or a model parameter at a fixed excitation frequency. The branch u(λ)
+is followed through its folds by pseudo-arclength continuation (analyses.continuation.continue_branch)
+and every point's stability comes from Hill's method (Floquet multipliers μ = e^{sT}; stable when all
+|μ| < 1). The amplitude reported for a signal is the modulus of its first harmonic,
+    A = sqrt(a1² + b1²),  a1 = (2/N)·Σ_j y_j·cos(ωt_j),  b1 = (2/N)·Σ_j y_j·sin(ωt_j)
+in the signal's SI unit (rad for an angle, N·m for a torque).
+
+Free-frequency harmonic balance (`limit_cycle`) solves for the coefficients and the unknown ω of a
+self-excited (autonomous) oscillation together, with the phase condition b_1 = 0 on one node (the
+first harmonic of that node is a pure cosine), as in NLvib's free-frequency mode (Krack & Gross,
+*Harmonic Balance for Nonlinear Vibration Problems*, Springer 2019, §4.4).
+
+Limitations: smooth models only (friction with stick–slip, rigid contacts and impacts need shooting);
+no internal element states (fractional dampers); 1:1 response (the response period is the excitation
+period — subharmonics are found only as period-doubling points, not followed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..errors import Cancelled, ModelError, ParameterError, SimulationError
+from ..models.excitations import Harmonic, HarmonicTorque, OrderMotion, OrderTorque
+from ..models.network import Model
+from ..solvers import layout as L
+from ..solvers.assembly import AssembledModel, assemble
+from ..solvers.simulate import sample_signals
+from .continuation import Branch, continue_branch
+from .harmonic_balance import AFTSystem, kernel_accelerations
+
+TWO_PI = 2 * math.pi
+
+
+@dataclass(frozen=True)
+class ResponseFold:
+    """A located fold (turning point) of a branch: the continuation value, the excitation frequency
+    [Hz] and the signal's first-harmonic amplitude [SI] there."""
+    value: float
+    frequency_Hz: float
+    amplitude: float
+
+
+@dataclass(frozen=True)
+class ResponseBifurcation:
+    """A stability change between two points: kind ("fold", "period_doubling", "neimark_sacker"),
+    the interpolated continuation value, excitation frequency [Hz] and amplitude [SI]."""
+    kind: str
+    value: float
+    frequency_Hz: float
+    amplitude: float
+
+
+@dataclass(frozen=True)
+class ResponseBranch:
+    """One branch of periodic solutions in continuation order.
+
+    values: the continuation variable in `parameter`'s unit (Hz for "frequency", rpm for "speed",
+    the preset's unit for a model parameter); frequency_Hz: the excitation (response fundamental)
+    frequency [Hz]; amplitude: first-harmonic amplitude of `signal` [SI]; stable: Hill's criterion;
+    multipliers: the 2·n_f Floquet multipliers [-] per point; coefficients: [points, n_free, 2H+1]
+    Fourier coefficients a0, a1, b1, ... of the free nodes' angles [rad]."""
+    values: np.ndarray
+    frequency_Hz: np.ndarray
+    amplitude: np.ndarray
+    stable: np.ndarray
+    multipliers: np.ndarray
+    coefficients: np.ndarray
+    folds: tuple[ResponseFold, ...]
+    bifurcations: tuple[ResponseBifurcation, ...]
+    stop_reason: str
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Result of `frequency_response`: the branches (one for a continuation or a sweep), the signal,
+    the continuation variable (`parameter`, `unit`), the method ("continuation" or "sweep") and the
+    number of harmonics."""
+    signal: str
+    parameter: str
+    unit: str
+    method: str
+    n_harmonics: int
+    branches: tuple[ResponseBranch, ...]
+    speed_rpm: float = 0.0
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def folds(self) -> tuple[ResponseFold, ...]:
+        return tuple(f for b in self.branches for f in b.folds)
+
+
+# ------------------------------------------------------------------ excitation bookkeeping
+
+
+def _frequency_slots(asm: AssembledModel):
+    """fp indices of the excitation frequencies that follow the swept frequency: HarmonicTorque
+    records store f [Hz] at offset 2, Harmonic motion components ω [rad/s] at offset 2 of the component."""
+    slots = []
+    m = asm.model
+    t_off = int(asm.ip[L.H_TORQUE_OFF])
+    for j, tq in enumerate(m.torques):
+        if isinstance(tq, HarmonicTorque):
+            slots.append((int(asm.ip[t_off + L.TORQUE_ISTRIDE * j + 2]) + 2, 1.0 / TWO_PI))
+    m_off = int(asm.ip[L.H_MOTION_OFF])
+    for j, mo in enumerate(m.motions):
+        p = int(asm.ip[m_off + L.MOTION_ISTRIDE * j + 2]) + 1   # after the offset value
+        for comp in mo.components:
+            if isinstance(comp, Harmonic):
+                slots.append((p + 2, 1.0))
+            # record lengths of the motion components (assembly._pack_motion)
+            p += {"Harmonic": 4, "OrderMotion": 4, "CardanMotion": 3}.get(type(comp).__name__, 0) \
+                or (2 + 3 * len(getattr(comp, "time", ())))
+    return slots
+
+
+def _has_order_excitation(model: Model) -> bool:
+    return any(isinstance(t, OrderTorque) and t.orders for t in model.torques) or any(
+        isinstance(c, OrderMotion) for mo in model.motions for c in mo.components) or any(
+        type(t).__name__ == "EngineTorque" for t in model.torques)
+
+
+def _fundamental_order(model: Model) -> float:
+    """Lowest excitation order q of which every order is a multiple (the response period 2π/(qΩ))."""
+    orders = [q for t in model.torques if isinstance(t, OrderTorque) for q in t.orders]
+    orders += [c.order for mo in model.motions for c in mo.components if isinstance(c, OrderMotion)]
+    if any(type(t).__name__ == "EngineTorque" for t in model.torques):
+        orders.append(0.5)   # a 4-stroke engine's cycle is two revolutions
+    if not orders:
+        raise ModelError("the model has no order excitation")
+    q = min(orders)
+    if any(abs(o / q - round(o / q)) > 1e-9 for o in orders):
+        raise ParameterError("order", "the excitation orders are not multiples of one order; give order=", orders)
+    return q
+
+
+def _set_speed(asm: AssembledModel, omega_mean: float):
+    asm.fp[L.F_OMEGA0] = omega_mean
+
+
+# ------------------------------------------------------------------ the analysis
+
+
+def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: float | None = None,
+                       to_hz: float | None = None, continuation: bool = True, n_harmonics: int = 5,
+                       max_points: int = 200, n_sweep: int = 101, step: float | None = None,
+                       parameter: str | None = None, value_range: tuple[float, float] | None = None,
+                       model_for: Callable[[float], Model] | None = None, frequency_hz: float | None = None,
+                       speed_rpm: float | None = None, order: float | None = None, direction: int = 1,
+                       progress=None, cancel=None) -> FrequencyResponse:
+    """Nonlinear frequency response of a smooth `model` (see the module docstring).
+
+    Frequency (default): λ = 2π·f from `from_hz` to `to_hz` [Hz]; the model's harmonic excitations
+    (HarmonicTorque, Harmonic motions) follow f. An order-excited model (OrderTorque, OrderMotion,
+    EngineTorque) is swept in speed instead: Ω = 2π·f/q for its fundamental order q (or `order`).
+    Parameter: `parameter` names a model parameter continued over `value_range` [its unit] with
+    `model_for(value) -> Model` building the model, at excitation frequency `frequency_hz` [Hz] (default:
+    the model's own) or, order-excited, at `speed_rpm` [rpm]. continuation=False: a plain up-sweep of
+    `n_sweep` points, each warm-started from the previous (it jumps where the branch folds).
+    """
+    asm = model if isinstance(model, AssembledModel) else assemble(model)
+    cols = asm.signal_columns()
+    if signal not in cols:
+        raise ParameterError("signal", f"unknown signal; choose one of {', '.join(cols)}", signal)
+    if asm.n_free == 0:
+        raise ModelError("nothing to solve: every node is prescribed")
+    H = int(n_harmonics)
+    if not 1 <= H <= 32:
+        raise ParameterError("n_harmonics", "must be an integer in [1, 32]", n_harmonics)
+    if int(max_points) < 2 or int(max_points) > 5000:
+        raise ParameterError("max_points", "must be an integer in [2, 5000]", max_points)
+    if not continuation and not 2 <= int(n_sweep) <= 5000:
+        raise ParameterError("n_sweep", "must be an integer in [2, 5000]", n_sweep)
+    accel0 = kernel_accelerations(asm)   # refuses non-smooth models, naming the elements
+    del accel0
+    slots = _frequency_slots(asm)
+    order_excited = not slots and _has_order_excitation(asm.model)
+    q = None
+    if order_excited:
+        q = float(order) if order is not None else _fundamental_order(asm.model)
+        if not q > 0:
+            raise ParameterError("order", "must be > 0", order)
+
+    J = np.array([asm.model.inertia(n).inertia for n in asm.free_nodes])
+    notes = []
+
+    if parameter is None:
+        if from_hz is None or to_hz is None:
+            raise ParameterError("from_hz", "a frequency response needs from_hz and to_hz [Hz]")
+        for nm, f in (("from_hz", from_hz), ("to_hz", to_hz)):
+            if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
+                raise ParameterError(nm, "must be a finite frequency > 0 Hz", f)
+        if not from_hz < to_hz:
+            raise ParameterError("from_hz", f"must be below to_hz ({to_hz:g} Hz)", from_hz)
+        if not slots and not order_excited:
+            raise ModelError("the model has no harmonic excitation whose frequency could be swept "
+                             "(HarmonicTorque, Harmonic motion) and no order excitation")
+        if order_excited:
+            # λ = mean speed Ω [rad/s]; the response (and excitation) frequency is q·Ω
+            def setup(lam):
+                _set_speed(asm, lam)
+                return asm, q * lam
+            lam_a, lam_b = TWO_PI * from_hz / q, TWO_PI * to_hz / q
+            pname, unit = "speed", "rpm"
+            to_value = lambda lam: lam * 60 / TWO_PI   # noqa: E731
+            freq_of = lambda lam: q * lam / TWO_PI     # noqa: E731
+            notes.append(f"order-excited model: swept in speed, excitation frequency = {q:g} × speed")
+        else:
+            def setup(lam):
+                for idx, fac in slots:
+                    asm.fp[idx] = lam * fac
+                return asm, lam
+            lam_a, lam_b = TWO_PI * from_hz, TWO_PI * to_hz
+            pname, unit = "frequency", "Hz"
+            to_value = lambda lam: lam / TWO_PI        # noqa: E731
+            freq_of = to_value
+    else:
+        if model_for is None:
+            raise ParameterError("parameter", "continuing a model parameter needs model_for(value) -> Model")
+        if value_range is None or len(value_range) != 2 or not value_range[0] < value_range[1]:
+            raise ParameterError("value_range", "must be (low, high) with low < high", value_range)
+        lam_a, lam_b = float(value_range[0]), float(value_range[1])
+        if order_excited:
+            if speed_rpm is None or not speed_rpm > 0:
+                raise ParameterError("speed_rpm", "an order-excited model needs the speed [rpm] > 0", speed_rpm)
+            omega_fixed = q * speed_rpm * TWO_PI / 60
+        else:
+            if not slots:
+                raise ModelError("the model has no harmonic excitation (HarmonicTorque, Harmonic motion)")
+            f_fix = frequency_hz if frequency_hz is not None else _model_frequency(asm)
+            if not (math.isfinite(f_fix) and f_fix > 0):
+                raise ParameterError("frequency_hz", "must be > 0 Hz", f_fix)
+            omega_fixed = TWO_PI * f_fix
+        cache: dict[float, AssembledModel] = {}
+
+        def setup(lam):
+            a = cache.get(lam)
+            if a is None:
+                a = assemble(model_for(lam))
+                if a.ip.shape != asm.ip.shape or not np.array_equal(a.ip, asm.ip):
+                    raise ModelError(f"parameter {parameter}: the model's structure changes with its value "
+                                     f"({lam:g}); continuation needs one layout")
+                if order_excited:
+                    _set_speed(a, omega_fixed / q)
+                else:
+                    for idx, fac in _frequency_slots(a):
+                        a.fp[idx] = omega_fixed * fac
+                if len(cache) > 16:
+                    cache.clear()
+                cache[lam] = a
+            return a, omega_fixed
+        pname, unit = parameter, ""
+        to_value = lambda lam: lam                      # noqa: E731
+        freq_of = lambda lam: omega_fixed / TWO_PI      # noqa: E731
+
+    def accel(t, X, V, lam):
+        a, _ = setup(lam)
+        return raw_accel[id(a)](t, X, V, lam) if id(a) in raw_accel else _new_accel(a)(t, X, V, lam)
+
+    raw_accel: dict[int, Callable] = {}
+
+    def _new_accel(a):
+        f = kernel_accelerations(a)
+        if len(raw_accel) > 32:
+            raw_accel.clear()
+        raw_accel[id(a)] = f
+        return f
+
+    system = AFTSystem(accel, J, H)
+    n = system.nf * system.m
+
+    def omega_of(lam):
+        return setup(lam)[1]
+
+    def residual(u, lam):
+        return system.residual(u, omega_of(lam), lam)
+
+    last = {}
+
+    def jacobian(u, lam):
+        om = omega_of(lam)
+        tg = system.tangents(u, om, lam)
+        Ju = system.jacobian(u, om, lam, tg)
+        hl = 1e-7 * max(abs(lam), 1e-3)
+        Jl = (system.residual(u, omega_of(lam + hl), lam + hl) - system.residual(u, om, lam)) / hl
+        omega_of(lam)   # restore the excitation of λ (setup writes in place)
+        last["key"] = (u.tobytes(), lam)
+        last["val"] = (tg, Ju)
+        return Ju, Jl
+
+    def stability(u, lam, Ju):
+        om = omega_of(lam)
+        if last.get("key") == (u.tobytes(), lam):
+            tg, Ju_ = last["val"]
+        else:
+            tg = system.tangents(u, om, lam)
+            Ju_ = system.jacobian(u, om, lam, tg)
+        _, mu = system.hill(u, om, lam, tangents=tg, jac=Ju_)
+        return bool(np.max(np.abs(mu)) < 1 + 1e-7), mu
+
+    # the first point: Newton at λ_a from rest (the mean angles of the rest state)
+    lam0 = lam_a if direction > 0 else lam_b
+    u0 = np.zeros((system.nf, system.m))
+    u0[:, 0] = asm.y0[:asm.n_free]
+    u0 = u0.reshape(-1)
+    f_scale = max(1e-12, float(np.max(np.abs(residual(np.zeros(n), lam0)))))
+    tol = 1e-9 * max(f_scale, 1e-3)
+    u_first, ok = _newton(residual, jacobian, u0, lam0, tol)
+    if not ok:
+        raise SimulationError(f"harmonic balance did not converge at the start ({to_value(lam0):g} {unit})")
+    osc = u_first.reshape(system.nf, system.m)[:, 1:]
+    u_scale = max(float(np.max(np.abs(osc))), 1e-9)
+
+    if continuation:
+        br = continue_branch(residual, u_first, lam0, jacobian=jacobian, step=0.02 if step is None else step,
+                             step_min=1e-6, step_max=0.15, lam_range=(lam_a, lam_b), max_points=max_points,
+                             direction=int(direction), u_scale=u_scale, lam_scale=lam_b - lam_a, tol=tol,
+                             stability=stability, progress=progress, cancel=cancel)
+        method = "continuation"
+    else:
+        br = _sweep(residual, jacobian, stability, u_first, lam_a, lam_b, int(n_sweep), tol, progress, cancel)
+        method = "sweep"
+
+    branch = _response_branch(br, asm, setup, system, signal, to_value, freq_of)
+    return FrequencyResponse(signal=signal, parameter=pname, unit=unit, method=method, n_harmonics=H,
+                             branches=(branch,), speed_rpm=float(asm.fp[L.F_OMEGA0]) * 60 / TWO_PI
+                             if not order_excited else float("nan"), notes=tuple(notes))
+
+
+def _model_frequency(asm: AssembledModel) -> float:
+    for tq in asm.model.torques:
+        if isinstance(tq, HarmonicTorque):
+            return tq.frequency
+    for mo in asm.model.motions:
+        for c in mo.components:
+            if isinstance(c, Harmonic):
+                return c.frequency
+    raise ModelError("the model has no harmonic excitation")
+
+
+def _newton(residual, jacobian, u, lam, tol, max_iter: int = 40):
+    """Newton at fixed λ with a backtracking line search on max|R|."""
+    r = residual(u, lam)
+    for _ in range(max_iter):
+        Ju, _ = jacobian(u, lam)
+        du = np.linalg.lstsq(Ju, -r, rcond=None)[0]
+        step = 1.0
+        nr = np.max(np.abs(r))
+        for _ in range(10):
+            ut = u + step * du
+            rt = residual(ut, lam)
+            if np.max(np.abs(rt)) < nr or step < 1e-3:
+                break
+            step *= 0.5
+        u, r = ut, rt
+        if np.max(np.abs(r)) < tol and np.max(np.abs(step * du)) < 1e-7 * max(1e-6, np.max(np.abs(u))):
+            return u, True
+        if np.max(np.abs(r)) < 1e-3 * tol:
+            return u, True
+    return u, bool(np.max(np.abs(r)) < tol)
+
+
+def _sweep(residual, jacobian, stability, u, lam_a, lam_b, n, tol, progress, cancel) -> Branch:
+    """Natural-parameter sweep λ_a → λ_b, each point warm-started from the previous one."""
+    from .continuation import BranchPoint
+    pts = []
+    for i, lam in enumerate(np.linspace(lam_a, lam_b, n)):
+        if cancel is not None and cancel():
+            raise Cancelled("frequency sweep cancelled")
+        u, ok = _newton(residual, jacobian, u, float(lam), tol)
+        if not ok:
+            raise SimulationError(f"harmonic balance did not converge in the sweep at λ = {lam:g}")
+        Ju, _ = jacobian(u, float(lam))
+        st, mu = stability(u, float(lam), Ju)
+        pts.append(BranchPoint(u=u.copy(), lam=float(lam), tangent_lam=1.0, iterations=0, stable=st,
+                               multipliers=np.asarray(mu)))
+        if progress is not None:
+            progress((i + 1) / n, f"point {i + 1} of {n}")
+    return Branch(points=tuple(pts), folds=(), bifurcations=(), stop_reason="lam_range")
+
+
+def first_harmonic_amplitudes(asm: AssembledModel, system: AFTSystem, u: np.ndarray, omega: float,
+                              column: int) -> float:
+    """First-harmonic amplitude of signal column `column` for coefficients u at ω [SI unit of the signal]."""
+    C = u.reshape(system.nf, system.m)
+    t = system.times(omega)
+    X, V = system._xv(C, omega)
+    y = np.zeros((t.size, asm.n_state))
+    nf = asm.n_free
+    y[:, :nf] = X
+    y[:, nf:2 * nf] = V
+    sig = sample_signals(asm, t, y)[:, column]
+    c = system.P[1] @ sig
+    s = system.P[2] @ sig
+    return float(math.hypot(c, s))
+
+
+def _response_branch(br: Branch, asm, setup, system, signal, to_value, freq_of) -> ResponseBranch:
+    col = asm.signal_columns().index(signal)
+
+    def amp(u, lam):
+        a, om = setup(lam)
+        return first_harmonic_amplitudes(a, system, u, om, col)
+
+    amps = np.array([amp(p.u, p.lam) for p in br.points])
+    folds = tuple(ResponseFold(value=float(to_value(f.lam)), frequency_Hz=float(freq_of(f.lam)),
+                               amplitude=amp(f.u, f.lam)) for f in br.folds)
+    bifs = tuple(ResponseBifurcation(kind=b.kind, value=float(to_value(b.lam)), frequency_Hz=float(freq_of(b.lam)),
+                                     amplitude=amp(b.u, b.lam)) for b in br.bifurcations)
+    return ResponseBranch(values=np.array([to_value(p.lam) for p in br.points]),
+                          frequency_Hz=np.array([freq_of(p.lam) for p in br.points]), amplitude=amps,
+                          stable=np.array([bool(p.stable) for p in br.points]),
+                          multipliers=np.array([p.multipliers for p in br.points]),
+                          coefficients=np.array([p.u.reshape(system.nf, system.m) for p in br.points]),
+                          folds=folds, bifurcations=bifs, stop_reason=br.stop_reason)
+
+
+def frequency_response_json(res: FrequencyResponse) -> dict:
+    """The one JSON form of a FrequencyResponse (CLI and API): branches with points
+    {value, frequency_Hz, amplitude, stable, max_multiplier}, folds {frequency_Hz, amplitude, value}."""
+    def finite(x):
+        return float(x) if math.isfinite(float(x)) else None
+    out_b = []
+    for b in res.branches:
+        pts = [{"value": finite(v), "frequency_Hz": finite(f), "amplitude": finite(a), "stable": bool(s),
+                "max_multiplier": finite(np.max(np.abs(m)))}
+               for v, f, a, s, m in zip(b.values, b.frequency_Hz, b.amplitude, b.stable, b.multipliers)]
+        out_b.append({"points": pts, "stop_reason": b.stop_reason,
+                      "folds": [{"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz),
+                                 "amplitude": finite(f.amplitude)} for f in b.folds],
+                      "bifurcations": [{"kind": x.kind, "value": finite(x.value), "frequency_Hz": finite(x.frequency_Hz),
+                                        "amplitude": finite(x.amplitude)} for x in b.bifurcations]})
+    return {"signal": res.signal, "parameter": res.parameter, "unit": res.unit, "method": res.method,
+            "n_harmonics": res.n_harmonics, "branches": out_b,
+            "folds": [{"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz), "amplitude": finite(f.amplitude)}
+                      for f in res.folds],
+            "notes": list(res.notes)}
