@@ -128,6 +128,8 @@ def measured_sweep(
         frequencies=f,
         amplitudes=np.asarray(amplitudes_deg) * DEG,
         pretwists=np.asarray(pretwists_deg) * DEG,
+        # the time-domain model (the diffusive fractional fit), not the exact receptance auto would take
+        method="harmonic-balance",
         executor=executor,
         progress=progress,
         cancel=cancel,
