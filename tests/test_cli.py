@@ -52,7 +52,7 @@ def test_analysis_commands_print_json():
     assert modes["modal_frequencies_Hz"] and len(modes["damped_frequencies_Hz"]) == len(modes["modal_frequencies_Hz"])
     ds = json.loads(run("dynamic-stiffness", "--model", "equivalent-fractional", "--frequencies-hz", "2,10,20",
                         "--amplitudes-deg", "2.5", "--json").stdout)
-    assert ds["method"] == "harmonic-balance" and len(ds["k_dyn_Nm_per_deg"][0][0]) == 3
+    assert ds["method"] == "receptance" and len(ds["k_dyn_Nm_per_deg"][0][0]) == 3   # linear preset: fast path
     ot = json.loads(run("order-track", "--model", "heavy-duty-sliding-shoe", "--speeds-rpm", "350:450:50",
                         "--signals", "primary.angle - secondary.angle", "--json").stdout)
     assert len(ot["speeds_rpm"]) == 3
