@@ -116,7 +116,8 @@ def _load_extensions():
     """Analyses and the server register their commands on import (kept out of the core import path)."""
     import importlib
 
-    for mod in ("dmflab.analyses.cli_commands", "dmflab.analyses.engine_start_cli", "dmflab.calibration.cli_commands",
+    for mod in ("dmflab.analyses.cli_commands", "dmflab.analyses.engine_start_cli",
+                "dmflab.analyses.frequency_response_cli", "dmflab.calibration.cli_commands",
                 "dmflab.diagnosis.cli_commands", "dmflab_api.cli_commands"):
         try:
             importlib.import_module(mod)
