@@ -88,8 +88,11 @@ def sweeps(g: Gallery):
     freqs = np.arange(1.0, 30.01, 2.0 if g.fast else 0.5)
     amps = (2.5, 3.5, 5.0)
     pres = (5.0, 20.0)
+    # harmonic balance on the time-domain model (its fractional fit), drawn against eq 23: method "auto"
+    # would take the receptance fast path, which is eq 23 itself
     sw = dynamic_stiffness_sweep(
-        model, frequencies=freqs, amplitudes=np.array(amps) * DEG, pretwists=np.array(pres) * DEG
+        model, frequencies=freqs, amplitudes=np.array(amps) * DEG, pretwists=np.array(pres) * DEG,
+        method="harmonic-balance",
     )
     kd = sw.dynamic_stiffness * DEG  # [p, a, f] N·m/°
     lag = np.degrees(sw.lag_angle)
