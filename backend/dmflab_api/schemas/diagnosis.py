@@ -35,7 +35,7 @@ class DiagnoseRequest(Schema):
                                             description="effects to consider (default: the whole vocabulary)")
     max_steps: Integer = integer("effects named one after another at most", "-", 2, ge=1, le=4)
     folds: Integer = integer("cross-validation folds", "-", 4, ge=2, le=10)
-    bins: Integer = integer("phase bins per loop (a multiple of 4)", "-", 64, ge=16, le=256)
+    bins: Integer = integer("phase bins per loop (a multiple of 4)", "-", 64, ge=16, le=256, multiple_of=4)
     seed: Integer = integer("random seed of the folds and the global search", "-", 0, ge=0, le=2**31 - 1)
 
     @model_validator(mode="after")
