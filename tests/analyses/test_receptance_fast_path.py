@@ -274,3 +274,31 @@ def test_linearised_order_track_of_a_linear_chain_equals_the_direct_assembly():
         np.testing.assert_allclose(a.amplitudes[s], b.amplitudes[s], rtol=1e-7, err_msg=s)
         np.testing.assert_allclose(a.phases[s], b.phases[s], atol=1e-7, err_msg=s)
         np.testing.assert_allclose(a.means[s], b.means[s], rtol=1e-7, atol=1e-12, err_msg=s)
+
+
+def test_geared_chain_with_speed_load_matches_integration():
+    """Transmission ratio (δ = θ_a/r − θ_b, torque −T/r on a: the kernel's convention), a damper to
+    ground on the spinning wheel (its mean torque c·n·Ω) and a linear speed load: the receptance
+    order track equals the integrated steady state at 1000 rpm (steady-state tol 1e-5; measured
+    ≤ 5e-7 relative in amplitude, so 1e-5 is the integrator's own bound)."""
+    from dmflab.models.excitations import SpeedLoad
+    m = Model(name="geared", inertias=(Inertia(name="primary", inertia=0.1), Inertia(name="out", inertia=0.4),
+                                       Inertia(name="wheel", inertia=0.2)),
+              elements=(Spring(name="g", a="primary", b="out", ratio=2.5, stiffness=800.0),
+                        ViscousDamper(name="gd", a="primary", b="out", ratio=2.5, damping=0.4),
+                        Spring(name="s2", a="out", b="wheel", stiffness=300.0),
+                        ViscousDamper(name="d2", a="out", b="wheel", damping=0.2),
+                        ViscousDamper(name="drag", a="wheel", b="ground", damping=0.05)),
+              torques=(OrderTorque(node="primary", mean=10.0, orders=(2.0,), amplitudes=(0.3,), phases=(0.2,)),
+                       SpeedLoad(node="wheel", c0=1.0, c1=0.02), SpeedControl(node="out", kp=1.0, ki=10.0)),
+              speed=150.0)
+    sig = ("wheel.speed", "g.torque", "g.twist", "primary.angle - out.angle", "out.torque", "drag.torque")
+    sp = [1000 * math.pi / 30]
+    fast = order_track(m, speeds=sp, orders=(2.0,), signals=sig)
+    slow = order_track(m, speeds=sp, orders=(2.0,), signals=sig, method="integration")
+    assert fast.method == "receptance" and slow.kinds[0] == "periodic"
+    for s in sig:
+        np.testing.assert_allclose(fast.amplitudes[s], slow.amplitudes[s], rtol=1e-5, err_msg=s)
+        assert abs(np.angle(np.exp(1j * (fast.phases[s][0, 0] - slow.phases[s][0, 0])))) < 1e-4, s
+    assert fast.means["g.torque"][0] == pytest.approx(25.0, rel=1e-12)   # 10 N·m through the 2.5 ratio
+    assert fast.means["drag.torque"][0] == pytest.approx(0.05 * 0.4 * sp[0], rel=1e-12)
