@@ -24,6 +24,9 @@ clients meanwhile ask for health and modes. Targets: health p99 <= 200 ms, 0 5xx
 slowed by the heavy ones; 429 counted apart.
 
     python benchmarks/bench_load.py --clients 8 --heavy-clients 24 --seconds 60
+
+Issue 18 item 6: `--database-url postgresql+psycopg://USER@127.0.0.1:PORT/DB` runs the server on that
+database (DMFLAB_DATABASE_URL; default: SQLite in the temporary data directory). The JSON records which.
 """
 
 from __future__ import annotations
@@ -193,10 +196,14 @@ def main():
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--json", default=None)
     ap.add_argument("--heavy-clients", type=int, default=0, help="clients sending heavy hysteresis (issue 18)")
+    ap.add_argument("--database-url", default=None, help="server database (DMFLAB_DATABASE_URL); default SQLite")
     args = ap.parse_args()
+    load_before = os.getloadavg()   # other work on the machine, before the server starts
     port = free_port()
     data = tempfile.mkdtemp(prefix="dmflab-load-")
     env = dict(os.environ, DMFLAB_DATA_DIR=data)
+    if args.database_url:
+        env["DMFLAB_DATABASE_URL"] = args.database_url
     proc = subprocess.Popen(
         [sys.executable, "-m", "dmflab", "serve", "--host", "127.0.0.1", "--port", str(port)],
         env=env,
