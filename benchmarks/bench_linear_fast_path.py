@@ -21,13 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
 
 import numpy as np
-
 from _timing import timed
+
 from dmflab.analyses.order_tracking import order_track
 from dmflab.analyses.receptance import frequency_response, linear_network
 from dmflab.models.elements import Spring, ViscousDamper

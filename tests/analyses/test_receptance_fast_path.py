@@ -10,8 +10,15 @@ import pytest
 from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
 from dmflab.analyses.linear import complex_stiffness_002, linearize, modes
 from dmflab.analyses.order_tracking import order_track
-from dmflab.analyses.receptance import (frequency_response, is_linear, linear_network, linearised_order_track,
-                                        nonlinear_parts, order_track_receptance, receptance)
+from dmflab.analyses.receptance import (
+    frequency_response,
+    is_linear,
+    linear_network,
+    linearised_order_track,
+    nonlinear_parts,
+    order_track_receptance,
+    receptance,
+)
 from dmflab.errors import ModelError
 from dmflab.models.elements import FractionalDamper, Spring, ViscousDamper
 from dmflab.models.excitations import OrderTorque, SpeedControl

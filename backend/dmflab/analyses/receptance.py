@@ -32,13 +32,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ModelError, ParameterError
 from ..models.elements import GROUND, FractionalDamper, Spring, ViscousDamper
-from ..models.excitations import (ConstantTorque, Harmonic, OrderMotion, OrderTorque, SpeedControl, SpeedLoad)
+from ..models.excitations import ConstantTorque, Harmonic, OrderMotion, OrderTorque, SpeedControl, SpeedLoad
 from ..models.network import Model
+
+if TYPE_CHECKING:
+    from .order_tracking import OrderTrack
 
 LINEAR_ELEMENTS = (Spring, ViscousDamper, FractionalDamper)
 
@@ -501,7 +505,7 @@ def order_track_receptance(model: Model, *, speeds, orders, signals, normalise=N
         X = base.solve(w, F, Xp)
         peak_phase += np.abs(X)
         for s in signals:
-            v = _combined(lambda p: _signal_amplitudes(base, w, X, F, p), s)
+            v = _combined(lambda p, w=w, X=X, F=F: _signal_amplitudes(base, w, X, F, p), s)
             amps[s][:, k] = np.abs(v)
             phs[s][:, k] = np.angle(v)
     worst = float(np.max(q_all[None, :] * peak_phase, initial=0.0))
@@ -512,9 +516,9 @@ def order_track_receptance(model: Model, *, speeds, orders, signals, normalise=N
         return None
     for i, net in enumerate(nets):
         for s in signals:
-            means[s][i] = _combined(lambda p: _signal_mean(net, X0s[i], p), s)
+            means[s][i] = _combined(lambda p, net=net, x0=X0s[i]: _signal_mean(net, x0, p), s)
         if normalise:
-            norm[i] = abs(_combined(lambda p: _signal_mean(net, X0s[i], p), normalise))
+            norm[i] = abs(_combined(lambda p, net=net, x0=X0s[i]: _signal_mean(net, x0, p), normalise))
     if normalise:
         for s in signals:
             amps[s] = amps[s] / np.where(norm > 0, norm, np.nan)[:, None]
@@ -530,7 +534,7 @@ def order_track_receptance(model: Model, *, speeds, orders, signals, normalise=N
 
 def linearised_order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.speed",),
                            friction: str = "stuck", stiffness: str = "tangent", amplitude: float | None = None,
-                           amplitudes: dict | None = None) -> "OrderTrack":
+                           amplitudes: dict | None = None) -> OrderTrack:
     """Order track of a non-linear model's linearisation (linear.linearize at each speed [rad/s]):
     X = (K − ω²M + iωC + iH)⁻¹·F at ω = q·Ω on the free nodes, F the OrderTorques' amplitudes at
     the operating point (phase p + q·φ̄, module docstring). friction, stiffness, amplitude(s) [rad]
@@ -579,7 +583,7 @@ def linearised_order_track(model: Model, *, speeds, orders=(2.0,), signals=("sec
             w = q * W
             X = receptance(lin.M, lin.C, lin.K, [w / (2 * np.pi)], F, H=lin.H)[0]
 
-            def one(name, X=X, w=w):
+            def one(name, X=X, w=w, nodes=nodes):
                 part, _, kind = name.rpartition(".")
                 if part not in nodes or kind not in ("angle", "speed", "acceleration"):
                     raise ParameterError("signals", f"{name!r}: a linearised track has the free nodes' angle, "
@@ -591,7 +595,7 @@ def linearised_order_track(model: Model, *, speeds, orders=(2.0,), signals=("sec
                 v = _combined(one, s)
                 amps[s][i, k], phs[s][i, k] = abs(v), float(np.angle(v))
         for s in signals:
-            def mean(name):
+            def mean(name, nodes=nodes, phi0=phi0, W=W):
                 part, _, kind = name.rpartition(".")
                 j = nodes.index(part)
                 return {"angle": phi0[j], "speed": ratios[part] * W, "acceleration": 0.0}[kind]
