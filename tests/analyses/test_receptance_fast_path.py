@@ -45,7 +45,7 @@ def _chain(n: int, *, speed: float = 100.0, forced: bool = True) -> Model:
 
 def test_one_dof_receptance_equals_closed_form():
     """J·φ̈ + c·φ̇ + k·φ = F·cos ωt: |X| = F/√((k − Jω²)² + (cω)²), arg X = −atan2(cω, k − Jω²)
-    (Rao, Mechanical Vibrations, §3.4); the speed is iω·X and the spring torque k·X."""
+    (Rao, Mechanical Vibrations, ch. 3: damped response to a harmonic force); the speed is iω·X and the spring torque k·X."""
     J, k, c, F = 0.02, 800.0, 0.4, 3.0
     m = Model(name="sdof", inertias=(Inertia(name="rotor", inertia=J),),
               elements=(Spring(name="s", a="rotor", b="ground", stiffness=k),

@@ -5,7 +5,7 @@ N·m·s/rad] and a harmonic torque F·e^{iωt} [N·m], the steady state is θ(t)
 
     X(ω) = H(ω)·F,   H(ω) = (K − ω²·M + iω·C)⁻¹                                       (receptance)
 
-(Ewins, *Modal Testing: Theory, Practice and Application*, 2nd ed. 2000, §2.3–2.4, the receptance
+(Ewins, *Modal Testing: Theory, Practice and Application*, 2nd ed. 2000, ch. 2, the receptance
 matrix of a viscously damped MDOF system; Rao, *Mechanical Vibrations*, forced harmonic vibration of
 multi-degree-of-freedom systems). A fractional damper T = b·D^β(δ) (002 eq 18) adds b·(iω)^β to the
 element's stiffness (its exact complex stiffness, not the time-domain diffusive fit the integrator
@@ -240,7 +240,7 @@ def linear_network(model: Model) -> LinearNetwork:
 
 
 def receptance(M, C, K, frequencies, F=None, *, H=None) -> np.ndarray:
-    """Receptance of a linear second-order system (Ewins 2000 §2.4): H(ω) = (K − ω²M + iωC + iH)⁻¹
+    """Receptance of a linear second-order system (Ewins 2000, ch. 2): H(ω) = (K − ω²M + iωC + iH)⁻¹
     [rad/(N·m)], stacked [n_ω, n, n]; with F [n] or [n_ω, n] (torque amplitudes [N·m]) the response
     X = H·F [n_ω, n] [rad] instead. frequencies [Hz]. H: the hysteretic loss matrix of an equivalent
     linearisation (linear.LinearModel.H, damping H/ω) or None. Works on `linearize`'s LinearModel:
