@@ -112,7 +112,8 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
                     max_points: int = 200, direction: int = 1, u_scale=1.0, lam_scale: float = 1.0,
                     tol: float = 1e-9, max_iter: int = 12, n_opt: int = 4,
                     stability: Callable | None = None, progress: Callable | None = None,
-                    cancel: Callable | None = None, locate_folds: bool = True) -> Branch:
+                    cancel: Callable | None = None, locate_folds: bool = True,
+                    u_norm: Callable[[np.ndarray], float] | None = None) -> Branch:
     """Follow the solution branch of residual(u, λ) = 0 from (u0, lam0) by pseudo-arclength continuation
     (see the module docstring for the equations and sources).
 
@@ -120,7 +121,10 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
     the first step's dλ. step, step_min, step_max: arclength steps in the scaled variables
     ũ = u/u_scale, λ̃ = λ/lam_scale. tol: Newton convergence on max|R| (problem units) together with a
     scaled update below √tol. lam_range: (a, b); the branch ends where it leaves [a, b] (the end point is
-    corrected onto the boundary). max_points: the most points stored (including the first)."""
+    corrected onto the boundary). max_points: the most points stored (including the first).
+    u_norm: when given, the state scale grows with the branch: u_scale·max(1, u_norm(u)/u_norm(u0))
+    over the points so far (a branch that starts at a weak response and climbs a resonance would
+    otherwise crawl in steps sized for the start)."""
     u0 = np.asarray(u0, float).reshape(-1)
     n = u0.size
     a, b = float(lam_range[0]), float(lam_range[1])
@@ -216,6 +220,8 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
     t = tangent(Ju, Jl, seed)
     x = np.concatenate([u_start / us, [float(lam0) / ls]])
     points = [point(x, t, it0, Ju)]
+    norm0 = u_norm(u_start) if u_norm is not None else 0.0
+    grow = 1.0
     tangents = [t]
     folds: list[SpecialPoint] = []
     h = float(step)
@@ -258,6 +264,17 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
         points.append(point(x_new, t_new, iters, Ju))
         tangents.append(t_new)
         x, t = x_new, t_new
+        if u_norm is not None and norm0 > 0:
+            g = max(grow, u_norm(x[:n] * us) / norm0)
+            if g > 1.5 * grow:
+                # new scaled coordinates ũ' = ũ·(old/new); the tangent follows, renormalised
+                f = grow / g
+                x[:n] *= f
+                t = t.copy()
+                t[:n] *= f
+                t /= np.linalg.norm(t)
+                us = us / f
+                grow = g
         h = min(step_max, max(step_min, h * min(2.0, max(0.5, n_opt / max(iters, 1)))))
         if progress is not None:
             progress(len(points) / max_points, f"point {len(points)} at λ = {x[n] * ls:.6g}")

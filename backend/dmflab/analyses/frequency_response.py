@@ -152,6 +152,7 @@ def _set_speed(asm: AssembledModel, omega_mean: float):
 def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: float | None = None,
                        to_hz: float | None = None, continuation: bool = True, n_harmonics: int = 5,
                        max_points: int = 200, n_sweep: int = 101, step: float | None = None,
+                       step_max: float = 0.05,
                        parameter: str | None = None, value_range: tuple[float, float] | None = None,
                        model_for: Callable[[float], Model] | None = None, frequency_hz: float | None = None,
                        speed_rpm: float | None = None, order: float | None = None, direction: int = 1,
@@ -316,14 +317,22 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
     u_first, ok = _newton(residual, jacobian, u0, lam0, tol)
     if not ok:
         raise SimulationError(f"harmonic balance did not converge at the start ({to_value(lam0):g} {unit})")
-    osc = u_first.reshape(system.nf, system.m)[:, 1:]
-    u_scale = max(float(np.max(np.abs(osc))), 1e-9)
+    # the arclength weighs the coefficients by one amplitude scale: the larger of the two ends' responses
+    # (the start alone may be a weak response far from the resonance and overweigh the state)
+    # (and, should the branch climb higher in between, continue_branch rescales by osc_max as it goes)
+    def osc_max(u):
+        return float(np.max(np.abs(u.reshape(system.nf, system.m)[:, 1:])))
+    u_scale = max(osc_max(u_first), 1e-9)
+    u_end, ok_end = _newton(residual, jacobian, u_first.copy(), lam_b if direction > 0 else lam_a, tol,
+                            max_iter=15)
+    if ok_end:
+        u_scale = max(u_scale, osc_max(u_end))
 
     if continuation:
         br = continue_branch(residual, u_first, lam0, jacobian=jacobian, step=0.02 if step is None else step,
-                             step_min=1e-6, step_max=0.15, lam_range=(lam_a, lam_b), max_points=max_points,
+                             step_min=1e-6, step_max=step_max, lam_range=(lam_a, lam_b), max_points=max_points,
                              direction=int(direction), u_scale=u_scale, lam_scale=lam_b - lam_a, tol=tol,
-                             stability=stability, progress=progress, cancel=cancel)
+                             stability=stability, progress=progress, cancel=cancel, u_norm=osc_max)
         method = "continuation"
     else:
         br = _sweep(residual, jacobian, stability, u_first, lam_a, lam_b, int(n_sweep), tol, progress, cancel)
@@ -347,19 +356,29 @@ def _model_frequency(asm: AssembledModel) -> float:
 
 
 def _newton(residual, jacobian, u, lam, tol, max_iter: int = 40):
-    """Newton at fixed λ with a backtracking line search on max|R|."""
+    """Newton at fixed λ with a backtracking line search on ‖R‖₂; when no step shorter than the Newton
+    step lowers ‖R‖ (a local minimum of ‖R‖ near a fold) the full step is taken once in a while so the
+    iteration can leave that valley."""
     r = residual(u, lam)
+    stalled = 0
     for _ in range(max_iter):
         Ju, _ = jacobian(u, lam)
         du = np.linalg.lstsq(Ju, -r, rcond=None)[0]
         step = 1.0
-        nr = np.max(np.abs(r))
+        nr = np.linalg.norm(r)
         for _ in range(10):
             ut = u + step * du
             rt = residual(ut, lam)
-            if np.max(np.abs(rt)) < nr or step < 1e-3:
+            if np.linalg.norm(rt) < nr:
                 break
             step *= 0.5
+        else:
+            stalled += 1
+            step = 1.0 if stalled % 2 else 0.1
+            ut = u + step * du
+            rt = residual(ut, lam)
+        if not np.all(np.isfinite(rt)):
+            return u, False
         u, r = ut, rt
         if np.max(np.abs(r)) < tol and np.max(np.abs(step * du)) < 1e-7 * max(1e-6, np.max(np.abs(u))):
             return u, True
@@ -375,9 +394,15 @@ def _sweep(residual, jacobian, stability, u, lam_a, lam_b, n, tol, progress, can
     for i, lam in enumerate(np.linspace(lam_a, lam_b, n)):
         if cancel is not None and cancel():
             raise Cancelled("frequency sweep cancelled")
-        u, ok = _newton(residual, jacobian, u, float(lam), tol)
+        # a sweep past a fold has no solution nearby: like the physical sweep it jumps, here to the
+        # solution Newton finds from a smaller response (the previous one scaled down, then rest)
+        for guess in (u, 0.5 * u, 0.2 * u, np.zeros_like(u)):
+            u_new, ok = _newton(residual, jacobian, guess, float(lam), tol)
+            if ok:
+                break
         if not ok:
             raise SimulationError(f"harmonic balance did not converge in the sweep at λ = {lam:g}")
+        u = u_new
         Ju, _ = jacobian(u, float(lam))
         st, mu = stability(u, float(lam), Ju)
         pts.append(BranchPoint(u=u.copy(), lam=float(lam), tangent_lam=1.0, iterations=0, stable=st,
