@@ -468,3 +468,120 @@ def frequency_response_json(res: FrequencyResponse) -> dict:
             "folds": [{"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz), "amplitude": finite(f.amplitude)}
                       for f in res.folds],
             "notes": list(res.notes)}
+
+
+# ------------------------------------------------------------------ free-frequency harmonic balance
+
+
+@dataclass(frozen=True)
+class LimitCycle:
+    """A self-excited periodic solution: its angular frequency ω [rad/s], Fourier coefficients
+    [n_free, 2H+1] (a0, a1, b1, ...) [rad] with b1 = 0 on `phase_node`, the Floquet exponents s [1/s]
+    and multipliers μ [-] from Hill's method (one of them the trivial μ = 1 of the phase shift), and
+    `stable`: every other multiplier inside the unit circle."""
+    omega: float
+    coefficients: np.ndarray
+    exponents: np.ndarray
+    multipliers: np.ndarray
+    stable: bool
+    residual: float
+
+    @property
+    def frequency_Hz(self) -> float:
+        return self.omega / TWO_PI
+
+    def amplitude(self, node: int = 0) -> float:
+        """First-harmonic amplitude of the angle of free node `node` [rad]."""
+        return float(math.hypot(self.coefficients[node, 1], self.coefficients[node, 2]))
+
+
+def _autonomous(system: AFTSystem, phase_node: int):
+    n = system.nf * system.m
+    i_phase = phase_node * system.m + 2   # b1 of the phase node
+
+    def residual(u, lam):
+        return np.concatenate([system.residual(u[:n], u[n], lam), [u[i_phase]]])
+
+    def jacobian(u, lam):
+        C, om = u[:n], u[n]
+        Ju = np.zeros((n + 1, n + 1))
+        Ju[:n, :n] = system.jacobian(C, om, lam)
+        r0 = system.residual(C, om, lam)
+        h = 1e-7 * max(abs(om), 1e-6)
+        Ju[:n, n] = (system.residual(C, om + h, lam) - r0) / h
+        Ju[n, i_phase] = 1.0
+        if lam is None:
+            Jl = np.zeros(n + 1)
+        else:
+            hl = 1e-7 * max(abs(lam), 1e-3)
+            Jl = np.concatenate([(system.residual(C, om, lam + hl) - r0) / hl, [0.0]])
+        return Ju, Jl
+
+    return residual, jacobian, n
+
+
+def _limit_cycle_stability(system, C, omega, lam):
+    s, mu = system.hill(C, omega, lam)
+    # the phase-shift mode: the exponent nearest 0 (μ = 1) belongs to the orbit itself
+    trivial = int(np.argmin(np.abs(s)))
+    others = np.delete(mu, trivial)
+    return s, mu, bool(others.size == 0 or np.max(np.abs(others)) < 1 + 1e-7)
+
+
+def limit_cycle(accel, inertia, *, omega_guess: float, amplitude_guess: float, n_harmonics: int = 7,
+                phase_node: int = 0, lam=None, tol: float = 1e-10, max_iter: int = 40) -> LimitCycle:
+    """Self-excited periodic solution of J·φ̈ = J·a(t, φ, φ̇; λ) (autonomous: a independent of t) by
+    free-frequency harmonic balance: unknowns the coefficients and ω, closed by the phase condition
+    b1 = 0 on `phase_node` (see the module docstring). accel(t, X, V, lam) -> A as for AFTSystem;
+    omega_guess [rad/s] and amplitude_guess [rad] start Newton from φ = A·cos ωt on every node."""
+    if not (math.isfinite(omega_guess) and omega_guess > 0):
+        raise ParameterError("omega_guess", "must be a finite angular frequency > 0 rad/s", omega_guess)
+    if not (math.isfinite(amplitude_guess) and amplitude_guess > 0):
+        raise ParameterError("amplitude_guess", "must be > 0 (a zero amplitude is the trivial rest solution)",
+                             amplitude_guess)
+    system = AFTSystem(accel, inertia, n_harmonics)
+    if not 0 <= phase_node < system.nf:
+        raise ParameterError("phase_node", f"must be a free-node index in [0, {system.nf - 1}]", phase_node)
+    residual, jacobian, n = _autonomous(system, phase_node)
+    u = np.zeros(n + 1)
+    C0 = np.zeros((system.nf, system.m))
+    C0[:, 1] = amplitude_guess
+    u[:n] = C0.reshape(-1)
+    u[n] = omega_guess
+    scale = max(1e-12, float(np.max(np.abs(system.J))) * amplitude_guess * omega_guess ** 2)
+    u, ok = _newton(residual, jacobian, u, lam, tol * scale, max_iter=max_iter)
+    C, om = u[:n].reshape(system.nf, system.m), float(u[n])
+    res = float(np.max(np.abs(residual(u, lam)))) / scale
+    if not ok or not om > 0:
+        raise SimulationError(f"free-frequency harmonic balance did not converge (residual {res:.3g}, "
+                              f"ω = {om:.6g} rad/s)")
+    if np.max(np.abs(C[:, 1:])) < 1e-9 * amplitude_guess:
+        raise SimulationError("free-frequency harmonic balance converged to the rest solution: "
+                              "start from a larger amplitude_guess")
+    s, mu, stable = _limit_cycle_stability(system, C.reshape(-1), om, lam)
+    return LimitCycle(omega=om, coefficients=C, exponents=s, multipliers=mu, stable=stable, residual=res)
+
+
+def continue_limit_cycle(accel, inertia, start: LimitCycle, lam0: float, lam_range: tuple[float, float], *,
+                         phase_node: int = 0, max_points: int = 100, step: float = 0.02, step_max: float = 0.1,
+                         progress=None, cancel=None) -> Branch:
+    """Follow a limit cycle in the parameter λ of accel(t, X, V, λ) by pseudo-arclength continuation.
+    The branch's points carry u = (coefficients flattened, ω) and the Hill multipliers (trivial one
+    included; `stable` ignores it)."""
+    H = (start.coefficients.shape[1] - 1) // 2
+    system = AFTSystem(accel, inertia, H)
+    residual, jacobian, n = _autonomous(system, phase_node)
+    u0 = np.concatenate([start.coefficients.reshape(-1), [start.omega]])
+    u_scale = np.full(n + 1, max(float(np.max(np.abs(start.coefficients[:, 1:]))), 1e-9))
+    u_scale[n] = start.omega
+
+    def stability(u, lam, Ju):
+        _, mu, st = _limit_cycle_stability(system, u[:n], u[n], lam)
+        return st, mu
+
+    # Newton tolerance on the residual torques, relative to the inertia torque J·A·ω² of the cycle
+    tol = 1e-9 * max(1e-12, float(np.max(system.J)) * float(u_scale[0]) * start.omega ** 2)
+    return continue_branch(residual, u0, lam0, jacobian=jacobian, step=step, step_max=step_max,
+                           lam_range=lam_range, max_points=max_points, u_scale=u_scale,
+                           lam_scale=lam_range[1] - lam_range[0], tol=tol, stability=stability,
+                           progress=progress, cancel=cancel)
