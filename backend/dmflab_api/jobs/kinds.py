@@ -99,3 +99,5 @@ register_sync("modes", ModesRequest, operations.run_modes, "linearised modes at 
 register_sync("campbell", CampbellRequest, operations.run_campbell, "Campbell diagram, ≤ 60 speeds")
 register_sync("back-calculation", BackCalculationRequest, operations.run_back_calculation,
               "rig back-calculation, ≤ 20 000 samples")
+
+from . import frequency_response as _frequency_response  # noqa: E402,F401  registers its kind
