@@ -1,13 +1,14 @@
-"""Schemathesis over the whole OpenAPI document against a real server on 127.0.0.1: no 5xx, responses
-conform to their schemas, status codes and content types are documented, wrong methods get 405.
+"""Schemathesis over the whole OpenAPI document against a real server on 127.0.0.1, every check on:
+no 5xx, responses conform to their schemas, status codes and content types are documented, wrong
+methods get 405, nothing is visible after DELETE (use_after_free), and positive data acceptance:
+a request generated from the schema is accepted (2xx, or 401/403/404/409/429 — ids that do not
+exist, a busy queue).
 
-One check is left out on purpose:
-* positive_data_acceptance — some valid-looking requests are rightly refused with 422 for reasons a
-  JSON Schema cannot state: an upload's file content, signal and node names that depend on the chosen
-  preset, the product rule (speeds × amplitudes ≤ 12, samples × signals), a model the core rejects,
-  and a synchronous request whose estimated cost sends it to its job route (422 too-much-work).
-use_after_free runs: DELETE removes a job at once (a running one is cancelled first; cancel is
-POST /api/jobs/{id}/cancel), so nothing is visible after it (issue 18 item 9).
+Positive data acceptance holds exactly on every operation but those in CROSS_FIELD: their requests
+obey rules a JSON Schema cannot state (the rule is in the field's description and docs/api.md), so a
+schema-valid request may rightly be refused with 422 naming the field and the rule. For those
+operations, and only those, 422 counts as an accepted answer. Rules a schema can state are published
+instead (`multipleOf` of the diagnosis bins, the JSON Schema bounds of every field).
 
 Two runs, both bounded (short compute limits on the server):
 1. every operation: explicit examples, fuzzing (8 examples per operation) and the stateful links;
@@ -35,10 +36,50 @@ pytestmark = pytest.mark.slow
 BUDGET_S = 600
 EXPENSIVE = ["/api/hysteresis", "/api/rig/back-calculation", "/api/campbell"]
 
+#: (method, path) -> the rules beyond the JSON Schema for which a schema-valid request gets 422
+CROSS_FIELD = {
+    ("POST", "/api/datasets"): "the file must parse as CSV or MDF4 with the chosen options and channels",
+    ("PATCH", "/api/datasets/{dataset_id}"): "names without Unicode control, format, private or unassigned "
+                                             "characters (category C*: no portable JSON Schema pattern)",
+    ("POST", "/api/workspaces"): "names as for datasets; the dashboard state's names and ids",
+    ("PUT", "/api/workspaces/{workspace_id}"): "as POST /api/workspaces",
+    ("PATCH", "/api/workspaces/{workspace_id}"): "as POST /api/workspaces",
+    ("POST", "/api/simulate"): "signal names of the chosen preset (GET /api/presets/{name}/signals); "
+                               "the estimated cost (422 too-much-work naming the job route)",
+    ("POST", "/api/hysteresis"): "driven/held nodes of the chosen preset; speeds × amplitudes ≤ 12; the cost",
+    ("POST", "/api/modes"): "amplitude_deg only with friction='equivalent'; nodes of the preset",
+    ("POST", "/api/campbell"): "speeds strictly increasing; the cost",
+    ("POST", "/api/rig/back-calculation"): "a rig preset (one with j_tm, k_fw1, k_tm, j_prop, k_prop); the cost",
+    ("POST", "/api/jobs/hysteresis"): "speeds × amplitudes ≤ 60 loops; nodes of the preset",
+    ("POST", "/api/jobs/dynamic-stiffness"): "pretwists × amplitudes ≤ 40 series; nodes of the preset",
+    ("POST", "/api/jobs/calibration"): "each parameter's initial value within its low … high; names of the preset",
+    ("POST", "/api/jobs/diagnose"): "exactly one of dataset and csv; the data's content",
+    ("POST", "/api/jobs/engine-start"): "a preset with an engine start (arc-spring-5-mass, driveline-4cyl)",
+    ("POST", "/api/jobs/observer"): "to_rpm > from_rpm; signals of the preset",
+    ("POST", "/api/jobs/run-up"): "to_rpm > from_rpm; signals of the preset",
+    ("POST", "/api/jobs/parameter-study"): "at least one factor; parameter names of the preset",
+    ("POST", "/api/jobs/frequency-response"): "from_Hz < to_Hz, or a parameter of the preset with from_value < "
+                                              "to_value within its rule",
+}
+#: schemathesis' own accepted answers of positive data (config/_checks.py) plus 422
+_ACCEPTED = ["2xx", "3xx", "401", "403", "404", "409", "429", "5xx"]
+
+
+def _config(tmp_path):
+    """A schemathesis.toml: 422 is an accepted answer for CROSS_FIELD's operations only."""
+    lines = []
+    for (method, path), _why in sorted(CROSS_FIELD.items(), key=lambda kv: kv[0][1]):
+        lines += ["[[operations]]", f'include-path = "{path}"', f'include-method = "{method}"',
+                  "checks.positive_data_acceptance.expected-statuses = "
+                  + "[" + ", ".join(f'"{x}"' for x in [*_ACCEPTED, "422"]) + "]", ""]
+    path = tmp_path / "schemathesis.toml"
+    path.write_text("\n".join(lines))
+    return path
+
 
 def _run(exe, server, tmp_path, name, extra):
-    cmd = [exe, "run", f"{server.url}/openapi.json", "--max-examples", "8", "--seed", "20261214",
-           "--request-timeout", "30", "--exclude-checks", "positive_data_acceptance",
+    cmd = [exe, "--config-file", str(_config(tmp_path)), "run", f"{server.url}/openapi.json",
+           "--max-examples", "8", "--seed", "20261214", "--request-timeout", "30",
            "--report-junit-path", str(tmp_path / f"junit-{name}.xml"), "--no-color", *extra]
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=BUDGET_S)
