@@ -36,11 +36,13 @@ class FrequencyResponseRequest(Schema):
 
     model: ModelSpec
     signal: Signal
-    from_Hz: float | None = num("start of the frequency range", "Hz", None, gt=0.0, le=10_000.0)
+    from_Hz: float | None = num("start of the frequency range (below to_Hz; required without parameter)", "Hz", None, gt=0.0, le=10_000.0)
     to_Hz: float | None = num("end of the frequency range", "Hz", None, gt=0.0, le=10_000.0)
     continuation: bool = Field(True, description="pseudo-arclength continuation through folds (false: a plain sweep)")
-    parameter: str | None = Field(None, max_length=64, description="preset parameter to continue in instead of the frequency")
-    from_value: float | None = num("start of the parameter range", "the parameter's unit", None)
+    parameter: str | None = Field(None, max_length=64, description="preset parameter to continue in instead of the "
+                                                                   "frequency (one of the preset's parameter names)")
+    from_value: float | None = num("start of the parameter range (below to_value, within the parameter's rule)",
+                                   "the parameter's unit", None)
     to_value: float | None = num("end of the parameter range", "the parameter's unit", None)
     frequency_Hz: float | None = num("excitation frequency for a parameter continuation (default: the model's)",
                                      "Hz", None, gt=0.0, le=10_000.0)
