@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import MeasurementError
 from ..measurements.csv import read_table
+from ..measurements.reader import source_text
 from .effects import DEG, RPM, RigGrid
 
 RIG_COLUMNS = [
@@ -62,17 +63,8 @@ def detect_kind(source, *, delimiter: str = ",") -> str:
 
 
 def _text(source) -> str:
-    from pathlib import Path
-
-    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source):
-        try:
-            return Path(source).read_text(encoding="utf-8-sig")
-        except OSError as exc:
-            raise MeasurementError(f"cannot read {source}: {exc.strerror or exc}") from None
-    if isinstance(source, str):
-        return source
-    raw = source.read()
-    return raw.decode("utf-8-sig") if isinstance(raw, bytes) else raw
+    """The text of a path, text, bytes or file object (the one reader's decoding)."""
+    return source_text(source)
 
 
 def _lsq(A, y):

@@ -6,15 +6,14 @@ These functions run in worker processes: a 50 MB file must not hold the server's
 
 from __future__ import annotations
 
-import csv
 import io
-import math
 import re
 from pathlib import Path
 
 import numpy as np
 
 from dmflab.errors import MeasurementError
+from dmflab.measurements.reader import Limits, label_codes, read_delimited
 
 from ..storage.files import write_arrays_atomic, write_bytes_atomic, write_json_atomic
 
@@ -46,15 +45,6 @@ class UnsupportedFormat(Exception):
     """The file is of a format this server cannot read (e.g. MDF4 without asammdf)."""
 
 
-def _decode(data: bytes) -> str:
-    for enc in ("utf-8-sig", "cp1252"):
-        try:
-            return data.decode(enc)
-        except UnicodeDecodeError:
-            continue
-    raise MeasurementError("the file is neither UTF-8 nor Windows-1252 text", row=1)
-
-
 #: default limits of an upload (settings max_csv_columns, max_csv_rows, max_cell_chars)
 LIMITS = {"columns": 64, "rows": 2_000_000, "cell": 100}
 
@@ -62,131 +52,32 @@ LIMITS = {"columns": 64, "rows": 2_000_000, "cell": 100}
 def read_csv(
     data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False, limits: dict | None = None
 ):
-    """(columns, units, arrays) of a delimited text file. Header line first; with `unit_row` a second
-    line of units; otherwise a unit may be given in the header as `torque [N·m]` or `torque (N·m)`.
-    Empty cells are NaN; 'nan'/'inf' texts are rejected. `limits` (LIMITS): most columns, data rows
-    and characters per cell — a 1 × 1 000 000 CSV is refused at its header, not stored."""
+    """(columns, units, arrays) of a delimited text file, read by the core's one reader
+    (dmflab.measurements.reader.read_delimited). Header line first; with `unit_row` a second line of
+    units; otherwise a unit may be given in the header as `torque [N·m]` or `torque (N·m)`. Empty
+    cells are NaN; 'nan'/'inf' texts are rejected. `limits` (LIMITS): most columns, data rows and
+    characters per cell — a 1 × 1 000 000 CSV is refused at its header, not stored. A column whose
+    first value is not a number holds labels (test ids, signal names): stored as codes 0, 1, … in
+    order of appearance, unit "label"; the diagnosis reads the original file for the labels."""
     lim = {**LIMITS, **(limits or {})}
-    if delimiter == decimal:
-        raise MeasurementError(f"delimiter and decimal mark are both {delimiter!r}")
-    text = _decode(data)
-    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
-    try:
-        header = next(reader)
-    except StopIteration:
-        raise MeasurementError("the file is empty", row=1) from None
-    except csv.Error as exc:
-        raise MeasurementError(f"unreadable header: {exc}", row=1) from None
-    if len(header) > lim["columns"]:
-        raise MeasurementError(
-            f"{len(header)} columns; at most {lim['columns']} are accepted", row=1, column=f"#{lim['columns'] + 1}"
-        )
-    names, units = [], {}
-    for j, raw in enumerate(header):
-        h = raw.strip()
-        if len(h) > lim["cell"] or any(ord(c) < 32 or ord(c) == 127 for c in h):
-            raise MeasurementError(
-                f"column name longer than {lim['cell']} characters or with control characters",
-                row=1,
-                column=f"#{j + 1}",
-            )
-        m = _UNIT_IN_NAME.match(h)
-        name, unit = (m.group(1), m.group(2)) if m and m.group(1) else (h, "")
-        if not name:
-            raise MeasurementError(f"column {j + 1} has no name", row=1, column=f"#{j + 1}")
-        if name in units:
-            raise MeasurementError("duplicate column name", row=1, column=name)
-        names.append(name)
-        units[name] = unit
-    ncol = len(names)
-    if ncol == 1 and any(d in header[0] for d in ",;\t" if d != delimiter):
-        raise MeasurementError(
-            f"only one column with delimiter {delimiter!r}; the header looks delimited "
-            "differently (set the delimiter option)",
-            row=1,
-            column=names[0],
-        )
-    start = 2
-    if unit_row:
-        try:
-            urow = next(reader)
-        except StopIteration:
-            raise MeasurementError("unit row expected but the file ends", row=2) from None
-        if len(urow) != ncol:
-            raise MeasurementError(f"unit row has {len(urow)} fields, the header {ncol}", row=2)
-        for n, u in zip(names, urow):
-            units[n] = u.strip().strip("[]()")
-        start = 3
-    cols: list[list[float]] = [[] for _ in names]
-    # a column whose first value is not a number holds labels (test ids, signal names): stored as
-    # codes 0, 1, … in order of appearance; the diagnosis reads the original file for the labels
-    labels: dict[int, dict[str, int]] = {}
-    line = start - 1
-    cell_max, rows_max, n_rows = lim["cell"], lim["rows"], 0
-    try:
-        for line, fields in enumerate(reader, start=start):
-            if not fields or all(not f.strip() for f in fields):
-                continue
-            n_rows += 1
-            if n_rows > rows_max:
-                raise MeasurementError(f"more than {rows_max} data rows", row=line)
-            for j, f in enumerate(fields):
-                if len(f) > cell_max:
-                    raise MeasurementError(
-                        f"cell of {len(f)} characters; at most {cell_max} are accepted",
-                        row=line,
-                        column=names[j] if j < ncol else f"#{j + 1}",
-                    )
-            if len(fields) != ncol:
-                raise MeasurementError(
-                    f"{len(fields)} fields, the header has {ncol}",
-                    row=line,
-                    column=names[min(len(fields), ncol) - 1] if len(fields) < ncol else None,
-                )
-            for j, f in enumerate(fields):
-                s = f.strip()
-                if not s:
-                    cols[j].append(math.nan)
-                    continue
-                if decimal == ",":
-                    if "." in s and "," in s:
-                        s = s.replace(".", "")  # 1.234,5: '.' groups thousands
-                    s = s.replace(",", ".")
-                if j in labels or (not cols[j] and _is_label(s)):
-                    codes = labels.setdefault(j, {})
-                    cols[j].append(float(codes.setdefault(f.strip(), len(codes))))
-                    continue
-                try:
-                    v = float(s)
-                except ValueError:
-                    raise MeasurementError(
-                        f"not a number: {f.strip()!r}"
-                        + (" (decimal mark is '.', set decimal=',')" if "," in f and decimal == "." else ""),
-                        row=line,
-                        column=names[j],
-                    ) from None
-                if not math.isfinite(v):
-                    raise MeasurementError(f"not a finite number: {f.strip()!r}", row=line, column=names[j])
-                cols[j].append(v)
-    except csv.Error as exc:
-        raise MeasurementError(f"unreadable line: {exc}", row=line + 1) from None
-    if not cols[0]:
-        raise MeasurementError("no data rows", row=start)
-    for j in labels:
-        units[names[j]] = units[names[j]] or "label"
-    arrays = {n: np.asarray(c, dtype=float) for n, c in zip(names, cols)}
-    return names, units, arrays
-
-
-def _is_label(s: str) -> bool:
-    """Text with a letter that is no number ('T01', 'secondary.speed'; not '1,5', 'nan' or '1e3')."""
-    if not re.search(r"[A-Za-z_]", s):
-        return False
-    try:
-        float(s)
-        return False
-    except ValueError:
-        return True
+    table = read_delimited(
+        data,
+        delimiter=delimiter,
+        decimal=decimal,
+        unit_row=unit_row,
+        empty_is_nan=True,
+        units_in_header=True,
+        limits=Limits(columns=lim["columns"], rows=lim["rows"], cell=lim["cell"]),
+    )
+    units = dict(table.units)
+    arrays = {}
+    for n in table.names:
+        if n in table.text:
+            arrays[n], _ = label_codes(table.columns[n])
+            units[n] = units[n] or "label"
+        else:
+            arrays[n] = table.columns[n]
+    return list(table.names), units, arrays
 
 
 def read_mdf(data: bytes, channels: dict[str, str]):
