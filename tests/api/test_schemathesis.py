@@ -87,7 +87,9 @@ def _run(exe, server, tmp_path, name, extra):
         text = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else (exc.stdout or "")
         pytest.fail(f"schemathesis ({name}) did not finish within {BUDGET_S} s:\n" + "\n".join(text.splitlines()[-40:]))
     tail = "\n".join(out.stdout.splitlines()[-60:])
-    assert out.returncode == 0, f"schemathesis ({name}) found failures:\n{tail}\n{out.stderr[-2000:]}"
+    # the failing operations with their answers and curl lines come before the summary
+    failures = out.stdout[out.stdout.find("FAILURES"):out.stdout.find("SUMMARY")][:8000] if "FAILURES" in out.stdout else ""
+    assert out.returncode == 0, f"schemathesis ({name}) found failures:\n{failures}\n{tail}\n{out.stderr[-2000:]}"
     assert "Server error" not in out.stdout
 
 
