@@ -1,0 +1,95 @@
+import assert from 'node:assert/strict';
+import test from 'node:test';
+import { installJobMemory, submissionKey } from '../../frontend/js/history.js';
+import { reportHtml, scriptJson, scriptText } from '../../frontend/js/report.js';
+import { warmupText } from '../../frontend/js/startup.js';
+import { workspaceHash } from '../../frontend/js/workspaces.js';
+
+function memoryStorage() {
+  const m = new Map();
+  return { getItem: (k) => (m.has(k) ? m.get(k) : null), setItem: (k, v) => m.set(k, String(v)), removeItem: (k) => m.delete(k), m };
+}
+
+/** A fake server: jobs it was asked to start, each "running" until finish(id). */
+function fakeApi() {
+  const jobs = new Map();
+  let n = 0;
+  const api = {
+    posts: 0,
+    async submitJob(kind, body) { api.posts += 1; n += 1; const rec = { id: `j${n}`, kind, status: 'queued', progress: 0, body }; jobs.set(rec.id, rec); await new Promise((r) => setTimeout(r, 5)); return { ...rec }; },
+    async job(id) { const r = jobs.get(id); if (!r) { const e = new Error('no job'); e.status = 404; throw e; } return { ...r }; },
+    finish(id) { jobs.get(id).status = 'succeeded'; },
+  };
+  return api;
+}
+
+test('the submission key ignores key order but not values', () => {
+  assert.equal(submissionKey('sweep', { a: 1, b: { c: 2, d: 3 } }), submissionKey('sweep', { b: { d: 3, c: 2 }, a: 1 }));
+  assert.notEqual(submissionKey('sweep', { a: 1 }), submissionKey('sweep', { a: 2 }));
+  assert.notEqual(submissionKey('sweep', { a: 1 }), submissionKey('run-up', { a: 1 }));
+});
+
+test('a double click submits one job: the second identical submission gets the same record', async () => {
+  const api = installJobMemory(fakeApi(), { storage: memoryStorage() });
+  const [a, b] = await Promise.all([api.submitJob('sweep', { x: 1 }), api.submitJob('sweep', { x: 1 })]);
+  assert.equal(api.posts, 1);
+  assert.equal(a.id, b.id);
+  // while it runs, the same request again is still that job
+  assert.equal((await api.submitJob('sweep', { x: 1 })).id, a.id);
+  assert.equal(api.posts, 1);
+  // a different request is a new job
+  assert.notEqual((await api.submitJob('sweep', { x: 2 })).id, a.id);
+  assert.equal(api.posts, 2);
+});
+
+test('after a reload the same request reattaches to the job still running; a finished one is not reused', async () => {
+  const storage = memoryStorage();
+  const server = fakeApi();
+  const first = installJobMemory({ ...server, submitJob: server.submitJob, job: server.job }, { storage });
+  const rec = await first.submitJob('run-up', { speed: [800, 6000] });
+  // "reload": a new client wrapper, same storage and server
+  const again = installJobMemory({ submitJob: server.submitJob, job: server.job }, { storage });
+  const re = await again.submitJob('run-up', { speed: [800, 6000] });
+  assert.equal(re.id, rec.id);
+  assert.equal(re.reattached, true);
+  assert.equal(server.posts, 1);
+  server.finish(rec.id);
+  const third = installJobMemory({ submitJob: server.submitJob, job: server.job }, { storage });
+  const fresh = await third.submitJob('run-up', { speed: [800, 6000] });
+  assert.notEqual(fresh.id, rec.id);
+  assert.equal(server.posts, 2);
+});
+
+test('the report inlines its figures and library without breaking out of <script>', () => {
+  const report = {
+    title: 'DMF Lab — <arc>', version: '1.2.3', created: '2026-12-17 23:00:00 UTC',
+    preset: { name: 'arc-spring-5-mass', title: 'Arc spring', source: '000 Table 1' },
+    parameters: [{ name: 'c_spring', value: 600, default: 500, unit: 'N·m/rad', source: '000, Table 1', description: 'stiffness', assumed: false }],
+    view: 'hysteresis', options: { amplitudes_deg: [10, 30] },
+    figures: [{ title: 'loop', data: [{ x: [1, 2], y: [3, 4], name: '</script><b>' }], layout: { title: { text: 'T [N·m]' } } }],
+    tables: ['<table><tr><td>1</td></tr></table>'],
+  };
+  const html = reportHtml(report, 'var Plotly={newPlot:function(){}}; "</script>"');
+  // only the two script elements of the file close
+  assert.equal(html.match(/<\/script>/g).length, 2);
+  assert.match(html, /DMF Lab 1\.2\.3/);
+  assert.match(html, /<tr class="changed"><td>c_spring<\/td><td class="num">600<\/td><td>N·m\/rad<\/td><td class="num">500<\/td>/);
+  assert.match(html, /000, Table 1/);
+  assert.match(html, /DMF Lab — &lt;arc&gt;/);
+  assert.ok(!/src="http|href="http/.test(html), 'no external resource');
+  const json = html.slice(html.indexOf('var FIGURES = ') + 14, html.indexOf(';\nFIGURES.forEach'));
+  assert.deepEqual(JSON.parse(json)[0].data[0].name, '</script><b>');
+  assert.equal(scriptJson('<!--'), '"\\u003c!--"');
+  assert.equal(scriptText('a</SCRIPT>b'), 'a<\\/SCRIPT>b');
+});
+
+test('the workspace link carries the view, the preset and its overrides', () => {
+  assert.equal(workspaceHash({ view: 'stiffness', preset: 'arc-spring-5-mass', parameters: { speed: 1500, J_pri: 0.1 } }),
+    '#/stiffness?preset=arc-spring-5-mass&p.J_pri=0.1&p.speed=1500');
+});
+
+test('the warm-up banner speaks only while the server is starting', () => {
+  assert.equal(warmupText({ status: 'ok' }, 5), '');
+  assert.equal(warmupText(null, 5), '');
+  assert.match(warmupText({ status: 'starting' }, 12.4), /warming up.*12 s so far/);
+});
