@@ -333,12 +333,16 @@ def detect_bifurcations(lams, multipliers, *, unit_tol: float = UNIT_TOL) -> lis
     return out
 
 
-def period_doubled_orbit(asm: AssembledModel, orbit: PeriodicOrbit, *, delta: float = 0.05, **kw) -> PeriodicOrbit:
+def period_doubled_orbit(asm: AssembledModel, orbit: PeriodicOrbit, *, deltas=(0.05, 0.2, 0.5, 1.0, 2.0),
+                         **kw) -> PeriodicOrbit:
     """The period-2 orbit next to a period-1 orbit at (or past) a period doubling: shooting over 2T
-    from y0 + δ·s·v, v the eigenvector of the multiplier nearest −1 (normalised to max |v_i/s_i| = 1,
+    from y0 ± δ·s·v, v the eigenvector of the multiplier nearest −1 (normalised to max |v_i/s_i| = 1,
     s_i the state's range) — the direction in which the doubled orbit branches off (Seydel 2010,
-    §7.6.3). Tries +δ and −δ; returns the first converged orbit that is not the period-1 orbit
-    itself (its y0 and its state after T differ by more than 100·tol), else the last attempt."""
+    §7.6.3). Past a supercritical doubling the period-2 orbit is near (small δ); past a subcritical
+    one it is far (the doubled branch turned back and returns at a fold), hence the growing δ.
+    Returns the first converged orbit that is not the period-1 orbit itself (its y0 and its state
+    after T differ by more than 100·tol of the range); else the last attempt (converged to the
+    period-1 orbit or not converged — check `converged` and compare y0)."""
     mu, vecs = np.linalg.eig(orbit.monodromy)
     j = int(np.argmin(np.abs(mu + 1.0)))
     s = np.maximum(np.ptp(orbit.states, axis=0), asm.state_scale)
@@ -346,14 +350,21 @@ def period_doubled_orbit(asm: AssembledModel, orbit: PeriodicOrbit, *, delta: fl
     v = v / max(np.max(np.abs(v) / s), 1e-300)
     tol = kw.get("tol", 1e-8)
     last = None
-    for sign in (1.0, -1.0):
-        start = orbit.y0 + sign * delta * s * v
-        res = shoot(asm, orbit.forcing_period, start, n_periods=2 * orbit.n_periods, **kw)
-        last = res
-        if res.converged:
-            half = res.states[(res.states.shape[0] - 1) // 2]
-            if np.max(np.abs(half - res.y0) / s) > 100 * tol:
-                return res
+    for delta in deltas:
+        for sign in (1.0, -1.0):
+            start = orbit.y0 + sign * delta * s * v
+            try:
+                res = shoot(asm, orbit.forcing_period, start, n_periods=2 * orbit.n_periods, **kw)
+            except SimulationError:
+                continue
+            last = res
+            if res.converged:
+                half = res.states[(res.states.shape[0] - 1) // 2]
+                s2 = np.maximum(np.ptp(res.states, axis=0), asm.state_scale)
+                if np.max(np.abs(half - res.y0) / s2) > 100 * tol:
+                    return res
+    if last is None:
+        raise SimulationError("period-2 shooting failed from every start")
     return last
 
 
