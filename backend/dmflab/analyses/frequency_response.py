@@ -329,7 +329,7 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
         u_scale = max(u_scale, osc_max(u_end))
 
     if continuation:
-        br = continue_branch(residual, u_first, lam0, jacobian=jacobian, step=0.02 if step is None else step,
+        br = continue_branch(residual, u_first, lam0, jacobian=jacobian, step=min(0.02, step_max) if step is None else step,
                              step_min=1e-6, step_max=step_max, lam_range=(lam_a, lam_b), max_points=max_points,
                              direction=int(direction), u_scale=u_scale, lam_scale=lam_b - lam_a, tol=tol,
                              stability=stability, progress=progress, cancel=cancel, u_norm=osc_max)
