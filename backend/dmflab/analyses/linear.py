@@ -42,7 +42,8 @@ from ..models.elements import (
     GROUND, ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
     JenkinsFriction, LuGreFriction, PendulumAbsorber, Spring, StagedSpring, TabulatedSpring, ViscousDamper,
 )
-from ..models.excitations import (CardanMotion, ConstantTorque, EngineTorque, Harmonic, MotionSeries, OrderMotion,
+from ..models.excitations import (CardanMotion, ConstantTorque, EngineTorque, Harmonic, HarmonicTorque, MotionSeries,
+                                  OrderMotion,
                                   OrderTorque, PrescribedMotion, SpeedControl, SpeedLoad, TorqueSeries,
                                   engine_mean_torque)
 from ..models.network import Model
@@ -66,6 +67,8 @@ def mean_load_model(model: Model) -> Model:
             torques.append(ConstantTorque(node=t.node, torque=float(ga[0] + w * w * ma[0])))
         elif isinstance(t, TorqueSeries):
             torques.append(ConstantTorque(node=t.node, torque=float(np.mean(t.torque))))
+        elif isinstance(t, HarmonicTorque):
+            torques.append(ConstantTorque(node=t.node, torque=t.mean))
         else:
             torques.append(t)
     motions = [PrescribedMotion(node=m.node, offset=m.offset) for m in model.motions]
