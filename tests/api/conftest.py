@@ -36,9 +36,10 @@ LONG_SIM = {"model": {"preset": "driveline-4cyl"}, "duration_s": 300, "output_st
 
 
 #: test modules whose tests run on SQLite and on PostgreSQL: the ones that store and read back (jobs,
-#: datasets, restart after SIGKILL, owner isolation and tokens, schema migrations). The whole API suite
-#: twice would add more than the CI budget allows; test_db_faults starts its own PostgreSQL outage.
-POSTGRES_MODULES = {"test_jobs", "test_datasets", "test_restart", "test_security", "test_postgres_store"}
+#: datasets, restart after SIGKILL, owner isolation and tokens, names/quota/retention/pagination,
+#: workspaces). The whole API suite twice would add more than the CI budget allows; test_db_faults
+#: starts its own PostgreSQL outage and test_migrations has both backends of its own.
+POSTGRES_MODULES = {"test_jobs", "test_datasets", "test_restart", "test_security", "test_http_limits", "test_workspaces"}
 
 
 def pytest_generate_tests(metafunc):
