@@ -224,6 +224,7 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
     grow = 1.0
     tangents = [t]
     folds: list[SpecialPoint] = []
+    bif: list[SpecialPoint] = []
     h = float(step)
     stop = "max_points"
     while len(points) < max_points:
@@ -261,7 +262,11 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
             if fp is not None:
                 folds.append(SpecialPoint(kind="fold", u=fp[:n] * us, lam=float(fp[n] * ls),
                                           index=len(points) - 1))
-        points.append(point(x_new, t_new, iters, Ju))
+        new_point = point(x_new, t_new, iters, Ju)
+        if stability is not None and new_point.stable != points[-1].stable:
+            bif.append(_locate_stability_change(x, t, h, correct, stability, points[-1], new_point, us, ls, n,
+                                                len(points) - 1))
+        points.append(new_point)
         tangents.append(t_new)
         x, t = x_new, t_new
         if u_norm is not None and norm0 > 0:
@@ -278,19 +283,43 @@ def continue_branch(residual: Callable[[np.ndarray, float], np.ndarray], u0, lam
         h = min(step_max, max(step_min, h * min(2.0, max(0.5, n_opt / max(iters, 1)))))
         if progress is not None:
             progress(len(points) / max_points, f"point {len(points)} at λ = {x[n] * ls:.6g}")
-    bif = []
-    if stability is not None:
-        for i in range(len(points) - 1):
-            p, q = points[i], points[i + 1]
-            if p.stable != q.stable:
-                kind = classify_crossing(p.multipliers, q.multipliers)
-                # linear interpolation of log max|μ| (zero at the crossing) between the neighbours
-                gp = math.log(max(np.max(np.abs(p.multipliers)), 1e-300))
-                gq = math.log(max(np.max(np.abs(q.multipliers)), 1e-300))
-                f = 0.5 if gp == gq else min(1.0, max(0.0, gp / (gp - gq)))
-                bif.append(SpecialPoint(kind=kind, u=p.u + f * (q.u - p.u), lam=p.lam + f * (q.lam - p.lam),
-                                        index=i))
     return Branch(points=tuple(points), folds=tuple(folds), bifurcations=tuple(bif), stop_reason=stop)
+
+
+def _locate_stability_change(x, t, h, correct, stability, p, q, us, ls, n, index, max_iter: int = 10):
+    """The point between p (at x, tangent t) and q (predictor length h) where the largest Floquet
+    multiplier crosses the unit circle: regula falsi on g(s) = log max|μ| of the corrected point at
+    predictor length s (zero at the crossing); when a trial fails to converge, the interpolation of g
+    between p and q is kept."""
+    def g_of(mu):
+        return math.log(max(float(np.max(np.abs(mu))), 1e-300))
+    g0, g1 = g_of(p.multipliers), g_of(q.multipliers)
+    f = 0.5 if g0 == g1 else min(1.0, max(0.0, g0 / (g0 - g1)))
+    best_u, best_lam = p.u + f * (q.u - p.u), p.lam + f * (q.lam - p.lam)
+    mu_side = (p.multipliers, q.multipliers)
+    lo, glo, hi, ghi = 0.0, g0, h, g1
+    for _ in range(max_iter):
+        sm = hi - ghi * (hi - lo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
+        if not lo < sm < hi:
+            sm = 0.5 * (lo + hi)
+        xs, _, ok, Ju, _ = correct(x + sm * t, t)
+        if not ok:
+            break
+        u_s, lam_s = xs[:n] * us, float(xs[n] * ls)
+        _, mu = stability(u_s, lam_s, Ju)
+        gs = g_of(mu)
+        best_u, best_lam = u_s, lam_s
+        if abs(gs) < 1e-9:
+            break
+        if np.sign(gs) == np.sign(glo):
+            lo, glo = sm, gs
+            ghi *= 0.5
+        else:
+            hi, ghi = sm, gs
+            glo *= 0.5
+        if hi - lo < 1e-10 * max(h, 1e-12):
+            break
+    return SpecialPoint(kind=classify_crossing(*mu_side), u=best_u, lam=best_lam, index=index)
 
 
 def _locate_fold(x, t, h, correct, tangent, n, max_iter: int = 12):

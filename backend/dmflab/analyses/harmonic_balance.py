@@ -476,8 +476,22 @@ class AFTSystem:
         centroid = (hid @ w) / np.maximum(np.sum(w, axis=0), 1e-300)
         in_strip = np.abs(s.imag) <= 0.5 * omega * (1 + 1e-6)
         order = np.lexsort((centroid, ~in_strip))
-        keep = order[:2 * nf]
-        s = s[keep]
+        # an exponent on the strip's edge (Im s = ±ω/2: a period-doubling tongue) appears twice, s and
+        # s − iω, with one multiplier: keep one copy, never two (a genuine double exponent has k = 0)
+        keep = []
+        tol = 1e-5 * omega
+        for i in order:
+            dup = False
+            for j in keep:
+                k = round((s[i].imag - s[j].imag) / omega)
+                if k != 0 and abs(s[i].real - s[j].real) < tol and abs(s[i].imag - s[j].imag - k * omega) < tol:
+                    dup = True
+                    break
+            if not dup:
+                keep.append(i)
+            if len(keep) == 2 * nf:
+                break
+        s = s[np.array(keep)]
         T = 2 * np.pi / omega
         return s, np.exp(s * T)
 
