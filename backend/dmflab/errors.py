@@ -6,6 +6,8 @@ so the CLI, the API and the dashboard can show it next to the input that caused 
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class DMFLabError(Exception):
     """Base class of all DMF Lab errors."""
@@ -25,7 +27,7 @@ class ParameterError(DMFLabError, ValueError):
         shown = "" if value is None else f" (got {value!r})"
         super().__init__(f"{parameter}: {rule}{shown}")
 
-    def __reduce__(self):  # errors cross process boundaries (executors): rebuild from the fields
+    def __reduce__(self) -> tuple[Any, ...]:  # errors cross process boundaries (executors): rebuild from the fields
         return (type(self), (self.parameter, self.rule, self.value))
 
 
@@ -48,7 +50,7 @@ class SimulationDiverged(SimulationError):
         self.detail = detail
         super().__init__(f"simulation diverged at t = {time:.6g} s: {detail}")
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self.time, self.detail))
 
 
@@ -75,9 +77,9 @@ class MeasurementError(DMFLabError, ValueError):
         self.message = message
         super().__init__(prefix + message)
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Any, ...]:
         return (_rebuild_measurement_error, (self.message, self.row, self.column))
 
 
-def _rebuild_measurement_error(message, row, column):
+def _rebuild_measurement_error(message: str, row: int | None, column: str | None) -> MeasurementError:
     return MeasurementError(message, row=row, column=column)

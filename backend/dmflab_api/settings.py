@@ -197,7 +197,8 @@ def _env_error(cls: type[Settings], exc: ValidationError, env: Mapping[str, str]
         field = cls.model_fields.get(name)
         low = next((m.ge for m in (field.metadata if field else ()) if isinstance(m, Ge)), None)
         high = next((m.le for m in (field.metadata if field else ()) if isinstance(m, Le)), None)
-        kind = {int: "an integer", float: "a number"}.get(field.annotation if field else None)  # type: ignore[call-overload]
+        annotation = field.annotation if field else None
+        kind = "an integer" if annotation is int else "a number" if annotation is float else None
         if kind is not None and low is not None and high is not None:
             rule = f"must be {kind} in [{low}, {high}]"
         else:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import re
+from os import PathLike
 from pathlib import Path
 
-from starlette.responses import HTMLResponse
+from starlette.responses import HTMLResponse, Response
 from starlette.staticfiles import StaticFiles
+from starlette.types import Receive, Scope, Send
 
 #: plotly-4.1.0.min.js, app.3f9a2c1b.js, vendor/x-2.0.js: the name changes when the content does
 VERSIONED = re.compile(r"([.-]v?\d+\.\d+(\.\d+)?[.-])|(\.[0-9a-f]{8,}\.)")
@@ -32,7 +35,7 @@ def default_frontend_dir() -> Path:
 
 
 class DashboardFiles(StaticFiles):
-    async def __call__(self, scope, receive, send):
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         path = scope.get("path", "")
         if scope["type"] == "http" and (path == "/api" or path.startswith("/api/")):
             # an API path the routers did not answer: 405 when another method exists there, else 404
@@ -43,7 +46,9 @@ class DashboardFiles(StaticFiles):
             raise HTTPException(405 if allowed_methods(scope) else 404)
         await super().__call__(scope, receive, send)
 
-    def file_response(self, full_path, stat_result, scope, status_code=200):
+    def file_response(
+        self, full_path: PathLike[str] | str, stat_result: os.stat_result, scope: Scope, status_code: int = 200
+    ) -> Response:
         resp = super().file_response(full_path, stat_result, scope, status_code)
         name = str(full_path).rsplit("/", 1)[-1]
         resp.headers["Cache-Control"] = LONG_CACHE if VERSIONED.search(name) else "no-cache"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..errors import ModelError, ParameterError
 from . import validation as v
@@ -25,7 +26,7 @@ class Inertia:
     angle0: float = 0.0
     description: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v.name_ok("inertia.name", self.name)
         if self.name == GROUND:
             raise ParameterError("inertia.name", f"'{GROUND}' is reserved for the fixed frame", self.name)
@@ -53,10 +54,10 @@ class Model:
     speed_ramp: float = 0.0
     root: str | None = None
     description: str = ""
-    signals: dict = field(default_factory=dict, compare=False, hash=False)
+    signals: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     centrifugal: str = "reference"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "inertias", tuple(self.inertias))
         object.__setattr__(self, "elements", tuple(self.elements))
         object.__setattr__(self, "motions", tuple(self.motions))
@@ -93,7 +94,7 @@ class Model:
         p = set(self.prescribed_nodes)
         return tuple(n for n in self.node_names if n not in p)
 
-    def _check(self):
+    def _check(self) -> None:
         names = [i.name for i in self.inertias]
         if not names:
             raise ModelError("a model needs at least one inertia")
@@ -164,7 +165,7 @@ class Model:
         return ratio
 
     # ------------------------------------------------------------------ edits (return new models)
-    def replace(self, **changes) -> Model:
+    def replace(self, **changes: Any) -> Model:
         return dataclasses.replace(self, **changes)
 
     def with_speed(self, speed: float, *, ramp: float | None = None) -> Model:

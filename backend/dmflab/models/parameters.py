@@ -12,6 +12,7 @@ import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from ..errors import ParameterError
 from .network import Model
@@ -34,7 +35,7 @@ class ParameterSpec:
     rule: str = "positive"
     group: str = "model"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.rule not in RULES:
             raise ValueError(f"{self.name}: unknown rule {self.rule}")
         if not (self.low <= self.value <= self.high):
@@ -46,12 +47,12 @@ class ParameterSpec:
     def assumed(self) -> bool:
         return self.source.lower().startswith("assumed")
 
-    def check(self, value) -> float:
+    def check(self, value: object) -> float:
         """Validate a user value (in `unit`): finite and obeying the physical rule."""
         if isinstance(value, bool):
             raise ParameterError(self.name, "must be a number, not a boolean", value)
         try:
-            v = float(value)
+            v = float(value)  # type: ignore[arg-type]  # anything float() takes; the rest is refused below
         except (TypeError, ValueError):
             raise ParameterError(self.name, f"must be a number [{self.unit}]", value) from None
         if not math.isfinite(v):
@@ -64,7 +65,7 @@ class ParameterSpec:
             raise ParameterError(self.name, "must lie in [0, 1]", value)
         return v
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return dict(
             name=self.name,
             value=self.value,
@@ -119,7 +120,7 @@ class Preset:
     def build(self, overrides: Mapping[str, float] | None = None) -> Model:
         return self.builder(self.si_values(overrides))
 
-    def metadata(self) -> dict:
+    def metadata(self) -> dict[str, Any]:
         return dict(
             name=self.name,
             title=self.title,
