@@ -54,6 +54,7 @@ cleanup() {
     podman rmi -f "$APP_IMAGE" >/dev/null 2>&1
     [ "$made_base" = 1 ] && podman rmi -f "$BASE_TAG" >/dev/null 2>&1
   fi
+  declare -F pg_stop >/dev/null && pg_stop
   rm -rf "$WORK"
   printf '\n=== container-check timings ===\n'
   local line; for line in "${TIMINGS[@]}"; do echo "$line"; done
@@ -292,6 +293,47 @@ smoke() {
   podman run --rm --no-healthcheck -v "$VOL:/data" "$APP_IMAGE" dmflab models --json \
     | python3 -c 'import json, sys; m = json.load(sys.stdin)["models"]; print(f"{len(m)} presets:", ", ".join(p["name"] for p in m))'
 }
+
+# ---------------------------------------------------------------- run: the image against PostgreSQL
+# The compose postgres profile's database: the image's driver (psycopg) and migrations (Alembic) against
+# a real PostgreSQL server — a throwaway cluster of the host's Debian postgresql on 127.0.0.1 (no
+# registry to pull a postgres image from), reached with --network host. `dmflab token create` migrates
+# the empty database to the newest revision and writes a row; the check reads both back.
+PG_DIR=""
+pg_stop() {
+  [ -n "$PG_DIR" ] || return 0
+  ${PG_RUN:-} "$PG_BIN/pg_ctl" -D "$PG_DIR/data" -m fast -w stop >/dev/null 2>&1 || true
+  rm -rf "$PG_DIR"; PG_DIR=""
+}
+postgres_stage() {
+  PG_BIN=$(ls -d /usr/lib/postgresql/*/bin 2>/dev/null | sort -V | tail -n 1)
+  if [ -z "$PG_BIN" ] || [ ! -x "$PG_BIN/initdb" ]; then
+    [ "${DMFLAB_CI:-}" = 1 ] && fail "no PostgreSQL server binaries (apt-get install postgresql)"
+    echo "no PostgreSQL server binaries here: the image's PostgreSQL stage is skipped"; return 0
+  fi
+  log "the image against PostgreSQL ($PG_BIN, host loopback)"
+  PG_DIR=$(mktemp -d /tmp/dmflab-check-pg.XXXXXX)   # the postgres user must reach it
+  PG_RUN=""
+  if [ "$(id -u)" = 0 ]; then chown postgres "$PG_DIR"; PG_RUN="runuser -u postgres --"; fi
+  local port; port=$(free_port)
+  $PG_RUN "$PG_BIN/initdb" -D "$PG_DIR/data" -U dmflab --auth=trust -E UTF8 --locale=C --no-sync >/dev/null
+  $PG_RUN "$PG_BIN/pg_ctl" -D "$PG_DIR/data" -l "$PG_DIR/log" -w \
+    -o "-p $port -c listen_addresses=127.0.0.1 -c unix_socket_directories=''" start >/dev/null
+  local url="postgresql+psycopg://dmflab@127.0.0.1:$port/postgres"
+  podman run --rm --no-healthcheck --network host -e "DMFLAB_DATABASE_URL=$url" "$APP_IMAGE" \
+    dmflab token create --user container-check >/dev/null || fail "dmflab token create on PostgreSQL failed"
+  podman run --rm --no-healthcheck --network host -e "DMFLAB_DATABASE_URL=$url" "$APP_IMAGE" python -c '
+import os
+from dmflab_api.storage.db import Store
+s = Store(os.environ["DMFLAB_DATABASE_URL"])
+rev, users = s.schema_revision(), [t.user for t in s.list_tokens()]
+print(f"PostgreSQL: schema revision {rev}, tokens of {users}")
+assert rev is not None and users == ["container-check"], (rev, users)' || fail "the image cannot use PostgreSQL"
+  pg_stop
+}
+if [ "$MODE" = server ]; then
+  timed "PostgreSQL (driver + migrations)" postgres_stage
+fi
 
 if [ "$MODE" = server ]; then
   run_server
