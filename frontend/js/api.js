@@ -3,7 +3,7 @@
 // input that caused them (a parameter slider or a view option).
 
 export class ApiError extends Error {
-  constructor({ status, type = 'about:blank', title = '', detail = '', errors = [], retryAfter = null, url = '' }) {
+  constructor({ status, type = 'about:blank', title = '', detail = '', errors = [], retryAfter = null, url = '', extra = {} }) {
     super(detail || title || `HTTP ${status}`);
     this.name = 'ApiError';
     this.status = status;
@@ -13,6 +13,14 @@ export class ApiError extends Error {
     this.errors = errors;
     this.retryAfter = retryAfter;
     this.url = url;
+    // the problem's other members: too-much-work carries estimated_s, max_s and job_route (docs/api.md, Limits)
+    this.extra = extra || {};
+  }
+
+  /** The job kind that takes this refused synchronous request ("too much work"), or null. */
+  get jobKind() {
+    const route = this.status === 422 && /too-much-work/.test(this.type || '') ? this.extra.job_route : null;
+    return route ? String(route).split('/').filter(Boolean).pop() : null;
   }
 
   /** The endpoint (or job kind) does not exist on this server: the view shows "not available". */
@@ -34,7 +42,8 @@ export function problemFromResponse(status, contentType, bodyText, { retryAfter 
     const errors = Array.isArray(body.errors) ? body.errors.map((e) => ({
       field: String(e.field ?? e.loc ?? ''), rule: String(e.rule ?? e.msg ?? e.message ?? ''),
     })) : [];
-    return new ApiError({ status, type: body.type, title: body.title || '', detail: body.detail || '', errors, retryAfter, url });
+    const { type: _t, title: _ti, detail: _d, errors: _e, status: _s, ...extra } = body;
+    return new ApiError({ status, type: body.type, title: body.title || '', detail: body.detail || '', errors, retryAfter, url, extra });
   }
   // FastAPI's default {"detail": "..."} or {"detail": [{"loc": [...], "msg": ...}]}
   if (body && typeof body === 'object' && 'detail' in body) {
@@ -121,6 +130,8 @@ export class RequestSlot {
  * header); `onUnauthorized(err)` is told of a 401 to a request that carried a token (revoked or expired).
  */
 export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch(...a), getToken = () => null, onUnauthorized = () => {} } = {}) {
+  let onUnreachable = () => {};
+  let onReachable = () => {};
   async function request(method, path, { body, signal, form, headers = {} } = {}) {
     const init = { method, signal, headers: { Accept: 'application/json, application/problem+json', ...headers } };
     const token = getToken();
@@ -131,7 +142,18 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
       init.headers['Content-Type'] = 'application/json';
     }
     const url = `${base}${path}`;
-    const res = await fetchImpl(url, init);
+    let res;
+    try {
+      res = await fetchImpl(url, init);
+    } catch (err) {
+      if (isAbort(err)) throw err;
+      // fetch's own words ("Failed to fetch", "NetworkError when …") say nothing to an engineer
+      const e = new ApiError({ status: 0, title: 'Server unreachable', detail: 'the DMF Lab server does not answer — is it still running? The status light at the top right retries.', url });
+      e.unreachable = true;
+      onUnreachable(e);
+      throw e;
+    }
+    onReachable();
     if (res.status === 204) return null;
     const text = await res.text();
     if (!res.ok) {
@@ -147,8 +169,42 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
   }
 
   const enc = encodeURIComponent;
-  return {
+
+  /**
+   * A synchronous analysis that the server may refuse as too heavy (422 too-much-work with a job_route):
+   * then the same body is submitted as a job of that kind, followed with `onProgress(p, message)` and its
+   * result returned — the caller sees one answer either way. Aborting `signal` stops following and
+   * cancels the job (it would otherwise keep a worker busy for an answer nobody waits for).
+   */
+  async function analysis(path, body, { signal, onProgress = () => {} } = {}) {
+    try {
+      return await request('POST', path, { body, signal });
+    } catch (err) {
+      const kind = err && err.jobKind;
+      if (!kind) throw err;
+      const est = Number(err.extra.estimated_s);
+      onProgress(0, `more work than a quick answer${Number.isFinite(est) ? ` (about ${est < 10 ? est.toFixed(1) : Math.round(est)} s)` : ''}: running it in the background`);
+      const rec = await request('POST', `/api/jobs/${enc(kind)}`, { body, signal });
+      let final;
+      try {
+        final = await followJob(client, rec, { signal, onProgress });
+      } catch (e) {
+        if (isAbort(e)) request('POST', `/api/jobs/${enc(rec.id)}/cancel`).catch(() => {});
+        throw e;
+      }
+      if (final.status !== 'succeeded') {
+        const p = final.error || {};
+        throw new ApiError({ status: 422, type: p.type, title: p.title || 'The background computation failed',
+          detail: p.detail || final.message || `it ended ${final.status}`, errors: Array.isArray(p.errors) ? p.errors : [] });
+      }
+      return request('GET', `/api/jobs/${enc(rec.id)}/result`, { signal });
+    }
+  }
+
+  const client = {
     request,
+    /** lost(err) when a request finds no server, back() when one gets through (the status light). */
+    setReachability({ lost, back } = {}) { onUnreachable = lost || (() => {}); onReachable = back || (() => {}); },
     /** True when requests carry a bearer token (EventSource cannot send one: jobs are polled then). */
     authorized: () => Boolean(getToken()),
     health: (o) => request('GET', '/api/health', o),
@@ -156,8 +212,8 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
     presets: (o) => request('GET', '/api/presets', o),
     preset: (name, o) => request('GET', `/api/presets/${enc(name)}`, o),
     signals: (name, o) => request('GET', `/api/presets/${enc(name)}/signals`, o),
-    simulate: (body, o = {}) => request('POST', '/api/simulate', { ...o, body }),
-    hysteresis: (body, o = {}) => request('POST', '/api/hysteresis', { ...o, body }),
+    simulate: (body, o = {}) => analysis('/api/simulate', body, o),
+    hysteresis: (body, o = {}) => analysis('/api/hysteresis', body, o),
     modes: (body, o = {}) => request('POST', '/api/modes', { ...o, body }),
     campbell: (body, o = {}) => request('POST', '/api/campbell', { ...o, body }),
     backCalculation: (body, o = {}) => request('POST', '/api/rig/back-calculation', { ...o, body }),
@@ -189,6 +245,7 @@ export function createClient({ base = '', fetchImpl = (...a) => globalThis.fetch
     deleteDataset: (id, o) => request('DELETE', `/api/datasets/${enc(id)}`, o),
     diagnosisVocabulary: (o) => request('GET', '/api/diagnosis/vocabulary', o),
   };
+  return client;
 }
 
 /** Final job statuses. */

@@ -4,28 +4,68 @@
 import { followJob, groupFieldErrors, isAbort } from './api.js';
 import { figureToCSV, tableToCSV } from './csv.js';
 import { clear, downloadText, h, nextId } from './dom.js';
-import { PLOT_CONFIG } from './figures/common.js';
+import { PLOT_CONFIG, prepareFigure } from './figures/common.js';
 import { loadPlotly } from './plotly-loader.js';
-import { axisTitle, formatNumber, parseNumberList } from './units.js';
+import { axisTitle, formatNumber, onUnitsChange, parseNumberList, preferredUnit } from './units.js';
 
 const Plotly = () => globalThis.Plotly;
+
+// every live plot and table redraws when the units switch changes
+const LIVE = new Set();
+onUnitsChange(() => { for (const w of LIVE) w.refresh(); });
+
+/**
+ * Where pinned results come from: `overlayProvider(panel)` returns the traces to draw with the panel's
+ * current result (js/pins.js sets it). Kept here so the plot does not depend on the pins module.
+ */
+let overlayProvider = () => [];
+export function setOverlayProvider(fn) { overlayProvider = fn || (() => []); }
+
+/** A server message in the user's words: routes and HTTP verbs mean nothing to an engineer. */
+export function userWords(text) {
+  return String(text ?? '')
+    .replace(/;?\s*submit it as a job:?\s*\(?(POST|GET)\s+\/api\/\S+?\)?(?=[;.]|$)/gi, '; it runs as a background job instead')
+    .replace(/\s*\((GET|POST|PUT|PATCH|DELETE)\s+\/api\/[^)]*\)/g, '')
+    .replace(/\b(GET|POST|PUT|PATCH|DELETE)\s+\/api\/\S+/g, 'the server')
+    .replace(/^Failed to fetch$|NetworkError when attempting to fetch resource\.?/i, 'the server does not answer');
+}
 
 /** A plot with its toolbar. render(fig) draws in place (Plotly.react keeps zoom through layout.uirevision). */
 export class PlotPanel {
   constructor({ title = '', exportName = () => 'dmflab-plot', height = 420, cls = '' } = {}) {
     this.exportName = exportName;
-    this.figure = null;
+    this.figure = null;   // what was drawn: units converted, pins overlaid (the CSV export writes it)
+    this.source = null;   // the figure as the view built it (engineering units, no pins)
+    this.showLegend = true;
+    this.title = title;
     this.revision = 0;
     this.plot = h('div.plot', { role: 'img', 'aria-label': title || 'plot', style: `height:${height}px` });
+    this.plot.__panel = this;
     this.note = h('div.plot-note', { hidden: true });
     this.busy = h('div.plot-busy', { hidden: true, 'aria-hidden': 'true' });
     const csv = h('button.btn.btn-small', { type: 'button', title: 'download the plotted data as CSV', onclick: () => this.exportCSV() }, 'CSV');
     const png = h('button.btn.btn-small', { type: 'button', title: 'download the plot as PNG', onclick: () => this.exportPNG() }, 'PNG');
-    this.toolbar = h('div.plot-toolbar', {}, title ? h('h3.plot-title', { text: title }) : h('span'), h('div.plot-actions', {}, csv, png));
+    this.legendBtn = h('button.btn.btn-small.js-legend-toggle', { type: 'button', title: 'show or hide the legend', 'aria-pressed': 'true', onclick: () => this.toggleLegend() }, 'Legend');
+    this.toolbar = h('div.plot-toolbar', {}, title ? h('h3.plot-title', { text: title }) : h('span'), h('div.plot-actions', {}, this.legendBtn, csv, png));
     this.el = h(`div.plot-panel${cls ? `.${cls}` : ''}`, {}, this.toolbar, h('div.plot-wrap', {}, this.busy, this.plot, this.note));
+    this.el.__panel = this;
+    LIVE.add(this);
   }
 
-  async render(fig) {
+  toggleLegend() {
+    this.showLegend = !this.showLegend;
+    this.legendBtn.setAttribute('aria-pressed', String(this.showLegend));
+    this.refresh();
+  }
+
+  /** Redraw the last figure (units switch, pins, legend). */
+  refresh() { if (this.source) this.render(this.source); }
+
+  async render(source) {
+    this.source = source;
+    let overlay = [];
+    try { overlay = overlayProvider(this) || []; } catch (err) { console.error(err); }
+    const fig = prepareFigure(source, { convert: (u) => preferredUnit(u), showLegend: this.showLegend, overlay });
     this.figure = fig;
     this.note.hidden = true;
     let P;
@@ -99,24 +139,56 @@ export function optionField({ label, unit = '', field, value, type = 'text', hel
   return wrap;
 }
 
-export function numberListField(opts) {
-  return optionField({ ...opts, value: (opts.value || []).join(', '), parse: (s) => {
-    const v = parseNumberList(s);
-    if (v.length === 0) throw new Error('needs at least one value');
-    if (opts.max && v.length > opts.max) throw new Error(`at most ${opts.max} values`);
+/**
+ * A number or number-list field in an engineering unit governed by the units switch (°, rpm, N·m/° …):
+ * shown and typed in the switch's unit, handed to `onChange` (and checked against min/max) in its own.
+ */
+function convertibleField(opts, { list }) {
+  const shown = (v, f) => (list ? (v || []).map((x) => formatNumber(x * f, 6)).join(', ') : (v === null || v === undefined || v === '' ? '' : formatNumber(v * f, 6)));
+  let conv = preferredUnit(opts.unit || '');
+  let canonical = opts.value;
+  const check = (v) => {
+    if (opts.min !== undefined && v < opts.min) throw new Error(`must be ≥ ${formatNumber(opts.min * conv.factor, 6)}${conv.unit ? ` ${conv.unit}` : ''}`);
+    if (opts.max !== undefined && v > opts.max) throw new Error(`must be ≤ ${formatNumber(opts.max * conv.factor, 6)}${conv.unit ? ` ${conv.unit}` : ''}`);
+  };
+  const parse = (text) => {
+    if (list) {
+      const v = parseNumberList(text).map((x) => x / conv.factor);
+      if (v.length === 0) throw new Error('needs at least one value');
+      if (opts.max && v.length > opts.max) throw new Error(`at most ${opts.max} values`);
+      canonical = v;
+      return v;
+    }
+    const x = Number(text);
+    if (text === '' || !Number.isFinite(x)) throw new Error('needs a number');
+    const v = x / conv.factor;
+    check(v);
+    canonical = v;
     return v;
-  } });
+  };
+  const attrs = list ? {} : { step: opts.step ?? 'any', ...(conv.factor === 1 ? { min: opts.min, max: opts.max } : {}) };
+  const wrap = optionField({ ...opts, unit: conv.unit, value: shown(opts.value, conv.factor), type: list ? 'text' : 'number', attrs, parse });
+  if (opts.unit) {
+    // the field follows the units switch; weakly held so a field that left the page is not kept
+    const ref = new WeakRef(wrap);
+    const off = onUnitsChange(() => {
+      const w = ref.deref();
+      if (!w) { off(); return; }
+      conv = preferredUnit(opts.unit);
+      w.input.value = shown(canonical, conv.factor);
+      const u = w.querySelector('.field-label .unit');
+      if (u) u.textContent = conv.unit ? ` [${conv.unit}]` : '';
+      if (conv.factor !== 1) { w.input.removeAttribute('min'); w.input.removeAttribute('max'); }
+    });
+  }
+  /** set the field's value from the program (in the field's own unit) */
+  wrap.setValue = (v) => { canonical = v; wrap.input.value = shown(v, conv.factor); };
+  return wrap;
 }
 
-export function numberField(opts) {
-  return optionField({ ...opts, type: 'number', attrs: { step: opts.step ?? 'any', min: opts.min, max: opts.max }, parse: (s) => {
-    const v = Number(s);
-    if (s === '' || !Number.isFinite(v)) throw new Error('needs a number');
-    if (opts.min !== undefined && v < opts.min) throw new Error(`must be ≥ ${opts.min}`);
-    if (opts.max !== undefined && v > opts.max) throw new Error(`must be ≤ ${opts.max}`);
-    return v;
-  } });
-}
+export function numberListField(opts) { return convertibleField(opts, { list: true }); }
+
+export function numberField(opts) { return convertibleField(opts, { list: false }); }
 
 export function selectField({ label, field, value, choices, onChange, help = '' }) {
   const id = nextId(`opt-${field}`);
@@ -156,12 +228,12 @@ export function showApiError(err, { root, box, modelPanel }) {
     else general.push(`${name}: ${rules.join('; ')}`);
   }
   const placed = Object.keys(g.parameters).length + Object.keys(g.options).length;
-  const head = err.title && err.title !== err.detail ? `${err.title}: ` : '';
+  const head = err.title && err.title !== err.detail ? `${userWords(err.title)}: ` : '';
   if (general.length || placed === 0) {
-    const extra = general.length ? ` (${general.join('; ')})` : '';
-    box.show(`${head}${err.detail || err.message}${extra}${err.retryAfter ? ` — retry in ${err.retryAfter} s` : ''}`);
+    const extra = general.length ? ` (${general.map(userWords).join('; ')})` : '';
+    box.show(`${head}${userWords(err.detail || err.message)}${extra}${err.retryAfter ? ` — retry in ${err.retryAfter} s` : ''}`);
   } else {
-    box.show(`${head}${err.detail || 'see the marked inputs'}`, 'warning');
+    box.show(`${head}${userWords(err.detail) || 'see the marked inputs'}`, 'warning');
   }
 }
 
@@ -171,12 +243,28 @@ export class DataTable {
     this.exportName = exportName;
     this.columns = [];
     this.rows = [];
+    this.caption = caption;
+    this.source = null;
     this.table = h('table.data-table');
     const btn = h('button.btn.btn-small', { type: 'button', onclick: () => downloadText(tableToCSV(this.columns, this.rows), `${this.exportName()}.csv`) }, 'CSV');
     this.el = h('div.table-panel', {}, h('div.plot-toolbar', {}, h('h3.plot-title', { text: caption }), h('div.plot-actions', {}, btn)), h('div.table-scroll', {}, this.table));
+    this.el.__table = this;
+    LIVE.add(this);
   }
 
-  render(columns, rows, { format = {} } = {}) {
+  refresh() { if (this.source) this.render(...this.source); }
+
+  /** columns/rows in the engineering units; shown (and exported) in the units of the switch. */
+  render(srcColumns, srcRows, opts = {}) {
+    const { format = {} } = opts;
+    this.source = [srcColumns, srcRows, opts];
+    const conv = srcColumns.map((c) => (c.unit ? preferredUnit(c.unit) : { unit: c.unit, factor: 1 }));
+    const columns = srcColumns.map((c, i) => (conv[i].factor !== 1 || conv[i].unit !== c.unit ? { ...c, unit: conv[i].unit } : c));
+    const rows = srcRows.map((r) => {
+      const out = { ...r };
+      srcColumns.forEach((c, i) => { if (conv[i].factor !== 1 && typeof r[c.key] === 'number') out[c.key] = r[c.key] * conv[i].factor; });
+      return out;
+    });
     this.columns = columns;
     this.rows = rows;
     clear(this.table);
@@ -190,6 +278,8 @@ export class DataTable {
       })));
     }
     this.table.append(tb);
+    // the pin comparison of the view follows its table
+    this.el.dispatchEvent(new CustomEvent('dmf:table', { bubbles: true }));
   }
 }
 

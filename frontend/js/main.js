@@ -6,6 +6,7 @@ import { h } from './dom.js';
 import { overridesOf } from './sliders.js';
 import { allowPlotly, loadPlotly } from './plotly-loader.js';
 import { decodeState, defaultOptions, encodeState } from './state.js';
+import { setUnitPrefs, UNIT_CHOICES, unitPrefs } from './units.js';
 import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
 import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
 import { mountEngineStartView, START_OPTIONS } from './views/engineStart.js';
@@ -76,7 +77,7 @@ function boot(api) {
       if (app.values[name] === value) return;
       app.values[name] = value;
       writeUrlSoon();
-      notifyModel(false);
+      notifyModel(false, name);
     },
     resetParameters() {
       app.values = Object.fromEntries((preset()?.parameters || []).map((p) => [p.name, p.value]));
@@ -90,8 +91,20 @@ function boot(api) {
     modelPanel: null,
   };
 
-  function notifyModel(presetChanged) {
-    for (const [name, view] of Object.entries(app.mounted)) view.modelChanged(name === app.view, presetChanged);
+  /** Parameters the view's result cannot depend on (it declares them): moving them recomputes nothing. */
+  const ignoredBy = (name) => { const v = app.mounted[name]; return v && v.ignores ? v.ignores() : new Set(); };
+
+  function notifyModel(presetChanged, param = null) {
+    for (const [name, view] of Object.entries(app.mounted)) {
+      if (param && !presetChanged && ignoredBy(name).has(param)) { if (view.modelNoted) view.modelNoted(param); continue; }
+      view.modelChanged(name === app.view, presetChanged);
+    }
+    document.dispatchEvent(new CustomEvent('dmf:model', { detail: { param, presetChanged } }));
+    markIgnored();
+  }
+
+  function markIgnored() {
+    if (ctx.modelPanel && ctx.modelPanel.markIgnored) ctx.modelPanel.markIgnored(ignoredBy(app.view), buttons[app.view] ? buttons[app.view].textContent : app.view);
   }
 
   // ----- layout: tabs and the sections the mount functions bind to
@@ -125,6 +138,7 @@ function boot(api) {
     document.body.dataset.view = name;
     writeUrl(push);
     if (app.mounted[name]) app.mounted[name].activate();
+    markIgnored();
     // plots mounted while hidden have no width yet
     requestAnimationFrame(() => window.dispatchEvent(new Event('resize')));
   }
@@ -143,8 +157,33 @@ function boot(api) {
     document.querySelector('.js-preset-source').textContent = p.source || '';
     ctx.modelPanel.render();
     writeUrl(false);
-    if (notify) notifyModel(changed);
+    if (notify) notifyModel(changed); else markIgnored();
   }
+
+  // "Skip to the analysis" moves the focus; following its #main would read as a new link and reload
+  document.querySelector('.js-skip').addEventListener('click', (ev) => { ev.preventDefault(); document.getElementById('main').focus(); });
+
+  // ----- units switch (top bar): angles, stiffnesses and speeds in every view, table and export
+  for (const [key, choices] of Object.entries(UNIT_CHOICES)) {
+    const sel = document.querySelector(`.js-units-${key}`);
+    if (!sel) continue;
+    sel.replaceChildren(...choices.map((u) => h('option', { value: u, selected: unitPrefs()[key] === u }, key === 'angle' ? (u === '°' ? '° · N·m/°' : 'rad · N·m/rad') : (u === 'rpm' ? 'rpm' : 'Hz (rev/s)'))));
+    sel.addEventListener('change', () => setUnitPrefs({ [key]: sel.value }));
+  }
+
+  // ----- collapsible parameter panel (kept across reloads)
+  const panelBtn = document.querySelector('.js-panel-toggle');
+  const setCollapsed = (on) => {
+    document.body.classList.toggle('panel-collapsed', on);
+    panelBtn.setAttribute('aria-expanded', String(!on));
+    panelBtn.textContent = on ? 'Show parameters' : 'Hide parameters';
+    try { localStorage.setItem('dmflab.panel-collapsed', on ? '1' : '0'); } catch { /* not kept */ }
+    requestAnimationFrame(() => window.dispatchEvent(new Event('resize')));
+  };
+  let collapsed = false;
+  try { collapsed = localStorage.getItem('dmflab.panel-collapsed') === '1'; } catch { /* default */ }
+  setCollapsed(collapsed);
+  panelBtn.addEventListener('click', () => setCollapsed(!document.body.classList.contains('panel-collapsed')));
 
   // ----- mount: each section's class selects its mount function
   ctx.modelPanel = mountModelPanel(document.querySelector('.js-model-panel'), ctx);
@@ -162,12 +201,31 @@ function boot(api) {
     else location.reload(); // a pasted link: start from it
   });
 
-  // ----- server: health, job kinds, presets
+  // ----- server: health (watched: a lost server turns the light red, with a retry), job kinds, presets
   const status = document.querySelector('.js-server');
-  api.health().then((hl) => {
+  const retry = document.querySelector('.js-server-retry');
+  let healthTimer = null;
+  const HEALTH_EVERY_MS = 15000;
+  function showHealth(hl) {
     status.textContent = `server ${hl.version || ''} · ${hl.workers ?? '?'} workers${hl.jobs ? ` · ${hl.jobs.running} running` : ''}`;
-    status.classList.add('ok');
-  }).catch((err) => { status.textContent = err.status ? `server: ${err.message}` : 'server unreachable'; status.classList.add('bad'); });
+    status.classList.add('ok'); status.classList.remove('bad');
+    status.title = 'the server answers';
+    retry.hidden = true;
+  }
+  function showLost(err) {
+    status.textContent = err && err.status ? `server: ${err.title || err.message}` : 'server unreachable';
+    status.title = err && err.unreachable ? 'the DMF Lab server does not answer: restart it (make serve) and retry' : (err && err.message) || '';
+    status.classList.add('bad'); status.classList.remove('ok');
+    retry.hidden = false;
+  }
+  function checkHealth() {
+    clearTimeout(healthTimer);
+    return api.health().then(showHealth, showLost).finally(() => { healthTimer = setTimeout(checkHealth, HEALTH_EVERY_MS); });
+  }
+  retry.addEventListener('click', () => { retry.disabled = true; checkHealth().finally(() => { retry.disabled = false; }); });
+  // a failed request of any view tells at once, a request that got through after a loss clears it
+  api.setReachability && api.setReachability({ lost: (e) => showLost(e), back: () => { if (status.classList.contains('bad')) checkHealth(); } });
+  checkHealth();
   api.jobKinds().then((k) => {
     const list = Array.isArray(k) ? k : (k && (k.kinds || k.items)) || null;
     app.jobKinds = list ? list.map((x) => (typeof x === 'string' ? x : x.kind)) : null; const v = app.mounted[app.view]; if (v && v.availability) v.availability(); })

@@ -129,3 +129,66 @@ export function parseNumberList(text) {
     return v;
   });
 }
+
+// ----- the units switch: how the dashboard shows angles, stiffnesses and speeds
+// The figure builders, tables and option fields speak the engineering units (°, N·m/°, rpm); the
+// switch converts at the edge (plots, tables, exports, inputs) so one setting governs every view.
+
+const PREFS_KEY = 'dmflab.units';
+/** angle: '°' or 'rad' (stiffnesses follow: N·m/° or N·m/rad); speed: 'rpm' or 'Hz' (revolutions per second). */
+export const UNIT_CHOICES = { angle: ['°', 'rad'], speed: ['rpm', 'Hz'] };
+const prefs = { angle: '°', speed: 'rpm' };
+const listeners = new Set();
+try {
+  const saved = JSON.parse(globalThis.localStorage?.getItem(PREFS_KEY) || 'null');
+  if (saved && UNIT_CHOICES.angle.includes(saved.angle)) prefs.angle = saved.angle;
+  if (saved && UNIT_CHOICES.speed.includes(saved.speed)) prefs.speed = saved.speed;
+} catch { /* no storage: the defaults */ }
+
+export function unitPrefs() { return { ...prefs }; }
+
+/** Change the switch ({angle, speed}); every registered listener redraws in the new units. */
+export function setUnitPrefs(next) {
+  let changed = false;
+  for (const k of Object.keys(UNIT_CHOICES)) {
+    if (next && next[k] !== undefined && next[k] !== prefs[k]) {
+      if (!UNIT_CHOICES[k].includes(next[k])) throw new Error(`${k} unit must be one of ${UNIT_CHOICES[k].join(', ')}`);
+      prefs[k] = next[k];
+      changed = true;
+    }
+  }
+  if (!changed) return;
+  try { globalThis.localStorage?.setItem(PREFS_KEY, JSON.stringify(prefs)); } catch { /* not kept */ }
+  for (const fn of listeners) { try { fn(unitPrefs()); } catch (err) { console.error(err); } }
+}
+
+export function onUnitsChange(fn) { listeners.add(fn); return () => listeners.delete(fn); }
+
+/**
+ * The unit an engineering unit is shown in under the switch, and the factor to multiply by:
+ * ° → rad (π/180), N·m/° → N·m/rad (180/π), rpm → Hz (1/60 rev/s per rev/min), rpm/s → Hz/s.
+ * Units the switch does not govern come back unchanged with factor 1.
+ */
+export function preferredUnit(unit, p = prefs) {
+  const u = canonicalUnit(unit);
+  if (p.angle === 'rad') {
+    if (u === '°') return { unit: 'rad', factor: 1 / RAD_TO_DEG };
+    if (u === 'N·m/°') return { unit: 'N·m/rad', factor: RAD_TO_DEG };
+    if (u === 'rad') return { unit: 'rad', factor: 1 };
+    if (u === 'N·m/rad') return { unit: 'N·m/rad', factor: 1 };
+  } else {
+    if (u === 'rad') return { unit: '°', factor: RAD_TO_DEG };
+    if (u === 'N·m/rad') return { unit: 'N·m/°', factor: 1 / RAD_TO_DEG };
+  }
+  if (p.speed === 'Hz') {
+    if (u === 'rpm') return { unit: 'Hz', factor: 1 / 60 };
+    if (u === 'rpm/s') return { unit: 'Hz/s', factor: 1 / 60 };
+  }
+  return { unit: unit ?? '', factor: 1 };
+}
+
+/** "engine speed [rpm]" -> {label: "engine speed", unit: "rpm"}; no brackets: unit ''. */
+export function splitAxisTitle(text) {
+  const m = /^(.*)\s\[([^\]]*)\]\s*$/.exec(String(text ?? ''));
+  return m ? { label: m[1], unit: m[2] } : { label: String(text ?? ''), unit: '' };
+}

@@ -78,7 +78,9 @@ def start_server(extra_env: dict | None = None) -> Server:
     data_dir = pathlib.Path(tempfile.mkdtemp(prefix="dmflab-browser-"))
     log_path = data_dir / "server.log"
     env = dict(os.environ, DMFLAB_DATA_DIR=str(data_dir), DMFLAB_FRONTEND_DIR=str(ROOT / "frontend"), **(extra_env or {}))
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "backend"), env.get("PYTHONPATH")]))
+    # DMFLAB_BROWSER_BACKEND: serve another checkout's backend (e.g. a known-good commit) to the same frontend
+    backend = os.environ.get("DMFLAB_BROWSER_BACKEND") or str(ROOT / "backend")
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [backend, env.get("PYTHONPATH")]))
     log = open(log_path, "wb")
     proc = subprocess.Popen([sys.executable, "-m", "uvicorn", "dmflab_api.app:create_app", "--factory",
                              "--host", "127.0.0.1", "--port", str(port), "--log-level", "warning"],

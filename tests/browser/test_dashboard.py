@@ -83,14 +83,12 @@ def test_slider_move_recomputes_keeps_zoom_and_updates_url(dash):
     assert js_errors(dash) == []
 
 
-@pytest.mark.xfail(strict=False, reason="passes alone; after the file's earlier tests the server's cost model has "
-                   "learnt a higher rate and may answer these loops 'submit it as a job' (issue 18 lanes) — the "
-                   "dashboard does not yet fall back to a job (open, 2026-12-17)")
 def test_superseded_requests_are_aborted(dash):
     # slow loops (0.2 Hz: 5 s periods, ~0.5 s each here) so that the first request is surely still
     # in flight when the second key press supersedes it — and still a synchronous answer: the server's
     # cost estimate (1.6 s at its prior, at most ×4 once it has learnt from earlier answers) stays below
-    # the 8 s limit; three loops at 0.05 Hz passed it and came back as "submit it as a job"
+    # the 8 s limit; three loops at 0.05 Hz passed it and came back as "submit it as a job" — which the
+    # dashboard now runs as a job: either way only the latest answer is drawn
     open_view(dash, "hysteresis", "speeds=0,1000&frequency=0.2")
     wait_traces(dash, HYST_PLOT, 2)
     aborted = []

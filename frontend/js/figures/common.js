@@ -97,3 +97,91 @@ export function stackedDomains(n, gap = 0.06) {
 export function finiteOnly(values) {
   return Array.from(values, (v) => (typeof v === 'number' && Number.isFinite(v) ? v : null));
 }
+
+/** 'log' when the positive values of `values` span more than `decades` decades (order tracks, stiffness
+ *  near a resonance), else 'linear'. Non-positive values cannot be drawn on a log axis: then 'linear'. */
+export function autoAxisType(values, decades = 2) {
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (const v of values) {
+    if (typeof v !== 'number' || !Number.isFinite(v)) continue;
+    if (v <= 0) return 'linear';
+    if (v < lo) lo = v;
+    if (v > hi) hi = v;
+  }
+  return hi > lo && Math.log10(hi / lo) > decades ? 'log' : 'linear';
+}
+
+const AXIS_KEY = /^([xy])axis(\d*)$/;
+
+/** The trace attribute an axis scales ('x' or 'y') and the axis id a trace names ("x2" for xaxis2). */
+function axisId(key) { const m = AXIS_KEY.exec(key); return m ? { letter: m[1], id: `${m[1]}${m[2]}` } : null; }
+
+function scaled(arr, f) {
+  if (!arr || f === 1) return arr;
+  return Array.from(arr, (v) => (typeof v === 'number' ? v * f : v));
+}
+
+/**
+ * What every plot goes through before it is drawn (pure; the dashboard's PlotPanel calls it):
+ *  - units: axes whose title ends in a unit governed by the units switch (°, N·m/°, rpm …) are converted —
+ *    the traces' data on that axis, the axis range and the title (`convert(unit)` -> {unit, factor});
+ *  - legend outside the data: a legend inside the plot area moves to the right of it (Plotly widens the
+ *    margin for it), or is hidden when `showLegend` is false;
+ *  - a constant signal gets a range around its value instead of ticks that repeat one number;
+ *  - log axes tick once per decade with plain numbers (1, 10, 100), not Plotly's ambiguous 2 and 5 between.
+ * `overlay` traces (pinned results) are appended before the conversion so they follow the same units.
+ */
+export function prepareFigure(fig, { convert = null, showLegend = true, overlay = [] } = {}) {
+  const layout = { ...(fig.layout || {}) };
+  let data = [...(fig.data || []), ...overlay];
+  for (const key of Object.keys(layout)) {
+    const ax = axisId(key);
+    if (!ax || !layout[key] || typeof layout[key] !== 'object') continue;
+    const a = { ...layout[key] };
+    layout[key] = a;
+    const onAxis = (t) => (t[`${ax.letter}axis`] || ax.letter) === ax.id;
+    const titleText = a.title && typeof a.title === 'object' ? a.title.text : a.title;
+    if (convert && titleText) {
+      const { label, unit } = splitTitle(titleText);
+      const c = unit ? convert(unit) : null;
+      if (c && (c.factor !== 1 || c.unit !== unit)) {
+        const text = `${label} [${c.unit}]`;
+        a.title = typeof a.title === 'object' ? { ...a.title, text } : { text };
+        data = data.map((t) => (onAxis(t) ? { ...t, [ax.letter]: scaled(t[ax.letter], c.factor), hovertemplate: undefined } : t));
+        if (Array.isArray(a.range) && c.factor !== 1) {
+          a.range = a.type === 'log' ? a.range.map((r) => r + Math.log10(c.factor)) : a.range.map((r) => r * c.factor);
+        }
+        if (Array.isArray(layout.shapes) && c.factor !== 1) {
+          layout.shapes = layout.shapes.map((s) => (s[`${ax.letter}ref`] === ax.id
+            ? { ...s, [`${ax.letter}0`]: s[`${ax.letter}0`] * c.factor, [`${ax.letter}1`]: s[`${ax.letter}1`] * c.factor } : s));
+        }
+      }
+    }
+    if (a.type === 'log' && a.dtick === undefined) { a.dtick = 1; a.exponentformat = a.exponentformat || 'none'; }
+    if (!a.range && a.type !== 'log' && a.type !== 'category') {
+      let lo = Infinity; let hi = -Infinity; let n = 0;
+      for (const t of data) {
+        if (!onAxis(t) || t.visible === false) continue;
+        for (const v of t[ax.letter] || []) { if (typeof v === 'number' && Number.isFinite(v)) { n++; if (v < lo) lo = v; if (v > hi) hi = v; } }
+      }
+      // a signal constant to display precision: Plotly would zoom into its rounding noise
+      if (n > 1 && hi - lo <= 1e-6 * Math.max(Math.abs(hi), Math.abs(lo), 1e-12)) {
+        const mid = (hi + lo) / 2;
+        const d = Math.abs(mid) > 0 ? Math.abs(mid) * 0.05 : 1;
+        a.range = [mid - d, mid + d];
+        a.autorange = false;
+      }
+    }
+  }
+  const lg = layout.legend || {};
+  const inside = (lg.x === undefined || (lg.x >= 0 && lg.x <= 1)) && (lg.y === undefined || (lg.y >= 0 && lg.y <= 1));
+  if (inside) layout.legend = { ...lg, x: 1.02, xanchor: 'left', y: 1, yanchor: 'top', orientation: 'v' };
+  if (!showLegend) layout.showlegend = false;
+  return { ...fig, data, layout };
+}
+
+function splitTitle(text) {
+  const m = /^(.*)\s\[([^\]]*)\]\s*$/.exec(String(text));
+  return m ? { label: m[1], unit: m[2] } : { label: String(text), unit: '' };
+}

@@ -1,7 +1,7 @@
 // Order tracks against engine speed (job kind `order-track`) and the Campbell diagram (POST /api/campbell).
 
 import { axisTitle, formatNumber, signalDisplay, signalLabel } from '../units.js';
-import { axis, baseLayout, color, emptyFigure, finiteOnly, MEASURED, stackedDomains } from './common.js';
+import { autoAxisType, axis, baseLayout, color, emptyFigure, finiteOnly, MEASURED, stackedDomains } from './common.js';
 
 function amplitudeKey(t) {
   return Object.keys(t).find((k) => /^amplitude/.test(k) && Array.isArray(t[k]));
@@ -47,7 +47,7 @@ export function trackKey(t) { return `${t.signal}|${Number(t.order)}|${t.load ??
  * "S6 torque · order 2". `runUp` tracks (the run-up job, angle domain, window mean speeds) are drawn
  * dashed in the colour of the stepped track of the same signal and order, named "… · run-up".
  */
-export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision = 'orders', logY = false } = {}) {
+export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision = 'orders', logY = 'auto', load = null } = {}) {
   const x = axisTitle('engine speed', 'rpm');
   tracks = tracks || [];
   runUp = runUp || [];
@@ -62,15 +62,21 @@ export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision
   const domains = stackedDomains(units.length);
   const layout = baseLayout({ uirevision });
   units.forEach((u, i) => {
-    layout[i === 0 ? 'yaxis' : `yaxis${i + 1}`] = axis(axisTitle('order amplitude', u), { domain: domains[i], type: logY ? 'log' : 'linear', anchor: 'x' });
+    // 'auto': a log axis when a panel's amplitudes span more than two decades (the gearbox tracks of 003
+    // are two to three decades below the primary's and sat on the zero line of a linear axis)
+    const type = logY === 'auto' ? autoAxisType(items.filter((it) => it.unit === u).flatMap((it) => it.values)) : (logY === true || logY === 'log' ? 'log' : 'linear');
+    layout[i === 0 ? 'yaxis' : `yaxis${i + 1}`] = axis(axisTitle('order amplitude', u), { domain: domains[i], type, anchor: 'x' });
   });
   layout.xaxis = axis(x, { anchor: units.length === 1 ? 'y' : `y${units.length}` });
   const loads = new Set(items.map((i) => i.t.load));
   const data = items.map((it) => {
     const gi = units.indexOf(it.unit);
     const k = keys.indexOf(trackKey(it.t));
-    const load = loads.size > 1 && it.t.load !== null && it.t.load !== undefined ? ` · ${formatNumber(it.t.load, 4)} N·m` : '';
-    const base = `${signalLabel(it.t.signal)} · order ${formatNumber(it.t.order, 3)}${load}`;
+    // the load is a value of the load parameter in that parameter's own unit (throttle: a fraction)
+    const loadUnit = load && load.unit && load.unit !== '-' ? ` ${load.unit}` : '';
+    const loadText = load && load.name ? `${load.name} ${formatNumber(it.t.load, 4)}${loadUnit}` : `load ${formatNumber(it.t.load, 4)}`;
+    const load_ = loads.size > 1 && it.t.load !== null && it.t.load !== undefined ? ` · ${loadText}` : '';
+    const base = `${signalLabel(it.t.signal)} · order ${formatNumber(it.t.order, 3)}${load_}`;
     const runUpTrace = it.kind === 'run-up';
     return {
       type: 'scatter', mode: 'lines', name: runUpTrace ? `${base} · run-up` : base, legendgroup: trackKey(it.t),

@@ -2,7 +2,7 @@
 // one curve per (amplitude, pretwist), two panels sharing the frequency axis.
 
 import { axisTitle, formatNumber } from '../units.js';
-import { axis, baseLayout, color, emptyFigure, finiteOnly, MEASURED } from './common.js';
+import { autoAxisType, axis, baseLayout, color, emptyFigure, finiteOnly, MEASURED } from './common.js';
 
 /**
  * Normalise a dynamic-stiffness result to curves [{amplitude_deg, pretwist_deg, speed_rpm, frequency_Hz[],
@@ -79,7 +79,9 @@ export function stiffnessFigure(curves, { measured = [], uirevision = 'stiffness
   if ((!curves || curves.length === 0) && measured.length === 0) return emptyFigure('no sweep computed yet', { x: fx, y: axisTitle('k_dyn', 'N·m/°'), uirevision });
   const layout = baseLayout({ uirevision });
   layout.xaxis = axis(fx, { anchor: 'y2', type: logFrequency ? 'log' : 'linear' });
-  layout.yaxis = axis(axisTitle('dynamic stiffness k_dyn', 'N·m/°'), { domain: [0.53, 1] });
+  // k_dyn rises by decades through a resonance or a stop: then a log axis (more than one decade)
+  const kAll = [...(curves || []).flatMap((c) => c.k_dyn_Nm_per_deg || []), ...measured.flatMap((m) => m.k_dyn_Nm_per_deg || [])];
+  layout.yaxis = axis(axisTitle('dynamic stiffness k_dyn', 'N·m/°'), { domain: [0.53, 1], type: autoAxisType(kAll, 1) });
   layout.yaxis2 = axis(axisTitle('lag angle ψ', '°'), { domain: [0, 0.45], anchor: 'x' });
   const data = [];
   (curves || []).forEach((c, i) => {

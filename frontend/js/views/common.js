@@ -2,9 +2,24 @@
 // requests, the unavailable state, and the measured-data picker with upload.
 
 import { isAbort, RequestSlot } from '../api.js';
-import { MessageBox, selectField, setFieldError, showApiError, unavailableBanner } from '../components.js';
+import { MessageBox, selectField, setFieldError, setOverlayProvider, showApiError, unavailableBanner } from '../components.js';
 import { clear, h, nextId } from '../dom.js';
+import { addPin, comparisonElement, makePin, onPinsChange, overlayTraces, pinnableTraces, pinsOf, removePin, updatePin } from '../pins.js';
 import { debounce } from '../timing.js';
+import { formatNumber, preferredUnit } from '../units.js';
+
+/** The view a plot panel sits in ("hysteresis" for a panel inside section.view-hysteresis) and its index there. */
+function panelPlace(panel) {
+  const sec = panel.el.closest('.view');
+  if (!sec) return null;
+  const cls = [...sec.classList].find((c) => c.startsWith('view-'));
+  const index = [...sec.querySelectorAll('.plot-panel')].indexOf(panel.el);
+  return cls && index >= 0 ? { view: cls.slice(5), index } : null;
+}
+setOverlayProvider((panel) => { const at = panelPlace(panel); return at ? overlayTraces(at.view, at.index) : []; });
+
+const panelsOf = (root) => [...root.querySelectorAll('.plot-panel')].map((el) => el.__panel).filter(Boolean);
+const firstTable = (root) => { const t = (root.querySelector('.table-panel') || {}).__table; return t && t.source ? { caption: t.caption, columns: t.source[0], rows: t.source[1] } : null; };
 
 /** Dataset kinds: the diagnosis core's measurement kinds plus time series (docs/api.md, "Datasets"). */
 export const DATASET_KINDS = ['torsion_rig', 'dynamic_stiffness', 'order_tracks', 'time_series'];
@@ -21,10 +36,56 @@ export function scaffold(root, ctx, name, { title, help = '' }) {
   const controls = h('div.view-controls');
   const body = h('div.view-body');
   const banner = h('div.unavailable-slot');
-  root.append(h('div.view-head', {}, h('h2.view-title', { text: title }), help ? h('p.view-help', { text: help }) : null), controls, banner, box.el, body);
+  const pinBtn = h('button.btn.btn-small.js-pin', { type: 'button', title: 'keep the current result to compare later results with it (kept in this browser)' }, 'Pin result');
+  const operating = h('p.operating-point', { hidden: true, 'aria-live': 'polite' });
+  const pinsBox = h('section.pins', { hidden: true, 'aria-label': 'pinned results' });
+  root.append(h('div.view-head', {}, h('h2.view-title', { text: title }), help ? h('p.view-help', { text: help }) : null, pinBtn), operating, controls, banner, box.el, pinsBox, body);
   const slot = new RequestSlot();
+  let comparing = null;
+
+  function currentState() {
+    const preset = ctx.preset();
+    const values = {};
+    const units = {};
+    for (const p of (preset ? preset.parameters : [])) { values[p.name] = ctx.value(p.name); units[p.name] = p.unit; }
+    return { preset: ctx.presetName(), values, units, options: ctx.options(name) };
+  }
+
+  function renderPins() {
+    const list = pinsOf(name);
+    clear(pinsBox);
+    pinsBox.hidden = list.length === 0;
+    if (!list.length) return;
+    if (!list.some((p) => p.id === comparing)) comparing = list[list.length - 1].id;
+    const rows = list.map((p) => {
+      const overlay = h('input', { type: 'checkbox', checked: p.overlay, 'aria-label': `overlay ${p.label}` });
+      overlay.addEventListener('change', () => updatePin(p.id, { overlay: overlay.checked }));
+      const cmp = h('button.btn.btn-small', { type: 'button', 'aria-pressed': String(p.id === comparing), onclick: () => { comparing = p.id; renderPins(); } }, 'Compare');
+      const del = h('button.btn.btn-small', { type: 'button', 'aria-label': `remove ${p.label}`, onclick: () => removePin(p.id) }, 'Remove');
+      return h('li.pin', { dataset: { pin: p.id } }, h('label.check', {}, overlay, ` ${p.label}`), h('span.muted', { text: ` ${p.preset} · ${new Date(p.created).toLocaleTimeString()}` }), cmp, del);
+    });
+    const pin = list.find((p) => p.id === comparing);
+    pinsBox.append(h('h3.plot-title', { text: 'Pinned results (dashed grey in the plots)' }), h('ul.pin-list', {}, rows), comparisonElement(pin, currentState(), firstTable(root)));
+  }
+  onPinsChange(() => { renderPins(); for (const p of panelsOf(root)) p.refresh(); });
+  // the comparison follows the current result and parameters
+  root.addEventListener('dmf:table', () => { if (!pinsBox.hidden) renderPins(); });
+  document.addEventListener('dmf:model', () => { if (!pinsBox.hidden) renderPins(); });
+
+  pinBtn.addEventListener('click', () => {
+    const panels = panelsOf(root);
+    if (!panels.some((p) => p.source && (p.source.data || []).length)) { box.show('Nothing to pin yet: wait for a result.', 'info'); return; }
+    const n = pinsOf(name).length + 1;
+    const pin = addPin(makePin({ view: name, label: `Pin ${n}`, ...currentState(),
+      figures: panels.map((p) => ({ title: p.title, traces: pinnableTraces(p.source) })), table: firstTable(root) }));
+    comparing = pin.id;
+    renderPins();
+  });
+
   const view = {
     name, root, controls, body, box, slot,
+    /** The operating point the result uses, in words ("2000 rpm, from this view's speed"); '' hides it. */
+    setOperatingPoint(text) { operating.textContent = text || ''; operating.hidden = !text; },
     opts: ctx.options(name),
     setOpt(key, value) { view.opts[key] = value; ctx.setOption(name, key, value); },
     unavailable(what) {
@@ -41,6 +102,7 @@ export function scaffold(root, ctx, name, { title, help = '' }) {
     },
     ok() { box.clear(); view.unavailable(null); ctx.modelPanel && ctx.modelPanel.clearErrors(); for (const w of root.querySelectorAll('.field.has-error')) setFieldError(w, ''); },
   };
+  renderPins();
   return view;
 }
 
@@ -122,6 +184,22 @@ export class DatasetPicker {
       this.uploadBtn.disabled = false;
     }
   }
+}
+
+/**
+ * Parameters of the preset in `groups` (the rig views: the torsion rig removes every applied torque and
+ * prescribed motion of the model — engine, load, the model's own speed — analyses/rig.py torsion_rig, and
+ * the view gives its own speeds, so the 'excitation' and 'engine' groups cannot change a rig result).
+ */
+export function parametersIn(ctx, groups) {
+  const p = ctx.preset();
+  return new Set((p ? p.parameters : []).filter((q) => groups.includes(q.group)).map((q) => q.name));
+}
+
+/** "0, 2000 rpm" in the units of the switch. */
+export function speedsText(rpmList) {
+  const c = preferredUnit('rpm');
+  return `${rpmList.map((v) => formatNumber(v * c.factor, 4)).join(', ')} ${c.unit}`;
 }
 
 export function ignoreAbort(err) { if (!isAbort(err)) throw err; }

@@ -7,7 +7,7 @@ import { h } from '../dom.js';
 import {
   ENERGY_COLUMNS, energyBalanceRows, hysteresisFigure, hysteresisRequest, loopMetricsRows, measuredLoop, METRIC_COLUMNS,
 } from '../figures/hysteresis.js';
-import { DatasetPicker, debouncedCompute, scaffold } from './common.js';
+import { DatasetPicker, debouncedCompute, parametersIn, scaffold, speedsText } from './common.js';
 
 export const HYSTERESIS_OPTIONS = {
   speeds: { type: 'nums', default: [0, 2000] },
@@ -73,7 +73,11 @@ export function mountHysteresisView(root, ctx) {
     draw();
   }
 
+  const operatingPoint = () => v.setOperatingPoint(`Torsion rig at ${speedsText(o.speeds)} (this view's speeds): the panel's speed, applied torques and engine parameters are not used — the rig replaces them.`);
+  operatingPoint();
+
   async function compute() {
+    operatingPoint();
     const pairs = o.speeds.length * o.amplitudes.length;
     if (pairs > 12) { v.box.show(`${pairs} loops requested: at most 12 (speeds × amplitudes)`); return; }
     plot.setBusy(true);
@@ -81,7 +85,8 @@ export function mountHysteresisView(root, ctx) {
     try {
       const body = hysteresisRequest(ctx.model(), o);
       const key = JSON.stringify(body);
-      const res = await v.slot.run((signal) => (cache.has(key) ? Promise.resolve(cache.get(key)) : ctx.api.hysteresis(body, { signal })));
+      const onProgress = (p, m) => plot.showNote(`${Math.round((p || 0) * 100)} %${m ? ` — ${m}` : ''}`, 'info');
+      const res = await v.slot.run((signal) => (cache.has(key) ? Promise.resolve(cache.get(key)) : ctx.api.hysteresis(body, { signal, onProgress })));
       cache.delete(key);
       cache.set(key, res);
       if (cache.size > CACHE_SIZE) cache.delete(cache.keys().next().value);
@@ -95,7 +100,8 @@ export function mountHysteresisView(root, ctx) {
     } catch (err) {
       if (err && (err.name === 'AbortError' || err.name === 'Superseded')) return; // a newer request owns the busy state
       plot.setBusy(false);
-      v.fail(err, 'Hysteresis loops (POST /api/hysteresis)');
+      plot.showNote('');
+      v.fail(err, 'Hysteresis loops');
     }
   }
   const run = debouncedCompute(compute);
@@ -104,6 +110,7 @@ export function mountHysteresisView(root, ctx) {
   return {
     activate() { picker.refresh().then(() => { if (o.dataset && !measured.length) loadMeasured(picker.current()); }); if (stale) { run(); run.flush(); } },
     modelChanged(active) { stale = true; if (active) run(); },
+    ignores: () => parametersIn(ctx, ['excitation', 'engine']),
     flush() { run.flush(); },
   };
 }

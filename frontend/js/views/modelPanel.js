@@ -107,6 +107,14 @@ export function mountModelPanel(root, ctx) {
       if (first && rows.has(first)) rows.get(first).row.scrollIntoView({ block: 'nearest' });
     },
     clearErrors() { for (const r of rows.values()) r.showError(''); },
+    /** Dim the parameters the shown view does not use (moving them recomputes nothing there). */
+    markIgnored(names, viewLabel) {
+      for (const [name, { row }] of rows) {
+        const on = names.has(name);
+        row.classList.toggle('is-ignored', on);
+        if (on) row.title = `${viewLabel} does not use ${name}: changing it leaves that result as it is`; else row.removeAttribute('title');
+      }
+    },
     sync() { for (const { setValue, param } of rows.values()) setValue(ctx.value(param.name), { commit: false }); },
   };
 }

@@ -9,9 +9,13 @@ import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { MODE_COLUMNS, modeRows, modeShapeFigure, normalizeModes } from '../figures/modes.js';
 import { debouncedCompute, scaffold } from './common.js';
+import { formatNumber, preferredUnit } from '../units.js';
 
 export const MODE_OPTIONS = {
   speed: { type: 'num', default: 2000 },
+  // the operating point's speed: the panel's `speed` parameter (when the preset has one) unless the
+  // engineer sets this view's own — panel and view then say which one the modes are for
+  follow: { type: 'bool', default: true },
   rigid: { type: 'bool', default: false },
   friction: { type: 'str', default: 'sliding' },
   amplitude: { type: 'num', default: 10 },
@@ -31,8 +35,8 @@ export function frictionRequest(o) {
   return friction === 'equivalent' ? { friction, amplitude_deg: o.amplitude } : { friction };
 }
 
-export function modesRequest(model, o) {
-  return { model, speed_rpm: o.speed, ...frictionRequest(o) };
+export function modesRequest(model, o, speed = o.speed) {
+  return { model, speed_rpm: speed, ...frictionRequest(o) };
 }
 
 export function mountModesView(root, ctx) {
@@ -45,8 +49,26 @@ export function mountModesView(root, ctx) {
   const amplitudeField = numberField({ label: 'twist amplitude', unit: '°', field: 'amplitude_deg', value: o.amplitude, min: 0.01, max: 180, help: 'across each friction/clearance element (friction: equivalent)', onChange: (x) => { v.setOpt('amplitude', x); if (o.friction === 'equivalent') { run(); run.flush(); } } });
   const syncAmplitude = () => { amplitudeField.hidden = o.friction !== 'equivalent'; };
   syncAmplitude();
+  const panelSpeed = () => { const p = ctx.preset(); return p && p.parameters.some((q) => q.name === 'speed') ? ctx.value('speed') : null; };
+  const usesPanel = () => o.follow && panelSpeed() !== null;
+  const speed = () => (usesPanel() ? panelSpeed() : o.speed);
+  const speedField = numberField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, min: 0, help: 'typing a speed here stops following the panel',
+    onChange: (x) => { v.setOpt('speed', x); v.setOpt('follow', false); followBox.checked = false; syncSpeed(); run(); run.flush(); } });
+  const followBox = h('input', { type: 'checkbox', checked: o.follow, dataset: { field: 'follow' } });
+  followBox.addEventListener('change', () => { v.setOpt('follow', followBox.checked); syncSpeed(); run(); run.flush(); });
+  const followField = h('div.field', {}, h('span.field-label', { text: 'operating speed' }), h('label.check', {}, followBox, " the panel's speed"));
+  function syncSpeed() {
+    const follow = usesPanel();
+    if (follow) speedField.setValue(panelSpeed());
+    speedField.input.disabled = follow;
+    const c = preferredUnit('rpm');
+    const at = `${formatNumber(speed() * c.factor, 4)} ${c.unit}`;
+    v.setOperatingPoint(follow ? `Modes at ${at}: the panel's speed (linearised about the static equilibrium under the mean loads).`
+      : `Modes at ${at}: this view's speed${panelSpeed() !== null ? ` — the panel's speed (${formatNumber(panelSpeed() * c.factor, 4)} ${c.unit}) is not used` : ''}.`);
+  }
   v.controls.append(
-    numberField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, min: 0, onChange: (x) => { v.setOpt('speed', x); run(); run.flush(); } }),
+    followField,
+    speedField,
     selectField({ label: 'friction', field: 'friction', value: o.friction, choices: FRICTION_CHOICES, help: FRICTION_HELP, onChange: (x) => { v.setOpt('friction', x); syncAmplitude(); run(); run.flush(); } }),
     amplitudeField,
     selectField({ label: 'rigid-body mode', field: 'rigid', value: o.rigid ? '1' : '0', choices: [['0', 'hidden'], ['1', 'shown']], onChange: (x) => { v.setOpt('rigid', x === '1'); draw(); } }),
@@ -59,9 +81,10 @@ export function mountModesView(root, ctx) {
   }
 
   async function compute() {
+    syncSpeed();
     plot.setBusy(true);
     try {
-      const body = modesRequest(ctx.model(), o);
+      const body = modesRequest(ctx.model(), o, speed());
       const res = await v.slot.run((signal) => ctx.api.modes(body, { signal }));
       modes = normalizeModes(res);
       stale = false;
@@ -71,13 +94,14 @@ export function mountModesView(root, ctx) {
     } catch (err) {
       if (isAbort(err)) return;
       plot.setBusy(false);
-      if (v.fail(err, 'Mode shapes (POST /api/modes)')) stale = false;
+      if (v.fail(err, 'Mode shapes')) stale = false;
     }
   }
   const run = debouncedCompute(compute);
   draw();
   return {
-    activate() { if (stale) { run(); run.flush(); } },
-    modelChanged(active) { stale = true; if (active) run(); },
+    activate() { syncSpeed(); if (stale) { run(); run.flush(); } },
+    modelChanged(active) { stale = true; syncSpeed(); if (active) run(); },
+    ignores: () => (usesPanel() || panelSpeed() === null ? new Set() : new Set(['speed'])),
   };
 }

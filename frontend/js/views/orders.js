@@ -9,7 +9,7 @@ import { h } from '../dom.js';
 import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../figures/orders.js';
 import { frequencyGrid } from '../figures/stiffness.js';
 import { emptyFigure } from '../figures/common.js';
-import { debouncedCompute, scaffold } from './common.js';
+import { debouncedCompute, scaffold, speedsText } from './common.js';
 import { FRICTION_CHOICES, FRICTION_HELP, frictionRequest } from './modes.js';
 
 const emptyFigureFor = (x, y = 'order amplitude') => emptyFigure('', { x, y });
@@ -22,6 +22,7 @@ export const ORDER_OPTIONS = {
   signals: { type: 'strs', default: ['secondary.speed'] },
   loads: { type: 'nums', default: [] },
   loadParam: { type: 'str', default: '' },
+  logY: { type: 'str', default: 'auto' },
   upFrom: { type: 'num', default: 800 },
   upTo: { type: 'num', default: 6000 },
   upRate: { type: 'num', default: 14 },
@@ -92,6 +93,7 @@ export function mountOrdersView(root, ctx) {
     numberListField({ label: 'orders', field: 'orders', value: o.orders, max: 12, onChange: set('orders') }),
     optionField({ label: 'signals', field: 'signals', value: o.signals.join(', '), help: 'e.g. secondary.speed, S6.torque', parse: (s) => s.split(/[\s,]+/).filter(Boolean), onChange: set('signals', false) }),
     numberListField({ label: 'loads', field: 'loads', value: o.loads, help: 'optional: values of the load parameter, in its unit', onChange: set('loads', false) }),
+    selectField({ label: 'amplitude axis', field: 'logY', value: o.logY, choices: [['auto', 'auto (log when > 2 decades)'], ['log', 'logarithmic'], ['linear', 'linear']], onChange: (x) => { v.setOpt('logY', x); drawTracks(); } }),
     optionField({ label: 'load parameter', field: 'load_parameter', value: o.loadParam, help: 'default: the preset\'s mean torque (e.g. T_mean)', parse: (x) => x.trim(), onChange: set('loadParam', false) }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('button.btn.btn-primary', { type: 'button', onclick: () => startTracks() }, 'Run order track')),
   );
@@ -117,13 +119,22 @@ export function mountOrdersView(root, ctx) {
   const markOutdated = () => { const key = JSON.stringify(ctx.model()); outdated.hidden = !Object.values(resultFor).some((k) => k && k !== key); };
   v.body.append(job.el, upJob.el, outdated, h('div.plot-grid.two', {}, tracksPlot.el, h('div', {}, campbellNote, campbellPlot.el)));
 
-  const drawTracks = () => tracksPlot.render(orderTrackFigure(tracks, { runUp: upTracks }));
+  // the load parameter the tracks were computed for, named with its unit (throttle is a fraction, not N·m)
+  const loadInfo = () => {
+    const p = ctx.preset();
+    const name = lastLoadParam || o.loadParam || (p && p.parameters.some((q) => q.name === 'T_mean') ? 'T_mean' : '');
+    const q = p && p.parameters.find((x) => x.name === name);
+    return name ? { name, unit: q ? q.unit : '' } : null;
+  };
+  let lastLoadParam = '';
+  const drawTracks = () => tracksPlot.render(orderTrackFigure(tracks, { runUp: upTracks, logY: o.logY || 'auto', load: loadInfo() }));
 
   async function startTracks() {
     v.box.clear();
     const key = JSON.stringify(ctx.model());
     try {
       const res = await job.run('order-track', orderTrackRequest(ctx.model(), o));
+      if (res) lastLoadParam = res.load_parameter || o.loadParam || '';
       if (res) { tracks = normalizeOrderTracks(res); resultFor.stepped = key; markOutdated(); v.box.clear(); drawTracks(); } else v.box.show('order track cancelled', 'info');
     } catch (err) {
       if (err.notAvailable) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } else v.fail(err);
@@ -157,10 +168,29 @@ export function mountOrdersView(root, ctx) {
     } catch (err) {
       if (isAbort(err)) return;
       campbellPlot.setBusy(false);
-      if (err.notAvailable) { stale = false; campbellPlot.render(emptyFigureFor('engine speed [rpm]', 'frequency [Hz]')); campbellPlot.showNote('The Campbell diagram is not available on this server (POST /api/campbell).', 'warn'); } else v.fail(err);
+      if (err.notAvailable) { stale = false; campbellPlot.render(emptyFigureFor('engine speed [rpm]', 'frequency [Hz]')); campbellPlot.showNote('The Campbell diagram is not available on this server.', 'warn'); } else campbellFailed(err);
     }
   }
   const runCampbell = debouncedCompute(computeCampbell);
+
+  /** A Campbell failure that belongs to the preset, said in the engineer's terms with what to change. */
+  function campbellFailed(err) {
+    const text = `${err.detail || err.message || ''}`;
+    if (/static equilibrium/i.test(text)) {
+      stale = false;
+      v.box.clear();
+      campbellPlot.render(emptyFigureFor('engine speed [rpm]', 'frequency [Hz]'));
+      campbellPlot.showNote(`No Campbell diagram for ${ctx.presetName()}: each speed is linearised about the static equilibrium under the mean loads, and the solver finds none for this model (${text.replace(/^.*?residual/i, 'residual')}). `
+        + (/rig/.test(ctx.presetName() || '') ? 'On the rig model the secondary side is free (zero-mean-torque tests): choose heavy-duty-sliding-shoe, the same DMF without the rig, for its Campbell diagram.' : 'Check the mean loads (T_mean, throttle) and the end stops.'), 'warn');
+      return;
+    }
+    if (err.status === 422 && /too-much-work/.test(err.type || '')) {
+      v.box.clear();
+      campbellPlot.showNote('The Campbell diagram asks for more than a quick answer allows on this server: lower "points" or narrow the speed range.', 'warn');
+      return;
+    }
+    v.fail(err);
+  }
 
   tracksPlot.render(orderTrackFigure([]));
   campbellPlot.render(campbellFigure(null));
@@ -174,5 +204,7 @@ export function mountOrdersView(root, ctx) {
       if (stale) { runCampbell(); runCampbell.flush(); }
     },
     modelChanged(active) { stale = true; markOutdated(); if (active) runCampbell(); },
+    // tracks, run-up and Campbell each run over this view's own speeds: the panel's speed is not used
+    ignores: () => new Set(['speed']),
   };
 }

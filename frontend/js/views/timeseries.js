@@ -148,7 +148,8 @@ export function mountTimeView(root, ctx) {
     plot.setBusy(true);
     try {
       const b = body();
-      const res = await v.slot.run((signal) => ctx.api.simulate(b, { signal }));
+      const onProgress = (p, m) => plot.showNote(`${Math.round((p || 0) * 100)} %${m ? ` — ${m}` : ''}`, 'info');
+      const res = await v.slot.run((signal) => ctx.api.simulate(b, { signal, onProgress }));
       sim = res;
       stale = false;
       v.ok();
@@ -158,7 +159,7 @@ export function mountTimeView(root, ctx) {
     } catch (err) {
       if (isAbort(err)) return;
       plot.setBusy(false);
-      v.fail(err, 'Time simulation (POST /api/simulate)');
+      v.fail(err, 'Time simulation');
     }
   }
   const run = debouncedCompute(compute);
