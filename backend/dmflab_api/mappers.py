@@ -63,8 +63,14 @@ def preset_response(preset) -> dict:
         b = hard_bounds(specs[p["name"]])
         p["accepted_min"] = b.get("ge", b.get("gt"))
         p["accepted_max"] = b.get("le")
-    driven, held = rig_sides(preset.build())
-    meta["rig"] = {"driven": driven, "held": held}
+    from dmflab.errors import ParameterError
+
+    try:
+        driven, held = rig_sides(preset.build())
+        meta["rig"] = {"driven": driven, "held": held}
+    except ParameterError:
+        # a single-rotor model (the duffing preset) has no primary/secondary pair to put on a rig
+        meta["rig"] = None
     return meta
 
 

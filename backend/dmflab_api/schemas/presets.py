@@ -36,7 +36,8 @@ class PresetResponse(Out):
     source: str
     description: str
     signals: list[str] = Field(..., description="signals worth showing first")
-    rig: RigSides
+    rig: RigSides | None = Field(None, description="the torsion rig's sides; null: the model has no two sides "
+                                                   "to twist (a single rotor)")
     parameters: list[ParameterInfo]
 
 
