@@ -160,3 +160,13 @@ def test_fresh_install_serves_the_dashboard(fresh_env, wheel, tmp_path):
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+def test_every_setting_is_documented():
+    """docs/api.md's settings table names the variable of every Settings field."""
+    from dmflab_api.settings import ENV_PREFIX, Settings
+
+    doc = (ROOT / "docs" / "api.md").read_text()
+    table = doc[doc.index("## Settings (environment)") :]
+    missing = [n for n in Settings.model_fields if n != "bind_host" and f"`{ENV_PREFIX}{n.upper()}`" not in table]
+    assert not missing, f"undocumented settings: {missing}"
