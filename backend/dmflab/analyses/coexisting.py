@@ -233,3 +233,54 @@ def _converge(asm, period, y, *, nonsmooth, tol, max_periods, observe, polish, s
             out.update(time=orb.time, signals=orb.signals, y0=orb.y0, multipliers=orb.multipliers,
                        method="integration+shooting")
     return out
+
+
+# ------------------------------------------------------------------------------- path dependence
+
+#: a sweep is re-solved along the reverse path at every PATH_EVERY-th point (the last one cold):
+#: ~1/PATH_EVERY more steady states, measured +13–24 % on the arc-spring and heavy-duty sweeps
+#: (benchmarks/bench_shooting.py)
+PATH_EVERY = 5
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """The reverse-path check of a sweep: `checked` the point indices re-solved, `dependent` per point
+    (True where the reverse path found another solution, beyond the tolerance), `other` per point the
+    compared quantities of that other solution (None where unchecked or equal)."""
+
+    checked: tuple[int, ...]
+    dependent: np.ndarray
+    other: tuple
+
+    @property
+    def any(self) -> bool:
+        return bool(np.any(self.dependent))
+
+
+def reverse_path_check(values, solve, *, every: int = PATH_EVERY, differs) -> PathCheck:
+    """Re-solve a warm-started sweep along the reverse path at every `every`-th point.
+
+    values: per point of the forward sweep the compared quantities (a tuple or array). solve(i, y0)
+    → (quantities, final_state) solves point i from y0 (None: the cold start a single-point analysis
+    would use). The last point is solved cold and the check then walks backwards, each checked point
+    warm-started from the previous checked one: a path through the parameter that differs from the
+    forward sweep's both in direction and in history. differs(a, b) → bool decides whether two
+    solutions are distinct (e.g. a relative tolerance on the dynamic stiffness). A point where the
+    two paths disagree has (at least) two coexisting solutions: the flag is set and the other one
+    carried; points between checked ones are not judged (their flag stays False)."""
+    n = len(values)
+    idx = list(range(n - 1, -1, -max(1, int(every))))
+    dep = np.zeros(n, dtype=bool)
+    other: list = [None] * n
+    y0 = None
+    for i in idx:
+        try:
+            q, y0 = solve(i, y0)
+        except SimulationError:
+            y0 = None
+            continue
+        if differs(values[i], q):
+            dep[i] = True
+            other[i] = q
+    return PathCheck(checked=tuple(idx), dependent=dep, other=tuple(other))

@@ -308,3 +308,46 @@ def running_loop(model: Model, *, speed: float | None = None, primary: str = "pr
                           metrics=metrics, drive_work=work, steady_kind=ss.kind,
                           converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
                           final_state=ss.final_state, energy=balance)
+
+
+@dataclass(frozen=True)
+class CoexistingLoop:
+    """One of several steady loops the rig can settle on at the same amplitude and frequency
+    (analyses/coexisting.py): twist [rad], held-side torque [N·m], metrics, and the orbit's
+    stability (None: reached by integration only, no multipliers), neutral multipliers (> 0: one
+    member of a continuous family, e.g. a spring that sticks anywhere in its free angle), and the
+    starts that reached it."""
+
+    twist: np.ndarray
+    torque: np.ndarray
+    metrics: LoopMetrics
+    stable: bool | None
+    neutral: int
+    basin_hits: int
+    starts: tuple[str, ...]
+    method: str
+
+    def as_dict(self):
+        return dict(twist_rad=self.twist, torque_Nm=self.torque, metrics=self.metrics.as_dict(), stable=self.stable,
+                    neutral=self.neutral, basin_hits=self.basin_hits, starts=list(self.starts), method=self.method)
+
+
+def coexisting_loops(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
+                     speed: float | None = None, driven: str | None = None, held: str | None = None,
+                     free_angle: float = 5 * math.pi / 180, tol: float = 1e-5) -> tuple[CoexistingLoop, ...]:
+    """Every distinct steady loop the multi-start search (coexisting.coexisting_solutions) finds for
+    `model` on the torsion rig [rad, Hz, rad, rad/s, rad]; the loop hysteresis_loop returns is the
+    one its cold start reaches, these are all that the starts reach. Largest torque amplitude first."""
+    from .coexisting import coexisting_solutions
+
+    driven, held = rig_sides(model, driven, held)
+    rig = torsion_rig(model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed,
+                      driven=driven, held=held)
+    res = coexisting_solutions(assemble(rig), 1.0 / frequency, signal=f"{held}.torque", free_angle=free_angle,
+                               tol=tol, extra_signals=(f"{driven}.angle", f"{held}.angle"))
+    out = []
+    for o in res.orbits:
+        tw = o.extra[f"{driven}.angle"] - o.extra[f"{held}.angle"]
+        out.append(CoexistingLoop(twist=tw, torque=o.values, metrics=loop_metrics(tw, o.values), stable=o.stable,
+                                  neutral=o.neutral, basin_hits=o.basin_hits, starts=o.starts, method=o.method))
+    return tuple(out)
