@@ -53,8 +53,12 @@ def test_s_curve_stability_labels_and_bifurcations(s_branch):
 
 def test_circle_with_analytic_jacobian_and_scaling():
     """u² + (λ/10)² = 1 with λ scaled by 10: folds at λ = ±10, u = 0."""
-    res = lambda u, lam: np.array([u[0] ** 2 + (lam / 10) ** 2 - 1])
-    jac = lambda u, lam: (np.array([[2 * u[0]]]), np.array([2 * lam / 100]))
+    def res(u, lam):
+        return np.array([u[0] ** 2 + (lam / 10) ** 2 - 1])
+
+    def jac(u, lam):
+        return np.array([[2 * u[0]]]), np.array([2 * lam / 100])
+
     br = continue_branch(res, [1.0], 0.0, jacobian=jac, lam_range=(-20, 20), step=0.1, step_max=0.3,
                          lam_scale=10.0, max_points=60)
     assert br.stop_reason == "max_points"

@@ -28,8 +28,8 @@ dmflab.Cancelled; `progress(fraction, message)` is called once per point.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 

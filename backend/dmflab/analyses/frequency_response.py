@@ -23,8 +23,8 @@ period — subharmonics are found only as period-doubling points, not followed).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 

@@ -22,7 +22,7 @@ from numba import njit
 
 from ..errors import ModelError, ParameterError
 from ..solvers import layout as L
-from ..solvers.assembly import AssembledModel, fractional_fit
+from ..solvers.assembly import AssembledModel
 from ..solvers.kernel import rhs
 from ..solvers.simulate import sample_signals
 
