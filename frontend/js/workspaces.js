@@ -13,7 +13,6 @@ async function pinsApi() {
   return pinsModule;
 }
 
-export const RESTORE_KEY = 'dmflab.workspace.restore.v1';
 const DATASETS_KEY = 'dmflab.workspace.datasets.v1';
 
 /** The workspace state of the running dashboard (the shape of WorkspaceState in the API). */
@@ -33,18 +32,17 @@ export function currentState(dmf = globalThis.__dmf?.app, { pins = [], views = [
   };
 }
 
-/** Options kept by reopen() for the views other than the open one: read once by the next start. */
-export function takeRestoredOptions(storage = globalThis.sessionStorage) {
-  try {
-    const raw = storage?.getItem(RESTORE_KEY);
-    if (!raw) return null;
-    storage.removeItem(RESTORE_KEY);
-    const o = JSON.parse(raw);
-    return o && typeof o === 'object' ? o : null;
-  } catch { return null; }
+/** One option as the dashboard's link writes it (state.js): lists comma-joined, booleans 1/0. */
+function optionText(v) {
+  if (Array.isArray(v)) return v.map(String).join(',');
+  if (typeof v === 'boolean') return v ? '1' : '0';
+  return String(v);
 }
 
-/** The link (URL hash) of a workspace: the view, the preset and its parameter overrides. */
+/**
+ * The link (URL hash) of a workspace: the view, the preset, its parameter overrides and the open view's
+ * options — the dashboard starts from it as from any pasted link (state.js decodes and types it).
+ */
 export function workspaceHash(state) {
   const q = new URLSearchParams();
   if (state.preset) q.set('preset', state.preset);
@@ -52,17 +50,25 @@ export function workspaceHash(state) {
     const v = state.parameters[k];
     if (Number.isFinite(v)) q.set(`p.${k}`, String(v));
   }
-  const qs = q.toString();
+  const opts = (state.view_options || {})[state.view] || {};
+  for (const k of Object.keys(opts).sort()) {
+    const v = opts[k];
+    if (v === null || v === undefined || (typeof v === 'object' && !Array.isArray(v))) continue;
+    q.set(k, optionText(v));
+  }
+  const qs = q.toString().replace(/%2C/g, ',');
   return `#/${state.view || ''}${qs ? `?${qs}` : ''}`;
 }
 
-/** Reopen: pins now, view options at the next start, then the workspace's link. */
-export async function reopen(state, { storage = globalThis.sessionStorage, navigate = (hash) => { location.hash = hash; location.reload(); } } = {}) {
+/**
+ * Reopen: the pins now, then the workspace's link (preset, parameters, the open view and its options).
+ * The other views' saved options are kept in the workspace but not applied (they start at their defaults).
+ */
+export async function reopen(state, { navigate = (hash) => { location.hash = hash; location.reload(); } } = {}) {
   (await pinsApi()).setPins(Array.isArray(state.pins) ? state.pins : []);
   try {
-    storage?.setItem(RESTORE_KEY, JSON.stringify(state.view_options || {}));
     globalThis.localStorage?.setItem(DATASETS_KEY, JSON.stringify({ datasets: state.datasets || [], columns: state.dataset_columns || {} }));
-  } catch { /* storage off: the open view's options still come from the link */ }
+  } catch { /* storage off: the views' own dataset choice comes from the link */ }
   navigate(workspaceHash(state));
 }
 

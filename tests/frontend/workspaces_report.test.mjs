@@ -83,9 +83,10 @@ test('the report inlines its figures and library without breaking out of <script
   assert.equal(scriptText('a</SCRIPT>b'), 'a<\\/SCRIPT>b');
 });
 
-test('the workspace link carries the view, the preset and its overrides', () => {
-  assert.equal(workspaceHash({ view: 'stiffness', preset: 'arc-spring-5-mass', parameters: { speed: 1500, J_pri: 0.1 } }),
-    '#/stiffness?preset=arc-spring-5-mass&p.J_pri=0.1&p.speed=1500');
+test('the workspace link carries the view, the preset, its overrides and the open view\'s options', () => {
+  assert.equal(workspaceHash({ view: 'stiffness', preset: 'arc-spring-5-mass', parameters: { speed: 1500, J_pri: 0.1 },
+    view_options: { stiffness: { amplitudes: [5, 30], log: false, fmax: 20, nested: { a: 1 } }, hysteresis: { amplitudes: [1] } } }),
+  '#/stiffness?preset=arc-spring-5-mass&p.J_pri=0.1&p.speed=1500&amplitudes=5,30&fmax=20&log=0');
 });
 
 test('the warm-up banner speaks only while the server is starting', () => {

@@ -1,0 +1,91 @@
+// The engineer's tools in the top bar: Workspaces, Jobs (history), Datasets and Report. Mounted on its own
+// (a module script) once the dashboard has started (globalThis.__dmf.app); the panels open under the bar.
+
+import { createClient } from './api.js';
+import { h } from './dom.js';
+import { mountDatasetManager } from './datasetPicker.js';
+import { installJobMemory, mountHistory } from './history.js';
+import { exportReport } from './report.js';
+import { getToken } from './session.js';
+import { mountWorkspaces } from './workspaces.js';
+
+const STYLE = `
+.worktools{display:flex;gap:4px;align-items:center;margin-left:8px}
+.worktools-panel{position:fixed;z-index:50;top:52px;right:12px;width:min(720px,calc(100vw - 24px));max-height:calc(100vh - 72px);overflow:auto;
+  background:#fff;border:1px solid #d0d7de;border-radius:6px;box-shadow:0 8px 24px rgba(0,0,0,.15);padding:8px 14px 14px}
+.worktools-panel h3{margin:6px 0 8px;font-size:16px}
+.worktools-panel .close{position:absolute;top:6px;right:8px}
+.ws-list{list-style:none;padding:0;margin:6px 0}.ws-list li{padding:4px 0;border-bottom:1px solid #eaeef2;display:flex;gap:6px;align-items:center;flex-wrap:wrap}
+.ws-list .ws-name{font-weight:600}.ws-save,.ds-upload{display:flex;gap:6px;flex-wrap:wrap;align-items:center}
+.ds-roles{display:flex;gap:8px;flex-wrap:wrap;margin:6px 0}
+.worktools-panel table{border-collapse:collapse;width:100%}.worktools-panel td,.worktools-panel th{border-bottom:1px solid #eaeef2;padding:3px 6px;text-align:left}
+`;
+
+const PANELS = {
+  workspaces: ['Workspaces', (el, api, views) => mountWorkspaces(el, api, { views })],
+  jobs: ['Jobs', (el, api) => mountHistory(el, api)],
+  datasets: ['Datasets', (el, api) => mountDatasetManager(el, api)],
+};
+
+export function mountWorktools({ api = createClient({ getToken: () => getToken() }), doc = document } = {}) {
+  if (doc.querySelector('.js-worktools')) return null;
+  doc.head.append(h('style', {}, STYLE));
+  const bar = h('div.worktools.js-worktools', { role: 'toolbar', 'aria-label': 'workspaces, jobs, datasets and report' });
+  const panel = h('section.worktools-panel.js-worktools-panel', { hidden: true, 'aria-live': 'polite' });
+  const body = h('div');
+  const closeBtn = h('button.btn.btn-small.close', { type: 'button', 'aria-label': 'close', onclick: () => close() }, '×');
+  panel.append(closeBtn, body);
+  let open = null;
+  let mounted = null;
+  const views = [...doc.querySelectorAll('.js-tabs [data-view]')].map((b) => b.dataset.view);
+
+  function close() {
+    panel.hidden = true;
+    if (mounted && mounted.stop) mounted.stop();
+    mounted = null;
+    if (open) bar.querySelector(`[data-panel="${open}"]`)?.setAttribute('aria-expanded', 'false');
+    open = null;
+  }
+  function toggle(name) {
+    const was = open;
+    close();
+    if (was === name) return;
+    open = name;
+    panel.hidden = false;
+    panel.dataset.panel = name;
+    bar.querySelector(`[data-panel="${name}"]`).setAttribute('aria-expanded', 'true');
+    mounted = PANELS[name][1](body, api, views);
+  }
+  for (const [name, [label]] of Object.entries(PANELS)) {
+    bar.append(h('button.btn.btn-small', { type: 'button', dataset: { panel: name }, 'aria-expanded': 'false', 'aria-controls': 'worktools-panel', onclick: () => toggle(name) }, label));
+  }
+  panel.id = 'worktools-panel';
+  const reportBtn = h('button.btn.btn-small.js-report', { type: 'button', title: 'Save this case as a self-contained HTML file (parameters with sources, plots, tables)' }, 'Report');
+  reportBtn.addEventListener('click', async () => {
+    reportBtn.disabled = true;
+    try { reportBtn.dataset.file = await exportReport(api); reportBtn.title = `Saved ${reportBtn.dataset.file}`; } catch (err) { reportBtn.title = `The report could not be written: ${err.message}`; reportBtn.dataset.error = err.message; } finally { reportBtn.disabled = false; }
+  });
+  bar.append(reportBtn);
+  doc.addEventListener('keydown', (ev) => { if (ev.key === 'Escape' && open) close(); });
+  const top = doc.querySelector('.topbar') || doc.body;
+  const anchor = top.querySelector('.js-server');
+  if (anchor) top.insertBefore(bar, anchor); else top.append(bar);
+  doc.body.append(panel);
+  return { bar, panel, toggle, close };
+}
+
+/**
+ * The dashboard's own client (globalThis.__dmf.app.ctx.api, the one every view submits jobs with) gets the
+ * job memory as soon as the dashboard has started: one job per double click, reattachment after a reload.
+ */
+function guardJobs(tries = 600) {
+  const api = globalThis.__dmf?.app?.ctx?.api;
+  if (api) { installJobMemory(api); return; }
+  if (tries > 0) setTimeout(() => guardJobs(tries - 1), 50);
+}
+
+if (globalThis.document && !globalThis.__dmfNoWorktools) {
+  // a signed-out page has no dashboard to save
+  const go = () => { if (!document.body.classList.contains('signed-out')) { mountWorktools(); guardJobs(); } };
+  if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', go); else go();
+}

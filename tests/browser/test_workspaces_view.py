@@ -1,0 +1,130 @@
+"""Workspaces, job history and datasets in real chromium against the real server: a saved workspace
+reopens with its preset, parameters, view and view options; a double click on Run starts one job and a
+reload reattaches to it; datasets are uploaded with a column mapping, renamed and deleted."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import urllib.request
+
+import pytest
+
+from browser_helpers import js_errors, open_view
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SHOTS = ROOT / "docs" / "screenshots"
+
+
+def _api(server, path):
+    with urllib.request.urlopen(server.url + path, timeout=30) as r:
+        return json.loads(r.read())
+
+
+def _panel(page, name):
+    page.click(f'.js-worktools [data-panel="{name}"]')
+    page.wait_for_selector(f'.js-worktools-panel[data-panel="{name}"]:not([hidden])')
+
+
+def test_save_and_reopen_a_workspace(dash, server):
+    page = dash
+    open_view(page, "stiffness", "preset=arc-spring-5-mass&p.speed=1500&p.c_spring=640&amplitudes=5,30")
+    _panel(page, "workspaces")
+    page.fill(".js-ws-name", "arc spring 1500 rpm")
+    page.click(".js-ws-save")
+    page.wait_for_selector('.js-ws-list li[data-name="arc spring 1500 rpm"]')
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "workspaces-panel.png"))
+    saved = [w for w in _api(server, "/api/workspaces")["workspaces"] if w["name"] == "arc spring 1500 rpm"]
+    assert len(saved) == 1
+    state = _api(server, f"/api/workspaces/{saved[0]['id']}")["state"]
+    assert state["preset"] == "arc-spring-5-mass" and state["view"] == "stiffness"
+    assert state["parameters"] == {"speed": 1500, "c_spring": 640}
+    assert state["view_options"]["stiffness"]["amplitudes"] == [5, 30]
+
+    # somewhere else entirely, then reopen
+    open_view(page, "hysteresis", "preset=heavy-duty")
+    _panel(page, "workspaces")
+    with page.expect_navigation():
+        page.click('.js-ws-list li[data-name="arc spring 1500 rpm"] .js-ws-open')
+    page.wait_for_function("() => window.__dmf && window.__dmf.marks && window.__dmf.marks.ready")
+    now = page.evaluate("() => window.__dmf.app.state()")
+    assert now["view"] == "stiffness" and now["preset"] == "arc-spring-5-mass"
+    assert now["params"] == {"speed": 1500, "c_spring": 640}
+    assert now["options"]["amplitudes"] == [5, 30]
+    assert js_errors(page) == []
+
+
+@pytest.mark.slow
+def test_double_click_runs_one_job_and_reload_reattaches(dash, server):
+    page = dash
+    # a simulation long enough to be a job and to be running still after a reload (cancelled at the end)
+    open_view(page, "time", "preset=driveline-4cyl&duration=120&step=0.01")
+    before = _api(server, "/api/jobs?limit=200")["page"]["total"]
+    run = page.locator(".view-time button.btn-primary", has_text="Run").first
+    run.dblclick()
+    page.wait_for_function("() => (document.querySelector('.view-time .job') || {dataset: {}}).dataset.jobId")
+    job_id = page.evaluate("() => document.querySelector('.view-time .job').dataset.jobId")
+    page.wait_for_timeout(500)
+    assert _api(server, "/api/jobs?limit=200")["page"]["total"] == before + 1  # one job for two clicks
+
+    page.reload()
+    page.wait_for_function("() => window.__dmf && window.__dmf.marks && window.__dmf.marks.ready")
+    _panel(page, "jobs")
+    page.wait_for_selector(f'.js-history tr[data-job-id="{job_id}"]')
+    status = page.get_attribute(f'.js-history tr[data-job-id="{job_id}"]', "data-status")
+    assert status in ("queued", "running")
+    page.screenshot(path=str(SHOTS / "job-history.png"))
+    page.click(".js-worktools-panel .close")
+    # Run again after the reload: the same request follows the job already running, no new one
+    page.locator(".view-time button.btn-primary", has_text="Run").first.click()
+    page.wait_for_function("(id) => (document.querySelector('.view-time .job') || {dataset: {}}).dataset.jobId === id",
+                           arg=job_id, timeout=30_000)
+    assert _api(server, "/api/jobs?limit=200")["page"]["total"] == before + 1
+    req = urllib.request.Request(f"{server.url}/api/jobs/{job_id}/cancel", method="POST")
+    urllib.request.urlopen(req, timeout=30).read()
+
+
+def test_datasets_upload_with_mapping_rename_delete(dash, server, tmp_path):
+    page = dash
+    open_view(page, "hysteresis")
+    csv = tmp_path / "rig run 7.csv"
+    csv.write_text("zeit;verdrehwinkel [deg];moment [Nm];test\n0;0,0;0,0;1\n0,1;1,5;12,0;1\n0,2;3,0;25,5;2\n")
+    _panel(page, "datasets")
+    page.select_option(".js-ds-kind", "torsion_rig")
+    page.set_input_files(".js-ds-file", str(csv))
+    # the header is read before the upload: semicolon, the roles guessed from the German names
+    page.wait_for_selector('.js-ds-roles select[data-role="angle"]')
+    assert page.input_value(".js-ds-delim") == ";"
+    assert page.input_value('.js-ds-roles select[data-role="angle"]') == "verdrehwinkel"
+    assert page.input_value('.js-ds-roles select[data-role="torque"]') == "moment"
+    page.click(".js-ds-upload")
+    page.wait_for_selector('.js-ds-list li[data-name="rig run 7"]')
+    assert "tests by test" in page.text_content('.js-ds-list li[data-name="rig run 7"]')
+    ds = next(d for d in _api(server, "/api/datasets")["datasets"] if d["name"] == "rig run 7")
+    assert ds["channels"]["angle"] == "verdrehwinkel" and ds["channels"]["torque"] == "moment"
+    assert _api(server, f"/api/datasets/{ds['id']}/data")["columns"]["moment"] == [0.0, 12.0, 25.5]
+    page.screenshot(path=str(SHOTS / "datasets-panel.png"))
+
+    page.click('.js-ds-list li[data-name="rig run 7"] .js-ds-rename')
+    page.fill('.js-ds-list input[aria-label="new dataset name"]', "rig run 7, 20 °C")
+    page.press('.js-ds-list input[aria-label="new dataset name"]', "Enter")
+    page.wait_for_selector('.js-ds-list li[data-name="rig run 7, 20 °C"]')
+    assert _api(server, f"/api/datasets/{ds['id']}")["name"] == "rig run 7, 20 °C"
+
+    page.once("dialog", lambda d: d.accept())
+    page.click('.js-ds-list li[data-name="rig run 7, 20 °C"] .js-ds-delete')
+    page.wait_for_selector('.js-ds-list li[data-name="rig run 7, 20 °C"]', state="detached")
+    assert ds["id"] not in [d["id"] for d in _api(server, "/api/datasets")["datasets"]]
+    assert js_errors(page) == []
+import pytest
+
+SHIM = """document.addEventListener('DOMContentLoaded', () => {
+  if (document.querySelector('script[src$="worktools.js"]')) return;
+  for (const f of ['startup', 'worktools']) { const s = document.createElement('script'); s.type = 'module'; s.src = 'js/' + f + '.js'; document.head.append(s); }
+});"""
+
+
+@pytest.fixture(autouse=True)
+def _shim(page):
+    page.add_init_script(SHIM)
