@@ -229,6 +229,8 @@ def main():
         "seconds": args.seconds,
         "cpus": os.cpu_count(),
         "load": os.getloadavg(),
+        "load_before": load_before,
+        "database": (args.database_url or "sqlite").split(":", 1)[0].split("+", 1)[0],
         "kinds": {},
     }
     total_err = 0
