@@ -3,7 +3,7 @@
 #                another address: make serve HOST=0.0.0.0 PORT=8080 (beyond loopback `dmflab serve`
 #                asks for --auth token or --insecure: docs/security.md)
 #   make test    the whole test suite (creates .venv with every extra the suite needs, runs pytest)
-# Also: make lint (ruff + mypy, as CI runs them), make bench (every benchmark; QUICK=1 for a short run),
+# Also: make lint (ruff + mypy, as CI runs them), make docs (API reference), make bench (every benchmark; QUICK=1 for a short run),
 #       make lock (re-resolve requirements/lock*.txt after a dependency change in pyproject.toml).
 PYTHON ?= python3
 VENV   ?= .venv
@@ -16,7 +16,7 @@ TEST_EXTRAS := test,browser,container,dev,dask,mdf,plot,oidc,postgres
 # added to pyproject.toml but not yet locked still installs
 LOCK   := requirements/lock.txt
 
-.PHONY: serve test test-fast lint bench lock venv clean
+.PHONY: serve test test-fast lint docs bench lock venv clean
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -47,6 +47,10 @@ lint: $(VENV)/.installed-test
 	$(BIN)/ruff check
 	$(BIN)/ruff format --check
 	$(BIN)/mypy
+
+# the API reference from the docstrings (mkdocs + mkdocstrings, sources read statically): artifacts/site
+docs: $(VENV)/.installed-test
+	$(BIN)/mkdocs build -q
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run_all.py $(if $(QUICK),--quick)
