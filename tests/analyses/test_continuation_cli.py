@@ -47,6 +47,8 @@ def test_plain_sweep_has_no_folds_and_jumps(capsys):
      "--parameter"),
     (["--model", "duffing", "--signal", "rotor.angle", "--parameter", "c", "--from-value", "-1", "--to-value", "2"],
      "c"),
+    (["--model", "arc-spring-5-mass", "--signal", "primary.angle", "--from-hz", "20", "--to-hz", "40",
+      "--speed-rpm", "1000"], "--speed-rpm"),
 ])
 def test_bad_input_names_the_option(capsys, argv, parameter):
     rc, out = _run(capsys, *argv)

@@ -128,6 +128,13 @@ def _has_order_excitation(model: Model) -> bool:
         type(t).__name__ == "EngineTorque" for t in model.torques)
 
 
+def is_order_excited(model: Model) -> bool:
+    """True when the model is excited by orders of its rotation (and by no time-harmonic excitation): a
+    frequency response of it is a sweep in speed."""
+    return not any(isinstance(t, HarmonicTorque) for t in model.torques) and not any(
+        isinstance(c, Harmonic) for mo in model.motions for c in mo.components) and _has_order_excitation(model)
+
+
 def _fundamental_order(model: Model) -> float:
     """Lowest excitation order q of which every order is a multiple (the response period 2π/(qΩ))."""
     orders = [q for t in model.torques if isinstance(t, OrderTorque) for q in t.orders]

@@ -17,7 +17,7 @@ import math
 
 from ..cli import add_model_args, model_from_args, register
 from ..errors import ParameterError
-from .frequency_response import frequency_response, frequency_response_json
+from .frequency_response import frequency_response, frequency_response_json, is_order_excited
 
 RPM = math.pi / 30
 
@@ -56,6 +56,9 @@ def _run(args):
         for opt in ("from_value", "to_value", "frequency_hz"):
             if getattr(args, opt) is not None:
                 raise ParameterError(f"--{opt.replace('_', '-')}", "is used only with --parameter")
+        if args.speed_rpm is not None and is_order_excited(model):
+            raise ParameterError("--speed-rpm", "an order-excited model's frequency response is a sweep in speed "
+                                 "(frequency = order × speed): give --speed-rpm only with --parameter")
         if args.from_hz is None or args.to_hz is None:
             raise ParameterError("--from-hz", "a frequency response needs --from-hz and --to-hz [Hz]")
         if not args.from_hz < args.to_hz:

@@ -81,7 +81,7 @@ class FrequencyResponseRequest(Schema):
 
 
 def run_frequency_response(req: FrequencyResponseRequest, progress=None, cancel=None) -> dict:
-    from dmflab.analyses.frequency_response import frequency_response, frequency_response_json
+    from dmflab.analyses.frequency_response import frequency_response, frequency_response_json, is_order_excited
 
     from ..mappers import model_from_spec
 
@@ -94,6 +94,9 @@ def run_frequency_response(req: FrequencyResponseRequest, progress=None, cancel=
     kw = dict(signal=req.signal, continuation=req.continuation, n_harmonics=req.n_harmonics,
               max_points=req.max_points, n_sweep=req.points, progress=progress, cancel=cancel)
     if req.parameter is None:
+        if req.speed_rpm is not None and is_order_excited(model):
+            raise field_error("body.speed_rpm", "an order-excited model's frequency response is a sweep in speed "
+                                                "(frequency = order × speed): give speed_rpm only with parameter")
         res = frequency_response(with_speed(model), from_hz=req.from_Hz, to_hz=req.to_Hz, **kw)
     else:
         def model_for(value):
