@@ -286,3 +286,34 @@ def test_friction_oscillator_stick_slip_orbit_against_solve_ivp():
     span = np.ptp(th_ref)
     # Karnopp band 1e-3 rad/s and stick time 1e-4 s against exact sticking: ~1e-3 of the stroke
     assert np.max(np.abs(th_dmf - th_ref)) < 5e-3 * span, np.max(np.abs(th_dmf - th_ref)) / span
+
+
+# ---------------------------------------------------------------- Floquet (shooting) vs Hill (harmonic balance)
+
+def test_floquet_multipliers_match_hill_on_duffing_preset():
+    """The `duffing` preset's harmonic-balance branch (9 harmonics, Hill's method for stability, analyses/
+    frequency_response.py) against shooting started from the HB state at phase 0: the orbits, the
+    stable flags and the multipliers agree — two independent stability computations (Fourier–Floquet
+    eigenvalues of the Hill matrix vs. eigenvalues of the finite-difference monodromy)."""
+    from dmflab.analyses.frequency_response import frequency_response
+    from dmflab.models.presets import build_preset
+
+    fr = frequency_response(build_preset("duffing"), signal="rotor.angle", from_hz=25, to_hz=45, n_harmonics=9)
+    b = fr.branches[0]
+    H = (b.coefficients.shape[2] - 1) // 2
+    k = np.arange(1, H + 1)
+    n_unstable = 0
+    for i in np.linspace(0, len(b.values) - 1, 9).astype(int):
+        f = float(b.frequency_Hz[i])
+        c = b.coefficients[i, 0]
+        w = 2 * math.pi * f
+        # x(t) = a0 + Σ a_k cos kωt + b_k sin kωt at t = 0
+        y_hb = np.array([c[0] + c[1::2].sum(), (k * w * c[2::2]).sum()])
+        orbit = shoot(assemble(build_preset("duffing", {"frequency": f})), 1 / f, y_hb, tol=1e-10)
+        assert orbit.converged
+        assert np.max(np.abs(orbit.y0 - y_hb) / np.abs(y_hb).max()) < 1e-6   # 9 harmonics: truncation ~1e-9
+        mu_h = b.multipliers[i][np.argsort(-np.abs(b.multipliers[i]))]
+        np.testing.assert_allclose(orbit.multipliers, mu_h, atol=1e-5)
+        assert orbit.stable == bool(b.stable[i])
+        n_unstable += not orbit.stable
+    assert n_unstable >= 1   # the samples include the middle (saddle) branch
