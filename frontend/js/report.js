@@ -26,7 +26,7 @@ export function figureJson(gd) {
  * data, layout}], tables: [html], notes: [text]}; plotlyJs: the library's text.
  */
 export function reportHtml(report, plotlyJs) {
-  const params = report.parameters.map((p) => `<tr${p.value !== p.default ? ' class="changed"' : ''}><td>${esc(p.name)}</td><td class="num">${esc(p.value)}</td><td>${esc(p.unit)}</td><td class="num">${esc(p.default)}</td><td>${esc(p.description)}</td><td>${esc(p.source)}${p.assumed ? ' (assumed)' : ''}</td></tr>`).join('\n');
+  const params = report.parameters.map((p) => `<tr${p.value !== p.default ? ' class="changed"' : ''}><td>${esc(p.name)}</td><td class="num">${esc(p.value)}</td><td>${esc(p.unit)}</td><td class="num">${esc(p.default)}</td><td>${esc(p.description)}</td><td>${esc(p.source)}${p.assumed && !/assumed/i.test(p.source) ? ' (assumed)' : ''}</td></tr>`).join('\n');
   const figs = report.figures.map((f, i) => `<figure><div id="fig${i}" class="plot"></div>${f.title ? `<figcaption>${esc(f.title)}</figcaption>` : ''}</figure>`).join('\n');
   const opts = Object.entries(report.options || {}).map(([k, v]) => `<tr><td>${esc(k)}</td><td>${esc(Array.isArray(v) ? v.join(', ') : (v && typeof v === 'object' ? JSON.stringify(v) : v))}</td></tr>`).join('\n');
   return `<!doctype html>
