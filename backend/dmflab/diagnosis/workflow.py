@@ -27,7 +27,7 @@ from .rig import RigProblem, _candidate_task, with_effect
 
 @dataclass(frozen=True)
 class DiagnosisReport:
-    """Result of the discrepancy workflow (DESIGN.md §4: data). as_dict() is the CLI/API shape."""
+    """Result of the discrepancy workflow (results are frozen data). as_dict() is the CLI/API shape."""
 
     kind: str  # "torsion_rig" | "dynamic_stiffness" | "order_tracks"
     baseline: tuple[str, ...]

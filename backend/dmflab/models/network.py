@@ -1,4 +1,4 @@
-"""The torsional model: inertias joined by elements, driven by excitations (DESIGN.md §2).
+"""The torsional model: inertias joined by elements, driven by excitations (docs/architecture.md, "Layers").
 
 A Model is immutable data. It is assembled (solvers/assembly.py) into flat arrays that one compiled
 kernel integrates. Building a model validates it: unknown nodes, duplicate names, inconsistent gear

@@ -1,4 +1,4 @@
-"""Assembly: compile a Model into the flat arrays the kernel integrates (DESIGN.md §2).
+"""Assembly: compile a Model into the flat arrays the kernel integrates (docs/architecture.md, "The flat program contract").
 
 The result, an AssembledModel, knows the state layout (names, scales for the error tolerances,
 divergence limits), the element order the kernel uses (springs first, then friction, which needs the
