@@ -1,4 +1,4 @@
-"""Measurements the discrepancy workflow accepts (issue 5 item 3), reduced for the fits.
+"""Measurements the discrepancy workflow accepts, reduced for the fits (docs/diagnosis.md, "Measurements").
 
 (i)   torsion-rig tests, one long CSV, one row per sample:
           test_id,speed_rpm,pretwist_deg,amplitude_deg,frequency_Hz,time_s,angle_deg,torque_Nm
@@ -132,7 +132,7 @@ class RigTest:
     torque_noise: float  # σ of one torque sample [N·m]
     angle_noise: float  # σ of one angle sample [°]
     sample_phases: np.ndarray = None  # cycle phase of every sample in the bin means [-]
-    drift: float = 0.0  # torque-sensor drift removed [N·m/s] (issue 14 item 3)
+    drift: float = 0.0  # linear torque-sensor drift removed before binning [N·m/s]
     outliers: int = 0  # samples left out as spikes (torque or angle)
 
     @property
