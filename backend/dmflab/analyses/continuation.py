@@ -358,3 +358,53 @@ def _locate_fold(x, t, h, correct, tangent, n, max_iter: int = 12):
         if hi - lo < 1e-9 * max(h, 1e-12):
             break
     return best
+
+
+def switch_branch(residual: Callable[[np.ndarray, float], np.ndarray], u_b, lam_b: float, *,
+                  jacobian: Callable | None = None, offset: float, u_scale=1.0, tol: float = 1e-9,
+                  max_iter: int = 30, **continue_kw) -> Branch:
+    """Follow the branch that crosses the known one at a bifurcation point (u_b, lam_b): a pitchfork
+    of R(u, λ) = 0, e.g. the period-2 branch at a period doubling written as a solution of the
+    doubled-period equations (Seydel 2010, §5.6). The new branch leaves along the null vector v of
+    R_u(u_b, λ_b) (its right singular vector of the smallest singular value): the first point solves
+        R(u, λ) = 0,  vᵀ(u − u_b)/u_scale = offset
+    by Newton (λ free), and the branch is continued from there away from λ_b. offset: the distance
+    from the bifurcation in the scaled state along v (small, a few % of the expected amplitude).
+    continue_kw go to continue_branch (lam_range, step, max_points, stability, ...)."""
+    u_b = np.asarray(u_b, float).reshape(-1)
+    n = u_b.size
+    us = np.broadcast_to(np.asarray(u_scale, float), (n,)).copy()
+
+    def jac(u, lam):
+        if jacobian is not None:
+            Ju, Jl = jacobian(u, lam)
+            return np.asarray(Ju, float), np.asarray(Jl, float).reshape(-1)
+        return _fd_jacobian(residual, u, lam, residual(u, lam))
+
+    Ju, _ = jac(u_b, lam_b)
+    _, sv, vt = np.linalg.svd(Ju * us[None, :])
+    v = vt[-1]                       # in scaled variables
+    if sv[-1] > 1e-3 * sv[0]:
+        raise ParameterError("u_b", f"R_u is not singular there (smallest/largest singular value "
+                                    f"{sv[-1] / sv[0]:.2g}): not a bifurcation point", lam_b)
+    u = u_b + offset * v * us
+    lam = float(lam_b)
+    for _ in range(max_iter):
+        r = residual(u, lam)
+        g = np.concatenate([r, [v @ ((u - u_b) / us) - offset]])
+        Ju, Jl = jac(u, lam)
+        A = np.zeros((n + 1, n + 1))
+        A[:n, :n] = Ju
+        A[:n, n] = Jl
+        A[n, :n] = v / us
+        dx = np.linalg.lstsq(A, -g, rcond=None)[0]
+        u, lam = u + dx[:n], lam + float(dx[n])
+        if np.max(np.abs(residual(u, lam))) < tol and np.max(np.abs(dx[:n] / us)) < math.sqrt(tol):
+            break
+    else:
+        from ..errors import SimulationError
+        raise SimulationError(f"branch switching at λ = {lam_b:g} did not converge")
+    direction = 1 if lam >= lam_b else -1
+    lo, hi = continue_kw.pop("lam_range", (-math.inf, math.inf))
+    return continue_branch(residual, u, lam, jacobian=jacobian, u_scale=us, tol=tol, direction=direction,
+                           lam_range=(lo, hi), **continue_kw)
