@@ -296,3 +296,6 @@ def _obs_run(args):
 
 
 register("observer", "torque observer (001 eqs 18a–d) on a simulated engine launch", _obs_args, _obs_run)
+
+
+from . import coexisting_cli  # noqa: E402,F401  (registers `dmflab coexisting`)
