@@ -149,22 +149,27 @@ def _pg_bin() -> Path | None:
 @pytest.fixture
 def postgres(tmp_path):
     """A throwaway PostgreSQL cluster on 127.0.0.1 (Debian's postgresql package), run as an
-    unprivileged user when the tests run as root (initdb refuses root)."""
-    pytest.importorskip("psycopg", reason="the PostgreSQL driver (psycopg) is not installed")
+    unprivileged user when the tests run as root (initdb refuses root). In CI (DMFLAB_CI=1) a missing
+    PostgreSQL is a failure, not a skip."""
+    miss = pytest.fail if os.environ.get("DMFLAB_CI") == "1" else pytest.skip
+    try:
+        import psycopg  # noqa: F401
+    except ImportError:
+        miss("the PostgreSQL driver (psycopg) is not installed")
     bindir = _pg_bin()
     if bindir is None:
-        pytest.skip("no PostgreSQL server binaries (apt-get install postgresql)")
+        miss("no PostgreSQL server binaries (apt-get install postgresql)")
     import tempfile
 
     pre: list[str] = []
     base = Path(tempfile.mkdtemp(prefix="dmflab-pg-"))   # pytest's tmp dirs are private to root
     if os.geteuid() == 0:
         if shutil.which("runuser") is None:
-            pytest.skip("running as root without runuser: initdb cannot run")
+            miss("running as root without runuser: initdb cannot run")
         try:
             shutil.chown(base, "postgres")
         except (LookupError, OSError):
-            pytest.skip("running as root and there is no postgres user for initdb")
+            miss("running as root and there is no postgres user for initdb")
         pre = ["runuser", "-u", "postgres", "--"]
     pgdata = base / "pg"
     port = free_port()
@@ -177,7 +182,7 @@ def postgres(tmp_path):
     try:
         run("initdb", "-D", str(pgdata), "-U", "dmflab", "--auth=trust", "-E", "UTF8")
     except (subprocess.CalledProcessError, OSError) as exc:
-        pytest.skip(f"initdb failed here: {getattr(exc, 'stderr', exc)!r}")
+        miss(f"initdb failed here: {getattr(exc, 'stderr', exc)!r}")
     opts = f"-p {port} -k {sock} -c listen_addresses=127.0.0.1 -c fsync=off"
     log = base / "pg.log"
 
