@@ -262,7 +262,7 @@ def test_friction_oscillator_stick_slip_orbit_against_solve_ivp():
             grid = t + np.linspace(0.0, 1 / f, 2001)[1:]
             g = np.abs(spring(grid, th)) - Tf
             hit = np.nonzero(g > 0)[0]
-            t1 = min(t_end, brentq(lambda tt: abs(spring(tt, th)) - Tf, grid[hit[0] - 1] if hit[0] else t,
+            t1 = min(t_end, brentq(lambda tt, th=th: abs(spring(tt, th)) - Tf, grid[hit[0] - 1] if hit[0] else t,
                                    grid[hit[0]], xtol=1e-14) if hit.size else t + 1 / f)
             sel = (t_last >= t) & (t_last <= t1)
             th_ref[sel] = th
@@ -272,7 +272,7 @@ def test_friction_oscillator_stick_slip_orbit_against_solve_ivp():
         sg = mode
         ev = lambda tt, xx: xx[1]  # noqa: E731
         ev.terminal, ev.direction = True, -sg
-        sol = solve_ivp(lambda tt, xx: [xx[1], (spring(tt, xx[0]) - sg * Tf) / Jr], (t, t_end), [th, om],
+        sol = solve_ivp(lambda tt, xx, sg=sg: [xx[1], (spring(tt, xx[0]) - sg * Tf) / Jr], (t, t_end), [th, om],
                         events=ev, rtol=1e-11, atol=1e-13, dense_output=True)
         t1 = float(sol.t[-1])
         sel = (t_last >= t) & (t_last <= t1)

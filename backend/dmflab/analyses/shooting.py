@@ -221,7 +221,7 @@ def shoot(asm: AssembledModel, period: float, y0: np.ndarray | None = None, *, n
     it = 0
     f0, samp = period_map(asm, T, y, rtol=rtol, integrator=integrator, n_samples=n_s)
     used += n_periods
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (`it` reports the iterations)
         s = np.maximum(np.ptp(samp, axis=0), asm.state_scale)
         r = f0 - y
         residual = float(np.max(np.abs(r) / s)) if n else 0.0
@@ -398,6 +398,7 @@ def shooting_branch(make_asm, period_of, y_start, lam0: float, *, lam_range, sig
     with R_y = (M − I)/s from the finite-difference monodromy and R_λ by a difference in λ.
     s: the state scales of the first orbit. Stability and bifurcations from the multipliers of M."""
     import time as _time
+
     from .continuation import continue_branch
 
     t_start = _time.perf_counter()
