@@ -271,15 +271,18 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
 
     def accel(t, X, V, lam):
         a, _ = setup(lam)
-        return raw_accel[id(a)](t, X, V, lam) if id(a) in raw_accel else _new_accel(a)(t, X, V, lam)
+        hit = raw_accel.get(id(a))
+        # the entry keeps its model alive and is checked by identity: an id is reused once freed
+        f = hit[1] if hit is not None and hit[0] is a else _new_accel(a)
+        return f(t, X, V, lam)
 
-    raw_accel: dict[int, Callable] = {}
+    raw_accel: dict[int, tuple] = {}
 
     def _new_accel(a):
         f = kernel_accelerations(a)
         if len(raw_accel) > 32:
             raw_accel.clear()
-        raw_accel[id(a)] = f
+        raw_accel[id(a)] = (a, f)
         return f
 
     system = AFTSystem(accel, J, H)
