@@ -215,6 +215,14 @@ def test_period_doubling_located_and_period_two_orbit(pd_case):
     x = p2.signal("k.twist")[:-1]
     sub = 2 * abs(np.fft.rfft(x)[1]) / x.size
     assert sub > 0.1 * p1.amplitude("k.twist")
+    # the period-2 branch followed from there back down in U ends on the period doubling: there the
+    # doubled orbit merges with the period-1 orbit (and with its own copy shifted by T), a turning point
+    # of the 2T-map branch with μ → +1 (a pitchfork of φ_2T) and its subharmonic → 0
+    br2 = shooting_branch(make, lambda U: 1 / F_PD, p2.y0, U, lam_range=(3e-4, 1.5e-3), signal="k.twist", tol=1e-9,
+                          step=0.02, step_max=0.05, workers=1, n_periods=2, direction=-1, max_points=60)
+    assert len(br2.folds) == 1
+    assert br2.folds[0][0] == pytest.approx(U_pd, rel=5e-3)
+    assert np.all(br2.stable)   # supercritical: the doubled orbit is stable where it exists
 
 
 def test_detect_bifurcations_kinds():

@@ -338,8 +338,10 @@ def period_doubled_orbit(asm: AssembledModel, orbit: PeriodicOrbit, *, deltas=(0
     """The period-2 orbit next to a period-1 orbit at (or past) a period doubling: shooting over 2T
     from y0 ± δ·s·v, v the eigenvector of the multiplier nearest −1 (normalised to max |v_i/s_i| = 1,
     s_i the state's range) — the direction in which the doubled orbit branches off (Seydel 2010,
-    §7.6.3). Past a supercritical doubling the period-2 orbit is near (small δ); past a subcritical
-    one it is far (the doubled branch turned back and returns at a fold), hence the growing δ.
+    §7.6.3). The doubled orbit's subharmonic grows like sqrt(λ − λ_PD) past a supercritical
+    doubling, so a little past it the orbit is already far from the period-1 orbit (on the
+    quadratic–cubic Duffing of the tests, 30 % past the doubling, its subharmonic is 4× the
+    forced response): hence the growing δ.
     Returns the first converged orbit that is not the period-1 orbit itself (its y0 and its state
     after T differ by more than 100·tol of the range); else the last attempt (converged to the
     period-1 orbit or not converged — check `converged` and compare y0)."""
@@ -392,11 +394,13 @@ class ShootingBranch:
 def shooting_branch(make_asm, period_of, y_start, lam0: float, *, lam_range, signal: str, step: float = 0.05,
                     step_max: float = 0.3, max_points: int = 200, tol: float = 1e-7, rtol: float | None = None,
                     fd_step: float = 1e-6, integrator: str = "auto", direction: int = 1, lam_scale: float | None = None,
-                    workers: int | None = None, progress=None, cancel=None) -> ShootingBranch:
+                    workers: int | None = None, n_periods: int = 1, progress=None, cancel=None) -> ShootingBranch:
     """Continue the periodic orbit of the models make_asm(λ) (forcing period period_of(λ) [s]) from
     y_start at λ = lam0 through lam_range, by pseudo-arclength on R(y0, λ) = (φ_T(y0; λ) − y0)/s
     with R_y = (M − I)/s from the finite-difference monodromy and R_λ by a difference in λ.
-    s: the state scales of the first orbit. Stability and bifurcations from the multipliers of M."""
+    s: the state scales of the first orbit. Stability and bifurcations from the multipliers of M.
+    n_periods: follow period-N orbits (the map over N forcing periods; e.g. a period-2 branch from
+    period_doubled_orbit's y0). `amplitude` is the first forcing harmonic either way."""
     import time as _time
 
     from .continuation import continue_branch
@@ -404,8 +408,9 @@ def shooting_branch(make_asm, period_of, y_start, lam0: float, *, lam_range, sig
     t_start = _time.perf_counter()
     rtol = default_shooting_rtol(tol) if rtol is None else rtol
     asm0 = make_asm(lam0)
+    N = int(n_periods)
     first = shoot(asm0, period_of(lam0), y_start, tol=tol, rtol=rtol, fd_step=fd_step, integrator=integrator,
-                  workers=workers, require=True)
+                  workers=workers, require=True, n_periods=N)
     s = np.maximum(np.ptp(first.states, axis=0), asm0.state_scale)
     n = asm0.n_state
     cache: dict = {}
@@ -421,7 +426,7 @@ def shooting_branch(make_asm, period_of, y_start, lam0: float, *, lam_range, sig
     def residual(u, lam):
         y = u * s
         try:
-            return (period_map(asm_at(lam), period_of(lam), y, rtol=rtol, integrator=integrator) - y) / s
+            return (period_map(asm_at(lam), N * period_of(lam), y, rtol=rtol, integrator=integrator) - y) / s
         except SimulationError:
             return np.full(n, np.nan)
 
@@ -430,13 +435,13 @@ def shooting_branch(make_asm, period_of, y_start, lam0: float, *, lam_range, sig
     def jacobian(u, lam):
         y = u * s
         asm = asm_at(lam)
-        T = period_of(lam)
+        T = N * period_of(lam)
         f0 = period_map(asm, T, y, rtol=rtol, integrator=integrator)
         mono = monodromy(asm, T, y, steps=fd_step * s, f0=f0, rtol=rtol, integrator=integrator, workers=workers)
         last_mono[(float(lam), u.tobytes())] = mono
         Ju = (mono - np.eye(n)) * s[None, :] / s[:, None]
         hl = 1e-6 * max(abs(lam), lam_scale or 1.0)
-        fl = period_map(asm_at(lam + hl), period_of(lam + hl), y, rtol=rtol, integrator=integrator)
+        fl = period_map(asm_at(lam + hl), N * period_of(lam + hl), y, rtol=rtol, integrator=integrator)
         Jl = (fl - f0) / s / hl
         return Ju, Jl
 
@@ -453,11 +458,11 @@ def shooting_branch(make_asm, period_of, y_start, lam0: float, *, lam_range, sig
 
     def amp(y, lam):
         asm = asm_at(lam)
-        T = period_of(lam)
-        t_out = np.linspace(0.0, T, 129)
+        T = N * period_of(lam)
+        t_out = np.linspace(0.0, T, 128 * N + 1)
         out, _, _, _ = integrate(asm, y, 0.0, T, t_out, method=integrator, rtol=rtol, work=asm.work())
         sig = sample_signals(asm, t_out, out)
-        return harmonic_amplitude(sig[:-1, asm.signal_columns().index(signal)], 1)
+        return harmonic_amplitude(sig[:-1, asm.signal_columns().index(signal)], N)
 
     amps = np.array([amp(y, lam) for y, lam in zip(ys, lams)])
     mus = tuple(p.multipliers for p in br.points)
