@@ -284,3 +284,46 @@ def reverse_path_check(values, solve, *, every: int = PATH_EVERY, differs) -> Pa
             dep[i] = True
             other[i] = q
     return PathCheck(checked=tuple(idx), dependent=dep, other=tuple(other))
+
+
+def _order_amplitudes_differ(a: dict, b: dict, scale: dict, rel_tol: float) -> bool:
+    return any(np.any(np.abs(np.asarray(a[s]) - np.asarray(b[s])) > rel_tol * scale[s]) for s in a)
+
+
+def order_track_path_check(model, speeds, amplitudes: dict, *, orders, signals, tol: float, samples_per_period: int,
+                           observe, max_periods: int, rel_tol: float = 0.02, every: int = PATH_EVERY) -> PathCheck:
+    """reverse_path_check of a warm-started order track (order_tracking.order_track): the speeds
+    re-solved downwards from the last one, cold; a speed is path-dependent where an order amplitude
+    of a signal differs by more than rel_tol × that signal's largest amplitude over the track
+    (2 %: ≫ the cycle tolerance, ≪ the jump between two branches). `other[i]`: {signal: amplitudes
+    per order} of the other solution."""
+    from ..solvers.assembly import assemble
+    from .order_tracking import _fundamental_period, _parts, least_squares_orders, signal_getter
+
+    names = assemble(model).signal_columns()
+    getters = {s: signal_getter(names, s) for s in signals}
+    watch = list(observe) if observe else sorted({p for s in signals for p in _parts(s)})
+    scale = {s: max(float(np.nanmax(np.abs(amplitudes[s]))), 1e-300) for s in signals}
+
+    def solve(i, y0):
+        w = float(speeds[i])
+        m = model.with_speed(w)
+        asm = assemble(m)
+        period, _ = _fundamental_period(m, w, orders)
+        ss = periodic_steady_state(asm, period, y0=y0, tol=tol, samples=samples_per_period, observe=watch,
+                                   max_periods=max_periods)
+        if ss.kind != "periodic":
+            raise SimulationError("not periodic")   # an irregular point is not a second solution
+        t = ss.time[:-1]
+        out = {s: least_squares_orders(t, getters[s](ss)[:-1], speed=w, orders=orders)[0] for s in signals}
+        return out, ss.final_state
+
+    values = [{s: amplitudes[s][i] for s in signals} for i in range(len(speeds))]
+    return reverse_path_check(values, solve, every=every,
+                              differs=lambda a, b: _order_amplitudes_differ(a, b, scale, rel_tol))
+
+
+def _loops_differ(a, b, rel_tol: float = 0.02, lag_tol: float = math.radians(1.0)) -> bool:
+    """Two loops' (|k_T|, k_d, ψ) differ: k_d by more than rel_tol·|k_T| or ψ by more than lag_tol."""
+    kt = max(abs(a[0]), abs(b[0]), 1e-300)
+    return abs(a[1] - b[1]) > rel_tol * kt or abs(a[2] - b[2]) > lag_tol
