@@ -133,15 +133,19 @@ export function optionDifferences(pin, current) {
 export function metricDifferences(pinTable, curTable, { maxRows = 8 } = {}) {
   if (!pinTable || !curTable) return [];
   const out = [];
-  const labelKey = (curTable.columns.find((c) => curTable.rows.some((r) => typeof r[c.key] === 'string')) || {}).key;
+  // a row is named by its first two columns (the table's inputs: speed and amplitude of a loop, a mode's number)
+  const named = curTable.columns.slice(0, 2);
   const n = Math.min(pinTable.rows.length, curTable.rows.length, maxRows);
   for (let i = 0; i < n; i++) {
     const a = pinTable.rows[i];
     const b = curTable.rows[i];
+    const row = named.map((c) => `${c.label} ${typeof b[c.key] === 'number' ? formatNumber(b[c.key], 4) : b[c.key] ?? '–'}${c.unit ? ` ${c.unit}` : ''}`).join(' · ') || `row ${i + 1}`;
     for (const c of curTable.columns) {
       if (typeof a[c.key] !== 'number' || typeof b[c.key] !== 'number') continue;
       const delta = b[c.key] - a[c.key];
-      out.push({ row: labelKey ? String(b[labelKey]) : `row ${i + 1}`, metric: c.label, unit: c.unit || '', pinned: a[c.key], current: b[c.key], delta,
+      // an unchanged metric is no difference (the comparison lists what moved)
+      if (delta === 0) continue;
+      out.push({ row, metric: c.label, unit: c.unit || '', pinned: a[c.key], current: b[c.key], delta,
         relative: a[c.key] !== 0 ? delta / Math.abs(a[c.key]) : null });
     }
   }
@@ -162,9 +166,9 @@ export function comparisonElement(pin, current, curTable) {
     : h('p.muted', { text: 'same parameters' }));
   if (opts.length) parts.push(tbl(['view option', 'pinned', 'current'], opts.map((d) => [d.name, d.pinned, d.current])));
   if (metrics.length) {
-    parts.push(tbl([`${curTable.caption || 'metric'}`, 'metric', 'unit', 'pinned', 'current', 'Δ', 'Δ [%]'],
+    parts.push(tbl([`${curTable.caption || 'metrics'}: changed`, 'metric', 'unit', 'pinned', 'current', 'Δ', 'Δ [%]'],
       metrics.map((m) => [m.row, m.metric, m.unit, m.pinned, m.current, m.delta, m.relative === null ? '–' : m.relative * 100])));
-  } else if (pin.table) parts.push(h('p.muted', { text: 'no metrics to compare (the tables have different rows)' }));
+  } else if (pin.table) parts.push(h('p.muted', { text: 'the key metrics are the same' }));
   const el = h('div.pin-compare');
   clear(el);
   el.append(...parts);

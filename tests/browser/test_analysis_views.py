@@ -37,7 +37,8 @@ def _run_job(page, view: str, button: str, *, timeout: float = 180_000) -> None:
 
 
 def test_modes_view_draws_the_servers_modes_and_follows_the_speed(dash, server, screenshots):
-    open_view(dash, "modes", "preset=driveline-4cyl")
+    # the view follows the panel's speed: the panel at the reference's 2000 rpm
+    open_view(dash, "modes", "preset=driveline-4cyl&p.speed=2000")
     wait_traces(dash, MODES_PLOT, 1)
     # the view's default friction state is sliding (issue 15)
     ref = _post(server, "/api/modes", {"model": {"preset": "driveline-4cyl", "parameters": {}}, "speed_rpm": 2000,

@@ -28,7 +28,7 @@ GEOMETRY = """() => {
     const areas = [...gd.querySelectorAll('rect.nsewdrag')].map(r);
     const titles = [...gd.querySelectorAll('.g-xtitle text, .g-ytitle text, [class^="g-y"][class$="title"] text, [class^="g-x"][class$="title"] text')].map(t => t.textContent);
     const axes = Object.keys(gd._fullLayout).filter(k => /^[xy]axis\\d*$/.test(k) && gd._fullLayout[k].visible !== false);
-    const axisTitles = axes.map(k => ({axis: k, title: (gd._fullLayout[k].title || {}).text || ''}));
+    const axisTitles = axes.map(k => ({axis: k, title: (gd._fullLayout[k].title || {}).text || '', category: gd._fullLayout[k].type === 'category'}));
     out.push({panel: (gd.closest('.plot-panel').querySelector('.plot-title') || {}).textContent || '',
               legend: legend && gd._fullLayout.showlegend !== false ? r(legend) : null, areas, titles, axisTitles});
   }
@@ -49,6 +49,8 @@ def _check_readable(page, where: str) -> int:
         for t in p["axisTitles"]:
             # an axis without a title or without "[unit]" cannot be pasted into a report
             assert t["title"], f"{where} {p['panel']}: {t['axis']} has no title"
+            if t["category"]:
+                continue   # names (the inertias of a mode shape) have no unit
             assert "[" in t["title"] and t["title"].rstrip().endswith("]"), f"{where} {p['panel']}: '{t['title']}' has no unit"
         if p["legend"]:
             for a in p["areas"]:
@@ -173,7 +175,11 @@ def test_pin_compare_and_keep_across_reload(dash):
     metrics = diff.locator("table").last.locator("tbody tr").all_inner_texts()
     k_row = [r for r in metrics if "|k_T|" in r]
     assert k_row and not k_row[0].split("\t")[-2].startswith("-"), metrics
-    dash.screenshot(path=str(DOCS / "pin-compare-1366x768.png"))
+    dash.set_viewport_size({"width": 1920, "height": 1080})
+    dash.locator(".view-hysteresis .pins").scroll_into_view_if_needed()
+    dash.wait_for_timeout(300)
+    dash.screenshot(path=str(DOCS / "pin-compare-1920x1080.png"))
+    dash.set_viewport_size({"width": 1366, "height": 768})
     # reload: the pin is still there and still overlaid
     dash.reload()
     dash.wait_for_function("() => window.__dmf && window.__dmf.marks && window.__dmf.marks.ready")
@@ -246,7 +252,8 @@ def test_a_refused_heavy_request_runs_as_a_job_with_progress(dash):
     box.press("Enter")
     wait_revision(dash, HYST_PLOT, rev, timeout=60_000)
     assert len(jobs) == 1 and jobs[0]["amplitudes_deg"] == [25]
-    assert [t["name"] for t in traces(dash, HYST_PLOT)] == ["±25°"]
+    (loop,) = traces(dash, HYST_PLOT)
+    assert max(loop["x"]) == pytest.approx(25, rel=1e-6)   # the job's loop: ±25° of twist
     assert dash.locator(".view-hysteresis .message").is_hidden()
     dash.unroute("**/api/hysteresis")
 

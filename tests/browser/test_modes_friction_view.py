@@ -35,7 +35,8 @@ def _table(page) -> tuple[list[str], list[list[str]]]:
 
 
 def test_modes_view_friction_control_and_the_arc_spring_dmf_mode(dash, server):
-    open_view(dash, "modes", "preset=arc-spring-5-mass")
+    # the view follows the panel's speed: the panel at the reference's 2000 rpm
+    open_view(dash, "modes", "preset=arc-spring-5-mass&p.speed=2000")
     wait_traces(dash, MODES_PLOT, 1)
     sel = dash.locator('.view-modes .field[data-field="friction"] select')
     assert sel.count() == 1 and sel.input_value() == "sliding"

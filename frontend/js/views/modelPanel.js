@@ -3,7 +3,7 @@
 
 import { clear, h, nextId } from '../dom.js';
 import { checkValue, groupParameters, sliderScale } from '../sliders.js';
-import { formatNumber } from '../units.js';
+import { formatNumber, onUnitsChange, preferredUnit } from '../units.js';
 
 export function mountModelPanel(root, ctx) {
   const list = h('div.param-groups');
@@ -13,6 +13,8 @@ export function mountModelPanel(root, ctx) {
   const header = h('div.panel-head', {}, h('h2.panel-title', { text: 'Parameters' }), changed, resetAll);
   root.append(header, filter, list);
   const rows = new Map();
+  const altUpdaters = new Set();
+  onUnitsChange(() => { for (const f of altUpdaters) f(); });
 
   function updateChanged() {
     const n = Object.keys(ctx.overrides()).length;
@@ -36,11 +38,21 @@ export function mountModelPanel(root, ctx) {
     const reset = h('button.btn-icon.param-reset', { type: 'button', title: `reset ${p.name} to the preset value ${valueText(p, p.value)}`, 'aria-label': `reset ${p.name}` }, '↺');
     const err = h('div.field-error', { id: errId, 'aria-live': 'polite' });
     const outside = h('div.field-warn', { hidden: true });
+    // the parameter keeps the unit of its source (a paper's table); under the units switch its value is
+    // also read out in the switch's unit (c_spring 500 N·m/rad = 8.727 N·m/°)
+    const alt = h('span.param-alt', { 'aria-live': 'off' });
+    let current = value;
+    const showAlt = () => {
+      const c = preferredUnit(p.unit);
+      alt.textContent = c.unit !== p.unit && c.factor !== 1 ? `= ${formatNumber(current * c.factor, 4)} ${c.unit}` : '';
+    };
+    showAlt();
+    altUpdaters.add(showAlt);
     const row = h('div.param', { dataset: { param: p.name } },
       h('div.param-head', {},
         h('label.param-name', { for: id, title: p.description }, p.name),
         p.assumed ? h('span.badge.badge-assumed', { title: `assumed value, not from a paper: ${p.source}` }, 'assumed') : null,
-        h('span.param-unit', { text: p.unit }),
+        h('span.param-unit', { text: p.unit }), alt,
         reset),
       h('div.param-controls', {}, range, num),
       h('div.param-desc', { id: descId }, h('span', { text: p.description }),
@@ -57,6 +69,8 @@ export function mountModelPanel(root, ctx) {
       outside.hidden = !c.outside;
       outside.textContent = c.outside ? `outside the plausible range ${formatNumber(p.low, 3)}…${formatNumber(p.high, 3)} ${p.unit}` : '';
       row.classList.toggle('is-changed', c.value !== p.value);
+      current = c.value;
+      showAlt();
       if (commit) ctx.setParameter(p.name, c.value);
       updateChanged();
     }
@@ -77,6 +91,7 @@ export function mountModelPanel(root, ctx) {
   function render() {
     clear(list);
     rows.clear();
+    altUpdaters.clear();
     const preset = ctx.preset();
     if (!preset) { list.append(h('p.muted', { text: 'loading presets…' })); return; }
     for (const g of groupParameters(preset.parameters)) {

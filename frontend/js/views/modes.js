@@ -60,7 +60,6 @@ export function mountModesView(root, ctx) {
   function syncSpeed() {
     const follow = usesPanel();
     if (follow) speedField.setValue(panelSpeed());
-    speedField.input.disabled = follow;
     const c = preferredUnit('rpm');
     const at = `${formatNumber(speed() * c.factor, 4)} ${c.unit}`;
     v.setOperatingPoint(follow ? `Modes at ${at}: the panel's speed (linearised about the static equilibrium under the mean loads).`
