@@ -524,12 +524,15 @@ def kernel_accelerations(asm: AssembledModel, asm_for=None):
 
 
 def _non_smooth_message(asm: AssembledModel) -> str:
-    names = {v: k for k, v in vars(L).items() if k.startswith("ET_")}
+    """Which elements keep harmonic balance off, by name and class, and what to use instead."""
+    kinds = {e.name: type(e).__name__ for e in asm.model.elements}
     off = asm.ip[L.H_ELEM_OFF]
     bad = []
     for e in range(int(asm.ip[L.H_NELEM])):
         typ = int(asm.ip[off + L.ELEM_ISTRIDE * e])
         if typ not in SMOOTH_TYPES:
-            bad.append(f"{asm.element_names[e]} ({names.get(typ, typ)})")
-    return ("harmonic balance needs a smooth model; non-smooth element(s): " + ", ".join(bad)
-            + " — friction and rigid contacts need shooting (time integration of the period)")
+            name = asm.element_names[e]
+            bad.append(f"{name} ({kinds.get(name, typ)})")
+    return ("harmonic balance needs a smooth model; not supported: " + ", ".join(bad)
+            + " — friction (stick–slip), rigid contacts and centrifugal pendulums need shooting "
+              "(time integration of the period)")
