@@ -83,6 +83,13 @@ def install(app: FastAPI) -> None:
             # undecodable bytes are invalid JSON like any other: 422, as for a syntax error
             return problem_response(ApiProblem(422, "validation-error", "Invalid request", "the body is not valid JSON",
                                                errors=[{"field": "body", "rule": "must be UTF-8 encoded JSON"}]))
+        if status == 400 and request.headers.get("content-type", "").lower().startswith("multipart/"):
+            # Starlette's form parser refused the body (broken framing, missing boundary): an invalid
+            # body like invalid JSON above, so 422 as well
+            return problem_response(ApiProblem(422, "validation-error", "Invalid request",
+                                               f"the body is not valid multipart/form-data: {detail}",
+                                               errors=[{"field": "body",
+                                                        "rule": "must be well-formed multipart/form-data"}]))
         if status == 405:
             # Starlette lists the methods of the first route with this path; a path has several
             allowed = allowed_methods(request.scope)
