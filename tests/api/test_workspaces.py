@@ -77,6 +77,11 @@ def test_owner_isolation(app):
     assert app.get(url, headers=app.h["alice"]).status_code == 200
     assert app.get(url, headers=app.h["root"]).status_code == 200  # the admin sees all
     assert app.get(url).status_code == 401
+    # a bad body on alice's workspace tells bob nothing either: 404 as for an unknown id, not 422
+    for method in ("PUT", "PATCH"):
+        mine = app.request(method, url, headers=app.h["bob"], json={"name": ""})
+        none = app.request(method, unknown, headers=app.h["bob"], json={"name": ""})
+        assert mine.status_code == none.status_code == 404
 
 
 def test_list_is_paged_newest_first(app):

@@ -46,9 +46,15 @@ async def _owned_dataset(request: Request) -> None:
     one (404, the same body), so its existence does not leak; an admin sees all (docs/security.md)."""
     ds = request.path_params.get("dataset_id")
     p = principal(request)
-    if ds is None or p.sees_all:
+    if ds is None:
+        return
+    if p.sees_all and request.method != "PATCH":
         return
     row = await asyncio.to_thread(state(request).store.get_dataset, ds)
+    # an unknown dataset is a 404 before its PATCH body is read: a bad body on another user's dataset must
+    # get the same answer as on none at all
+    if row is None and request.method == "PATCH":
+        raise _not_found(ds)
     if row is not None and not visible(p, row.owner):
         raise _not_found(ds)
 

@@ -32,11 +32,13 @@ async def _owned(request: Request) -> None:
     """Another user's workspace is answered as an unknown one (404, the same body), so its existence
     does not leak; an admin (or a server without authentication) sees all (docs/security.md)."""
     wid = request.path_params.get("workspace_id")
-    p = principal(request)
-    if wid is None or p.sees_all:
+    if wid is None:
         return
+    p = principal(request)
     row = await asyncio.to_thread(state(request).store.get_workspace, wid)
-    if row is not None and not visible(p, row.owner):
+    # unknown: 404 before a PUT/PATCH body is read, so a bad body on another user's workspace gets the
+    # same answer as on none at all
+    if row is None or not visible(p, row.owner):
         raise _not_found(wid)
 
 
