@@ -291,3 +291,16 @@ def test_layout_tabs_panel_and_phone(dash):
     dash.keyboard.press("Enter")
     assert dash.evaluate("() => window.__noReload") == 1
     assert dash.evaluate("() => document.activeElement.id") == "main"
+
+
+def test_a_preset_whose_campbell_cannot_be_computed_says_why_and_what_to_choose(dash):
+    # heavy-duty-rig: no static equilibrium at some speeds of the grid (the free secondary on stiff contacts)
+    open_view(dash, "orders", "preset=heavy-duty-rig")
+    note = dash.locator(".view-orders .plot-panel").nth(1).locator(".plot-note")
+    dash.wait_for_function("() => { const n = document.querySelectorAll('.view-orders .plot-panel')[1].querySelector('.plot-note'); return n && !n.hidden && n.textContent.length > 0; }", timeout=60_000)
+    text = note.inner_text()
+    assert "static equilibrium" in text and "heavy-duty-sliding-shoe" in text and "/api/" not in text
+    # the suggested preset draws its Campbell diagram (its estimate is no longer scaled as if it integrated)
+    open_view(dash, "orders", "preset=heavy-duty-sliding-shoe")
+    dash.wait_for_function("() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }", timeout=60_000)
+    assert dash.locator(".view-orders .message[role=alert]").is_hidden()

@@ -180,8 +180,11 @@ export function mountOrdersView(root, ctx) {
       stale = false;
       v.box.clear();
       campbellPlot.render(emptyFigureFor('engine speed [rpm]', 'frequency [Hz]'));
-      campbellPlot.showNote(`No Campbell diagram for ${ctx.presetName()}: each speed is linearised about the static equilibrium under the mean loads, and the solver finds none for this model (${text.replace(/^.*?residual/i, 'residual')}). `
-        + (/rig/.test(ctx.presetName() || '') ? 'On the rig model the secondary side is free (zero-mean-torque tests): choose heavy-duty-sliding-shoe, the same DMF without the rig, for its Campbell diagram.' : 'Check the mean loads (T_mean, throttle) and the end stops.'), 'warn');
+      // heavy-duty-rig: the equilibrium solver stalls at a few speeds of the grid (2400, 3333, 4267 rpm of 40
+      // between 800 and 6000; residuals 0.004–1.5 N·m) — the free secondary on 3e9 N·m/rad contacts
+      campbellPlot.showNote(`No Campbell diagram for ${ctx.presetName()}: every speed is linearised about the static equilibrium under the mean loads, and at one of these speeds the solver found none (${text.replace(/^.*?residual/i, 'residual')}). `
+        + (/rig/.test(ctx.presetName() || '') ? 'On the rig model the secondary is free (the rig\'s zero-mean-torque tests) and rests on very stiff contacts: choose heavy-duty-sliding-shoe (the same DMF without the rig) for its Campbell diagram, or look at single speeds in the Modes view.'
+          : 'Check the mean loads (T_mean, throttle) and the end stops, or change the speed range.'), 'warn');
       return;
     }
     if (err.status === 422 && /too-much-work/.test(err.type || '')) {
