@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ParameterError
 from . import validation as v
+
+Arr = npt.NDArray[np.floating[Any]]  # float64 arrays (numpy types arange·float as floating)
 
 # ------------------------------------------------------------------------------- prescribed motion
 
@@ -28,7 +31,7 @@ class Harmonic:
     frequency: float
     phase: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v.finite("harmonic.amplitude", self.amplitude)
         v.positive("harmonic.frequency", self.frequency)
         v.finite("harmonic.phase", self.phase)
@@ -42,13 +45,15 @@ class OrderMotion:
     amplitude: float
     phase: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v.positive("order_motion.order", self.order)
         v.finite("order_motion.amplitude", self.amplitude)
         v.finite("order_motion.phase", self.phase)
 
     @staticmethod
-    def from_speed_amplitude(*, order, speed_amplitude, mean_speed, phase=0.0):
+    def from_speed_amplitude(
+        *, order: float, speed_amplitude: float, mean_speed: float, phase: float = 0.0
+    ) -> OrderMotion:
         """Order fluctuation given as a speed amplitude [rad/s] at mean speed Ω [rad/s]:
         ω = Ω + ω_q·sin(qΩt + p)  ⇔  φ = −ω_q/(qΩ)·cos(qΩt + p)."""
         if mean_speed <= 0:
@@ -67,7 +72,7 @@ class CardanMotion:
     joint_angle: float
     phase: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v.in_range("cardan.joint_angle", self.joint_angle, 0.0, math.radians(60.0))
         v.finite("cardan.phase", self.phase)
 
@@ -84,7 +89,7 @@ class MotionSeries:
     angle: tuple[float, ...]
     speed: tuple[float, ...]
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         t = np.asarray(self.time, dtype=float)
         a = np.asarray(self.angle, dtype=float)
         s = np.asarray(self.speed, dtype=float)
@@ -103,7 +108,7 @@ class MotionSeries:
         object.__setattr__(self, "speed", tuple(s.tolist()))
 
     @staticmethod
-    def from_speed(time, speed_deviation) -> MotionSeries:
+    def from_speed(time: npt.ArrayLike, speed_deviation: npt.ArrayLike) -> MotionSeries:
         """Integrate a measured speed deviation [rad/s] (trapezoid rule) to the angle it implies."""
         t = np.asarray(time, dtype=float)
         w = np.asarray(speed_deviation, dtype=float)
@@ -125,7 +130,7 @@ class PrescribedMotion:
     offset: float = 0.0
     components: tuple[MotionComponent, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v.name_ok("motion.node", self.node)
         v.finite(f"motion[{self.node}].offset", self.offset)
         object.__setattr__(self, "components", tuple(self.components))
@@ -142,11 +147,11 @@ class TorqueExcitation:
     node: str
     kind: ClassVar[str] = "torque"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v.name_ok("torque.node", self.node)
         self._validate()
 
-    def _validate(self):
+    def _validate(self) -> None:
         pass
 
 
@@ -157,7 +162,7 @@ class ConstantTorque(TorqueExcitation):
     kind: ClassVar[str] = "constant"
     torque: float
 
-    def _validate(self):
+    def _validate(self) -> None:
         v.finite(f"torque[{self.node}].torque", self.torque)
 
 
@@ -174,7 +179,7 @@ class OrderTorque(TorqueExcitation):
     amplitudes: tuple[float, ...] = ()
     phases: tuple[float, ...] = ()
 
-    def _validate(self):
+    def _validate(self) -> None:
         n = len(self.orders)
         if len(self.amplitudes) != n or (self.phases and len(self.phases) != n):
             raise ParameterError(f"torque[{self.node}].amplitudes", "one amplitude (and phase) per order")
@@ -198,7 +203,7 @@ class HarmonicTorque(TorqueExcitation):
     phase: float = 0.0
     mean: float = 0.0
 
-    def _validate(self):
+    def _validate(self) -> None:
         v.finite(f"torque[{self.node}].amplitude", self.amplitude)
         v.positive(f"torque[{self.node}].frequency", self.frequency)
         v.finite(f"torque[{self.node}].phase", self.phase)
@@ -216,7 +221,7 @@ class SpeedLoad(TorqueExcitation):
     c1: float = 0.0
     c2: float = 0.0
 
-    def _validate(self):
+    def _validate(self) -> None:
         for a in ("c0", "c1", "c2"):
             v.nonnegative(f"torque[{self.node}].{a}", getattr(self, a))
 
@@ -235,7 +240,7 @@ class SpeedControl(TorqueExcitation):
     ki: float = 0.0
     feedforward: float = 0.0
 
-    def _validate(self):
+    def _validate(self) -> None:
         v.positive(f"torque[{self.node}].kp", self.kp)
         v.nonnegative(f"torque[{self.node}].ki", self.ki)
         v.finite(f"torque[{self.node}].feedforward", self.feedforward)
@@ -249,7 +254,7 @@ class TorqueSeries(TorqueExcitation):
     time: tuple[float, ...]
     torque: tuple[float, ...]
 
-    def _validate(self):
+    def _validate(self) -> None:
         t = np.asarray(self.time, float)
         y = np.asarray(self.torque, float)
         if t.ndim != 1 or t.size < 2 or y.shape != t.shape:
@@ -283,7 +288,7 @@ class EngineGeometry:
     wiebe_a: float = 6.9
     wiebe_m: float = 1.6
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for a in (
             "bore",
             "stroke",
@@ -333,7 +338,7 @@ class EngineTorque(TorqueExcitation):
     max_order: float = 12.0
     misfire: int | None = None
 
-    def _validate(self):
+    def _validate(self) -> None:
         if isinstance(self.cylinders, bool) or int(self.cylinders) != self.cylinders or not 1 <= self.cylinders <= 16:
             raise ParameterError(f"torque[{self.node}].cylinders", "must be an integer in [1, 16]", self.cylinders)
         fo = tuple(int(c) for c in self.firing_order)
@@ -373,12 +378,12 @@ class EngineTorque(TorqueExcitation):
         return tuple(float(x) for x in f)
 
     # The series is a pure function of the (immutable) parameters; computed on demand by assembly.
-    def fourier_series(self, n_grid: int = 2880):
+    def fourier_series(self, n_grid: int = 2880) -> tuple[Arr, Arr, Arr, Arr, Arr]:
         """Half-order coefficients (k, a_k, b_k, c_k, d_k) with T as in the class docstring."""
         return engine_fourier_series(self, n_grid)
 
 
-def _cylinder_curves(g: EngineGeometry, n: int):
+def _cylinder_curves(g: EngineGeometry, n: int) -> tuple[Arr, Arr, Arr, Arr]:
     """Gas torque (motored, combustion per unit throttle) and unit-speed mass torque of one cylinder
     over one cycle ψ ∈ [0, 4π) on n points; ψ = 0 at firing TDC."""
     psi = np.arange(n) * (4 * np.pi / n)
@@ -403,7 +408,7 @@ def _cylinder_curves(g: EngineGeometry, n: int):
     closed = (pu >= -np.pi) & (pu <= np.pi)
     kappa = g.polytropic
 
-    def pressure(q_total):
+    def pressure(q_total: float) -> Arr:
         p = np.full(n, g.intake_pressure)
         idx = np.flatnonzero(closed)
         dpsi = 4 * np.pi / n
@@ -470,7 +475,7 @@ def engine_series_parts(e: EngineTorque, n_grid: int = 2880) -> EngineSeriesPart
     w = np.full(k.size, 2.0 / n_grid)
     w[0] = 1.0 / n_grid
 
-    def coeffs(curve):
+    def coeffs(curve: Arr) -> tuple[Arr, Arr]:
         return w * (basis_c @ curve), w * (basis_s @ curve)
 
     out = {name: np.zeros(k.size) for name in ("mot_a", "mot_b", "comb_a", "comb_b", "mass_a", "mass_b")}
@@ -489,7 +494,7 @@ def engine_series_parts(e: EngineTorque, n_grid: int = 2880) -> EngineSeriesPart
     return EngineSeriesParts(k=k, **out)
 
 
-def engine_fourier_series(e: EngineTorque, n_grid: int = 2880):
+def engine_fourier_series(e: EngineTorque, n_grid: int = 2880) -> tuple[Arr, Arr, Arr, Arr, Arr]:
     p = engine_series_parts(e, n_grid)
     gas_a = p.mot_a + e.throttle * p.comb_a
     gas_b = p.mot_b + e.throttle * p.comb_b
@@ -497,14 +502,14 @@ def engine_fourier_series(e: EngineTorque, n_grid: int = 2880):
     return p.k, gas_a, gas_b, p.mass_a.copy(), p.mass_b.copy()
 
 
-def cylinder_torque_curves(g: EngineGeometry, n: int = 2880):
+def cylinder_torque_curves(g: EngineGeometry, n: int = 2880) -> tuple[Arr, Arr, Arr, Arr]:
     """One cylinder over its cycle ψ ∈ [0, 4π) on n points (ψ = 0 at its firing TDC): returns ψ [rad],
     the motored gas torque [N·m], the combustion gas torque at full load [N·m] and the mass torque
     per ω² [N·m·s²/rad²]."""
     return _cylinder_curves(g, n)
 
 
-def cylinder_pressure(g: EngineGeometry, n: int = 2880, *, throttle: float = 0.0):
+def cylinder_pressure(g: EngineGeometry, n: int = 2880, *, throttle: float = 0.0) -> tuple[Arr, Arr, Arr]:
     """Cylinder pressure [Pa] over ψ ∈ [0, 4π) (ψ [rad], 0 at firing TDC) at a throttle [-], and the
     cylinder volume [m³]: the closed cycle of `_cylinder_curves` (polytropic, Wiebe heat release)."""
     psi, t_mot, t_comb, _ = _cylinder_curves(g, n)
@@ -566,7 +571,7 @@ class StartingEngine(TorqueExcitation):
     friction_viscous: float = 0.02
     friction_smoothing: float = 2.0
 
-    def _validate(self):
+    def _validate(self) -> None:
         n = self.node
         if not isinstance(self.engine, EngineTorque):
             raise ParameterError(f"torque[{n}].engine", "must be an EngineTorque", type(self.engine).__name__)
@@ -590,7 +595,7 @@ class StartingEngine(TorqueExcitation):
     def series(self) -> EngineSeriesParts:
         return engine_series_parts(self.engine)
 
-    def friction(self, omega):
+    def friction(self, omega: npt.ArrayLike) -> Any:
         """Engine friction torque T_fr(ω) [N·m] (positive against positive ω)."""
         return self.friction_torque * np.tanh(
             np.asarray(omega) / self.friction_smoothing
@@ -605,7 +610,7 @@ class StartingEngine(TorqueExcitation):
             return 0.0
         return float(min(max(self.friction(self.idle_speed) / comb, 0.0), 1.0))
 
-    def fuel(self, t, omega):
+    def fuel(self, t: npt.ArrayLike, omega: npt.ArrayLike) -> Any:
         """Fuel (throttle) command u(t, ω) [-]."""
         t = np.asarray(t, float)
         u = np.clip(
@@ -613,7 +618,7 @@ class StartingEngine(TorqueExcitation):
         )
         return np.where((t >= self.fuel_on_time) & (t < self.fuel_off_time), u, 0.0)
 
-    def starter(self, t, omega):
+    def starter(self, t: npt.ArrayLike, omega: npt.ArrayLike) -> Any:
         """Starter torque at the crankshaft T_st(t, ω) [N·m]."""
         t = np.asarray(t, float)
         ts = (
@@ -623,7 +628,7 @@ class StartingEngine(TorqueExcitation):
         )
         return np.where(t < self.starter_off_time, ts, 0.0)
 
-    def torque(self, t, theta, omega):
+    def torque(self, t: npt.ArrayLike, theta: npt.ArrayLike, omega: npt.ArrayLike) -> Any:
         """T(t, θ, ω) [N·m] evaluated in numpy (the kernel evaluates the same expression)."""
         p = self.series()
         th = np.asarray(theta, float)[..., None]
