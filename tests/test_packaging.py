@@ -77,7 +77,19 @@ def fresh_env(tmp_path_factory, wheel) -> Path:
     # the dependencies (numpy, fastapi, ...) from this environment, after the fresh one's own packages
     (purelib / "_dmflab_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     r = subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index", "-q", str(wheel)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "--python",
+            str(py),
+            "install",
+            "--no-deps",
+            "--no-index",
+            "--no-compile",
+            "-q",
+            str(wheel),
+        ],
         capture_output=True,
         text=True,
         timeout=120,
