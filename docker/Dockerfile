@@ -44,14 +44,15 @@ WORKDIR /opt/dmflab
 # Where PyPI is reached through an intercepting proxy, pass its CA bundle as the build secret
 # `pip_ca` (podman/docker build --secret id=pip_ca,src=/etc/ssl/certs/ca-certificates.crt); it is
 # mounted for the RUN only and never stored in a layer.
-# requirements/lock-hashes.txt: the versions (and hashes) CI tested, as constraints (`make lock`)
-COPY pyproject.toml docker/requirements_from_pyproject.py requirements/lock-hashes.txt /opt/dmflab/build/
+# requirements/lock.txt: the versions CI tested, as constraints (`make lock`; the hashed lock cannot be
+# a constraints file: pip then wants every requirement pinned with ==)
+COPY pyproject.toml docker/requirements_from_pyproject.py requirements/lock.txt /opt/dmflab/build/
 RUN --mount=type=secret,id=pip_ca,required=false \
     if [ -s /run/secrets/pip_ca ]; then export PIP_CERT=/run/secrets/pip_ca; fi \
  && python3 -m venv "${VIRTUAL_ENV}" \
  && python3 /opt/dmflab/build/requirements_from_pyproject.py /opt/dmflab/build/pyproject.toml "${DMFLAB_EXTRAS}" \
         > /opt/dmflab/build/requirements.txt \
- && pip install -c /opt/dmflab/build/lock-hashes.txt -r /opt/dmflab/build/requirements.txt
+ && pip install -c /opt/dmflab/build/lock.txt -r /opt/dmflab/build/requirements.txt
 
 # The package itself (not editable: the venv holds everything the server runs).
 # setup.py copies src/frontend into the wheel (the dashboard as package data)
