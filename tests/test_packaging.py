@@ -182,3 +182,32 @@ def test_every_setting_is_documented():
     table = doc[doc.index("## Settings (environment)") :]
     missing = [n for n in Settings.model_fields if n != "bind_host" and f"`{ENV_PREFIX}{n.upper()}`" not in table]
     assert not missing, f"undocumented settings: {missing}"
+
+
+def test_settings_read_the_environment_only_through_from_env(monkeypatch):
+    """pydantic-settings keeps the variables' behaviour: an empty variable is the default, lists are
+    comma-separated, a bad value names the variable and its rule; Settings(...) ignores the
+    environment and the bind host comes only from `dmflab serve --host`."""
+    from dmflab_api.settings import Settings
+
+    monkeypatch.setenv("DMFLAB_WORKERS", "7")
+    monkeypatch.setenv("DMFLAB_BIND_HOST", "10.0.0.1")
+    assert Settings().workers == 2 and Settings.from_env().workers == 7
+    assert Settings.from_env().bind_host is None
+    s = Settings.from_env(
+        {
+            "DMFLAB_MAX_QUEUED": "",
+            "DMFLAB_ALLOWED_HOSTS": " A.example , b.example,",
+            "DMFLAB_CORS_ORIGINS": "https://x.example/",
+            "DMFLAB_AUTH": " Token ",
+            "DMFLAB_WARMUP": "0",
+        }
+    )
+    assert (s.max_queued, s.allowed_hosts, s.cors_origins) == (8, ("a.example", "b.example"), ("https://x.example",))
+    assert (s.auth, s.warmup) == ("token", False)
+    with pytest.raises(ValueError, match=r"DMFLAB_SYNC_TIMEOUT_S='0\.01': must be a number in \[0\.1, 3600\.0\]"):
+        Settings.from_env({"DMFLAB_SYNC_TIMEOUT_S": "0.01"})
+    with pytest.raises(ValueError, match="DMFLAB_AUTH / --auth 'basic': must be one of none, token"):
+        Settings.from_env({"DMFLAB_AUTH": "basic"})
+    with pytest.raises(ValueError, match="must be one of none, token"):
+        Settings().with_(auth="basic")
