@@ -29,6 +29,10 @@ def _panel(page, name):
 def test_save_and_reopen_a_workspace(dash, server):
     page = dash
     open_view(page, "stiffness", "preset=arc-spring-5-mass&p.speed=1500&p.c_spring=640&amplitudes=5,30")
+    pin_id = page.evaluate("""async () => { const m = await import('/js/pins.js');
+        const p = m.makePin({ view: 'stiffness', label: 'baseline', preset: 'arc-spring-5-mass', values: { speed: 1500 },
+                              options: { amplitudes: [5, 30] }, figures: [], table: null });
+        m.setPins([p]); return p.id; }""")
     _panel(page, "workspaces")
     page.fill(".js-ws-name", "arc spring 1500 rpm")
     page.click(".js-ws-save")
@@ -41,9 +45,11 @@ def test_save_and_reopen_a_workspace(dash, server):
     assert state["preset"] == "arc-spring-5-mass" and state["view"] == "stiffness"
     assert state["parameters"] == {"speed": 1500, "c_spring": 640}
     assert state["view_options"]["stiffness"]["amplitudes"] == [5, 30]
+    assert [p["id"] for p in state["pins"]] == [pin_id]
 
     # somewhere else entirely, then reopen
-    open_view(page, "hysteresis", "preset=heavy-duty")
+    open_view(page, "model", "preset=driveline-4cyl")
+    page.evaluate("async () => (await import('/js/pins.js')).setPins([])")
     _panel(page, "workspaces")
     with page.expect_navigation():
         page.click('.js-ws-list li[data-name="arc spring 1500 rpm"] .js-ws-open')
@@ -52,6 +58,7 @@ def test_save_and_reopen_a_workspace(dash, server):
     assert now["view"] == "stiffness" and now["preset"] == "arc-spring-5-mass"
     assert now["params"] == {"speed": 1500, "c_spring": 640}
     assert now["options"]["amplitudes"] == [5, 30]
+    assert page.evaluate("async () => (await import('/js/pins.js')).getPins().map(p => p.label)") == ["baseline"]
     assert js_errors(page) == []
 
 
