@@ -53,6 +53,7 @@ def test_report_is_self_contained(dash, server, browser, tmp_path):
     SHOTS.mkdir(parents=True, exist_ok=True)
     offline.set_viewport_size({"width": 1366, "height": 900})
     offline.screenshot(path=str(SHOTS / "report-export.png"))
+    offline.locator("figure").first.screenshot(path=str(SHOTS / "report-export-plot.png"))
     ctx.close()
 import pytest
 

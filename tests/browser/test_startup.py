@@ -122,13 +122,16 @@ def test_dmflab_serve_prints_its_warm_up(tmp_path):
             if not line:
                 break
             lines.append(line.rstrip())
-            if "ready in" in line:
+            if "kernels loaded in" in line:
                 break
         text = "\n".join(lines)
         assert f"starting on http://127.0.0.1:{port}" in text and "--port" in text
         assert "warming up: loading the compiled kernels" in text
-        assert "warming up: kernels loaded in" in text and "worker processes ready" in text
-        assert _health(f"http://127.0.0.1:{port}")["status"] == "ok"
+        assert "warming up: kernels loaded in" in text
+        # the worker processes are still starting: the server answers, and says it is not ready yet
+        # (the rest of the progress, up to "ready in", is checked by the test above)
+        h = _health(f"http://127.0.0.1:{port}")
+        assert h["status"] == "starting" and h["kernels_warm"] is False
     finally:
         _stop(proc)
 import pytest
