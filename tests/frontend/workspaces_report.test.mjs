@@ -94,3 +94,28 @@ test('the warm-up banner speaks only while the server is starting', () => {
   assert.equal(warmupText(null, 5), '');
   assert.match(warmupText({ status: 'starting' }, 12.4), /warming up.*12 s so far/);
 });
+
+test('the upload reads the header, guesses the roles and checks the kind\'s required columns', async () => {
+  const { headerColumns, guessRoles, mappingProblem, bareName } = await import('../../frontend/js/datasetPicker.js');
+  const cols = headerColumns('\uFEFFZeit;"Verdrehwinkel [deg]";Moment (Nm);test\r\n0;1,5;2;1\n', ';');
+  assert.deepEqual(cols, ['Zeit', 'Verdrehwinkel [deg]', 'Moment (Nm)', 'test']);
+  assert.equal(bareName('Verdrehwinkel [deg]'), 'Verdrehwinkel');
+  assert.deepEqual(guessRoles(cols), { time: 'Zeit', angle: 'Verdrehwinkel [deg]', torque: 'Moment (Nm)' });
+  assert.equal(mappingProblem('torsion_rig', { angle: 'a', torque: 'b' }), '');
+  assert.match(mappingProblem('torsion_rig', { angle: 'a' }), /needs the torque column/);
+  assert.match(mappingProblem('order_tracks', {}), /needs the speed column/);
+  assert.match(mappingProblem('time_series', { angle: 'a', torque: 'a' }), /one role only/);
+});
+
+test('the per-test picker splits rows by the test column and the overlay uses the mapped columns', async () => {
+  const { testColumn, testsOf, selectTest, measuredTrace } = await import('../../frontend/js/datasetPicker.js');
+  const data = { twist: [0, 1, 2, 3], T: [0, 10, 5, 15], run: [1, 1, 2, 2] };
+  const ds = { name: 'rig', columns: ['twist', 'T', 'run'], channels: { angle: 'twist', torque: 'T' }, units: { twist: 'deg', T: 'N·m' } };
+  assert.equal(testColumn(ds.columns), 'run');
+  assert.deepEqual(testsOf(data, 'run'), [1, 2]);
+  assert.deepEqual(selectTest(data, 'run', 2), { twist: [2, 3], T: [5, 15], run: [2, 2] });
+  const tr = measuredTrace(ds, data, { x: 'angle', y: 'torque', test: 2 });
+  assert.deepEqual([tr.x, tr.y], [[2, 3], [5, 15]]);
+  assert.match(tr.name, /run 2.*T \[N·m\] over twist \[deg\]/);
+  assert.throws(() => measuredTrace({ ...ds, channels: {} }, data, { x: 'angle', y: 'torque' }), /no angle column/);
+});
