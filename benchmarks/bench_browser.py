@@ -13,7 +13,9 @@ server on 127.0.0.1 (started here with a temporary data dir):
 
     python benchmarks/bench_browser.py [--moves 40] [--loads 5] [--speeds 0,2000] [--start preset|top] [--json out.json]
 
-Prints medians and 95th percentiles [ms]; targets (issue 7): p95 <= 200 ms, first load <= 2 s.
+Prints medians and 95th percentiles [ms], and the HTTP round trip of each move's request (what the server
+costs; the rest is the page's own work); targets: issue 7 p95 <= 200 ms and first load <= 2 s, issue 17
+p95 <= 100 ms and ready <= 500 ms. DMFLAB_BROWSER_BACKEND=<dir> serves another checkout's backend.
 """
 
 from __future__ import annotations
@@ -117,10 +119,16 @@ def measure_moves(browser, url, moves, speeds, start="preset"):
     server_times = page.evaluate(
         "() => window.__dmf.timings.filter(t => t.name === 'hysteresis').slice(-%d).map(t => t.ms)" % moves
     )
+    # the HTTP round trip of each move's request (Resource Timing: request start -> last byte): what the
+    # server and the loopback cost; the rest of move_to_plot is the page's own work (event, URL, Plotly)
+    round_trips = page.evaluate(
+        "(n) => performance.getEntriesByType('resource').filter(e => e.name.endsWith('/api/hysteresis'))"
+        ".slice(-n).map(e => e.responseEnd - e.startTime)", moves)
     ctx.close()
     return {
         "move_to_plot": summary(samples),
         "request_and_render": summary(server_times),
+        "http_round_trip": summary(round_trips) if round_trips else None,
         "final_c_spring": float(value),
     }
 
@@ -171,7 +179,8 @@ def main(argv=None):
         "slider_start": args.start,
         "first_load": loads,
         "slider_move": moves,
-        "targets": {"slider_move_p95_ms": 200, "first_load_ms": 2000},
+        # issue 7 set 200 ms and 2 s; issue 17 item 10 tightened them to 100 ms and 500 ms (ready)
+        "targets": {"slider_move_p95_ms": 100, "first_load_ready_ms": 500},
     }
     print(f"chromium {version}; server up in {startup:.1f} s; load average {load_avg} on {os.cpu_count()} cores")
     print(
@@ -185,6 +194,10 @@ def main(argv=None):
         f"slider move -> updated hysteresis plot (arc-spring-5-mass, speeds {args.speeds} rpm, n={m['n']}): "
         f"median {m['median_ms']} ms, p95 {m['p95_ms']} ms (request + render alone: median {r['median_ms']} ms, p95 {r['p95_ms']} ms)"
     )
+    rt = moves.get("http_round_trip")
+    if rt:
+        print(f"  of which the HTTP round trip of /api/hysteresis: median {rt['median_ms']} ms, p95 {rt['p95_ms']} ms "
+              f"(the page's own share: median {round(m['median_ms'] - rt['median_ms'], 1)} ms)")
     if args.json:
         pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.json).write_text(json.dumps(out, indent=2) + "\n")

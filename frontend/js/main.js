@@ -42,7 +42,7 @@ const SCHEMAS = Object.fromEntries(Object.entries(VIEWS).map(([k, v]) => [k, v[2
 const perf = (globalThis.__dmf = globalThis.__dmf || { timings: [], marks: {} });
 function mark(name) { if (!(name in perf.marks)) { perf.marks[name] = performance.now(); try { performance.mark(`dmf:${name}`); } catch { /* old browsers */ } } }
 
-function boot(api) {
+function boot(api, presetsEarly = null) {
   const initial = decodeState(location.hash, SCHEMAS, DEFAULT_VIEW);
   const app = {
     view: initial.view,
@@ -231,7 +231,7 @@ function boot(api) {
     app.jobKinds = list ? list.map((x) => (typeof x === 'string' ? x : x.kind)) : null; const v = app.mounted[app.view]; if (v && v.availability) v.availability(); })
     .catch(() => { app.jobKinds = null; });
 
-  api.presets().then((list) => {
+  (presetsEarly || api.presets()).then((list) => {
     app.presets = Array.isArray(list) ? list : (list.presets || []);
     presetSel.replaceChildren(...app.presets.map((p) => h('option', { value: p.name, title: p.title }, p.name)));
     const name = app.presets.some((p) => p.name === app.presetName) ? app.presetName : (app.presets[0] || {}).name;
@@ -269,6 +269,10 @@ async function start() {
     },
   });
   let me = null;
+  // the presets are asked for alongside whoami (one round trip less before the panel is ready); with
+  // authentication on, an unsigned request is refused and boot() asks again with the token
+  const early = api.presets();
+  early.catch(() => {});
   try {
     me = await api.whoami();
   } catch (err) {
@@ -289,7 +293,7 @@ async function start() {
     out.addEventListener('click', () => { clearToken(); location.reload(); });
   }
   booted = true;
-  boot(api);
+  boot(api, early.catch(() => api.presets()));
 }
 
 function signIn(message) {

@@ -93,6 +93,12 @@ export function mountModesView(root, ctx) {
     } catch (err) {
       if (isAbort(err)) return;
       plot.setBusy(false);
+      if (/static equilibrium/i.test(`${err.detail || err.message || ''}`)) {
+        // the operating point does not exist for this model at this speed: say so in its terms
+        stale = false;
+        v.box.show(`No modes for ${ctx.presetName()} at this speed: the modes are linearised about the static equilibrium under the mean loads, and the solver found none (${String(err.detail || err.message).replace(/^.*?residual/i, 'residual')}). Try another speed${/rig/.test(ctx.presetName() || '') ? ', or heavy-duty-sliding-shoe (the same DMF without the rig, whose free secondary rests on very stiff contacts)' : ', or check the mean loads and the end stops'}.`, 'warning');
+        return;
+      }
       if (v.fail(err, 'Mode shapes')) stale = false;
     }
   }
