@@ -85,7 +85,7 @@ export function mountOrdersView(root, ctx) {
   let upTracks = [];
   let campbell = null;
   let stale = true;
-  const set = (k, recompute = true) => (x) => { v.setOpt(k, x); if (recompute) { runCampbell(); runCampbell.flush(); } };
+  const set = (k, recompute = true) => (x) => { v.setOpt(k, x); operatingPoint(); if (recompute) { runCampbell(); runCampbell.flush(); } };
   v.controls.append(
     numberField({ label: 'from', unit: 'rpm', field: 'nmin', value: o.nmin, min: 0, onChange: set('nmin') }),
     numberField({ label: 'to', unit: 'rpm', field: 'nmax', value: o.nmax, min: 1, onChange: set('nmax') }),
@@ -200,13 +200,15 @@ export function mountOrdersView(root, ctx) {
   const availability = () => {
     if (ctx.jobKindMissing('order-track')) { tracksPlot.render(emptyFigureFor('engine speed [rpm]')); tracksPlot.showNote('Order tracks are not available on this server (job kind "order-track").', 'warn'); } else if (ctx.jobKindMissing('run-up')) tracksPlot.showNote('Run-ups are not available on this server (job kind "run-up").', 'warn');
   };
+  const operatingPoint = () => v.setOperatingPoint(`Order tracks and Campbell diagram over ${speedsText([o.nmin, o.nmax]).replace(', ', ' … ')} (this view's speed range; the panel's speed is not used)${o.loads.length ? `, at ${o.loadParam || 'the load parameter'} = ${o.loads.join(', ')}` : ''}; every other parameter from the panel.`);
   return {
     availability,
     activate() {
+      operatingPoint();
       availability();
       if (stale) { runCampbell(); runCampbell.flush(); }
     },
-    modelChanged(active) { stale = true; markOutdated(); if (active) runCampbell(); },
+    modelChanged(active) { stale = true; markOutdated(); operatingPoint(); if (active) runCampbell(); },
     // tracks, run-up and Campbell each run over this view's own speeds: the panel's speed is not used
     ignores: () => new Set(['speed']),
   };
