@@ -139,6 +139,18 @@ def test_units_switch_converts_plots_tables_and_inputs(dash):
     speeds.press("Enter")
     wait_revision(dash, HYST_PLOT, rev)
     assert sent and sent[-1]["speeds_rpm"] == [pytest.approx(1500)]
+    # exports: the plot's CSV and the metrics table's CSV carry the switched units and values
+    with dash.expect_download() as dl:
+        dash.locator(".view-hysteresis .plot-hysteresis .plot-actions button", has_text="CSV").click()
+    csv_text = pathlib.Path(dl.value.path()).read_text()
+    head = csv_text.splitlines()[0]
+    assert "twist θ [rad]" in head and "[°]" not in head, head
+    twist = [float(r.split(",")[0]) for r in csv_text.splitlines()[1:] if r.split(",")[0]]
+    assert max(twist) == pytest.approx(math.radians(40), rel=1e-6)   # ±40° written in radians
+    with dash.expect_download() as dl:
+        dash.locator(".view-hysteresis .table-panel").first.locator("button", has_text="CSV").click()
+    table_csv = pathlib.Path(dl.value.path()).read_text()
+    assert "N·m/rad" in table_csv.splitlines()[0] and "N·m/°" not in table_csv.splitlines()[0]
     DOCS.mkdir(parents=True, exist_ok=True)
     dash.screenshot(path=str(DOCS / "units-switch-rad-Hz.png"))
     dash.select_option(".js-units-angle", "°")
