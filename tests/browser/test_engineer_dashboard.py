@@ -73,6 +73,11 @@ def test_plots_are_readable_at_laptop_and_desktop_size(dash):
         counted += _check_readable(dash, f"modes {width}×{height}")
         if width == 1366:
             dash.screenshot(path=str(DOCS / "modes-1366x768.png"))
+            # stacked panels of the time view: one legend beside all of them, a constant signal readable
+            open_view(dash, "time", "preset=arc-spring-5-mass")
+            wait_traces(dash, ".view-time .plot-time .plot", 2)
+            dash.wait_for_timeout(300)
+            counted += _check_readable(dash, f"time {width}×{height}")
         open_view(dash, "orders", "preset=arc-spring-5-mass")
         dash.wait_for_function("() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }", timeout=60_000)
         dash.wait_for_timeout(300)
@@ -200,6 +205,27 @@ def test_pin_compare_and_keep_across_reload(dash):
     dash.locator(".view-hysteresis .pin-list li button", has_text="Remove").click()
     assert dash.evaluate("() => JSON.parse(localStorage.getItem('dmflab.pins.v1'))") == []
     assert js_errors(dash) == []
+
+
+def _post(server, path, body):
+    import urllib.request
+    req = urllib.request.Request(server.url + path, data=json.dumps(body).encode(), headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=60) as r:
+        return json.loads(r.read())
+
+
+def test_the_rig_ignores_what_the_hysteresis_view_marks_as_not_used(server):
+    # the claim behind the marks: the torsion rig removes the model's applied torques and prescribed
+    # motions and runs at the view's speeds (analyses/rig.py torsion_rig), so the 'excitation' group
+    # (speed, T_mean, T_2, kp_load, ki_load) leaves the loop identical — bit for bit
+    body = {"speeds_rpm": [2000], "amplitudes_deg": [30], "frequency_Hz": 1.0, "samples": 64}
+    base = _post(server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters": {}}, **body})
+    moved = _post(server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters":
+                  {"speed": 3000, "T_mean": 180, "T_2": 80, "kp_load": 5, "ki_load": 50}}, **body})
+    assert moved["loops"][0]["torque_Nm"] == base["loops"][0]["torque_Nm"]
+    # and a parameter it does not mark (the spring) does change it
+    stiff = _post(server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters": {"c_spring": 700}}, **body})
+    assert stiff["loops"][0]["torque_Nm"] != base["loops"][0]["torque_Nm"]
 
 
 def test_a_parameter_the_view_does_not_use_recomputes_nothing(dash):
