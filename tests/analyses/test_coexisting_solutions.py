@@ -94,6 +94,12 @@ def test_arc_spring_free_angle_is_a_family_of_orbits(arc_spring_20hz):
     # the members differ in where the spring sits in the free play: the dynamic stiffness spreads
     # from ~0 (spring idle, sealing friction only) to > 0.5 N·m/° (a spring end on a stopper)
     assert min(kd) < 0.1 and max(kd) > 0.5
+    # the masses stick, so only the sealing friction slips: every member dissipates 4·T_seal·θ0 per
+    # cycle (Coulomb friction over a full stroke), whatever the spring stores — 0.2 % for the Karnopp
+    # band at the reversals (001 Table I: T_seal = 10 N·m)
+    for o in res.orbits:
+        tw = o.extra["secondary.angle"] - o.extra["primary.angle"]
+        assert loop_metrics(tw, o.values).loop_area == pytest.approx(4 * 10.0 * 5 * DEG, rel=2e-3)
     member = max(res.orbits, key=lambda o: o.neutral)
     assert member.neutral >= 1 and member.multipliers is not None
     # family check: move every stuck mass by 0.2° (inside the 5° free play) — the moved state is
@@ -113,3 +119,64 @@ def test_bad_input_names_the_parameter():
         coexisting_solutions(asm, 0.1, signal="nope.torque")
     with pytest.raises(Exception, match="period"):
         coexisting_solutions(asm, -1.0, signal="primary.torque")
+
+
+# ---------------------------------------------------------------- path flags of sweeps
+
+@pytest.mark.slow
+def test_dynamic_stiffness_sweep_flags_the_free_angle_and_carries_the_other_loop():
+    """The issue's case: ±5°, the 10-point sweep 2–20 Hz warm-starts the spring into one place of its
+    free play; the reverse path starts cold at 20 Hz, as the Hysteresis view does, and lands on
+    another member of the family. The flag is set there and the other loop is the cold loop."""
+    from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
+    from dmflab.analyses.hysteresis import hysteresis_loop
+
+    model = build_preset("arc-spring-5-mass")
+    sw = dynamic_stiffness_sweep(model, frequencies=np.linspace(2, 20, 10), amplitudes=[5 * DEG], speed=0.0,
+                                 method="integration")
+    assert sw.path_dependent[0, 0, -1]
+    cold = hysteresis_loop(model, amplitude=5 * DEG, frequency=20.0, speed=0.0, energy=False)
+    assert sw.other_dynamic_stiffness[0, 0, -1] == pytest.approx(cold.metrics.dynamic_stiffness, rel=1e-3)
+    assert sw.other_lag_angle[0, 0, -1] == pytest.approx(cold.metrics.lag_angle, rel=1e-3)
+    assert abs(sw.dynamic_stiffness[0, 0, -1] - cold.metrics.dynamic_stiffness) > 0.1 / DEG   # > 0.1 N·m/°
+    # unchecked points are never flagged, and flagged ones always carry the other solution
+    assert np.all(np.isnan(sw.other_dynamic_stiffness[~sw.path_dependent]))
+
+
+def test_dynamic_stiffness_sweep_unique_orbit_is_not_flagged():
+    """A linear viscoelastic chain (primary – mid – secondary) swept by integration: one orbit per
+    frequency, so both paths agree and nothing is flagged."""
+    from dmflab.analyses.dynamic_stiffness import dynamic_stiffness_sweep
+    from dmflab.models.elements import Spring
+
+    m = Model(name="chain3", inertias=(Inertia(name="primary", inertia=0.1), Inertia(name="mid", inertia=0.01),
+                                        Inertia(name="secondary", inertia=0.05)),
+              elements=(Spring(name="s1", a="mid", b="primary", stiffness=2000.0),
+                        ViscousDamper(name="d1", a="mid", b="primary", damping=0.5),
+                        Spring(name="s2", a="secondary", b="mid", stiffness=1000.0)))
+    sw = dynamic_stiffness_sweep(m, frequencies=np.linspace(5, 40, 6), amplitudes=[2 * DEG], method="integration")
+    assert sw.path_dependent is not None and not np.any(sw.path_dependent)
+
+
+def test_order_track_flags_the_bistable_band_of_an_order_excited_duffing():
+    """Base-excited hardening Duffing driven by an order-2 motion: the up-track 30–38 Hz (forcing) stays
+    on the upper branch past the closed form's jump-up; the reverse path starts cold at 38 Hz and lands
+    on the lower branch, which a down-track also reaches. 34 Hz (one solution) is not flagged."""
+    from dmflab.analyses.order_tracking import order_track
+    from dmflab.models.excitations import OrderMotion
+
+    m = Model(name="order-duffing", inertias=(Inertia(name="primary", inertia=1.0), Inertia(name="rotor", inertia=J)),
+              elements=(PolynomialSpring(name="k", a="rotor", b="primary", k1=K, k3=K3),
+                        ViscousDamper(name="c", a="rotor", b="primary", damping=C)),
+              motions=(PrescribedMotion(node="primary", components=(OrderMotion(order=2.0, amplitude=U),)),),
+              speed=100.0, root="primary")
+    speeds = 2 * math.pi * np.linspace(30, 38, 9) / 2
+    up = order_track(m, speeds=speeds, orders=(2.0,), signals=("k.twist",), method="integration")
+    down = order_track(m, speeds=speeds[::-1], orders=(2.0,), signals=("k.twist",), method="integration",
+                       path_check=False)
+    a_up, a_down = up.amplitudes["k.twist"][:, 0], down.amplitudes["k.twist"][::-1, 0]
+    assert a_up[-1] > 3 * a_down[-1]                       # two branches at 38 Hz
+    assert up.path_dependent[-1] and not up.path_dependent[4]
+    assert up.other_amplitudes["k.twist"][-1, 0] == pytest.approx(a_down[-1], rel=1e-3)
+    assert np.isnan(up.other_amplitudes["k.twist"][4, 0])
+    assert down.path_dependent is None

@@ -50,6 +50,11 @@ class DynamicStiffnessSweep:
     analytic: np.ndarray | None     # K*(iω) [n_freq] complex, linear models only
     driven: str
     held: str
+    # path check (coexisting.reverse_path_check): True where the reverse path found another loop,
+    # whose k_d [N·m/rad] and ψ [rad] are given there (nan elsewhere); None: not checked
+    path_dependent: np.ndarray | None = None
+    other_dynamic_stiffness: np.ndarray | None = None
+    other_lag_angle: np.ndarray | None = None
 
     @property
     def mean_periods_per_point(self) -> float:
@@ -63,6 +68,10 @@ class DynamicStiffnessSweep:
                    loop_area_J=self.loop_area, drive_work_J=self.drive_work,
                    kinds=self.kinds.tolist(), periods=self.periods, method=self.method, driven=self.driven,
                    held=self.held, mean_periods_per_point=self.mean_periods_per_point)
+        if self.path_dependent is not None:
+            out.update(path_dependent=self.path_dependent.tolist(),
+                       other_dynamic_stiffness_Nm_per_rad=self.other_dynamic_stiffness,
+                       other_lag_angle_rad=self.other_lag_angle)
         if self.analytic is not None:
             out["analytic_real_Nm_per_rad"] = self.analytic.real
             out["analytic_imag_Nm_per_rad"] = self.analytic.imag
@@ -70,8 +79,9 @@ class DynamicStiffnessSweep:
 
 
 def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed, method, tol, samples,
-            n_harmonics, cancel=None):
-    """One frequency sweep at fixed pretwist and amplitude, each point warm-started from the last."""
+            n_harmonics, path_check=True, cancel=None):
+    """One frequency sweep at fixed pretwist and amplitude, each point warm-started from the last.
+    Rows (metrics, kind, periods, drive work, path-dependent, other (|k_T|, k_d, ψ) or None)."""
     rows = []
     y0 = None
     guess = None
@@ -108,7 +118,25 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
             y0 = loop.final_state
             history.append((float(f), loop.final_state))
             rows.append((loop.metrics, loop.steady_kind, loop.periods, loop.drive_work))
-    return rows
+    flags, others = [False] * len(rows), [None] * len(rows)
+    if path_check and not use_hb and len(rows) > 1:
+        # integration warm-started upwards: re-solve downwards from a cold last point (a nonsmooth
+        # rig can settle on several loops, e.g. a spring that sticks anywhere in its free angle)
+        from .coexisting import _loops_differ, reverse_path_check
+
+        def solve(i, y_start):
+            f = float(frequencies[i])
+            rig_i = torsion_rig(model, amplitude=amplitude, frequency=f, pretwist=pretwist, speed=speed,
+                                driven=driven, held=held)
+            lp = rig_loop(with_motions(asm0, rig_i), driven=driven, held=held, amplitude=amplitude, frequency=f,
+                          pretwist=pretwist, speed=rig_i.speed, y0=y_start, tol=tol, samples=samples, energy=False)
+            m = lp.metrics
+            return (m.complex_stiffness, m.dynamic_stiffness, m.lag_angle), lp.final_state
+
+        vals = [(r[0].complex_stiffness, r[0].dynamic_stiffness, r[0].lag_angle) for r in rows]
+        chk = reverse_path_check(vals, solve, differs=_loops_differ)
+        flags, others = list(chk.dependent), list(chk.other)
+    return [r + (bool(d), o) for r, d, o in zip(rows, flags, others)]
 
 
 def _drive_work(ss, driven) -> float:
@@ -126,11 +154,14 @@ def _series_task(args):
 def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=(0.0,), speed: float | None = None,
                             driven: str | None = None, held: str | None = None, method: str = "auto",
                             tol: float = 1e-4, samples: int = 256, n_harmonics: int = 10, executor=None,
-                            progress=None, cancel=None) -> DynamicStiffnessSweep:
+                            progress=None, cancel=None, path_check: bool = True) -> DynamicStiffnessSweep:
     """Dynamic stiffness and lag angle of `model` on the torsion rig [Hz, rad, rad, rad/s].
 
     method: "auto" (the receptance fast path for linear models, harmonic balance for other smooth
-    models, else integration), "receptance", "harmonic-balance" or "integration". executor: optional concurrent.futures.Executor for the independent series."""
+    models, else integration), "receptance", "harmonic-balance" or "integration". executor: optional concurrent.futures.Executor for the independent series.
+    path_check: series solved by integration are re-solved backwards at every 5th frequency from a
+    cold last point (coexisting.reverse_path_check); `path_dependent` marks where that path found
+    another loop, `other_dynamic_stiffness` / `other_lag_angle` give it."""
     freqs = np.asarray(frequencies, dtype=float).ravel()
     amps = np.asarray(amplitudes, dtype=float).ravel()
     pres = np.asarray(pretwists, dtype=float).ravel()
@@ -152,7 +183,7 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
             model, amplitude=float(amps[0]), frequency=float(freqs[0]), speed=speed, driven=driven, held=held))):
         return dynamic_stiffness_receptance(model, frequencies=freqs, amplitudes=amps, pretwists=pres, speed=speed,
                                             driven=driven, held=held, progress=progress)
-    jobs = [(model, driven, held, float(p), float(a), freqs, speed, method, tol, samples, n_harmonics)
+    jobs = [(model, driven, held, float(p), float(a), freqs, speed, method, tol, samples, n_harmonics, path_check)
             for p in pres for a in amps]
     results = []
     if executor is None:
@@ -181,6 +212,9 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
     kinds = np.array([[r[1] for r in rows] for rows in results]).reshape(shape)
     periods = np.array([[r[2] for r in rows] for rows in results], dtype=float).reshape(shape)
     drive = np.array([[r[3] for r in rows] for rows in results], dtype=float).reshape(shape)
+    dep = np.array([[r[4] for r in rows] for rows in results], dtype=bool).reshape(shape)
+    other_kd = np.array([[r[5][1] if r[5] is not None else np.nan for r in rows] for rows in results]).reshape(shape)
+    other_lag = np.array([[r[5][2] if r[5] is not None else np.nan for r in rows] for rows in results]).reshape(shape)
     analytic = None
     try:
         analytic = complex_stiffness(model, freqs, driven=driven, held=held, side="held")
@@ -192,7 +226,8 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
                                  lag_angle=get("lag_angle"), phase=get("phase"),
                                  storage_stiffness=get("storage_stiffness"), loop_area=get("loop_area"),
                                  drive_work=drive,
-                                 kinds=kinds, periods=periods, method=used, analytic=analytic, driven=driven, held=held)
+                                 kinds=kinds, periods=periods, method=used, analytic=analytic, driven=driven, held=held,
+                                 path_dependent=dep, other_dynamic_stiffness=other_kd, other_lag_angle=other_lag)
 
 
 def _as_callable(cancel):

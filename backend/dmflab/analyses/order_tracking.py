@@ -151,17 +151,25 @@ class OrderTrack:
     kinds: np.ndarray               # steady-state classification per speed ("run-up" for run-ups)
     periods: np.ndarray
     method: str
+    # path check (coexisting.order_track_path_check): True where the reverse path found another
+    # steady state; other_amplitudes[signal][i, k] its order amplitudes there (nan elsewhere); None: not checked
+    path_dependent: np.ndarray | None = None
+    other_amplitudes: dict | None = None
 
     def amplitude(self, signal, order):
         return self.amplitudes[signal][:, list(self.orders).index(order)]
 
     def as_dict(self):
-        return dict(speeds_rpm=self.speeds * 30 / np.pi, orders=list(self.orders), signals=list(self.signals),
+        out = dict(speeds_rpm=self.speeds * 30 / np.pi, orders=list(self.orders), signals=list(self.signals),
                     amplitudes={s: self.amplitudes[s] for s in self.signals},
                     phases_rad={s: self.phases[s] for s in self.signals},
                     means={s: self.means[s] for s in self.signals},
                     normalisation_Nm=self.normalisation, kinds=self.kinds.tolist(), periods=self.periods,
                     method=self.method)
+        if self.path_dependent is not None:
+            out.update(path_dependent=self.path_dependent.tolist(),
+                       other_amplitudes={s: self.other_amplitudes[s] for s in self.signals})
+        return out
 
 
 def _fundamental_period(model: Model, speed: float, orders) -> tuple[float, float]:
@@ -277,7 +285,7 @@ def _track_chunk(args):
 def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.speed",), normalise: str | None = None,
                 tol: float = 1e-5, samples_per_period: int = 256, observe=None, progress=None, cancel=None,
                 executor=None, warm_start: bool = True, max_periods: int = 400, chunks: int | None = None,
-                irregular_periods: int = 8, method: str = "auto") -> OrderTrack:
+                irregular_periods: int = 8, method: str = "auto", path_check: bool = True) -> OrderTrack:
     """Stepped-speed order track [rad/s]: the periodic steady state at each speed, its orders by least
     squares over exactly one forcing period. normalise: name of a torque signal whose mean normalises
     the tracks (003 §3: the brake torque), or None.
@@ -291,7 +299,10 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
     entry says so), the orders are averaged over `irregular_periods` further forcing periods.
 
     method: "auto" (the receptance fast path, receptance.py, for linear models; else the steady
-    states above), "receptance" (an error for a non-linear model) or "integration"."""
+    states above), "receptance" (an error for a non-linear model) or "integration".
+    path_check: a warm-started track is re-solved downwards at every 5th speed from a cold last
+    speed (coexisting.order_track_path_check); `path_dependent` marks the speeds where that path found
+    another steady state and `other_amplitudes` gives its (normalised likewise) order amplitudes."""
     if method not in ("auto", "receptance", "integration"):
         raise ParameterError("method", "must be auto, receptance or integration", method)
     speeds = np.asarray(speeds, dtype=float).ravel()
@@ -335,12 +346,23 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
     norm = np.concatenate([p[3] for p in parts]) if normalise else None
     kinds = [k for p in parts for k in p[4]]
     periods = [q for p in parts for q in p[5]]
+    dep = other = None
+    if path_check and warm_start and speeds.size > 1:
+        from .coexisting import order_track_path_check
+        chk = order_track_path_check(model, speeds, amps, orders=orders, signals=tuple(signals), tol=tol,
+                                     samples_per_period=samples_per_period, observe=observe, max_periods=max_periods)
+        dep = chk.dependent
+        other = {s: np.array([o[s] if o is not None else np.full(len(orders), np.nan) for o in chk.other])
+                 for s in signals}
     if normalise:
         for s in signals:
             amps[s] = amps[s] / np.where(norm > 0, norm, np.nan)[:, None]
+            if other is not None:
+                other[s] = other[s] / np.where(norm > 0, norm, np.nan)[:, None]
     return OrderTrack(speeds=speeds, orders=orders, signals=tuple(signals), amplitudes=amps, phases=phs, means=means,
                       normalisation=norm, kinds=np.array(kinds), periods=np.array(periods, float),
-                      method="stepped steady state" + ("" if warm_start else ", cold start at each speed"))
+                      method="stepped steady state" + ("" if warm_start else ", cold start at each speed"),
+                      path_dependent=dep, other_amplitudes=other)
 
 
 def run_up(model: Model, *, speed_start: float, speed_end: float, rate: float, orders=(2.0,),
