@@ -237,10 +237,12 @@ def _converge(asm, period, y, *, nonsmooth, tol, max_periods, observe, polish, s
 
 # ------------------------------------------------------------------------------- path dependence
 
-#: a sweep is re-solved along the reverse path at every PATH_EVERY-th point (the last one cold):
-#: ~1/PATH_EVERY more steady states, measured +13–24 % on the arc-spring and heavy-duty sweeps
-#: (benchmarks/bench_shooting.py)
+#: a sweep is re-solved along the reverse path at every PATH_EVERY-th point (the last one cold)
 PATH_EVERY = 5
+#: ... within PATH_BUDGET × the forward sweep's simulated periods: a cold start and coarse reverse
+#: steps cost far more periods per point than the forward sweep's small warm steps (heavy-duty
+#: order track 300–700 rpm: +126 % without a budget; benchmarks/bench_shooting.py)
+PATH_BUDGET = 0.3
 
 
 @dataclass(frozen=True)
@@ -258,12 +260,14 @@ class PathCheck:
         return bool(np.any(self.dependent))
 
 
-def reverse_path_check(values, solve, *, every: int = PATH_EVERY, differs) -> PathCheck:
+def reverse_path_check(values, solve, *, every: int = PATH_EVERY, differs, budget: float | None = None) -> PathCheck:
     """Re-solve a warm-started sweep along the reverse path at every `every`-th point.
 
     values: per point of the forward sweep the compared quantities (a tuple or array). solve(i, y0)
-    → (quantities, final_state) solves point i from y0 (None: the cold start a single-point analysis
-    would use). The last point is solved cold and the check then walks backwards, each checked point
+    → (quantities, final_state[, periods]) solves point i from y0 (None: the cold start a single-point
+    analysis would use). budget: the periods of simulation the check may spend (the solves report
+    theirs as a third element); it stops after the point that exhausts it — the cold last point is
+    always checked. The last point is solved cold and the check then walks backwards, each checked point
     warm-started from the previous checked one: a path through the parameter that differs from the
     forward sweep's both in direction and in history. differs(a, b) → bool decides whether two
     solutions are distinct (e.g. a relative tolerance on the dynamic stiffness). A point where the
@@ -274,16 +278,23 @@ def reverse_path_check(values, solve, *, every: int = PATH_EVERY, differs) -> Pa
     dep = np.zeros(n, dtype=bool)
     other: list = [None] * n
     y0 = None
+    spent = 0.0
+    done = []
     for i in idx:
+        if budget is not None and done and spent >= budget:
+            break
+        done.append(i)
         try:
-            q, y0 = solve(i, y0)
+            res = solve(i, y0)
         except SimulationError:
             y0 = None
             continue
+        q, y0 = res[0], res[1]
+        spent += float(res[2]) if len(res) > 2 else 0.0
         if differs(values[i], q):
             dep[i] = True
             other[i] = q
-    return PathCheck(checked=tuple(idx), dependent=dep, other=tuple(other))
+    return PathCheck(checked=tuple(done), dependent=dep, other=tuple(other))
 
 
 def _order_amplitudes_differ(a: dict, b: dict, scale: dict, rel_tol: float) -> bool:
@@ -291,7 +302,8 @@ def _order_amplitudes_differ(a: dict, b: dict, scale: dict, rel_tol: float) -> b
 
 
 def order_track_path_check(model, speeds, amplitudes: dict, *, orders, signals, tol: float, samples_per_period: int,
-                           observe, max_periods: int, rel_tol: float = 0.02, every: int = PATH_EVERY) -> PathCheck:
+                           observe, max_periods: int, rel_tol: float = 0.02, every: int = PATH_EVERY,
+                           budget: float | None = None) -> PathCheck:
     """reverse_path_check of a warm-started order track (order_tracking.order_track): the speeds
     re-solved downwards from the last one, cold; a speed is path-dependent where an order amplitude
     of a signal differs by more than rel_tol × that signal's largest amplitude over the track
@@ -316,10 +328,10 @@ def order_track_path_check(model, speeds, amplitudes: dict, *, orders, signals, 
             raise SimulationError("not periodic")   # an irregular point is not a second solution
         t = ss.time[:-1]
         out = {s: least_squares_orders(t, getters[s](ss)[:-1], speed=w, orders=orders)[0] for s in signals}
-        return out, ss.final_state
+        return out, ss.final_state, ss.periods_integrated
 
     values = [{s: amplitudes[s][i] for s in signals} for i in range(len(speeds))]
-    return reverse_path_check(values, solve, every=every,
+    return reverse_path_check(values, solve, every=every, budget=budget,
                               differs=lambda a, b: _order_amplitudes_differ(a, b, scale, rel_tol))
 
 

@@ -122,7 +122,7 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
     if path_check and not use_hb and len(rows) > 1:
         # integration warm-started upwards: re-solve downwards from a cold last point (a nonsmooth
         # rig can settle on several loops, e.g. a spring that sticks anywhere in its free angle)
-        from .coexisting import _loops_differ, reverse_path_check
+        from .coexisting import PATH_BUDGET, _loops_differ, reverse_path_check
 
         def solve(i, y_start):
             f = float(frequencies[i])
@@ -131,10 +131,11 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
             lp = rig_loop(with_motions(asm0, rig_i), driven=driven, held=held, amplitude=amplitude, frequency=f,
                           pretwist=pretwist, speed=rig_i.speed, y0=y_start, tol=tol, samples=samples, energy=False)
             m = lp.metrics
-            return (m.complex_stiffness, m.dynamic_stiffness, m.lag_angle), lp.final_state
+            return (m.complex_stiffness, m.dynamic_stiffness, m.lag_angle), lp.final_state, lp.periods
 
         vals = [(r[0].complex_stiffness, r[0].dynamic_stiffness, r[0].lag_angle) for r in rows]
-        chk = reverse_path_check(vals, solve, differs=_loops_differ)
+        chk = reverse_path_check(vals, solve, differs=_loops_differ,
+                                 budget=PATH_BUDGET * sum(float(r[2]) for r in rows))
         flags, others = list(chk.dependent), list(chk.other)
     return [r + (bool(d), o) for r, d, o in zip(rows, flags, others)]
 
@@ -160,7 +161,7 @@ def dynamic_stiffness_sweep(model: Model, *, frequencies, amplitudes, pretwists=
     method: "auto" (the receptance fast path for linear models, harmonic balance for other smooth
     models, else integration), "receptance", "harmonic-balance" or "integration". executor: optional concurrent.futures.Executor for the independent series.
     path_check: series solved by integration are re-solved backwards at every 5th frequency from a
-    cold last point (coexisting.reverse_path_check); `path_dependent` marks where that path found
+    cold last point, within 30 % of the series' simulated periods (coexisting.reverse_path_check); `path_dependent` marks where that path found
     another loop, `other_dynamic_stiffness` / `other_lag_angle` give it."""
     freqs = np.asarray(frequencies, dtype=float).ravel()
     amps = np.asarray(amplitudes, dtype=float).ravel()

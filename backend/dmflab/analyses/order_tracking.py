@@ -301,7 +301,7 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
     method: "auto" (the receptance fast path, receptance.py, for linear models; else the steady
     states above), "receptance" (an error for a non-linear model) or "integration".
     path_check: a warm-started track is re-solved downwards at every 5th speed from a cold last
-    speed (coexisting.order_track_path_check); `path_dependent` marks the speeds where that path found
+    speed, within 30 % of the track's simulated periods (coexisting.order_track_path_check); `path_dependent` marks the speeds where that path found
     another steady state and `other_amplitudes` gives its (normalised likewise) order amplitudes."""
     if method not in ("auto", "receptance", "integration"):
         raise ParameterError("method", "must be auto, receptance or integration", method)
@@ -348,9 +348,10 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
     periods = [q for p in parts for q in p[5]]
     dep = other = None
     if path_check and warm_start and speeds.size > 1:
-        from .coexisting import order_track_path_check
+        from .coexisting import PATH_BUDGET, order_track_path_check
         chk = order_track_path_check(model, speeds, amps, orders=orders, signals=tuple(signals), tol=tol,
-                                     samples_per_period=samples_per_period, observe=observe, max_periods=max_periods)
+                                     samples_per_period=samples_per_period, observe=observe, max_periods=max_periods,
+                                     budget=PATH_BUDGET * float(np.sum(periods)))
         dep = chk.dependent
         other = {s: np.array([o[s] if o is not None else np.full(len(orders), np.nan) for o in chk.other])
                  for s in signals}
