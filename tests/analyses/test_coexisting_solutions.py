@@ -177,6 +177,6 @@ def test_order_track_flags_the_bistable_band_of_an_order_excited_duffing():
     a_up, a_down = up.amplitudes["k.twist"][:, 0], down.amplitudes["k.twist"][::-1, 0]
     assert a_up[-1] > 3 * a_down[-1]                       # two branches at 38 Hz
     assert up.path_dependent[-1] and not up.path_dependent[4]
-    assert up.other_amplitudes["k.twist"][-1, 0] == pytest.approx(a_down[-1], rel=1e-3)
+    assert up.other_amplitudes["k.twist"][-1, 0] == pytest.approx(a_down[-1], rel=1e-2)   # check's cycle tol 1e-3
     assert np.isnan(up.other_amplitudes["k.twist"][4, 0])
     assert down.path_dependent is None

@@ -316,13 +316,16 @@ def order_track_path_check(model, speeds, amplitudes: dict, *, orders, signals, 
     getters = {s: signal_getter(names, s) for s in signals}
     watch = list(observe) if observe else sorted({p for s in signals for p in _parts(s)})
     scale = {s: max(float(np.nanmax(np.abs(amplitudes[s]))), 1e-300) for s in signals}
+    # the check tells solutions 2 % apart: a cycle criterion of 1e-3 (not the track's) is enough and
+    # halves the periods a cold start needs (heavy-duty at 700 rpm)
+    check_tol = max(tol, min(1e-3, 0.05 * rel_tol))
 
     def solve(i, y0):
         w = float(speeds[i])
         m = model.with_speed(w)
         asm = assemble(m)
         period, _ = _fundamental_period(m, w, orders)
-        ss = periodic_steady_state(asm, period, y0=y0, tol=tol, samples=samples_per_period, observe=watch,
+        ss = periodic_steady_state(asm, period, y0=y0, tol=check_tol, samples=samples_per_period, observe=watch,
                                    max_periods=max_periods)
         if ss.kind != "periodic":
             raise SimulationError("not periodic")   # an irregular point is not a second solution
