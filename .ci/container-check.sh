@@ -223,7 +223,9 @@ EOF
 wait_healthy() {  # wait_healthy URL CONTAINER SECONDS
   local url=$1 ctr=$2 limit=$3 t; t=$(now)
   for _ in $(seq 1 $((limit * 4))); do
-    if python3 -c 'import sys, urllib.request; urllib.request.urlopen(sys.argv[1], timeout=2)' "$url" 2>/dev/null; then
+    # the server answers at once and says "starting" while it warms its kernels: healthy is status "ok"
+    if python3 -c 'import json, sys, urllib.request
+sys.exit(json.load(urllib.request.urlopen(sys.argv[1], timeout=2)).get("status") != "ok")' "$url" 2>/dev/null; then
       echo "healthy after $(elapsed "$t" "$(now)") s"; return 0
     fi
     [ "$(podman inspect --format '{{.State.Running}}' "$ctr")" = true ] || fail "$ctr exited before it was healthy"
