@@ -5,9 +5,9 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
+from collections.abc import Callable
 from contextlib import asynccontextmanager
 from pathlib import Path
-from typing import Callable
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
@@ -19,9 +19,9 @@ from .jobs.executors import IsolatedPool, make_job_executor
 from .jobs.manager import JobManager
 from .lanes import CostModel, Lane
 from .middleware import BodyLimitMiddleware
-from .security import SecurityMiddleware
 from .routes import analyses, datasets, diagnosis, health, jobs, presets, session, workspaces
 from .routes.common import AppState
+from .security import SecurityMiddleware
 from .settings import Settings
 from .static import DashboardFiles, placeholder_index
 from .storage.db import Store

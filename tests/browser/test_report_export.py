@@ -55,14 +55,3 @@ def test_report_is_self_contained(dash, server, browser, tmp_path):
     offline.screenshot(path=str(SHOTS / "report-export.png"))
     offline.locator("figure").first.screenshot(path=str(SHOTS / "report-export-plot.png"))
     ctx.close()
-import pytest
-
-SHIM = """document.addEventListener('DOMContentLoaded', () => {
-  if (document.querySelector('script[src$="worktools.js"]')) return;
-  for (const f of ['startup', 'worktools']) { const s = document.createElement('script'); s.type = 'module'; s.src = 'js/' + f + '.js'; document.head.append(s); }
-});"""
-
-
-@pytest.fixture(autouse=True)
-def _shim(page):
-    page.add_init_script(SHIM)

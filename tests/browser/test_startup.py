@@ -134,14 +134,3 @@ def test_dmflab_serve_prints_its_warm_up(tmp_path):
         assert h["status"] == "starting" and h["kernels_warm"] is False
     finally:
         _stop(proc)
-import pytest
-
-SHIM = """document.addEventListener('DOMContentLoaded', () => {
-  if (document.querySelector('script[src$="worktools.js"]')) return;
-  for (const f of ['startup', 'worktools']) { const s = document.createElement('script'); s.type = 'module'; s.src = 'js/' + f + '.js'; document.head.append(s); }
-});"""
-
-
-@pytest.fixture(autouse=True)
-def _shim(page):
-    page.add_init_script(SHIM)

@@ -9,7 +9,6 @@ import pathlib
 import urllib.request
 
 import pytest
-
 from browser_helpers import js_errors, open_view
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -124,14 +123,3 @@ def test_datasets_upload_with_mapping_rename_delete(dash, server, tmp_path):
     page.wait_for_selector('.js-ds-list li[data-name="rig run 7, 20 °C"]', state="detached")
     assert ds["id"] not in [d["id"] for d in _api(server, "/api/datasets")["datasets"]]
     assert js_errors(page) == []
-import pytest
-
-SHIM = """document.addEventListener('DOMContentLoaded', () => {
-  if (document.querySelector('script[src$="worktools.js"]')) return;
-  for (const f of ['startup', 'worktools']) { const s = document.createElement('script'); s.type = 'module'; s.src = 'js/' + f + '.js'; document.head.append(s); }
-});"""
-
-
-@pytest.fixture(autouse=True)
-def _shim(page):
-    page.add_init_script(SHIM)

@@ -13,14 +13,14 @@ from fastapi import APIRouter, Depends, File, Form, Query, Request, Response, Up
 from fastapi import Path as PathParam
 
 from .. import mappers
+from ..auth import owner_filter, principal, visible
 from ..datasets.readers import import_dataset, is_mdf, source_path
+from ..limits import check_csv_width, check_name, check_quota
 from ..problems import ApiProblem, field_error
 from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResponse, DatasetResponse
 from ..schemas.workspaces import DatasetPatch
-from ..auth import owner_filter, principal, visible
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
-from ..limits import check_csv_width, check_name, check_quota
 from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
 
 router = APIRouter(tags=["datasets"])

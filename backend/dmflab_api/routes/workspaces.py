@@ -13,8 +13,16 @@ from fastapi import Path as PathParam
 from ..auth import owner_filter, principal, visible
 from ..limits import check_name
 from ..problems import ApiProblem, field_error
-from ..schemas.workspaces import (MAX_STATE_BYTES, MAX_WORKSPACES_PER_OWNER, WorkspaceListResponse, WorkspacePatch,
-                                  WorkspaceRequest, WorkspaceResponse, WorkspaceState, state_bytes)
+from ..schemas.workspaces import (
+    MAX_STATE_BYTES,
+    MAX_WORKSPACES_PER_OWNER,
+    WorkspaceListResponse,
+    WorkspacePatch,
+    WorkspaceRequest,
+    WorkspaceResponse,
+    WorkspaceState,
+    state_bytes,
+)
 from ..storage.db import utcnow
 from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
 
