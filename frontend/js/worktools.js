@@ -11,7 +11,7 @@ import { mountWorkspaces } from './workspaces.js';
 
 const STYLE = `
 .worktools{display:flex;gap:4px;align-items:center;margin-left:8px}
-.worktools-panel{position:fixed;z-index:50;top:52px;right:12px;width:min(720px,calc(100vw - 24px));max-height:calc(100vh - 72px);overflow:auto;
+.worktools-panel{position:fixed;z-index:50;top:52px;right:12px;width:min(720px,calc(100vw - 24px));max-height:calc(100vh - 130px);overflow:auto;
   background:#fff;border:1px solid #d0d7de;border-radius:6px;box-shadow:0 8px 24px rgba(0,0,0,.15);padding:8px 14px 14px}
 .worktools-panel h3{margin:6px 0 8px;font-size:16px}
 .worktools-panel .close{position:absolute;top:6px;right:8px}
@@ -51,6 +51,8 @@ export function mountWorktools({ api = createClient({ getToken: () => getToken()
     close();
     if (was === name) return;
     open = name;
+    // under the tool buttons, wherever the top bar wrapped them (phone and tablet widths)
+    panel.style.top = `${Math.max(8, Math.round(bar.getBoundingClientRect().bottom + 6))}px`;
     panel.hidden = false;
     panel.dataset.panel = name;
     bar.querySelector(`[data-panel="${name}"]`).setAttribute('aria-expanded', 'true');
