@@ -31,6 +31,13 @@ REL = "primary.angle - secondary.angle"
 SOURCE = "000: Wramner, Berbyuk, Johansson, Tables 1–2, §4.2, §5"
 
 
+def _path_dependent_rpm(tr, rpm):
+    """Speeds where the reverse-path check found another steady state; None when it did not run."""
+    if tr.path_dependent is None:
+        return None
+    return [float(r) for r, flag in zip(rpm, tr.path_dependent) if flag]
+
+
 def fig5(g: Gallery):
     joints = (3.0, 14.0, 15.0) if g.fast else (3.0, 6.0, 9.0, 12.0, 14.0, 15.0)
     rpm = np.arange(200.0, 1200.01, 50.0) if g.fast else np.arange(100.0, 1200.01, 12.5)
@@ -39,11 +46,14 @@ def fig5(g: Gallery):
     peaks = {}
     for j in joints:
         model = dmflab.build_preset(PRESET, {"joint_angle": j})
-        tr = order_track(model, speeds=rpm * RPM, orders=(2.0,), signals=(REL,), tol=1e-4)
+        # the reverse-path check (a second, downward solve) in the full run only: it does not change
+        # the track, and the fast run must stay within its CI budget
+        tr = order_track(model, speeds=rpm * RPM, orders=(2.0,), signals=(REL,), tol=1e-4, path_check=not g.fast)
         amp = tr.amplitude(REL, 2.0) / DEG
         panel.add(f"{j:g}°", rpm, amp, "line+markers")
         peaks[j] = track_peak(rpm, amp)
-        g.details[f"fig5.track_{j:g}deg"] = dict(kinds=sorted(set(tr.kinds.tolist())))
+        g.details[f"fig5.track_{j:g}deg"] = dict(kinds=sorted(set(tr.kinds.tolist())),
+                                                   path_dependent_rpm=_path_dependent_rpm(tr, rpm))
     # 000 §4.2's third alternative: the rig of Table 3 included (universal joint, propeller shaft,
     # torque meter, support) instead of the imposed primary motion
     rig_joints = (14.0, 15.0) if g.fast else (9.0, 12.0, 14.0, 15.0)
@@ -52,7 +62,9 @@ def fig5(g: Gallery):
     rig_peaks = {}
     for j in rig_joints:
         model = dmflab.build_preset("heavy-duty-rig", {"joint_angle": j})
-        tr = order_track(model, speeds=rig_rpm * RPM, orders=(2.0,), signals=(REL,), tol=1e-4)
+        tr = order_track(model, speeds=rig_rpm * RPM, orders=(2.0,), signals=(REL,), tol=1e-4,
+                         path_check=not g.fast)
+        g.details[f"fig5.rig_track_{j:g}deg"] = dict(path_dependent_rpm=_path_dependent_rpm(tr, rig_rpm))
         amp = tr.amplitude(REL, 2.0) / DEG
         rig_panel.add(f"{j:g}°", rig_rpm, amp, "line+markers")
         rig_peaks[j] = track_peak(rig_rpm, amp)
