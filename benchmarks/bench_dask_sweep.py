@@ -1,4 +1,4 @@
-"""Scale-out benchmark (issue 8): a 500-point steady-state speed sweep on a Dask LocalCluster.
+"""Scale-out benchmark: a 500-point steady-state speed sweep on a Dask LocalCluster.
 
 Each point is the periodic steady state of `arc-spring-5-mass` (001) at one engine speed under its
 2nd-order engine torque (forcing period T = 60 / (2·n) [s]), found by dmflab's

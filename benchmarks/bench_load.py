@@ -195,7 +195,7 @@ def main():
     ap.add_argument("--clients", type=int, default=50)
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--json", default=None)
-    ap.add_argument("--heavy-clients", type=int, default=0, help="clients sending heavy hysteresis (issue 18)")
+    ap.add_argument("--heavy-clients", type=int, default=0, help="clients sending heavy hysteresis")
     ap.add_argument("--database-url", default=None, help="server database (DMFLAB_DATABASE_URL); default SQLite")
     args = ap.parse_args()
     load_before = os.getloadavg()   # other work on the machine, before the server starts

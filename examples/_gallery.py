@@ -1,4 +1,4 @@
-"""Shared plumbing of the validation gallery (issue 9): command line, figure records, PNGs, JSON.
+"""Shared plumbing of the validation gallery: command line, figure records, PNGs, JSON.
 
 A gallery script builds `Figure` records — panels of named series, in engineering units, with the
 caption, the paper's figure, the preset and parameters used and the dashboard view that opens the same

@@ -1,4 +1,4 @@
-"""Gallery table (issue 9 item 2): each number the papers report next to DMF Lab's value.
+"""Gallery table: each number the papers report next to DMF Lab's value.
 
 Reads the examples' JSON from --out (run examples/paper_NNN.py first), writes <out>/table.json (the
 reference rows of dmflab.gallery with DMF Lab's values and statuses, for the dashboard) and prints

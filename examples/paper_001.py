@@ -128,7 +128,7 @@ def fig5_fig7(g: Gallery):
 def _load_change_model(rpm, t_end, levels, t_2):
     """Arc-spring DMF at `rpm` with engine and clutch torque stepping together through `levels`
     [N·m] (a change every 0.4 s, ramped over 0.15 s), a 2nd-order engine fluctuation and a soft speed
-    control. (Steps ramped over 30 ms make simulate() hang at 800 rpm — reported with issue 9.)"""
+    control. (Steps ramped over 30 ms make simulate() hang at 800 rpm — a known limitation.)"""
     base = dmflab.build_preset(PRESET, {"speed": rpm})
     t = [0.0]
     y = [levels[0]]

@@ -135,7 +135,7 @@ def scale_study(g: Gallery, s: dict, pool):
 
 
 def absorber_figure(g: Gallery, s: dict, pool):
-    """003 §2 / issue 15: the tracks with the nonlinear pendulum absorber and with its pendulums locked,
+    """003 §2: the tracks with the nonlinear pendulum absorber and with its pendulums locked,
     both loads, stiff-stage scale 1–3.4, three pickups; which show a resonance in 1000–1500 rpm."""
     rows = absorber_study(s["study"], pool, scales=s["study_scales"], loads=s["study_loads"])
     panels = []

@@ -1,4 +1,4 @@
-"""003 re-examined with the nonlinear centrifugal pendulum absorber (issue 15 item 2).
+"""003 re-examined with the nonlinear centrifugal pendulum absorber.
 
 2nd-order tracks of `driveline-4cyl` at 20 % and 40 % throttle for the stiff-stage scale factors
 1, 1.5, 2, 2.5 and 3.4, with the preset's nonlinear absorber (absorber = 2) and with its pendulums

@@ -1,4 +1,4 @@
-"""`dmflab modes` / `dmflab campbell` (issue 15 item 6): the three named frequencies, the friction state
+"""`dmflab modes` / `dmflab campbell`: the three named frequencies, the friction state
 with twist amplitudes in degrees, and bad friction options exit 2 naming the option."""
 
 import json

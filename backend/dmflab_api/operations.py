@@ -306,7 +306,7 @@ def run_calibration(req, progress=None, cancel=None) -> dict:
 
 
 def run_engine_start(req, progress=None, cancel=None) -> dict:
-    """The `engine-start` job: engine start or stop through the DMF resonance (issue 15 item 7)."""
+    """The `engine-start` job: engine start or stop through the DMF resonance."""
     from dmflab.analyses.engine_start import engine_start
 
     name, kw = mappers.engine_start_inputs(req)

@@ -1,4 +1,4 @@
-"""Regenerate the example measurements with a hidden effect (issue 5 item 5):
+"""Regenerate the example measurements with a hidden effect:
 
     .venv/bin/python examples/diagnosis/make_datasets.py
 

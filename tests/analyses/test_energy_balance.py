@@ -1,4 +1,4 @@
-"""Energy balance per element group (issue 15 item 5; analyses/energy.py).
+"""Energy balance per element group (analyses/energy.py).
 
 Over a steady-state period the drive work equals the dissipation of the elements (stored energies are
 periodic); the loop area is another quantity and is reported beside it, never as the dissipation.

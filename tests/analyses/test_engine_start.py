@@ -1,4 +1,4 @@
-"""Engine start and stop through the DMF resonance (issue 15 item 7).
+"""Engine start and stop through the DMF resonance.
 
 Runs are short (2–2.5 s simulated, 0.25 ms output) and take about a second each.
 """

@@ -1,4 +1,4 @@
-"""Loops and dynamic stiffness (issue 3 items 2–3): the loop area equals the friction work; the
+"""Loops and dynamic stiffness: the loop area equals the friction work; the
 loop method and the analytic K* agree within 1 % for a linear viscoelastic model (002 eq 23);
 the running-DMF loop of 000 Fig 8."""
 
@@ -78,7 +78,7 @@ def test_running_loop_of_000_fig8():
     800 and 900 rpm: from 1000–1100 rpm on, the caps' contacts with the preset's assumed damping
     (ζ = 0.05, restitution 0.86) make the response period-2 or irregular, with rigid contacts and with
     the same contacts compliant at b = 3e9 N·m/rad alike (measured at 1100 rpm: drive work 26.05 J
-    either way); 1100 rpm was periodic only while rigid impacts were fully plastic (issue 15 item 4)."""
+    either way); 1100 rpm was periodic only while rigid impacts were fully plastic."""
     model = build_preset("heavy-duty-sliding-shoe", {"joint_angle": 15})
     low = running_loop(model, speed=800 * math.pi / 30)
     high = running_loop(model, speed=900 * math.pi / 30)

@@ -1,4 +1,4 @@
-"""Order extraction recovers known amplitudes and phases (issue 3): 003 eqs 9–12 (least squares on
+"""Order extraction recovers known amplitudes and phases: 003 eqs 9–12 (least squares on
 complex exponentials), 000 eq 2 (Fourier series), half orders, a run-up in the angle domain, and
 toothed-wheel pulse timing."""
 

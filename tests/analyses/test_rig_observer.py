@@ -23,7 +23,7 @@ def test_back_calculation_round_trips_on_simulated_rig():
     neglect)."""
     over = {"speed": 800, "zeta_rig": 0.003}
     model = build_preset("heavy-duty-rig", over)
-    # 1024 samples per revolution: the cap contacts' restituting impacts (issue 15 item 4) put sharp
+    # 1024 samples per revolution: the cap contacts' restituting impacts put sharp
     # steps into the primary speed, which eqs 2–8 differentiate; at 256 samples the 4th order of the
     # joint angle came out 2.9 % off, at 1024 0.3 %
     ss = periodic_steady_state(assemble(model), 2 * math.pi / model.speed, tol=1e-5, samples=1024,

@@ -1,4 +1,4 @@
-"""Periodic steady state (issue 3 item 1): against a long integration within 0.5 %, shooting on a
+"""Periodic steady state: against a long integration within 0.5 %, shooting on a
 lightly damped model, harmonic balance against integration, and the detection of period-2 and
 irregular responses (impact oscillator, a case found by brute-force integration)."""
 

@@ -1,4 +1,4 @@
-"""Resonance detection never counts irregular / period-2 steady states as a peak (issue 15 item 2)."""
+"""Resonance detection never counts irregular / period-2 steady states as a peak."""
 
 import numpy as np
 

@@ -80,7 +80,7 @@ def _german(text: str, *, unit_row: bool = False) -> bytes:
 
 def test_german_locale_upload_is_diagnosed_as_uploaded(client):
     """A ';' / ',' upload (with a unit row) is re-read by the diagnosis with its own delimiter and decimal
-    mark: the same effect and gaps as the plain file (issue 14 item 7)."""
+    mark: the same effect and gaps as the plain file."""
     truth = json.loads(DYN.with_suffix(".truth.json").read_text())
     ds = _upload(client, DYN, "dynamic_stiffness", _german(DYN.read_text(), unit_row=True), delimiter=";",
                  decimal=",", unit_row="true")

@@ -1,4 +1,4 @@
-"""Job `engine-start` (issue 15 item 7): the result equals the core's, bad input is a 422 naming the
+"""Job `engine-start`: the result equals the core's, bad input is a 422 naming the
 field, a running start can be cancelled."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""OIDC bearer JWTs (issue 18 item 1, optional part): checked against a JWKS file made here with a
+"""OIDC bearer JWTs (optional part): checked against a JWKS file made here with a
 locally generated key (no identity provider, no network). Valid tokens sign in (user from `sub`, admin
 from a group claim); expired ones, other audiences or issuers, unknown keys, `none` and HMAC tokens
 signed with the public key (algorithm confusion) are refused."""

@@ -148,7 +148,7 @@ def test_hysteresis_doc_example(client):
         t0 = (max(lp["torque_Nm"]) - min(lp["torque_Nm"])) / 2
         assert m["complex_stiffness_Nm_per_deg"] == pytest.approx(t0 / 40, rel=1e-3)
         assert lp["steady"]["kind"] == "periodic" and lp["steady"]["converged"]
-        # drive work and loop area side by side, and where the drive work goes (issue 15 item 5)
+        # drive work and loop area side by side, and where the drive work goes
         eb = lp["energy_balance"]
         assert eb["drive_work_J"] == lp["drive_work_J"] > 0
         assert abs(eb["closure_error"]) < 5e-3

@@ -1,4 +1,4 @@
-"""The analysis views against the server's real endpoints (issue 7, items 2–4): mode shapes and the
+"""The analysis views against the server's real endpoints (items 2–4): mode shapes and the
 Campbell diagram recompute as inputs change; dynamic stiffness, order tracks and the torque observer
 run as jobs with a progress bar and draw their results. Screenshots land in artifacts/screenshots/."""
 
@@ -40,7 +40,7 @@ def test_modes_view_draws_the_servers_modes_and_follows_the_speed(dash, server, 
     # the view follows the panel's speed: the panel at the reference's 2000 rpm
     open_view(dash, "modes", "preset=driveline-4cyl&p.speed=2000")
     wait_traces(dash, MODES_PLOT, 1)
-    # the view's default friction state is sliding (issue 15)
+    # the view's default friction state is sliding
     ref = _post(server, "/api/modes", {"model": {"preset": "driveline-4cyl", "parameters": {}}, "speed_rpm": 2000,
                                        "friction": "sliding"})
     names = [t["name"] for t in traces(dash, MODES_PLOT)]

@@ -1,4 +1,4 @@
-"""The dashboard in a real browser against the real server (issue 7, item 4).
+"""The dashboard in a real browser against the real server (item 4).
 
 Each test opens the page fresh; screenshots of every test are kept in artifacts/screenshots/."""
 

@@ -1,4 +1,4 @@
-"""The Diagnosis view for a test-rig engineer (issue 14 item 7): upload the shipped rig tests, say the model
+"""The Diagnosis view for a test-rig engineer: upload the shipped rig tests, say the model
 already has Coulomb friction, run the diagnosis, and read the verdict, the named effect with its parameters
 and a loop per test — with no raw objects, null, undefined or NaN anywhere in the view's text.
 

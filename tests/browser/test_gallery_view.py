@@ -1,4 +1,4 @@
-"""The gallery page (issue 9 item 3) in a real browser against the real server: the figures of a paper
+"""The gallery page in a real browser against the real server: the figures of a paper
 drawn from the static gallery files with caption, source and parameters; the table of the papers'
 numbers; the button that opens the same case in the main views."""
 

@@ -1,4 +1,4 @@
-"""Sign-in of the dashboard against `dmflab serve --auth token` in a real browser (issue 18 item 1):
+"""Sign-in of the dashboard against `dmflab serve --auth token` in a real browser:
 the sign-in form when the API answers 401, a refused token, the token kept in sessionStorage (never
 localStorage) and sent as the Bearer header, the user's name and sign-out, a job followed by polling."""
 

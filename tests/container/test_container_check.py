@@ -1,4 +1,4 @@
-"""The containerised deployment, built and run for real (issue 8): `.ci/container-check.sh`.
+"""The containerised deployment, built and run for real: `.ci/container-check.sh`.
 
 The script lints docker/Dockerfile (hadolint), validates docker/compose.yaml, makes a Debian base
 image (mmdebstrap + podman import: no registry is reachable from these machines), builds the image,

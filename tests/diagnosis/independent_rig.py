@@ -1,4 +1,4 @@
-"""An independent torsion-rig measurement generator for the discrepancy workflow (issue 14 item 6).
+"""An independent torsion-rig measurement generator for the discrepancy workflow.
 
 It shares no code with ``dmflab`` (numpy only, its own element laws and its own time stepping) so that
 ``dmflab.diagnosis.diagnose`` can be checked against data it did not make itself ("oracles from

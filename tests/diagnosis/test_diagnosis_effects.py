@@ -83,7 +83,7 @@ def test_fractional_closed_form_is_002_steady_state():
     assert np.allclose(T, 2.0 * w ** 0.5 * 0.1 * np.sin(2 * math.pi * g.phase + math.pi / 4), atol=1e-9)
 
 
-# ------------------------------------------------------------------ presliding friction (issue 14 item 1)
+# ------------------------------------------------------------------ presliding friction
 PRE = dict(P, **{"friction.compliance_deg_per_Nm": 0.01})
 
 

@@ -1,4 +1,4 @@
-"""Measurement formats of the workflow (issue 5 item 3): reduction and errors naming row and column."""
+"""Measurement formats of the workflow: reduction and errors naming row and column."""
 
 import math
 

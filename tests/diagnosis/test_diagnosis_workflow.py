@@ -1,4 +1,4 @@
-"""The discrepancy workflow on data in which the effect is hidden (issue 5 item 5).
+"""The discrepancy workflow on data in which the effect is hidden.
 
 Measurements come from a richer model (the baseline plus one hidden effect, parameters randomised)
 simulated by the core with noise (dmflab.diagnosis.synthetic). The workflow must name the hidden
@@ -29,7 +29,7 @@ def check_named(rep, truth):
         return
     assert rep.effects_added == (hidden,), rep.effects_added          # nothing spurious added after it
     # the gap at least halves — or ends at the noise floor: with the friction's presliding compliance
-    # in the baseline (issue 14) a hidden stiction leaves little above the noise to remove
+    # in the baseline a hidden stiction leaves little above the noise to remove
     assert rep.gap_after <= 0.5 * rep.gap_before or rep.gap_after <= 1.1 * rep.gap_noise, (
         rep.gap_before, rep.gap_after, rep.gap_noise)
     for k, v in truth["values"].items():

@@ -1,4 +1,4 @@
-"""Dynamic-stiffness tables from the independent generator (issue 14 items 2, 4, 5 for tables).
+"""Dynamic-stiffness tables from the independent generator (5 for tables).
 
 The loops come from tests/diagnosis/independent_rig.py (no dmflab code: its own friction stepping,
 fractional steady state, out-of-vocabulary rate); k_dyn and the lag angle are taken from each loop

@@ -1,5 +1,5 @@
 """The independent rig generator (tests/diagnosis/independent_rig.py) against closed forms, and the
-discrepancy workflow on its data (issue 14 item 6).
+discrepancy workflow on its data.
 
 Fast set: the generator's element laws and time stepping against closed forms (Jenkins and viscous loop
 areas, the Dahl loop's peak, LuGre step halving, periodicity of the record), that it imports nothing from

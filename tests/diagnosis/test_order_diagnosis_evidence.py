@@ -1,4 +1,4 @@
-"""Order-track diagnosis on its own evidence (issue 14 items 2, 4, 5; docs/diagnosis.md "Order tracks").
+"""Order-track diagnosis on its own evidence (docs/diagnosis.md "Order tracks").
 
 An effect is named only when its defining parameter's 95 % interval (Wald, or the profile likelihood
 on the response surface where that is not finite or the value sits at a bound) excludes the value at

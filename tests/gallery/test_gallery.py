@@ -1,4 +1,4 @@
-"""The validation gallery (issue 9): every example runs in fast mode and reproduces the papers' numbers
+"""The validation gallery: every example runs in fast mode and reproduces the papers' numbers
 within the tolerances of dmflab.gallery's reference table (the papers' values, typed in from the
 papers — never from a run). Rows marked expected 'fail' are known, explained non-reproductions
 (docs/gallery.md): they xfail strictly, so a change that makes them pass is noticed too."""

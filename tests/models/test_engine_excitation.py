@@ -1,4 +1,4 @@
-"""Cylinder-pressure engine torque: sense checks and cylinder-to-cylinder variation (issue 15 item 8).
+"""Cylinder-pressure engine torque: sense checks and cylinder-to-cylinder variation.
 
 The closed forms are computed here independently of the series code: the cycle torque is summed in the
 angle domain from one cylinder's curve (shifted on the grid by its firing place), its half-order

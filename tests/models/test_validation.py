@@ -1,4 +1,4 @@
-"""Bad input gets a clear error naming the parameter and the rule (issue 2 item 5)."""
+"""Bad input gets a clear error naming the parameter and the rule."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Centrifugal pendulum absorber with exact path kinematics (elements.CentrifugalPendulum, issue 15 item 1).
+"""Centrifugal pendulum absorber with exact path kinematics (elements.CentrifugalPendulum).
 
 Closed forms: small-swing order n = sqrt(R/ℓ) on a carrier held at speed; the circular path's order
 falls with amplitude as the plain pendulum's (ℓ·φ̈ = −R·Ω²·sin φ, period 4·K(sin(φ0/2))/(n·Ω), checked

@@ -1,4 +1,4 @@
-"""One contact law across the whole stiffness range (issue 15 item 4).
+"""One contact law across the whole stiffness range.
 
 A ContactSpring is compliant (Kelvin–Voigt, force clipped at zero) below assembly.RIGID_CONTACT_RATE
 and a unilateral constraint with impacts above it; the rigid contact's restitution is the compliant

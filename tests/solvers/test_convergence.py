@@ -1,4 +1,4 @@
-"""Step halving and tolerance tightening change results by less than 0.1 % (issue 2)."""
+"""Step halving and tolerance tightening change results by less than 0.1 %."""
 
 import numpy as np
 import pytest
@@ -22,7 +22,7 @@ def rel_change(a, b, names):
 
 # the gear meshes' backlash impacts of the driveline need a tighter tolerance for 0.1 %; so do the
 # heavy-duty caps, which rattle between the lugs with the contacts' restitution (0.86 at the preset's
-# ζ = 0.05, issue 15 item 4): at rtol 1e-6 a bounce sequence resolved otherwise moves the secondary
+# ζ = 0.05): at rtol 1e-6 a bounce sequence resolved otherwise moves the secondary
 # speed by 0.24 % (sliding-shoe) / 0.21 % (rig) of its range, at 1e-7 by 0.12 % / 0.007 %, at 1e-8 by
 # 9e-6 / 7e-6 (957 vs 913 impacts in 0.3 s at 1e-6 vs 1e-9)
 LOOSE_RTOL = {"driveline-4cyl": 1e-7, "heavy-duty-sliding-shoe": 1e-8, "heavy-duty-rig": 1e-8}

@@ -1,4 +1,4 @@
-"""Energy balance over a run with friction: input work = stored + dissipated within 0.5 % (issue 2)."""
+"""Energy balance over a run with friction: input work = stored + dissipated within 0.5 %."""
 
 import numpy as np
 import pytest

@@ -104,7 +104,7 @@ def test_jenkins_limits_torque():
 
 
 def test_load_change_under_stick_slip_does_not_chatter_to_a_halt():
-    """Regression (found by the gallery, issue 9): arc-spring-5-mass at 800 rpm with engine and clutch
+    """Regression (found by the gallery): arc-spring-5-mass at 800 rpm with engine and clutch
     torque stepping 60 → 140 → 60 N·m over 30 ms plus a ±30 N·m 2nd order used to cut every step at a
     stick/slip change (over a million events before t = 0.8 s). The chattering guard takes such steps
     whole; the result must still converge with the tolerance."""

@@ -1,5 +1,5 @@
 """The compiled kernel and integrators agree with the independent plain-Python/solve_ivp reference
-within 0.5 % on every preset (issue 2). Agreement is measured per state, relative to the state's
+within 0.5 % on every preset. Agreement is measured per state, relative to the state's
 range over the run."""
 
 import numpy as np

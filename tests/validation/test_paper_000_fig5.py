@@ -1,4 +1,4 @@
-"""000 Fig 5 analogue (issue 3): the heavy-duty model with its primary driven by the rig's
+"""000 Fig 5 analogue: the heavy-duty model with its primary driven by the rig's
 2nd-order joint motion (joint angles 3–15°, 100–1200 rpm): the 2nd-order track of the relative
 displacement has its resonance between 330 and 520 rpm (000 measured about 400 rpm at 14–15°)."""
 

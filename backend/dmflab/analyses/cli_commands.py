@@ -1,4 +1,4 @@
-"""CLI commands of the analyses (issue 3 item 8): engineering-unit options, one JSON object out."""
+"""CLI commands of the analyses: engineering-unit options, one JSON object out."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Dynamic stiffness and lag angle sweeps (002 §4.2, SAE J1085; issue 3 item 3).
+"""Dynamic stiffness and lag angle sweeps (002 §4.2, SAE J1085).
 
 For each pretwist Θ and amplitude θ0 (002 Tables 2 and 5: Θ = 5°, 20°; θ0 = 2.5°, 3.5°, 5°) the
 frequency is swept (1–30 Hz); every point is a steady-state loop on the torsion rig, warm-started

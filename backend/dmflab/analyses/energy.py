@@ -1,4 +1,4 @@
-"""Energy balance of a periodic steady state per element group (issue 15 item 5).
+"""Energy balance of a periodic steady state per element group.
 
 Over one period T of a periodic response every stored energy returns to its value — the kinetic
 energy ½·Σ J·φ̇² (rotating frame), the springs' potential, the LuGre bristles' and the Jenkins

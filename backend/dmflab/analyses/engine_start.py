@@ -1,4 +1,4 @@
-"""Engine start and stop through the DMF resonance (issue 15 item 7).
+"""Engine start and stop through the DMF resonance.
 
 The classic DMF load case: a start (the starter cranks the engine through the ring gear, injection
 begins after crank/cam synchronisation, the engine runs up to idle under an idle-speed governor) and
@@ -245,8 +245,7 @@ def start_model(preset: str = "arc-spring-5-mass", *, case: str = "start", setti
     elements = tuple(e for e in full.elements if set(e.nodes()) <= keep)
     # The linear (small-swing) absorber has no travel limit; near standstill its centrifugal stiffness
     # vanishes and the equivalent inertia spins freely (the stop diverged with it). A real pendulum
-    # hits its stops there: ±`absorber_travel` equivalent twist (≈ ±50° of pendulum angle, issue 15
-    # item 1). The nonlinear CentrifugalPendulum has its own stops and gets none.
+    # hits its stops there: ±`absorber_travel` equivalent twist (≈ ±50° of pendulum angle). The nonlinear CentrifugalPendulum has its own stops and gets none.
     for e in full.elements:
         if isinstance(e, PendulumAbsorber) and set(e.nodes()) <= keep:
             j_b = next(i.inertia for i in inertias if i.name == e.b)
@@ -274,7 +273,7 @@ def start_model(preset: str = "arc-spring-5-mass", *, case: str = "start", setti
         torques += (SpeedLoad(node=drag_node, c1=s.gearbox_drag),)
     model = Model(name=f"{preset}:{case}", inertias=inertias, elements=elements, torques=torques, speed=0.0,
                   root="primary", centrifugal="absolute",
-                  description=f"{preset} with the gearbox in neutral, engine {case} (issue 15 item 7)")
+                  description=f"{preset} with the gearbox in neutral, engine {case}")
     return model, eng
 
 

@@ -1,4 +1,4 @@
-"""`dmflab engine-start`: engine start or stop through the DMF resonance (issue 15 item 7)."""
+"""`dmflab engine-start`: engine start or stop through the DMF resonance."""
 
 from __future__ import annotations
 

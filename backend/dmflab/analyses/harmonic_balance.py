@@ -1,4 +1,4 @@
-"""Harmonic balance with alternating frequency/time (AFT) for smooth models (issue 3 item 1).
+"""Harmonic balance with alternating frequency/time (AFT) for smooth models.
 
 The free nodes' angles are truncated Fourier series of the forcing frequency ω,
     φ_i(t) = a_i0 + Σ_{k=1..H} a_ik·cos(kωt) + b_ik·sin(kωt),

@@ -1,4 +1,4 @@
-"""Hysteresis loops (torque against relative twist) and their metrics (issue 3 item 2; 002 §4.2).
+"""Hysteresis loops (torque against relative twist) and their metrics (002 §4.2).
 
 Metrics of a loop traversed once:
     loop area                    A = |∮ T dθ| of the measured torque against the twist [J]. It is

@@ -1,5 +1,4 @@
-"""Linearisation, modes, Campbell diagram and analytic complex stiffness (issue 3 items 3 and 6;
-issue 15 item 6).
+"""Linearisation, modes, Campbell diagram and analytic complex stiffness.
 
 Linearising a DMF is not unique (003 §4): it depends on the friction state and on which stiffness of
 the non-linear springs is used. `linearize` states both:

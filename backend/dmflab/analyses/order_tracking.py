@@ -1,4 +1,4 @@
-"""Order tracks: harmonic content of speeds, twists and torques against engine speed (issue 3 item 4).
+"""Order tracks: harmonic content of speeds, twists and torques against engine speed.
 
 Extraction
     least_squares_orders — 003 eqs 9–12: y(t_n) = Σ_p x_p·e^{i·p·Ω0·t_n} + r(t_n), x = (AᴴA)⁻¹Aᴴy,

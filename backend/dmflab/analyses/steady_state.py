@@ -1,4 +1,4 @@
-"""Periodic steady state: the basis of loops, sweeps and order tracks (issue 3 item 1).
+"""Periodic steady state: the basis of loops, sweeps and order tracks.
 
 Two ways to the periodic response y(t + T) = y(t) of a periodically forced model:
 

@@ -1,4 +1,4 @@
-"""CLI commands of the calibration (issue 4 item 6): `calibrate` and `parameter-study`, --json."""
+"""CLI commands of the calibration: `calibrate` and `parameter-study`, --json."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Calibration against measured targets of a preset: torsion-rig loops and dynamic-stiffness tables
-(issue 4 items 2–3, the residuals behind the API's `calibration` job and `identify`).
+(the residuals behind the API's `calibration` job and `identify`).
 
 A target is a dict:
   kind "loop":              twist_deg, torque_Nm (one measured loop, arrays), frequency [Hz],

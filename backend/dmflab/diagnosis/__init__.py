@@ -1,4 +1,4 @@
-"""Discrepancy workflow (issue 5): find where simulation and measurement disagree, name the missing
+"""Discrepancy workflow: find where simulation and measurement disagree, name the missing
 effect, add it to the model and show the gap shrink. See docs/diagnosis.md.
 
     from dmflab.diagnosis import diagnose

@@ -1,4 +1,4 @@
-"""`dmflab diagnose MEASURED.csv --baseline EFFECT[,EFFECT...] --json` (issue 5 item 4)."""
+"""`dmflab diagnose MEASURED.csv --baseline EFFECT[,EFFECT...] --json`."""
 
 from __future__ import annotations
 
@@ -91,5 +91,5 @@ def _print(out):
     print(f"({out['elapsed_s']:.1f} s)")
 
 
-register("diagnose", "find where simulation and measurement disagree, name the missing effect, add it (issue 5)",
+register("diagnose", "find where simulation and measurement disagree, name the missing effect, add it",
          _args, _run)

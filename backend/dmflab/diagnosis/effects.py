@@ -1,4 +1,4 @@
-"""Effect library of the discrepancy workflow (issue 5 item 1) and the torsion-rig model they compose.
+"""Effect library of the discrepancy workflow and the torsion-rig model they compose.
 
 A rig model is "a linear spring plus a set of effects" between the driven side (primary) and the
 held side (secondary) of a DMF on the torsion rig (002 §4.1, 001 §III). Each effect is an element of
@@ -202,7 +202,7 @@ EFFECTS: dict[str, Effect] = {
     )
 }
 
-#: the presliding compliance every friction effect carries (issue 14 item 1): one contact law for the
+#: the presliding compliance every friction effect carries: one contact law for the
 #: rig's whole friction torque, Dahl's (1968) in its general form
 #:     dT_f/dθ = σ0·|e|^α·sgn e,   e = 1 − T_f·sgn(θ̇)/g,   σ0 = 1/C
 #: g the friction capacity (the sum of the friction effects' torques, with stiction's Stribeck term),
@@ -228,7 +228,7 @@ FRICTION = Effect(
     source="Dahl 1968 (general form), 000 eq 1 (LuGre σ0), Jenkins elasto-plastic element",
     signature="rounded friction reversal",
 )
-#: a torsion rig's angle-sensor offset [°] (issue 14 item 3): the true twist is the measured one minus
+#: a torsion rig's angle-sensor offset [°]: the true twist is the measured one minus
 #: it; fitted only with effects that depend on the twist itself (for the others it is a constant
 #: torque per test, which the per-test torque offsets already carry)
 NUISANCE = Effect(
@@ -242,7 +242,7 @@ NUISANCE = Effect(
 FRICTION_EFFECTS = ("coulomb_friction", "centrifugal_friction", "angle_dependent_friction", "stiction")
 ANGLE_EFFECTS = ("clearance", "stiffening_stage", "angle_dependent_friction")
 
-#: the issue's vocabulary (issue 5 item 1); EFFECTS adds spring_mass ("a missing inertia")
+#: the workflow's vocabulary; EFFECTS adds spring_mass ("a missing inertia")
 ISSUE_VOCABULARY = (
     "viscous_damping",
     "coulomb_friction",

@@ -1,4 +1,4 @@
-"""95 % intervals of fitted parameters that an engineer can quote (issue 14 item 2).
+"""95 % intervals of fitted parameters that an engineer can quote.
 
 Wald intervals x ± t·σ come from the Gauss–Newton covariance s²·(JᵀJ)⁻¹ over the parameters that are
 free (not at a bound), with s² = max(1, χ²/dof): a fit worse than the noise widens the interval, a

@@ -38,7 +38,7 @@ column `amplitude_std` (relative), else from the scatter of ln A about a quadrat
 track with the worst point left out (pooled), at least 0.2 %. Gap: RMS relative amplitude error on held-out speeds
 (folds over interleaved speeds).
 
-(d) Naming on its own evidence (issue 14 item 2). A candidate is significant by the workflow's χ²
+(d) Naming on its own evidence. A candidate is significant by the workflow's χ²
 rule, and named only when its defining parameters' 95 % intervals exclude the value at which it
 vanishes (workflow.own_evidence, VANISHING; a stage's knee must lie inside the loads' mean DMF twists).
 The interval is Wald (the surface fit's Jacobian) where finite and off the surface's bounds, else the
@@ -59,7 +59,7 @@ naming threshold, and the best-screening one in any case, gets its surfaces rebu
 top of the current model, then the same rules. In that step the first effect's parameters stay at their all-data fit (for the current model
 and the candidates alike); the damping and the new candidate are refitted per fold.
 
-Verdict (issue 14 item 5): workflow.verdict_for on the final model's held-out reduced χ², the tracks
+Verdict: workflow.verdict_for on the final model's held-out reduced χ², the tracks
 (load, signal, order) as tests and the low/mid/high thirds of the speed range as regions
 (extras `verdict`, `verdict_detail`).
 

@@ -1,4 +1,4 @@
-"""The discrepancy workflow on torsion-rig tests (issue 5 item 2, format (i)); see docs/diagnosis.md.
+"""The discrepancy workflow on torsion-rig tests (format (i)); see docs/diagnosis.md.
 
 Residuals are phase-bin means: r_ik = (T_model,ik − T_meas,ik)·√n_ik/σ_i (n_ik samples in bin k of test
 i, σ_i the test's torque noise), so that Σ r² is a χ² with about one degree of freedom per bin when the
@@ -67,7 +67,7 @@ class RigProblem:
             th_min=float(min(abs(t.pretwist_deg) - t.amplitude_deg for t in ts)),
         )
 
-    #: nuisance terms of a real rig (issue 14 item 3): the friction's presliding compliance is part of
+    #: nuisance terms of a real rig: the friction's presliding compliance is part of
     #: every friction effect, the angle-sensor offset comes with the twist-dependent effects, and a
     #: torque-sensor offset per test is projected out of every residual (variable projection: for a
     #: given model the best offset of test i is the count-weighted mean of measured − model)
@@ -91,7 +91,7 @@ class RigProblem:
         return max(0.0, self.ctx.th_min), self.ctx.th_max
 
     def nuisance_report(self, effects, values) -> dict:
-        """The rig's nuisance terms of the final model (issue 14 item 3), per test by test_id."""
+        """The rig's nuisance terms of the final model, per test by test_id."""
         from .intervals import interval_table
 
         ids = [t.test_id for t in self.data.tests]

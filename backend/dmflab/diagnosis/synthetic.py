@@ -1,4 +1,4 @@
-"""Measurements with a hidden effect (issue 5 item 5): simulate a richer model with the core, add noise.
+"""Measurements with a hidden effect: simulate a richer model with the core, add noise.
 
 The richer model is the baseline (a linear spring plus the baseline effects) plus one hidden effect,
 each parameter drawn at random within a range that makes the effect matter at the test plan's

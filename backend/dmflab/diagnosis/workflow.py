@@ -1,4 +1,4 @@
-"""diagnose(): calibrate, localise, rank, name, add — and report (issue 5 item 2; docs/diagnosis.md).
+"""diagnose(): calibrate, localise, rank, name, add — and report (docs/diagnosis.md).
 
 Decision rule (step d). N = number of phase bins (residuals) in the data, χ²_cv the held-out χ² of a
 model (each test predicted by a fit to the other folds), p the number of parameters a candidate adds:
@@ -123,7 +123,7 @@ def significance(cur_chi2: float, cand_chi2: float, N: int) -> float:
     return (cur_chi2 - cand_chi2) / max(1.0, cand_chi2 / N)
 
 
-#: the value at which each effect vanishes, per defining parameter (issue 14 item 2): an effect is
+#: the value at which each effect vanishes, per defining parameter: an effect is
 #: named only when the 95 % interval of every one of these excludes its vanishing value(s)
 VANISHING = {
     "viscous_damping.damping_Nms_per_deg": (0.0,),
@@ -183,7 +183,7 @@ def chi2_limit(N: int) -> float:
 def verdict_for(
     *, reduced_chi2: float, N: int, named: bool, gap_after: float, gap_noise: float, worst_tests=(), worst_regions=()
 ) -> dict:
-    """The report's verdict (issue 14 item 5): 'explained' when the final model's held-out reduced χ²
+    """The report's verdict: 'explained' when the final model's held-out reduced χ²
     is within chi2_limit(N); otherwise 'partly explained' (something was named, misfit remains) or
     'not explained' (nothing named, misfit remains), with where the misfit is."""
     limit = chi2_limit(N)
@@ -315,7 +315,7 @@ def diagnose_rig(data: RigDataset, *, baseline=(), **kw) -> DiagnosisReport:
     return run_workflow(RigProblem(data), baseline=baseline, **kw)
 
 
-#: nested candidates (issue 14 item 2): the first contains the second as a special case (fractional
+#: nested candidates: the first contains the second as a special case (fractional
 #: damping of order 1 is viscous damping; stiction with ΔT = 0 is Coulomb friction) and is named over
 #: it only when its extra parameters are significant on top of it
 NESTS = {"fractional_damping": "viscous_damping", "stiction": "coulomb_friction"}

@@ -1,4 +1,4 @@
-"""The validation gallery's reference table (issue 9): each number the papers report, with a tolerance.
+"""The validation gallery's reference table: each number the papers report, with a tolerance.
 
 `reference.json` holds one row per reported quantity — the paper's value and wording, the unit, the
 key under which a gallery script (examples/paper_NNN.py) reports DMF Lab's value, how the two are

@@ -347,7 +347,7 @@ class JobManager:
             try:
                 fut = asyncio.wrap_future(self.executor.submit(worker.run_job, a.kind, a.payload, str(a.dir), deadline))
             except Exception as exc:  # noqa: BLE001
-                # the executor's text may name a scheduler address or a path: the log has it (issue 18 item 8)
+                # the executor's text may name a scheduler address or a path: the log has it
                 log.error("job %s: the executor refused it", jid, exc_info=exc)
                 self._spawn(self._finish(jid, "failed", problem("executor-error", "Job could not start",
                                                                 "the executor refused the job; the server log "

@@ -35,7 +35,7 @@ def init_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         # computations yield the CPU to the server's event loop: health and cheap answers stay fast
-        # while every core computes (issue 18 item 4)
+        # while every core computes
         os.nice(WORKER_NICE)
     except OSError:
         pass

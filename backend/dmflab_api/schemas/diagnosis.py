@@ -1,4 +1,4 @@
-"""The `diagnose` job: the discrepancy workflow (issue 5, docs/diagnosis.md) on a measured dataset."""
+"""The `diagnose` job: the discrepancy workflow (docs/diagnosis.md) on a measured dataset."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-// Engine start / stop through the DMF resonance (job kind `engine-start`, issue 15 item 7): speeds and
+// Engine start / stop through the DMF resonance (job kind `engine-start`): speeds and
 // the DMF twist against time, the resonance crossing marked (predicted speed from the linear DMF mode,
 // observed time and speed at the largest twist envelope), the block (end stop) angle drawn.
 

@@ -1,4 +1,4 @@
-// Gallery figures (issue 9): the examples' JSON (examples/paper_NNN.py, copied to frontend/gallery/ by
+// Gallery figures: the examples' JSON (examples/paper_NNN.py, copied to frontend/gallery/ by
 // examples/gallery_table.py --dashboard) to plotly figures, and the reference table's rows to table rows.
 // Pure: data in, {data, layout} out.
 

@@ -11,7 +11,7 @@ const num = (x) => (typeof x === 'number' && Number.isFinite(x) ? x : null);
 /**
  * Normalise to {nodes[], modes: [{index, modal_frequency_Hz, damped_frequency_Hz, undamped_frequency_Hz,
  * damping_ratio, shape[]}], friction, amplitudes_deg}; shapes scaled to max |x| = 1. A bare `frequency_Hz`
- * (servers before issue 15) was |λ|/2π: it is read as the modal frequency.
+ * (older servers) was |λ|/2π: it is read as the modal frequency.
  */
 export function normalizeModes(result) {
   if (!result) return { nodes: [], modes: [] };

@@ -94,7 +94,7 @@ export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision
 /**
  * Normalise a Campbell answer: {speed_rpm[], modes: [{name, frequency_Hz[]}], orders: [k]}. A track's
  * frequency_Hz is the modal frequency |λ|/2π (the server's modal_frequencies_Hz; a bare frequencies_Hz
- * of servers before issue 15 was the same quantity), damped_frequency_Hz[] Im λ/2π when given.
+ * of older servers was the same quantity), damped_frequency_Hz[] Im λ/2π when given.
  */
 export function normalizeCampbell(result, orders = []) {
   if (!result) return { speed_rpm: [], modes: [], orders };

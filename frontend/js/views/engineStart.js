@@ -1,4 +1,4 @@
-// Engine start / stop through the DMF resonance (job kind `engine-start`, issue 15 item 7): choose start or
+// Engine start / stop through the DMF resonance (job kind `engine-start`): choose start or
 // stop, the starter and fuel of the case, run; speeds and the DMF twist against time with the resonance
 // crossing marked, and the load case's figures (peak twist, block impacts, crossing speed).
 

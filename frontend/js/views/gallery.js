@@ -1,4 +1,4 @@
-// Gallery view (issue 9): the papers' figures reproduced by examples/paper_NNN.py, read from the static
+// Gallery view: the papers' figures reproduced by examples/paper_NNN.py, read from the static
 // files in frontend/gallery/ (no analysis request), each with caption, source, parameters and a button
 // that opens the same case in the main views; and the table of the papers' numbers against DMF Lab's.
 

@@ -1,7 +1,7 @@
 // Mode shapes (POST /api/modes): natural frequencies and shapes of the linearised model at a speed,
 // recomputed as the sliders move. The friction state is a control: stuck, sliding (the default: with
 // friction stuck the arc-spring DMF shows only its quasi-rigid mode, never the DMF resonance) or the
-// equivalent linearisation at a twist amplitude (describing functions, issue 15).
+// equivalent linearisation at a twist amplitude (describing functions).
 
 import { isAbort } from '../api.js';
 import { DataTable, numberField, PlotPanel, selectField } from '../components.js';

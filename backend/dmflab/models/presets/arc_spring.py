@@ -12,7 +12,7 @@ Reading of Table I: Φ_nom,i = 155°/6 (spring free length 155°), n_W,i = 45/6 
 With the stopper half widths of Table I the channel between the primary stoppers spans 160°, so the
 spring has 5° of free play, which we centre at rest.
 
-Default excitation (assumed, for the benchmark of issue 2): a mean engine torque with a 2nd-order
+Default excitation (assumed, for the core's performance benchmark, benchmarks/bench_core.py): a mean engine torque with a 2nd-order
 fluctuation on the primary at 6000 rpm; the secondary is held at the mean speed by a soft PI speed
 controller standing for the vehicle behind the clutch.
 """
@@ -45,7 +45,7 @@ PARAMETERS = (
     P(name="mu", value=0.1, unit="-", low=0.0, high=0.4, rule="nonnegative", source="001 Table I, eq 16", description="coefficient of friction spring/channel", group="friction"),
     P(name="Phi_dot_min", value=0.5, unit="rad/s", low=0.01, high=5.0, source="001 §V", description="Karnopp stick band Φ̇_min", group="friction"),
     P(name="stick_time", value=5e-4, unit="s", low=1e-5, high=1e-2, source="assumed (continuous form of 001's velocity reset)", description="time constant driving the slip speed to zero while stuck", group="friction"),
-    P(name="speed", value=6000.0, unit="rpm", low=0.0, high=8000.0, rule="nonnegative", si_scale=RPM, source="assumed (issue 2 benchmark)", description="mean engine speed", group="excitation"),
+    P(name="speed", value=6000.0, unit="rpm", low=0.0, high=8000.0, rule="nonnegative", si_scale=RPM, source="assumed (performance benchmark operating point)", description="mean engine speed", group="excitation"),
     P(name="T_mean", value=100.0, unit="N·m", low=-400.0, high=400.0, rule="any", source="assumed", description="mean engine torque", group="excitation"),
     P(name="T_2", value=100.0, unit="N·m", low=0.0, high=800.0, rule="nonnegative", source="assumed", description="2nd-order engine torque amplitude", group="excitation"),
     P(name="kp_load", value=2.0, unit="N·m·s/rad", low=0.1, high=100.0, source="assumed", description="vehicle-side speed controller, proportional gain", group="excitation"),

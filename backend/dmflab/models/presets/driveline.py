@@ -20,10 +20,10 @@ fundamental torsional mode (primary against the driveline on the soft stage) lie
 below 800 rpm in every engine order, as 003 §3 says it is placed.
 
 Four assumed values were chosen, with the former linear absorber (order 2.0, undamped, no travel
-limit), so that the model showed 003 §5's finding (issue 4 item 1, 2026-12-15): full-load imep 26 bar
+limit), so that the model showed 003 §5's finding (2026-12-15): full-load imep 26 bar
 (mean engine torque 41/92 N·m → 56/122 N·m at 20/40 % throttle, so that the high load works past
 the 15° knee, 90 N·m, and the low load below it), J_secondary 0.06 kg·m², DMF damping 3 N·m·s/rad and
-driveshaft damping 10 N·m·s/rad. Issue 15 found that this resonance came from the absorber: its mode,
+driveshaft damping 10 N·m·s/rad. A later review found that this resonance came from the absorber: its mode,
 tuned exactly to order 2, swung 55–85° of equivalent pendulum angle. The values were not re-tuned
 for the nonlinear absorber.
 
@@ -70,7 +70,7 @@ PARAMETERS = (
     P(name="throttle", value=0.4, unit="-", low=0.0, high=1.0, rule="fraction", source="003 §3 (20 % and 40 %)", description="throttle (fuel) position", group="excitation"),
     P(name="full_load_imep", value=26.0, unit="bar", low=5.0, high=30.0, si_scale=1e5, source="assumed (chosen with J_secondary, c_dmf, c_shaft: see the docstring)", description="indicated mean effective pressure at full throttle", group="engine"),
     P(name="engine_friction", value=10.0, unit="N·m", low=0.0, high=50.0, rule="nonnegative", source="assumed", description="mean engine friction torque", group="engine"),
-    P(name="misfire", value=0.0, unit="-", low=0.0, high=4.0, rule="nonnegative", source="issue 15 item 8 (0 = all cylinders fire)", description="misfiring cylinder 1–4 (its fuel cut: it only compresses and expands; orders 0.5, 1, 1.5 appear), 0 = none", group="engine"),
+    P(name="misfire", value=0.0, unit="-", low=0.0, high=4.0, rule="nonnegative", source="assumed (0 = all cylinders fire)", description="misfiring cylinder 1–4 (its fuel cut: it only compresses and expands; orders 0.5, 1, 1.5 appear), 0 = none", group="engine"),
     P(name="imep_factor_1", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (cylinder-to-cylinder IMEP variation of a passenger-car Diesel, ±2–10 %)", description="heat released in cylinder 1 relative to the others (half orders when ≠ 1)", group="engine"),
     P(name="imep_factor_2", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (as imep_factor_1)", description="heat released in cylinder 2", group="engine"),
     P(name="imep_factor_3", value=1.0, unit="-", low=0.9, high=1.1, rule="nonnegative", source="assumed (as imep_factor_1)", description="heat released in cylinder 3", group="engine"),
