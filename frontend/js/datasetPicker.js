@@ -188,3 +188,199 @@ export function mountDatasetManager(el, api) {
   refresh();
   return { el, refresh };
 }
+
+// ----- measured overlays: the mapped columns of one test, in the dashboard's engineering units
+
+/** The engineering unit each role is drawn in (the figures' axes; units.js's switch converts from there). */
+export const ENGINEERING_UNIT = { time: 's', angle: '°', torque: 'N·m', speed: 'rpm' };
+
+// unit spelling (lower case, spaces removed) -> [engineering unit, factor to it]
+const TO_ENGINEERING = {
+  's': ['s', 1], 'sec': ['s', 1], 'ms': ['s', 1e-3], 'min': ['s', 60],
+  'deg': ['°', 1], '°': ['°', 1], 'degree': ['°', 1], 'degrees': ['°', 1], 'rad': ['°', 180 / Math.PI], 'mrad': ['°', 0.18 / Math.PI],
+  'n·m': ['N·m', 1], 'nm': ['N·m', 1], 'n*m': ['N·m', 1], 'n.m': ['N·m', 1], 'knm': ['N·m', 1e3], 'kn·m': ['N·m', 1e3],
+  'rpm': ['rpm', 1], '1/min': ['rpm', 1], 'min^-1': ['rpm', 1], 'min-1': ['rpm', 1], 'u/min': ['rpm', 1],
+  // 1 rad/s = 30/π rev/min; a speed in Hz is revolutions per second here (the units switch's meaning)
+  'rad/s': ['rpm', 30 / Math.PI], 'hz': ['Hz', 1], 'rev/s': ['rpm', 60],
+  'n·m/°': ['N·m/°', 1], 'nm/deg': ['N·m/°', 1], 'n·m/deg': ['N·m/°', 1], 'nm/°': ['N·m/°', 1],
+  'n·m/rad': ['N·m/°', Math.PI / 180], 'nm/rad': ['N·m/°', Math.PI / 180],
+};
+
+/**
+ * {unit, factor} taking a column given in `unit` to the engineering unit of its quantity (° for angles,
+ * rpm for speeds, s for time, N·m/° for stiffnesses). `expect` is the unit the overlay needs: a column
+ * without a unit is taken to be in it; a unit of another quantity is an error naming the column.
+ */
+export function engineeringUnit(unit, expect, column = '') {
+  const key = String(unit ?? '').trim().toLowerCase().replace(/\s+/g, '');
+  if (key === '' || key === 'label') return { unit: expect, factor: 1 };
+  let hit = TO_ENGINEERING[key];
+  // a speed column in Hz: revolutions per second, 60 rpm each
+  if (hit && hit[0] === 'Hz' && expect === 'rpm') hit = ['rpm', 60];
+  if (!hit) throw new Error(`column ${column || '?'}: unit "${unit}" is not one the overlay can convert to ${expect}`);
+  if (expect && hit[0] !== expect) throw new Error(`column ${column || '?'} is in ${unit}, the overlay needs a ${expect} quantity`);
+  return { unit: hit[0], factor: hit[1] };
+}
+
+/** Values of `column` of `data` in the engineering unit `expect` (nulls stay null). */
+export function columnIn(dataset, data, column, expect) {
+  if (!column || !(column in data)) throw new Error(`the dataset has no column ${column || '(none mapped)'}; columns: ${Object.keys(data).join(', ')}`);
+  const { factor } = engineeringUnit((dataset.units || {})[column], expect, column);
+  return data[column].map((v) => (v === null || v === undefined ? null : v * factor));
+}
+
+/** The column mapped to `role` at upload (dataset.channels), or the first column matching `fallback`. */
+export function roleColumn(dataset, role, columns, fallback = null) {
+  const mapped = (dataset.channels || {})[role];
+  if (mapped && columns.includes(mapped)) return mapped;
+  return fallback ? columns.find((c) => fallback.test(c)) || null : null;
+}
+
+/** Legend text of one test: "run 2"; label columns are stored as codes 0, 1, … (readers.py): "test #1". */
+export function testText(dataset, column, test) {
+  if (!column || test === null || test === undefined || test === '') return '';
+  return (dataset.units || {})[column] === 'label' ? `${column} #${Number(test) + 1}` : `${column} ${test}`;
+}
+
+/** "measured: <dataset> <test>" without the prefix: the figures add "measured: ". */
+export function measuredName(dataset, column, test) {
+  const t = testText(dataset, column, test);
+  return t ? `${dataset.name} ${t}` : dataset.name;
+}
+
+/** A measured torsion-rig loop of one test: {twist_deg, torque_Nm} from the angle and torque roles. */
+export function measuredLoopOf(dataset, data) {
+  const cols = Object.keys(data);
+  const a = roleColumn(dataset, 'angle', cols, /^(?!pre_?twist)(?=.*(twist|angle|theta|winkel))/i);
+  const t = roleColumn(dataset, 'torque', cols, /torque|moment/i);
+  if (!a || !t) throw new Error(`needs an angle (twist) and a torque column; the dataset has ${cols.join(', ')}`);
+  return { twist_deg: columnIn(dataset, data, a, '°'), torque_Nm: columnIn(dataset, data, t, 'N·m'), twistColumn: a, torqueColumn: t };
+}
+
+/**
+ * First harmonic of x(t) at angular frequency ω by least squares, x ≈ c + a cos ωt + b sin ωt
+ * (the normal equations of the three basis functions; exact for a pure sinusoid, and it needs neither
+ * whole periods nor uniform sampling). Returns the phasor a − i·b as {re, im}: x = Re(X e^{iωt}) + c.
+ */
+export function firstHarmonic(t, x, omega) {
+  const M = [[0, 0, 0], [0, 0, 0], [0, 0, 0]];
+  const r = [0, 0, 0];
+  for (let i = 0; i < t.length; i++) {
+    if (!Number.isFinite(t[i]) || !Number.isFinite(x[i])) continue;
+    const f = [1, Math.cos(omega * t[i]), Math.sin(omega * t[i])];
+    for (let j = 0; j < 3; j++) { r[j] += f[j] * x[i]; for (let k = 0; k < 3; k++) M[j][k] += f[j] * f[k]; }
+  }
+  // Gaussian elimination with partial pivoting on the 3 × 3 system
+  for (let c = 0; c < 3; c++) {
+    let p = c;
+    for (let q = c + 1; q < 3; q++) if (Math.abs(M[q][c]) > Math.abs(M[p][c])) p = q;
+    [M[c], M[p]] = [M[p], M[c]]; [r[c], r[p]] = [r[p], r[c]];
+    if (Math.abs(M[c][c]) < 1e-300) throw new Error('too few samples for a first-harmonic fit');
+    for (let q = c + 1; q < 3; q++) { const m = M[q][c] / M[c][c]; for (let k = c; k < 3; k++) M[q][k] -= m * M[c][k]; r[q] -= m * r[c]; }
+  }
+  const s = [0, 0, 0];
+  for (let c = 2; c >= 0; c--) { let v = r[c]; for (let k = c + 1; k < 3; k++) v -= M[c][k] * s[k]; s[c] = v / M[c][c]; }
+  return { re: s[1], im: -s[2] };
+}
+
+/**
+ * Frequency [Hz] of a periodic signal from its crossings of the sample mean: over an even number m of
+ * crossing intervals (whole periods, so a mean biased by a partial period cancels), f = (m/2)/(t_m − t_0).
+ */
+export function crossingFrequency(t, x) {
+  const ok = t.map((_, i) => i).filter((i) => Number.isFinite(t[i]) && Number.isFinite(x[i]));
+  if (ok.length < 4) throw new Error('too few samples to tell the loop\'s frequency');
+  const mean = ok.reduce((s, i) => s + x[i], 0) / ok.length;
+  const at = [];
+  for (let j = 1; j < ok.length; j++) {
+    const a = x[ok[j - 1]] - mean;
+    const b = x[ok[j]] - mean;
+    // the crossing time by linear interpolation between the two samples
+    if ((a < 0 && b >= 0) || (a >= 0 && b < 0)) at.push(t[ok[j - 1]] + (t[ok[j]] - t[ok[j - 1]]) * (a / (a - b)));
+  }
+  const m = 2 * Math.floor((at.length - 1) / 2);
+  if (m < 2 || !(at[m] > at[0])) throw new Error('the loop\'s twist does not cross its mean over a whole period: no frequency');
+  return (m / 2) / (at[m] - at[0]);
+}
+
+/**
+ * Dynamic stiffness of one measured loop: k_T = T̂/θ̂ from the first harmonics of torque and twist at the
+ * loop's frequency, k_dyn = |k_T| cos ψ = Re k_T and lag ψ = arg k_T (002 eq 26; ψ > 0 when the torque
+ * leads the twist, i.e. the loop dissipates). θ in °, T in N·m, t in s → k in N·m/°, ψ in °.
+ * `frequency_Hz`: the rig's drive frequency if known, else estimated from the twist's mean-crossings.
+ */
+export function loopStiffness(t, twistDeg, torqueNm, frequency_Hz = null) {
+  const f = frequency_Hz || crossingFrequency(t, twistDeg);
+  const w = 2 * Math.PI * f;
+  const th = firstHarmonic(t, twistDeg, w);
+  const tq = firstHarmonic(t, torqueNm, w);
+  const den = th.re * th.re + th.im * th.im;
+  if (!(den > 0)) throw new Error('the twist has no first harmonic');
+  const re = (tq.re * th.re + tq.im * th.im) / den;
+  const im = (tq.im * th.re - tq.re * th.im) / den;
+  return { frequency_Hz: f, k_dyn_Nm_per_deg: re, lag_deg: Math.atan2(im, re) * 180 / Math.PI, amplitude_deg: Math.sqrt(den) };
+}
+
+const FREQ = /^(f|freq|frequency|frequenz)(_?hz)?$|freq/i;
+const KDYN = /k_?dyn|stiff|steifigkeit/i;
+const LAG = /lag|phase|psi|verlust/i;
+
+/**
+ * Measured k_dyn and lag against frequency. A dynamic_stiffness dataset: its frequency, k_dyn and lag
+ * columns (by name; k in N·m/° or N·m/rad, lag in ° or rad). A torsion_rig dataset with several tests (one
+ * loop per frequency, a time column): each test's loop reduced by loopStiffness; the test's frequency
+ * column (its mean) when there is one, else the twist's mean-crossings. Returns
+ * {frequency_Hz[], k_dyn_Nm_per_deg[], lag_deg[] | null, source: 'columns' | 'loops'}.
+ */
+export function measuredStiffness(dataset, data) {
+  const cols = Object.keys(data);
+  const tc = testColumn(dataset.columns || cols);
+  const f = cols.find((c) => c !== tc && FREQ.test(bareName(c)));
+  const k = cols.find((c) => KDYN.test(bareName(c)));
+  if (f && k) {
+    const lag = cols.find((c) => LAG.test(bareName(c)));
+    return { frequency_Hz: columnIn(dataset, data, f, 'Hz'), k_dyn_Nm_per_deg: columnIn(dataset, data, k, 'N·m/°'),
+      lag_deg: lag ? columnIn(dataset, data, lag, '°') : null, source: 'columns' };
+  }
+  const time = roleColumn(dataset, 'time', cols, /^(t|time|zeit)(_?s)?$/i);
+  let loop;
+  try { loop = measuredLoopOf(dataset, data); } catch { loop = null; }
+  if (!loop || !time) throw new Error(`needs frequency and k_dyn columns, or loops with time, angle and torque columns; the dataset has ${cols.join(', ')}`);
+  const t = columnIn(dataset, data, time, 's');
+  const tests = tc ? testsOf(data, tc) : [null];
+  const out = { frequency_Hz: [], k_dyn_Nm_per_deg: [], lag_deg: [], source: 'loops' };
+  for (const test of tests) {
+    const idx = test === null ? t.map((_, i) => i) : data[tc].map((v, i) => (v === test ? i : -1)).filter((i) => i >= 0);
+    const fk = f ? idx.map((i) => data[f][i]).filter(Number.isFinite) : [];
+    const given = fk.length ? fk.reduce((s, v) => s + v, 0) / fk.length : null;
+    const r = loopStiffness(idx.map((i) => t[i]), idx.map((i) => loop.twist_deg[i]), idx.map((i) => loop.torque_Nm[i]), given);
+    out.frequency_Hz.push(r.frequency_Hz); out.k_dyn_Nm_per_deg.push(r.k_dyn_Nm_per_deg); out.lag_deg.push(r.lag_deg);
+  }
+  const order = out.frequency_Hz.map((_, i) => i).sort((a, b) => out.frequency_Hz[a] - out.frequency_Hz[b]);
+  for (const key of ['frequency_Hz', 'k_dyn_Nm_per_deg', 'lag_deg']) out[key] = order.map((i) => out[key][i]);
+  return out;
+}
+
+/**
+ * Measured order amplitudes against speed (an order_tracks dataset): the speed role in rpm, and every
+ * other numeric column (not time, not the test column) as one track, angles in °, speeds in rpm, torques
+ * in N·m. Returns [{name, column, speed_rpm[], values[], unit}].
+ */
+export function measuredOrderTracks(dataset, data) {
+  const cols = Object.keys(data);
+  const sc = roleColumn(dataset, 'speed', cols, /speed|rpm|drehzahl/i);
+  if (!sc) throw new Error(`needs a speed column; the dataset has ${cols.join(', ')}`);
+  const speed = columnIn(dataset, data, sc, 'rpm');
+  const tc = testColumn(dataset.columns || cols);
+  const time = (dataset.channels || {}).time;
+  const out = [];
+  for (const c of cols) {
+    if (c === sc || c === tc || c === time || (dataset.units || {})[c] === 'label') continue;
+    const u = (dataset.units || {})[c] || '';
+    let conv;
+    try { conv = engineeringUnit(u, null, c); } catch { conv = { unit: u, factor: 1 }; }
+    out.push({ column: c, speed_rpm: speed, values: data[c].map((v) => (v === null ? null : v * conv.factor)), unit: conv.unit || u });
+  }
+  if (!out.length) throw new Error(`needs order amplitude columns besides the speed column ${sc}`);
+  return out;
+}

@@ -51,20 +51,22 @@ export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision
   const x = axisTitle('engine speed', 'rpm');
   tracks = tracks || [];
   runUp = runUp || [];
-  if (tracks.length === 0 && runUp.length === 0) return emptyFigure('no order track computed yet', { x, y: 'amplitude', uirevision });
+  measured = measured || [];
+  if (tracks.length === 0 && runUp.length === 0 && measured.length === 0) return emptyFigure('no order track computed yet', { x, y: 'amplitude', uirevision });
   const item = (t, kind) => {
     const { unit, factor } = signalDisplay(t.signal, t.unit);
     return { t, kind, unit, values: t.amplitude.map((v) => (typeof v === 'number' ? v * factor : v)) };
   };
   const items = [...tracks.map((t) => item(t, 'stepped')), ...runUp.map((t) => item(t, 'run-up'))];
-  const units = [...new Set(items.map((i) => i.unit))];
+  // a measured track in a unit no computed track has gets a panel of its own
+  const units = [...new Set([...items.map((i) => i.unit), ...measured.map((m) => m.unit)])];
   const keys = [...new Set(items.map((i) => trackKey(i.t)))];
   const domains = stackedDomains(units.length);
   const layout = baseLayout({ uirevision });
   units.forEach((u, i) => {
     // 'auto': a log axis when a panel's amplitudes span more than two decades (the gearbox tracks of 003
     // are two to three decades below the primary's and sat on the zero line of a linear axis)
-    const type = logY === 'auto' ? autoAxisType(items.filter((it) => it.unit === u).flatMap((it) => it.values)) : (logY === true || logY === 'log' ? 'log' : 'linear');
+    const type = logY === 'auto' ? autoAxisType([...items.filter((it) => it.unit === u).flatMap((it) => it.values), ...measured.filter((m) => m.unit === u).flatMap((m) => m.values)]) : (logY === true || logY === 'log' ? 'log' : 'linear');
     layout[i === 0 ? 'yaxis' : `yaxis${i + 1}`] = axis(axisTitle('order amplitude', u), { domain: domains[i], type, anchor: 'x' });
   });
   layout.xaxis = axis(x, { anchor: units.length === 1 ? 'y' : `y${units.length}` });
@@ -84,9 +86,9 @@ export function orderTrackFigure(tracks, { measured = [], runUp = [], uirevision
       line: runUpTrace ? { color: color(k), width: 1.5, dash: 'dot' } : { color: color(k), width: 2 },
     };
   });
-  measured.forEach((m) => {
+  measured.forEach((m, j) => {
     const gi = Math.max(0, units.indexOf(m.unit));
-    data.push({ type: 'scatter', mode: 'markers', name: `measured: ${m.name}`, x: m.speed_rpm, y: m.values, yaxis: gi === 0 ? 'y' : `y${gi + 1}`, marker: { color: MEASURED, size: 5 } });
+    data.push({ type: 'scatter', mode: 'markers', name: `measured: ${m.name}`, x: m.speed_rpm, y: finiteOnly(m.values), yaxis: gi === 0 ? 'y' : `y${gi + 1}`, marker: { color: MEASURED, size: 5, symbol: ['circle', 'x', 'diamond', 'square'][j % 4] }, meta: { measured: true } });
   });
   return { data, layout };
 }

@@ -7,6 +7,7 @@ import { clear, h, nextId } from '../dom.js';
 import { addPin, comparisonElement, makePin, onPinsChange, overlayTraces, pinnableTraces, pinsOf, removePin, updatePin } from '../pins.js';
 import { debounce } from '../timing.js';
 import { formatNumber, preferredUnit } from '../units.js';
+import { bareName, guessRoles, headerColumns, mappingProblem, measuredName, REQUIRED, ROLES, selectTest, testColumn, testsOf, testText } from '../datasetPicker.js';
 
 /** The view a plot panel sits in ("hysteresis" for a panel inside section.view-hysteresis) and its index there. */
 function panelPlace(panel) {
@@ -116,19 +117,33 @@ export function debouncedCompute(fn) {
 }
 
 /**
- * Measured data: a select of the server's datasets (optionally filtered by kind) plus an upload form
- * (file, kind, delimiter, decimal, unit row) posting to /api/datasets. onSelect(dataset|null).
+ * Measured data, one picker for every view: a select of the server's datasets (optionally filtered by
+ * kind), a per-test select when the dataset holds several tests (a test/run/case column,
+ * datasetPicker.js testColumn), and an upload form (file, kind, delimiter, decimal, unit row, and the
+ * column roles read from the file's header before it is sent) posting to /api/datasets.
+ * onSelect(dataset|null) on a choice of dataset; onData({dataset, data, test, testColumn, name}|null)
+ * once the chosen dataset's columns are loaded and on every choice of test (`data` is restricted to
+ * the test's rows; `name` is "<dataset> <test>" for the legend).
  */
 export class DatasetPicker {
-  constructor(ctx, { kinds = null, defaultKind = 'torsion_rig', label = 'measured data', onSelect = () => {}, selected = '' } = {}) {
+  constructor(ctx, { kinds = null, defaultKind = 'torsion_rig', label = 'measured data', onSelect = () => {}, onData = null, selected = '', test = '', onTest = () => {}, maxRows = 20000 } = {}) {
     this.ctx = ctx;
     this.kinds = kinds;
     this.onSelect = onSelect;
+    this.onData = onData;
+    this.onTest = onTest;
+    this.maxRows = maxRows;
     this.datasets = [];
     this.selectedId = selected || '';
+    this.test = test === null || test === undefined ? '' : String(test);
+    this.loaded = null; // {id, data}: the columns of the chosen dataset
     const sel = selectField({ label, field: 'dataset', value: '', choices: [['', 'none']], onChange: (v) => this.select(v) });
     this.select_ = sel.input;
     this.field = sel;
+    const testSel = selectField({ label: 'test', field: 'test', value: '', choices: [['', 'all rows']], onChange: (v) => { this.test = v; this.onTest(v); this.emit(); } });
+    this.testSelect = testSel.input;
+    this.testField = testSel;
+    this.testField.hidden = true;
     const fid = nextId('upload');
     this.file = h('input.input', { id: fid, type: 'file', accept: '.csv,.txt,.tsv,.mf4', dataset: { field: 'file' } });
     this.kind = h('select.input', { 'aria-label': 'dataset kind', dataset: { field: 'kind' } },
@@ -138,11 +153,46 @@ export class DatasetPicker {
     this.unitRow = h('input', { type: 'checkbox', 'aria-label': 'second header line has units', dataset: { field: 'unit_row' } });
     this.uploadBtn = h('button.btn.btn-small', { type: 'button', onclick: () => this.upload() }, 'Upload');
     this.uploadErr = h('div.field-error', { 'aria-live': 'polite' });
+    this.roles = h('div.ds-roles.js-picker-roles');
+    this.roleSelects = {};
+    this.columns = [];
+    this.file.addEventListener('change', () => this.readHeader());
+    this.delim.addEventListener('change', () => this.readHeader(false));
+    this.kind.addEventListener('change', () => this.drawRoles());
     this.uploadWrap = h('div.field.upload', { dataset: { field: 'file' } },
       h('label.field-label', { for: fid }, 'upload a CSV'),
       h('div.upload-row', {}, this.file, this.kind, this.delim, this.decimal, h('label.check', {}, this.unitRow, ' unit row'), this.uploadBtn),
-      this.uploadErr);
-    this.el = h('div.dataset-picker', {}, this.field, this.uploadWrap);
+      this.roles, this.uploadErr);
+    this.el = h('div.dataset-picker', {}, this.field, this.testField, this.uploadWrap);
+  }
+
+  /** The header of the chosen file: its columns and the roles guessed from their names (editable). */
+  async readHeader(guessDelimiter = true) {
+    const f = this.file.files && this.file.files[0];
+    this.columns = [];
+    if (f && !/\.mf4$/i.test(f.name)) {
+      const head = await f.slice(0, 64 * 1024).text();
+      if (guessDelimiter) {
+        const first = head.split(/\r?\n/, 1)[0] || '';
+        this.delim.value = [',', ';', '\t'].sort((a, b) => first.split(b).length - first.split(a).length)[0];
+        if (this.delim.value === ';' && /\d,\d/.test(head.split(/\r?\n/).slice(1, 3).join(' '))) this.decimal.value = ',';
+      }
+      this.columns = headerColumns(head, this.delim.value);
+    }
+    this.drawRoles();
+  }
+
+  drawRoles() {
+    clear(this.roles);
+    this.roleSelects = {};
+    if (!this.columns.length) return;
+    const guess = guessRoles(this.columns);
+    for (const role of ROLES) {
+      const need = (REQUIRED[this.kind.value] || []).includes(role);
+      this.roleSelects[role] = h('select.input', { 'aria-label': `${role} column`, dataset: { role } },
+        h('option', { value: '' }, need ? '— choose —' : 'none'), this.columns.map((c) => h('option', { value: bareName(c), selected: guess[role] === c }, c)));
+      this.roles.append(h('label.field', {}, h('span.field-label', {}, `${role}${need ? ' *' : ''}`), this.roleSelects[role]));
+    }
   }
 
   async refresh() {
@@ -163,15 +213,63 @@ export class DatasetPicker {
 
   current() { return this.datasets.find((d) => d.id === this.selectedId) || null; }
 
-  select(id) { this.selectedId = id || ''; this.onSelect(this.current()); }
+  select(id) {
+    if ((id || '') !== this.selectedId) this.test = '';
+    this.selectedId = id || '';
+    this.onSelect(this.current());
+    if (this.onData) this.load();
+  }
+
+  /** Load the chosen dataset's columns (once per dataset), offer its tests, and hand the chosen test on. */
+  async load() {
+    const d = this.current();
+    if (!d) { this.loaded = null; this.testField.hidden = true; this.onData(null); return; }
+    try {
+      if (!this.loaded || this.loaded.id !== d.id) {
+        const r = await this.ctx.api.datasetData(d.id, { maxRows: this.maxRows });
+        if (this.selectedId !== d.id) return; // another dataset was chosen meanwhile
+        this.loaded = { id: d.id, data: r.columns };
+      }
+    } catch (err) {
+      this.loaded = null;
+      this.uploadErr.textContent = `could not read the dataset ${d.name}: ${err.message}`;
+      this.onData(null);
+      return;
+    }
+    const tc = testColumn(d.columns || Object.keys(this.loaded.data));
+    const tests = tc ? testsOf(this.loaded.data, tc) : [];
+    clear(this.testSelect);
+    this.testSelect.append(h('option', { value: '' }, 'all rows'));
+    for (const t of tests) this.testSelect.append(h('option', { value: String(t) }, testText(d, tc, t)));
+    this.testField.hidden = tests.length < 2;
+    if (!tests.some((t) => String(t) === this.test)) this.test = tests.length > 1 ? String(tests[0]) : '';
+    this.testSelect.value = this.test;
+    this.emit();
+  }
+
+  /** The loaded data of the chosen test, {dataset, data, test, testColumn, name}, or null. */
+  chosen() {
+    const d = this.current();
+    if (!d || !this.loaded || this.loaded.id !== d.id) return null;
+    const tc = testColumn(d.columns || Object.keys(this.loaded.data));
+    const test = tc && this.test !== '' ? testsOf(this.loaded.data, tc).find((t) => String(t) === this.test) ?? null : null;
+    const data = test === null ? this.loaded.data : selectTest(this.loaded.data, tc, test);
+    return { dataset: d, data, allData: this.loaded.data, test, testColumn: tc, name: measuredName(d, tc, test) };
+  }
+
+  emit() { if (this.onData) this.onData(this.chosen()); }
 
   async upload() {
     const f = this.file.files && this.file.files[0];
     setFieldError(this.uploadWrap, '');
     if (!f) { setFieldError(this.uploadWrap, 'choose a file first'); return null; }
+    const mapping = Object.fromEntries(ROLES.map((r) => [r, this.roleSelects[r]?.value || '']).filter(([, c]) => c));
+    const problem = this.columns.length ? mappingProblem(this.kind.value, mapping) : '';
+    if (problem) { setFieldError(this.uploadWrap, `not uploaded: ${problem}`); return null; }
     this.uploadBtn.disabled = true;
     try {
-      const d = await this.ctx.api.uploadDataset(f, { kind: this.kind.value, delimiter: this.delim.value, decimal: this.decimal.value, unit_row: this.unitRow.checked, name: f.name.replace(/\.[^.]+$/, '') });
+      const d = await this.ctx.api.uploadDataset(f, { kind: this.kind.value, delimiter: this.delim.value, decimal: this.decimal.value, unit_row: this.unitRow.checked,
+        name: f.name.replace(/\.[^.]+$/, ''), channels: Object.keys(mapping).length ? JSON.stringify(mapping) : '' });
       this.selectedId = d.id;
       await this.refresh();
       this.select(d.id);

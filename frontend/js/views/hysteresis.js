@@ -5,8 +5,9 @@ import { DataTable, numberField, numberListField, PlotPanel } from '../component
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import {
-  ENERGY_COLUMNS, energyBalanceRows, hysteresisFigure, hysteresisRequest, loopMetricsRows, measuredLoop, METRIC_COLUMNS,
+  ENERGY_COLUMNS, energyBalanceRows, hysteresisFigure, hysteresisRequest, loopMetricsRows, METRIC_COLUMNS,
 } from '../figures/hysteresis.js';
+import { measuredLoopOf } from '../datasetPicker.js';
 import { DatasetPicker, debouncedCompute, parametersIn, scaffold, speedsText } from './common.js';
 
 export const HYSTERESIS_OPTIONS = {
@@ -16,6 +17,7 @@ export const HYSTERESIS_OPTIONS = {
   pretwist: { type: 'num', default: 0 },
   samples: { type: 'num', default: 360 },
   dataset: { type: 'str', default: '' },
+  test: { type: 'str', default: '' },
 };
 
 export function mountHysteresisView(root, ctx) {
@@ -42,9 +44,13 @@ export function mountHysteresisView(root, ctx) {
     numberField({ label: 'pretwist', unit: '°', field: 'pretwist_deg', value: o.pretwist, onChange: changed('pretwist') }),
     numberField({ label: 'samples per loop', field: 'samples', value: o.samples, min: 32, max: 4096, step: 1, onChange: changed('samples') }),
   );
+  // the angle and torque roles mapped at upload, of the chosen test: twist vs torque in °/N·m (the axes'
+  // units; the units switch converts the plot)
   const picker = new DatasetPicker(ctx, {
-    kinds: ['torsion_rig'], label: 'measured loops (overlay)', selected: o.dataset,
-    onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); },
+    kinds: ['torsion_rig'], label: 'measured loops (overlay)', selected: o.dataset, test: o.test,
+    onSelect: (d) => v.setOpt('dataset', d ? d.id : ''),
+    onTest: (t) => v.setOpt('test', t),
+    onData: (c) => showMeasured(c),
   });
   v.controls.append(picker.el);
   v.body.append(h('div.plot-grid', {}, plot.el), table.el, energyTable.el);
@@ -59,16 +65,15 @@ export function mountHysteresisView(root, ctx) {
     tables();
   }
 
-  async function loadMeasured(d) {
-    if (!d) { measured = []; draw(); return; }
-    try {
-      const r = await ctx.api.datasetData(d.id, { maxRows: 20000 });
-      const m = measuredLoop(r.columns, d.units || {});
-      measured = [{ name: d.name, ...m }];
-      v.box.clear();
-    } catch (err) {
-      measured = [];
-      v.box.show(`measured data ${d.name}: ${err.message}`);
+  function showMeasured(c) {
+    measured = [];
+    if (c) {
+      try {
+        measured = [{ name: c.name, ...measuredLoopOf(c.dataset, c.data) }];
+        v.box.clear();
+      } catch (err) {
+        v.box.show(`measured data ${c.dataset.name}: ${err.message}`);
+      }
     }
     draw();
   }
@@ -108,7 +113,7 @@ export function mountHysteresisView(root, ctx) {
 
   draw();
   return {
-    activate() { picker.refresh().then(() => { if (o.dataset && !measured.length) loadMeasured(picker.current()); }); if (stale) { run(); run.flush(); } },
+    activate() { picker.refresh().then(() => { if (o.dataset && !picker.chosen()) picker.load(); }); if (stale) { run(); run.flush(); } },
     modelChanged(active) { stale = true; if (active) run(); },
     ignores: () => parametersIn(ctx, ['excitation', 'engine']),
     flush() { run.flush(); },

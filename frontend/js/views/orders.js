@@ -9,7 +9,8 @@ import { h } from '../dom.js';
 import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigure } from '../figures/orders.js';
 import { frequencyGrid } from '../figures/stiffness.js';
 import { emptyFigure } from '../figures/common.js';
-import { debouncedCompute, scaffold, speedsText } from './common.js';
+import { DatasetPicker, debouncedCompute, scaffold, speedsText } from './common.js';
+import { measuredOrderTracks } from '../datasetPicker.js';
 import { FRICTION_CHOICES, FRICTION_HELP, frictionRequest } from './modes.js';
 
 const emptyFigureFor = (x, y = 'order amplitude') => emptyFigure('', { x, y });
@@ -30,6 +31,8 @@ export const ORDER_OPTIONS = {
   // the Campbell diagram's linearisation: sliding by default, so the arc-spring DMF mode is on it
   friction: { type: 'str', default: 'sliding' },
   amplitude: { type: 'num', default: 10 },
+  dataset: { type: 'str', default: '' },
+  test: { type: 'str', default: '' },
 };
 
 /** The server's bound of a run-up job: at most this much simulated time [s]. */
@@ -114,6 +117,19 @@ export function mountOrdersView(root, ctx) {
     h('span.group-label', { text: 'Campbell diagram: modal frequency |λ|/2π' }),
     selectField({ label: 'friction', field: 'friction', value: o.friction, choices: FRICTION_CHOICES, help: FRICTION_HELP, onChange: (x) => { v.setOpt('friction', x); syncCampAmplitude(); runCampbell(); runCampbell.flush(); } }),
     campAmplitude));
+  // measured order amplitudes against speed: an order_tracks dataset's speed role (rpm) and its other
+  // numeric columns, one track each, in the unit of the matching computed panel (°, rpm, N·m)
+  let measured = [];
+  const picker = new DatasetPicker(ctx, { kinds: ['order_tracks'], defaultKind: 'order_tracks', label: 'measured order tracks (overlay)', selected: o.dataset, test: o.test,
+    onSelect: (d) => v.setOpt('dataset', d ? d.id : ''), onTest: (t) => v.setOpt('test', t), onData: (c) => showMeasured(c) });
+  v.controls.append(picker.el);
+  function showMeasured(c) {
+    measured = [];
+    if (c) {
+      try { measured = measuredOrderTracks(c.dataset, c.data).map((t) => ({ ...t, name: `${c.name} ${t.column}` })); } catch (err) { v.box.show(`measured data ${c.dataset.name}: ${err.message}`); }
+    }
+    drawTracks();
+  }
   const outdated = h('div.message.message-info.tracks-outdated', { hidden: true }, 'The model changed since these tracks: run them again to update.');
   const resultFor = { stepped: null, runUp: null };
   const markOutdated = () => { const key = JSON.stringify(ctx.model()); outdated.hidden = !Object.values(resultFor).some((k) => k && k !== key); };
@@ -127,7 +143,7 @@ export function mountOrdersView(root, ctx) {
     return name ? { name, unit: q ? q.unit : '' } : null;
   };
   let lastLoadParam = '';
-  const drawTracks = () => tracksPlot.render(orderTrackFigure(tracks, { runUp: upTracks, logY: o.logY || 'auto', load: loadInfo() }));
+  const drawTracks = () => tracksPlot.render(orderTrackFigure(tracks, { measured, runUp: upTracks, logY: o.logY || 'auto', load: loadInfo() }));
 
   async function startTracks() {
     v.box.clear();
@@ -205,6 +221,7 @@ export function mountOrdersView(root, ctx) {
     availability,
     activate() {
       operatingPoint();
+      picker.refresh().then(() => { if (o.dataset && !picker.chosen()) picker.load(); });
       availability();
       if (stale) { runCampbell(); runCampbell.flush(); }
     },

@@ -6,6 +6,7 @@ import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { frequencyGrid, normalizeStiffness, stiffnessFigure } from '../figures/stiffness.js';
 import { DatasetPicker, scaffold } from './common.js';
+import { measuredStiffness } from '../datasetPicker.js';
 
 export const STIFFNESS_OPTIONS = {
   amplitudes: { type: 'nums', default: [5, 20, 40] },
@@ -16,6 +17,7 @@ export const STIFFNESS_OPTIONS = {
   log: { type: 'bool', default: true },
   speed: { type: 'num', default: 0 },
   dataset: { type: 'str', default: '' },
+  test: { type: 'str', default: '' },
 };
 
 /** Request body of a dynamic-stiffness job (all engineering units). */
@@ -47,25 +49,32 @@ export function mountStiffnessView(root, ctx) {
     numberField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, min: 0, onChange: set('speed') }),
     h('div.field', {}, h('span.field-label', {}, ' '), runBtn),
   );
-  const picker = new DatasetPicker(ctx, { kinds: ['dynamic_stiffness'], defaultKind: 'dynamic_stiffness', label: 'measured stiffness (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
+  // measured k_dyn / lag: a dynamic_stiffness dataset's columns, or one torsion-rig loop per test (each
+  // at its own frequency) reduced to k_dyn and ψ by the first harmonics (datasetPicker.js measuredStiffness);
+  // the whole dataset is used (its tests are its frequencies), so no per-test choice here
+  const measuredNote = h('p.muted.measured-note', { hidden: true, 'aria-live': 'polite' });
+  const picker = new DatasetPicker(ctx, { kinds: ['dynamic_stiffness', 'torsion_rig'], defaultKind: 'dynamic_stiffness', label: 'measured stiffness (overlay)', selected: o.dataset,
+    onSelect: (d) => v.setOpt('dataset', d ? d.id : ''), onData: (c) => showMeasured(c) });
+  picker.testField.classList.add('is-whole-dataset');
   v.controls.append(picker.el);
-  v.body.append(job.el, outdated, plot.el);
+  v.body.append(job.el, outdated, measuredNote, plot.el);
 
   function draw() { plot.render(stiffnessFigure(curves, { measured, logFrequency: o.log })); }
 
-  async function loadMeasured(d) {
-    if (!d) { measured = []; draw(); return; }
-    try {
-      const r = await ctx.api.datasetData(d.id, { maxRows: 5000 });
-      const cols = Object.keys(r.columns);
-      const f = cols.find((c) => /freq/i.test(c));
-      const k = cols.find((c) => /k_?dyn|stiff/i.test(c));
-      const lag = cols.find((c) => /lag|phase|psi/i.test(c));
-      if (!f || !k) throw new Error(`needs frequency and stiffness columns; has ${cols.join(', ')}`);
-      const kUnit = String((d.units || {})[k] || k);
-      const kf = /rad/.test(kUnit) ? Math.PI / 180 : 1;
-      measured = [{ name: d.name, frequency_Hz: r.columns[f], k_dyn_Nm_per_deg: r.columns[k].map((x) => x * kf), lag_deg: lag ? r.columns[lag] : null }];
-    } catch (err) { measured = []; v.box.show(`measured data ${d.name}: ${err.message}`); }
+  function showMeasured(c) {
+    measured = [];
+    measuredNote.hidden = true;
+    picker.testField.hidden = true;
+    if (c) {
+      try {
+        const m = measuredStiffness(c.dataset, c.allData);
+        measured = [{ name: c.dataset.name, ...m }];
+        measuredNote.textContent = m.source === 'loops'
+          ? `measured: ${c.dataset.name} — k_dyn and ψ computed here from ${m.frequency_Hz.length} measured loop${m.frequency_Hz.length > 1 ? 's' : ''} (one per ${c.testColumn || 'dataset'}), first harmonics of torque and twist`
+          : `measured: ${c.dataset.name} — k_dyn${m.lag_deg ? ' and lag' : ''} as given in the dataset's columns`;
+        measuredNote.hidden = false;
+      } catch (err) { v.box.show(`measured data ${c.dataset.name}: ${err.message}`); }
+    }
     draw();
   }
 
@@ -86,7 +95,7 @@ export function mountStiffnessView(root, ctx) {
   return {
     availability,
     activate() {
-      picker.refresh().then(() => { if (o.dataset && !measured.length) loadMeasured(picker.current()); });
+      picker.refresh().then(() => { if (o.dataset && !picker.chosen()) picker.load(); });
       availability();
     },
     modelChanged() { outdated.hidden = !(resultFor && resultFor !== JSON.stringify(ctx.model())); },

@@ -8,6 +8,7 @@ import { clear, h } from '../dom.js';
 import { relativeName, requiredSignals, signalChoices, timeFigure } from '../figures/timeseries.js';
 import { canonicalUnit, displayUnit, signalLabel } from '../units.js';
 import { DatasetPicker, debouncedCompute, scaffold } from './common.js';
+import { columnIn, engineeringUnit, roleColumn } from '../datasetPicker.js';
 
 export const TIME_OPTIONS = {
   signals: { type: 'strs', default: [] },
@@ -16,17 +17,44 @@ export const TIME_OPTIONS = {
   method: { type: 'str', default: 'auto' },
   dataset: { type: 'str', default: '' },
   column: { type: 'str', default: '' },
+  test: { type: 'str', default: '' },
 };
 
 const SYNC_MAX_DURATION = 5;
 const SYNC_MAX_SAMPLES = 20000;
 
-function measuredGroup(unit) {
-  const u = canonicalUnit(unit);
+// the plot's panel of a measured column: by the role mapped at upload, else by its unit
+function measuredGroup(dataset, column, unit) {
+  const role = Object.entries(dataset.channels || {}).find(([, c]) => c === column)?.[0];
+  if (role === 'speed' || role === 'torque' || role === 'angle') return role;
+  let u;
+  try { u = engineeringUnit(unit, null, column).unit; } catch { u = canonicalUnit(unit); }
   if (u === 'rpm' || u === 'rad/s') return 'speed';
   if (u === 'N·m') return 'torque';
   if (u === '°' || u === 'rad') return 'angle';
   return 'measured';
+}
+
+/**
+ * A measured column against time for the time plot: the time role mapped at upload (s; ms converted), the
+ * value in the unit the simulated signals of its quantity are drawn in (speeds rpm, angles °, torques N·m;
+ * the units switch converts from there); another unit is drawn as given.
+ */
+export function measuredSignal(dataset, data, column, name) {
+  const cols = Object.keys(data);
+  const tcol = roleColumn(dataset, 'time', cols, /^(t|time|zeit)(_?s)?$/i);
+  if (!tcol) throw new Error(`needs a time column (map the time role at upload); the dataset has ${cols.join(', ')}`);
+  const unit = (dataset.units || {})[column] || '';
+  const group = measuredGroup(dataset, column, unit);
+  const expect = { speed: 'rpm', angle: '°', torque: 'N·m' }[group];
+  let values;
+  let du = unit;
+  if (expect) { values = columnIn(dataset, data, column, expect); du = expect; } else {
+    const d = displayUnit(unit);
+    values = data[column].map((x) => (x === null ? null : x * d.factor)); du = d.unit;
+  }
+  engineeringUnit((dataset.units || {})[tcol], 's', tcol);
+  return { name: `${name} ${column}`, time_s: columnIn(dataset, data, tcol, 's'), values, unit: du, group };
 }
 
 export function mountTimeView(root, ctx) {
@@ -53,9 +81,10 @@ export function mountTimeView(root, ctx) {
     selectField({ label: 'integrator', field: 'method', value: o.method, choices: [['auto', 'auto'], ['dopri5', 'DOPRI5 (explicit)'], ['rodas4', 'RODAS4 (stiff)']], onChange: (x) => { v.setOpt('method', x); start(false); } }),
     h('div.field', {}, h('span.field-label', {}, ' '), h('div.btn-row', {}, runBtn, mode)),
   );
-  const measuredPicker = new DatasetPicker(ctx, { kinds: ['time_series'], defaultKind: 'time_series', label: 'measured signals (overlay)', selected: o.dataset, onSelect: (d) => { v.setOpt('dataset', d ? d.id : ''); loadMeasured(d); } });
+  const measuredPicker = new DatasetPicker(ctx, { kinds: ['time_series', 'torsion_rig', 'order_tracks'], defaultKind: 'time_series', label: 'measured signals (overlay)', selected: o.dataset, test: o.test,
+    onSelect: (d) => v.setOpt('dataset', d ? d.id : ''), onTest: (t) => v.setOpt('test', t), onData: (c) => showMeasured(c) });
   const columnSel = h('select.input', { 'aria-label': 'measured column to overlay' });
-  columnSel.addEventListener('change', () => { v.setOpt('column', columnSel.value); loadMeasured(measuredPicker.current()); });
+  columnSel.addEventListener('change', () => { v.setOpt('column', columnSel.value); showMeasured(measuredPicker.chosen()); });
   const addRel = h('button.btn.btn-small', { type: 'button', onclick: () => {
     if (!relA.value || !relB.value || relA.value === relB.value) return;
     const n = relativeName(relA.value, relB.value);
@@ -113,26 +142,25 @@ export function mountTimeView(root, ctx) {
     renderPicker();
   }
 
-  async function loadMeasured(d) {
+  function showMeasured(c) {
     clear(columnSel);
-    if (!d) { measured = []; draw(); return; }
-    try {
-      const r = await ctx.api.datasetData(d.id, { maxRows: 20000 });
-      const cols = Object.keys(r.columns);
-      const tcol = cols.find((c) => /^t$|time/i.test(c));
-      const choices = cols.filter((c) => c !== tcol);
-      for (const c of choices) columnSel.append(h('option', { value: c, selected: c === o.column }, c));
-      const c = choices.includes(o.column) ? o.column : choices[0];
-      if (!tcol || !c) throw new Error('needs a time column and a value column');
-      const unit = (d.units || {})[c] || '';
-      const { unit: du, factor } = displayUnit(unit);
-      const tUnit = canonicalUnit((d.units || {})[tcol] || 's');
-      const tf = tUnit === 'ms' ? 1e-3 : 1;
-      measured = [{ name: `${d.name} ${c}`, time_s: r.columns[tcol].map((t) => t * tf), values: r.columns[c].map((x) => x * factor), unit: du, group: measuredGroup(unit) }];
-      v.box.clear();
-    } catch (err) {
-      measured = [];
-      v.box.show(`measured data ${d.name}: ${err.message}`);
+    measured = [];
+    if (c) {
+      try {
+        const cols = Object.keys(c.data);
+        const tcol = roleColumn(c.dataset, 'time', cols, /^(t|time|zeit)(_?s)?$/i);
+        const choices = cols.filter((x) => x !== tcol && x !== c.testColumn && (c.dataset.units || {})[x] !== 'label');
+        // the mapped signal roles first: what the engineer said the file holds
+        const mapped = ['speed', 'torque', 'angle'].map((r) => (c.dataset.channels || {})[r]).filter((x) => choices.includes(x));
+        for (const x of choices) columnSel.append(h('option', { value: x, selected: x === o.column }, x));
+        const col = choices.includes(o.column) ? o.column : mapped[0] || choices[0];
+        if (!col) throw new Error('needs a value column besides time');
+        columnSel.value = col;
+        measured = [measuredSignal(c.dataset, c.data, col, c.name)];
+        v.box.clear();
+      } catch (err) {
+        v.box.show(`measured data ${c.dataset.name}: ${err.message}`);
+      }
     }
     draw();
   }
@@ -187,7 +215,7 @@ export function mountTimeView(root, ctx) {
   return {
     activate() {
       loadInfo();
-      measuredPicker.refresh().then(() => { if (o.dataset && !measured.length) loadMeasured(measuredPicker.current()); });
+      measuredPicker.refresh().then(() => { if (o.dataset && !measuredPicker.chosen()) measuredPicker.load(); });
       if (stale) start(false);
       run.flush();
     },
