@@ -9,6 +9,7 @@ import { decodeState, defaultOptions, encodeState } from './state.js';
 import { setUnitPrefs, UNIT_CHOICES, unitPrefs } from './units.js';
 import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
 import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
+import { FREQUENCY_RESPONSE_OPTIONS, mountFrequencyResponseView } from './views/frequencyResponse.js';
 import { mountEngineStartView, START_OPTIONS } from './views/engineStart.js';
 import { GALLERY_OPTIONS, mountGalleryView } from './views/gallery.js';
 import { HYSTERESIS_OPTIONS, mountHysteresisView } from './views/hysteresis.js';
@@ -28,6 +29,7 @@ const VIEWS = {
   hysteresis: ['view-hysteresis', mountHysteresisView, HYSTERESIS_OPTIONS],
   stiffness: ['view-stiffness', mountStiffnessView, STIFFNESS_OPTIONS],
   orders: ['view-orders', mountOrdersView, ORDER_OPTIONS],
+  'frequency-response': ['view-frequency-response', mountFrequencyResponseView, FREQUENCY_RESPONSE_OPTIONS],
   modes: ['view-modes', mountModesView, MODE_OPTIONS],
   calibration: ['view-calibration', mountCalibrationView, CALIBRATION_OPTIONS],
   study: ['view-study', mountStudyView, STUDY_OPTIONS],
