@@ -13,7 +13,7 @@ import pathlib
 
 import pytest
 
-from browser_helpers import HYST_PLOT, js_errors, open_view, revision, traces, wait_revision, wait_traces
+from browser_helpers import HYST_PLOT, js_errors, open_view, revision, traces, wait_job, wait_revision, wait_traces
 
 DOCS = pathlib.Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 MODES_PLOT = ".view-modes .plot-panel .plot"
@@ -342,3 +342,15 @@ def test_a_preset_whose_campbell_cannot_be_computed_says_why_and_what_to_choose(
     open_view(dash, "orders", "preset=heavy-duty-sliding-shoe")
     dash.wait_for_function("() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }", timeout=60_000)
     assert dash.locator(".view-orders .message[role=alert]").is_hidden()
+
+
+def test_frequency_response_plot_is_readable_at_laptop_size(dash):
+    # the duffing's continued branch: legend beside the data, both axes titled with their unit
+    dash.set_viewport_size({"width": 1366, "height": 768})
+    open_view(dash, "frequency-response", "preset=duffing")
+    dash.locator(".view-frequency-response button", has_text="Run continuation").click()
+    wait_job(dash, ".view-frequency-response .job", "succeeded", timeout=60_000)
+    dash.wait_for_function("() => (document.querySelector('.view-frequency-response .plot').data || []).some(t => t.meta && t.meta.folds)", timeout=30_000)
+    dash.wait_for_timeout(300)
+    assert _check_readable(dash, "frequency response 1366×768") == 1
+    assert js_errors(dash) == []
