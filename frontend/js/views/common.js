@@ -271,6 +271,10 @@ export class DatasetPicker {
       const d = await this.ctx.api.uploadDataset(f, { kind: this.kind.value, delimiter: this.delim.value, decimal: this.decimal.value, unit_row: this.unitRow.checked,
         name: f.name.replace(/\.[^.]+$/, ''), channels: Object.keys(mapping).length ? JSON.stringify(mapping) : '' });
       this.selectedId = d.id;
+      // the roles are kept with the dataset: the form is ready for the next file
+      this.file.value = '';
+      this.columns = [];
+      this.drawRoles();
       await this.refresh();
       this.select(d.id);
       return d;

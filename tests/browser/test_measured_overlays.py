@@ -1,0 +1,94 @@
+"""Measured data in the analysis views, in real chromium against the real server: a CSV uploaded through a
+view's picker with its columns mapped to roles (names no guess matches), the per-test picker, and the
+overlay trace drawn from the mapped columns in the plot's units (radians converted to degrees, or left in
+radians under the units switch; rad/s to rpm, ms to s)."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+
+import pytest
+from browser_helpers import HYST_PLOT, TIME_PLOT, js_errors, open_view, traces
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SHOTS = ROOT / "docs" / "screenshots"
+
+
+def _measured(page, plot):
+    return [t for t in traces(page, plot) if (t["name"] or "").startswith("measured:")]
+
+
+def _wait_measured(page, plot, name_part, n, timeout=30_000):
+    page.wait_for_function(
+        """([s, part, n]) => { const el = document.querySelector(s);
+             return el && (el.data || []).some(t => (t.name || '').startsWith('measured:') && t.name.includes(part) && (t.y || []).length === n); }""",
+        arg=[plot, name_part, n], timeout=timeout)
+
+
+def test_loops_overlay_mapped_columns_per_test_and_units(dash, tmp_path):
+    page = dash
+    # two rig tests: 40 and 30 samples of a 30° (0.5236 rad) loop, torque 10 N·m per degree of twist
+    rows = []
+    peak = {}  # largest |twist| of each run [rad], as written
+    for run, n in ((1, 40), (2, 30)):
+        for i in range(n):
+            th = (0.2 + 0.3 * (run - 1)) * math.sin(2 * math.pi * i / n)
+            rows.append(f"{i / n:.4f},{th:.6f},{10 * math.degrees(th):.4f},{run}")
+            peak[run] = max(peak.get(run, 0), abs(round(th, 6)))
+    csv = tmp_path / "rig-two-runs.csv"
+    csv.write_text("t [s],phi [rad],M [N·m],run\n" + "\n".join(rows) + "\n")
+    open_view(page, "hysteresis")
+    page.set_input_files(".view-hysteresis .upload input[type=file]", str(csv))
+    # the header is read before the upload: "phi" and "M" match no name guess, so the engineer maps them
+    page.wait_for_selector(".view-hysteresis .js-picker-roles select[data-role=angle]")
+    page.select_option(".view-hysteresis .js-picker-roles select[data-role=angle]", "phi")
+    page.select_option(".view-hysteresis .js-picker-roles select[data-role=torque]", "M")
+    page.locator(".view-hysteresis .upload button", has_text="Upload").click()
+    # several tests: the per-test picker shows them, and the first is drawn
+    page.wait_for_selector('.view-hysteresis .field[data-field="test"]:not([hidden])')
+    options = page.locator('.view-hysteresis select[data-field="test"] option').all_inner_texts()
+    assert options == ["all rows", "run 1", "run 2"]
+    _wait_measured(page, HYST_PLOT, "rig-two-runs run 1", 40)
+    m = _measured(page, HYST_PLOT)
+    assert len(m) == 1 and m[0]["mode"] == "markers"
+    # twist in degrees from radians; torque as given
+    assert max(abs(x) for x in m[0]["x"]) == pytest.approx(math.degrees(peak[1]), rel=1e-9)
+    assert all(abs(y - 10 * x) < 0.01 for x, y in zip(m[0]["x"], m[0]["y"]))
+    page.select_option('.view-hysteresis select[data-field="test"]', "2")
+    _wait_measured(page, HYST_PLOT, "rig-two-runs run 2", 30)
+    m = _measured(page, HYST_PLOT)
+    assert max(abs(x) for x in m[0]["x"]) == pytest.approx(math.degrees(peak[2]), rel=1e-9)
+    page.wait_for_function(f"() => (document.querySelector('{HYST_PLOT}').data || []).length >= 3")  # two loops + measured
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.locator(".view-hysteresis .plot-hysteresis").scroll_into_view_if_needed()
+    page.screenshot(path=str(SHOTS / "measured-overlay-loops.png"))
+    # the units switch: the measured twist follows the axis into radians
+    page.evaluate("async () => (await import('/js/units.js')).setUnitPrefs({ angle: 'rad' })")
+    page.wait_for_function(f"""() => {{ const el = document.querySelector('{HYST_PLOT}');
+        const t = (el.data || []).find(t => (t.name || '').startsWith('measured:'));
+        return t && Math.max(...Array.from(t.x).map(Math.abs)) < 1; }}""")
+    m = _measured(page, HYST_PLOT)
+    assert max(abs(x) for x in m[0]["x"]) == pytest.approx(peak[2], rel=1e-9)
+    assert "[rad]" in page.evaluate(f"() => document.querySelector('{HYST_PLOT}').layout.xaxis.title.text")
+    page.evaluate("async () => (await import('/js/units.js')).setUnitPrefs({ angle: '°' })")
+    assert js_errors(page) == []
+
+
+def test_time_view_overlays_a_mapped_speed_in_rpm(dash, tmp_path):
+    page = dash
+    n = 50
+    csv = tmp_path / "bench-speed.csv"
+    csv.write_text("time [ms],w2 [rad/s]\n" + "".join(f"{10 * i},{100 + i}\n" for i in range(n)))
+    open_view(page, "time")
+    page.set_input_files(".view-time .upload input[type=file]", str(csv))
+    page.wait_for_selector(".view-time .js-picker-roles select[data-role=speed]")
+    assert page.eval_on_selector(".view-time .js-picker-roles select[data-role=time]", "s => s.value") == "time"
+    page.select_option(".view-time .js-picker-roles select[data-role=speed]", "w2")
+    page.locator(".view-time .upload button", has_text="Upload").click()
+    _wait_measured(page, TIME_PLOT, "bench-speed w2 [rpm]", n, timeout=60_000)
+    m = [t for t in _measured(page, TIME_PLOT) if "bench-speed" in t["name"]][0]
+    assert m["x"][1] == pytest.approx(0.01)  # ms → s
+    assert m["y"][0] == pytest.approx(100 * 30 / math.pi, rel=1e-9)  # rad/s → rpm
+    assert page.locator('.view-time .field[data-field="test"]').is_hidden()  # one test: no test picker
+    assert js_errors(page) == []
