@@ -384,3 +384,74 @@ export function measuredOrderTracks(dataset, data) {
   if (!out.length) throw new Error(`needs order amplitude columns besides the speed column ${sc}`);
   return out;
 }
+
+/**
+ * Amplitudes of `orders` in y over the rotation angle φ [rad] by least squares,
+ * y ≈ c + Σ_q (a_q cos qφ + b_q sin qφ), amplitude √(a_q² + b_q²) — the real form of 003 eqs 9–12, as the
+ * server's dmflab.analyses.order_tracking.least_squares_orders (normal equations solved here).
+ */
+export function leastSquaresOrders(phi, y, orders) {
+  const m = 1 + 2 * orders.length;
+  const M = Array.from({ length: m }, () => new Array(m).fill(0));
+  const r = new Array(m).fill(0);
+  const f = new Array(m);
+  let used = 0;
+  for (let i = 0; i < phi.length; i++) {
+    if (!Number.isFinite(phi[i]) || !Number.isFinite(y[i])) continue;
+    used++;
+    f[0] = 1;
+    orders.forEach((q, k) => { f[1 + 2 * k] = Math.cos(q * phi[i]); f[2 + 2 * k] = Math.sin(q * phi[i]); });
+    for (let j = 0; j < m; j++) { r[j] += f[j] * y[i]; for (let k = 0; k < m; k++) M[j][k] += f[j] * f[k]; }
+  }
+  if (used < m) throw new Error(`need at least ${m} samples per window for ${orders.length} orders`);
+  for (let c = 0; c < m; c++) {
+    let p = c;
+    for (let q = c + 1; q < m; q++) if (Math.abs(M[q][c]) > Math.abs(M[p][c])) p = q;
+    [M[c], M[p]] = [M[p], M[c]]; [r[c], r[p]] = [r[p], r[c]];
+    if (Math.abs(M[c][c]) < 1e-12 * used) throw new Error('the window does not resolve these orders (too short or too coarse)');
+    for (let q = c + 1; q < m; q++) { const s = M[q][c] / M[c][c]; for (let k = c; k < m; k++) M[q][k] -= s * M[c][k]; r[q] -= s * r[c]; }
+  }
+  const x = new Array(m).fill(0);
+  for (let c = m - 1; c >= 0; c--) { let v = r[c]; for (let k = c + 1; k < m; k++) v -= M[c][k] * x[k]; x[c] = v / M[c][c]; }
+  return orders.map((_, k) => Math.hypot(x[1 + 2 * k], x[2 + 2 * k]));
+}
+
+/**
+ * Order tracks of a measured run-up, the server's run-up analysis (order_tracking.run_up) on measured
+ * data: the crank angle φ(t) = ∫ ω dt of the measured speed (trapezoids, ω from rpm), each signal
+ * resampled at `samplesPerRev` constant angle steps, orders fitted by leastSquaresOrders in windows of
+ * `windowRevs` revolutions half a window apart, each reported at its mean speed Δφ/Δt [rpm].
+ * t [s], speed [rpm] (increasing angle), signals {name: {values, unit}} → [{column, speed_rpm, values, unit, order}].
+ */
+export function runUpOrders(t, speedRpm, signals, { orders, windowRevs = 8, samplesPerRev = 128 } = {}) {
+  const idx = t.map((_, i) => i).filter((i) => Number.isFinite(t[i]) && Number.isFinite(speedRpm[i]));
+  if (idx.length < 4) throw new Error('too few samples with time and speed');
+  const tt = idx.map((i) => t[i]);
+  const phi = [0];
+  for (let j = 1; j < idx.length; j++) {
+    if (!(tt[j] > tt[j - 1])) throw new Error(`time must increase (row ${idx[j] + 1})`);
+    phi.push(phi[j - 1] + 0.5 * (speedRpm[idx[j]] + speedRpm[idx[j - 1]]) * (Math.PI / 30) * (tt[j] - tt[j - 1]));
+    if (!(phi[j] > phi[j - 1])) throw new Error(`the speed must be positive to give a crank angle (row ${idx[j] + 1})`);
+  }
+  const revs = phi[phi.length - 1] / (2 * Math.PI);
+  const n = Math.floor(revs * samplesPerRev);
+  const win = windowRevs * samplesPerRev;
+  if (n < win + 1) throw new Error(`the run-up covers ${revs.toFixed(1)} revolutions: fewer than one ${windowRevs}-revolution window`);
+  // uniform angle grid and the time at each of its points (linear interpolation, φ increasing)
+  const pu = new Float64Array(n);
+  const tu = new Float64Array(n);
+  const interp = (xs, ys) => { const out = new Float64Array(n); let j = 0; for (let k = 0; k < n; k++) { while (j < xs.length - 2 && xs[j + 1] < pu[k]) j++; const w = (pu[k] - xs[j]) / (xs[j + 1] - xs[j]); out[k] = ys[j] + w * (ys[j + 1] - ys[j]); } return out; };
+  for (let k = 0; k < n; k++) pu[k] = (phi[phi.length - 1] * k) / (n - 1);
+  tu.set(interp(phi, tt));
+  const hop = Math.floor(win / 2);
+  const starts = [];
+  for (let k0 = 0; k0 < n - win; k0 += hop) starts.push(k0);
+  const speeds = starts.map((k0) => ((pu[k0 + win - 1] - pu[k0]) / (tu[k0 + win - 1] - tu[k0])) * (30 / Math.PI));
+  const out = [];
+  for (const [name, s] of Object.entries(signals)) {
+    const yu = interp(phi, idx.map((i) => s.values[i] ?? NaN));
+    const amps = starts.map((k0) => leastSquaresOrders(pu.subarray(k0, k0 + win), yu.subarray(k0, k0 + win), orders));
+    orders.forEach((q, k) => out.push({ column: `${name} order ${q}`, order: q, speed_rpm: speeds, values: amps.map((a) => a[k]), unit: s.unit }));
+  }
+  return out;
+}

@@ -142,3 +142,29 @@ test('measured time signals: the mapped time in s, the value in the unit of its 
   // unmapped but named "zeit": found by its name
   assert.deepEqual(measuredSignal({ ...ds, channels: {} }, data, 'M', 'x').time_s, [0, 0.01, 0.02]);
 });
+
+test('orders of a measured run-up (angle domain, the run-up job\'s method) recover known order amplitudes', () => {
+  // speed ramps 1200 → 3000 rpm in 2 s; y = 3 cos 2φ + A4(n) cos(4φ + 1) + 7 with A4 rising linearly with speed
+  const n0 = 1200; const n1 = 3000; const T = 2; const fs = 4000;
+  const w0 = n0 * Math.PI / 30; const alpha = (n1 - n0) * Math.PI / 30 / T;
+  const t = []; const rpm = []; const y = [];
+  const a4 = (n) => 0.5 + (n - n0) / 1000;
+  for (let i = 0; i <= T * fs; i++) {
+    const s = i / fs;
+    const phi = w0 * s + 0.5 * alpha * s * s;
+    const n = n0 + (n1 - n0) * s / T;
+    t.push(s); rpm.push(n); y.push(7 + 3 * Math.cos(2 * phi) + a4(n) * Math.cos(4 * phi + 1));
+  }
+  const tracks = dp.runUpOrders(t, rpm, { y: { values: y, unit: 'N·m' } }, { orders: [2, 4], windowRevs: 8 });
+  assert.deepEqual(tracks.map((tr) => tr.column), ['y order 2', 'y order 4']);
+  const [o2, o4] = tracks;
+  assert.ok(o2.speed_rpm.length >= 10, `${o2.speed_rpm.length} windows`);
+  // window speeds: increasing, inside the ramp
+  o2.speed_rpm.forEach((n, i) => { assert.ok(n > n0 && n < n1); if (i) assert.ok(n > o2.speed_rpm[i - 1]); });
+  o2.values.forEach((v) => close(v, 3, 0.01, 'order 2 amplitude'));
+  // A4 is linear in speed, speed nearly linear in angle over a window: the fit gives A4 at the mean speed
+  o4.values.forEach((v, i) => close(v, a4(o4.speed_rpm[i]), 0.02, `order 4 amplitude at ${o4.speed_rpm[i].toFixed(0)} rpm`));
+  assert.equal(o4.unit, 'N·m');
+  assert.throws(() => dp.runUpOrders([0, 1, 2, 3], [60, 60, 60, 60], { y: { values: [0, 0, 0, 0], unit: '' } }, { orders: [1] }), /fewer than one 8-revolution window/);
+  assert.throws(() => dp.runUpOrders([0, 1, 1, 2], [60, 60, 60, 60], { y: { values: [0, 0, 0, 0], unit: '' } }, { orders: [1] }), /time must increase \(row 3\)/);
+});

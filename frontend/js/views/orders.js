@@ -10,7 +10,7 @@ import { campbellFigure, normalizeCampbell, normalizeOrderTracks, orderTrackFigu
 import { frequencyGrid } from '../figures/stiffness.js';
 import { emptyFigure } from '../figures/common.js';
 import { DatasetPicker, debouncedCompute, scaffold, speedsText } from './common.js';
-import { measuredOrderTracks } from '../datasetPicker.js';
+import { engineeringUnit, measuredOrderTracks, roleColumn, runUpOrders } from '../datasetPicker.js';
 import { FRICTION_CHOICES, FRICTION_HELP, frictionRequest } from './modes.js';
 
 const emptyFigureFor = (x, y = 'order amplitude') => emptyFigure('', { x, y });
@@ -88,7 +88,7 @@ export function mountOrdersView(root, ctx) {
   let upTracks = [];
   let campbell = null;
   let stale = true;
-  const set = (k, recompute = true) => (x) => { v.setOpt(k, x); operatingPoint(); if (recompute) { runCampbell(); runCampbell.flush(); } };
+  const set = (k, recompute = true) => (x) => { v.setOpt(k, x); operatingPoint(); if ((k === 'orders' || k === 'upRevs') && picker.chosen()) showMeasured(picker.chosen()); if (recompute) { runCampbell(); runCampbell.flush(); } };
   v.controls.append(
     numberField({ label: 'from', unit: 'rpm', field: 'nmin', value: o.nmin, min: 0, onChange: set('nmin') }),
     numberField({ label: 'to', unit: 'rpm', field: 'nmax', value: o.nmax, min: 1, onChange: set('nmax') }),
@@ -117,16 +117,45 @@ export function mountOrdersView(root, ctx) {
     h('span.group-label', { text: 'Campbell diagram: modal frequency |λ|/2π' }),
     selectField({ label: 'friction', field: 'friction', value: o.friction, choices: FRICTION_CHOICES, help: FRICTION_HELP, onChange: (x) => { v.setOpt('friction', x); syncCampAmplitude(); runCampbell(); runCampbell.flush(); } }),
     campAmplitude));
-  // measured order amplitudes against speed: an order_tracks dataset's speed role (rpm) and its other
-  // numeric columns, one track each, in the unit of the matching computed panel (°, rpm, N·m)
+  // measured order amplitudes against speed, two kinds of dataset:
+  // - amplitudes as given: the speed role (rpm) and the other numeric columns, one track each;
+  // - a measured run-up (a time role mapped besides speed): its orders computed here by the server's
+  //   run-up method (angle domain, this view's orders and window; datasetPicker.js runUpOrders).
+  // Each is drawn in the panel of its unit (°, rpm, N·m), like the computed tracks.
   let measured = [];
-  const picker = new DatasetPicker(ctx, { kinds: ['order_tracks'], defaultKind: 'order_tracks', label: 'measured order tracks (overlay)', selected: o.dataset, test: o.test,
-    onSelect: (d) => v.setOpt('dataset', d ? d.id : ''), onTest: (t) => v.setOpt('test', t), onData: (c) => showMeasured(c) });
-  v.controls.append(picker.el);
+  const measuredNote = h('p.muted.measured-note', { hidden: true, 'aria-live': 'polite' });
+  const picker = new DatasetPicker(ctx, { kinds: ['order_tracks', 'time_series'], defaultKind: 'order_tracks', label: 'measured order tracks (overlay)', selected: o.dataset, test: o.test,
+    maxRows: 400000, onSelect: (d) => v.setOpt('dataset', d ? d.id : ''), onTest: (t) => v.setOpt('test', t), onData: (c) => showMeasured(c) });
+  v.controls.append(picker.el, measuredNote);
   function showMeasured(c) {
     measured = [];
+    measuredNote.hidden = true;
     if (c) {
-      try { measured = measuredOrderTracks(c.dataset, c.data).map((t) => ({ ...t, name: `${c.name} ${t.column}` })); } catch (err) { v.box.show(`measured data ${c.dataset.name}: ${err.message}`); }
+      try {
+        const cols = Object.keys(c.data);
+        const time = (c.dataset.channels || {}).time;
+        if (time && cols.includes(time)) {
+          const sc = roleColumn(c.dataset, 'speed', cols);
+          if (!sc) throw new Error('a run-up needs its speed column mapped (the speed role)');
+          const units = c.dataset.units || {};
+          const conv = (col, expect) => { const k = engineeringUnit(units[col], expect, col); return c.data[col].map((x) => (x === null ? NaN : x * k.factor)); };
+          const signals = {};
+          for (const col of cols) {
+            if (col === time || col === sc || col === c.testColumn || units[col] === 'label') continue;
+            let u;
+            try { u = engineeringUnit(units[col], null, col); } catch { u = { unit: units[col] || '', factor: 1 }; }
+            signals[col] = { values: c.data[col].map((x) => (x === null ? NaN : x * u.factor)), unit: u.unit || units[col] || '' };
+          }
+          if (!Object.keys(signals).length) throw new Error('a run-up needs a signal column besides time and speed');
+          const t0 = performance.now();
+          measured = runUpOrders(conv(time, 's'), conv(sc, 'rpm'), signals, { orders: o.orders, windowRevs: o.upRevs }).map((t) => ({ ...t, name: `${c.name} ${t.column}` }));
+          measuredNote.textContent = `measured: ${c.name} — orders ${o.orders.join(', ')} computed here from the measured run-up (angle domain, ${o.upRevs}-revolution windows, the run-up job's method) in ${Math.round(performance.now() - t0)} ms`;
+        } else {
+          measured = measuredOrderTracks(c.dataset, c.data).map((t) => ({ ...t, name: `${c.name} ${t.column}` }));
+          measuredNote.textContent = `measured: ${c.name} — order amplitudes as given in the dataset's columns`;
+        }
+        measuredNote.hidden = false;
+      } catch (err) { v.box.show(`measured data ${c.dataset.name}: ${err.message}`); }
     }
     drawTracks();
   }
