@@ -101,3 +101,4 @@ register_sync("back-calculation", BackCalculationRequest, operations.run_back_ca
               "rig back-calculation, ≤ 20 000 samples")
 
 from . import frequency_response as _frequency_response  # noqa: E402,F401  registers its kind
+from . import coexisting_loops as _coexisting_loops  # noqa: E402,F401  registers its kind
