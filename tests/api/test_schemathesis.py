@@ -60,6 +60,7 @@ CROSS_FIELD = {
     ("POST", "/api/jobs/parameter-study"): "at least one factor; parameter names of the preset",
     ("POST", "/api/jobs/frequency-response"): "from_Hz < to_Hz, or a parameter of the preset with from_value < "
                                               "to_value within its rule",
+    ("POST", "/api/jobs/coexisting-loops"): "driven/held nodes of the chosen preset",
 }
 #: schemathesis' own accepted answers of positive data (config/_checks.py) plus 422
 _ACCEPTED = ["2xx", "3xx", "401", "403", "404", "409", "429", "5xx"]
