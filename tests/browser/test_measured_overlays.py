@@ -92,3 +92,34 @@ def test_time_view_overlays_a_mapped_speed_in_rpm(dash, tmp_path):
     assert m["y"][0] == pytest.approx(100 * 30 / math.pi, rel=1e-9)  # rad/s → rpm
     assert page.locator('.view-time .field[data-field="test"]').is_hidden()  # one test: no test picker
     assert js_errors(page) == []
+
+
+def test_orders_view_analyses_a_measured_run_up(dash, tmp_path):
+    """A run-up (time and speed mapped, 1200 → 1800 rpm in 1 s) with a torque of 3 N·m at order 2: the
+    view computes its order tracks in the angle domain and draws order 2 at 3 N·m against speed."""
+    page = dash
+    fs, dur, n0, n1 = 2000, 1.0, 1200.0, 1800.0
+    w0, alpha = n0 * math.pi / 30, (n1 - n0) * math.pi / 30 / dur
+    lines = []
+    for i in range(int(dur * fs) + 1):
+        t = i / fs
+        phi = w0 * t + 0.5 * alpha * t * t
+        lines.append(f"{t:.5f},{n0 + (n1 - n0) * t / dur:.4f},{3 * math.cos(2 * phi) + 0.5 * math.cos(phi):.6f}")
+    csv = tmp_path / "runup.csv"
+    csv.write_text("time,n [rpm],Tq [N·m]\n" + "\n".join(lines) + "\n")
+    open_view(page, "orders", "orders=1,2")
+    page.set_input_files(".view-orders .upload input[type=file]", str(csv))
+    page.wait_for_selector(".view-orders .js-picker-roles select[data-role=speed]")
+    page.select_option(".view-orders .js-picker-roles select[data-role=speed]", "n")
+    page.locator(".view-orders .upload button", has_text="Upload").click()
+    plot = ".view-orders .plot-grid.two > .plot-panel .plot"
+    page.wait_for_function("(s) => (document.querySelector(s).data || []).some(t => (t.name || '').includes('runup Tq order 2'))",
+                           arg=plot, timeout=30_000)
+    m = {t["name"]: t for t in _measured(page, plot)}
+    o2, o1 = m["measured: runup Tq order 2"], m["measured: runup Tq order 1"]
+    assert o2["mode"] == "markers" and len(o2["x"]) >= 4
+    assert all(n0 < x < n1 for x in o2["x"])
+    assert all(abs(y - 3) < 0.02 for y in o2["y"]) and all(abs(y - 0.5) < 0.02 for y in o1["y"])
+    assert "[N·m]" in page.evaluate(f"() => document.querySelector('{plot}').layout.yaxis.title.text")
+    assert "computed here from the measured run-up" in page.locator(".view-orders .measured-note").inner_text()
+    assert js_errors(page) == []
