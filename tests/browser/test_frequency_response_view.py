@@ -3,7 +3,8 @@ k3 = 4e5 N·m/rad³, c = 0.1 N·m·s/rad, F = 0.5 N·m): run the harmonic-balanc
 the branch has a dashed (unstable) middle part, two fold markers where the single-harmonic Duffing
 result puts them (34.69 and 37.01 Hz, docs/continuation.md), two jump arrows at those folds, the
 fold table, three coexisting solutions at a frequency between the folds, the units switch (° ↔ rad)
-on the amplitude axis, and a friction preset refused in words that say what to use instead.
+on the amplitude axis, and a friction preset refused in words that say what to use instead — the
+view's multi-start search of the coexisting rig loops (job kind `coexisting-loops`), run here.
 
 Writes docs/screenshots/frequency-response-duffing.png."""
 
@@ -77,3 +78,12 @@ def test_a_friction_preset_is_refused_in_words(dash):
     dash.wait_for_function(f"() => /harmonic balance cannot follow it/.test(document.querySelector('{VIEW}').textContent)", timeout=30_000)
     text = dash.locator(VIEW).inner_text()
     assert "friction" in text and "dmflab coexisting" in text
+    # what it offers instead: every steady rig loop at ±5°, 20 Hz (the free angle makes several)
+    loops = f"{VIEW} .plot-coexisting-loops .plot"
+    dash.locator(f"{VIEW} button", has_text="Find coexisting loops").click()
+    wait_job(dash, f"{VIEW} .fr-loops .job", "succeeded", timeout=60_000)
+    dash.wait_for_function("(s) => (document.querySelector(s).data || []).length >= 2", arg=loops, timeout=30_000)
+    names = dash.evaluate("(s) => document.querySelector(s).data.map(t => t.name)", loops)
+    assert all(n.startswith("loop ") and "k_dyn" in n for n in names), names
+    assert "depends on where it starts" in dash.locator(f"{VIEW} .fr-loops-note").inner_text()
+    assert js_errors(dash) == []

@@ -14,7 +14,7 @@ import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import test from 'node:test';
 import {
-  abscissaOf, amplitudeUnit, branchPoints, coexistingSolutions, foldRows, frequencyResponseFigure, solutionsAt, stabilityRuns, sweepJumps,
+  abscissaOf, amplitudeUnit, branchPoints, coexistingLoopsFigure, coexistingSolutions, foldRows, frequencyResponseFigure, solutionsAt, stabilityRuns, sweepJumps,
 } from '../../frontend/js/figures/frequencyResponse.js';
 
 const X0 = 35.85;
@@ -143,4 +143,21 @@ test('abscissa and amplitude units by continuation kind and signal', () => {
   const fig = frequencyResponseFigure({ signal: 'rotor.angle', parameter: 'speed', unit: 'rpm', branches: [{ points: [{ value: 1000, frequency_Hz: 33.3, amplitude: 0.1, stable: true }, { value: 1100, frequency_Hz: 36.7, amplitude: 0.2, stable: true }] }], folds: [] });
   assert.deepEqual(fig.data[0].x, [1000, 1100]);
   assert.equal(fig.layout.xaxis.title.text, 'mean speed [rpm]');
+});
+
+test('coexisting rig loops: one closed trace per loop, unstable dashed, the label says stability and starts', () => {
+  const ring = (k) => { const th = Array.from({ length: 8 }, (_, i) => 5 * Math.sin((2 * Math.PI * i) / 8)); return { twist_deg: th, torque_Nm: th.map((t, i) => k * t + Math.cos((2 * Math.PI * i) / 8)) }; };
+  const res = { loops: [
+    { ...ring(1.2), stable: true, neutral: 0, starts: ['rest', 'linear×3'], metrics: { dynamic_stiffness_Nm_per_deg: 1.2 } },
+    { ...ring(0.2), stable: false, neutral: 0, starts: ['sliding +2 rad/s'], metrics: { dynamic_stiffness_Nm_per_deg: 0.2 } },
+    { ...ring(0.5), stable: null, neutral: 3, starts: ['free-angle +5.00°'], metrics: { dynamic_stiffness_Nm_per_deg: 0.5 } },
+  ] };
+  const fig = coexistingLoopsFigure(res);
+  assert.equal(fig.data.length, 3);
+  assert.deepEqual(fig.data.map((t) => t.line.dash), ['solid', 'dash', 'dot']);
+  for (const t of fig.data) { assert.equal(t.x[0], t.x[t.x.length - 1]); assert.equal(t.y[0], t.y[t.y.length - 1]); }  // closed
+  assert.equal(fig.data[0].name, 'loop 1: k_dyn 1.2 N·m/° · stable · 2 starts');
+  assert.match(fig.data[2].name, /stability not computed, one of a family · 1 start$/);
+  assert.equal(fig.layout.xaxis.title.text, 'twist [°]');
+  assert.equal(coexistingLoopsFigure({ loops: [] }).data.length, 0);
 });

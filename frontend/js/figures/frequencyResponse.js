@@ -251,3 +251,29 @@ export function foldRows(res) {
   if (!rows.length) for (const f of foldsOf(res)) rows.push({ branch: 1, x: ab.key === 'frequency_Hz' ? f.frequency_Hz : f.value, amplitude: f.amplitude });
   return rows.sort((u, w) => u.x - w.x);
 }
+
+/** Legend text of one coexisting rig loop: its dynamic stiffness, stability and how many starts reached it. */
+export function loopLabel(lp, i) {
+  const k = lp.metrics ? lp.metrics.dynamic_stiffness_Nm_per_deg : null;
+  const st = lp.stable === true ? 'stable' : lp.stable === false ? 'unstable' : 'stability not computed';
+  const fam = lp.neutral > 0 ? ', one of a family' : '';
+  return `loop ${i + 1}: k_dyn ${formatNumber(k, 3)} N·m/° · ${st}${fam} · ${(lp.starts || []).length} start${(lp.starts || []).length === 1 ? '' : 's'}`;
+}
+
+/**
+ * coexistingLoopsFigure(res) -> {data, layout}: every steady torsion-rig loop the multi-start search
+ * found (job kind `coexisting-loops`), torque [N·m] against twist [°]; unstable loops dashed, loops
+ * whose stability was not computed dotted.
+ */
+export function coexistingLoopsFigure(res, { uirevision = 'coexisting-loops' } = {}) {
+  const x = axisTitle('twist', '°');
+  const y = axisTitle('torque of the held side', 'N·m');
+  if (!res || !(res.loops || []).length) return emptyFigure('no coexisting loops computed yet', { x, y, uirevision });
+  const layout = baseLayout({ uirevision, x, y });
+  const data = res.loops.map((lp, i) => ({
+    type: 'scatter', mode: 'lines', name: loopLabel(lp, i), x: [...lp.twist_deg, lp.twist_deg[0]], y: [...lp.torque_Nm, lp.torque_Nm[0]],
+    line: { color: color(i), width: 2, dash: lp.stable === false ? 'dash' : lp.stable == null ? 'dot' : 'solid' },
+    meta: { loop: i + 1, stable: lp.stable },
+  }));
+  return { data, layout };
+}

@@ -7,7 +7,7 @@
 import { DataTable, JobRunner, numberField, PlotPanel, selectField } from '../components.js';
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
-import { abscissaOf, amplitudeUnit, coexistingSolutions, foldRows, frequencyResponseFigure } from '../figures/frequencyResponse.js';
+import { abscissaOf, amplitudeUnit, coexistingLoopsFigure, coexistingSolutions, foldRows, frequencyResponseFigure } from '../figures/frequencyResponse.js';
 import { formatNumber, preferredUnit, signalLabel } from '../units.js';
 import { scaffold } from './common.js';
 
@@ -26,6 +26,9 @@ export const FREQUENCY_RESPONSE_OPTIONS = {
   harmonics: { type: 'num', default: 5 },
   points: { type: 'num', default: 200 },
   at: { type: 'num', default: 0 },                // abscissa of the coexisting solutions shown (0: none)
+  la: { type: 'num', default: 5 },                // coexisting rig loops: twist amplitude [°]
+  lf: { type: 'num', default: 20 },               // … rig frequency [Hz]
+  ls: { type: 'num', default: 0 },                // … DMF speed [rpm]
 };
 
 /**
@@ -50,9 +53,9 @@ export function refusalInWords(detail) {
   if (/Contact|Stop|Backlash|Impact/i.test(parts)) kinds.push('impacts');
   if (/Pendulum/i.test(parts)) kinds.push('centrifugal pendulums');
   const what = kinds.length ? kinds.join('/') : 'nonsmooth elements';
-  return `This preset has ${what} (${parts}): harmonic balance cannot follow it. Use the Hysteresis or Dynamic stiffness view `
-    + '(time integration to the steady state) or the command `dmflab coexisting` (shooting, several starts) for this preset, '
-    + 'or choose a smooth preset such as duffing here.';
+  return `This preset has ${what} (${parts}): harmonic balance cannot follow it. Use "Find coexisting loops" below `
+    + '(the torsion rig, many starts integrated to their steady loops), the Hysteresis or Dynamic stiffness view, or the command '
+    + '`dmflab coexisting` for this preset; or choose a smooth preset such as duffing for the frequency response.';
 }
 
 export function mountFrequencyResponseView(root, ctx) {
@@ -100,6 +103,52 @@ export function mountFrequencyResponseView(root, ctx) {
   );
   const atField = numberField({ label: 'solutions at', field: 'at', value: o.at || '', min: 0, help: 'or click the plot', onChange: (x) => { v.setOpt('at', x); draw(); } });
   v.body.append(job.el, outdated, plot.el, notes, h('div.view-controls.fr-at', {}, atField), solNote, sols.el, folds.el);
+
+  // ----- coexisting loops on the torsion rig (friction DMF presets): the multi-start search of
+  // docs/coexisting-solutions.md, integration + shooting from many starts, every distinct loop kept
+  const loopJob = new JobRunner(ctx.api, { label: 'coexisting loops' });
+  const loopPlot = new PlotPanel({ title: 'Coexisting rig loops', exportName: () => exportName('coexisting-loops', ctx.presetName(), '').replace(/\.$/, ''), height: 420, cls: 'plot-coexisting-loops' });
+  const loopNote = h('p.muted.fr-loops-note', { 'aria-live': 'polite' });
+  let loopsRunning = false;
+  const loopBtn = h('button.btn', { type: 'button', onclick: () => startLoops() }, 'Find coexisting loops');
+  const loopSection = h('section.fr-loops', { 'aria-label': 'coexisting rig loops' },
+    h('h3.plot-title', { text: 'Coexisting loops on the torsion rig (multi-start search)' }),
+    h('p.view-help', { text: 'For presets with friction, free angle or stops, where harmonic balance cannot follow: the rig drives one side at ±amplitude, holds the other; many starts (rest, linear, across the free angle, sliding) are integrated to their steady loops and every distinct loop is shown with its Floquet stability.' }),
+    h('div.view-controls', {},
+      numberField({ label: 'amplitude', unit: '°', field: 'loop_amplitude_deg', value: o.la, min: 0.01, max: 90, onChange: set('la') }),
+      numberField({ label: 'frequency', unit: 'Hz', field: 'loop_frequency_Hz', value: o.lf, min: 0.05, max: 200, onChange: set('lf') }),
+      numberField({ label: 'speed', unit: 'rpm', field: 'loop_speed_rpm', value: o.ls, min: 0, max: 10000, onChange: set('ls') }),
+      h('div.field', {}, h('span.field-label', {}, ' '), loopBtn)),
+    loopJob.el, loopNote, loopPlot.el);
+  v.body.append(loopSection);
+
+  function rigShown() {
+    const p = ctx.preset();
+    loopSection.hidden = !(p && p.rig);
+  }
+
+  async function startLoops() {
+    if (loopsRunning) return;
+    loopsRunning = true;
+    loopBtn.disabled = true;
+    v.box.clear();
+    try {
+      const res = await loopJob.run('coexisting-loops', { model: ctx.model(), amplitude_deg: o.la, frequency_Hz: o.lf, speed_rpm: o.ls });
+      if (!res) { v.box.show('coexisting-loop search cancelled', 'info'); return; }
+      const n = res.loops.length;
+      const family = res.loops.some((lp) => lp.neutral > 0);
+      loopNote.textContent = `${n} distinct steady loop${n === 1 ? '' : 's'} at ±${formatNumber(res.amplitude_deg, 4)}°, ${formatNumber(res.frequency_Hz, 4)} Hz`
+        + (n > 1 ? ': the loop a single sweep or the Hysteresis view shows depends on where it starts.' : '.')
+        + (family ? ' Loops with neutral multipliers belong to a continuous family (e.g. springs that stick anywhere in the free angle): the ones shown are the members the starts reached.' : '');
+      await loopPlot.render(coexistingLoopsFigure(res));
+    } catch (err) {
+      v.fail(err, 'Coexisting loops (job kind "coexisting-loops")');
+    } finally {
+      loopsRunning = false;
+      loopBtn.disabled = false;
+    }
+  }
+  loopPlot.render(coexistingLoopsFigure(null));
 
   function showRange() {
     for (const f of freqFields) f.hidden = o.range !== 'frequency';
@@ -204,9 +253,9 @@ export function mountFrequencyResponseView(root, ctx) {
   const availability = () => { if (ctx.jobKindMissing('frequency-response')) v.unavailable('Nonlinear frequency response (job kind "frequency-response")'); };
   return {
     availability,
-    activate() { presetChoices(); availability(); plot.refresh(); },
+    activate() { presetChoices(); rigShown(); availability(); plot.refresh(); },
     modelChanged(_active, presetChanged) {
-      if (presetChanged) presetChoices();
+      if (presetChanged) { presetChoices(); rigShown(); }
       outdated.hidden = !(resultFor && resultFor !== JSON.stringify(ctx.model()));
     },
   };
