@@ -25,7 +25,7 @@ DATA = """(s) => (document.querySelector(s).data || []).map(t => ({name: t.name,
 
 
 def test_duffing_branch_folds_jumps_and_coexisting_solutions(dash):
-    dash.set_viewport_size({"width": 1366, "height": 900})
+    dash.set_viewport_size({"width": 1366, "height": 1000})
     open_view(dash, "frequency-response", "preset=duffing")
     rev = int(dash.evaluate(f"() => Number(document.querySelector('{PLOT}').dataset.revision || 0)"))
     # a double click starts one job, not two
@@ -55,8 +55,9 @@ def test_duffing_branch_folds_jumps_and_coexisting_solutions(dash):
     assert len(sel) == 1 and len(sel[0]["x"]) == 3
     states = dash.locator(f"{VIEW} .table-panel").first.locator("tbody tr td:last-child").all_text_contents()
     assert states == ["stable", "unstable", "stable"]
+    dash.evaluate(f"() => {{ document.activeElement.blur(); document.querySelector('{VIEW} .view-head').scrollIntoView(); }}")
     dash.wait_for_timeout(300)
-    dash.screenshot(path=str(DOCS / "frequency-response-duffing.png"), full_page=True)
+    dash.screenshot(path=str(DOCS / "frequency-response-duffing.png"))
     # the units switch: radians on the amplitude axis
     rev = int(dash.evaluate(f"() => Number(document.querySelector('{PLOT}').dataset.revision || 0)"))
     dash.select_option(".js-units-angle", "rad")

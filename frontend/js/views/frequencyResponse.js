@@ -198,7 +198,7 @@ export function mountFrequencyResponseView(root, ctx) {
       const c = preferredUnit(a.unit);
       solNote.textContent = `${list.length} solution${list.length === 1 ? '' : 's'} on the continued branch at ${formatNumber(at * c.factor, 5)} ${c.unit} `
         + `(${list.filter((s) => s.stable).length} stable). These are the branch's points there (interpolated between continuation points); `
-        + 'a solution on a branch the continuation did not reach is not found this way — for friction or impacts use `dmflab coexisting` (multi-start shooting).';
+        + 'a solution on a branch the continuation did not reach is not found this way — for friction or impacts use the multi-start search ("Find coexisting loops" on a rig preset, or `dmflab coexisting`).';
     } else {
       sols.render([...cols, { key: 'stability', label: 'stability' }], []);
       solNote.textContent = result ? 'Click the plot (or type an abscissa) to list every solution there.' : '';
