@@ -161,3 +161,19 @@ test('coexisting rig loops: one closed trace per loop, unstable dashed, the labe
   assert.equal(fig.layout.xaxis.title.text, 'twist [°]');
   assert.equal(coexistingLoopsFigure({ loops: [] }).data.length, 0);
 });
+
+test('request bodies: frequency range, speed range as order × speed, parameter at a fixed frequency', async () => {
+  const { frequencyResponseRequest, refusalInWords } = await import('../../frontend/js/views/frequencyResponse.js');
+  const model = { preset: 'duffing', parameters: {} };
+  const base = { signal: 'rotor.angle', harmonics: 5, points: 200, fmin: 25, fmax: 45, smin: 300, smax: 700, order: 2, parameter: 'F', pmin: 0.1, pmax: 1, pfreq: 36 };
+  assert.deepEqual(frequencyResponseRequest(model, { ...base, range: 'frequency' }),
+    { model, signal: 'rotor.angle', continuation: true, n_harmonics: 5, max_points: 200, from_Hz: 25, to_Hz: 45 });
+  const sp = frequencyResponseRequest(model, { ...base, range: 'speed' });
+  close(sp.from_Hz, 10, 1e-12, '2nd order at 300 rpm');
+  close(sp.to_Hz, (2 * 700) / 60, 1e-12, '2nd order at 700 rpm');
+  const pa = frequencyResponseRequest(model, { ...base, range: 'parameter' });
+  assert.deepEqual([pa.parameter, pa.from_value, pa.to_value, pa.frequency_Hz, pa.from_Hz], ['F', 0.1, 1, 36, undefined]);
+  const words = refusalInWords('harmonic balance needs a smooth model; not supported: F1 (CoulombFriction), seal (CoulombFriction) — friction (stick–slip), rigid contacts and centrifugal pendulums need shooting');
+  assert.match(words, /^This preset has friction \(F1 \(CoulombFriction\), seal \(CoulombFriction\)\): harmonic balance cannot follow it/);
+  assert.equal(refusalInWords('from_Hz: must be below to_Hz'), null);
+});
