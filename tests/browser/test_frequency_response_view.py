@@ -64,10 +64,22 @@ def test_duffing_branch_folds_jumps_and_coexisting_solutions(dash):
     wait_revision(dash, PLOT, rev)
     assert dash.evaluate(f"() => document.querySelector('{PLOT}').layout.yaxis.title.text").endswith("[rad]")
     dash.select_option(".js-units-angle", "°")
-    # one job for the double click
+    # continue in a model parameter at a fixed frequency: the forcing F at 36 Hz (between the folds) has an
+    # S-curve too, its two folds in F (the API test of the job checks the same)
+    dash.select_option(f'{VIEW} .field[data-field="range"] select', "parameter")
+    dash.select_option(f'{VIEW} .field[data-field="parameter"] select', "F")
+    set_field(dash, "frequency-response", "from_value", "0.05")
+    rev = int(dash.evaluate(f"() => Number(document.querySelector('{PLOT}').dataset.revision || 0)"))
+    dash.locator(f"{VIEW} button", has_text="Run continuation").click()
+    wait_revision(dash, PLOT, rev, timeout=60_000)
+    dash.wait_for_function(f"() => document.querySelector('{PLOT}').layout.xaxis.title.text.startsWith('parameter F')", timeout=60_000)
+    assert dash.evaluate(f"() => document.querySelector('{PLOT}').layout.xaxis.title.text") == "parameter F [N·m]"
+    folds = [t for t in dash.evaluate(DATA, PLOT) if t["meta"] and t["meta"].get("folds")]
+    assert len(folds) == 1 and len(folds[0]["x"]) == 2 and all(0.05 < x < 1.0 for x in folds[0]["x"])
+    # one job per click: the double click above and this click made two
     n_jobs = dash.evaluate("async () => { const r = await fetch('/api/jobs'); const j = await r.json(); "
                            "return (j.jobs || j.items || j).filter(x => x.kind === 'frequency-response').length; }")
-    assert n_jobs == 1
+    assert n_jobs == 2
     assert js_errors(dash) == []
 
 
