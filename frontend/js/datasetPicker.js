@@ -85,6 +85,10 @@ export function measuredTrace(dataset, data, { x, y, test = null } = {}) {
  * The datasets panel: upload with column mapping, and the list with rename and delete.
  * Returns {el, refresh}.
  */
+export const DATASETS_CHANGED = 'dmf:datasets';
+/** Tell the views' dataset pickers that the list changed (an upload, rename or delete in this panel). */
+const changed = () => globalThis.document?.dispatchEvent(new CustomEvent(DATASETS_CHANGED));
+
 export function mountDatasetManager(el, api) {
   const msg = h('p.js-ds-msg.muted', { 'aria-live': 'polite' });
   const list = h('ul.js-ds-list.ws-list');
@@ -140,6 +144,7 @@ export function mountDatasetManager(el, api) {
     try {
       const d = await api.uploadDataset(f, { kind: kind.value, delimiter: delim.value, decimal: decimal.value, unit_row: unitRow.checked,
         name: f.name.replace(/\.[^.]+$/, ''), channels: Object.keys(mapping).length ? JSON.stringify(mapping) : '' });
+      changed();
       say(`Uploaded “${d.name}”: ${d.rows} rows; ${Object.entries(d.channels).map(([r, c]) => `${r} = ${c}`).join(', ') || 'no roles'}.`);
       await refresh();
     } catch (err) {
@@ -151,7 +156,7 @@ export function mountDatasetManager(el, api) {
   async function rename(d, li) {
     const input = h('input.input', { type: 'text', value: d.name, maxlength: '200', 'aria-label': 'new dataset name' });
     const ok = async () => {
-      try { await api.request('PATCH', `/api/datasets/${encodeURIComponent(d.id)}`, { body: { name: input.value.trim() } }); say(`Renamed to “${input.value.trim()}”.`); } catch (err) { say(`Not renamed: ${err.detail || err.message}`, true); }
+      try { await api.request('PATCH', `/api/datasets/${encodeURIComponent(d.id)}`, { body: { name: input.value.trim() } }); say(`Renamed to “${input.value.trim()}”.`); changed(); } catch (err) { say(`Not renamed: ${err.detail || err.message}`, true); }
       await refresh();
     };
     input.addEventListener('keydown', (ev) => { if (ev.key === 'Enter') ok(); if (ev.key === 'Escape') refresh(); });
@@ -161,7 +166,7 @@ export function mountDatasetManager(el, api) {
 
   async function remove(d) {
     if (!globalThis.confirm(`Delete the dataset “${d.name}” and its data? Jobs that used it keep their results.`)) return;
-    try { await api.deleteDataset(d.id); say(`Deleted “${d.name}”.`); } catch (err) { say(`Not deleted: ${err.detail || err.message}`, true); }
+    try { await api.deleteDataset(d.id); say(`Deleted “${d.name}”.`); changed(); } catch (err) { say(`Not deleted: ${err.detail || err.message}`, true); }
     await refresh();
   }
 

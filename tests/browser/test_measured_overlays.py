@@ -91,6 +91,13 @@ def test_time_view_overlays_a_mapped_speed_in_rpm(dash, tmp_path):
     assert m["x"][1] == pytest.approx(0.01)  # ms → s
     assert m["y"][0] == pytest.approx(100 * 30 / math.pi, rel=1e-9)  # rad/s → rpm
     assert page.locator('.view-time .field[data-field="test"]').is_hidden()  # one test: no test picker
+    # deleted in the top bar's Datasets panel: the view's picker and its overlay follow
+    page.on("dialog", lambda d: d.accept())
+    page.click('.js-worktools [data-panel="datasets"]')
+    page.locator('.js-ds-list li[data-name="bench-speed"] .js-ds-delete').click()
+    page.wait_for_function("(s) => !(document.querySelector(s).data || []).some(t => (t.name || '').includes('bench-speed'))",
+                           arg=TIME_PLOT, timeout=10_000)
+    assert page.eval_on_selector('.view-time select[data-field="dataset"]', "s => s.value") == ""
     assert js_errors(page) == []
 
 

@@ -7,7 +7,7 @@ import { clear, h, nextId } from '../dom.js';
 import { addPin, comparisonElement, makePin, onPinsChange, overlayTraces, pinnableTraces, pinsOf, removePin, updatePin } from '../pins.js';
 import { debounce } from '../timing.js';
 import { formatNumber, preferredUnit } from '../units.js';
-import { bareName, guessRoles, headerColumns, mappingProblem, measuredName, REQUIRED, ROLES, selectTest, testColumn, testsOf, testText } from '../datasetPicker.js';
+import { bareName, DATASETS_CHANGED, guessRoles, headerColumns, mappingProblem, measuredName, REQUIRED, ROLES, selectTest, testColumn, testsOf, testText } from '../datasetPicker.js';
 
 /** The view a plot panel sits in ("hysteresis" for a panel inside section.view-hysteresis) and its index there. */
 function panelPlace(panel) {
@@ -164,6 +164,13 @@ export class DatasetPicker {
       h('div.upload-row', {}, this.file, this.kind, this.delim, this.decimal, h('label.check', {}, this.unitRow, ' unit row'), this.uploadBtn),
       this.roles, this.uploadErr);
     this.el = h('div.dataset-picker', {}, this.field, this.testField, this.uploadWrap);
+    // the top bar's Datasets panel uploaded, renamed or deleted one: the list follows, and a deleted
+    // choice clears its overlay
+    globalThis.document?.addEventListener(DATASETS_CHANGED, async () => {
+      const had = this.selectedId;
+      await this.refresh();
+      if (had && !this.selectedId) this.select(''); else if (had) this.emit(); // a rename: the legend's name
+    });
   }
 
   /** The header of the chosen file: its columns and the roles guessed from their names (editable). */
