@@ -24,9 +24,17 @@ DATA = """(s) => (document.querySelector(s).data || []).map(t => ({name: t.name,
   meta: t.meta || null, x: Array.from(t.x || []), y: Array.from(t.y || [])}))"""
 
 
+def _frequency_jobs(page) -> set:
+    """Ids of the newest page of frequency-response jobs (newest first): the server is session-wide and
+    other modules' tests submit jobs too, so a test counts the ids that are new."""
+    return set(page.evaluate("async () => { const r = await fetch('/api/jobs'); const j = await r.json(); "
+                             "return (j.jobs || j.items || j).filter(x => x.kind === 'frequency-response').map(x => x.id); }"))
+
+
 def test_duffing_branch_folds_jumps_and_coexisting_solutions(dash):
     dash.set_viewport_size({"width": 1366, "height": 1000})
     open_view(dash, "frequency-response", "preset=duffing")
+    before = _frequency_jobs(dash)
     rev = int(dash.evaluate(f"() => Number(document.querySelector('{PLOT}').dataset.revision || 0)"))
     # a double click starts one job, not two
     dash.locator(f"{VIEW} button", has_text="Run continuation").dblclick()
@@ -77,9 +85,7 @@ def test_duffing_branch_folds_jumps_and_coexisting_solutions(dash):
     folds = [t for t in dash.evaluate(DATA, PLOT) if t["meta"] and t["meta"].get("folds")]
     assert len(folds) == 1 and len(folds[0]["x"]) == 2 and all(0.05 < x < 1.0 for x in folds[0]["x"])
     # one job per click: the double click above and this click made two
-    n_jobs = dash.evaluate("async () => { const r = await fetch('/api/jobs'); const j = await r.json(); "
-                           "return (j.jobs || j.items || j).filter(x => x.kind === 'frequency-response').length; }")
-    assert n_jobs == 2
+    assert len(_frequency_jobs(dash) - before) == 2
     assert js_errors(dash) == []
 
 
