@@ -130,3 +130,34 @@ def test_orders_view_analyses_a_measured_run_up(dash, tmp_path):
     assert "[N·m]" in page.evaluate(f"() => document.querySelector('{plot}').layout.yaxis.title.text")
     assert "computed here from the measured run-up" in page.locator(".view-orders .measured-note").inner_text()
     assert js_errors(page) == []
+
+
+def test_stiffness_view_reduces_measured_loops_per_frequency(dash, tmp_path):
+    """Three rig loops of a Kelvin–Voigt element (k = 12 N·m/°, c = 0.05 N·m·s/°) at 1, 2 and 4 Hz, one per
+    run: the view computes k_dyn = k and tan ψ = 2πf·c/k from each and draws them against frequency."""
+    page = dash
+    k, c = 12.0, 0.05
+    lines = []
+    for run, f in enumerate((4.0, 1.0, 2.0), start=1):
+        w = 2 * math.pi * f
+        for i in range(120):
+            t = 2.0 / f * i / 120
+            th = 20 * math.sin(w * t)
+            lines.append(f"{t:.6f},{th:.6f},{k * th + c * 20 * w * math.cos(w * t):.6f},{run}")
+    csv = tmp_path / "kv-loops.csv"
+    csv.write_text("time [s],twist [deg],torque [N·m],run\n" + "\n".join(lines) + "\n")
+    open_view(page, "stiffness")
+    page.set_input_files(".view-stiffness .upload input[type=file]", str(csv))
+    page.wait_for_selector(".view-stiffness .js-picker-roles select[data-role=angle]")
+    page.select_option(".view-stiffness .upload select[data-field=kind]", "torsion_rig")
+    page.locator(".view-stiffness .upload button", has_text="Upload").click()
+    plot = ".view-stiffness .plot"
+    page.wait_for_function("(s) => (document.querySelector(s).data || []).some(t => t.name === 'measured: kv-loops (lag)')",
+                           arg=plot, timeout=30_000)
+    m = {t["name"]: t for t in _measured(page, plot)}
+    kd, lag = m["measured: kv-loops"], m["measured: kv-loops (lag)"]
+    assert kd["x"] == pytest.approx([1, 2, 4], abs=0.01)  # sorted by frequency, estimated from the crossings
+    assert kd["y"] == pytest.approx([k] * 3, rel=2e-3)
+    assert lag["y"] == pytest.approx([math.degrees(math.atan(2 * math.pi * f * c / k)) for f in (1, 2, 4)], abs=0.05)
+    assert "3 measured loops" in page.locator(".view-stiffness .measured-note").inner_text()
+    assert js_errors(page) == []
