@@ -82,6 +82,8 @@ class PresetResiduals:
                         amplitudes=[math.radians(a)],
                         pretwists=[math.radians(p)],
                         speed=t["speed_rpm"] * math.pi / 30,
+                        # an objective evaluation: the reverse-path check adds work and no residual
+                        path_check=False,
                     )
                     k[sel] = np.interp(
                         t["frequency_Hz"][sel], sw.frequencies, sw.dynamic_stiffness[0, 0] * math.pi / 180

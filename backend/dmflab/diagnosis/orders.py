@@ -291,6 +291,8 @@ class OrderModel:
                     signals=sig_all,
                     tol=self.tol,
                     samples_per_period=self.samples,
+                    # an objective evaluation: the reverse-path check adds work and no residual
+                    path_check=False,
                 )
                 for i in rows:
                     si = int(np.searchsorted(speeds, d.speed_rpm[i]))
