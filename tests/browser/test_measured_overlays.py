@@ -46,8 +46,8 @@ def test_loops_overlay_mapped_columns_per_test_and_units(dash, tmp_path):
     page.select_option(".view-hysteresis .js-picker-roles select[data-role=torque]", "M")
     page.locator(".view-hysteresis .upload button", has_text="Upload").click()
     # several tests: the per-test picker shows them, and the first is drawn
-    page.wait_for_selector('.view-hysteresis .field[data-field="test"]:not([hidden])')
-    options = page.locator('.view-hysteresis select[data-field="test"] option').all_inner_texts()
+    page.wait_for_selector('.view-hysteresis .field[data-field="dataset_test"]:not([hidden])')
+    options = page.locator('.view-hysteresis select[data-field="dataset_test"] option').all_inner_texts()
     assert options == ["all rows", "run 1", "run 2"]
     _wait_measured(page, HYST_PLOT, "rig-two-runs run 1", 40)
     m = _measured(page, HYST_PLOT)
@@ -55,7 +55,7 @@ def test_loops_overlay_mapped_columns_per_test_and_units(dash, tmp_path):
     # twist in degrees from radians; torque as given
     assert max(abs(x) for x in m[0]["x"]) == pytest.approx(math.degrees(peak[1]), rel=1e-9)
     assert all(abs(y - 10 * x) < 0.01 for x, y in zip(m[0]["x"], m[0]["y"]))
-    page.select_option('.view-hysteresis select[data-field="test"]', "2")
+    page.select_option('.view-hysteresis select[data-field="dataset_test"]', "2")
     _wait_measured(page, HYST_PLOT, "rig-two-runs run 2", 30)
     m = _measured(page, HYST_PLOT)
     assert max(abs(x) for x in m[0]["x"]) == pytest.approx(math.degrees(peak[2]), rel=1e-9)
@@ -90,7 +90,7 @@ def test_time_view_overlays_a_mapped_speed_in_rpm(dash, tmp_path):
     m = [t for t in _measured(page, TIME_PLOT) if "bench-speed" in t["name"]][0]
     assert m["x"][1] == pytest.approx(0.01)  # ms → s
     assert m["y"][0] == pytest.approx(100 * 30 / math.pi, rel=1e-9)  # rad/s → rpm
-    assert page.locator('.view-time .field[data-field="test"]').is_hidden()  # one test: no test picker
+    assert page.locator('.view-time .field[data-field="dataset_test"]').is_hidden()  # one test: no test picker
     # deleted in the top bar's Datasets panel: the view's picker and its overlay follow
     page.on("dialog", lambda d: d.accept())
     page.click('.js-worktools [data-panel="datasets"]')

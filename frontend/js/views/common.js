@@ -140,7 +140,7 @@ export class DatasetPicker {
     const sel = selectField({ label, field: 'dataset', value: '', choices: [['', 'none']], onChange: (v) => this.select(v) });
     this.select_ = sel.input;
     this.field = sel;
-    const testSel = selectField({ label: 'test', field: 'test', value: '', choices: [['', 'all rows']], onChange: (v) => { this.test = v; this.onTest(v); this.emit(); } });
+    const testSel = selectField({ label: 'test', field: 'dataset_test', value: '', choices: [['', 'all rows']], onChange: (v) => { this.test = v; this.onTest(v); this.emit(); } });
     this.testSelect = testSel.input;
     this.testField = testSel;
     this.testField.hidden = true;
