@@ -269,18 +269,39 @@ class Store:
             row = s.get(ResultRow, job_id)
             return Snapshot(row) if row is not None else None
 
-    # ------------------------------------------------------------------------- datasets
-    def insert_dataset(self, **fields) -> Snapshot:
+    # ------------------------------------------------- rows kept by id: datasets, workspaces
+    def _insert(self, model, fields) -> Snapshot:
         with self._session.begin() as s:
-            row = DatasetRow(**fields)
+            row = model(**fields)
             s.add(row)
             s.flush()
             return Snapshot(row)
 
-    def get_dataset(self, dataset_id: str) -> Snapshot | None:
+    def _get(self, model, row_id: str) -> Snapshot | None:
         with self._session() as s:
-            row = s.get(DatasetRow, dataset_id)
+            row = s.get(model, row_id)
             return Snapshot(row) if row is not None else None
+
+    def _update(self, model, row_id: str, fields) -> Snapshot | None:
+        with self._session.begin() as s:
+            row = s.get(model, row_id)
+            if row is None:
+                return None
+            for k, v in fields.items():
+                setattr(row, k, v)
+            s.flush()
+            return Snapshot(row)
+
+    def _delete(self, model, row_id: str) -> bool:
+        with self._session.begin() as s:
+            return s.execute(delete(model).where(model.id == row_id)).rowcount > 0
+
+    # ------------------------------------------------------------------------- datasets
+    def insert_dataset(self, **fields) -> Snapshot:
+        return self._insert(DatasetRow, fields)
+
+    def get_dataset(self, dataset_id: str) -> Snapshot | None:
+        return self._get(DatasetRow, dataset_id)
 
     def list_datasets(self, limit: int = 1000, *, owner: str | None = None) -> list[Snapshot]:
         """Newest first; `owner` given: that user's datasets only."""
@@ -292,45 +313,23 @@ class Store:
             return [Snapshot(r) for r in rows]
 
     def delete_dataset(self, dataset_id: str) -> bool:
-        with self._session.begin() as s:
-            return s.execute(delete(DatasetRow).where(DatasetRow.id == dataset_id)).rowcount > 0
+        return self._delete(DatasetRow, dataset_id)
 
     def update_dataset(self, dataset_id: str, **fields) -> Snapshot | None:
-        with self._session.begin() as s:
-            row = s.get(DatasetRow, dataset_id)
-            if row is None:
-                return None
-            for k, v in fields.items():
-                setattr(row, k, v)
-            s.flush()
-            return Snapshot(row)
+        return self._update(DatasetRow, dataset_id, fields)
 
     # ----------------------------------------------------------------------- workspaces
     def insert_workspace(self, **fields) -> Snapshot:
-        with self._session.begin() as s:
-            row = WorkspaceRow(**fields)
-            s.add(row)
-            s.flush()
-            return Snapshot(row)
+        return self._insert(WorkspaceRow, fields)
 
     def get_workspace(self, workspace_id: str) -> Snapshot | None:
-        with self._session() as s:
-            row = s.get(WorkspaceRow, workspace_id)
-            return Snapshot(row) if row is not None else None
+        return self._get(WorkspaceRow, workspace_id)
 
     def update_workspace(self, workspace_id: str, **fields) -> Snapshot | None:
-        with self._session.begin() as s:
-            row = s.get(WorkspaceRow, workspace_id)
-            if row is None:
-                return None
-            for k, v in fields.items():
-                setattr(row, k, v)
-            s.flush()
-            return Snapshot(row)
+        return self._update(WorkspaceRow, workspace_id, fields)
 
     def delete_workspace(self, workspace_id: str) -> bool:
-        with self._session.begin() as s:
-            return s.execute(delete(WorkspaceRow).where(WorkspaceRow.id == workspace_id)).rowcount > 0
+        return self._delete(WorkspaceRow, workspace_id)
 
     # ------------------------------------------------- pages, usage, repair, retention, health
     def page(self, table: str, *, limit: int, offset: int, owner: str | None = None) -> tuple[list[Snapshot], int]:
