@@ -9,7 +9,9 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fastapi import Request
+from typing import Annotated
+
+from fastapi import Query, Request
 from fastapi.responses import Response
 
 from ..jobs import worker
@@ -145,6 +147,9 @@ async def run_sync(request: Request, name: str, req) -> Response:
 #: page size of the list endpoints: default and most
 PAGE_DEFAULT = 50
 PAGE_MAX = 200
+#: the paged lists' query parameters (datasets, workspaces)
+PageLimit = Annotated[int, Query(ge=1, le=PAGE_MAX, description=f"most items in the page [-], range 1 … {PAGE_MAX}")]
+PageOffset = Annotated[int, Query(ge=0, le=10_000_000, description="items skipped [-], range 0 … 10000000")]
 
 
 def page_info(request: Request, *, total: int, limit: int, offset: int) -> dict:

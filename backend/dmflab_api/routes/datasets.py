@@ -21,7 +21,7 @@ from ..schemas.datasets import DatasetDataResponse, DatasetKind, DatasetListResp
 from ..schemas.workspaces import DatasetPatch
 from ..storage.db import utcnow
 from ..storage.files import read_arrays
-from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
+from .common import PAGE_DEFAULT, PageLimit, PageOffset, page_info, problems, require_json, state
 
 router = APIRouter(tags=["datasets"])
 
@@ -138,11 +138,7 @@ async def upload_dataset(
 
 @router.get("/api/datasets", response_model=DatasetListResponse, responses=problems(422),
             summary="Datasets, newest first, one page at a time (limit/offset; `page.next` links the next)")
-async def list_datasets(request: Request,
-                        limit: Annotated[int, Query(ge=1, le=PAGE_MAX, description=f"most items in the page [-], "
-                                                                                  f"range 1 … {PAGE_MAX}")] = PAGE_DEFAULT,
-                        offset: Annotated[int, Query(ge=0, le=10_000_000, description="items skipped [-], "
-                                                                                      "range 0 … 10000000")] = 0):
+async def list_datasets(request: Request, limit: PageLimit = PAGE_DEFAULT, offset: PageOffset = 0):
     rows, total = await asyncio.to_thread(state(request).store.page, "datasets", limit=limit, offset=offset,
                                           owner=owner_filter(principal(request)))
     return {"datasets": [mappers.dataset_response(r) for r in rows],

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import asyncio
 import uuid
-from typing import Annotated
 
-from fastapi import APIRouter, Depends, Query, Request, Response
+from fastapi import APIRouter, Depends, Request, Response
 from fastapi import Path as PathParam
 
 from ..auth import owner_filter, principal, visible
@@ -24,7 +23,7 @@ from ..schemas.workspaces import (
     state_bytes,
 )
 from ..storage.db import utcnow
-from .common import PAGE_DEFAULT, PAGE_MAX, page_info, problems, require_json, state
+from .common import PAGE_DEFAULT, PageLimit, PageOffset, page_info, problems, require_json, state
 
 router = APIRouter(tags=["workspaces"])
 
@@ -100,11 +99,7 @@ async def create_workspace(body: WorkspaceRequest, request: Request, response: R
 
 @router.get("/api/workspaces", response_model=WorkspaceListResponse, responses=problems(422),
             summary="Workspaces, newest first, one page at a time (limit/offset; `page.next` links the next)")
-async def list_workspaces(request: Request,
-                          limit: Annotated[int, Query(ge=1, le=PAGE_MAX, description=f"most items in the page [-], "
-                                                                                    f"range 1 … {PAGE_MAX}")] = PAGE_DEFAULT,
-                          offset: Annotated[int, Query(ge=0, le=10_000_000, description="items skipped [-], "
-                                                                                        "range 0 … 10000000")] = 0):
+async def list_workspaces(request: Request, limit: PageLimit = PAGE_DEFAULT, offset: PageOffset = 0):
     rows, total = await asyncio.to_thread(state(request).store.page, "workspaces", limit=limit, offset=offset,
                                           owner=owner_filter(principal(request)))
     return {"workspaces": [_summary(r) for r in rows],
