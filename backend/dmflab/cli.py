@@ -10,7 +10,7 @@ import argparse
 import json
 import math
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -48,8 +48,14 @@ def print_json(obj) -> None:
 
 def add_model_args(p: argparse.ArgumentParser, default: str | None = None) -> None:
     p.add_argument("--model", required=default is None, default=default, help="preset name (see `dmflab models`)")
-    p.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a preset parameter, VALUE in the parameter's unit (repeatable)")
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a preset parameter, VALUE in the parameter's unit (repeatable)",
+    )
 
 
 def model_from_args(args):
@@ -77,9 +83,12 @@ def _simulate_args(p):
     add_model_args(p)
     p.add_argument("--duration", type=float, required=True, help="simulated time [s]")
     p.add_argument("--output-step", type=float, default=None, help="output sampling step [s] (default: duration/1000)")
-    p.add_argument("--signals", default=None,
-                   help="comma-separated signals (e.g. primary.speed,S1.torque), 'all', or 'states'; "
-                        "default: the preset's main signals")
+    p.add_argument(
+        "--signals",
+        default=None,
+        help="comma-separated signals (e.g. primary.speed,S1.torque), 'all', or 'states'; "
+        "default: the preset's main signals",
+    )
     p.add_argument("--method", default="auto", choices=["auto", "dopri5", "rodas4"])
     p.add_argument("--rtol", type=float, default=1e-6)
     p.add_argument("--fixed-step", type=float, default=None, help="fixed step [s] (no error control)")
@@ -89,8 +98,14 @@ def _simulate_run(args):
     from .solvers.simulate import simulate
 
     preset, overrides, model = model_from_args(args)
-    res = simulate(model, duration=args.duration, output_step=args.output_step, method=args.method,
-                   rtol=args.rtol, fixed_step=args.fixed_step)
+    res = simulate(
+        model,
+        duration=args.duration,
+        output_step=args.output_step,
+        method=args.method,
+        rtol=args.rtol,
+        fixed_step=args.fixed_step,
+    )
     if args.signals in (None, ""):
         names = list(preset.signals)
     elif args.signals == "all":
@@ -103,8 +118,15 @@ def _simulate_run(args):
             res.signal(n)  # raises naming the unknown signal
     out = res.to_dict(names, include_states=args.signals == "states")
     out["parameters"] = preset.values(overrides)
-    out["units"] = {"time_s": "s", "angle": "rad (deviation from the mean rotation)", "speed": "rad/s",
-                    "acceleration": "rad/s²", "torque": "N·m", "twist": "rad", "twist_rate": "rad/s"}
+    out["units"] = {
+        "time_s": "s",
+        "angle": "rad (deviation from the mean rotation)",
+        "speed": "rad/s",
+        "acceleration": "rad/s²",
+        "torque": "N·m",
+        "twist": "rad",
+        "twist_rate": "rad/s",
+    }
     return out
 
 
@@ -112,19 +134,34 @@ register("models", "list the presets with their parameter metadata", _models_arg
 register("simulate", "simulate a preset and print the result", _simulate_args, _simulate_run)
 
 
-def _load_extensions():
-    """Analyses and the server register their commands on import (kept out of the core import path)."""
-    import importlib
+# The core's own command modules (analyses, calibration, diagnosis): imported on first use so that
+# `import dmflab` stays light.
+_CORE_COMMAND_MODULES = (
+    "dmflab.analyses.cli_commands",
+    "dmflab.analyses.engine_start_cli",
+    "dmflab.analyses.frequency_response_cli",
+    "dmflab.calibration.cli_commands",
+    "dmflab.diagnosis.cli_commands",
+)
 
-    for mod in ("dmflab.analyses.cli_commands", "dmflab.analyses.engine_start_cli",
-                "dmflab.analyses.frequency_response_cli", "dmflab.calibration.cli_commands",
-                "dmflab.diagnosis.cli_commands", "dmflab_api.cli_commands"):
+# Other packages (the web service's `serve` and `token`) add commands through this entry-point group,
+# so the core never names a module above it in the layering (docs/architecture.md).
+ENTRY_POINT_GROUP = "dmflab.cli"
+
+
+def _load_extensions() -> None:
+    """Import the core's command modules, then every `dmflab.cli` entry point (each registers on import)."""
+    import importlib
+    from importlib.metadata import entry_points
+
+    for mod in _CORE_COMMAND_MODULES:
+        importlib.import_module(mod)
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
         try:
-            importlib.import_module(mod)
+            ep.load()
         except ModuleNotFoundError as exc:
-            # a layer that is not there yet (or the server extra not installed) adds no commands
-            if exc.name is None or not (mod.startswith(exc.name) or exc.name in ("fastapi", "uvicorn", "pydantic")):
-                raise
+            # an extension whose optional dependencies are not installed adds no commands
+            print(f"dmflab: commands of {ep.value} not available ({exc})", file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -166,6 +203,7 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         # the reader (e.g. `| head`) closed the pipe: not an error of ours
         import os
+
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
     return 0
@@ -177,12 +215,16 @@ def _print_human(cmd: str, out: dict) -> None:
             print(f"{m['name']}: {m['title']}  [{m['source']}]")
             for p in m["parameters"]:
                 tag = " (assumed)" if p["assumed"] else ""
-                print(f"    {p['name']:16s} = {p['value']:<12g} {p['unit']:10s} [{p['low']:g} … {p['high']:g}]  {p['description']}{tag}")
+                print(
+                    f"    {p['name']:16s} = {p['value']:<12g} {p['unit']:10s} [{p['low']:g} … {p['high']:g}]  {p['description']}{tag}"
+                )
         return
     if cmd == "simulate":
         t = out["time_s"]
-        print(f"{out['model']}: {len(t)} samples over {t[-1] - t[0]:.4g} s; {out['stats']['method']}, "
-              f"{out['stats']['steps']} steps in {out['stats']['wall_time_s'] * 1e3:.1f} ms")
+        print(
+            f"{out['model']}: {len(t)} samples over {t[-1] - t[0]:.4g} s; {out['stats']['method']}, "
+            f"{out['stats']['steps']} steps in {out['stats']['wall_time_s'] * 1e3:.1f} ms"
+        )
         for name, vals in out["signals"].items():
             arr = np.asarray(vals)
             print(f"    {name:28s} min {arr.min():+.6g}  mean {arr.mean():+.6g}  max {arr.max():+.6g}")

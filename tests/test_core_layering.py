@@ -1,0 +1,47 @@
+"""The core library never depends on the web service above it (docs/architecture.md, layers).
+
+The CLI's `serve` and `token` commands reach it through the `dmflab.cli` entry-point group only.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from importlib.metadata import entry_points
+from pathlib import Path
+
+CORE = Path(__file__).resolve().parents[1] / "backend" / "dmflab"
+
+
+def _imported_modules(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value.startswith("dmflab_api"):
+            # importlib.import_module("dmflab_api....") is an import by name too
+            names.add(node.value)
+    return names
+
+
+def test_no_core_module_imports_the_web_service():
+    offenders = {
+        str(path.relative_to(CORE)): sorted(m for m in _imported_modules(path) if m.split(".")[0] == "dmflab_api")
+        for path in sorted(CORE.rglob("*.py"))
+    }
+    offenders = {k: v for k, v in offenders.items() if v}
+    assert offenders == {}, f"core modules naming dmflab_api: {offenders}"
+
+
+def test_the_service_commands_come_through_the_entry_point_group():
+    group = {ep.name: ep.value for ep in entry_points(group="dmflab.cli")}
+    assert group.get("serve") == "dmflab_api.cli_commands"
+    out = subprocess.run(
+        [sys.executable, "-m", "dmflab", "--help"], capture_output=True, text=True, check=True, timeout=120
+    ).stdout
+    for command in ("serve", "token", "hysteresis", "diagnose", "frequency-response"):
+        assert command in out, f"`dmflab {command}` missing from the CLI"
