@@ -45,3 +45,19 @@ def test_the_service_commands_come_through_the_entry_point_group():
     ).stdout
     for command in ("serve", "token", "hysteresis", "diagnose", "frequency-response"):
         assert command in out, f"`dmflab {command}` missing from the CLI"
+
+
+def test_one_cancel_check_accepts_every_token_kind():
+    import threading
+
+    import pytest
+
+    from dmflab.errors import Cancelled, check_cancel, is_cancelled
+
+    event = threading.Event()
+    assert not is_cancelled(None) and not is_cancelled(lambda: False) and not is_cancelled(event)
+    check_cancel(event, "sweep")  # not set: no error
+    event.set()
+    assert is_cancelled(event) and is_cancelled(lambda: True)
+    with pytest.raises(Cancelled, match="^sweep cancelled$"):
+        check_cancel(event, "sweep")

@@ -62,6 +62,27 @@ class Cancelled(DMFLabError):
     """The computation was cancelled by its caller (progress callback or cancel token)."""
 
 
+def is_cancelled(cancel: Any) -> bool:
+    """True when `cancel` asks to stop: None (never), a callable returning truthy, or an object with
+    `is_set()` (threading.Event, multiprocessing.Event)."""
+    if cancel is None:
+        return False
+    if callable(cancel):
+        return bool(cancel())
+    is_set = getattr(cancel, "is_set", None)
+    return bool(is_set()) if callable(is_set) else False
+
+
+def check_cancel(cancel: Any, what: str) -> None:
+    """Raise `Cancelled("<what> cancelled")` when `cancel` asks to stop (see `is_cancelled`).
+
+    Long loops poll this once per unit of work (a sweep point, a period, an evaluation) so a cancelled
+    job stops within one unit.
+    """
+    if is_cancelled(cancel):
+        raise Cancelled(f"{what} cancelled")
+
+
 class MeasurementError(DMFLabError, ValueError):
     """A measurement file is malformed; names the row and column where possible."""
 

@@ -14,12 +14,11 @@ Series (one per pretwist × amplitude) are independent: with an `executor`
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ModelError, ParameterError
+from ..errors import ModelError, ParameterError, check_cancel
 from ..models.network import Model
 from ..solvers.assembly import assemble, with_motions
 from .harmonic_balance import harmonic_balance, supports_harmonic_balance
@@ -91,9 +90,7 @@ def _series(model: Model, driven, held, pretwist, amplitude, frequencies, speed,
     asm0 = assemble(rig0)
     use_hb = method == "harmonic-balance" or (method == "auto" and supports_harmonic_balance(asm0))
     for f in frequencies:
-        if cancel is not None and cancel():
-            from ..errors import Cancelled
-            raise Cancelled("sweep cancelled")
+        check_cancel(cancel, "sweep")
         rig = torsion_rig(model, amplitude=amplitude, frequency=float(f), pretwist=pretwist, speed=speed,
                           driven=driven, held=held)
         asm = with_motions(asm0, rig)   # only the driven side's frequency changes along the series

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import MeasurementError, ParameterError, SimulationError
+from ..errors import MeasurementError, ParameterError, SimulationError, is_cancelled
 from ..models.network import Model
 from ..solvers.assembly import assemble
 from ..solvers.simulate import simulate
@@ -332,7 +332,7 @@ def order_track(model: Model, *, speeds, orders=(2.0,), signals=("secondary.spee
         futures = [executor.submit(_track_chunk, (model, speeds[a:b], *common)) for a, b in zip(bounds[:-1], bounds[1:])]
         parts = []
         for k, f in enumerate(futures):
-            if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
+            if is_cancelled(cancel):
                 for g in futures:
                     g.cancel()
                 from ..errors import Cancelled

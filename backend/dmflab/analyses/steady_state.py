@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
+from ..errors import ParameterError, SimulationError, check_cancel
 from ..solvers.assembly import AssembledModel
 from ..solvers.simulate import integrate, sample_signals
 
@@ -283,9 +283,7 @@ def periodic_steady_state(asm: AssembledModel, period: float, *, y0: np.ndarray 
             used = res.periods_integrated   # shooting failed: keep integrating from where we were
         if progress is not None:
             progress(min(0.95, (k + 1) / max_periods), f"period {k + 1}: cycle-to-cycle change {r1:.2e}")
-        if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
-            from ..errors import Cancelled
-            raise Cancelled("steady state cancelled")
+        check_cancel(cancel, "steady state")
     if settled_first:
         kind, converged = "periodic", True
     residual = history[-1] if history else r_state

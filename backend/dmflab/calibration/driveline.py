@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import Cancelled, ParameterError
+from ..errors import ParameterError, check_cancel
 from ..models import get_preset
 from .design import fractional_factorial, main_effects
 from .identification import identify
@@ -383,8 +383,7 @@ def _mode_table(preset_name, runs, f_max, executor, progress, cancel=None) -> np
     else:
         freqs = []
         for i, task in enumerate(tasks):
-            if cancel is not None and cancel():
-                raise Cancelled("mode study cancelled")
+            check_cancel(cancel, "mode study")
             freqs.append(_run_modes(task))
             if progress is not None:
                 progress((i + 1) / len(tasks), f"run {i + 1} of {len(tasks)}")

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import Cancelled, ParameterError
+from ..errors import ParameterError, check_cancel
 
 
 @dataclass(frozen=True)
@@ -163,8 +163,7 @@ def identify(
     nfev = 0
 
     def stop():
-        if cancel is not None and (cancel() if callable(cancel) else cancel.is_set()):
-            raise Cancelled("identification cancelled")
+        check_cancel(cancel, "identification")
 
     def report(frac, msg):
         if progress is not None:
