@@ -61,3 +61,37 @@ def test_one_cancel_check_accepts_every_token_kind():
     assert is_cancelled(event) and is_cancelled(lambda: True)
     with pytest.raises(Cancelled, match="^sweep cancelled$"):
         check_cancel(event, "sweep")
+
+
+def test_every_sampled_result_reads_signals_the_same_way():
+    """A steady state and a simulation of one model answer `signal(name)` alike, and an unknown name is
+    refused naming the signals that exist."""
+    import math
+
+    import numpy as np
+    import pytest
+
+    from dmflab.analyses.steady_state import periodic_steady_state
+    from dmflab.errors import ParameterError
+    from dmflab.models import Harmonic, Inertia, Model, PrescribedMotion, Spring, ViscousDamper
+    from dmflab.signals import SignalTable
+    from dmflab.solvers.assembly import assemble
+    from dmflab.solvers.simulate import simulate
+
+    model = Model(
+        name="sdof",
+        inertias=(Inertia(name="base", inertia=1.0), Inertia(name="m", inertia=0.01)),
+        elements=(
+            Spring(name="k", a="base", b="m", stiffness=4.0 * math.pi**2 * 0.01 * 25.0),
+            ViscousDamper(name="c", a="base", b="m", damping=0.05),
+        ),
+        motions=(PrescribedMotion(node="base", components=(Harmonic(amplitude=0.01, frequency=2.0),)),),
+    )
+    asm = assemble(model)
+    ss = periodic_steady_state(asm, 0.5, tol=1e-6, samples=64)
+    simulate(asm, duration=0.5, output_step=0.5 / 64)
+    for result in (ss,):  # the simulation result joins when solvers/simulate.py uses SignalColumns
+        assert isinstance(result, SignalTable)
+        assert np.array_equal(result.signal("m.angle"), result.signals[:, result.signal_names.index("m.angle")])
+        with pytest.raises(ParameterError, match=r"unknown signal 'm\.angel'; available: .*m\.angle"):
+            result.signal("m.angel")

@@ -29,10 +29,10 @@ import numpy as np
 
 from ..errors import MeasurementError, ParameterError, SimulationError, is_cancelled
 from ..models.network import Model
+from ..signals import SignalColumns
 from ..solvers.assembly import assemble
 from ..solvers.simulate import simulate
 from .steady_state import default_rtol, periodic_steady_state
-
 
 # ------------------------------------------------------------------ extraction
 
@@ -257,13 +257,10 @@ def _track_points(model: Model, speeds, orders, signals, normalise, tol, samples
 
 
 @dataclass(frozen=True)
-class _Record:
+class _Record(SignalColumns):
     time: np.ndarray
     signals: np.ndarray
     signal_names: tuple
-
-    def signal(self, name):
-        return self.signals[:, self.signal_names.index(name)]
 
 
 def _average_record(asm, ss, periods: int, rtol: float):

@@ -20,11 +20,12 @@ budget) are detected and reported through `kind`, never returned as if periodic.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ParameterError, SimulationError, check_cancel
+from ..signals import SignalColumns
 from ..solvers.assembly import AssembledModel
 from ..solvers.simulate import integrate, sample_signals
 
@@ -44,7 +45,7 @@ RTOL_MIN = 1e-10
 
 
 @dataclass(frozen=True)
-class SteadyState:
+class SteadyState(SignalColumns):
     """One (or, for period-2, two) periods of the steady response, with how it was found."""
 
     period: float                 # forcing period T [s]
@@ -63,16 +64,6 @@ class SteadyState:
     final_state: np.ndarray       # state at the end of the returned periods (warm start of a sweep)
     n_periods: int = 1
     rtol: float | None = None     # the integrator's rtol at the end (tightened on a noise floor)
-    _index: dict = field(default_factory=dict, repr=False, compare=False)
-
-    def __post_init__(self):
-        self._index.update({n: i for i, n in enumerate(self.signal_names)})
-
-    def signal(self, name: str) -> np.ndarray:
-        try:
-            return self.signals[:, self._index[name]]
-        except KeyError:
-            raise ParameterError("signal", f"unknown signal {name!r}", name) from None
 
     @property
     def stable(self) -> bool | None:
@@ -102,9 +93,9 @@ def linear_harmonic_start(asm: AssembledModel, period: float, *, n_harmonics: in
     with the constraint modes frozen); its periodic solution is E_k = (ikω·I − A)⁺·F_k for the
     harmonics F_k of f(t, y_op) over one period. Returns y(at) = y_op + e(at), `at` a time [s].
     friction: Karnopp contacts linearised "stuck" or "sliding" (linear.linearize's choice)."""
-    from .linear import _jacobian, _constraint_statuses, operating_point, _map_state
     from ..solvers.assembly import assemble as _assemble
     from ..solvers.kernel import rhs
+    from .linear import _constraint_statuses, _jacobian, _map_state, operating_point
 
     try:
         y_op = _map_state(_assemble(asm.model), operating_point(asm.model), asm)
