@@ -32,14 +32,13 @@ import numpy as np
 from ..errors import ParameterError
 from ..models.elements import GROUND, EndStop, PendulumAbsorber
 from ..models.excitations import EngineGeometry, EngineTorque, SpeedLoad, StartingEngine
-from ..models.network import Inertia, Model
+from ..models.network import Model
 from ..models.presets import get_preset
 from ..solvers.assembly import assemble
 from ..solvers.kernel import rhs
 from ..solvers.simulate import simulate
+from ..units import DEG, RPM
 
-RPM = 2 * math.pi / 60
-DEG = math.pi / 180
 CASES = ("start", "stop")
 PRESETS = ("arc-spring-5-mass", "driveline-4cyl")
 FIRING_ORDER_NUMBER = 2.0   # main order of a 4-stroke 4-cylinder engine

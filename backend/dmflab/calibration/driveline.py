@@ -27,12 +27,12 @@ import numpy as np
 
 from ..errors import ParameterError, check_cancel
 from ..models import get_preset
+from ..units import RPM
 from .design import fractional_factorial, main_effects
 from .identification import identify
 from .objectives import Track, TrackObjective
 
 PRESET = "driveline-4cyl"
-RPM = math.pi / 30
 #: 003 Table 1: pickup -> signal of the preset
 PICKUPS = {"primary": "primary.speed", "input_shaft": "input_gear.speed", "ring_gear": "ring_gear.speed"}
 #: 003 §3: low (I) and high (II) load

@@ -22,19 +22,18 @@ within 5 %; with 1–60 Hz all four were within 0.5 % (measured 2026-12-15).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ParameterError
 from ..models import get_preset
+from ..units import DEG
 from .identification import identify
 from .objectives import model_error_002
 
 PRESET = "equivalent-fractional"
 NAMES = ("b", "beta", "c_eq", "c_e")
-DEG = math.pi / 180
 
 
 def sae_from_complex(K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -21,14 +21,12 @@ from __future__ import annotations
 
 import math
 
+from ...units import DEG, RPM
 from ..elements import ArcSpringEnd, CoulombFriction, NormalForce, Spring, SpringTap
 from ..excitations import OrderTorque, SpeedControl
 from ..network import Inertia, Model
 from ..parameters import ParameterSpec as P
 from ..parameters import Preset
-
-DEG = math.pi / 180
-RPM = 2 * math.pi / 60
 
 PARAMETERS = (
     P(name="J_pri", value=0.1, unit="kg·m²", low=0.02, high=0.5, source="001 Table I", description="primary flywheel inertia", group="inertias"),

@@ -52,18 +52,20 @@ irregular points, below the resonance test's 2×.
 
 from __future__ import annotations
 
-import math
-
-from ..elements import (Backlash, CentrifugalPendulum, CoulombFriction, PendulumAbsorber, Spring, TabulatedSpring,
-                        ViscousDamper)
+from ...units import DEG, NM_PER_DEG, RPM
+from ..elements import (
+    Backlash,
+    CentrifugalPendulum,
+    CoulombFriction,
+    PendulumAbsorber,
+    Spring,
+    TabulatedSpring,
+    ViscousDamper,
+)
 from ..excitations import EngineGeometry, EngineTorque, SpeedControl
 from ..network import Inertia, Model
 from ..parameters import ParameterSpec as P
 from ..parameters import Preset
-
-DEG = math.pi / 180
-RPM = 2 * math.pi / 60
-NM_PER_DEG = 180 / math.pi
 
 PARAMETERS = (
     P(name="speed", value=1250.0, unit="rpm", low=600.0, high=4500.0, si_scale=RPM, source="003 §3 (sweeps 800–4000 rpm)", description="engine speed", group="excitation"),

@@ -25,16 +25,12 @@ torque into the driven side.
 
 from __future__ import annotations
 
-import math
-
+from ...units import DEG, NM_PER_DEG
 from ..elements import FractionalDamper, Spring, ViscousDamper
 from ..excitations import Harmonic, PrescribedMotion
 from ..network import Inertia, Model
 from ..parameters import ParameterSpec as P
 from ..parameters import Preset
-
-DEG = math.pi / 180
-NM_PER_DEG = 180 / math.pi
 
 #: 002 Table 1: friction disc torque [N·m] (eq 20; not a parameter of the equivalent model)
 TABLE_1_M0 = 10.0

@@ -36,15 +36,21 @@ from __future__ import annotations
 
 import math
 
-from ..elements import (CardanJoint, ContactSpring, LuGreFriction, NormalForce, Spring, SpringTap, StagedSpring,
-                        ViscousDamper)
+from ...units import DEG, RPM
+from ..elements import (
+    CardanJoint,
+    ContactSpring,
+    LuGreFriction,
+    NormalForce,
+    Spring,
+    SpringTap,
+    StagedSpring,
+    ViscousDamper,
+)
 from ..excitations import CardanMotion, PrescribedMotion
 from ..network import Inertia, Model
 from ..parameters import ParameterSpec as P
 from ..parameters import Preset
-
-DEG = math.pi / 180
-RPM = 2 * math.pi / 60
 
 DMF_PARAMETERS = (
     P(name="j_p", value=1.8, unit="kg·m²", low=0.5, high=4.0, source="000 Table 1", description="primary flywheel", group="inertias"),
