@@ -17,7 +17,7 @@ from dmflab.models.network import Inertia, Model
 
 DEG = math.pi / 180
 RPM = math.pi / 30
-CLOSURE = 5e-3   # issue 15: the balance closes within 0.5 % for every preset
+CLOSURE = 5e-3  # issue 15: the balance closes within 0.5 % for every preset
 
 
 def _check(loop):
@@ -33,15 +33,20 @@ def _check(loop):
 def test_viscous_damper_closed_form():
     """T = c·θ̇ driven with θ0·sin ωt: ∮ T dθ = π·c·ω·θ0², all of it in the viscous group."""
     c, k, th0, f = 2.0, 500.0, 0.1, 3.0
-    m = Model(name="kv", inertias=(Inertia(name="primary", inertia=0.1), Inertia(name="secondary", inertia=0.1)),
-              elements=(Spring(name="k", a="primary", b="secondary", stiffness=k),
-                        ViscousDamper(name="c", a="primary", b="secondary", damping=c)))
+    m = Model(
+        name="kv",
+        inertias=(Inertia(name="primary", inertia=0.1), Inertia(name="secondary", inertia=0.1)),
+        elements=(
+            Spring(name="k", a="primary", b="secondary", stiffness=k),
+            ViscousDamper(name="c", a="primary", b="secondary", damping=c),
+        ),
+    )
     loop = hysteresis_loop(m, amplitude=th0, frequency=f, driven="primary", held="secondary")
-    exact = math.pi * c * 2 * math.pi * f * th0 ** 2
+    exact = math.pi * c * 2 * math.pi * f * th0**2
     eb = _check(loop)
     assert loop.drive_work == pytest.approx(exact, rel=1e-5)
     assert eb.groups["viscous"] == pytest.approx(exact, rel=1e-5)
-    assert loop.loop_area == pytest.approx(exact, rel=1e-3)   # held torque = drive torque here
+    assert loop.loop_area == pytest.approx(exact, rel=1e-3)  # held torque = drive torque here
 
 
 @pytest.mark.parametrize("speed_rpm", [0.0, 2000.0])
@@ -93,8 +98,14 @@ def test_as_dict_names_both_quantities():
     loop = hysteresis_loop(build_preset("arc-spring-5-mass"), amplitude=20 * DEG, frequency=0.5, speed=0.0)
     d = loop.as_dict()
     assert d["drive_work_J"] == loop.drive_work and d["loop_area_J"] == loop.metrics.loop_area
-    assert set(d["energy_balance"]["groups_J"]) == {"friction", "viscous", "contacts", "fractional", "conservative",
-                                                     "other"}
+    assert set(d["energy_balance"]["groups_J"]) == {
+        "friction",
+        "viscous",
+        "contacts",
+        "fractional",
+        "conservative",
+        "other",
+    }
     assert "dissipated_energy" not in d["metrics"]
 
 
@@ -119,3 +130,56 @@ def test_driveline_under_engine_torque_closes_with_the_pendulum(absorber):
     assert abs(eb.groups["conservative"]) < 1e-3 * abs(eb.input_work)
     # the absorber's own losses (viscous along the path, Coulomb, stops) are positive and small
     assert 0.0 < eb.groups["other"] < 0.1 * eb.input_work
+
+
+def test_adaptive_quadrature_matches_the_densest_trapezoid():
+    """The default sampling stops doubling when the trapezoid sums at N and N/2 agree within
+    ADAPTIVE_TOL (step halving); the result must agree with the trapezoid on all 2**17 outputs of
+    the same period — an independent, fixed-resolution evaluation — within a few times that tolerance
+    (the rule's error is O(h) at stick–slip transitions, so the N-sample sums are within ~ΔN of the limit)."""
+    from dmflab.analyses import energy as E
+    from dmflab.analyses.rig import torsion_rig
+    from dmflab.analyses.steady_state import periodic_steady_state
+    from dmflab.solvers.assembly import assemble
+
+    rig = torsion_rig(build_preset("arc-spring-5-mass"), amplitude=40 * DEG, frequency=0.5, speed=2000 * RPM)
+    asm = assemble(rig)
+    ss = periodic_steady_state(
+        asm, 2.0, tol=1e-4, samples=360, observe=["primary.torque"], preroll=0.5, start_friction="sliding"
+    )
+    args = (asm, ss.states[0], float(ss.time[0]), 2.0)
+    adaptive = E.energy_balance(*args, driven="secondary", rtol=1e-6)
+    dense = E.energy_balance(*args, driven="secondary", rtol=1e-6, samples=2**17)
+    assert dense.samples == 2**17
+    assert E.ADAPTIVE_START <= adaptive.samples < dense.samples  # it did stop early here
+    scale = abs(dense.drive_work)
+    assert abs(adaptive.drive_work - dense.drive_work) < 4 * E.ADAPTIVE_TOL * scale
+    for name, w in dense.elements.items():
+        assert abs(adaptive.elements[name] - w) < 4 * E.ADAPTIVE_TOL * scale, name
+    assert abs(adaptive.closure_error) < CLOSURE
+
+
+def test_explicit_samples_are_used_as_given_and_checked():
+    from dmflab.analyses.energy import energy_balance
+    from dmflab.errors import ParameterError
+    from dmflab.solvers.assembly import assemble
+
+    c, k, th0, f = 2.0, 500.0, 0.1, 3.0
+    m = Model(
+        name="kv",
+        inertias=(Inertia(name="primary", inertia=0.1), Inertia(name="secondary", inertia=0.1)),
+        elements=(
+            Spring(name="k", a="primary", b="secondary", stiffness=k),
+            ViscousDamper(name="c", a="primary", b="secondary", damping=c),
+        ),
+    )
+    loop = hysteresis_loop(m, amplitude=th0, frequency=f, driven="primary", held="secondary", energy=False)
+    from dmflab.analyses.rig import torsion_rig
+
+    asm = assemble(torsion_rig(m, amplitude=th0, frequency=f, driven="primary", held="secondary"))
+    eb = energy_balance(asm, loop.final_state, 0.0, 1 / f, driven="primary", samples=1000)
+    assert eb.samples == 1000
+    # trapezoid of a sinusoid's power over whole periods is exact up to the integrator: π·c·ω·θ0²
+    assert eb.groups["viscous"] == pytest.approx(math.pi * c * 2 * math.pi * f * th0**2, rel=1e-4)
+    with pytest.raises(ParameterError, match="samples"):
+        energy_balance(asm, loop.final_state, 0.0, 1 / f, samples=1)

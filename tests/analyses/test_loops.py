@@ -19,13 +19,21 @@ def test_loop_area_equals_friction_work():
     """A spring in parallel with Coulomb friction T_f on the rig: the loop is a parallelogram of
     area 4·T_f·θ0 (all of it friction work) and the driven side's work equals it."""
     Tf, k, th0 = 7.0, 300.0, 0.2
-    m = Model(name="f", inertias=(Inertia(name="primary", inertia=0.1), Inertia(name="mid", inertia=0.002),
-                                  Inertia(name="secondary", inertia=0.1)),
-              elements=(Spring(name="k", a="primary", b="secondary", stiffness=k),
-                        Spring(name="ks", a="primary", b="mid", stiffness=1e5),
-                        CoulombFriction.constant_torque(name="f", a="mid", b="secondary", torque=Tf)))
+    m = Model(
+        name="f",
+        inertias=(
+            Inertia(name="primary", inertia=0.1),
+            Inertia(name="mid", inertia=0.002),
+            Inertia(name="secondary", inertia=0.1),
+        ),
+        elements=(
+            Spring(name="k", a="primary", b="secondary", stiffness=k),
+            Spring(name="ks", a="primary", b="mid", stiffness=1e5),
+            CoulombFriction.constant_torque(name="f", a="mid", b="secondary", torque=Tf),
+        ),
+    )
     loop = hysteresis_loop(m, amplitude=th0, frequency=0.5, driven="primary", held="secondary", samples=2000)
-    friction_work = 4 * Tf * (th0 - Tf / 1e5)   # slip amplitude: the series spring takes T_f/1e5
+    friction_work = 4 * Tf * (th0 - Tf / 1e5)  # slip amplitude: the series spring takes T_f/1e5
     assert loop.metrics.loop_area == pytest.approx(friction_work, rel=5e-3)
     assert loop.drive_work == pytest.approx(loop.metrics.loop_area, rel=5e-3)
     assert loop.metrics.width_at_zero == pytest.approx(2 * Tf, rel=5e-3)
@@ -41,8 +49,19 @@ def test_loop_method_matches_analytic_complex_stiffness(f):
     model = build_preset("equivalent-fractional")
     p = get_preset("equivalent-fractional").si_values()
     loop = hysteresis_loop(model, amplitude=2.5 * DEG, frequency=f, pretwist=20 * DEG, samples=512)
-    K = complex_stiffness_002([f], b=p["b"], beta=p["beta"], c=p["C"], c_eq=p["c_eq"], k_e=p["k_e"], m_e=p["m_e"],
-                              R=p["R"], c_e=p["c_e"], p1=p["p1"], side="held")[0]
+    K = complex_stiffness_002(
+        [f],
+        b=p["b"],
+        beta=p["beta"],
+        c=p["C"],
+        c_eq=p["c_eq"],
+        k_e=p["k_e"],
+        m_e=p["m_e"],
+        R=p["R"],
+        c_e=p["c_e"],
+        p1=p["p1"],
+        side="held",
+    )[0]
     m = loop.metrics
     assert m.complex_stiffness == pytest.approx(abs(K), rel=1e-2)
     psi = abs(math.atan2(K.imag, K.real))
@@ -59,8 +78,13 @@ def test_dynamic_stiffness_sweep_of_002():
     smallest (the "resonance", near 8 Hz with this reading; 002 reports about 10 Hz) and settles
     above 20 Hz; harmonic balance needs no periods of simulation."""
     model = build_preset("equivalent-fractional")
-    sw = dynamic_stiffness_sweep(model, frequencies=np.arange(1.0, 31.0), amplitudes=np.array([2.5, 3.5, 5.0]) * DEG,
-                                 pretwists=np.array([20.0]) * DEG, method="harmonic-balance")
+    sw = dynamic_stiffness_sweep(
+        model,
+        frequencies=np.arange(1.0, 31.0),
+        amplitudes=np.array([2.5, 3.5, 5.0]) * DEG,
+        pretwists=np.array([20.0]) * DEG,
+        method="harmonic-balance",
+    )
     assert sw.method == "harmonic-balance" and sw.mean_periods_per_point == 0
     kd = sw.dynamic_stiffness[0, 0]
     lag = np.degrees(sw.lag_angle[0, 0])
@@ -85,6 +109,30 @@ def test_running_loop_of_000_fig8():
     assert low.steady_kind == "periodic" and high.steady_kind == "periodic"
     # torque per radian of twist (the loops' extent differs with speed)
     assert high.metrics.complex_stiffness > low.metrics.complex_stiffness
-    e_low = low.metrics.loop_area / low.metrics.twist_amplitude ** 2
-    e_high = high.metrics.loop_area / high.metrics.twist_amplitude ** 2
+    e_low = low.metrics.loop_area / low.metrics.twist_amplitude**2
+    e_high = high.metrics.loop_area / high.metrics.twist_amplitude**2
     assert e_high > e_low
+
+
+def test_rig_ignores_exactly_the_inertias_of_its_prescribed_nodes():
+    """On the torsion rig both the driven and the held node follow prescribed motions (002 §4.1), so
+    their inertias cannot change a loop, and rig_unused_parameters names them; an inertia of a free
+    node (heavy-duty's spring cap j_1, between the primary and the shoes) is used. Checked against
+    the loops themselves: bit-identical when J_pri and J_sec move, different when j_1 moves."""
+    from dmflab.analyses.hysteresis import rig_unused_parameters
+
+    arc = get_preset("arc-spring-5-mass")
+    assert rig_unused_parameters(arc) == ("J_pri", "J_sec")
+    hd = get_preset("heavy-duty-sliding-shoe")
+    unused = rig_unused_parameters(hd)
+    assert "j_p" in unused and "j_1" not in unused and "j_2" not in unused
+
+    kw = dict(amplitude=20 * DEG, frequency=2.0, speed=2000 * math.pi / 30, samples=128, energy=False)
+    a = hysteresis_loop(build_preset("arc-spring-5-mass"), **kw)
+    b = hysteresis_loop(build_preset("arc-spring-5-mass", {"J_pri": 0.4, "J_sec": 0.15}), **kw)
+    assert np.array_equal(a.torque, b.torque) and np.array_equal(a.twist, b.twist) and a.drive_work == b.drive_work
+    # the negative control: a free node's inertia changes the loop (±5° at 20 Hz, heavy-duty at rest)
+    kw = dict(amplitude=5 * DEG, frequency=20.0, speed=0.0, samples=128, energy=False)
+    c = hysteresis_loop(build_preset("heavy-duty-sliding-shoe"), **kw)
+    d = hysteresis_loop(build_preset("heavy-duty-sliding-shoe", {"j_1": 0.09}), **kw)
+    assert not np.allclose(c.torque, d.torque, rtol=1e-6, atol=0)

@@ -14,8 +14,9 @@ T_e·δ̇_e the power an element absorbs (torque on a: −T_e/r, on b: +T_e), W_
 ground reaction in the rotating frame (elements to ground at speed: ∮ T_e·n_a·Ω/r dt) and
 W_impulse / E_impacts the impulses' work at prescribed nodes and the loss of the rigid-contact
 impacts, summed by the integrator (kernel.apply_impacts). The period is integrated once more from the
-steady state with `samples` outputs and every power by the trapezoid rule; each group's value is
-then the dissipation in that group. Springs ("conservative") must come out near zero: their net is
+steady state with dense outputs and every power summed by the trapezoid rule on as many of them as
+step halving shows are needed (energy_balance); each group's value is then the dissipation in that
+group. Springs ("conservative") must come out near zero: their net is
 the quadrature error.
 
 Groups: friction (LuGre, Jenkins, Coulomb), viscous (viscous dampers), contacts (compliant contacts,
@@ -39,9 +40,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..models.elements import (
-    ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
-    JenkinsFriction, LuGreFriction, Spring, StagedSpring, TabulatedSpring, ViscousDamper,
+    ArcSpringEnd,
+    Backlash,
+    CardanJoint,
+    CentrifugalPendulum,
+    ContactSpring,
+    CoulombFriction,
+    EndStop,
+    FractionalDamper,
+    JenkinsFriction,
+    LuGreFriction,
+    Spring,
+    StagedSpring,
+    TabulatedSpring,
+    ViscousDamper,
 )
 from ..solvers import layout as L
 from ..solvers.assembly import AssembledModel
@@ -70,12 +84,12 @@ def element_group(element) -> str:
 class EnergyBalance:
     """Work into the network and dissipation per element group over one steady-state period [J]."""
 
-    drive_work: float          # ∮ T_in dφ_in of the driven (input) node, its impulses included [J]
-    other_input_work: float    # every other input: further prescribed nodes, applied torques, ground [J]
-    groups: dict               # group -> ∮ Σ T_e·δ̇_e dt over the group's elements [J]
-    elements: dict             # element -> ∮ T_e·δ̇_e dt [J]
-    impact_loss: float         # rigid-contact impacts (included in groups["contacts"]) [J]
-    impacts: int               # number of impacts in the period
+    drive_work: float  # ∮ T_in dφ_in of the driven (input) node, its impulses included [J]
+    other_input_work: float  # every other input: further prescribed nodes, applied torques, ground [J]
+    groups: dict  # group -> ∮ Σ T_e·δ̇_e dt over the group's elements [J]
+    elements: dict  # element -> ∮ T_e·δ̇_e dt [J]
+    impact_loss: float  # rigid-contact impacts (included in groups["contacts"]) [J]
+    impacts: int  # number of impacts in the period
     samples: int
 
     @property
@@ -94,12 +108,18 @@ class EnergyBalance:
         return (w - self.dissipated) / abs(w) if w != 0 else math.nan
 
     def as_dict(self):
-        return dict(drive_work_J=self.drive_work, other_input_work_J=self.other_input_work,
-                    input_work_J=self.input_work, dissipated_J=self.dissipated,
-                    groups_J={k: float(v) for k, v in self.groups.items()},
-                    elements_J={k: float(v) for k, v in self.elements.items()},
-                    impact_loss_J=self.impact_loss, impacts=self.impacts,
-                    closure_error=self.closure_error, samples=self.samples)
+        return dict(
+            drive_work_J=self.drive_work,
+            other_input_work_J=self.other_input_work,
+            input_work_J=self.input_work,
+            dissipated_J=self.dissipated,
+            groups_J={k: float(v) for k, v in self.groups.items()},
+            elements_J={k: float(v) for k, v in self.elements.items()},
+            impact_loss_J=self.impact_loss,
+            impacts=self.impacts,
+            closure_error=self.closure_error,
+            samples=self.samples,
+        )
 
 
 def _trapz(y, x):
@@ -118,7 +138,7 @@ def _applied_torques(asm: AssembledModel, t: np.ndarray, y: np.ndarray) -> np.nd
     nn = len(asm.node_names)
     out = np.zeros((t.size, 4 * nn))
     evaluate_samples(np.ascontiguousarray(t, float), np.ascontiguousarray(y, float), ip, asm.fp, asm.work(), out)
-    return out[:, 3 * nn:4 * nn]
+    return out[:, 3 * nn : 4 * nn]
 
 
 def _cardan_rate(asm: AssembledModel, k: int, e, t: np.ndarray, phi_a: np.ndarray) -> np.ndarray:
@@ -135,22 +155,78 @@ def _cardan_rate(asm: AssembledModel, k: int, e, t: np.ndarray, phi_a: np.ndarra
     return out
 
 
-def energy_balance(asm: AssembledModel, y0: np.ndarray, t0: float, period: float, *, driven: str | None = None,
-                   samples: int | None = None, method: str = "auto", rtol: float = 1e-7) -> EnergyBalance:
+#: the adaptive quadrature starts from this many samples per period and doubles them (at most 2**17)
+ADAPTIVE_START = 4096
+#: accept the trapezoid sums at N samples when they differ from those at N/2 by at most this fraction of the
+#: largest input or dissipation: the trapezoid's error is O(h²), so the N-sample sums are then within about
+#: a third of that (Richardson), ≪ the 0.5 % closure that every preset must meet
+ADAPTIVE_TOL = 1e-4
+
+
+def energy_balance(
+    asm: AssembledModel,
+    y0: np.ndarray,
+    t0: float,
+    period: float,
+    *,
+    driven: str | None = None,
+    samples: int | None = None,
+    method: str = "auto",
+    rtol: float = 1e-7,
+) -> EnergyBalance:
     """Energy balance of the period [t0, t0 + period] started from the steady state y0 [s].
 
     `driven`: the input node whose work is `drive_work` (default: the first prescribed node).
-    `samples` (default: 32/(2π) per period of the fastest element rate, at least 4096, at most 2**17): the
-    trapezoid must resolve a compliant contact's pulse (measured on heavy-duty with b = 1.1e8 N·m/rad,
-    ζ = 0.9: 1.2 % closure error at 4096 samples per revolution).
+    `samples`: the trapezoid's samples per period, used as given. Default (None): the period is
+    integrated once with outputs at N_max = 4096·2^k ≥ 32/(2π) per period of the fastest element rate
+    (at most 2**17: the trapezoid must resolve a compliant contact's pulse, measured on heavy-duty with
+    b = 1.1e8 N·m/rad, ζ = 0.9: 1.2 % closure error at 4096 samples per revolution), and the integrals
+    are evaluated on every (N_max/N)-th output for N = 4096, 8192, … until the sums at N and N/2 agree
+    within ADAPTIVE_TOL of the largest term (step halving of the composite trapezoid rule: error O(h²)
+    where the powers are smooth, O(h) across stick–slip transitions and impacts);
+    evaluating the signals at every output costs ~4× the integration on the arc-spring rig.
     """
-    model = asm.model
+    adaptive = samples is None
     if samples is None:
-        samples = int(min(max(4096, 32 * period * asm.stiffness_estimate), 2 ** 17))
-    t = np.linspace(t0, t0 + period, int(samples) + 1)
+        need = int(min(max(ADAPTIVE_START, 32 * period * asm.stiffness_estimate), 2**17))
+        samples = ADAPTIVE_START
+        while samples < need:
+            samples *= 2
+    elif int(samples) < 2:
+        raise ParameterError("samples", "must be >= 2 samples per period", samples)
+    t_all = np.linspace(t0, t0 + period, int(samples) + 1)
     # outputs from the dense interpolant, not by landing on each: the steps follow the dynamics
-    y_out, _, st, _ = integrate(asm, np.asarray(y0, float), t0, t0 + period, t, method=method, rtol=rtol,
-                                land_on_output=False)
+    y_all, _, st, _ = integrate(
+        asm, np.asarray(y0, float), t0, t0 + period, t_all, method=method, rtol=rtol, land_on_output=False
+    )
+    if not adaptive:
+        return _balance(asm, t_all, y_all, st, driven)
+    n = min(ADAPTIVE_START, int(samples))
+    prev = _balance(asm, t_all[:: int(samples) // n], y_all[:: int(samples) // n], st, driven)
+    while n < samples:
+        n *= 2
+        cur = _balance(asm, t_all[:: int(samples) // n], y_all[:: int(samples) // n], st, driven)
+        if _agree(prev, cur):
+            return cur
+        prev = cur
+    return prev
+
+
+def _terms(eb: EnergyBalance) -> np.ndarray:
+    return np.array([eb.drive_work, eb.other_input_work, *eb.elements.values()])
+
+
+def _agree(coarse: EnergyBalance, fine: EnergyBalance) -> bool:
+    a, b = _terms(coarse), _terms(fine)
+    scale = max(float(np.max(np.abs(b))), 1e-300)
+    return bool(np.max(np.abs(b - a)) <= ADAPTIVE_TOL * scale)
+
+
+def _balance(asm: AssembledModel, t: np.ndarray, y_out: np.ndarray, st, driven: str | None) -> EnergyBalance:
+    """The balance's trapezoid sums over the outputs (t, y_out) of one period; `st` the integrator's
+    statistics of that period (impulse work, impact loss)."""
+    model = asm.model
+    samples = t.size - 1
     sig = sample_signals(asm, t, y_out)
     col = {c: i for i, c in enumerate(asm.signal_columns())}
     omega = asm.fp[L.F_OMEGA0] + asm.fp[L.F_ALPHA] * t
@@ -211,5 +287,12 @@ def energy_balance(asm: AssembledModel, y0: np.ndarray, t0: float, period: float
         elements[name] = d
         groups[element_group(e)] += d
     groups["contacts"] += st.impact_loss
-    return EnergyBalance(drive_work=drive, other_input_work=other, groups=groups, elements=elements,
-                         impact_loss=st.impact_loss, impacts=st.impacts, samples=int(samples))
+    return EnergyBalance(
+        drive_work=drive,
+        other_input_work=other,
+        groups=groups,
+        elements=elements,
+        impact_loss=st.impact_loss,
+        impacts=st.impacts,
+        samples=int(samples),
+    )

@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -37,18 +38,18 @@ from .steady_state import SteadyState, _nonsmooth, periodic_steady_state
 
 @dataclass(frozen=True)
 class LoopMetrics:
-    loop_area: float              # |∮ T dθ| of the loop (not the dissipation, see the module docstring) [J]
-    complex_stiffness: float      # |k_T| [N·m/rad]
-    dynamic_stiffness: float      # k_d [N·m/rad]
-    lag_angle: float              # ψ [rad]
-    secant_stiffness: float       # [N·m/rad]
-    torque_at_zero: float         # [N·m]
-    width_at_zero: float          # [N·m]
-    zero_reference: float         # twist at which the two above are taken [rad]
-    twist_amplitude: float        # θ0 [rad]
-    torque_amplitude: float       # T0 [N·m]
-    storage_stiffness: float = math.nan   # Re(T1/θ1), first harmonics [N·m/rad]
-    phase: float = math.nan               # arg(T1/θ1) ∈ (−π, π]: beyond 90° the torque leads like a mass [rad]
+    loop_area: float  # |∮ T dθ| of the loop (not the dissipation, see the module docstring) [J]
+    complex_stiffness: float  # |k_T| [N·m/rad]
+    dynamic_stiffness: float  # k_d [N·m/rad]
+    lag_angle: float  # ψ [rad]
+    secant_stiffness: float  # [N·m/rad]
+    torque_at_zero: float  # [N·m]
+    width_at_zero: float  # [N·m]
+    zero_reference: float  # twist at which the two above are taken [rad]
+    twist_amplitude: float  # θ0 [rad]
+    torque_amplitude: float  # T0 [N·m]
+    storage_stiffness: float = math.nan  # Re(T1/θ1), first harmonics [N·m/rad]
+    phase: float = math.nan  # arg(T1/θ1) ∈ (−π, π]: beyond 90° the torque leads like a mass [rad]
 
     def as_dict(self):
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -89,18 +90,28 @@ def loop_metrics(twist: np.ndarray, torque: np.ndarray) -> LoopMetrics:
     # the two branches between the extremes
     idx = np.arange(n)
     a, b = sorted((i_min, i_max))
-    inner = idx[a:b + 1]
-    outer = np.concatenate([idx[b:], idx[:a + 1]])
+    inner = idx[a : b + 1]
+    outer = np.concatenate([idx[b:], idx[: a + 1]])
     ref = 0.0 if th_min < 0.0 < th_max else 0.5 * (th_max + th_min)
     v1 = _branch_value(th[inner], tq[inner], ref)
     v2 = _branch_value(th[outer], tq[outer], ref)
     # the loading branch (twist increasing) carries the larger torque in a dissipative loop
     rising_inner = i_min < i_max
     up, down = (v1, v2) if rising_inner else (v2, v1)
-    return LoopMetrics(loop_area=energy, complex_stiffness=k_t, dynamic_stiffness=k_d, lag_angle=psi,
-                       secant_stiffness=secant, torque_at_zero=0.5 * (up + down), width_at_zero=up - down,
-                       zero_reference=ref, twist_amplitude=th0, torque_amplitude=t0, storage_stiffness=storage,
-                       phase=phase)
+    return LoopMetrics(
+        loop_area=energy,
+        complex_stiffness=k_t,
+        dynamic_stiffness=k_d,
+        lag_angle=psi,
+        secant_stiffness=secant,
+        torque_at_zero=0.5 * (up + down),
+        width_at_zero=up - down,
+        zero_reference=ref,
+        twist_amplitude=th0,
+        torque_amplitude=t0,
+        storage_stiffness=storage,
+        phase=phase,
+    )
 
 
 @dataclass(frozen=True)
@@ -116,12 +127,12 @@ class HysteresisLoop:
     twist: np.ndarray
     torque: np.ndarray
     time: np.ndarray
-    amplitude: float      # [rad]
-    frequency: float      # [Hz]
-    pretwist: float       # [rad]
-    speed: float          # [rad/s]
+    amplitude: float  # [rad]
+    frequency: float  # [Hz]
+    pretwist: float  # [rad]
+    speed: float  # [rad/s]
     metrics: LoopMetrics
-    drive_work: float     # ∮ T_in dθ_in of the driven side: the actuator's work per cycle [J]
+    drive_work: float  # ∮ T_in dθ_in of the driven side: the actuator's work per cycle [J]
     steady_kind: str
     converged: bool
     periods: float
@@ -134,17 +145,44 @@ class HysteresisLoop:
         return self.metrics.loop_area
 
     def as_dict(self):
-        return dict(twist_rad=self.twist, torque_Nm=self.torque, time_s=self.time, amplitude_rad=self.amplitude,
-                    frequency_Hz=self.frequency, pretwist_rad=self.pretwist, speed_rad_s=self.speed,
-                    metrics=self.metrics.as_dict(), drive_work_J=self.drive_work, loop_area_J=self.loop_area,
-                    energy_balance=None if self.energy is None else self.energy.as_dict(),
-                    steady_kind=self.steady_kind, converged=self.converged, periods=self.periods,
-                    contraction=self.contraction)
+        return dict(
+            twist_rad=self.twist,
+            torque_Nm=self.torque,
+            time_s=self.time,
+            amplitude_rad=self.amplitude,
+            frequency_Hz=self.frequency,
+            pretwist_rad=self.pretwist,
+            speed_rad_s=self.speed,
+            metrics=self.metrics.as_dict(),
+            drive_work_J=self.drive_work,
+            loop_area_J=self.loop_area,
+            energy_balance=None if self.energy is None else self.energy.as_dict(),
+            steady_kind=self.steady_kind,
+            converged=self.converged,
+            periods=self.periods,
+            contraction=self.contraction,
+        )
 
 
-def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequency, pretwist, speed,
-             y0=None, tol=1e-4, samples=512, method="auto", max_periods=400, progress=None,
-             cancel=None, rtol=None, energy: bool = True) -> HysteresisLoop:
+def rig_loop(
+    asm: AssembledModel,
+    *,
+    driven: str,
+    held: str,
+    amplitude,
+    frequency,
+    pretwist,
+    speed,
+    y0=None,
+    tol=1e-4,
+    samples=512,
+    method="auto",
+    max_periods=400,
+    progress=None,
+    cancel=None,
+    rtol=None,
+    energy: bool = True,
+) -> HysteresisLoop:
     """Loop of an already assembled rig model (see hysteresis_loop); `energy`: also integrate the
     period once more for the energy balance (analyses/energy.py), which then gives drive_work."""
     # the loop must repeat; internal states may creep (e.g. shoes floating between unloaded springs).
@@ -156,10 +194,21 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
     # of that start's error (arc-spring-5-mass, 001 Fig 5: 45 ms with sliding, 50 ms stuck). Starting from rest instead would be cheaper on arc-spring-5-mass but
     # lands a spring mass with friction on a free oscillation that never settles (tests/diagnosis).
     nonsmooth_cold = y0 is None and _nonsmooth(asm)
-    ss = periodic_steady_state(asm, 1.0 / frequency, y0=y0, tol=tol, samples=samples, method=method,
-                               max_periods=max_periods, observe=[f"{held}.torque"], progress=progress,
-                               cancel=cancel, rtol=tol / 5 if rtol is None else rtol,
-                               preroll=0.5 if nonsmooth_cold else 0.0, start_friction="sliding")
+    ss = periodic_steady_state(
+        asm,
+        1.0 / frequency,
+        y0=y0,
+        tol=tol,
+        samples=samples,
+        method=method,
+        max_periods=max_periods,
+        observe=[f"{held}.torque"],
+        progress=progress,
+        cancel=cancel,
+        rtol=tol / 5 if rtol is None else rtol,
+        preroll=0.5 if nonsmooth_cold else 0.0,
+        start_friction="sliding",
+    )
     twist = ss.signal(f"{driven}.angle") - ss.signal(f"{held}.angle")
     torque = ss.signal(f"{held}.torque")
     # the driven side's actuator torque is the reaction to the element torques on it
@@ -169,13 +218,33 @@ def rig_loop(asm: AssembledModel, *, driven: str, held: str, amplitude, frequenc
     metrics = loop_metrics(twist[: samples + 1], torque[: samples + 1])
     balance = None
     if energy:
-        balance = energy_balance(asm, ss.states[0], float(ss.time[0]), 1.0 / frequency, driven=driven,
-                                 method=method, rtol=_balance_rtol(ss, tol / 5 if rtol is None else rtol))
+        balance = energy_balance(
+            asm,
+            ss.states[0],
+            float(ss.time[0]),
+            1.0 / frequency,
+            driven=driven,
+            method=method,
+            rtol=_balance_rtol(ss, tol / 5 if rtol is None else rtol),
+        )
         work = balance.drive_work
-    return HysteresisLoop(twist=twist, torque=torque, time=ss.time, amplitude=amplitude, frequency=frequency,
-                          pretwist=pretwist, speed=speed, metrics=metrics, drive_work=work, steady_kind=ss.kind,
-                          converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
-                          final_state=ss.final_state, energy=balance)
+    return HysteresisLoop(
+        twist=twist,
+        torque=torque,
+        time=ss.time,
+        amplitude=amplitude,
+        frequency=frequency,
+        pretwist=pretwist,
+        speed=speed,
+        metrics=metrics,
+        drive_work=work,
+        steady_kind=ss.kind,
+        converged=ss.converged,
+        periods=ss.periods_integrated,
+        contraction=ss.contraction,
+        final_state=ss.final_state,
+        energy=balance,
+    )
 
 
 def _balance_rtol(ss: SteadyState, rtol: float) -> float:
@@ -184,26 +253,113 @@ def _balance_rtol(ss: SteadyState, rtol: float) -> float:
     return min(r, 1e-6)
 
 
-def hysteresis_loop(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
-                    speed: float | None = None, driven: str | None = None, held: str | None = None,
-                    y0=None, tol: float = 1e-4, samples: int = 512, method: str = "auto", progress=None,
-                    cancel=None, energy: bool = True) -> HysteresisLoop:
+def hysteresis_loop(
+    model: Model,
+    *,
+    amplitude: float,
+    frequency: float,
+    pretwist: float = 0.0,
+    speed: float | None = None,
+    driven: str | None = None,
+    held: str | None = None,
+    y0=None,
+    tol: float = 1e-4,
+    samples: int = 512,
+    method: str = "auto",
+    progress=None,
+    cancel=None,
+    energy: bool = True,
+) -> HysteresisLoop:
     """Steady-state torque–twist loop of `model` on the torsion rig [rad, Hz, rad, rad/s].
 
     One side driven with θ = Θ + θ0·sin ωt, the other held (002 §4.1), at standstill or while the DMF
     spins at `speed` (001 §III A/B; default: the model's speed).
     """
     driven, held = rig_sides(model, driven, held)
-    rig = torsion_rig(model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed,
-                      driven=driven, held=held)
+    rig = torsion_rig(
+        model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed, driven=driven, held=held
+    )
     asm = assemble(rig)
-    return rig_loop(asm, driven=driven, held=held, amplitude=amplitude, frequency=frequency, pretwist=pretwist,
-                    speed=rig.speed, y0=y0, tol=tol, samples=samples, method=method, progress=progress,
-                    cancel=cancel, energy=energy)
+    return rig_loop(
+        asm,
+        driven=driven,
+        held=held,
+        amplitude=amplitude,
+        frequency=frequency,
+        pretwist=pretwist,
+        speed=rig.speed,
+        y0=y0,
+        tol=tol,
+        samples=samples,
+        method=method,
+        progress=progress,
+        cancel=cancel,
+        energy=energy,
+    )
 
 
-def hysteresis_loops(model: Model, cases: list[dict], *, threads: int | None = None, progress=None,
-                     cancel=None) -> list[HysteresisLoop]:
+def rig_unused_parameters(
+    preset,
+    overrides=None,
+    *,
+    driven: str | None = None,
+    held: str | None = None,
+    groups: tuple[str, ...] = ("inertias",),
+) -> tuple[str, ...]:
+    """Parameters of `preset` (a models.parameters.Preset) in `groups` that cannot change a torsion-rig
+    loop at the values `overrides`: moved within their range, the rig model (analyses/rig.torsion_rig)
+    stays equal except for the inertias of its driven and held nodes.
+
+    Why those inertias do not count: both nodes follow prescribed motions (002 §4.1, 001 §III), so the
+    equation of motion is never solved for them — their accelerations are given, the held side's
+    torque is the sum of the element torques on it (its `.torque` signal), and the drive work
+    ∮ T_in dθ_in is taken from the element torques on the driven side (its own J·θ̈ stores and returns
+    J·θ̇²/2 within the period). Everything the rig removes (the engine, applied torques, the model's
+    own prescribed motions, its speed) falls out the same way. Each parameter is moved once, 10 % of
+    its range towards the farther bound; a parameter on which the rig model depends in any other
+    field makes the models differ and is reported as used. One move proves nothing for a parameter
+    that selects a variant (e.g. an absorber model 0/1/2), hence the default group: inertias enter
+    a model linearly. The answer holds at these values of the other parameters (a locked absorber's
+    inertia joins the held node; a free one has its own node).
+    """
+    return _rig_unused(preset, tuple(sorted(preset.values(overrides).items())), driven, held, tuple(groups))
+
+
+@lru_cache(maxsize=64)
+def _rig_unused(preset, items, driven, held, groups):
+    values = dict(items)
+    base_model = preset.build(values)
+    driven, held = rig_sides(base_model, driven, held)
+    rig_kw = dict(amplitude=0.1, frequency=1.0, speed=0.0, driven=driven, held=held)
+
+    def normalised(model):
+        rig = torsion_rig(model, **rig_kw)
+        pinned = {driven, held}
+        inertias = tuple(i if i.name not in pinned else replace(i, inertia=1.0) for i in rig.inertias)
+        return rig.replace(inertias=inertias)
+
+    base = normalised(base_model)
+    unused = []
+    for spec in preset.parameters:
+        if spec.group not in groups:
+            continue
+        v = values[spec.name]
+        target = spec.high if spec.high - v >= v - spec.low else spec.low
+        moved = v + 0.1 * (target - v)
+        if moved == v:
+            continue  # a parameter with an empty range cannot move
+        try:
+            other = normalised(preset.build({**values, spec.name: moved}))
+        except (ParameterError, ValueError):
+            continue  # not buildable there (a cross-parameter rule): count it as used
+        if other == base:
+            unused.append(spec.name)
+    return tuple(unused)
+
+
+def hysteresis_loops(
+    model: Model, cases: list[dict], *, threads: int | None = None, progress=None, cancel=None
+) -> list[HysteresisLoop]:
     """Several rig loops of one model, `cases` the keyword arguments of `hysteresis_loop` for each
     (amplitude, frequency, speed, ... in SI), in the order given.
 
@@ -243,7 +399,7 @@ def order_filter(signal: np.ndarray, max_order: float, orders_per_period: float)
     y = np.asarray(signal, dtype=float)[:-1]
     spec = np.fft.rfft(y)
     k_max = int(math.floor(max_order * orders_per_period + 1e-9))
-    spec[k_max + 1:] = 0.0
+    spec[k_max + 1 :] = 0.0
     out = np.fft.irfft(spec, n=y.size)
     return np.append(out, out[0])
 
@@ -255,15 +411,26 @@ def order_derivative(signal: np.ndarray, max_order: float, orders_per_period: fl
     y = np.asarray(signal, dtype=float)[:-1]
     spec = np.fft.rfft(y)
     k_max = int(math.floor(max_order * orders_per_period + 1e-9))
-    spec[k_max + 1:] = 0.0
+    spec[k_max + 1 :] = 0.0
     spec *= 2j * math.pi * np.arange(spec.size) / period
     out = np.fft.irfft(spec, n=y.size)
     return np.append(out, out[0])
 
 
-def running_loop(model: Model, *, speed: float | None = None, primary: str = "primary", secondary: str = "secondary",
-                 max_order: float | None = 12.0, tol: float = 1e-4, samples: int = 720, y0=None,
-                 progress=None, cancel=None, energy: bool = True) -> HysteresisLoop:
+def running_loop(
+    model: Model,
+    *,
+    speed: float | None = None,
+    primary: str = "primary",
+    secondary: str = "secondary",
+    max_order: float | None = 12.0,
+    tol: float = 1e-4,
+    samples: int = 720,
+    y0=None,
+    progress=None,
+    cancel=None,
+    energy: bool = True,
+) -> HysteresisLoop:
     """Loop of the running DMF (000 Fig 8): the torque into the secondary flywheel against the relative
     displacement θ_secondary − θ_primary over one revolution of the steady state, optionally
     filtered to orders ≤ max_order (000 keeps 12 to filter out noise and high-frequency vibration).
@@ -278,9 +445,17 @@ def running_loop(model: Model, *, speed: float | None = None, primary: str = "pr
     asm = assemble(m)
     revs = 2.0 if any(type(t).__name__ == "EngineTorque" for t in m.torques) else 1.0
     period = revs * 2 * math.pi / m.speed
-    ss = periodic_steady_state(asm, period, y0=y0, tol=tol, samples=samples,
-                               observe=[f"{secondary}.torque", f"{secondary}.angle"], progress=progress,
-                               cancel=cancel, rtol=tol / 10)
+    ss = periodic_steady_state(
+        asm,
+        period,
+        y0=y0,
+        tol=tol,
+        samples=samples,
+        observe=[f"{secondary}.torque", f"{secondary}.angle"],
+        progress=progress,
+        cancel=cancel,
+        rtol=tol / 10,
+    )
     twist = ss.signal(f"{secondary}.angle") - ss.signal(f"{primary}.angle")
     torque = ss.signal(f"{secondary}.torque")
     if max_order is not None:
@@ -289,25 +464,39 @@ def running_loop(model: Model, *, speed: float | None = None, primary: str = "pr
             # the torque into the secondary as 000 obtains it, J_s·dω_s/dt of the measured speed: the
             # spectral derivative of the sampled speed keeps the impulses of rigid contacts, which the
             # sampled torque (finite between impacts) misses
-            torque = m.inertia(secondary).inertia * order_derivative(ss.signal(f"{secondary}.speed"), max_order,
-                                                                        revs, period)
+            torque = m.inertia(secondary).inertia * order_derivative(
+                ss.signal(f"{secondary}.speed"), max_order, revs, period
+            )
         else:
             torque = order_filter(torque, max_order, revs)
     metrics = loop_metrics(twist, torque)
     balance = None
     driven = m.motions[0].node if m.motions else primary
     if energy:
-        balance = energy_balance(asm, ss.states[0], float(ss.time[0]), period, driven=driven,
-                                 rtol=_balance_rtol(ss, tol / 10))
+        balance = energy_balance(
+            asm, ss.states[0], float(ss.time[0]), period, driven=driven, rtol=_balance_rtol(ss, tol / 10)
+        )
         work = balance.drive_work
     else:
         tq_in = -ss.signal(f"{driven}.torque")
         work = float(np.sum(0.5 * (tq_in[1:] + tq_in[:-1]) * np.diff(ss.signal(f"{driven}.angle"))))
-    return HysteresisLoop(twist=twist, torque=torque, time=ss.time, amplitude=metrics.twist_amplitude,
-                          frequency=1.0 / period, pretwist=0.5 * (twist.max() + twist.min()), speed=m.speed,
-                          metrics=metrics, drive_work=work, steady_kind=ss.kind,
-                          converged=ss.converged, periods=ss.periods_integrated, contraction=ss.contraction,
-                          final_state=ss.final_state, energy=balance)
+    return HysteresisLoop(
+        twist=twist,
+        torque=torque,
+        time=ss.time,
+        amplitude=metrics.twist_amplitude,
+        frequency=1.0 / period,
+        pretwist=0.5 * (twist.max() + twist.min()),
+        speed=m.speed,
+        metrics=metrics,
+        drive_work=work,
+        steady_kind=ss.kind,
+        converged=ss.converged,
+        periods=ss.periods_integrated,
+        contraction=ss.contraction,
+        final_state=ss.final_state,
+        energy=balance,
+    )
 
 
 @dataclass(frozen=True)
@@ -328,26 +517,60 @@ class CoexistingLoop:
     method: str
 
     def as_dict(self):
-        return dict(twist_rad=self.twist, torque_Nm=self.torque, metrics=self.metrics.as_dict(), stable=self.stable,
-                    neutral=self.neutral, basin_hits=self.basin_hits, starts=list(self.starts), method=self.method)
+        return dict(
+            twist_rad=self.twist,
+            torque_Nm=self.torque,
+            metrics=self.metrics.as_dict(),
+            stable=self.stable,
+            neutral=self.neutral,
+            basin_hits=self.basin_hits,
+            starts=list(self.starts),
+            method=self.method,
+        )
 
 
-def coexisting_loops(model: Model, *, amplitude: float, frequency: float, pretwist: float = 0.0,
-                     speed: float | None = None, driven: str | None = None, held: str | None = None,
-                     free_angle: float = 5 * math.pi / 180, tol: float = 1e-5) -> tuple[CoexistingLoop, ...]:
+def coexisting_loops(
+    model: Model,
+    *,
+    amplitude: float,
+    frequency: float,
+    pretwist: float = 0.0,
+    speed: float | None = None,
+    driven: str | None = None,
+    held: str | None = None,
+    free_angle: float = 5 * math.pi / 180,
+    tol: float = 1e-5,
+) -> tuple[CoexistingLoop, ...]:
     """Every distinct steady loop the multi-start search (coexisting.coexisting_solutions) finds for
     `model` on the torsion rig [rad, Hz, rad, rad/s, rad]; the loop hysteresis_loop returns is the
     one its cold start reaches, these are all that the starts reach. Largest torque amplitude first."""
     from .coexisting import coexisting_solutions
 
     driven, held = rig_sides(model, driven, held)
-    rig = torsion_rig(model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed,
-                      driven=driven, held=held)
-    res = coexisting_solutions(assemble(rig), 1.0 / frequency, signal=f"{held}.torque", free_angle=free_angle,
-                               tol=tol, extra_signals=(f"{driven}.angle", f"{held}.angle"))
+    rig = torsion_rig(
+        model, amplitude=amplitude, frequency=frequency, pretwist=pretwist, speed=speed, driven=driven, held=held
+    )
+    res = coexisting_solutions(
+        assemble(rig),
+        1.0 / frequency,
+        signal=f"{held}.torque",
+        free_angle=free_angle,
+        tol=tol,
+        extra_signals=(f"{driven}.angle", f"{held}.angle"),
+    )
     out = []
     for o in res.orbits:
         tw = o.extra[f"{driven}.angle"] - o.extra[f"{held}.angle"]
-        out.append(CoexistingLoop(twist=tw, torque=o.values, metrics=loop_metrics(tw, o.values), stable=o.stable,
-                                  neutral=o.neutral, basin_hits=o.basin_hits, starts=o.starts, method=o.method))
+        out.append(
+            CoexistingLoop(
+                twist=tw,
+                torque=o.values,
+                metrics=loop_metrics(tw, o.values),
+                stable=o.stable,
+                neutral=o.neutral,
+                basin_hits=o.basin_hits,
+                starts=o.starts,
+                method=o.method,
+            )
+        )
     return tuple(out)
