@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from dmflab.analyses.hysteresis import hysteresis_loop, hysteresis_loops
+from dmflab.analyses.hysteresis import hysteresis_loop, hysteresis_loops, rig_unused_parameters
 from dmflab.errors import Cancelled, ParameterError
 from dmflab.solvers.simulate import simulate
 
@@ -75,8 +75,13 @@ def run_hysteresis(req, progress=None, cancel=None) -> dict:
     preset, model, cases = mappers.hysteresis_cases(req)
     if cancel is not None and cancel():
         raise Cancelled("hysteresis cancelled")
-    loops = hysteresis_loops(model, [kw for kw, _ in cases], progress=progress, cancel=cancel)
-    return {"model": preset.name, "loops": [mappers.loop_response(loop, echo) for loop, (_, echo) in zip(loops, cases)]}
+    loops = hysteresis_loops(model, [dict(kw, energy=req.energy_balance) for kw, _ in cases], progress=progress,
+                             cancel=cancel)
+    kw = cases[0][0]
+    overrides = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
+    unused = rig_unused_parameters(preset, overrides, driven=kw["driven"], held=kw["held"])
+    return {"model": preset.name, "loops": [mappers.loop_response(loop, echo) for loop, (_, echo) in zip(loops, cases)],
+            "unused_parameters": list(unused)}
 
 
 # ------------------------------------------------------------------------- modes and Campbell
