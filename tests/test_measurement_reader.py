@@ -46,7 +46,7 @@ def test_fast_and_slow_paths_agree(values):
     text = _csv(values, ["a", "b", "c", "d"], delimiter=";", decimal=",", unit_row=["s", "[°]", "N·m", "(rpm)"])
     fast = read_delimited(text.encode("cp1252"), delimiter=";", decimal=",", unit_row=True)
     names, units, body, first = R._header(text, fast.format, Limits(), True)
-    slow = R._slow(names, units, body, fast.format, Limits(), frozenset(), first, True)
+    slow = R._slow(R._Body(names, units, body, frozenset(), first), fast.format, Limits(), True)
     assert fast.fast and not slow.fast
     assert fast.units == {"a": "s", "b": "°", "c": "N·m", "d": "rpm"} and fast.first_row == 3
     for n in fast.names:

@@ -156,11 +156,22 @@ def read_delimited(
     missing = [c for c in required if c not in names]
     if missing:
         raise MeasurementError(f"missing column(s) {missing}; the header has {list(names)}", row=1)
-    text_set = _text_columns(names, body, fmt, text_columns)
-    table = _fast(names, units, body, fmt, lim, text_set, first_row)
+    part = _Body(names, units, body, _text_columns(names, body, fmt, text_columns), first_row)
+    table = _fast(part, fmt, lim)
     if table is None:
-        table = _slow(names, units, body, fmt, lim, text_set, first_row, empty_is_nan)
+        table = _slow(part, fmt, lim, empty_is_nan)
     return table
+
+
+@dataclass(frozen=True)
+class _Body:
+    """The file after its header: what both parsers read."""
+
+    names: tuple[str, ...]
+    units: dict[str, str]
+    body: str  # the data lines as text
+    text_columns: frozenset[str]
+    first_row: int  # 1-based file line of the first data line (errors name file lines)
 
 
 # ---------------------------------------------------------------------------------------------- header
@@ -253,17 +264,10 @@ def _number_text(s: str, decimal: str) -> str:
 # ---------------------------------------------------------------------------------------------- fast path
 
 
-def _fast(
-    names: tuple[str, ...],
-    units: dict[str, str],
-    body: str,
-    fmt: TextFormat,
-    lim: Limits,
-    text_set: frozenset[str],
-    first_row: int,
-) -> Table | None:
+def _fast(part: _Body, fmt: TextFormat, lim: Limits) -> Table | None:
     """numpy's parser, or None when the file needs the csv module (quotes, empty cells, thousands
     separators, a bad row to name)."""
+    names, units, body, text_set, first_row = part.names, part.units, part.body, part.text_columns, part.first_row
     delim = fmt.delimiter
     if '"' in body:
         return None
@@ -337,17 +341,9 @@ def _fast(
 # ---------------------------------------------------------------------------------------------- slow path
 
 
-def _slow(
-    names: tuple[str, ...],
-    units: dict[str, str],
-    body: str,
-    fmt: TextFormat,
-    lim: Limits,
-    text_set: frozenset[str],
-    first_row: int,
-    empty_is_nan: bool,
-) -> Table:
+def _slow(part: _Body, fmt: TextFormat, lim: Limits, empty_is_nan: bool) -> Table:
     """The csv module, cell by cell: reads what the fast path refuses, or names the bad row and column."""
+    names, units, body, text_set, first_row = part.names, part.units, part.body, part.text_columns, part.first_row
     ncol = len(names)
     is_text = [n in text_set for n in names]
     cols: list[list[Any]] = [[] for _ in names]
