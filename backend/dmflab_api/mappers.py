@@ -199,8 +199,8 @@ def _linear_kw(req, model) -> dict:
     """linearize keywords of a modes/Campbell request: friction, stiffness and, for
     friction='equivalent', the twist amplitudes in rad (element names checked against the model)."""
     kw = dict(friction=req.friction, stiffness=req.stiffness)
-    if req.friction != "equivalent":
-        return kw
+    if req.friction != "equivalent" or req.amplitude_source == "steady-state":
+        return kw   # steady-state amplitudes: the core measures them (operations.run_modes / campbell_inputs)
     from dmflab.analyses.linear import equivalent_elements
 
     names = equivalent_elements(model)
@@ -250,13 +250,17 @@ def modes_response(preset, model, res) -> dict:
                 for i, f in enumerate(res.undamped_frequencies)]
     return {"model": preset.name, "speed_rpm": float(units.rad_s_to_rpm(model.speed)), "friction": res.friction,
             "stiffness": res.stiffness, "amplitudes_deg": _amplitudes_deg(res), "nodes": nodes, "modes": modes,
-            "undamped": undamped}
+            "undamped": undamped,
+            "steady_state": None if res.steady_state is None else res.steady_state.as_dict()}
 
 
 def campbell_inputs(req):
     preset, _, model = model_from_spec(req.model)
     kw = dict(orders=tuple(float(q) for q in req.orders), f_max=float(req.f_max_Hz), n_modes=req.n_modes,
               **_linear_kw(req, model))
+    if req.amplitude_source == "steady-state":
+        kw.update(amplitude_source="steady-state", measure=req.amplitude_measure,
+                  steady_state_speeds=min(req.steady_state_speeds or 3, len(req.speeds_rpm)))
     return preset, model, np.asarray(units.rpm_to_rad_s(np.asarray(req.speeds_rpm, float))), kw
 
 
@@ -269,7 +273,8 @@ def campbell_response(preset, c) -> dict:
             "mode_labels": labels,
             "crossings": [{"order": float(o), "mode": int(m), "mode_label": labels[m] if m < len(labels) else f"mode {m + 1}",
                            "speed_rpm": float(s), "modal_frequency_Hz": float(f)} for o, m, s, f in c.crossings],
-            "friction": c.friction, "stiffness": c.stiffness, "amplitudes_deg": _amplitudes_deg(c)}
+            "friction": c.friction, "stiffness": c.stiffness, "amplitudes_deg": _amplitudes_deg(c),
+            "steady_states": None if c.steady_states is None else [op.as_dict() for op in c.steady_states]}
 
 
 # ------------------------------------------------------------------------ rig back-calculation

@@ -86,11 +86,16 @@ def run_hysteresis(req, progress=None, cancel=None) -> dict:
 
 # ------------------------------------------------------------------------- modes and Campbell
 def run_modes(req, progress=None, cancel=None) -> dict:
-    """POST /api/modes: linearise about the static equilibrium at the speed, then the modes."""
-    from dmflab.analyses.linear import linearize, modes
+    """POST /api/modes: linearise about the static equilibrium at the speed, then the modes (with
+    amplitude_source='steady-state', each friction/clearance element at its steady-state amplitude)."""
+    from dmflab.analyses.linear import linearize, modes, modes_at_steady_state
 
     preset, model, lin_kw, f_max = mappers.modes_inputs(req)
-    res = modes(linearize(model, **lin_kw), f_max=f_max)
+    if req.amplitude_source == "steady-state":
+        res = modes_at_steady_state(model, stiffness=lin_kw["stiffness"], measure=req.amplitude_measure, f_max=f_max,
+                                    cancel=cancel)
+    else:
+        res = modes(linearize(model, **lin_kw), f_max=f_max)
     return mappers.modes_response(preset, model, res)
 
 
@@ -99,7 +104,7 @@ def run_campbell(req, progress=None, cancel=None) -> dict:
     from dmflab.analyses.linear import campbell
 
     preset, model, speeds, kw = mappers.campbell_inputs(req)
-    return mappers.campbell_response(preset, campbell(model, speeds, **kw))
+    return mappers.campbell_response(preset, campbell(model, speeds, cancel=cancel, **kw))
 
 
 # ------------------------------------------------------------------------ rig back-calculation

@@ -38,17 +38,35 @@ from scipy.optimize import least_squares, root
 
 from ..errors import ModelError, ParameterError
 from ..models.elements import (
-    GROUND, ArcSpringEnd, Backlash, CardanJoint, ContactSpring, CoulombFriction, EndStop, FractionalDamper,
-    JenkinsFriction, LuGreFriction, PendulumAbsorber, Spring, StagedSpring, TabulatedSpring, ViscousDamper,
+    GROUND,
+    Backlash,
+    CardanJoint,
+    ContactSpring,
+    CoulombFriction,
+    EndStop,
+    FractionalDamper,
+    JenkinsFriction,
+    LuGreFriction,
+    Spring,
+    StagedSpring,
+    TabulatedSpring,
+    ViscousDamper,
 )
-from ..models.excitations import (CardanMotion, ConstantTorque, EngineTorque, Harmonic, HarmonicTorque, MotionSeries,
-                                  OrderMotion,
-                                  OrderTorque, PrescribedMotion, SpeedControl, SpeedLoad, TorqueSeries,
-                                  engine_mean_torque)
+from ..models.excitations import (
+    CardanMotion,
+    ConstantTorque,
+    EngineTorque,
+    Harmonic,
+    HarmonicTorque,
+    MotionSeries,
+    OrderMotion,
+    OrderTorque,
+    PrescribedMotion,
+    TorqueSeries,
+)
 from ..models.network import Model
 from ..solvers.assembly import AssembledModel, assemble
 from ..solvers.kernel import rhs
-
 
 # ------------------------------------------------------------------ operating point
 
@@ -96,10 +114,10 @@ def operating_point(model: Model, *, include_friction: bool = False) -> np.ndarr
 
     def resid(phi):
         y[:nf] = phi
-        y[nf:2 * nf] = 0.0
+        y[nf : 2 * nf] = 0.0
         rhs(0.0, y, asm.ip, asm.fp, work, dy)
         J = np.array([asm.model.inertia(n).inertia for n in asm.free_nodes])
-        return dy[nf:2 * nf] * J   # torques [N·m]
+        return dy[nf : 2 * nf] * J  # torques [N·m]
 
     # Powell's hybrid method first (MINPACK: a few residuals for these nearly linear balances, ~0.2 ms);
     # bounded least squares when it stalls (driveline-4cyl's staged springs)
@@ -108,10 +126,12 @@ def operating_point(model: Model, *, include_friction: bool = False) -> np.ndarr
     if not np.all(np.isfinite(sol.fun)) or np.max(np.abs(sol.fun)) > limit:
         sol = least_squares(resid, y[:nf].copy(), xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
     if np.max(np.abs(sol.fun)) > limit:
-        raise ModelError("no static equilibrium under the mean loads (an unrestrained rigid-body mode?); "
-                         f"residual torque {np.max(np.abs(sol.fun)):.3g} N·m")
+        raise ModelError(
+            "no static equilibrium under the mean loads (an unrestrained rigid-body mode?); "
+            f"residual torque {np.max(np.abs(sol.fun)):.3g} N·m"
+        )
     y[:nf] = sol.x
-    y[nf:2 * nf] = 0.0
+    y[nf : 2 * nf] = 0.0
     return _map_state(asm, y, assemble(model))
 
 
@@ -174,8 +194,16 @@ def _secant_model(model: Model, y_op: np.ndarray, asm: AssembledModel) -> Model:
             else:
                 h = 1e-7
                 k = (_element_torque(e, ref + h) - _element_torque(e, ref - h)) / (2 * h)
-            out.append(Spring(name=e.name, a=e.a, b=e.b, ratio=e.ratio, stiffness=max(k, 0.0),
-                              offset=d - _element_torque(e, d) / k if k > 0 else d))
+            out.append(
+                Spring(
+                    name=e.name,
+                    a=e.a,
+                    b=e.b,
+                    ratio=e.ratio,
+                    stiffness=max(k, 0.0),
+                    offset=d - _element_torque(e, d) / k if k > 0 else d,
+                )
+            )
         else:
             out.append(e)
     return model.replace(elements=tuple(out))
@@ -183,12 +211,14 @@ def _secant_model(model: Model, y_op: np.ndarray, asm: AssembledModel) -> Model:
 
 def _is_constraint(asm: AssembledModel, name: str) -> bool:
     from ..solvers import layout as L
+
     k = asm.element_index(name)
     return int(asm.ip[asm.ip[L.H_ELEM_OFF] + L.ELEM_ISTRIDE * k]) == L.ET_RIGID
 
 
 def _signals_at(asm: AssembledModel, y: np.ndarray) -> np.ndarray:
     from ..solvers.simulate import sample_signals
+
     return sample_signals(asm, np.array([0.0]), y[None, :])[0]
 
 
@@ -261,10 +291,11 @@ def _lugre_describing(k0: float, c1: float, capacity: float, amplitude: float) -
     if capacity <= 0.0:
         return 0.0, 0.0, 0.0
     from scipy.special import ive
+
     a = k0 * amplitude / capacity
     if a < 1e-6:
         return k0, c1, 0.0
-    s = 2.0 * float(ive(1, a)) * 2.0 / (1.0 + math.exp(-2 * a)) / a    # 2·I1(a)/(a·cosh a) without overflow
+    s = 2.0 * float(ive(1, a)) * 2.0 / (1.0 + math.exp(-2 * a)) / a  # 2·I1(a)/(a·cosh a) without overflow
     return k0 * s, c1 * s, 4 * capacity / (math.pi * amplitude) * (1 - math.tanh(a) / a)
 
 
@@ -304,8 +335,8 @@ def describing_function(e, *, amplitude: float, twist: float = 0.0, capacity: fl
         k, kl, _ = _slip_describing(e.stiffness, float(capacity or 0.0), A)
         return EquivalentLinear(k, 0.0, kl)
     if isinstance(e, LuGreFriction):
-        k, c, kl = _lugre_describing(e.sigma0 * e.radius ** 2, e.sigma1 * e.radius ** 2, float(capacity or 0.0), A)
-        return EquivalentLinear(k, c + e.sigma2 * e.radius ** 2, kl)
+        k, c, kl = _lugre_describing(e.sigma0 * e.radius**2, e.sigma1 * e.radius**2, float(capacity or 0.0), A)
+        return EquivalentLinear(k, c + e.sigma2 * e.radius**2, kl)
     if isinstance(e, ContactSpring):
         f = h((e.gap - d0) / A)
         return EquivalentLinear(e.stiffness * f, e.damping * f, 0.0)
@@ -340,19 +371,43 @@ def _amplitude_for(name: str, amplitude, amplitudes) -> float:
     if amplitudes and name in amplitudes:
         return float(amplitudes[name])
     if amplitude is None:
-        raise ParameterError("amplitude", f"friction='equivalent' needs a twist amplitude for element {name!r} "
-                             "(one global amplitude or one per element)")
+        raise ParameterError(
+            "amplitude",
+            f"friction='equivalent' needs a twist amplitude for element {name!r} "
+            "(one global amplitude or one per element)",
+        )
     return float(amplitude)
 
 
-def _equivalent_model(model: Model, y_full: np.ndarray, asm_full: AssembledModel, amplitude, amplitudes):
+def _equivalent_model(
+    model: Model,
+    y_full: np.ndarray,
+    asm_full: AssembledModel,
+    amplitude,
+    amplitudes,
+    twists=None,
+    capacities=None,
+    stuck=(),
+):
     """The model with friction and clearance elements replaced by their describing functions at the
-    operating point: (model, [(a, b, k_loss)], {name: amplitude [rad]})."""
+    operating point: (model, [(a, b, k_loss)], {name: amplitude [rad]}). `twists` [rad] and
+    `capacities` [N·m] per element name replace the operating point's mean twist δ0 and friction
+    capacity (the steady state's own, `steady_state_amplitudes`); Coulomb elements named in `stuck` stay
+    as they are and are held stuck (as friction="stuck" holds them): one that never leaves its Karnopp
+    band has no slip amplitude, and its describing function's limit A → 0 is a rigid connection, which a
+    loss stiffness 4F/(πA) → ∞ cannot represent."""
     names = set(equivalent_elements(model))
-    for n in (amplitudes or {}):
+    for n in amplitudes or {}:
         if n not in names:
-            raise ParameterError(f"amplitudes.{n}", "names no friction or clearance element of the model "
-                                 f"(those are: {', '.join(sorted(names)) or 'none'})", n)
+            raise ParameterError(
+                f"amplitudes.{n}",
+                "names no friction or clearance element of the model "
+                f"(those are: {', '.join(sorted(names)) or 'none'})",
+                n,
+            )
+    for n in stuck:
+        if n not in names or not isinstance(model.element(n), CoulombFriction):
+            raise ParameterError(f"stuck.{n}", "names no Coulomb friction element of the model", n)
     for n, a in (amplitudes or {}).items():
         if not (math.isfinite(float(a)) and float(a) > 0):
             raise ParameterError(f"amplitudes.{n}", "must be a finite twist amplitude > 0 [rad]", a)
@@ -365,14 +420,24 @@ def _equivalent_model(model: Model, y_full: np.ndarray, asm_full: AssembledModel
         if e.name not in names or (isinstance(e, ContactSpring) and _is_constraint(asm_full, e.name)):
             out.append(e)
             continue
+        if e.name in stuck:
+            out.append(e)  # held stuck by its frozen constraint mode (_constraint_statuses)
+            used[e.name] = float((amplitudes or {}).get(e.name, AMPLITUDE_FLOOR))
+            continue
         A = _amplitude_for(e.name, amplitude, amplitudes)
         used[e.name] = A
         d0 = float(sig[cols.index(f"{e.name}.twist")])
+        if twists and e.name in twists:
+            d0 = float(twists[e.name])
         cap = float(sig[cols.index(f"{e.name}.capacity")]) if isinstance(e, FRICTION_TYPES) else None
+        if cap is not None and capacities and e.name in capacities:
+            cap = float(capacities[e.name])
         eq = describing_function(e, amplitude=A, twist=d0, capacity=cap)
         out.append(Spring(name=e.name, a=e.a, b=e.b, ratio=e.ratio, stiffness=max(eq.stiffness, 0.0), offset=d0))
         if eq.damping > 0:
-            out.append(ViscousDamper(name=e.name + ".equivalent_damping", a=e.a, b=e.b, ratio=e.ratio, damping=eq.damping))
+            out.append(
+                ViscousDamper(name=e.name + ".equivalent_damping", a=e.a, b=e.b, ratio=e.ratio, damping=eq.damping)
+            )
         if eq.loss_stiffness > 0:
             losses.append((e.a, e.b, e.ratio, eq.loss_stiffness))
     return model.replace(elements=tuple(out)), losses, used
@@ -415,8 +480,15 @@ class LinearModel:
     amplitudes: dict | None = None
 
     def as_dict(self):
-        out = dict(friction=self.friction, stiffness=self.stiffness, speed_rad_s=self.speed,
-                   free_nodes=list(self.free_nodes), M=self.M, K=self.K, C=self.C)
+        out = dict(
+            friction=self.friction,
+            stiffness=self.stiffness,
+            speed_rad_s=self.speed,
+            free_nodes=list(self.free_nodes),
+            M=self.M,
+            K=self.K,
+            C=self.C,
+        )
         if self.H is not None:
             out.update(H=self.H, amplitudes_rad=dict(self.amplitudes or {}))
         return out
@@ -425,6 +497,7 @@ class LinearModel:
 def _jacobian(asm: AssembledModel, y: np.ndarray, statuses: np.ndarray | None) -> np.ndarray:
     """Central-difference Jacobian of the kernel RHS with the constraint modes frozen."""
     from ..solvers import layout as L
+
     n = asm.n_state
     work = asm.work()
     f0 = np.zeros(n)
@@ -432,8 +505,8 @@ def _jacobian(asm: AssembledModel, y: np.ndarray, statuses: np.ndarray | None) -
     o_st = L.status_offset(nn, ne)
     rhs(0.0, y, asm.ip, asm.fp, work, f0)
     if statuses is not None:
-        work[o_st:o_st + ne] = statuses
-    work[L.freeze_offset(nn, ne)] = 1.0   # freeze the constraint modes
+        work[o_st : o_st + ne] = statuses
+    work[L.freeze_offset(nn, ne)] = 1.0  # freeze the constraint modes
     J = np.zeros((n, n))
     fp_, fm = np.zeros(n), np.zeros(n)
     for j in range(n):
@@ -454,41 +527,56 @@ def _friction_as_linear(model: Model, friction: str) -> Model:
     for e in model.elements:
         if isinstance(e, LuGreFriction):
             if friction == "stuck":
-                k = e.sigma0 * e.radius ** 2
+                k = e.sigma0 * e.radius**2
                 out.append(Spring(name=e.name, a=e.a, b=e.b, stiffness=k))
-                out.append(ViscousDamper(name=e.name + ".damping", a=e.a, b=e.b,
-                                         damping=(e.sigma1 + e.sigma2) * e.radius ** 2))
+                out.append(
+                    ViscousDamper(name=e.name + ".damping", a=e.a, b=e.b, damping=(e.sigma1 + e.sigma2) * e.radius**2)
+                )
             else:
-                out.append(ViscousDamper(name=e.name, a=e.a, b=e.b, damping=e.sigma2 * e.radius ** 2))
+                out.append(ViscousDamper(name=e.name, a=e.a, b=e.b, damping=e.sigma2 * e.radius**2))
         elif isinstance(e, JenkinsFriction):
             if friction == "stuck":
                 out.append(Spring(name=e.name, a=e.a, b=e.b, stiffness=e.stiffness))
         elif isinstance(e, CoulombFriction):
             if friction == "stuck":
-                out.append(e)   # kept: held stuck through the frozen constraint mode
+                out.append(e)  # kept: held stuck through the frozen constraint mode
         else:
             out.append(e)
     return model.replace(elements=tuple(out))
 
 
-def linearize(model: Model, *, y_op: np.ndarray | None = None, friction: str = "stuck",
-              stiffness: str = "tangent", amplitude: float | None = None,
-              amplitudes: dict[str, float] | None = None) -> LinearModel:
+def linearize(
+    model: Model,
+    *,
+    y_op: np.ndarray | None = None,
+    friction: str = "stuck",
+    stiffness: str = "tangent",
+    amplitude: float | None = None,
+    amplitudes: dict[str, float] | None = None,
+    twists: dict[str, float] | None = None,
+    capacities: dict[str, float] | None = None,
+    stuck=(),
+) -> LinearModel:
     """Linear model about an operating point (see the module docstring for the choices).
 
     friction: "stuck", "sliding" or "equivalent"; for "equivalent" the twist amplitude across each
-    friction and clearance element [rad]: `amplitudes` per element name, `amplitude` for the others."""
+    friction and clearance element [rad]: `amplitudes` per element name, `amplitude` for the others;
+    `twists` [rad] and `capacities` [N·m] per element optionally replace the static operating point's
+    mean twist and friction capacity in the describing function, and the Coulomb elements named in
+    `stuck` are held stuck (`steady_state_amplitudes` gives all four from the periodic steady state)."""
     if friction not in FRICTION_STATES:
         raise ParameterError("friction", "must be 'stuck', 'sliding' or 'equivalent'", friction)
     if stiffness not in ("tangent", "secant"):
         raise ParameterError("stiffness", "must be 'tangent' or 'secant'", stiffness)
-    if friction != "equivalent" and (amplitude is not None or amplitudes):
+    if friction != "equivalent" and (amplitude is not None or amplitudes or twists or capacities or stuck):
         raise ParameterError("amplitude", "a twist amplitude only applies to friction='equivalent'", amplitude)
     asm_full = assemble(model)
     y_model = operating_point(model) if y_op is None else np.asarray(y_op, float)
     losses, used = [], None
     if friction == "equivalent":
-        lin_model, losses, used = _equivalent_model(mean_load_model(model), y_model, asm_full, amplitude, amplitudes)
+        lin_model, losses, used = _equivalent_model(
+            mean_load_model(model), y_model, asm_full, amplitude, amplitudes, twists, capacities, tuple(stuck)
+        )
     else:
         lin_model = _friction_as_linear(mean_load_model(model), friction)
     asm = assemble(lin_model)
@@ -500,17 +588,30 @@ def linearize(model: Model, *, y_op: np.ndarray | None = None, friction: str = "
     A = _jacobian(asm, y, statuses)
     nf = asm.n_free
     M = np.diag([lin_model.inertia(n).inertia for n in asm.free_nodes])
-    K = -M @ A[nf:2 * nf, :nf]
-    C = -M @ A[nf:2 * nf, nf:2 * nf]
+    K = -M @ A[nf : 2 * nf, :nf]
+    C = -M @ A[nf : 2 * nf, nf : 2 * nf]
     H = _loss_matrix(losses, asm.free_nodes) if friction == "equivalent" else None
-    return LinearModel(A=A, M=M, K=K, C=C, y_op=y, state_names=asm.state_names, free_nodes=asm.free_nodes,
-                       friction=friction, stiffness=stiffness, speed=model.speed, H=H, amplitudes=used)
+    return LinearModel(
+        A=A,
+        M=M,
+        K=K,
+        C=C,
+        y_op=y,
+        state_names=asm.state_names,
+        free_nodes=asm.free_nodes,
+        friction=friction,
+        stiffness=stiffness,
+        speed=model.speed,
+        H=H,
+        amplitudes=used,
+    )
 
 
 def _constraint_statuses(asm: AssembledModel, y: np.ndarray, friction: str) -> np.ndarray:
     """Constraint modes for the linearisation: Karnopp contacts stuck (candidates) or sliding; rigid
     contacts as the operating point has them (closed within the capture band → held)."""
     from ..solvers import layout as L
+
     ne = len(asm.element_names)
     st = np.zeros(ne)
     work = asm.work()
@@ -523,7 +624,9 @@ def _constraint_statuses(asm: AssembledModel, y: np.ndarray, friction: str) -> n
         typ = asm.ip[rec]
         off = asm.ip[rec + 4]
         if typ == L.ET_COULOMB:
-            st[k] = 1.0 if friction == "stuck" else 0.0
+            # friction="equivalent" keeps only the Coulomb elements it holds stuck (the others became
+            # springs and dampers)
+            st[k] = 1.0 if friction in ("stuck", "equivalent") else 0.0
         elif typ == L.ET_RIGID:
             st[k] = 1.0 if work[o_ed + k] - asm.fp[off + 1] >= -asm.fp[off + 3] else 0.0
     return st
@@ -562,22 +665,37 @@ class ModalResult:
     friction: str
     stiffness: str
     amplitudes: dict | None = None
+    steady_state: OperatingAmplitudes | None = None  # where the amplitudes came from (modes_at_steady_state)
 
     @property
     def frequencies(self) -> np.ndarray:
         """Deprecated: the modal frequencies |λ|/2π [Hz] (use `modal_frequencies` or `damped_frequencies`)."""
         import warnings
-        warnings.warn("ModalResult.frequencies is |λ|/2π: use modal_frequencies (or damped_frequencies, "
-                      "undamped_frequencies)", DeprecationWarning, stacklevel=2)
+
+        warnings.warn(
+            "ModalResult.frequencies is |λ|/2π: use modal_frequencies (or damped_frequencies, undamped_frequencies)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return self.modal_frequencies
 
     def as_dict(self):
-        out = dict(modal_frequencies_Hz=self.modal_frequencies, damped_frequencies_Hz=self.damped_frequencies,
-                   damping_ratios=self.damping_ratios, shapes_real=self.shapes.real, shapes_imag=self.shapes.imag,
-                   undamped_frequencies_Hz=self.undamped_frequencies, undamped_shapes=self.undamped_shapes,
-                   nodes=list(self.nodes), friction=self.friction, stiffness=self.stiffness)
+        out = dict(
+            modal_frequencies_Hz=self.modal_frequencies,
+            damped_frequencies_Hz=self.damped_frequencies,
+            damping_ratios=self.damping_ratios,
+            shapes_real=self.shapes.real,
+            shapes_imag=self.shapes.imag,
+            undamped_frequencies_Hz=self.undamped_frequencies,
+            undamped_shapes=self.undamped_shapes,
+            nodes=list(self.nodes),
+            friction=self.friction,
+            stiffness=self.stiffness,
+        )
         if self.amplitudes is not None:
             out["amplitudes_deg"] = {k: math.degrees(v) for k, v in self.amplitudes.items()}
+        if self.steady_state is not None:
+            out["steady_state"] = self.steady_state.as_dict()
         return out
 
 
@@ -600,6 +718,7 @@ def _oscillatory(A: np.ndarray):
 def _undamped(M: np.ndarray, K: np.ndarray):
     """Generalised eigenproblem K·φ = μ·M·φ: (ω [rad/s] ascending, real shapes as columns)."""
     import scipy.linalg as sl
+
     mu, v = sl.eig(K, M)
     mu = mu.real
     ok = np.isfinite(mu) & (mu > 1e-6)
@@ -620,7 +739,7 @@ def _equivalent_eigen(lin: LinearModel, *, tol: float = 1e-9, max_iter: int = 60
         lam_k = None
         for _ in range(max_iter):
             A = lin.A.copy()
-            A[nf:2 * nf, nf:2 * nf] -= MinvH / w
+            A[nf : 2 * nf, nf : 2 * nf] -= MinvH / w
             lam, vec = _oscillatory(A)
             if lam.size == 0:
                 lam_k = None
@@ -632,9 +751,9 @@ def _equivalent_eigen(lin: LinearModel, *, tol: float = 1e-9, max_iter: int = 60
             ref = vec_k[:nf]
             if abs(w_new - w) <= tol * w:
                 break
-            w = 0.5 * (w + w_new)   # relaxed: the loss term 1/ω pulls the mode towards lower ω
+            w = 0.5 * (w + w_new)  # relaxed: the loss term 1/ω pulls the mode towards lower ω
         if lam_k is None:
-            continue   # the friction damps this mode out (overdamped at its own frequency)
+            continue  # the friction damps this mode out (overdamped at its own frequency)
         if any(abs(lam_k - l) <= 1e-6 * abs(l) for l in found_l):
             continue
         found_l.append(lam_k)
@@ -668,9 +787,19 @@ def modes(lin: LinearModel, *, f_max: float | None = None) -> ModalResult:
         modal, damped, zeta, lam, shapes = modal[sel], damped[sel], zeta[sel], lam[sel], shapes[sel]
         sel = uf <= f_max
         uf, us = uf[sel], us[sel]
-    return ModalResult(modal_frequencies=modal, damped_frequencies=damped, damping_ratios=zeta, eigenvalues=lam,
-                       shapes=shapes, undamped_frequencies=uf, undamped_shapes=us, nodes=lin.free_nodes,
-                       friction=lin.friction, stiffness=lin.stiffness, amplitudes=lin.amplitudes)
+    return ModalResult(
+        modal_frequencies=modal,
+        damped_frequencies=damped,
+        damping_ratios=zeta,
+        eigenvalues=lam,
+        shapes=shapes,
+        undamped_frequencies=uf,
+        undamped_shapes=us,
+        nodes=lin.free_nodes,
+        friction=lin.friction,
+        stiffness=lin.stiffness,
+        amplitudes=lin.amplitudes,
+    )
 
 
 def mac(a: np.ndarray, b: np.ndarray) -> float:
@@ -678,6 +807,300 @@ def mac(a: np.ndarray, b: np.ndarray) -> float:
     num = abs(np.vdot(a, b)) ** 2
     den = np.vdot(a, a).real * np.vdot(b, b).real
     return float(num / den) if den > 0 else 0.0
+
+
+# ------------------------------------------------------------------ amplitudes from the steady state
+
+
+AMPLITUDE_MEASURES = ("half-range", "first-harmonic")
+#: a measured twist amplitude below this [rad] is raised to it: the describing functions need A > 0, and
+#: below it an element is stuck or closed for any purpose (1e-9 rad is ~6e-8°)
+AMPLITUDE_FLOOR = 1e-9
+
+
+@dataclass(frozen=True)
+class ElementAmplitude:
+    """The twist of one friction or clearance element over the periodic steady state [rad, Hz, N·m].
+
+    half_range    (max δ − min δ)/2 over the period
+    first_harmonic  amplitude of the twist's largest harmonic (k ≥ 1 of the period), at `frequency`
+    mean / mid   the period's mean twist and the mid-range (max δ + min δ)/2
+    amplitude, twist  what the describing function used (by the measure, floored at AMPLITUDE_FLOOR)
+    capacity     the friction capacity averaged over the period (None for clearance elements)
+    slip_speed   max |δ̇| over the period [rad/s]
+    stuck        a Coulomb element whose slip speed never leaves its Karnopp band (|δ̇| < Φ̇_min): held
+                 stuck in the linearisation instead of a describing function"""
+
+    name: str
+    amplitude: float
+    twist: float
+    half_range: float
+    first_harmonic: float
+    frequency: float
+    mean: float
+    mid: float
+    capacity: float | None
+    slip_speed: float = 0.0
+    stuck: bool = False
+
+    def as_dict(self):
+        d = math.degrees
+        return dict(
+            amplitude_deg=d(self.amplitude),
+            twist_deg=d(self.twist),
+            half_range_deg=d(self.half_range),
+            first_harmonic_deg=d(self.first_harmonic),
+            frequency_Hz=self.frequency,
+            mean_deg=d(self.mean),
+            mid_deg=d(self.mid),
+            capacity_Nm=self.capacity,
+            slip_speed_deg_per_s=d(self.slip_speed),
+            stuck=self.stuck,
+        )
+
+
+@dataclass(frozen=True)
+class OperatingAmplitudes:
+    """Per-element twist amplitudes of the model's periodic steady state at its operating point
+    (`steady_state_amplitudes`); `amplitudes`, `twists`, `capacities` are what `linearize` takes."""
+
+    speed: float  # [rad/s]
+    period: float  # forcing period [s]
+    measure: str  # half-range | first-harmonic
+    kind: str  # the steady state's kind: periodic | period-2 | irregular
+    converged: bool
+    periods_integrated: float
+    elements: dict  # name -> ElementAmplitude
+    final_state: np.ndarray | None = None  # warm start of the next operating point
+
+    @property
+    def amplitudes(self) -> dict[str, float]:
+        return {k: e.amplitude for k, e in self.elements.items()}
+
+    @property
+    def twists(self) -> dict[str, float]:
+        return {k: e.twist for k, e in self.elements.items()}
+
+    @property
+    def capacities(self) -> dict[str, float]:
+        return {k: e.capacity for k, e in self.elements.items() if e.capacity is not None}
+
+    @property
+    def stuck(self) -> tuple[str, ...]:
+        return tuple(k for k, e in self.elements.items() if e.stuck)
+
+    def as_dict(self):
+        return dict(
+            speed_rpm=self.speed * 30 / math.pi,
+            period_s=self.period,
+            measure=self.measure,
+            kind=self.kind,
+            converged=self.converged,
+            periods_integrated=self.periods_integrated,
+            elements={k: e.as_dict() for k, e in self.elements.items()},
+        )
+
+
+def _frequencies_of(model: Model) -> list[float]:
+    """Frequencies [Hz] of every periodic excitation of the model at its speed (order q of a node
+    turning at r·Ω: q·r·Ω/2π; an engine's half orders: its cycle of two turns)."""
+    ratios = model.speed_ratios()
+    out = []
+    for t in model.torques:
+        w = ratios.get(t.node, 1.0) * model.speed
+        if isinstance(t, OrderTorque):
+            out += [q * w / (2 * math.pi) for q, a in zip(t.orders, t.amplitudes) if a != 0.0]
+        elif isinstance(t, EngineTorque):
+            out.append(0.5 * w / (2 * math.pi))
+        elif isinstance(t, HarmonicTorque):
+            if t.amplitude != 0.0:
+                out.append(t.frequency)
+        elif isinstance(t, TorqueSeries):
+            raise ParameterError(
+                "model", "a measured torque series is not periodic: no steady state to take amplitudes from", t.node
+            )
+    for m in model.motions:
+        w = ratios.get(m.node, 1.0) * model.speed
+        for c in m.components:
+            if isinstance(c, Harmonic):
+                out.append(c.frequency)
+            elif isinstance(c, OrderMotion):
+                out.append(c.order * w / (2 * math.pi))
+            elif isinstance(c, CardanMotion):
+                out.append(2 * w / (2 * math.pi))
+            elif isinstance(c, MotionSeries):
+                raise ParameterError(
+                    "model", "a measured motion series is not periodic: no steady state to take amplitudes from", m.node
+                )
+    for e in model.elements:
+        if isinstance(e, CardanJoint) and e.joint_angle > 0:
+            out.append(2 * ratios.get(e.a, 1.0) * model.speed / (2 * math.pi))
+    return [f for f in out if f > 0]
+
+
+def forcing_period(model: Model) -> float:
+    """The common period [s] of the model's periodic excitations: the smallest T = k/f_min (k ≤ 12)
+    with f·T whole for every forcing frequency f (`_frequencies_of`)."""
+    freqs = _frequencies_of(model)
+    if not freqs:
+        raise ParameterError(
+            "speed_rpm",
+            "the model has no periodic excitation at this operating point (speed 0 "
+            "or zero amplitudes): there is no steady-state amplitude",
+        )
+    f_min = min(freqs)
+    for k in range(1, 13):
+        T = k / f_min
+        if all(abs(f * T - round(f * T)) < 1e-6 * max(1.0, f * T) for f in freqs):
+            return T
+    raise ParameterError(
+        "model",
+        "its excitation frequencies are not commensurate (no common period within "
+        f"12 periods of the lowest, {f_min:.4g} Hz)",
+        sorted(freqs),
+    )
+
+
+def steady_state_amplitudes(
+    model: Model,
+    *,
+    measure: str = "half-range",
+    tol: float = 1e-3,
+    max_periods: int = 200,
+    samples: int = 256,
+    y0: np.ndarray | None = None,
+    cancel=None,
+) -> OperatingAmplitudes:
+    """Twist amplitude of every friction and clearance element in the periodic steady state of `model`
+    at its operating point (its speed and its excitations: engine throttle or order torques, a rig's drive
+    amplitude and frequency) [rad].
+
+    The steady state is `steady_state.periodic_steady_state` over the forcing period (`forcing_period`),
+    converged on the elements' twists (tol relative to their range: 1e-3 moves an amplitude by about
+    0.1 % — driveline-4cyl at 1200 rpm: 2.2397° at 1e-3 against 2.2377° at 1e-4, in a fifth of the
+    time), cold-started from the linearised
+    harmonic response with half a period of pre-roll (or warm from `y0`). Per element:
+
+    measure="half-range":     A = (max δ − min δ)/2, δ0 = (max δ + min δ)/2 (the default)
+    measure="first-harmonic": A = |δ_k| of the twist's largest harmonic k ≥ 1, δ0 = mean δ
+
+    Why half-range by default: the describing functions are derived for δ = δ0 + A·sin ωt, for which
+    both measures agree. For a distorted waveform with one reversal per half period, Coulomb friction
+    dissipates ∮T dδ = 2F·(max δ − min δ) = 4F·A per period exactly when A is the half range — the
+    energy of the equivalent loss stiffness 4F/(πA), π·k_loss·A² = 4F·A — and a Jenkins slider, a
+    contact or a stop engages at the extreme twists, which the equivalent sinusoid then reaches. The
+    first harmonic understates both by the harmonics' share (and overstates for several reversals per
+    period, where half range misses the inner sub-loops); both are reported (`ElementAmplitude`)."""
+    if measure not in AMPLITUDE_MEASURES:
+        raise ParameterError("measure", "must be 'half-range' or 'first-harmonic'", measure)
+    from .steady_state import periodic_steady_state
+
+    names = equivalent_elements(model)
+    if not names:
+        raise ParameterError(
+            "model", "has no friction or clearance element: nothing to take a steady-state amplitude for", model.name
+        )
+    period = forcing_period(model)
+    asm = assemble(model)
+    constraint = {n for n in names if isinstance(model.element(n), ContactSpring) and _is_constraint(asm, n)}
+    watch = [f"{n}.twist" for n in names if n not in constraint]
+    ss = periodic_steady_state(
+        asm,
+        period,
+        y0=y0,
+        tol=tol,
+        max_periods=max_periods,
+        samples=samples,
+        observe=watch or None,
+        preroll=0.5 if y0 is None else 0.0,
+        start_friction="sliding",
+        cancel=cancel,
+    )
+    out = {}
+    for n in names:
+        if n in constraint:
+            continue
+        e = model.element(n)
+        x = np.asarray(ss.signal(f"{n}.twist"))[:-1]  # the record's last sample repeats its first
+        hi, lo = float(np.max(x)), float(np.min(x))
+        spec = np.fft.rfft(x) / x.size
+        k = 1 + int(np.argmax(np.abs(spec[1:]))) if spec.size > 1 else 0
+        first = 2 * float(abs(spec[k])) if k else 0.0
+        freq = k / (ss.n_periods * period) if k else 0.0
+        half = 0.5 * (hi - lo)
+        mean, mid = float(np.mean(x)), 0.5 * (hi + lo)
+        amp, twist = (half, mid) if measure == "half-range" else (first, mean)
+        cap = float(np.mean(np.asarray(ss.signal(f"{n}.capacity"))[:-1])) if isinstance(e, FRICTION_TYPES) else None
+        slip = float(np.max(np.abs(np.asarray(ss.signal(f"{n}.twist_rate")))))
+        out[n] = ElementAmplitude(
+            name=n,
+            amplitude=max(amp, AMPLITUDE_FLOOR),
+            twist=twist,
+            half_range=half,
+            first_harmonic=first,
+            frequency=freq,
+            mean=mean,
+            mid=mid,
+            capacity=cap,
+            slip_speed=slip,
+            stuck=isinstance(e, CoulombFriction) and slip < e.v_min,
+        )
+    return OperatingAmplitudes(
+        speed=model.speed,
+        period=period,
+        measure=measure,
+        kind=ss.kind,
+        converged=ss.converged,
+        periods_integrated=float(ss.periods_integrated),
+        elements=out,
+        final_state=ss.final_state,
+    )
+
+
+def modes_at_steady_state(
+    model: Model,
+    *,
+    stiffness: str = "tangent",
+    measure: str = "half-range",
+    f_max: float | None = None,
+    tol: float = 1e-3,
+    y0: np.ndarray | None = None,
+    cancel=None,
+) -> ModalResult:
+    """Modes with every friction and clearance element linearised by its describing function at its own
+    twist amplitude in the periodic steady state of the operating point (`steady_state_amplitudes`):
+    friction="equivalent" with per-element amplitudes, mean twists and friction capacities of that
+    steady state. The result's `steady_state` reports the amplitudes used and how they were found."""
+    op = steady_state_amplitudes(model, measure=measure, tol=tol, y0=y0, cancel=cancel)
+    lin = linearize(
+        model,
+        friction="equivalent",
+        stiffness=stiffness,
+        amplitudes=op.amplitudes,
+        twists=op.twists,
+        capacities=op.capacities,
+        stuck=op.stuck,
+    )
+    return dataclasses.replace(modes(lin, f_max=f_max), steady_state=op)
+
+
+def _interpolated_operating(ops, speed: float) -> dict:
+    """linearize keywords (amplitudes, twists, capacities, stuck) at `speed` [rad/s] from the operating
+    amplitudes solved at other speeds: linear in speed between the two neighbours, constant beyond."""
+    sp = np.array([op.speed for op in ops])
+    out = dict(amplitudes={}, twists={}, capacities={}, stuck=())
+    nearest = ops[int(np.argmin(np.abs(sp - speed)))]
+    stuck = []
+    for n in ops[0].elements:
+        amp = [op.elements[n].amplitude for op in ops]
+        out["amplitudes"][n] = max(float(np.interp(speed, sp, amp)), AMPLITUDE_FLOOR)
+        out["twists"][n] = float(np.interp(speed, sp, [op.elements[n].twist for op in ops]))
+        if ops[0].elements[n].capacity is not None:
+            out["capacities"][n] = float(np.interp(speed, sp, [op.elements[n].capacity for op in ops]))
+        if nearest.elements[n].stuck:
+            stuck.append(n)
+    out["stuck"] = tuple(stuck)
+    return out
 
 
 @dataclass(frozen=True)
@@ -689,50 +1112,115 @@ class CampbellDiagram:
     light damping); damped_frequencies[i, k]: Im λ/2π [Hz]; NaN where the mode was lost. crossings:
     (order, mode, speed [rpm], modal frequency [Hz]) where an order line meets a track."""
 
-    speeds: np.ndarray              # [rad/s]
-    modal_frequencies: np.ndarray   # [n_speeds, n_modes] [Hz]
+    speeds: np.ndarray  # [rad/s]
+    modal_frequencies: np.ndarray  # [n_speeds, n_modes] [Hz]
     damped_frequencies: np.ndarray  # [n_speeds, n_modes] [Hz]
-    damping_ratios: np.ndarray      # [n_speeds, n_modes] [-]
-    mac_min: np.ndarray             # smallest MAC along each track
+    damping_ratios: np.ndarray  # [n_speeds, n_modes] [-]
+    mac_min: np.ndarray  # smallest MAC along each track
     orders: tuple[float, ...]
-    crossings: list                 # [(order, mode, speed_rpm, frequency_Hz)]
+    crossings: list  # [(order, mode, speed_rpm, frequency_Hz)]
     mode_labels: tuple[str, ...]
     friction: str
     stiffness: str
     amplitudes: dict | None = None
+    # amplitude_source="steady-state": the operating amplitudes at each speed (OperatingAmplitudes)
+    steady_states: tuple | None = None
 
     @property
     def frequencies(self) -> np.ndarray:
         """Deprecated: the modal frequencies |λ|/2π [Hz] (use `modal_frequencies`)."""
         import warnings
+
         warnings.warn("CampbellDiagram.frequencies is |λ|/2π: use modal_frequencies", DeprecationWarning, stacklevel=2)
         return self.modal_frequencies
 
     def as_dict(self):
-        out = dict(speeds_rpm=self.speeds * 30 / np.pi, modal_frequencies_Hz=self.modal_frequencies,
-                   damped_frequencies_Hz=self.damped_frequencies,
-                   damping_ratios=self.damping_ratios, mac_min=self.mac_min, orders=list(self.orders),
-                   crossings=[dict(order=o, mode=m, speed_rpm=s, modal_frequency_Hz=f) for o, m, s, f in self.crossings],
-                   mode_labels=list(self.mode_labels), friction=self.friction, stiffness=self.stiffness)
+        out = dict(
+            speeds_rpm=self.speeds * 30 / np.pi,
+            modal_frequencies_Hz=self.modal_frequencies,
+            damped_frequencies_Hz=self.damped_frequencies,
+            damping_ratios=self.damping_ratios,
+            mac_min=self.mac_min,
+            orders=list(self.orders),
+            crossings=[dict(order=o, mode=m, speed_rpm=s, modal_frequency_Hz=f) for o, m, s, f in self.crossings],
+            mode_labels=list(self.mode_labels),
+            friction=self.friction,
+            stiffness=self.stiffness,
+        )
         if self.amplitudes is not None:
             out["amplitudes_deg"] = {k: math.degrees(v) for k, v in self.amplitudes.items()}
+        if self.steady_states is not None:
+            out["steady_states"] = [op.as_dict() for op in self.steady_states]
         return out
 
 
-def campbell(model: Model, speeds: np.ndarray, *, orders=(0.5, 1.0, 1.5, 2.0, 4.0), friction: str = "stuck",
-             stiffness: str = "tangent", f_max: float = 200.0, n_modes: int | None = None,
-             amplitude: float | None = None, amplitudes: dict[str, float] | None = None) -> CampbellDiagram:
+def campbell(
+    model: Model,
+    speeds: np.ndarray,
+    *,
+    orders=(0.5, 1.0, 1.5, 2.0, 4.0),
+    friction: str = "stuck",
+    stiffness: str = "tangent",
+    f_max: float = 200.0,
+    n_modes: int | None = None,
+    amplitude: float | None = None,
+    amplitudes: dict[str, float] | None = None,
+    amplitude_source: str = "given",
+    measure: str = "half-range",
+    steady_state_speeds: int | None = None,
+    progress=None,
+    cancel=None,
+) -> CampbellDiagram:
     """Campbell diagram: linearise at each speed [rad/s] (operating point: static equilibrium under
     the mean loads at that speed; friction state and twist amplitudes [rad] as in `linearize`), compute
     the modes, follow each mode from speed to speed by the best MAC match, and intersect the engine
-    orders (frequency = order·speed/2π) with the modal-frequency tracks."""
+    orders (frequency = order·speed/2π) with the modal-frequency tracks.
+
+    amplitude_source="steady-state" (friction="equivalent" only, no amplitude given): at each speed the
+    elements' own amplitudes of that speed's periodic steady state (`modes_at_steady_state`, `measure`),
+    each speed warm-started from the previous one's cycle; `steady_states` keeps them. It integrates
+    the model at every speed (0.3–2 s per speed on the presets), so `steady_state_speeds` = n solves
+    the steady state at n speeds spread evenly over the list (ends included) and interpolates each
+    element's amplitude, mean twist and capacity linearly in speed between them (a Coulomb element is
+    held stuck where the nearer solved speed has it stuck)."""
     speeds = np.asarray(speeds, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2 or np.any(speeds < 0) or not np.all(np.isfinite(speeds)):
         raise ParameterError("speeds", "needs at least two finite non-negative speeds")
-    lin_kw = dict(friction=friction, stiffness=stiffness)
-    if friction == "equivalent" or amplitude is not None or amplitudes:
-        lin_kw.update(amplitude=amplitude, amplitudes=amplitudes)
-    per_speed = [modes(linearize(model.with_speed(float(w)), **lin_kw), f_max=f_max) for w in speeds]
+    if amplitude_source not in ("given", "steady-state"):
+        raise ParameterError("amplitude_source", "must be 'given' or 'steady-state'", amplitude_source)
+    ops = None
+    if amplitude_source == "steady-state":
+        if friction != "equivalent":
+            raise ParameterError(
+                "amplitude_source", "steady-state amplitudes only apply to friction='equivalent'", friction
+            )
+        if amplitude is not None or amplitudes:
+            raise ParameterError(
+                "amplitude", "give either a twist amplitude or amplitude_source='steady-state', not both", amplitude
+            )
+        n_ss = speeds.size if steady_state_speeds is None else int(steady_state_speeds)
+        if not 1 <= n_ss <= speeds.size:
+            raise ParameterError(
+                "steady_state_speeds", f"must lie in 1 … {speeds.size} (the number of speeds)", steady_state_speeds
+            )
+        solved = np.unique(np.round(np.linspace(0, speeds.size - 1, n_ss)).astype(int))
+        ops, y0 = [], None
+        for i, j in enumerate(solved):
+            op = steady_state_amplitudes(model.with_speed(float(speeds[j])), measure=measure, y0=y0, cancel=cancel)
+            y0 = op.final_state if op.kind == "periodic" else None
+            ops.append(op)
+            if progress is not None:
+                progress((i + 1) / solved.size, f"{speeds[j] * 30 / np.pi:.0f} rpm: steady state {op.kind}")
+        per_speed = []
+        for w in speeds:
+            kw = _interpolated_operating(ops, float(w))
+            lin = linearize(model.with_speed(float(w)), friction="equivalent", stiffness=stiffness, **kw)
+            per_speed.append(modes(lin, f_max=f_max))
+    else:
+        lin_kw = dict(friction=friction, stiffness=stiffness)
+        if friction == "equivalent" or amplitude is not None or amplitudes:
+            lin_kw.update(amplitude=amplitude, amplitudes=amplitudes)
+        per_speed = [modes(linearize(model.with_speed(float(w)), **lin_kw), f_max=f_max) for w in speeds]
     n = n_modes or max(len(r.modal_frequencies) for r in per_speed)
     freqs = np.full((speeds.size, n), np.nan)
     dfreqs = np.full((speeds.size, n), np.nan)
@@ -756,7 +1244,11 @@ def campbell(model: Model, speeds: np.ndarray, *, orders=(0.5, 1.0, 1.5, 2.0, 4.
                     continue
                 m = mac(shapes[k], cur.shapes[j])
                 # prefer the nearby frequency among shapes that match about equally well
-                score = m - 0.05 * abs(math.log(cur.modal_frequencies[j] / freqs[i - 1, k])) if np.isfinite(freqs[i - 1, k]) else m
+                score = (
+                    m - 0.05 * abs(math.log(cur.modal_frequencies[j] / freqs[i - 1, k]))
+                    if np.isfinite(freqs[i - 1, k])
+                    else m
+                )
                 if score > best:
                     best, best_j = score, j
             if best_j is not None:
@@ -772,14 +1264,31 @@ def campbell(model: Model, speeds: np.ndarray, *, orders=(0.5, 1.0, 1.5, 2.0, 4.
         for k in range(n):
             diff = freqs[:, k] - line
             for i in range(speeds.size - 1):
-                if np.isfinite(diff[i]) and np.isfinite(diff[i + 1]) and diff[i] * diff[i + 1] <= 0 and diff[i] != diff[i + 1]:
+                if (
+                    np.isfinite(diff[i])
+                    and np.isfinite(diff[i + 1])
+                    and diff[i] * diff[i + 1] <= 0
+                    and diff[i] != diff[i + 1]
+                ):
                     w = speeds[i] + (speeds[i + 1] - speeds[i]) * diff[i] / (diff[i] - diff[i + 1])
                     crossings.append((float(q), k, float(w * 30 / np.pi), float(q * w / (2 * np.pi))))
-    labels = tuple(mode_label(ref.shapes[k], ref.nodes) if k < len(ref.modal_frequencies) else f"mode {k + 1}"
-                   for k in range(n))
-    return CampbellDiagram(speeds=speeds, modal_frequencies=freqs, damped_frequencies=dfreqs, damping_ratios=damp,
-                           mac_min=macs, orders=tuple(orders), crossings=crossings, mode_labels=labels,
-                           friction=friction, stiffness=stiffness, amplitudes=ref.amplitudes)
+    labels = tuple(
+        mode_label(ref.shapes[k], ref.nodes) if k < len(ref.modal_frequencies) else f"mode {k + 1}" for k in range(n)
+    )
+    return CampbellDiagram(
+        speeds=speeds,
+        modal_frequencies=freqs,
+        damped_frequencies=dfreqs,
+        damping_ratios=damp,
+        mac_min=macs,
+        orders=tuple(orders),
+        crossings=crossings,
+        mode_labels=labels,
+        friction=friction,
+        stiffness=stiffness,
+        amplitudes=ref.amplitudes,
+        steady_states=None if ops is None else tuple(ops),
+    )
 
 
 def mode_label(shape, nodes) -> str:
@@ -802,7 +1311,7 @@ def _element_dynamic_stiffness(e, s: complex) -> complex:
     if isinstance(e, ViscousDamper):
         return e.damping * s
     if isinstance(e, FractionalDamper):
-        return e.coefficient * s ** e.order   # exact (iω)^β, not the time-domain fit
+        return e.coefficient * s**e.order  # exact (iω)^β, not the time-domain fit
     raise ModelError(f"element {e.name} ({type(e).__name__}) is not linear: no analytic complex stiffness")
 
 
@@ -846,7 +1355,7 @@ def complex_stiffness(model: Model, frequencies, *, driven: str, held: str, side
         theta[GROUND] = 0.0
         torque = 0.0
         for a, b, k in edges:
-            tq = k * (theta[a] - theta[b])        # +T on b, −T on a
+            tq = k * (theta[a] - theta[b])  # +T on b, −T on a
             if side == "held":
                 torque += tq if b == held else (-tq if a == held else 0.0)
             else:
@@ -855,15 +1364,16 @@ def complex_stiffness(model: Model, frequencies, *, driven: str, held: str, side
     return np.array(out)
 
 
-def complex_stiffness_002(frequencies, *, b, beta, c, c_eq, k_e, m_e, R, c_e, c_ef2=0.0, p1=0.0,
-                          side: str = "driven") -> np.ndarray:
+def complex_stiffness_002(
+    frequencies, *, b, beta, c, c_eq, k_e, m_e, R, c_e, c_ef2=0.0, p1=0.0, side: str = "driven"
+) -> np.ndarray:
     """002 eq 23 in closed form [N·m/rad]:
         K* = b·s^β + (c + c_eq)·s + k_e·(1 − k_e/D),  D = m_e·R²·s² + (c_e + c_ef2)·s + 2k_e + p1
     (the torque into the driven side); side="held" gives the torque reaching the clamped side,
         b·s^β + (c + c_eq)·s + (k_e + (c_e + c_ef2)·s + p1)·k_e/D."""
     s = 2j * np.pi * np.atleast_1d(np.asarray(frequencies, float))
-    D = m_e * R ** 2 * s ** 2 + (c_e + c_ef2) * s + 2 * k_e + p1
-    common = b * s ** beta + (c + c_eq) * s
+    D = m_e * R**2 * s**2 + (c_e + c_ef2) * s + 2 * k_e + p1
+    common = b * s**beta + (c + c_eq) * s
     if side == "driven":
         return common + k_e * (1 - k_e / D)
     return common + (k_e + (c_e + c_ef2) * s + p1) * k_e / D
