@@ -35,7 +35,7 @@ from ..solvers import layout as L
 from ..solvers.assembly import AssembledModel, assemble
 from ..solvers.simulate import sample_signals
 from .continuation import Branch, continue_branch
-from .harmonic_balance import AFTSystem, kernel_accelerations
+from .harmonic_balance import AFTSystem, is_hysteretic, kernel_accelerations
 
 TWO_PI = 2 * math.pi
 
@@ -44,6 +44,7 @@ TWO_PI = 2 * math.pi
 class ResponseFold:
     """A located fold (turning point) of a branch: the continuation value, the excitation frequency
     [Hz] and the signal's first-harmonic amplitude [SI] there."""
+
     value: float
     frequency_Hz: float
     amplitude: float
@@ -53,6 +54,7 @@ class ResponseFold:
 class ResponseBifurcation:
     """A stability change between two points: kind ("fold", "period_doubling", "neimark_sacker"),
     the interpolated continuation value, excitation frequency [Hz] and amplitude [SI]."""
+
     kind: str
     value: float
     frequency_Hz: float
@@ -68,6 +70,7 @@ class ResponseBranch:
     frequency [Hz]; amplitude: first-harmonic amplitude of `signal` [SI]; stable: Hill's criterion;
     multipliers: the 2·n_f Floquet multipliers [-] per point; coefficients: [points, n_free, 2H+1]
     Fourier coefficients a0, a1, b1, ... of the free nodes' angles [rad]."""
+
     values: np.ndarray
     frequency_Hz: np.ndarray
     amplitude: np.ndarray
@@ -84,6 +87,7 @@ class FrequencyResponse:
     """Result of `frequency_response`: the branches (one for a continuation or a sweep), the signal,
     the continuation variable (`parameter`, `unit`), the method ("continuation" or "sweep") and the
     number of harmonics."""
+
     signal: str
     parameter: str
     unit: str
@@ -112,27 +116,33 @@ def _frequency_slots(asm: AssembledModel):
             slots.append((int(asm.ip[t_off + L.TORQUE_ISTRIDE * j + 2]) + 2, 1.0 / TWO_PI))
     m_off = int(asm.ip[L.H_MOTION_OFF])
     for j, mo in enumerate(m.motions):
-        p = int(asm.ip[m_off + L.MOTION_ISTRIDE * j + 2]) + 1   # after the offset value
+        p = int(asm.ip[m_off + L.MOTION_ISTRIDE * j + 2]) + 1  # after the offset value
         for comp in mo.components:
             if isinstance(comp, Harmonic):
                 slots.append((p + 2, 1.0))
             # record lengths of the motion components (assembly._pack_motion)
-            p += {"Harmonic": 4, "OrderMotion": 4, "CardanMotion": 3}.get(type(comp).__name__, 0) \
-                or (2 + 3 * len(getattr(comp, "time", ())))
+            p += {"Harmonic": 4, "OrderMotion": 4, "CardanMotion": 3}.get(type(comp).__name__, 0) or (
+                2 + 3 * len(getattr(comp, "time", ()))
+            )
     return slots
 
 
 def _has_order_excitation(model: Model) -> bool:
-    return any(isinstance(t, OrderTorque) and t.orders for t in model.torques) or any(
-        isinstance(c, OrderMotion) for mo in model.motions for c in mo.components) or any(
-        type(t).__name__ == "EngineTorque" for t in model.torques)
+    return (
+        any(isinstance(t, OrderTorque) and t.orders for t in model.torques)
+        or any(isinstance(c, OrderMotion) for mo in model.motions for c in mo.components)
+        or any(type(t).__name__ == "EngineTorque" for t in model.torques)
+    )
 
 
 def is_order_excited(model: Model) -> bool:
     """True when the model is excited by orders of its rotation (and by no time-harmonic excitation): a
     frequency response of it is a sweep in speed."""
-    return not any(isinstance(t, HarmonicTorque) for t in model.torques) and not any(
-        isinstance(c, Harmonic) for mo in model.motions for c in mo.components) and _has_order_excitation(model)
+    return (
+        not any(isinstance(t, HarmonicTorque) for t in model.torques)
+        and not any(isinstance(c, Harmonic) for mo in model.motions for c in mo.components)
+        and _has_order_excitation(model)
+    )
 
 
 def _fundamental_order(model: Model) -> float:
@@ -140,7 +150,7 @@ def _fundamental_order(model: Model) -> float:
     orders = [q for t in model.torques if isinstance(t, OrderTorque) for q in t.orders]
     orders += [c.order for mo in model.motions for c in mo.components if isinstance(c, OrderMotion)]
     if any(type(t).__name__ == "EngineTorque" for t in model.torques):
-        orders.append(0.5)   # a 4-stroke engine's cycle is two revolutions
+        orders.append(0.5)  # a 4-stroke engine's cycle is two revolutions
     if not orders:
         raise ModelError("the model has no order excitation")
     q = min(orders)
@@ -156,14 +166,28 @@ def _set_speed(asm: AssembledModel, omega_mean: float):
 # ------------------------------------------------------------------ the analysis
 
 
-def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: float | None = None,
-                       to_hz: float | None = None, continuation: bool = True, n_harmonics: int = 5,
-                       max_points: int = 200, n_sweep: int = 101, step: float | None = None,
-                       step_max: float = 0.05,
-                       parameter: str | None = None, value_range: tuple[float, float] | None = None,
-                       model_for: Callable[[float], Model] | None = None, frequency_hz: float | None = None,
-                       speed_rpm: float | None = None, order: float | None = None, direction: int = 1,
-                       progress=None, cancel=None) -> FrequencyResponse:
+def frequency_response(
+    model: Model | AssembledModel,
+    *,
+    signal: str,
+    from_hz: float | None = None,
+    to_hz: float | None = None,
+    continuation: bool = True,
+    n_harmonics: int = 5,
+    max_points: int = 200,
+    n_sweep: int = 101,
+    step: float | None = None,
+    step_max: float = 0.05,
+    parameter: str | None = None,
+    value_range: tuple[float, float] | None = None,
+    model_for: Callable[[float], Model] | None = None,
+    frequency_hz: float | None = None,
+    speed_rpm: float | None = None,
+    order: float | None = None,
+    direction: int = 1,
+    progress=None,
+    cancel=None,
+) -> FrequencyResponse:
     """Nonlinear frequency response of a smooth `model` (see the module docstring).
 
     Frequency (default): λ = 2π·f from `from_hz` to `to_hz` [Hz]; the model's harmonic excitations
@@ -187,7 +211,10 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
         raise ParameterError("max_points", "must be an integer in [2, 5000]", max_points)
     if not continuation and not 2 <= int(n_sweep) <= 5000:
         raise ParameterError("n_sweep", "must be an integer in [2, 5000]", n_sweep)
-    accel0 = kernel_accelerations(asm)   # refuses non-smooth models, naming the elements
+    # Jenkins elements (spring + Coulomb slider) are taken by AFT with their periodic return-map state;
+    # other non-smooth elements are refused, by name
+    hyst = is_hysteretic(asm)
+    accel0 = kernel_accelerations(asm, hysteretic=hyst)
     del accel0
     slots = _frequency_slots(asm)
     order_excited = not slots and _has_order_excitation(asm.model)
@@ -209,26 +236,31 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
         if not from_hz < to_hz:
             raise ParameterError("from_hz", f"must be below to_hz ({to_hz:g} Hz)", from_hz)
         if not slots and not order_excited:
-            raise ModelError("the model has no harmonic excitation whose frequency could be swept "
-                             "(HarmonicTorque, Harmonic motion) and no order excitation")
+            raise ModelError(
+                "the model has no harmonic excitation whose frequency could be swept "
+                "(HarmonicTorque, Harmonic motion) and no order excitation"
+            )
         if order_excited:
             # λ = mean speed Ω [rad/s]; the response (and excitation) frequency is q·Ω
             def setup(lam):
                 _set_speed(asm, lam)
                 return asm, q * lam
+
             lam_a, lam_b = TWO_PI * from_hz / q, TWO_PI * to_hz / q
             pname, unit = "speed", "rpm"
-            to_value = lambda lam: lam * 60 / TWO_PI   # noqa: E731
-            freq_of = lambda lam: q * lam / TWO_PI     # noqa: E731
+            to_value = lambda lam: lam * 60 / TWO_PI  # noqa: E731
+            freq_of = lambda lam: q * lam / TWO_PI  # noqa: E731
             notes.append(f"order-excited model: swept in speed, excitation frequency = {q:g} × speed")
         else:
+
             def setup(lam):
                 for idx, fac in slots:
                     asm.fp[idx] = lam * fac
                 return asm, lam
+
             lam_a, lam_b = TWO_PI * from_hz, TWO_PI * to_hz
             pname, unit = "frequency", "Hz"
-            to_value = lambda lam: lam / TWO_PI        # noqa: E731
+            to_value = lambda lam: lam / TWO_PI  # noqa: E731
             freq_of = to_value
     else:
         if model_for is None:
@@ -254,8 +286,10 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
             if a is None:
                 a = assemble(model_for(lam))
                 if a.ip.shape != asm.ip.shape or not np.array_equal(a.ip, asm.ip):
-                    raise ModelError(f"parameter {parameter}: the model's structure changes with its value "
-                                     f"({lam:g}); continuation needs one layout")
+                    raise ModelError(
+                        f"parameter {parameter}: the model's structure changes with its value "
+                        f"({lam:g}); continuation needs one layout"
+                    )
                 if order_excited:
                     _set_speed(a, omega_fixed / q)
                 else:
@@ -265,9 +299,10 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
                     cache.clear()
                 cache[lam] = a
             return a, omega_fixed
+
         pname, unit = parameter, ""
-        to_value = lambda lam: lam                      # noqa: E731
-        freq_of = lambda lam: omega_fixed / TWO_PI      # noqa: E731
+        to_value = lambda lam: lam  # noqa: E731
+        freq_of = lambda lam: omega_fixed / TWO_PI  # noqa: E731
 
     def accel(t, X, V, lam):
         a, _ = setup(lam)
@@ -279,13 +314,22 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
     raw_accel: dict[int, tuple] = {}
 
     def _new_accel(a):
-        f = kernel_accelerations(a)
+        f = kernel_accelerations(a, hysteretic=hyst)
         if len(raw_accel) > 32:
             raw_accel.clear()
         raw_accel[id(a)] = (a, f)
         return f
 
-    system = AFTSystem(accel, J, H)
+    if hyst:
+        # the slider's turning points fall between samples: 512 samples put the sampled extremes
+        # within 1 − cos(π/512) ≈ 2e-5 of the true ones
+        system = AFTSystem(accel, J, H, n_samples=max(8 * H + 8, 512), local=False)
+        notes.append(
+            "Jenkins (hysteretic) elements: AFT with the periodic slider state; stability not "
+            "computed (Hill's method needs sample-wise tangents — use shooting)"
+        )
+    else:
+        system = AFTSystem(accel, J, H)
     n = system.nf * system.m
 
     def omega_of(lam):
@@ -298,11 +342,17 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
 
     def jacobian(u, lam):
         om = omega_of(lam)
+        if hyst:
+            Ju = system.jacobian(u, om, lam)
+            hl = 1e-7 * max(abs(lam), 1e-3)
+            Jl = (system.residual(u, omega_of(lam + hl), lam + hl) - system.residual(u, om, lam)) / hl
+            omega_of(lam)
+            return Ju, Jl
         tg = system.tangents(u, om, lam)
         Ju = system.jacobian(u, om, lam, tg)
         hl = 1e-7 * max(abs(lam), 1e-3)
         Jl = (system.residual(u, omega_of(lam + hl), lam + hl) - system.residual(u, om, lam)) / hl
-        omega_of(lam)   # restore the excitation of λ (setup writes in place)
+        omega_of(lam)  # restore the excitation of λ (setup writes in place)
         last["key"] = (u.tobytes(), lam)
         last["val"] = (tg, Ju)
         return Ju, Jl
@@ -320,38 +370,63 @@ def frequency_response(model: Model | AssembledModel, *, signal: str, from_hz: f
     # the first point: Newton at λ_a from rest (the mean angles of the rest state)
     lam0 = lam_a if direction > 0 else lam_b
     u0 = np.zeros((system.nf, system.m))
-    u0[:, 0] = asm.y0[:asm.n_free]
+    u0[:, 0] = asm.y0[: asm.n_free]
     u0 = u0.reshape(-1)
     f_scale = max(1e-12, float(np.max(np.abs(residual(np.zeros(n), lam0)))))
     tol = 1e-9 * max(f_scale, 1e-3)
     u_first, ok = _newton(residual, jacobian, u0, lam0, tol)
     if not ok:
         raise SimulationError(f"harmonic balance did not converge at the start ({to_value(lam0):g} {unit})")
+
     # the arclength weighs the coefficients by one amplitude scale: the larger of the two ends' responses
     # (the start alone may be a weak response far from the resonance and overweigh the state)
     # (and, should the branch climb higher in between, continue_branch rescales by osc_max as it goes)
     def osc_max(u):
         return float(np.max(np.abs(u.reshape(system.nf, system.m)[:, 1:])))
+
     u_scale = max(osc_max(u_first), 1e-9)
-    u_end, ok_end = _newton(residual, jacobian, u_first.copy(), lam_b if direction > 0 else lam_a, tol,
-                            max_iter=15)
+    u_end, ok_end = _newton(residual, jacobian, u_first.copy(), lam_b if direction > 0 else lam_a, tol, max_iter=15)
     if ok_end:
         u_scale = max(u_scale, osc_max(u_end))
 
     if continuation:
-        br = continue_branch(residual, u_first, lam0, jacobian=jacobian, step=min(0.02, step_max) if step is None else step,
-                             step_min=1e-6, step_max=step_max, lam_range=(lam_a, lam_b), max_points=max_points,
-                             direction=int(direction), u_scale=u_scale, lam_scale=lam_b - lam_a, tol=tol,
-                             stability=stability, progress=progress, cancel=cancel, u_norm=osc_max)
+        br = continue_branch(
+            residual,
+            u_first,
+            lam0,
+            jacobian=jacobian,
+            step=min(0.02, step_max) if step is None else step,
+            step_min=1e-6,
+            step_max=step_max,
+            lam_range=(lam_a, lam_b),
+            max_points=max_points,
+            direction=int(direction),
+            u_scale=u_scale,
+            lam_scale=lam_b - lam_a,
+            tol=tol,
+            stability=None if hyst else stability,
+            progress=progress,
+            cancel=cancel,
+            u_norm=osc_max,
+        )
         method = "continuation"
     else:
-        br = _sweep(residual, jacobian, stability, u_first, lam_a, lam_b, int(n_sweep), tol, progress, cancel)
+        br = _sweep(
+            residual, jacobian, None if hyst else stability, u_first, lam_a, lam_b, int(n_sweep), tol, progress, cancel
+        )
         method = "sweep"
 
     branch = _response_branch(br, asm, setup, system, signal, to_value, freq_of)
-    return FrequencyResponse(signal=signal, parameter=pname, unit=unit, method=method, n_harmonics=H,
-                             branches=(branch,), speed_rpm=float(asm.fp[L.F_OMEGA0]) * 60 / TWO_PI
-                             if not order_excited else float("nan"), notes=tuple(notes))
+    return FrequencyResponse(
+        signal=signal,
+        parameter=pname,
+        unit=unit,
+        method=method,
+        n_harmonics=H,
+        branches=(branch,),
+        speed_rpm=float(asm.fp[L.F_OMEGA0]) * 60 / TWO_PI if not order_excited else float("nan"),
+        notes=tuple(notes),
+    )
 
 
 def _model_frequency(asm: AssembledModel) -> float:
@@ -400,6 +475,7 @@ def _newton(residual, jacobian, u, lam, tol, max_iter: int = 40):
 def _sweep(residual, jacobian, stability, u, lam_a, lam_b, n, tol, progress, cancel) -> Branch:
     """Natural-parameter sweep λ_a → λ_b, each point warm-started from the previous one."""
     from .continuation import BranchPoint
+
     pts = []
     for i, lam in enumerate(np.linspace(lam_a, lam_b, n)):
         if cancel is not None and cancel():
@@ -413,17 +489,29 @@ def _sweep(residual, jacobian, stability, u, lam_a, lam_b, n, tol, progress, can
         if not ok:
             raise SimulationError(f"harmonic balance did not converge in the sweep at λ = {lam:g}")
         u = u_new
-        Ju, _ = jacobian(u, float(lam))
-        st, mu = stability(u, float(lam), Ju)
-        pts.append(BranchPoint(u=u.copy(), lam=float(lam), tangent_lam=1.0, iterations=0, stable=st,
-                               multipliers=np.asarray(mu)))
+        if stability is None:
+            st, mu = None, None
+        else:
+            Ju, _ = jacobian(u, float(lam))
+            st, mu = stability(u, float(lam), Ju)
+        pts.append(
+            BranchPoint(
+                u=u.copy(),
+                lam=float(lam),
+                tangent_lam=1.0,
+                iterations=0,
+                stable=st,
+                multipliers=None if mu is None else np.asarray(mu),
+            )
+        )
         if progress is not None:
             progress((i + 1) / n, f"point {i + 1} of {n}")
     return Branch(points=tuple(pts), folds=(), bifurcations=(), stop_reason="lam_range")
 
 
-def first_harmonic_amplitudes(asm: AssembledModel, system: AFTSystem, u: np.ndarray, omega: float,
-                              column: int) -> float:
+def first_harmonic_amplitudes(
+    asm: AssembledModel, system: AFTSystem, u: np.ndarray, omega: float, column: int
+) -> float:
     """First-harmonic amplitude of signal column `column` for coefficients u at ω [SI unit of the signal]."""
     C = u.reshape(system.nf, system.m)
     t = system.times(omega)
@@ -431,7 +519,7 @@ def first_harmonic_amplitudes(asm: AssembledModel, system: AFTSystem, u: np.ndar
     y = np.zeros((t.size, asm.n_state))
     nf = asm.n_free
     y[:, :nf] = X
-    y[:, nf:2 * nf] = V
+    y[:, nf : 2 * nf] = V
     sig = sample_signals(asm, t, y)[:, column]
     c = system.P[1] @ sig
     s = system.P[2] @ sig
@@ -446,38 +534,82 @@ def _response_branch(br: Branch, asm, setup, system, signal, to_value, freq_of) 
         return first_harmonic_amplitudes(a, system, u, om, col)
 
     amps = np.array([amp(p.u, p.lam) for p in br.points])
-    folds = tuple(ResponseFold(value=float(to_value(f.lam)), frequency_Hz=float(freq_of(f.lam)),
-                               amplitude=amp(f.u, f.lam)) for f in br.folds)
-    bifs = tuple(ResponseBifurcation(kind=b.kind, value=float(to_value(b.lam)), frequency_Hz=float(freq_of(b.lam)),
-                                     amplitude=amp(b.u, b.lam)) for b in br.bifurcations)
-    return ResponseBranch(values=np.array([to_value(p.lam) for p in br.points]),
-                          frequency_Hz=np.array([freq_of(p.lam) for p in br.points]), amplitude=amps,
-                          stable=np.array([bool(p.stable) for p in br.points]),
-                          multipliers=np.array([p.multipliers for p in br.points]),
-                          coefficients=np.array([p.u.reshape(system.nf, system.m) for p in br.points]),
-                          folds=folds, bifurcations=bifs, stop_reason=br.stop_reason)
+    folds = tuple(
+        ResponseFold(value=float(to_value(f.lam)), frequency_Hz=float(freq_of(f.lam)), amplitude=amp(f.u, f.lam))
+        for f in br.folds
+    )
+    bifs = tuple(
+        ResponseBifurcation(
+            kind=b.kind, value=float(to_value(b.lam)), frequency_Hz=float(freq_of(b.lam)), amplitude=amp(b.u, b.lam)
+        )
+        for b in br.bifurcations
+    )
+    return ResponseBranch(
+        values=np.array([to_value(p.lam) for p in br.points]),
+        frequency_Hz=np.array([freq_of(p.lam) for p in br.points]),
+        amplitude=amps,
+        stable=np.array([None if p.stable is None else bool(p.stable) for p in br.points]),
+        multipliers=np.array(
+            [p.multipliers if p.multipliers is not None else np.full(2 * system.nf, np.nan) for p in br.points]
+        ),
+        coefficients=np.array([p.u.reshape(system.nf, system.m) for p in br.points]),
+        folds=folds,
+        bifurcations=bifs,
+        stop_reason=br.stop_reason,
+    )
 
 
 def frequency_response_json(res: FrequencyResponse) -> dict:
     """The one JSON form of a FrequencyResponse (CLI and API): branches with points
     {value, frequency_Hz, amplitude, stable, max_multiplier}, folds {frequency_Hz, amplitude, value}."""
+
     def finite(x):
         return float(x) if math.isfinite(float(x)) else None
+
     out_b = []
     for b in res.branches:
-        pts = [{"value": finite(v), "frequency_Hz": finite(f), "amplitude": finite(a), "stable": bool(s),
-                "max_multiplier": finite(np.max(np.abs(m)))}
-               for v, f, a, s, m in zip(b.values, b.frequency_Hz, b.amplitude, b.stable, b.multipliers)]
-        out_b.append({"points": pts, "stop_reason": b.stop_reason,
-                      "folds": [{"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz),
-                                 "amplitude": finite(f.amplitude)} for f in b.folds],
-                      "bifurcations": [{"kind": x.kind, "value": finite(x.value), "frequency_Hz": finite(x.frequency_Hz),
-                                        "amplitude": finite(x.amplitude)} for x in b.bifurcations]})
-    return {"signal": res.signal, "parameter": res.parameter, "unit": res.unit, "method": res.method,
-            "n_harmonics": res.n_harmonics, "branches": out_b,
-            "folds": [{"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz), "amplitude": finite(f.amplitude)}
-                      for f in res.folds],
-            "notes": list(res.notes)}
+        pts = [
+            {
+                "value": finite(v),
+                "frequency_Hz": finite(f),
+                "amplitude": finite(a),
+                "stable": None if s is None else bool(s),
+                "max_multiplier": None if not np.all(np.isfinite(np.abs(m))) else finite(np.max(np.abs(m))),
+            }
+            for v, f, a, s, m in zip(b.values, b.frequency_Hz, b.amplitude, b.stable, b.multipliers)
+        ]
+        out_b.append(
+            {
+                "points": pts,
+                "stop_reason": b.stop_reason,
+                "folds": [
+                    {"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz), "amplitude": finite(f.amplitude)}
+                    for f in b.folds
+                ],
+                "bifurcations": [
+                    {
+                        "kind": x.kind,
+                        "value": finite(x.value),
+                        "frequency_Hz": finite(x.frequency_Hz),
+                        "amplitude": finite(x.amplitude),
+                    }
+                    for x in b.bifurcations
+                ],
+            }
+        )
+    return {
+        "signal": res.signal,
+        "parameter": res.parameter,
+        "unit": res.unit,
+        "method": res.method,
+        "n_harmonics": res.n_harmonics,
+        "branches": out_b,
+        "folds": [
+            {"value": finite(f.value), "frequency_Hz": finite(f.frequency_Hz), "amplitude": finite(f.amplitude)}
+            for f in res.folds
+        ],
+        "notes": list(res.notes),
+    }
 
 
 # ------------------------------------------------------------------ free-frequency harmonic balance
@@ -489,6 +621,7 @@ class LimitCycle:
     [n_free, 2H+1] (a0, a1, b1, ...) [rad] with b1 = 0 on `phase_node`, the Floquet exponents s [1/s]
     and multipliers μ [-] from Hill's method (one of them the trivial μ = 1 of the phase shift), and
     `stable`: every other multiplier inside the unit circle."""
+
     omega: float
     coefficients: np.ndarray
     exponents: np.ndarray
@@ -507,7 +640,7 @@ class LimitCycle:
 
 def _autonomous(system: AFTSystem, phase_node: int):
     n = system.nf * system.m
-    i_phase = phase_node * system.m + 2   # b1 of the phase node
+    i_phase = phase_node * system.m + 2  # b1 of the phase node
 
     def residual(u, lam):
         return np.concatenate([system.residual(u[:n], u[n], lam), [u[i_phase]]])
@@ -538,8 +671,18 @@ def _limit_cycle_stability(system, C, omega, lam):
     return s, mu, bool(others.size == 0 or np.max(np.abs(others)) < 1 + 1e-7)
 
 
-def limit_cycle(accel, inertia, *, omega_guess: float, amplitude_guess: float, n_harmonics: int = 7,
-                phase_node: int = 0, lam=None, tol: float = 1e-10, max_iter: int = 40) -> LimitCycle:
+def limit_cycle(
+    accel,
+    inertia,
+    *,
+    omega_guess: float,
+    amplitude_guess: float,
+    n_harmonics: int = 7,
+    phase_node: int = 0,
+    lam=None,
+    tol: float = 1e-10,
+    max_iter: int = 40,
+) -> LimitCycle:
     """Self-excited periodic solution of J·φ̈ = J·a(t, φ, φ̇; λ) (autonomous: a independent of t) by
     free-frequency harmonic balance: unknowns the coefficients and ω, closed by the phase condition
     b1 = 0 on `phase_node` (see the module docstring). accel(t, X, V, lam) -> A as for AFTSystem;
@@ -547,8 +690,9 @@ def limit_cycle(accel, inertia, *, omega_guess: float, amplitude_guess: float, n
     if not (math.isfinite(omega_guess) and omega_guess > 0):
         raise ParameterError("omega_guess", "must be a finite angular frequency > 0 rad/s", omega_guess)
     if not (math.isfinite(amplitude_guess) and amplitude_guess > 0):
-        raise ParameterError("amplitude_guess", "must be > 0 (a zero amplitude is the trivial rest solution)",
-                             amplitude_guess)
+        raise ParameterError(
+            "amplitude_guess", "must be > 0 (a zero amplitude is the trivial rest solution)", amplitude_guess
+        )
     system = AFTSystem(accel, inertia, n_harmonics)
     if not 0 <= phase_node < system.nf:
         raise ParameterError("phase_node", f"must be a free-node index in [0, {system.nf - 1}]", phase_node)
@@ -558,23 +702,36 @@ def limit_cycle(accel, inertia, *, omega_guess: float, amplitude_guess: float, n
     C0[:, 1] = amplitude_guess
     u[:n] = C0.reshape(-1)
     u[n] = omega_guess
-    scale = max(1e-12, float(np.max(np.abs(system.J))) * amplitude_guess * omega_guess ** 2)
+    scale = max(1e-12, float(np.max(np.abs(system.J))) * amplitude_guess * omega_guess**2)
     u, ok = _newton(residual, jacobian, u, lam, tol * scale, max_iter=max_iter)
     C, om = u[:n].reshape(system.nf, system.m), float(u[n])
     res = float(np.max(np.abs(residual(u, lam)))) / scale
     if not ok or not om > 0:
-        raise SimulationError(f"free-frequency harmonic balance did not converge (residual {res:.3g}, "
-                              f"ω = {om:.6g} rad/s)")
+        raise SimulationError(
+            f"free-frequency harmonic balance did not converge (residual {res:.3g}, ω = {om:.6g} rad/s)"
+        )
     if np.max(np.abs(C[:, 1:])) < 1e-9 * amplitude_guess:
-        raise SimulationError("free-frequency harmonic balance converged to the rest solution: "
-                              "start from a larger amplitude_guess")
+        raise SimulationError(
+            "free-frequency harmonic balance converged to the rest solution: start from a larger amplitude_guess"
+        )
     s, mu, stable = _limit_cycle_stability(system, C.reshape(-1), om, lam)
     return LimitCycle(omega=om, coefficients=C, exponents=s, multipliers=mu, stable=stable, residual=res)
 
 
-def continue_limit_cycle(accel, inertia, start: LimitCycle, lam0: float, lam_range: tuple[float, float], *,
-                         phase_node: int = 0, max_points: int = 100, step: float = 0.02, step_max: float = 0.1,
-                         progress=None, cancel=None) -> Branch:
+def continue_limit_cycle(
+    accel,
+    inertia,
+    start: LimitCycle,
+    lam0: float,
+    lam_range: tuple[float, float],
+    *,
+    phase_node: int = 0,
+    max_points: int = 100,
+    step: float = 0.02,
+    step_max: float = 0.1,
+    progress=None,
+    cancel=None,
+) -> Branch:
     """Follow a limit cycle in the parameter λ of accel(t, X, V, λ) by pseudo-arclength continuation.
     The branch's points carry u = (coefficients flattened, ω) and the Hill multipliers (trivial one
     included; `stable` ignores it)."""
@@ -590,8 +747,20 @@ def continue_limit_cycle(accel, inertia, start: LimitCycle, lam0: float, lam_ran
         return st, mu
 
     # Newton tolerance on the residual torques, relative to the inertia torque J·A·ω² of the cycle
-    tol = 1e-9 * max(1e-12, float(np.max(system.J)) * float(u_scale[0]) * start.omega ** 2)
-    return continue_branch(residual, u0, lam0, jacobian=jacobian, step=step, step_max=step_max,
-                           lam_range=lam_range, max_points=max_points, u_scale=u_scale,
-                           lam_scale=lam_range[1] - lam_range[0], tol=tol, stability=stability,
-                           progress=progress, cancel=cancel)
+    tol = 1e-9 * max(1e-12, float(np.max(system.J)) * float(u_scale[0]) * start.omega**2)
+    return continue_branch(
+        residual,
+        u0,
+        lam0,
+        jacobian=jacobian,
+        step=step,
+        step_max=step_max,
+        lam_range=lam_range,
+        max_points=max_points,
+        u_scale=u_scale,
+        lam_scale=lam_range[1] - lam_range[0],
+        tol=tol,
+        stability=stability,
+        progress=progress,
+        cancel=cancel,
+    )

@@ -26,14 +26,112 @@ from ..solvers.assembly import AssembledModel
 from ..solvers.kernel import rhs
 from ..solvers.simulate import sample_signals
 
-SMOOTH_TYPES = {L.ET_SPRING, L.ET_STAGED, L.ET_ENDSTOP, L.ET_BACKLASH, L.ET_TABLE, L.ET_VISCOUS,
-                L.ET_FRACTIONAL, L.ET_CARDAN, L.ET_ABSORBER, L.ET_ARCEND, L.ET_CONTACT, L.ET_POLY}
+SMOOTH_TYPES = {
+    L.ET_SPRING,
+    L.ET_STAGED,
+    L.ET_ENDSTOP,
+    L.ET_BACKLASH,
+    L.ET_TABLE,
+    L.ET_VISCOUS,
+    L.ET_FRACTIONAL,
+    L.ET_CARDAN,
+    L.ET_ABSORBER,
+    L.ET_ARCEND,
+    L.ET_CONTACT,
+    L.ET_POLY,
+}
+
+
+#: elements with memory whose torque over a period follows from the twist history by a return map
+#: (AFT with the periodic element state, see `kernel_accelerations`): the Jenkins element
+HYSTERETIC_TYPES = {L.ET_JENKINS}
 
 
 def supports_harmonic_balance(asm: AssembledModel) -> bool:
     """True when every element is smooth enough for harmonic balance (no friction, no impacts)."""
     off = asm.ip[L.H_ELEM_OFF]
     return all(int(asm.ip[off + L.ELEM_ISTRIDE * e]) in SMOOTH_TYPES for e in range(int(asm.ip[L.H_NELEM])))
+
+
+def _jenkins_records(asm: AssembledModel):
+    """(element index, state offset, stiffness k_j [N·m/rad]) of every Jenkins element."""
+    off = asm.ip[L.H_ELEM_OFF]
+    el, so, kj = [], [], []
+    for e in range(int(asm.ip[L.H_NELEM])):
+        rec = off + L.ELEM_ISTRIDE * e
+        if int(asm.ip[rec]) == L.ET_JENKINS:
+            el.append(e)
+            so.append(int(asm.ip[rec + 5]))
+            kj.append(float(asm.fp[int(asm.ip[rec + 4]) + 1]))
+    return np.array(el, np.int64), np.array(so, np.int64), np.array(kj, float)
+
+
+def is_hysteretic(asm: AssembledModel) -> bool:
+    """True when the model is smooth except for Jenkins elements (spring + Coulomb slider), whose
+    periodic state harmonic balance finds by a return map over the period (`kernel_accelerations`)."""
+    off = asm.ip[L.H_ELEM_OFF]
+    types = [int(asm.ip[off + L.ELEM_ISTRIDE * e]) for e in range(int(asm.ip[L.H_NELEM]))]
+    n_j = sum(t in HYSTERETIC_TYPES for t in types)
+    return (
+        n_j > 0
+        and all(t in SMOOTH_TYPES or t in HYSTERETIC_TYPES for t in types)
+        and asm.n_state == 2 * asm.n_free + n_j
+    )
+
+
+@njit(cache=True)
+def _hysteretic_accelerations(ts, ys, ip, fp, work, jel, jsoff, jkj, o_ed, o_aux, out, e_out):
+    """out[j, :] = dy(t_j, y_j) with each Jenkins state e set to its periodic value at sample j.
+
+    The twist δ_j and capacity T_max,j come from the kernel (they do not depend on e); the slider's
+    return map (elastic–perfectly-plastic update, e.g. Simo & Hughes, *Computational Inelasticity*,
+    1998, §1.2) on the sampled, piecewise-linear twist
+        e_j = clip(e_{j−1} + δ_j − δ_{j−1}, −T_max,j/k_j, +T_max,j/k_j)
+    is run over the period until e at the period's end repeats (the periodic state: after a pass in
+    which the element slipped both ways it has forgotten its start, so two passes suffice then).
+    Start: the element relaxed at the mean twist, e_0 = δ_0 − mean δ — the state a never-slipping
+    element keeps (its torque then has zero mean), and forgotten by one that slips."""
+    n, ns = ys.shape
+    nj = jel.size
+    dy = np.empty(ns)
+    y = np.empty(ns)
+    d = np.empty((n, nj))
+    cap = np.empty((n, nj))
+    for j in range(n):
+        for i in range(ns):
+            y[i] = ys[j, i]
+        for q in range(nj):
+            y[jsoff[q]] = 0.0
+        rhs(ts[j], y, ip, fp, work, dy)
+        for q in range(nj):
+            d[j, q] = work[o_ed + jel[q]]
+            cap[j, q] = work[o_aux + jel[q]]
+    for q in range(nj):
+        dm = 0.0
+        for j in range(n):
+            dm += d[j, q]
+        dm /= n
+        xs = cap[0, q] / jkj[q]
+        ej = min(max(d[0, q] - dm, -xs), xs)
+        last = ej
+        for p in range(6):
+            for j in range(n):
+                if p > 0 or j > 0:
+                    prev = d[j - 1, q] if j > 0 else d[n - 1, q]
+                    xs = cap[j, q] / jkj[q]
+                    ej = min(max(ej + d[j, q] - prev, -xs), xs)
+                e_out[j, q] = ej
+            if p > 0 and abs(ej - last) <= 1e-13 * max(abs(ej), cap[n - 1, q] / jkj[q], 1e-300):
+                break
+            last = ej
+    for j in range(n):
+        for i in range(ns):
+            y[i] = ys[j, i]
+        for q in range(nj):
+            y[jsoff[q]] = e_out[j, q]
+        rhs(ts[j], y, ip, fp, work, dy)
+        for i in range(ns):
+            out[j, i] = dy[i]
 
 
 @njit(cache=True)
@@ -50,8 +148,8 @@ def _accelerations(ts, ys, ip, fp, work, out):
 class HarmonicBalanceResult:
     period: float
     n_harmonics: int
-    coefficients: np.ndarray   # [n_free, 2H+1]: a0, a1, b1, ..., aH, bH
-    residual: float            # max |residual torque| relative to the torque scale
+    coefficients: np.ndarray  # [n_free, 2H+1]: a0, a1, b1, ..., aH, bH
+    residual: float  # max |residual torque| relative to the torque scale
     iterations: int
     converged: bool
     time: np.ndarray
@@ -76,8 +174,8 @@ def _series(coef, c, s, k, omega):
     a = coef[:, 1::2]
     b = coef[:, 2::2]
     x = a0[None, :] + c @ a.T + s @ b.T
-    v = (-(s * (k * omega)) @ a.T + (c * (k * omega)) @ b.T)
-    acc = (-(c * (k * omega) ** 2) @ a.T - (s * (k * omega) ** 2) @ b.T)
+    v = -(s * (k * omega)) @ a.T + (c * (k * omega)) @ b.T
+    acc = -(c * (k * omega) ** 2) @ a.T - (s * (k * omega) ** 2) @ b.T
     return x, v, acc
 
 
@@ -93,7 +191,7 @@ def truncation_error(coefficients: np.ndarray) -> float:
     """Amplitude of the upper third of the retained harmonics (k > 2H/3) relative to the whole
     oscillating amplitude, the largest over the free nodes: small when H resolves the response."""
     H = (coefficients.shape[1] - 1) // 2
-    amp = np.hypot(coefficients[:, 1::2], coefficients[:, 2::2])      # [nf, H]
+    amp = np.hypot(coefficients[:, 1::2], coefficients[:, 2::2])  # [nf, H]
     total = np.sum(amp, axis=1)
     k_top = int(math.floor(2 * H / 3))
     top = np.sum(amp[:, k_top:], axis=1)
@@ -101,9 +199,17 @@ def truncation_error(coefficients: np.ndarray) -> float:
     return float(np.max(rel)) if rel.size else 0.0
 
 
-def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 10, guess=None,
-                     tol: float = 1e-9, max_iter: int = 50, samples: int = 256,
-                     harmonics_tol: float | None = None) -> HarmonicBalanceResult:
+def harmonic_balance(
+    asm: AssembledModel,
+    period: float,
+    *,
+    n_harmonics: int = 10,
+    guess=None,
+    tol: float = 1e-9,
+    max_iter: int = 50,
+    samples: int = 256,
+    harmonics_tol: float | None = None,
+) -> HarmonicBalanceResult:
     """Periodic solution of a smooth model by harmonic balance (see the module docstring).
 
     guess: coefficient array [n_free, 2H'+1] (any H') or a state y(0) to start from (default: rest).
@@ -116,8 +222,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
         H = min(2, H_max)
         g = guess
         while True:
-            res = harmonic_balance(asm, period, n_harmonics=H, guess=g, tol=tol, max_iter=max_iter,
-                                   samples=samples)
+            res = harmonic_balance(asm, period, n_harmonics=H, guess=g, tol=tol, max_iter=max_iter, samples=samples)
             if not res.converged or H >= H_max or truncation_error(res.coefficients) < harmonics_tol:
                 return res
             g = res.coefficients
@@ -127,11 +232,10 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     if guess is None and n_harmonics > 4:
         # continuation in the number of harmonics: Newton from rest with many harmonics of a strongly
         # non-linear torque can wander; the low-order solution is a good start
-        low = harmonic_balance(asm, period, n_harmonics=max(3, n_harmonics // 2), tol=tol, max_iter=max_iter,
-                               samples=8)
+        low = harmonic_balance(asm, period, n_harmonics=max(3, n_harmonics // 2), tol=tol, max_iter=max_iter, samples=8)
         if low.converged:
             g = np.zeros((asm.n_free, 2 * n_harmonics + 1))
-            g[:, :low.coefficients.shape[1]] = low.coefficients
+            g[:, : low.coefficients.shape[1]] = low.coefficients
             guess = g
     if asm.ip[L.H_NFREE] == 0:
         raise ModelError("nothing to solve: every node is prescribed")
@@ -140,7 +244,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
         raise ParameterError("n_harmonics", "must be an integer in [1, 64]", n_harmonics)
     omega = 2 * np.pi / period
     nf = asm.n_free
-    nt = max(8 * H + 8, 64)   # oversampled: non-linear torques have harmonics beyond H (aliasing)
+    nt = max(8 * H + 8, 64)  # oversampled: non-linear torques have harmonics beyond H (aliasing)
     t, c, s, k = _basis(nt, H, omega)
     work = asm.work()
     # prescribed motions and fractional elements: their kinematics at the samples
@@ -154,7 +258,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     # the free nodes' series, and its slaved states are linear in u: only the free part is recomputed
     free_index = [int(asm.ip[asm.ip[L.H_NODE_OFF] + L.NODE_ISTRIDE * i]) for i in range(len(asm.node_names))]
     frac_parts = []
-    for (soff, (na, nb), poles, mode) in fracs:
+    for soff, (na, nb), poles, mode in fracs:
         u_presc = _twist_samples(asm, t, y_samples, work, (na, nb), mode)
         fa = free_index[na]
         fb = free_index[nb] if nb >= 0 else -1
@@ -168,27 +272,27 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     Bv = np.zeros((nt, 2 * H + 1))
     Bv[:, 1::2], Bv[:, 2::2] = -s * kw_, c * kw_
     Ba = np.zeros((nt, 2 * H + 1))
-    Ba[:, 1::2], Ba[:, 2::2] = -c * kw_ ** 2, -s * kw_ ** 2
+    Ba[:, 1::2], Ba[:, 2::2] = -c * kw_**2, -s * kw_**2
 
     def states_for(coef, xv=None):
         x, v = (Bx @ coef.T, Bv @ coef.T) if xv is None else xv
         y_samples[:, :nf] = x
-        y_samples[:, nf:2 * nf] = v
-        for (soff, poles, mode, fa, fb, z_presc) in frac_parts:
+        y_samples[:, nf : 2 * nf] = v
+        for soff, poles, mode, fa, fb, z_presc in frac_parts:
             if fa < 0 and fb < 0:
-                y_samples[:, soff:soff + poles.size] = z_presc
+                y_samples[:, soff : soff + poles.size] = z_presc
                 continue
             series = v if mode == 1 else x
             u_free = (series[:, fa] if fa >= 0 else 0.0) - (series[:, fb] if fb >= 0 else 0.0)
-            y_samples[:, soff:soff + poles.size] = z_presc + _slaved(u_free, poles, omega, H, proj, c, s)
+            y_samples[:, soff : soff + poles.size] = z_presc + _slaved(u_free, poles, omega, H, proj, c, s)
         return y_samples
 
     def residual(flat):
         coef = flat.reshape(nf, 2 * H + 1)
         ys = states_for(coef, (Bx @ coef.T, Bv @ coef.T))
         _accelerations(t, ys, asm.ip, asm.fp, work, acc_model)
-        r = (Ba @ coef.T - acc_model[:, nf:2 * nf]) * J[None, :]
-        return (proj @ r).T.reshape(-1)   # harmonic coefficients of the residual torque
+        r = (Ba @ coef.T - acc_model[:, nf : 2 * nf]) * J[None, :]
+        return (proj @ r).T.reshape(-1)  # harmonic coefficients of the residual torque
 
     if guess is None:
         coef = np.zeros((nf, 2 * H + 1))
@@ -206,7 +310,7 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     it = 0
     converged = False
     jac = None
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (the count is reported after the loop)
         if jac is None:
             jac = np.empty((x.size, x.size))
             for j in range(x.size):
@@ -251,16 +355,25 @@ def harmonic_balance(asm: AssembledModel, period: float, *, n_harmonics: int = 1
     xf, vf, _ = _series(coef, cf, sf, k, omega)
     yf = np.zeros((tf.size, asm.n_state))
     yf[:, :nf] = xf
-    yf[:, nf:2 * nf] = vf
+    yf[:, nf : 2 * nf] = vf
     ys = states_for(coef)
-    for (soff, u_nodes, poles, mode) in fracs:
+    for soff, u_nodes, poles, mode in fracs:
         u = _twist_samples(asm, t, ys, work, u_nodes, mode)
         U = _coef_to_complex(proj @ u, H)
-        yf[:, soff:soff + poles.size] = _slaved_eval(U, poles, omega, cf + 1j * sf)
+        yf[:, soff : soff + poles.size] = _slaved_eval(U, poles, omega, cf + 1j * sf)
     sig = sample_signals(asm, tf, yf)
-    return HarmonicBalanceResult(period=period, n_harmonics=H, coefficients=coef,
-                                 residual=float(np.max(np.abs(r)) / scale), iterations=it, converged=converged,
-                                 time=tf, states=yf, signals=sig, signal_names=tuple(asm.signal_columns()))
+    return HarmonicBalanceResult(
+        period=period,
+        n_harmonics=H,
+        coefficients=coef,
+        residual=float(np.max(np.abs(r)) / scale),
+        iterations=it,
+        converged=converged,
+        time=tf,
+        states=yf,
+        signals=sig,
+        signal_names=tuple(asm.signal_columns()),
+    )
 
 
 def _torque_scale(asm):
@@ -290,7 +403,7 @@ def _slaved_eval(U, poles, omega, e):
     complex harmonics U of u (u = U0 + 2·Re Σ U_k e^{ikωt}): X_k = U_k/(ikω + p)."""
     H = U.size - 1
     k = np.arange(1, H + 1)
-    gain = U[1:, None] / (1j * k[:, None] * omega + poles[None, :])    # [H, poles]
+    gain = U[1:, None] / (1j * k[:, None] * omega + poles[None, :])  # [H, poles]
     return U[0].real / poles[None, :] + 2 * (e @ gain).real
 
 
@@ -308,9 +421,8 @@ def _fractional_slaves(asm: AssembledModel):
             continue
         fo = int(asm.ip[rec + 4])
         n = int(asm.fp[fo + 3])
-        poles = asm.fp[fo + 4 + n:fo + 4 + 2 * n].copy()
-        out.append((int(asm.ip[rec + 5]), (int(asm.ip[rec + 1]), int(asm.ip[rec + 2])), poles,
-                    int(asm.fp[fo + 2])))
+        poles = asm.fp[fo + 4 + n : fo + 4 + 2 * n].copy()
+        out.append((int(asm.ip[rec + 5]), (int(asm.ip[rec + 1]), int(asm.ip[rec + 2])), poles, int(asm.fp[fo + 2])))
     return out
 
 
@@ -331,8 +443,18 @@ def _twist_samples(asm, t, ys, work, nodes, mode):
     """u = δ (mode 0) or δ̇ (mode 1) of a two-node element at the samples (prescribed nodes from the
     kernel's motion evaluation)."""
     vals = np.empty(t.size)
-    _twist_kernel(t, np.ascontiguousarray(ys), asm.ip, asm.fp, work, int(nodes[0]), int(nodes[1]),
-                  len(asm.node_names), int(mode), vals)
+    _twist_kernel(
+        t,
+        np.ascontiguousarray(ys),
+        asm.ip,
+        asm.fp,
+        work,
+        int(nodes[0]),
+        int(nodes[1]),
+        len(asm.node_names),
+        int(mode),
+        vals,
+    )
     return vals
 
 
@@ -375,8 +497,11 @@ class AFTSystem:
     most concentrated on the low harmonics (Lazarus & Thomas 2010, §3.2). Multipliers μ = e^{sT}.
     """
 
-    def __init__(self, accel, inertia, n_harmonics: int, *, n_samples: int | None = None):
+    def __init__(self, accel, inertia, n_harmonics: int, *, n_samples: int | None = None, local: bool = True):
         H = int(n_harmonics)
+        # local=False: a sample's acceleration depends on the whole sampled period (a hysteretic
+        # element's return map); the sample-wise tangents do not exist, dR/dC is differenced instead
+        self.local = bool(local)
         if not 1 <= H <= 64:
             raise ParameterError("n_harmonics", "must be an integer in [1, 64]", n_harmonics)
         self.accel = accel
@@ -396,8 +521,8 @@ class AFTSystem:
         self.Bx[:, 0] = 1.0
         self.Bx[:, 1::2], self.Bx[:, 2::2] = c, s
         self.D = _derivative_matrix(H)
-        self.Bv1 = self.Bx @ self.D             # ×ω: velocity synthesis
-        self.Ba1 = self.Bv1 @ self.D            # ×ω²: acceleration synthesis
+        self.Bv1 = self.Bx @ self.D  # ×ω: velocity synthesis
+        self.Ba1 = self.Bv1 @ self.D  # ×ω²: acceleration synthesis
         self.P = _projector(self.nt, H, c, s)
         self.hidx = _harmonic_index(self.m)
 
@@ -412,7 +537,7 @@ class AFTSystem:
         C = np.asarray(u, float).reshape(self.nf, self.m)
         X, V = self._xv(C, omega)
         A = self.accel(self.times(omega), X, V, lam)
-        r = (omega ** 2 * (self.Ba1 @ C.T) - A) * self.J[None, :]
+        r = (omega**2 * (self.Ba1 @ C.T) - A) * self.J[None, :]
         return (self.P @ r).T.reshape(-1)
 
     def tangents(self, u, omega: float, lam):
@@ -445,18 +570,40 @@ class AFTSystem:
 
     def jacobian(self, u, omega: float, lam, tangents=None) -> np.ndarray:
         """dR/du [N·m/rad], (n_f·m) × (n_f·m), node-major like u."""
+        if not self.local:
+            return self._fd_jacobian(u, omega, lam)
         Kx, Kv = self.tangents(u, omega, lam) if tangents is None else tangents
         nf, m = self.nf, self.m
         G = self._proj_tangent(Kx, self.Bx) + omega * self._proj_tangent(Kv, self.Bv1)
         G = -G
         for i in range(nf):
-            G[i, :, i, :] += omega ** 2 * self.D @ self.D
+            G[i, :, i, :] += omega**2 * self.D @ self.D
         G *= self.J[:, None, None, None]
         return G.reshape(nf * m, nf * m)
+
+    def _fd_jacobian(self, u, omega, lam):
+        """dR/du by central differences of the residual over the coefficients (2·n_f·(2H+1) residuals):
+        the derivative of the residual actually solved, kinks of a slider's onset included."""
+        u = np.asarray(u, float)
+        n = u.size
+        scale = max(1e-6, float(np.max(np.abs(u.reshape(self.nf, self.m)[:, 1:]))) if self.m > 1 else 1.0)
+        G = np.empty((n, n))
+        for j in range(n):
+            h = 1e-6 * scale
+            up, um = u.copy(), u.copy()
+            up[j] += h
+            um[j] -= h
+            G[:, j] = (self.residual(up, omega, lam) - self.residual(um, omega, lam)) / (2 * h)
+        return G
 
     def hill(self, u, omega: float, lam, tangents=None, jac=None):
         """Floquet exponents s [1/s] (2·n_f of them) and multipliers μ = e^{sT} [-] of the periodic
         solution u by Hill's method (see the class docstring)."""
+        if not self.local:
+            raise ModelError(
+                "Hill's method needs sample-wise tangents; a hysteretic (Jenkins) element's "
+                "torque depends on the twist history: use shooting for its stability"
+            )
         Kx, Kv = self.tangents(u, omega, lam) if tangents is None else tangents
         nf, m = self.nf, self.m
         n = nf * m
@@ -496,15 +643,23 @@ class AFTSystem:
         return s, np.exp(s * T)
 
 
-def kernel_accelerations(asm: AssembledModel, asm_for=None):
+def kernel_accelerations(asm: AssembledModel, asm_for=None, *, hysteretic: bool = False):
     """accel(t, X, V, lam) of an assembled smooth model for AFTSystem: φ̈ of the free nodes from the
     compiled kernel at the samples (the kernel evaluates the prescribed motions and excitations at t).
-    asm_for(lam) -> AssembledModel lets λ change the model (same layout); default: `asm` as it is."""
+    asm_for(lam) -> AssembledModel lets λ change the model (same layout); default: `asm` as it is.
+
+    hysteretic=True also takes Jenkins elements (`is_hysteretic`): their states are set to the
+    periodic return-map values over the samples (`_hysteretic_accelerations`), so the acceleration
+    at a sample depends on the whole sampled period — give the AFTSystem local=False."""
+    if hysteretic and is_hysteretic(asm):
+        return _hysteretic_kernel_accelerations(asm, asm_for)
     if not supports_harmonic_balance(asm):
         raise ModelError(_non_smooth_message(asm))
     if asm.n_state != 2 * asm.n_free:
-        raise ModelError("harmonic-balance continuation needs a model without internal element states "
-                         "(fractional dampers): use harmonic_balance point by point or shooting")
+        raise ModelError(
+            "harmonic-balance continuation needs a model without internal element states "
+            "(fractional dampers): use harmonic_balance point by point or shooting"
+        )
     nf = asm.n_free
     cache = {}
 
@@ -516,9 +671,38 @@ def kernel_accelerations(asm: AssembledModel, asm_for=None):
             cache[key] = (np.zeros((t.size, a.n_state)), np.zeros((t.size, a.n_state)), a.work())
         ys, out, work = cache[key]
         ys[:, :nf] = X
-        ys[:, nf:2 * nf] = V
+        ys[:, nf : 2 * nf] = V
         _accelerations(t, ys, a.ip, a.fp, work, out)
-        return out[:, nf:2 * nf].copy()
+        return out[:, nf : 2 * nf].copy()
+
+    return accel
+
+
+def _hysteretic_kernel_accelerations(asm: AssembledModel, asm_for=None):
+    nf = asm.n_free
+    cache = {}
+
+    def accel(t, X, V, lam):
+        a = asm if asm_for is None else asm_for(lam)
+        key = id(a)
+        if key not in cache or cache[key][0].shape[0] != t.size:
+            cache.clear()
+            # the kernel's work regions: node φ, φ̇, φ̈, T (4·nn), then element T, δ, δ̇, aux (solvers/kernel.py)
+            nn, ne = int(a.ip[L.H_NNODE]), int(a.ip[L.H_NELEM])
+            cache[key] = (
+                np.zeros((t.size, a.n_state)),
+                np.zeros((t.size, a.n_state)),
+                a.work(),
+                _jenkins_records(a),
+                4 * nn + ne,
+                4 * nn + 3 * ne,
+            )
+        ys, out, work, (jel, jso, jkj), o_ed, o_aux = cache[key]
+        ys[:, :nf] = X
+        ys[:, nf : 2 * nf] = V
+        e_out = np.empty((t.size, jel.size))
+        _hysteretic_accelerations(t, ys, a.ip, a.fp, work, jel, jso, jkj, o_ed, o_aux, out, e_out)
+        return out[:, nf : 2 * nf].copy()
 
     return accel
 
@@ -533,6 +717,9 @@ def _non_smooth_message(asm: AssembledModel) -> str:
         if typ not in SMOOTH_TYPES:
             name = asm.element_names[e]
             bad.append(f"{name} ({kinds.get(name, typ)})")
-    return ("harmonic balance needs a smooth model; not supported: " + ", ".join(bad)
-            + " — friction (stick–slip), rigid contacts and centrifugal pendulums need shooting "
-              "(time integration of the period)")
+    return (
+        "harmonic balance needs a smooth model; not supported: "
+        + ", ".join(bad)
+        + " — friction (stick–slip), rigid contacts and centrifugal pendulums need shooting "
+        "(time integration of the period)"
+    )
