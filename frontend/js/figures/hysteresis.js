@@ -118,6 +118,9 @@ export function hysteresisRequest(model, opts) {
     speeds_rpm: opts.speeds,
   };
   if (opts.samples) body.samples = opts.samples;
+  // the per-group energy balance only when asked (the view asks while its table is shown); the
+  // server's default is true
+  if (opts.energy !== undefined) body.energy_balance = Boolean(opts.energy);
   return body;
 }
 

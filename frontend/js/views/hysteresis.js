@@ -18,6 +18,9 @@ export const HYSTERESIS_OPTIONS = {
   samples: { type: 'num', default: 360 },
   dataset: { type: 'str', default: '' },
   test: { type: 'str', default: '' },
+  // the energy balance per element group costs one more integrated period per loop: asked for only
+  // while its table is shown
+  energy: { type: 'bool', default: false },
 };
 
 export function mountHysteresisView(root, ctx) {
@@ -32,6 +35,9 @@ export function mountHysteresisView(root, ctx) {
   let loops = [];
   let measured = [];
   let stale = true;
+  // per preset, the parameters the server found cannot change a rig loop (the inertias of the driven
+  // and held nodes, whose motions are prescribed: HysteresisResponse.unused_parameters)
+  const unusedByPreset = new Map();
   // answers by request: moving a slider back to a value already seen redraws without asking the server
   const cache = new Map();
   const CACHE_SIZE = 48;
@@ -53,7 +59,13 @@ export function mountHysteresisView(root, ctx) {
     onData: (c) => showMeasured(c),
   });
   v.controls.append(picker.el);
+  const energyBox = h('input', { type: 'checkbox', checked: Boolean(o.energy), dataset: { field: 'energy_balance' } });
+  energyBox.addEventListener('change', () => { v.setOpt('energy', energyBox.checked); showEnergy(); run(); run.flush(); });
+  v.controls.append(h('div.field', { dataset: { field: 'energy_balance' } }, h('span.field-label', { text: 'energy balance' }),
+    h('label.check', {}, energyBox, ' per element group (one more period per loop)')));
   v.body.append(h('div.plot-grid', {}, plot.el), table.el, energyTable.el);
+  function showEnergy() { energyTable.el.hidden = !o.energy; }
+  showEnergy();
 
   function tables() {
     table.render(METRIC_COLUMNS, loopMetricsRows(loops));
@@ -78,7 +90,11 @@ export function mountHysteresisView(root, ctx) {
     draw();
   }
 
-  const operatingPoint = () => v.setOperatingPoint(`Torsion rig at ${speedsText(o.speeds)} (this view's speeds): the panel's speed, applied torques and engine parameters are not used — the rig replaces them.`);
+  const operatingPoint = () => {
+    const pinned = [...(unusedByPreset.get(ctx.presetName()) || [])];
+    const inertias = pinned.length ? ` Nor are ${pinned.join(', ')}: the inertias of the driven and held sides, whose motion the rig imposes.` : '';
+    v.setOperatingPoint(`Torsion rig at ${speedsText(o.speeds)} (this view's speeds): the panel's speed, applied torques and engine parameters are not used — the rig replaces them.${inertias}`);
+  };
   operatingPoint();
 
   async function compute() {
@@ -97,6 +113,7 @@ export function mountHysteresisView(root, ctx) {
       if (cache.size > CACHE_SIZE) cache.delete(cache.keys().next().value);
       loops = res.loops || [];
       stale = false;
+      learnUnused(body.model.preset, res.unused_parameters);
       v.ok();
       await plot.render(hysteresisFigure(loops, { measured }));
       tables();
@@ -111,11 +128,26 @@ export function mountHysteresisView(root, ctx) {
   }
   const run = debouncedCompute(compute);
 
+  function learnUnused(preset, names) {
+    if (!Array.isArray(names)) return;
+    const before = [...(unusedByPreset.get(preset) || [])].join();
+    unusedByPreset.set(preset, new Set(names));
+    if (names.join() === before) return;
+    operatingPoint();
+    if (ctx.refreshRelevance) ctx.refreshRelevance();
+    else if (ctx.modelPanel && ctx.modelPanel.markIgnored && !root.hidden) ctx.modelPanel.markIgnored(ignores(), 'Hysteresis');
+  }
+  function ignores() {
+    const out = parametersIn(ctx, ['excitation', 'engine']);
+    for (const n of unusedByPreset.get(ctx.presetName()) || []) out.add(n);
+    return out;
+  }
+
   draw();
   return {
     activate() { picker.refresh().then(() => { if (o.dataset && !picker.chosen()) picker.load(); }); if (stale) { run(); run.flush(); } },
     modelChanged(active) { stale = true; if (active) run(); },
-    ignores: () => parametersIn(ctx, ['excitation', 'engine']),
+    ignores,
     flush() { run.flush(); },
   };
 }
