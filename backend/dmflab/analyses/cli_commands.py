@@ -34,16 +34,27 @@ def parse_values(text: str, name: str) -> np.ndarray:
 
 def _loop_dict(loop):
     m = loop.metrics
-    return dict(speed_rpm=loop.speed / RPM, amplitude_deg=loop.amplitude / DEG, frequency_Hz=loop.frequency,
-                pretwist_deg=loop.pretwist / DEG, twist_deg=(loop.twist / DEG).tolist(), torque_Nm=loop.torque.tolist(),
-                metrics=dict(loop_area_J=m.loop_area,
-                             complex_stiffness_Nm_per_deg=m.complex_stiffness * DEG,
-                             dynamic_stiffness_Nm_per_deg=m.dynamic_stiffness * DEG, lag_deg=m.lag_angle / DEG,
-                             phase_deg=m.phase / DEG, secant_stiffness_Nm_per_deg=m.secant_stiffness * DEG,
-                             torque_at_zero_Nm=m.torque_at_zero, width_at_zero_Nm=m.width_at_zero),
-                drive_work_J=loop.drive_work,
-                energy_balance=None if loop.energy is None else loop.energy.as_dict(),
-                steady=dict(kind=loop.steady_kind, converged=loop.converged, periods=loop.periods))
+    return dict(
+        speed_rpm=loop.speed / RPM,
+        amplitude_deg=loop.amplitude / DEG,
+        frequency_Hz=loop.frequency,
+        pretwist_deg=loop.pretwist / DEG,
+        twist_deg=(loop.twist / DEG).tolist(),
+        torque_Nm=loop.torque.tolist(),
+        metrics=dict(
+            loop_area_J=m.loop_area,
+            complex_stiffness_Nm_per_deg=m.complex_stiffness * DEG,
+            dynamic_stiffness_Nm_per_deg=m.dynamic_stiffness * DEG,
+            lag_deg=m.lag_angle / DEG,
+            phase_deg=m.phase / DEG,
+            secant_stiffness_Nm_per_deg=m.secant_stiffness * DEG,
+            torque_at_zero_Nm=m.torque_at_zero,
+            width_at_zero_Nm=m.width_at_zero,
+        ),
+        drive_work_J=loop.drive_work,
+        energy_balance=None if loop.energy is None else loop.energy.as_dict(),
+        steady=dict(kind=loop.steady_kind, converged=loop.converged, periods=loop.periods),
+    )
 
 
 # ---------------------------------------------------------------- hysteresis
@@ -60,11 +71,22 @@ def _hyst_args(p):
 
 def _hyst_run(args):
     from .hysteresis import hysteresis_loop
+
     _, _, model = model_from_args(args)
     speeds = parse_values(args.speed_rpm, "--speed-rpm") if args.speed_rpm else [model.speed / RPM]
-    loops = [hysteresis_loop(model, amplitude=args.amplitude_deg * DEG, frequency=args.frequency_hz,
-                             pretwist=args.pretwist_deg * DEG, speed=float(s) * RPM, driven=args.driven,
-                             held=args.held, samples=args.samples) for s in speeds]
+    loops = [
+        hysteresis_loop(
+            model,
+            amplitude=args.amplitude_deg * DEG,
+            frequency=args.frequency_hz,
+            pretwist=args.pretwist_deg * DEG,
+            speed=float(s) * RPM,
+            driven=args.driven,
+            held=args.held,
+            samples=args.samples,
+        )
+        for s in speeds
+    ]
     return {"model": model.name, "loops": [_loop_dict(l) for l in loops]}
 
 
@@ -79,14 +101,20 @@ def _run_loop_args(p):
 
 def _run_loop_run(args):
     from .hysteresis import running_loop
+
     _, _, model = model_from_args(args)
-    loop = running_loop(model, speed=None if args.speed_rpm is None else args.speed_rpm * RPM,
-                        max_order=args.max_order or None)
+    loop = running_loop(
+        model, speed=None if args.speed_rpm is None else args.speed_rpm * RPM, max_order=args.max_order or None
+    )
     return {"model": model.name, "loop": _loop_dict(loop)}
 
 
-register("running-loop", "loop of the running DMF: torque into the secondary vs relative displacement (000 Fig 8)",
-         _run_loop_args, _run_loop_run)
+register(
+    "running-loop",
+    "loop of the running DMF: torque into the secondary vs relative displacement (000 Fig 8)",
+    _run_loop_args,
+    _run_loop_run,
+)
 
 
 # ---------------------------------------------------------------- dynamic stiffness
@@ -101,15 +129,29 @@ def _ds_args(p):
 
 def _ds_run(args):
     from .dynamic_stiffness import dynamic_stiffness_sweep
+
     _, _, model = model_from_args(args)
-    sw = dynamic_stiffness_sweep(model, frequencies=parse_values(args.frequencies_hz, "--frequencies-hz"),
-                                 amplitudes=parse_values(args.amplitudes_deg, "--amplitudes-deg") * DEG,
-                                 pretwists=parse_values(args.pretwists_deg, "--pretwists-deg") * DEG,
-                                 speed=None if args.speed_rpm is None else args.speed_rpm * RPM, method=args.method)
-    out = dict(model=model.name, frequencies_Hz=sw.frequencies, amplitudes_deg=sw.amplitudes / DEG,
-               pretwists_deg=sw.pretwists / DEG, k_dyn_Nm_per_deg=sw.dynamic_stiffness * DEG,
-               k_complex_Nm_per_deg=sw.complex_stiffness * DEG, lag_deg=sw.lag_angle / DEG, phase_deg=sw.phase / DEG,
-               kinds=sw.kinds.tolist(), method=sw.method, mean_periods_per_point=sw.mean_periods_per_point)
+    sw = dynamic_stiffness_sweep(
+        model,
+        frequencies=parse_values(args.frequencies_hz, "--frequencies-hz"),
+        amplitudes=parse_values(args.amplitudes_deg, "--amplitudes-deg") * DEG,
+        pretwists=parse_values(args.pretwists_deg, "--pretwists-deg") * DEG,
+        speed=None if args.speed_rpm is None else args.speed_rpm * RPM,
+        method=args.method,
+    )
+    out = dict(
+        model=model.name,
+        frequencies_Hz=sw.frequencies,
+        amplitudes_deg=sw.amplitudes / DEG,
+        pretwists_deg=sw.pretwists / DEG,
+        k_dyn_Nm_per_deg=sw.dynamic_stiffness * DEG,
+        k_complex_Nm_per_deg=sw.complex_stiffness * DEG,
+        lag_deg=sw.lag_angle / DEG,
+        phase_deg=sw.phase / DEG,
+        kinds=sw.kinds.tolist(),
+        method=sw.method,
+        mean_periods_per_point=sw.mean_periods_per_point,
+    )
     if sw.analytic is not None:
         out["analytic_k_dyn_Nm_per_deg"] = sw.analytic.real * DEG
         out["analytic_phase_deg"] = np.degrees(np.angle(sw.analytic))
@@ -130,10 +172,16 @@ def _ot_args(p):
 
 def _ot_run(args):
     from .order_tracking import order_track
+
     _, _, model = model_from_args(args)
     sigs = [s.strip() for s in args.signals.split(";") if s.strip()]
-    tr = order_track(model, speeds=parse_values(args.speeds_rpm, "--speeds-rpm") * RPM,
-                     orders=parse_values(args.orders, "--orders"), signals=sigs, normalise=args.normalise)
+    tr = order_track(
+        model,
+        speeds=parse_values(args.speeds_rpm, "--speeds-rpm") * RPM,
+        orders=parse_values(args.orders, "--orders"),
+        signals=sigs,
+        normalise=args.normalise,
+    )
     return dict(model=model.name, **tr.as_dict())
 
 
@@ -152,10 +200,18 @@ def _ru_args(p):
 
 def _ru_run(args):
     from .order_tracking import run_up
+
     _, _, model = model_from_args(args)
     sigs = [s.strip() for s in args.signals.split(";") if s.strip()]
-    tr = run_up(model, speed_start=args.from_rpm * RPM, speed_end=args.to_rpm * RPM, rate=args.rate_rpm_per_s * RPM,
-                orders=parse_values(args.orders, "--orders"), signals=sigs, window_revs=args.window_revs)
+    tr = run_up(
+        model,
+        speed_start=args.from_rpm * RPM,
+        speed_end=args.to_rpm * RPM,
+        rate=args.rate_rpm_per_s * RPM,
+        orders=parse_values(args.orders, "--orders"),
+        signals=sigs,
+        window_revs=args.window_revs,
+    )
     return dict(model=model.name, **tr.as_dict())
 
 
@@ -166,20 +222,49 @@ register("run-up", "simulated slow run-up analysed in the angle domain (003)", _
 def _modes_args(p):
     add_model_args(p)
     p.add_argument("--speed-rpm", type=float, default=None)
-    p.add_argument("--friction", default="stuck", choices=["stuck", "sliding", "equivalent"],
-                   help="stuck, sliding, or equivalent: friction and clearance elements by their describing "
-                        "function at the twist amplitude --amplitude-deg / --element-amplitude")
+    p.add_argument(
+        "--friction",
+        default="stuck",
+        choices=["stuck", "sliding", "equivalent"],
+        help="stuck, sliding, or equivalent: friction and clearance elements by their describing "
+        "function at the twist amplitude --amplitude-deg / --element-amplitude",
+    )
     p.add_argument("--stiffness", default="tangent", choices=["tangent", "secant"])
-    p.add_argument("--amplitude-deg", type=float, default=None,
-                   help="friction=equivalent: twist amplitude across every friction/clearance element [°]")
-    p.add_argument("--element-amplitude", action="append", default=[], metavar="NAME=DEG",
-                   help="friction=equivalent: twist amplitude of one element [°] (repeatable)")
+    p.add_argument(
+        "--amplitude-deg",
+        type=float,
+        default=None,
+        help="friction=equivalent: twist amplitude across every friction/clearance element [°]",
+    )
+    p.add_argument(
+        "--element-amplitude",
+        action="append",
+        default=[],
+        metavar="NAME=DEG",
+        help="friction=equivalent: twist amplitude of one element [°] (repeatable)",
+    )
+    p.add_argument(
+        "--amplitude",
+        default="given",
+        choices=["given", "steady-state"],
+        help="friction=equivalent: the amplitudes given (--amplitude-deg / --element-amplitude) or each "
+        "element's own twist in the periodic steady state of the operating point (--speed-rpm and "
+        "the preset's excitation, e.g. --set throttle=0.2, or a rig preset's --set amplitude=… "
+        "--set frequency=…)",
+    )
+    p.add_argument(
+        "--amplitude-measure",
+        default=None,
+        choices=["half-range", "first-harmonic"],
+        help="--amplitude steady-state: half the peak-to-peak twist (default) or its largest harmonic",
+    )
     p.add_argument("--f-max-hz", type=float, default=300.0)
 
 
 def _linear_kw(args, model) -> dict:
     """linearize keywords from the CLI options (amplitudes in rad, element names checked)."""
     from .linear import equivalent_elements
+
     kw = dict(friction=args.friction, stiffness=args.stiffness)
     per = {}
     names = equivalent_elements(model)
@@ -192,10 +277,23 @@ def _linear_kw(args, model) -> dict:
         if not sep or not name.strip() or not (math.isfinite(per[name.strip()]) and per[name.strip()] > 0):
             raise ParameterError("--element-amplitude", "expects NAME=DEG with a finite amplitude > 0", item)
         if name.strip() not in names:
-            raise ParameterError("--element-amplitude", "names no friction or clearance element of the model "
-                                 f"(those are: {', '.join(names) or 'none'})", item)
+            raise ParameterError(
+                "--element-amplitude",
+                f"names no friction or clearance element of the model (those are: {', '.join(names) or 'none'})",
+                item,
+            )
     if args.amplitude_deg is not None and not (math.isfinite(args.amplitude_deg) and args.amplitude_deg > 0):
         raise ParameterError("--amplitude-deg", "must be a finite twist amplitude > 0 [°]", args.amplitude_deg)
+    if args.amplitude == "steady-state":
+        if args.friction != "equivalent":
+            raise ParameterError(
+                "--amplitude", "steady-state amplitudes only apply to --friction equivalent", args.amplitude
+            )
+        if args.amplitude_deg is not None or per:
+            raise ParameterError("--amplitude-deg", "give a twist amplitude or --amplitude steady-state, not both")
+        return kw
+    if args.amplitude_measure is not None:
+        raise ParameterError("--amplitude-measure", "only applies to --amplitude steady-state", args.amplitude_measure)
     if args.friction == "equivalent":
         if args.amplitude_deg is None and not per:
             raise ParameterError("--amplitude-deg", "friction=equivalent needs a twist amplitude")
@@ -206,11 +304,18 @@ def _linear_kw(args, model) -> dict:
 
 
 def _modes_run(args):
-    from .linear import linearize, modes
+    from .linear import linearize, modes, modes_at_steady_state
+
     _, _, model = model_from_args(args)
     if args.speed_rpm is not None:
         model = model.with_speed(args.speed_rpm * RPM)
-    r = modes(linearize(model, **_linear_kw(args, model)), f_max=args.f_max_hz)
+    kw = _linear_kw(args, model)
+    if args.amplitude == "steady-state":
+        r = modes_at_steady_state(
+            model, stiffness=args.stiffness, measure=args.amplitude_measure or "half-range", f_max=args.f_max_hz
+        )
+    else:
+        r = modes(linearize(model, **kw), f_max=args.f_max_hz)
     return dict(model=model.name, speed_rpm=model.speed / RPM, **r.as_dict())
 
 
@@ -221,13 +326,37 @@ def _camp_args(p):
     _modes_args(p)
     p.add_argument("--speeds-rpm", required=True)
     p.add_argument("--orders", default="0.5,1,1.5,2,4")
+    p.add_argument(
+        "--steady-state-speeds",
+        type=int,
+        default=None,
+        help="--amplitude steady-state: solve the steady state at this many speeds (spread evenly, ends "
+        "included) and interpolate the amplitudes between them (default: every speed)",
+    )
 
 
 def _camp_run(args):
     from .linear import campbell
+
     _, _, model = model_from_args(args)
-    c = campbell(model, parse_values(args.speeds_rpm, "--speeds-rpm") * RPM,
-                 orders=tuple(parse_values(args.orders, "--orders")), f_max=args.f_max_hz, **_linear_kw(args, model))
+    kw = _linear_kw(args, model)
+    if args.amplitude == "steady-state":
+        kw.update(
+            amplitude_source="steady-state",
+            measure=args.amplitude_measure or "half-range",
+            steady_state_speeds=args.steady_state_speeds,
+        )
+    elif args.steady_state_speeds is not None:
+        raise ParameterError(
+            "--steady-state-speeds", "only applies to --amplitude steady-state", args.steady_state_speeds
+        )
+    c = campbell(
+        model,
+        parse_values(args.speeds_rpm, "--speeds-rpm") * RPM,
+        orders=tuple(parse_values(args.orders, "--orders")),
+        f_max=args.f_max_hz,
+        **kw,
+    )
     return dict(model=model.name, **c.as_dict())
 
 
@@ -238,17 +367,21 @@ register("campbell", "Campbell diagram: modes against engine speed with engine o
 def _bc_args(p):
     add_model_args(p, default="heavy-duty-rig")
     p.add_argument("--speed-rpm", type=float, default=None)
-    p.add_argument("--csv", default=None,
-                   help="measured steady state: columns time_s, torque_meter_Nm, primary_speed_rad_s "
-                        "(default: simulate the heavy-duty-rig preset)")
+    p.add_argument(
+        "--csv",
+        default=None,
+        help="measured steady state: columns time_s, torque_meter_Nm, primary_speed_rad_s "
+        "(default: simulate the heavy-duty-rig preset)",
+    )
     p.add_argument("--harmonics", type=int, default=8)
 
 
 def _bc_run(args):
     from ..measurements.csv import read_csv_columns
+    from ..solvers.assembly import assemble
     from .rig import rig_back_calculation
     from .steady_state import periodic_steady_state
-    from ..solvers.assembly import assemble
+
     preset, overrides, model = model_from_args(args)
     if args.speed_rpm is not None:
         model = model.with_speed(args.speed_rpm * RPM)
@@ -260,17 +393,28 @@ def _bc_run(args):
         cols = read_csv_columns(args.csv, ["time_s", "torque_meter_Nm", "primary_speed_rad_s"])
         t, tau, w = cols["time_s"], cols["torque_meter_Nm"], cols["primary_speed_rad_s"]
     else:
-        ss = periodic_steady_state(assemble(model), 2 * math.pi / model.speed, tol=1e-5, samples=256,
-                                   observe=["k_tm.torque", "primary.speed"])
+        ss = periodic_steady_state(
+            assemble(model), 2 * math.pi / model.speed, tol=1e-5, samples=256, observe=["k_tm.torque", "primary.speed"]
+        )
         t, tau, w = ss.time[:-1], ss.signal("k_tm.torque")[:-1], ss.signal("primary.speed")[:-1]
-    bc = rig_back_calculation(t, tau, w, mean_speed=float(np.mean(w)) if args.csv else model.speed,
-                              j_tm=p["j_tm"], k_fw1=p["k_fw1"], k_tm=p["k_tm"], j_prop=p["j_prop"], k_prop=p["k_prop"],
-                              n_harmonics=args.harmonics)
+    bc = rig_back_calculation(
+        t,
+        tau,
+        w,
+        mean_speed=float(np.mean(w)) if args.csv else model.speed,
+        j_tm=p["j_tm"],
+        k_fw1=p["k_fw1"],
+        k_tm=p["k_tm"],
+        j_prop=p["j_prop"],
+        k_prop=p["k_prop"],
+        n_harmonics=args.harmonics,
+    )
     return dict(model=model.name, **bc.as_dict())
 
 
-register("back-calculation", "rig displacements from torque-meter torque and primary speed (000 eqs 2–8)",
-         _bc_args, _bc_run)
+register(
+    "back-calculation", "rig displacements from torque-meter torque and primary speed (000 eqs 2–8)", _bc_args, _bc_run
+)
 
 
 def _obs_args(p):
@@ -284,15 +428,30 @@ def _obs_args(p):
 
 def _obs_run(args):
     from .observer import launch_demo
+
     _, _, model = model_from_args(args)
-    r = launch_demo(model, start_rpm=args.from_rpm, end_rpm=args.to_rpm, duration=args.duration_s,
-                    engine_torque=args.engine_torque_nm)
+    r = launch_demo(
+        model,
+        start_rpm=args.from_rpm,
+        end_rpm=args.to_rpm,
+        duration=args.duration_s,
+        engine_torque=args.engine_torque_nm,
+    )
     k = max(1, args.decimate)
-    return dict(model=model.name, time_s=r.time[::k], speed_rpm=r.speed_rpm[::k], true_clutch_Nm=r.true_clutch[::k],
-                est_clutch_Nm=r.est_clutch[::k], true_engine_Nm=r.true_engine[::k], est_engine_Nm=r.est_engine[::k],
-                rms_error_clutch_Nm=r.rms_error_clutch, rms_error_engine_Nm=r.rms_error_engine, c_Nm_per_rad=r.c,
-                error_by_speed=[dict(from_rpm=a, to_rpm=b, rms_Nm=e, relative=q) for a, b, e, q in r.error_by_speed],
-                stiffness_by_speed=[dict(speed_rpm=a, k_Nm_per_rad=b) for a, b in r.stiffness_by_speed])
+    return dict(
+        model=model.name,
+        time_s=r.time[::k],
+        speed_rpm=r.speed_rpm[::k],
+        true_clutch_Nm=r.true_clutch[::k],
+        est_clutch_Nm=r.est_clutch[::k],
+        true_engine_Nm=r.true_engine[::k],
+        est_engine_Nm=r.est_engine[::k],
+        rms_error_clutch_Nm=r.rms_error_clutch,
+        rms_error_engine_Nm=r.rms_error_engine,
+        c_Nm_per_rad=r.c,
+        error_by_speed=[dict(from_rpm=a, to_rpm=b, rms_Nm=e, relative=q) for a, b, e, q in r.error_by_speed],
+        stiffness_by_speed=[dict(speed_rpm=a, k_Nm_per_rad=b) for a, b in r.stiffness_by_speed],
+    )
 
 
 register("observer", "torque observer (001 eqs 18a–d) on a simulated engine launch", _obs_args, _obs_run)
