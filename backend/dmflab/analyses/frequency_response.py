@@ -34,7 +34,7 @@ from ..models.network import Model
 from ..solvers import layout as L
 from ..solvers.assembly import AssembledModel, assemble
 from ..solvers.simulate import sample_signals
-from .continuation import Branch, continue_branch
+from .continuation import Branch, continue_branch, switch_branch
 from .harmonic_balance import AFTSystem, is_hysteretic, kernel_accelerations
 
 TWO_PI = 2 * math.pi
@@ -80,6 +80,11 @@ class ResponseBranch:
     folds: tuple[ResponseFold, ...]
     bifurcations: tuple[ResponseBifurcation, ...]
     stop_reason: str
+    #: response period in excitation periods: 1, or 2 for a branch switched onto at a period doubling
+    #: (its `amplitude` is then the ω/2 component, the first harmonic of the period 2T, and
+    #: `amplitude_excitation` the component at the excitation frequency ω) [-]
+    period: int = 1
+    amplitude_excitation: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -185,6 +190,7 @@ def frequency_response(
     speed_rpm: float | None = None,
     order: float | None = None,
     direction: int = 1,
+    period_two: bool = False,
     progress=None,
     cancel=None,
 ) -> FrequencyResponse:
@@ -197,6 +203,8 @@ def frequency_response(
     `model_for(value) -> Model` building the model, at excitation frequency `frequency_hz` [Hz] (default:
     the model's own) or, order-excited, at `speed_rpm` [rpm]. continuation=False: a plain up-sweep of
     `n_sweep` points, each warm-started from the previous (it jumps where the branch folds).
+    period_two=True (continuation only): at every period doubling located on the branch the period-2
+    branch is switched onto and followed too (`period_two_branch`), one more branch each.
     """
     asm = model if isinstance(model, AssembledModel) else assemble(model)
     cols = asm.signal_columns()
@@ -385,6 +393,10 @@ def frequency_response(
         return float(np.max(np.abs(u.reshape(system.nf, system.m)[:, 1:])))
 
     u_scale = max(osc_max(u_first), 1e-9)
+    if period_two and (not continuation or hyst):
+        raise ParameterError(
+            "period_two", "period-2 branches need continuation (not a sweep) of a smooth model (Hill's stability)"
+        )
     u_end, ok_end = _newton(residual, jacobian, u_first.copy(), lam_b if direction > 0 else lam_a, tol, max_iter=15)
     if ok_end:
         u_scale = max(u_scale, osc_max(u_end))
@@ -416,14 +428,67 @@ def frequency_response(
         )
         method = "sweep"
 
-    branch = _response_branch(br, asm, setup, system, signal, to_value, freq_of)
+    branches = [_response_branch(br, asm, setup, system, signal, to_value, freq_of)]
+    if period_two:
+        pds = [b for b in br.bifurcations if b.kind == "period_doubling"]
+        system2 = AFTSystem(accel, J, 2 * H)
+
+        def residual2(u, lam):
+            return system2.residual(u, omega_of(lam) / 2, lam)
+
+        def jacobian2(u, lam):
+            om = omega_of(lam)
+            Ju = system2.jacobian(u, om / 2, lam)
+            hl = 1e-7 * max(abs(lam), 1e-3)
+            Jl = (system2.residual(u, omega_of(lam + hl) / 2, lam + hl) - system2.residual(u, om / 2, lam)) / hl
+            omega_of(lam)
+            return Ju, Jl
+
+        def stability2(u, lam, Ju):
+            _, mu = system2.hill(u, omega_of(lam) / 2, lam)
+            return bool(np.max(np.abs(mu)) < 1 + 1e-7), mu
+
+        def osc_max2(u):
+            return float(np.max(np.abs(u.reshape(system2.nf, system2.m)[:, 1:])))
+
+        for k, pd in enumerate(pds):
+            if cancel is not None and cancel():
+                raise Cancelled("frequency response cancelled")
+            try:
+                br2 = switch_branch(
+                    residual2,
+                    doubled_period_coefficients(pd.u, system.nf, H),
+                    pd.lam,
+                    jacobian=jacobian2,
+                    offset=0.05,
+                    u_scale=u_scale,
+                    tol=tol,
+                    lam_range=(lam_a, lam_b),
+                    step=min(0.02, step_max) if step is None else step,
+                    step_min=1e-6,
+                    step_max=step_max,
+                    max_points=max_points,
+                    lam_scale=lam_b - lam_a,
+                    stability=stability2,
+                    u_norm=osc_max2,
+                    cancel=cancel,
+                    progress=None
+                    if progress is None
+                    else (lambda f, msg, k=k: progress(f, f"period-2 branch {k + 1} of {len(pds)}: {msg}")),
+                )
+            except (ParameterError, SimulationError) as exc:
+                notes.append(f"period-2 branch at {to_value(pd.lam):.6g} {unit} not followed: {exc}")
+                continue
+            branches.append(_response_branch(br2, asm, setup, system2, signal, to_value, freq_of, period=2))
+        if not pds:
+            notes.append("no period doubling on the branch: no period-2 branch")
     return FrequencyResponse(
         signal=signal,
         parameter=pname,
         unit=unit,
         method=method,
         n_harmonics=H,
-        branches=(branch,),
+        branches=tuple(branches),
         speed_rpm=float(asm.fp[L.F_OMEGA0]) * 60 / TWO_PI if not order_excited else float("nan"),
         notes=tuple(notes),
     )
@@ -509,10 +574,23 @@ def _sweep(residual, jacobian, stability, u, lam_a, lam_b, n, tol, progress, can
     return Branch(points=tuple(pts), folds=(), bifurcations=(), stop_reason="lam_range")
 
 
+def doubled_period_coefficients(u: np.ndarray, nf: int, H: int) -> np.ndarray:
+    """Coefficients of a T-periodic solution (H harmonics of ω) written in 2H harmonics of ω/2: harmonic k
+    of ω is harmonic 2k of ω/2, the odd ones are zero (the start of a period-2 branch) [rad]."""
+    C = np.asarray(u, float).reshape(nf, 2 * H + 1)
+    C2 = np.zeros((nf, 4 * H + 1))
+    C2[:, 0] = C[:, 0]
+    for k in range(1, H + 1):
+        C2[:, 2 * (2 * k) - 1] = C[:, 2 * k - 1]
+        C2[:, 2 * (2 * k)] = C[:, 2 * k]
+    return C2.reshape(-1)
+
+
 def first_harmonic_amplitudes(
-    asm: AssembledModel, system: AFTSystem, u: np.ndarray, omega: float, column: int
+    asm: AssembledModel, system: AFTSystem, u: np.ndarray, omega: float, column: int, harmonic: int = 1
 ) -> float:
-    """First-harmonic amplitude of signal column `column` for coefficients u at ω [SI unit of the signal]."""
+    """Amplitude of harmonic `harmonic` (of the system's base frequency ω) of signal column `column` for
+    coefficients u at ω [SI unit of the signal]."""
     C = u.reshape(system.nf, system.m)
     t = system.times(omega)
     X, V = system._xv(C, omega)
@@ -521,17 +599,17 @@ def first_harmonic_amplitudes(
     y[:, :nf] = X
     y[:, nf : 2 * nf] = V
     sig = sample_signals(asm, t, y)[:, column]
-    c = system.P[1] @ sig
-    s = system.P[2] @ sig
+    c = system.P[2 * harmonic - 1] @ sig
+    s = system.P[2 * harmonic] @ sig
     return float(math.hypot(c, s))
 
 
-def _response_branch(br: Branch, asm, setup, system, signal, to_value, freq_of) -> ResponseBranch:
+def _response_branch(br: Branch, asm, setup, system, signal, to_value, freq_of, period: int = 1) -> ResponseBranch:
     col = asm.signal_columns().index(signal)
 
-    def amp(u, lam):
+    def amp(u, lam, harmonic=1):
         a, om = setup(lam)
-        return first_harmonic_amplitudes(a, system, u, om, col)
+        return first_harmonic_amplitudes(a, system, u, om / period, col, harmonic)
 
     amps = np.array([amp(p.u, p.lam) for p in br.points])
     folds = tuple(
@@ -556,12 +634,15 @@ def _response_branch(br: Branch, asm, setup, system, signal, to_value, freq_of) 
         folds=folds,
         bifurcations=bifs,
         stop_reason=br.stop_reason,
+        period=period,
+        amplitude_excitation=None if period == 1 else np.array([amp(p.u, p.lam, period) for p in br.points]),
     )
 
 
 def frequency_response_json(res: FrequencyResponse) -> dict:
-    """The one JSON form of a FrequencyResponse (CLI and API): branches with points
-    {value, frequency_Hz, amplitude, stable, max_multiplier}, folds {frequency_Hz, amplitude, value}."""
+    """The one JSON form of a FrequencyResponse (CLI and API): branches {period, label, points, folds,
+    bifurcations, stop_reason} with points {value, frequency_Hz, amplitude, stable, max_multiplier} (a
+    period-2 branch's points also carry amplitude_excitation), folds {frequency_Hz, amplitude, value}."""
 
     def finite(x):
         return float(x) if math.isfinite(float(x)) else None
@@ -578,8 +659,13 @@ def frequency_response_json(res: FrequencyResponse) -> dict:
             }
             for v, f, a, s, m in zip(b.values, b.frequency_Hz, b.amplitude, b.stable, b.multipliers)
         ]
+        if b.period != 1 and b.amplitude_excitation is not None:
+            for p, ae in zip(pts, b.amplitude_excitation):
+                p["amplitude_excitation"] = finite(ae)
         out_b.append(
             {
+                "period": int(b.period),
+                "label": "period 1" if b.period == 1 else f"period {b.period}",
                 "points": pts,
                 "stop_reason": b.stop_reason,
                 "folds": [
