@@ -23,8 +23,9 @@ def test_frequency_response_job_matches_the_core(client):
     rec = wait_job(client, r.json()["id"], 120.0)
     assert rec["status"] == "succeeded", rec
     out = client.get(f"/api/jobs/{rec['id']}/result").json()
-    ref = frequency_response_json(frequency_response(build_preset("duffing"), signal="rotor.angle", from_hz=25,
-                                                     to_hz=45, n_harmonics=3))
+    ref = frequency_response_json(
+        frequency_response(build_preset("duffing"), signal="rotor.angle", from_hz=25, to_hz=45, n_harmonics=3)
+    )
     assert out["model"] == "duffing" and out["method"] == "continuation"
     assert len(out["branches"]) == 1 and len(out["folds"]) == 2
     got = out["branches"][0]["points"]
@@ -36,8 +37,15 @@ def test_frequency_response_job_matches_the_core(client):
 
 
 def test_parameter_continuation_job(client):
-    body = {"model": DUFFING, "signal": "rotor.angle", "parameter": "F", "from_value": 0.05, "to_value": 1.0,
-            "frequency_Hz": 36.0, "n_harmonics": 3}
+    body = {
+        "model": DUFFING,
+        "signal": "rotor.angle",
+        "parameter": "F",
+        "from_value": 0.05,
+        "to_value": 1.0,
+        "frequency_Hz": 36.0,
+        "n_harmonics": 3,
+    }
     rec = wait_job(client, client.post("/api/jobs/frequency-response", json=body).json()["id"], 120.0)
     assert rec["status"] == "succeeded", rec
     out = client.get(f"/api/jobs/{rec['id']}/result").json()
@@ -45,19 +53,50 @@ def test_parameter_continuation_job(client):
     pts = out["branches"][0]["points"]
     assert pts[0]["value"] == pytest.approx(0.05) and pts[-1]["value"] == pytest.approx(1.0)
     assert all(p["frequency_Hz"] == pytest.approx(36.0) for p in pts)
-    assert len(out["folds"]) == 2          # the S-curve in F above the linear resonance
+    assert len(out["folds"]) == 2  # the S-curve in F above the linear resonance
 
 
-@pytest.mark.parametrize("body, field", [
-    ({"model": DUFFING, "signal": "rotor.angle", "from_Hz": 45, "to_Hz": 25}, "body.from_Hz"),
-    ({"model": DUFFING, "signal": "rotor.angle"}, "body.from_Hz"),
-    ({"model": DUFFING, "signal": "rotor", "from_Hz": 25, "to_Hz": 45}, "body.signal"),
-    ({"model": DUFFING, "signal": "rotor.angle", "parameter": "nope", "from_value": 1, "to_value": 2}, "body.parameter"),
-    ({"model": DUFFING, "signal": "rotor.angle", "parameter": "J", "from_value": -1, "to_value": 2}, "body.from_value"),
-    ({"model": DUFFING, "signal": "rotor.angle", "from_Hz": 25, "to_Hz": 45, "n_harmonics": 0}, "body.n_harmonics"),
-])
+@pytest.mark.parametrize(
+    "body, field",
+    [
+        ({"model": DUFFING, "signal": "rotor.angle", "from_Hz": 45, "to_Hz": 25}, "body.from_Hz"),
+        ({"model": DUFFING, "signal": "rotor.angle"}, "body.from_Hz"),
+        ({"model": DUFFING, "signal": "rotor", "from_Hz": 25, "to_Hz": 45}, "body.signal"),
+        (
+            {"model": DUFFING, "signal": "rotor.angle", "parameter": "nope", "from_value": 1, "to_value": 2},
+            "body.parameter",
+        ),
+        (
+            {"model": DUFFING, "signal": "rotor.angle", "parameter": "J", "from_value": -1, "to_value": 2},
+            "body.from_value",
+        ),
+        ({"model": DUFFING, "signal": "rotor.angle", "from_Hz": 25, "to_Hz": 45, "n_harmonics": 0}, "body.n_harmonics"),
+        (
+            {
+                "model": DUFFING,
+                "signal": "rotor.angle",
+                "from_Hz": 25,
+                "to_Hz": 45,
+                "continuation": False,
+                "period_two": True,
+            },
+            "body.period_two",
+        ),
+    ],
+)
 def test_frequency_response_validation(client, body, field):
     assert_problem(client.post("/api/jobs/frequency-response", json=body), 422, field)
+
+
+def test_period_two_job_without_doubling_says_so(client):
+    """period_two reaches the core: the Duffing branch has no period doubling, and the result says so
+    (the period-2 branches themselves are checked in tests/analyses/test_continuation_cli_period_two.py)."""
+    body = {"model": DUFFING, "signal": "rotor.angle", "from_Hz": 25, "to_Hz": 45, "n_harmonics": 1, "period_two": True}
+    rec = wait_job(client, client.post("/api/jobs/frequency-response", json=body).json()["id"], 120.0)
+    assert rec["status"] == "succeeded", rec
+    out = client.get(f"/api/jobs/{rec['id']}/result").json()
+    assert [b["period"] for b in out["branches"]] == [1]
+    assert any("no period doubling" in n for n in out["notes"])
 
 
 def test_non_smooth_model_fails_naming_the_element(client):
@@ -68,8 +107,15 @@ def test_non_smooth_model_fails_naming_the_element(client):
 
 
 def test_frequency_response_can_be_cancelled(client):
-    body = {"model": DUFFING, "signal": "rotor.angle", "from_Hz": 25, "to_Hz": 45, "continuation": False,
-            "points": 1000, "n_harmonics": 15}
+    body = {
+        "model": DUFFING,
+        "signal": "rotor.angle",
+        "from_Hz": 25,
+        "to_Hz": 45,
+        "continuation": False,
+        "points": 1000,
+        "n_harmonics": 15,
+    }
     rec = client.post("/api/jobs/frequency-response", json=body).json()
     deadline = time.time() + 60
     while time.time() < deadline:
