@@ -177,3 +177,33 @@ test('request bodies: frequency range, speed range as order × speed, parameter 
   assert.match(words, /^This preset has friction \(F1 \(CoulombFriction\), seal \(CoulombFriction\)\): harmonic balance cannot follow it/);
   assert.equal(refusalInWords('from_Hz: must be below to_Hz'), null);
 });
+
+test('a period-2 branch is its own legend entry labelled "period 2"; unknown stability is dotted', () => {
+  const p1 = sCurve().branches[0];
+  // a period-2 branch born at a doubling at 30 Hz: its ω/2 amplitude rises from zero
+  const p2pts = [0, 0.01, 0.02, 0.04].map((a, i) => ({ frequency_Hz: 30 + i, value: 30 + i, amplitude: a, stable: i !== 0 }));
+  const res = { signal: 'rotor.angle', parameter: 'frequency', unit: 'Hz', folds: [],
+    branches: [{ ...p1, period: 1, label: 'period 1' }, { period: 2, label: 'period 2', points: p2pts, folds: [], bifurcations: [] }] };
+  const fig = frequencyResponseFigure(res);
+  const p2traces = fig.data.filter((d) => d.meta && d.meta.period === 2);
+  assert.equal(p2traces.length, 2);   // unstable first point, then the stable run
+  assert.ok(p2traces.every((d) => d.name.startsWith('period 2 (ω/2 component)')));
+  assert.deepEqual(p2traces.map((d) => d.line.dash), ['dash', 'solid']);
+  assert.ok(fig.data.filter((d) => d.meta && d.meta.period === 1).every((d) => !d.name.includes('period')));
+  // stability not computed (Jenkins friction): one dotted run, not drawn as unstable
+  const jen = { signal: 'mass.angle', parameter: 'frequency', unit: 'Hz', folds: [],
+    branches: [{ points: [20, 25, 30].map((f) => ({ frequency_Hz: f, value: f, amplitude: 0.01, stable: null })), folds: [], bifurcations: [] }] };
+  assert.equal(branchPoints(jen.branches[0])[0].stable, null);
+  const runs = frequencyResponseFigure(jen).data.filter((d) => d.meta && 'stable' in d.meta);
+  assert.equal(runs.length, 1);
+  assert.equal(runs[0].line.dash, 'dot');
+  assert.equal(runs[0].name, 'stability not computed');
+});
+
+test('request body: period_two only when asked for', async () => {
+  const { frequencyResponseRequest } = await import('../../frontend/js/views/frequencyResponse.js');
+  const model = { preset: 'duffing', parameters: {} };
+  const base = { signal: 'rotor.angle', harmonics: 5, points: 200, fmin: 25, fmax: 45, range: 'frequency' };
+  assert.equal(frequencyResponseRequest(model, { ...base, p2: 'on' }).period_two, true);
+  assert.equal('period_two' in frequencyResponseRequest(model, { ...base, p2: 'off' }), false);
+});

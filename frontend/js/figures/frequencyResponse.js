@@ -29,10 +29,14 @@ export function abscissaOf(res) {
   return { key: 'value', label: `parameter ${p}`, unit: res.unit || '' };
 }
 
-/** Points of one branch as [{x, a, stable}] (points without a finite abscissa or amplitude dropped). */
+/**
+ * Points of one branch as [{x, a, stable}] (points without a finite abscissa or amplitude dropped);
+ * stable is null where the server computed no stability (a Jenkins friction element: Hill's method
+ * does not apply to a history-dependent torque).
+ */
 export function branchPoints(branch, key = 'frequency_Hz') {
   return (branch.points || [])
-    .map((p) => ({ x: p[key], a: p.amplitude, stable: Boolean(p.stable), f: p.frequency_Hz }))
+    .map((p) => ({ x: p[key], a: p.amplitude, stable: p.stable == null ? null : Boolean(p.stable), f: p.frequency_Hz }))
     .filter((p) => Number.isFinite(p.x) && Number.isFinite(p.a));
 }
 
@@ -161,6 +165,11 @@ export function sweepJumps(points, folds = [], key = 'frequency_Hz') {
   return jumps;
 }
 
+/** Label of a branch: "period 1" unless the JSON says otherwise (a period-2 branch from a doubling). */
+export function branchLabel(branch) {
+  return branch.label || (branch.period && branch.period !== 1 ? `period ${branch.period}` : 'period 1');
+}
+
 /** Bifurcations other than folds (period doubling, Neimark–Sacker) of every branch. */
 export function bifurcationsOf(res) {
   return (res.branches || []).flatMap((b) => (b.bifurcations || []).filter((x) => x.kind !== 'fold'));
@@ -190,12 +199,18 @@ export function frequencyResponseFigure(res, { selected = null, uirevision = 'fr
   const folds = foldsOf(res);
   res.branches.forEach((b, bi) => {
     const pts = branchPoints(b, ab.key);
+    // a period-2 branch (switched onto at a period doubling) is its own legend entry and colour; its
+    // amplitude is the ω/2 component, so it rises from zero at the doubling
+    const period = b.period || 1;
+    const label = branchLabel(b);
     for (const run of stabilityRuns(pts)) {
-      const name = run.stable ? 'stable' : 'unstable';
+      const st = run.stable === null ? 'stability not computed' : run.stable ? 'stable' : 'unstable';
+      const name = period === 1 ? st : `${label} (ω/2 component), ${st}`;
       data.push({
         type: 'scatter', mode: 'lines', name, legendgroup: name, showlegend: legendOnce(name), x: run.x, y: run.a,
-        line: { color: res.branches.length > 1 ? color(bi) : (run.stable ? STABLE : UNSTABLE), width: 2, dash: run.stable ? 'solid' : 'dash' },
-        meta: { branch: bi + 1, stable: run.stable },
+        line: { color: res.branches.length > 1 ? color(bi) : (run.stable === null ? STABLE : run.stable ? STABLE : UNSTABLE), width: 2,
+          dash: run.stable === null ? 'dot' : run.stable ? 'solid' : 'dash' },
+        meta: { branch: bi + 1, stable: run.stable, period, label },
       });
     }
     for (const j of sweepJumps(pts, b.folds && b.folds.length ? b.folds : folds, ab.key)) {

@@ -25,6 +25,7 @@ export const FREQUENCY_RESPONSE_OPTIONS = {
   pfreq: { type: 'num', default: 36 },
   harmonics: { type: 'num', default: 5 },
   points: { type: 'num', default: 200 },
+  p2: { type: 'str', default: 'off' },            // period-2 branches at period doublings: off | on
   at: { type: 'num', default: 0 },                // abscissa of the coexisting solutions shown (0: none)
   la: { type: 'num', default: 5 },                // coexisting rig loops: twist amplitude [°]
   lf: { type: 'num', default: 20 },               // … rig frequency [Hz]
@@ -37,6 +38,7 @@ export const FREQUENCY_RESPONSE_OPTIONS = {
  */
 export function frequencyResponseRequest(model, o) {
   const body = { model, signal: o.signal, continuation: true, n_harmonics: Math.round(o.harmonics), max_points: Math.round(o.points) };
+  if (o.p2 === 'on') body.period_two = true;
   if (o.range === 'parameter') return { ...body, parameter: o.parameter, from_value: o.pmin, to_value: o.pmax, frequency_Hz: o.pfreq };
   if (o.range === 'speed') return { ...body, from_Hz: (o.order * o.smin) / 60, to_Hz: (o.order * o.smax) / 60 };
   return { ...body, from_Hz: o.fmin, to_Hz: o.fmax };
@@ -99,6 +101,9 @@ export function mountFrequencyResponseView(root, ctx) {
     signalSel, rangeSel, ...freqFields, ...speedFields, ...paramFields,
     numberField({ label: 'harmonics', field: 'n_harmonics', value: o.harmonics, min: 1, max: 15, step: 1, onChange: set('harmonics') }),
     numberField({ label: 'max points', field: 'max_points', value: o.points, min: 2, max: 1000, step: 1, onChange: set('points') }),
+    selectField({ label: 'period-2 branches', field: 'period_two', value: o.p2,
+      choices: [['off', 'no'], ['on', 'from period doublings']], onChange: set('p2'),
+      help: 'at every period doubling on the branch, also follow the period-2 branch born there (its amplitude: the ω/2 component)' }),
     h('div.field', {}, h('span.field-label', {}, ' '), runBtn),
   );
   const atField = numberField({ label: 'solutions at', field: 'at', value: o.at || '', min: 0, help: 'or click the plot', onChange: (x) => { v.setOpt('at', x); draw(); } });
