@@ -50,7 +50,13 @@ LIMITS = {"columns": 64, "rows": 2_000_000, "cell": 100}
 
 
 def read_csv(
-    data: bytes, *, delimiter: str = ",", decimal: str = ".", unit_row: bool = False, limits: dict | None = None
+    data: bytes,
+    *,
+    delimiter: str = ",",
+    decimal: str = ".",
+    unit_row: bool = False,
+    limits: dict | None = None,
+    labels: dict | None = None,
 ):
     """(columns, units, arrays) of a delimited text file, read by the core's one reader
     (dmflab.measurements.reader.read_delimited). Header line first; with `unit_row` a second line of
@@ -58,7 +64,8 @@ def read_csv(
     cells are NaN; 'nan'/'inf' texts are rejected. `limits` (LIMITS): most columns, data rows and
     characters per cell — a 1 × 1 000 000 CSV is refused at its header, not stored. A column whose
     first value is not a number holds labels (test ids, signal names): stored as codes 0, 1, … in
-    order of appearance, unit "label"; the diagnosis reads the original file for the labels."""
+    order of appearance, unit "label"; the diagnosis reads the original file for the labels. A dict
+    passed as `labels` receives each label column's texts in code order (column -> tuple)."""
     lim = {**LIMITS, **(limits or {})}
     table = read_delimited(
         data,
@@ -73,7 +80,9 @@ def read_csv(
     arrays = {}
     for n in table.names:
         if n in table.text:
-            arrays[n], _ = label_codes(table.columns[n])
+            arrays[n], texts = label_codes(table.columns[n])
+            if labels is not None:
+                labels[n] = texts
             units[n] = units[n] or "label"
         else:
             arrays[n] = table.columns[n]
@@ -163,6 +172,9 @@ def read_meta(columns_path) -> dict:
     return meta
 
 
+MAX_LABELS = 1000  # label texts kept per column in the summary [-]; a longer column keeps its codes only
+
+
 def source_path(columns_path) -> Path:
     """Where the original upload of a dataset is kept (next to its .npz columns)."""
     return Path(columns_path).with_suffix(".src")
@@ -182,6 +194,7 @@ def import_dataset(
 ) -> dict | tuple:
     """Parse an upload and store its columns at `out_path` (.npz, atomically). Returns the metadata, or
     ("problem", kind, message) for errors that are not MeasurementErrors."""
+    labels: dict = {}
     try:
         if is_mdf(filename, data[:8]):
             fmt = "mdf4"
@@ -189,7 +202,7 @@ def import_dataset(
         else:
             fmt = "csv"
             columns, units, arrays = read_csv(
-                data, delimiter=delimiter, decimal=decimal, unit_row=unit_row, limits=limits
+                data, delimiter=delimiter, decimal=decimal, unit_row=unit_row, limits=limits, labels=labels
             )
         roles = assign_channels(kind, columns, channels, fmt)
     except UnsupportedFormat as exc:
@@ -222,6 +235,9 @@ def import_dataset(
             if fin.size
             else {"min": None, "max": None, "mean": None}
         )
+        if n in labels:
+            # the texts behind a label column's codes, so a picker can name "test A" rather than "#1"
+            summary[n]["labels"] = list(labels[n][:MAX_LABELS])
     return {
         "format": fmt,
         "columns": columns,

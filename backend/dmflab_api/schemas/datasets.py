@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_serializer
 
 from .common import Out, Page, integer
 
@@ -19,6 +19,17 @@ class ColumnSummary(Out):
     min: float | None = Field(None, description="smallest value [the column's unit], range any finite value")
     max: float | None = Field(None, description="largest value [the column's unit], range any finite value")
     mean: float | None = Field(None, description="mean [the column's unit], range any finite value")
+    labels: list[str] | None = Field(
+        None, description="a text column's labels in the order of its codes 0, 1, … (at most 1000) [-]"
+    )
+
+    @model_serializer(mode="wrap")
+    def _labels_only_for_text_columns(self, handler):
+        # a numeric column has no labels: left out rather than null, as before the field existed
+        out = handler(self)
+        if out.get("labels") is None:
+            out.pop("labels", None)
+        return out
 
 
 class DatasetResponse(Out):
@@ -30,8 +41,9 @@ class DatasetResponse(Out):
     columns: list[str]
     units: dict[str, str] = Field(..., description="column → unit ('' when the file gives none)")
     channels: dict[str, str] = Field(..., description="role (angle, torque, speed, time) → column")
-    delimiter: Literal[",", ";", "\t"] = Field(..., description="CSV field delimiter of the upload (kept for the "
-                                                                 "analyses that re-read the original file)")
+    delimiter: Literal[",", ";", "\t"] = Field(
+        ..., description="CSV field delimiter of the upload (kept for the analyses that re-read the original file)"
+    )
     decimal: Literal[".", ","] = Field(..., description="CSV decimal mark of the upload")
     unit_row: bool = Field(..., description="the upload's second line holds the units")
     created: datetime
@@ -46,5 +58,8 @@ class DatasetListResponse(Out):
 class DatasetDataResponse(Out):
     rows: int = integer("rows returned", "-", ge=0)
     total_rows: int = integer("rows in the dataset", "-", ge=0)
-    columns: dict[str, list[float | None]] = Field(..., description="column → values [the column's unit, see the dataset's "
-                                                                     "units], range any finite value; null: empty cell")
+    columns: dict[str, list[float | None]] = Field(
+        ...,
+        description="column → values [the column's unit, see the dataset's "
+        "units], range any finite value; null: empty cell",
+    )
