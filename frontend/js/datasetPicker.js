@@ -241,10 +241,17 @@ export function roleColumn(dataset, role, columns, fallback = null) {
   return fallback ? columns.find((c) => fallback.test(c)) || null : null;
 }
 
-/** Legend text of one test: "run 2"; label columns are stored as codes 0, 1, … (readers.py): "test #1". */
+/**
+ * Legend text of one test: "run 2". A text column is stored as codes 0, 1, … (readers.py); the server
+ * keeps its texts in the summary (summary[column].labels, in code order): "case A". A dataset stored
+ * before that has codes only: "case #1".
+ */
 export function testText(dataset, column, test) {
   if (!column || test === null || test === undefined || test === '') return '';
-  return (dataset.units || {})[column] === 'label' ? `${column} #${Number(test) + 1}` : `${column} ${test}`;
+  if ((dataset.units || {})[column] !== 'label') return `${column} ${test}`;
+  const labels = ((dataset.summary || {})[column] || {}).labels;
+  const code = Number(test);
+  return Array.isArray(labels) && Number.isInteger(code) && code >= 0 && code < labels.length ? `${column} ${labels[code]}` : `${column} #${code + 1}`;
 }
 
 /** "measured: <dataset> <test>" without the prefix: the figures add "measured: ". */

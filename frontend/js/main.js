@@ -105,6 +105,9 @@ function boot(api, presetsEarly = null) {
     markIgnored();
   }
 
+  // a view whose unused parameters follow its own options (the study's factors) asks for a redraw of the marks
+  ctx.refreshRelevance = () => markIgnored();
+
   function markIgnored() {
     if (ctx.modelPanel && ctx.modelPanel.markIgnored) ctx.modelPanel.markIgnored(ignoredBy(app.view), buttons[app.view] ? buttons[app.view].textContent : app.view);
   }

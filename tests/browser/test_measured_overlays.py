@@ -23,7 +23,9 @@ def _wait_measured(page, plot, name_part, n, timeout=30_000):
     page.wait_for_function(
         """([s, part, n]) => { const el = document.querySelector(s);
              return el && (el.data || []).some(t => (t.name || '').startsWith('measured:') && t.name.includes(part) && (t.y || []).length === n); }""",
-        arg=[plot, name_part, n], timeout=timeout)
+        arg=[plot, name_part, n],
+        timeout=timeout,
+    )
 
 
 def test_loops_overlay_mapped_columns_per_test_and_units(dash, tmp_path):
@@ -59,7 +61,9 @@ def test_loops_overlay_mapped_columns_per_test_and_units(dash, tmp_path):
     _wait_measured(page, HYST_PLOT, "rig-two-runs run 2", 30)
     m = _measured(page, HYST_PLOT)
     assert max(abs(x) for x in m[0]["x"]) == pytest.approx(math.degrees(peak[2]), rel=1e-9)
-    page.wait_for_function(f"() => (document.querySelector('{HYST_PLOT}').data || []).length >= 3")  # two loops + measured
+    page.wait_for_function(
+        f"() => (document.querySelector('{HYST_PLOT}').data || []).length >= 3"
+    )  # two loops + measured
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.locator(".view-hysteresis .plot-hysteresis").scroll_into_view_if_needed()
     page.screenshot(path=str(SHOTS / "measured-overlay-loops.png"))
@@ -95,8 +99,11 @@ def test_time_view_overlays_a_mapped_speed_in_rpm(dash, tmp_path):
     page.on("dialog", lambda d: d.accept())
     page.click('.js-worktools [data-panel="datasets"]')
     page.locator('.js-ds-list li[data-name="bench-speed"] .js-ds-delete').click()
-    page.wait_for_function("(s) => !(document.querySelector(s).data || []).some(t => (t.name || '').includes('bench-speed'))",
-                           arg=TIME_PLOT, timeout=10_000)
+    page.wait_for_function(
+        "(s) => !(document.querySelector(s).data || []).some(t => (t.name || '').includes('bench-speed'))",
+        arg=TIME_PLOT,
+        timeout=10_000,
+    )
     assert page.eval_on_selector('.view-time select[data-field="dataset"]', "s => s.value") == ""
     assert js_errors(page) == []
 
@@ -120,8 +127,11 @@ def test_orders_view_analyses_a_measured_run_up(dash, tmp_path):
     page.select_option(".view-orders .js-picker-roles select[data-role=speed]", "n")
     page.locator(".view-orders .upload button", has_text="Upload").click()
     plot = ".view-orders .plot-grid.two > .plot-panel .plot"
-    page.wait_for_function("(s) => (document.querySelector(s).data || []).some(t => (t.name || '').includes('runup Tq order 2'))",
-                           arg=plot, timeout=30_000)
+    page.wait_for_function(
+        "(s) => (document.querySelector(s).data || []).some(t => (t.name || '').includes('runup Tq order 2'))",
+        arg=plot,
+        timeout=30_000,
+    )
     m = {t["name"]: t for t in _measured(page, plot)}
     o2, o1 = m["measured: runup Tq order 2"], m["measured: runup Tq order 1"]
     assert o2["mode"] == "markers" and len(o2["x"]) >= 4
@@ -152,12 +162,52 @@ def test_stiffness_view_reduces_measured_loops_per_frequency(dash, tmp_path):
     page.select_option(".view-stiffness .upload select[data-field=kind]", "torsion_rig")
     page.locator(".view-stiffness .upload button", has_text="Upload").click()
     plot = ".view-stiffness .plot"
-    page.wait_for_function("(s) => (document.querySelector(s).data || []).some(t => t.name === 'measured: kv-loops (lag)')",
-                           arg=plot, timeout=30_000)
+    page.wait_for_function(
+        "(s) => (document.querySelector(s).data || []).some(t => t.name === 'measured: kv-loops (lag)')",
+        arg=plot,
+        timeout=30_000,
+    )
     m = {t["name"]: t for t in _measured(page, plot)}
     kd, lag = m["measured: kv-loops"], m["measured: kv-loops (lag)"]
     assert kd["x"] == pytest.approx([1, 2, 4], abs=0.01)  # sorted by frequency, estimated from the crossings
     assert kd["y"] == pytest.approx([k] * 3, rel=2e-3)
     assert lag["y"] == pytest.approx([math.degrees(math.atan(2 * math.pi * f * c / k)) for f in (1, 2, 4)], abs=0.05)
     assert "3 measured loops" in page.locator(".view-stiffness .measured-note").inner_text()
+    assert js_errors(page) == []
+
+
+def test_text_test_labels_and_a_thinned_dataset_say_what_they_are(dash, tmp_path):
+    # a bench log with a text test column ("warm", "cold") and more rows than the overlay reads (the
+    # pickers ask for 20 000): the tests are named by their text, and the view says the data is thinned
+    page = dash
+    n = 12_000  # per test; 24 000 rows in all
+    lines = ["time [s],w2 [rpm],case"]
+    for case, w0 in (("warm", 1000), ("cold", 2000)):
+        lines += [f"{i * 1e-3:.3f},{w0 + (i % 100)},{case}" for i in range(n)]
+    csv = tmp_path / "bench-cases.csv"
+    csv.write_text("\n".join(lines) + "\n")
+    open_view(page, "time")
+    page.set_input_files(".view-time .upload input[type=file]", str(csv))
+    page.wait_for_selector(".view-time .js-picker-roles select[data-role=speed]")
+    page.select_option(".view-time .js-picker-roles select[data-role=speed]", "w2")
+    page.locator(".view-time .upload button", has_text="Upload").click()
+    page.wait_for_selector('.view-time .field[data-field="dataset_test"]:not([hidden])', timeout=60_000)
+    options = page.locator('.view-time select[data-field="dataset_test"] option').all_inner_texts()
+    assert options == ["all rows", "case warm", "case cold"]
+    page.wait_for_function(
+        "(s) => (document.querySelector(s).data || []).some(t => (t.name || '').includes('bench-cases case warm'))",
+        arg=TIME_PLOT,
+        timeout=60_000,
+    )
+    warn = page.locator(".view-time .ds-thinned")
+    assert warn.is_visible()
+    assert "20,000 of 24,000 rows" in warn.inner_text()
+    # the overlay is the warm test's rows only (its speeds 1000…1099 rpm; the cold test's start at 2000)
+    m = [t for t in _measured(page, TIME_PLOT) if "bench-cases" in t["name"]][0]
+    assert m["n"] > 1000 and 1000 <= min(m["y"]) and max(m["y"]) <= 1099
+    page.locator(".view-time .dataset-picker").scroll_into_view_if_needed()
+    page.screenshot(path=str(SHOTS / "measured-text-tests-thinned.png"))
+    # a dataset within the limit: no warning
+    page.select_option('.view-time select[data-field="dataset"]', "")
+    assert warn.is_hidden()
     assert js_errors(page) == []

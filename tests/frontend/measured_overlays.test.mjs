@@ -54,6 +54,8 @@ test('the per-test split keeps the rows of one test; label tests are named by th
   assert.deepEqual(dp.testsOf(data, tc), [0, 1]);
   assert.deepEqual(dp.selectTest(data, tc, 1).twist, [3, 4, 5]);
   assert.equal(dp.testText(ds, tc, 1), 'case #2'); // codes 0, 1, … in order of appearance (readers.py)
+  assert.equal(dp.testText({ ...ds, summary: { [tc]: { labels: ['warm', 'cold'] } } }, tc, 1), 'case cold'); // the texts kept by the server
+  assert.equal(dp.testText({ ...ds, summary: { [tc]: { labels: ['warm'] } } }, tc, 1), 'case #2'); // a code beyond the kept texts
   assert.equal(dp.measuredName(ds, tc, 1), 'sweep case #2');
   assert.equal(dp.testText({ units: {} }, 'run', 7), 'run 7');
 });

@@ -6,7 +6,7 @@ import { exportName } from '../csv.js';
 import { clear, h } from '../dom.js';
 import { calibrationCostFigure, comparisonFigure, normalizeCalibration, parameterChangeRows } from '../figures/compare.js';
 import { formatNumber } from '../units.js';
-import { DatasetPicker, scaffold } from './common.js';
+import { DatasetPicker, reattachRunning, scaffold } from './common.js';
 
 export const CALIBRATION_OPTIONS = {
   params: { type: 'strs', default: [] },
@@ -112,6 +112,7 @@ export function mountCalibrationView(root, ctx) {
   }
 
   renderResult();
+  let reattachTried = false;
   const availability = () => { if (ctx.jobKindMissing('calibration')) v.unavailable('Calibration (job kind "calibration")'); };
   return {
     availability,
@@ -119,6 +120,9 @@ export function mountCalibrationView(root, ctx) {
       renderChooser();
       picker.refresh().then(renderTargets);
       availability();
+      // the starting values of the identified parameters are the panel's: every parameter is used
+      v.setOperatingPoint(o.params.length ? `Identifies ${o.params.join(', ')} from the panel's values as the start; every other parameter from the panel.` : '');
+      if (!reattachTried && o.params.length && o.targets.length) { reattachTried = true; reattachRunning(ctx, 'calibration', calibrationRequest(ctx.model(), ctx.preset(), o), start); }
     },
     modelChanged(active, presetChanged) { if (presetChanged) { v.setOpt('params', []); result = null; renderResult(); } if (active) renderChooser(); },
   };

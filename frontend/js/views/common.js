@@ -1,7 +1,8 @@
 // What every analysis view shares: layout scaffold, recompute with debounce and cancellation of superseded
 // requests, the unavailable state, and the measured-data picker with upload.
 
-import { isAbort, RequestSlot } from '../api.js';
+import { FINAL, isAbort, RequestSlot } from '../api.js';
+import { installJobMemory, rememberedJobs, submissionKey } from '../history.js';
 import { MessageBox, selectField, setFieldError, setOverlayProvider, showApiError, unavailableBanner } from '../components.js';
 import { clear, h, nextId } from '../dom.js';
 import { addPin, comparisonElement, makePin, onPinsChange, overlayTraces, pinnableTraces, pinsOf, removePin, updatePin } from '../pins.js';
@@ -163,7 +164,9 @@ export class DatasetPicker {
       h('label.field-label', { for: fid }, 'upload a CSV'),
       h('div.upload-row', {}, this.file, this.kind, this.delim, this.decimal, h('label.check', {}, this.unitRow, ' unit row'), this.uploadBtn),
       this.roles, this.uploadErr);
-    this.el = h('div.dataset-picker', {}, this.field, this.testField, this.uploadWrap);
+    // the data endpoint thins a long dataset to maxRows evenly spaced rows: the view says so
+    this.thinned = h('p.field-warn.ds-thinned', { hidden: true, role: 'status' });
+    this.el = h('div.dataset-picker', {}, this.field, this.testField, this.thinned, this.uploadWrap);
     // the top bar's Datasets panel uploaded, renamed or deleted one: the list follows, and a deleted
     // choice clears its overlay
     globalThis.document?.addEventListener(DATASETS_CHANGED, async () => {
@@ -230,13 +233,14 @@ export class DatasetPicker {
   /** Load the chosen dataset's columns (once per dataset), offer its tests, and hand the chosen test on. */
   async load() {
     const d = this.current();
-    if (!d) { this.loaded = null; this.testField.hidden = true; this.onData(null); return; }
+    if (!d) { this.loaded = null; this.testField.hidden = true; this.showThinned(null); this.onData(null); return; }
     try {
       if (!this.loaded || this.loaded.id !== d.id) {
         const r = await this.ctx.api.datasetData(d.id, { maxRows: this.maxRows });
         if (this.selectedId !== d.id) return; // another dataset was chosen meanwhile
-        this.loaded = { id: d.id, data: r.columns };
+        this.loaded = { id: d.id, data: r.columns, rows: r.rows, total: r.total_rows };
       }
+      this.showThinned(this.loaded);
     } catch (err) {
       this.loaded = null;
       this.uploadErr.textContent = `could not read the dataset ${d.name}: ${err.message}`;
@@ -265,6 +269,13 @@ export class DatasetPicker {
   }
 
   emit() { if (this.onData) this.onData(this.chosen()); }
+
+  /** The warning under the picker when the overlay holds fewer rows than the dataset. */
+  showThinned(loaded) {
+    const cut = loaded && Number.isFinite(loaded.total) && Number.isFinite(loaded.rows) && loaded.total > loaded.rows;
+    this.thinned.hidden = !cut;
+    this.thinned.textContent = cut ? `Thinned for display: ${loaded.rows.toLocaleString('en')} of ${loaded.total.toLocaleString('en')} rows, evenly spaced (about one row in ${formatNumber(loaded.total / loaded.rows, 3)}); peaks between them may not show.` : '';
+  }
 
   async upload() {
     const f = this.file.files && this.file.files[0];
@@ -309,6 +320,35 @@ export function parametersIn(ctx, groups) {
 export function speedsText(rpmList) {
   const c = preferredUnit('rpm');
   return `${rpmList.map((v) => formatNumber(v * c.factor, 4)).join(', ')} ${c.unit}`;
+}
+
+/**
+ * Parameters that only set the model's applied torques and its speed: the 'excitation' and 'engine'
+ * groups, and the gains of a vehicle-side speed controller (driveline-4cyl's brake, kp_brake/ki_brake,
+ * is a SpeedControl torque, models/presets/driveline.py). An analysis that replaces every torque and
+ * the speed of the model (the observer's launch, analyses/observer.py launch_demo) cannot depend on them.
+ */
+export function appliedLoadParameters(ctx) {
+  const names = parametersIn(ctx, ['excitation', 'engine']);
+  for (const q of (ctx.preset() ? ctx.preset().parameters : [])) if (q.name === 'kp_brake' || q.name === 'ki_brake') names.add(q.name);
+  return names;
+}
+
+/**
+ * After a reload: if this browser submitted `kind` with exactly this body and the server still runs it,
+ * call start() — the job memory (history.js installJobMemory) then follows that job instead of posting a
+ * new one, so progress and then the result appear without pressing Run. Resolves true if it reattached.
+ */
+export async function reattachRunning(ctx, kind, body, start) {
+  // the memory must wrap the client before start() submits (idempotent; worktools.js installs it too)
+  installJobMemory(ctx.api);
+  const key = submissionKey(kind, body);
+  for (const r of rememberedJobs().filter((x) => x.key === key).reverse()) {
+    let rec = null;
+    try { rec = await ctx.api.job(r.id); } catch { rec = null; }
+    if (rec && !FINAL.has(rec.status)) { start(); return true; }
+  }
+  return false;
 }
 
 export function ignoreAbort(err) { if (!isAbort(err)) throw err; }

@@ -6,9 +6,33 @@ import { JobRunner, numberField, PlotPanel, selectField } from '../components.js
 import { exportName } from '../csv.js';
 import { clear, h } from '../dom.js';
 import { engineStartFigure, engineStartRequest, engineStartSummary } from '../figures/engineStart.js';
-import { scaffold } from './common.js';
+import { formatNumber } from '../units.js';
+import { parametersIn, reattachRunning, scaffold, speedsText } from './common.js';
 
 export const START_PRESETS = ['arc-spring-5-mass', 'driveline-4cyl'];
+
+/**
+ * driveline-4cyl parameters the start/stop model does not contain (analyses/engine_start.py start_model):
+ * with the gearbox in neutral it keeps primary, secondary, absorber, clutch and input gear — the gear
+ * mesh, final drive, driveshafts and rig (with their inertias, lashes and the brake's speed control) go;
+ * the engine is rebuilt as a starting engine, so throttle, misfire and the IMEP factors of the preset
+ * give way to the view's misfire and fuel settings (full_load_imep and engine_friction stay in).
+ */
+const DRIVELINE_NOT_IN_START = ['throttle', 'misfire', 'imep_factor_1', 'imep_factor_2', 'imep_factor_3', 'imep_factor_4',
+  'ratio_gear', 'k_mesh', 'lash_gear', 'J_output', 'ratio_final', 'k_final', 'lash_final', 'sharpness', 'J_ring',
+  'k_ds_left', 'k_ds_right', 'c_shaft', 'J_rig', 'kp_brake', 'ki_brake'];
+
+/**
+ * Parameters an engine start/stop of `preset` cannot depend on: the model runs from rest (speed 0) with
+ * the starting engine as its only torque (start_model: speed=0.0, the preset's torques dropped), so the
+ * 'excitation' group goes for every preset, and for driveline-4cyl the parts left out in neutral.
+ */
+export function startIgnores(preset) {
+  if (!preset || !START_PRESETS.includes(preset.name)) return new Set();
+  const names = new Set(preset.parameters.filter((q) => q.group === 'excitation').map((q) => q.name));
+  if (preset.name === 'driveline-4cyl') for (const n of DRIVELINE_NOT_IN_START) if (preset.parameters.some((q) => q.name === n)) names.add(n);
+  return names;
+}
 
 export const START_OPTIONS = {
   case: { type: 'str', default: 'start' },
@@ -26,7 +50,11 @@ export function mountEngineStartView(root, ctx) {
   const job = new JobRunner(ctx.api, { label: 'engine start' });
   const summary = h('ul.stats.start-summary', { 'aria-live': 'polite' });
   const note = h('p.muted.start-note');
-  const set = (k) => (x) => v.setOpt(k, x);
+  const set = (k) => (x) => { v.setOpt(k, x); operatingPoint(); };
+  const operatingPoint = () => v.setOperatingPoint(o.case === 'stop'
+    ? `Engine stop: fuel cut at ${speedsText([o.idle])} idle, coasting to rest, gearbox in neutral (this view's case): the panel's speed and applied torques are not used.`
+    : `Engine start from rest: starter ${formatNumber(o.starter, 4)} N·m, firing up to ${speedsText([o.idle])} idle, gearbox in neutral (this view's case): the panel's speed and applied torques are not used.`);
+  operatingPoint();
   const runBtn = h('button.btn.btn-primary', { type: 'button', onclick: () => start() }, 'Run');
   v.controls.append(
     selectField({ label: 'case', field: 'case', value: o.case, choices: [['start', 'start: cranking → idle'], ['stop', 'stop: fuel cut → rest']], onChange: set('case') }),
@@ -62,5 +90,15 @@ export function mountEngineStartView(root, ctx) {
   }
   plot.render(engineStartFigure(null));
   const availability = () => { supported(); if (ctx.jobKindMissing('engine-start')) v.unavailable('Engine start and stop (job kind "engine-start")'); };
-  return { availability, activate: availability, modelChanged: () => supported() };
+  let reattachTried = false;
+  return {
+    availability,
+    activate() {
+      availability();
+      operatingPoint();
+      if (!reattachTried && supported()) { reattachTried = true; reattachRunning(ctx, 'engine-start', engineStartRequest(ctx.model(), o), start); }
+    },
+    modelChanged: () => supported(),
+    ignores: () => startIgnores(ctx.preset()),
+  };
 }

@@ -6,7 +6,7 @@ import { exportName } from '../csv.js';
 import { h } from '../dom.js';
 import { normalizeObserver, observerFigure, rmsError } from '../figures/compare.js';
 import { formatNumber } from '../units.js';
-import { scaffold } from './common.js';
+import { appliedLoadParameters, reattachRunning, scaffold, speedsText } from './common.js';
 
 export const OBSERVER_OPTIONS = {
   from: { type: 'num', default: 900 },
@@ -27,7 +27,11 @@ export function mountObserverView(root, ctx) {
   const table = new DataTable({ caption: 'Clutch-torque error by speed band', exportName: () => exportName('observer-error', ctx.presetName(), '').replace(/\.$/, '') });
   const job = new JobRunner(ctx.api, { label: 'observer' });
   const summary = h('div.stats', { 'aria-live': 'polite' });
-  const set = (k) => (x) => v.setOpt(k, x);
+  const set = (k) => (x) => { v.setOpt(k, x); operatingPoint(); };
+  // launch_demo (analyses/observer.py) replaces the model's torques, prescribed motions and speed by the
+  // launch: the speed ramp from/to, the engine torque with its 2nd order and the clutch load
+  const operatingPoint = () => v.setOperatingPoint(`Engine launch ${speedsText([o.from, o.to]).replace(', ', ' → ')} in ${formatNumber(o.duration, 3)} s at ${formatNumber(o.torque, 4)} N·m mean engine torque (this view's): the panel's speed, applied torques and engine parameters are not used — the launch replaces them.`);
+  operatingPoint();
   v.controls.append(
     numberField({ label: 'launch from', unit: 'rpm', field: 'from_rpm', value: o.from, min: 0, onChange: set('from') }),
     numberField({ label: 'to', unit: 'rpm', field: 'to_rpm', value: o.to, min: 1, onChange: set('to') }),
@@ -54,5 +58,16 @@ export function mountObserverView(root, ctx) {
   }
   plot.render(observerFigure(null));
   const availability = () => { if (ctx.jobKindMissing('observer')) v.unavailable('The torque observer (job kind "observer")'); };
-  return { availability, activate: availability, modelChanged() {} };
+  let reattachTried = false;
+  return {
+    availability,
+    activate() {
+      availability();
+      operatingPoint();
+      // after a reload: a launch of this case still running on the server is followed again
+      if (!reattachTried) { reattachTried = true; reattachRunning(ctx, 'observer', observerRequest(ctx.model(), o), start); }
+    },
+    modelChanged() {},
+    ignores: () => appliedLoadParameters(ctx),
+  };
 }

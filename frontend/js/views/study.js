@@ -10,7 +10,7 @@ import {
   studyRequest, studyResponseFigure, studyRows, studyRuns, TABLE_2_FACTORS, TABLE_2_PRESET,
 } from '../figures/study.js';
 import { formatNumber } from '../units.js';
-import { scaffold } from './common.js';
+import { appliedLoadParameters, reattachRunning, scaffold, speedsText } from './common.js';
 
 export const STUDY_OPTIONS = {
   design: { type: 'str', default: 'table-2' },
@@ -34,6 +34,30 @@ export function studyOptions(o) {
   for (const s of o.gens) { const i = s.indexOf('='); if (i > 0) generators[s.slice(0, i)] = s.slice(i + 1); }
   const speed = o.speed === '' ? null : Number(o.speed);
   return { ...o, levels, generators, speed: Number.isFinite(speed) ? speed : null };
+}
+
+/**
+ * 003 Table 2's design sets these driveline-4cyl parameters over the model's values in every run
+ * (calibration/driveline.py factorial_mode_study: speed, throttle for the static load, stiff_scale = 1,
+ * and the factors — k_input and the driveshafts relative to the preset's nominal, not the panel's).
+ */
+export const TABLE_2_SETS = ['speed', 'throttle', 'stiff_scale', 'k1_arc', 'k2_arc', 'k_input', 'k_ds_left', 'k_ds_right', 'J_rig'];
+
+/**
+ * Parameters of the panel a study cannot depend on: the factors of a factorial or grid design (each run
+ * sets them, {…model, …run}, operations.py run_parameter_study; one at a time has the model's values as
+ * its nominal run, calibration/design.py one_at_a_time); with a speed given, the model's speed (modes: Model.with_speed);
+ * for the rig-loop response the applied torques and speed (the torsion rig removes them); for Table 2
+ * what the design sets, or every parameter when it runs on driveline-4cyl's preset values instead.
+ * `names` are the preset's parameter names, `loadParams` those only feeding torques and speed.
+ */
+export function studyIgnores(o, presetName, names, loadParams) {
+  if (o.design === 'table-2') return new Set(presetName === TABLE_2_PRESET ? TABLE_2_SETS.filter((n) => names.includes(n)) : names);
+  // one at a time starts from the nominal run at the model's values: its factors are used there
+  const out = new Set(o.design === 'one-at-a-time' ? [] : o.params.filter((n) => names.includes(n)));
+  if (o.response === 'hysteresis') for (const n of loadParams) out.add(n);
+  else if (o.speed !== '' && o.speed !== null && o.speed !== undefined && names.includes('speed')) out.add('speed');
+  return out;
 }
 
 /** Parse "k_4a=AB, J_rig=ABC" -> {k_4a: 'AB', J_rig: 'ABC'}, or an Error with the rule. */
@@ -71,8 +95,20 @@ export function mountStudyView(root, ctx) {
   const summary = h('div.stats.study-summary');
   let study = null;
 
-  const set = (k, after = () => {}) => (x) => { v.setOpt(k, x); after(); };
-  const design = selectField({ label: 'design', field: 'design', value: o.design, choices: STUDY_DESIGNS, onChange: (x) => { v.setOpt('design', x); resetLevels(); layoutFields(); } });
+  const set = (k, after = () => {}) => (x) => { v.setOpt(k, x); after(); relevance(); };
+  const ignores = () => studyIgnores(o, ctx.presetName(), (ctx.preset()?.parameters || []).map((q) => q.name), appliedLoadParameters(ctx));
+  // the marks in the panel follow the design (factors chosen, response, speed)
+  const relevance = () => {
+    const t2 = o.design === 'table-2';
+    const sp = o.speed === '' ? null : Number(o.speed);
+    const at = t2 ? `at ${speedsText([sp ?? 1000])} and ${formatNumber(o.staticLoad, 4)} N·m static load (003 Table 2)`
+      : o.response === 'hysteresis' ? `on the torsion rig at ${speedsText([sp ?? 0])}`
+        : sp === null ? `at the panel's speed${ctx.value('speed') !== undefined ? ` (${speedsText([ctx.value('speed')])})` : ''}` : `at ${speedsText([sp])} (this view's speed)`;
+    const n = ignores().size;
+    v.setOperatingPoint(`Study ${at}; ${n ? `${n} parameter${n === 1 ? '' : 's'} of the panel set by the design, not used` : 'every parameter from the panel'}.`);
+    ctx.refreshRelevance && ctx.refreshRelevance();
+  };
+  const design = selectField({ label: 'design', field: 'design', value: o.design, choices: STUDY_DESIGNS, onChange: (x) => { v.setOpt('design', x); resetLevels(); layoutFields(); relevance(); } });
   const designNote = h('div.field-help.design-note');
   design.append(designNote);
   const chooser = h('div.param-chooser.field', { dataset: { field: 'factors' } }, h('span.field-label', { text: 'factors (parameters varied)' }), h('div.chooser-list'), h('div.field-error'));
@@ -81,7 +117,7 @@ export function mountStudyView(root, ctx) {
     h('ul.compact', {}, TABLE_2_FACTORS.map((f) => h('li', {}, h('strong', { text: `${f.letter} ` }), `${f.name}: ${formatNumber(f.low, 3)} / ${formatNumber(f.high, 3)} ${f.unit} (sets ${f.sets})`))));
   const gens = optionField({ label: 'generators', field: 'generators', value: o.gens.join(', '), help: 'optional: factor=WORD of base letters, e.g. k_4a=AB (fewer runs)', parse: parseGenerators,
     onChange: (g) => { v.setOpt('gens', Object.entries(g).map(([k, w]) => `${k}=${w}`)); layoutFields(); } });
-  const response = selectField({ label: 'response', field: 'response', value: o.response, choices: [['modes', 'natural frequencies (linearised)'], ['hysteresis', 'rig loop: k_dyn, lag, energy']], onChange: (x) => { v.setOpt('response', x); layoutFields(); } });
+  const response = selectField({ label: 'response', field: 'response', value: o.response, choices: [['modes', 'natural frequencies (linearised)'], ['hysteresis', 'rig loop: k_dyn, lag, energy']], onChange: (x) => { v.setOpt('response', x); layoutFields(); relevance(); } });
   const speed = optionField({ label: 'speed', unit: 'rpm', field: 'speed_rpm', value: o.speed, type: 'number', help: 'empty: the preset\'s (rig loop: 0)', attrs: { min: 0, step: 'any' },
     parse: (s) => { if (s.trim() === '') return ''; const x = Number(s); if (!Number.isFinite(x) || x < 0) throw new Error('needs a speed ≥ 0 or nothing'); return String(x); }, onChange: set('speed') });
   const nModes = numberField({ label: 'modes', field: 'n_modes', value: o.nModes, min: 1, max: 20, step: 1, onChange: set('nModes') });
@@ -140,6 +176,7 @@ export function mountStudyView(root, ctx) {
         v.setOpt('levels', params.map((n) => levelSpec(n, lv[n] || defaultLevels(meta(n), o.design))));
         setFieldError(chooser, '');
         layoutFields();
+        relevance();
       });
       list.append(h('label.check', { title: q.description || '' }, cb, ` ${q.name} `, h('span.muted', { text: `${formatNumber(q.low, 3)}…${formatNumber(q.high, 3)} ${q.unit}` })));
     }
@@ -212,12 +249,21 @@ export function mountStudyView(root, ctx) {
 
   render();
   const availability = () => { if (ctx.jobKindMissing('parameter-study')) v.unavailable('Parameter studies (job kind "parameter-study")'); };
+  let reattachTried = false;
   return {
     availability,
-    activate() { renderChooser(); layoutFields(); availability(); },
+    activate() {
+      renderChooser(); layoutFields(); availability(); relevance();
+      if (!reattachTried && (isTable2() || o.params.length)) {
+        reattachTried = true;
+        const model = isTable2() && ctx.presetName() !== TABLE_2_PRESET ? { preset: TABLE_2_PRESET, parameters: {} } : ctx.model();
+        reattachRunning(ctx, 'parameter-study', studyRequest(model, studyOptions(o)), start);
+      }
+    },
     modelChanged(active, presetChanged) {
       if (presetChanged) { v.setOpt('params', []); v.setOpt('levels', []); v.setOpt('gens', []); gens.input.value = ''; }
-      if (active) { renderChooser(); layoutFields(); }
+      if (active) { renderChooser(); layoutFields(); relevance(); }
     },
+    ignores,
   };
 }

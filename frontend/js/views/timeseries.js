@@ -7,7 +7,7 @@ import { exportName } from '../csv.js';
 import { clear, h } from '../dom.js';
 import { relativeName, requiredSignals, signalChoices, timeFigure } from '../figures/timeseries.js';
 import { canonicalUnit, displayUnit, signalLabel } from '../units.js';
-import { DatasetPicker, debouncedCompute, scaffold } from './common.js';
+import { DatasetPicker, debouncedCompute, reattachRunning, scaffold, speedsText } from './common.js';
 import { columnIn, engineeringUnit, roleColumn } from '../datasetPicker.js';
 
 export const TIME_OPTIONS = {
@@ -167,11 +167,18 @@ export function mountTimeView(root, ctx) {
 
   function draw() { plot.render(timeFigure(sim, selection(), { measured })); }
 
+  // the simulation is the model as the panel sets it: its speed, torques and loads; nothing is replaced
+  function operatingPoint() {
+    const sp = ctx.value('speed');
+    v.setOperatingPoint(`Simulation of the model as the panel sets it${Number.isFinite(sp) ? `, at the panel's speed ${speedsText([sp])}` : ''}, with its own torques and loads: every parameter is used.`);
+  }
+
   function body() {
     return { model: ctx.model(), duration_s: o.duration, output_step_s: o.step, signals: requiredSignals(selection()), method: o.method };
   }
 
   async function compute() {
+    operatingPoint();
     if (updateMode()) return; // long runs start from the Run button only
     plot.setBusy(true);
     try {
@@ -212,8 +219,12 @@ export function mountTimeView(root, ctx) {
   updateMode();
   renderPicker();
   draw();
+  let reattachTried = false;
   return {
     activate() {
+      operatingPoint();
+      // after a reload: a long run of this case still running on the server is followed again
+      if (!reattachTried && updateMode()) { reattachTried = true; reattachRunning(ctx, 'simulate', body(), () => start(true)); }
       loadInfo();
       measuredPicker.refresh().then(() => { if (o.dataset && !measuredPicker.chosen()) measuredPicker.load(); });
       if (stale) start(false);
@@ -221,6 +232,7 @@ export function mountTimeView(root, ctx) {
     },
     modelChanged(active, presetChanged) {
       stale = true;
+      if (active) operatingPoint();
       if (presetChanged) { v.setOpt('signals', []); infoFor = null; sim = null; if (active) loadInfo(); }
       if (active) start(false);
     },
