@@ -753,7 +753,16 @@ def diagnose_order_tracks(
     max_steps: effects named at most (one per step); executor: concurrent.futures executor for the
     core evaluations (at most its workers in parallel)."""
     from ..errors import Cancelled
-    from .workflow import DiagnosisReport, _is_cancelled, own_evidence, significance, threshold, verdict_for
+    from .workflow import (
+        DiagnosisReport,
+        decide,
+        is_cancelled,
+        own_evidence,
+        ranking_entry,
+        step_record,
+        threshold,
+        verdict_for,
+    )
 
     if not model:
         raise ParameterError("model", "order tracks are diagnosed against a preset: give --model (e.g. driveline-4cyl)")
@@ -774,7 +783,7 @@ def diagnose_order_tracks(
     sig = data.sigma
 
     def check():
-        if _is_cancelled(cancel):
+        if is_cancelled(cancel):
             raise Cancelled("diagnosis cancelled")
 
     batch = _Batch(om, executor, check, say)
@@ -802,7 +811,7 @@ def diagnose_order_tracks(
         keys=tuple(calibrate),
         executor=executor,
         batch=batch,
-        cancel=(lambda: _is_cancelled(cancel)) if cancel is not None else None,
+        cancel=(lambda: is_cancelled(cancel)) if cancel is not None else None,
     )
     A0, twist = om.amplitudes((), {}, base=cal.values, with_means=True)
     check()
@@ -1002,28 +1011,24 @@ def diagnose_order_tracks(
             return surf["S"](v[surf["key"]]) + shift(v, surf["ref"], surf.get("J"))
 
         pred = cv_of(fold)
-        chi = chi2(pred)
         g, g_rows = gap_of(np.exp(pred))
-        p_extra = len(EFFECTS[surf["c"]].params)
-        sgn = significance(cur["chi2_cv"], chi, n)
-        return dict(
-            name=surf["c"],
-            fixed=surf["fixed"],
+        entry = ranking_entry(
+            surf["c"],
+            chi2_cv=chi2(pred),
+            current_chi2_cv=cur["chi2_cv"],
+            N=n,
+            added_parameters=len(EFFECTS[surf["c"]].params),
             gap=g,
-            gap_cv=g,
-            chi2_cv=chi,
-            reduced_chi2=chi / n,
-            added_parameters=p_extra,
-            score=chi + math.log(n) * p_extra,
-            significance=sgn,
-            threshold=threshold(n, p_extra),
-            significant=bool(sgn > threshold(n, p_extra)),
+        )
+        entry.update(
+            fixed=surf["fixed"],
             surface=surf["kind"],
             fold_values={surf["key"]: fold_values},
             _surf=surf,
             _pred=pred,
             _rows=g_rows,
         )
+        return entry
 
     def judge(entry, family, cur, tw_range):
         fit = named_fit(entry["_surf"], family, cur)
@@ -1055,7 +1060,7 @@ def diagnose_order_tracks(
         jobs = [node_job(cw, c, fixed, key, x) for x in nodes]
         centre = node_job(cw, c, fixed, key, x_hat)
         jobs += [(centre[0], centre[1], {**base_w, kk: base_w[kk] + steps_[kk]}) for kk in cal.keys]
-        outs = batch.run(jobs, label="recentring the named effect's surface")
+        outs = batch.run(jobs, label="recentring a candidate's surface")
         ys, A_c = outs[:3], outs[1]
         J = (
             np.column_stack([(np.log(o) - np.log(A_c)) / steps_[kk] for kk, o in zip(cal.keys, outs[3:])])
@@ -1066,14 +1071,15 @@ def diagnose_order_tracks(
         family = [s2 if s_["c"] == c and s_["fixed"] == fixed else s_ for s_ in surfaces if s_["c"] == c]
         entry = judge(cv_entry(s2, cur), family, cur, tw_range)
         entry["_root"] = win["_root"]
-        return entry if entry["significant"] and entry["own_evidence"] else None
+        return entry
 
     def polish(win, surfaces, cur, tw_range, passes=3):
-        """Recentre the winner's surface on its optimum until its damping stops moving (the first
-        surfaces carry the damping through the baseline's Jacobian, which a large damping change —
-        the shipped example's stage moves c_dmf 4.6 → 3.1 — makes inaccurate, and one pass can move
-        it far again): at most `passes` passes, stopping when every damping value moved by less than
-        2 % of its refit box; the last entry that passes both rules is kept (else the first stands)."""
+        """Recentre a candidate's surface on its optimum until its damping stops moving (the first
+        surfaces carry the damping through the Jacobian of the model they were built on, which a large
+        damping change makes inaccurate — the shipped example's stage moves c_dmf 4.6 → 3.1, a second
+        effect on top of a stage moves T_hyst back by ~5 N·m — and one pass can move it far again): at
+        most `passes` passes, stopping when every damping value moved by less than 2 % of its refit
+        box. The last pass is kept, whatever it says: it is the most accurate surrogate."""
         if win["_surf"]["kind"] != "core":
             return win
         win["_root"] = win
@@ -1108,22 +1114,24 @@ def diagnose_order_tracks(
 
     def rank(surfaces, cur, tw_range):
         """Cross-validate every surface, one entry per effect (its best design), own evidence for each;
-        the winner's surface recentred → (ranked entries, winner or None, rejected)."""
+        every candidate that could be named recentred before the decision → (ranked entries, winner or
+        None, rejected)."""
         entries = sorted((cv_entry(surf, cur) for surf in surfaces), key=lambda r: r["score"])
         seen, ranked = set(), []
         for r in entries:
             if r["name"] not in seen:
                 seen.add(r["name"])
                 ranked.append(judge(r, [s_ for s_ in surfaces if s_["c"] == r["name"]], cur, tw_range))
-        rejected = [
-            dict(name=r["name"], reason=r["own_evidence_reason"])
-            for r in ranked
-            if r["significant"] and not r["own_evidence"]
-        ]
-        winner = next((r for r in ranked if r["significant"] and r["own_evidence"]), None)
-        if winner is not None:
-            i = ranked.index(winner)
-            winner = ranked[i] = polish(winner, surfaces, cur, tw_range)
+        # a candidate's significance is decided on its recentred surface: on the surface it was first
+        # built on, its damping refit is linear about the current model's damping, which is where the
+        # current model put it — without the candidate — and a second effect is exactly the case where
+        # the damping must move back far (T_hyst took up the missing friction's level)
+        for i, r in enumerate(ranked):
+            if r["_surf"]["kind"] == "core" and r["significance"] >= 0.5 * r["threshold"]:
+                ranked[i] = polish(r, surfaces, cur, tw_range)
+        ranked.sort(key=lambda r: r["score"])
+        # every entry was judged on its own evidence above (the report shows it for each)
+        winner, rejected = decide(ranked, n, lambda r: (r["own_evidence"], r["own_evidence_reason"]), check_all=True)
         return ranked, winner, rejected
 
     def named_fit(surf, family, cur):
@@ -1253,21 +1261,19 @@ def diagnose_order_tracks(
             )
         check()
         ranked, winner, rejected = rank(surfaces, cur, tw_range)
-        public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in ranked]
-        if first_ranking is None:
-            first_ranking = public
-        st = dict(
-            step=step + 1,
+        st = step_record(
+            step + 1,
             model=[model] + [f"calibrated {kk}" for kk in cal.keys] + list(cur["effects"]),
-            gap_cv=cur["gap_cv"],
-            chi2_cv=cur["chi2_cv"],
-            reduced_chi2=cur["chi2_cv"] / n,
+            current=cur,
+            N=n,
             localisation=loc if step == 0 else _localise(data, np.exp(cur["lnA"]), cur["twist"]),
-            ranking=public,
+            ranking=ranked,
             skipped=not_ranked_s,
             rejected=rejected,
-            named=winner["name"] if winner else "none",
+            winner=winner,
         )
+        if first_ranking is None:
+            first_ranking = st["ranking"]
         if step > 0:
             st["screened"] = screened
         if step == 0:

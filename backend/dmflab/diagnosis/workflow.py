@@ -106,7 +106,9 @@ for _e in (SPRING, *EFFECTS.values(), FRICTION, NUISANCE):
         UNITS[f"{_e.name}.{_p.name}"] = _p.unit
 
 
-def _is_cancelled(cancel) -> bool:
+def is_cancelled(cancel) -> bool:
+    """Has the caller asked to stop? cancel: None, a callable returning a truth value, or an event
+    (anything with is_set())."""
     if cancel is None:
         return False
     if callable(cancel):
@@ -121,6 +123,96 @@ def threshold(N: int, p: int) -> float:
 
 def significance(cur_chi2: float, cand_chi2: float, N: int) -> float:
     return (cur_chi2 - cand_chi2) / max(1.0, cand_chi2 / N)
+
+
+def ranking_entry(
+    name: str, *, chi2_cv: float, current_chi2_cv: float, N: int, added_parameters: int, gap: float
+) -> dict:
+    """One candidate's line in a step's ranking (step c–d): its held-out χ², the BIC-like score
+    χ²_cv + ln(N)·p and the significance of its χ² drop against threshold(N, p) (module docstring).
+    own_evidence / own_evidence_reason are filled in by decide()."""
+    sig = significance(current_chi2_cv, chi2_cv, N)
+    thr = threshold(N, added_parameters)
+    return dict(
+        name=name,
+        gap=gap,
+        gap_cv=gap,
+        chi2_cv=chi2_cv,
+        reduced_chi2=chi2_cv / N,
+        added_parameters=added_parameters,
+        score=chi2_cv + math.log(N) * added_parameters,
+        significance=sig,
+        threshold=thr,
+        significant=bool(sig > thr),
+        own_evidence=False,
+        own_evidence_reason="",
+    )
+
+
+def decide(ranking: list, N: int, own, *, check_all: bool = False, n_params=None):
+    """Step (d) on a ranking sorted by score (entries of ranking_entry): the best-scoring candidate
+    that is significant — over the simpler candidate it contains as well (NESTS) — and passes
+    own(entry) → (ok, reason) is the winner. check_all: judge every candidate's own evidence (the
+    order-track report shows it for each); else only until the winner is found. n_params(entry): its
+    parameter count, for the nested comparison (default: added_parameters).
+    Fills in own_evidence / own_evidence_reason; returns (winner or None, rejected [{name, reason}]):
+    the significant candidates that failed their own evidence."""
+    count = n_params or (lambda r: r["added_parameters"])
+    by_name = {r["name"]: r for r in ranking}
+    nested = set()
+    for r in ranking:
+        simple = by_name.get(NESTS.get(r["name"], ""))
+        if r["significant"] and simple is not None and simple["significant"]:
+            dp = max(1, count(r) - count(simple))
+            over = significance(simple["chi2_cv"], r["chi2_cv"], N)
+            if not over > threshold(N, dp):
+                r["significant"] = False
+                nested.add(r["name"])
+                r["own_evidence_reason"] = (
+                    f"contains {simple['name']} and does not improve on it significantly "
+                    f"(χ² drop {over:.0f} against a threshold of {threshold(N, dp):.0f})"
+                )
+    winner, rejected = None, []
+    for r in ranking:
+        if r["name"] in nested:
+            continue
+        if not check_all and not r["significant"]:
+            r["own_evidence_reason"] = (
+                f"not significant: held-out χ² drop {r['significance']:.0f} against a threshold of {r['threshold']:.0f}"
+            )
+            continue
+        if not check_all and winner is not None:
+            r["own_evidence_reason"] = "not checked: a better-scoring candidate was named"
+            continue
+        ok, why = own(r)
+        r["own_evidence"], r["own_evidence_reason"] = bool(ok), why
+        if not r["significant"]:
+            continue
+        if not ok:
+            rejected.append(dict(name=r["name"], reason=why))
+        elif winner is None:
+            winner = r
+    return winner, rejected
+
+
+def step_record(
+    step: int, *, model: list, current: dict, N: int, localisation, ranking: list, skipped: list, rejected, winner
+) -> dict:
+    """A step of the report: the current model, its held-out figures (current: {gap_cv, chi2_cv}),
+    where it misfits, the ranking (private keys starting with '_' left out), what was skipped and
+    rejected, and the effect named ("none")."""
+    return dict(
+        step=step,
+        model=list(model),
+        gap_cv=current["gap_cv"],
+        chi2_cv=current["chi2_cv"],
+        reduced_chi2=current["chi2_cv"] / N,
+        localisation=localisation,
+        ranking=[{k: v for k, v in r.items() if not k.startswith("_")} for r in ranking],
+        skipped=skipped,
+        rejected=rejected,
+        named=winner["name"] if winner else "none",
+    )
 
 
 #: the value at which each effect vanishes, per defining parameter: an effect is
@@ -396,7 +488,7 @@ def run_workflow(
     keys = prob.keys
 
     def check():
-        if _is_cancelled(cancel):
+        if is_cancelled(cancel):
             raise Cancelled("diagnosis cancelled")
 
     current = baseline
@@ -436,82 +528,48 @@ def run_workflow(
                 )
         ranking = []
         for c, cv in zip(todo, results):
-            p_extra = cv.n_params - cv_cur.n_params
-            sig = significance(cv_cur.chi2, cv.chi2, N)
-            ranking.append(
-                dict(
-                    name=c,
-                    gap=cv.gap,
-                    gap_cv=cv.gap,
-                    chi2_cv=cv.chi2,
-                    reduced_chi2=cv.chi2 / N,
-                    added_parameters=p_extra,
-                    score=cv.chi2 + math.log(N) * p_extra,
-                    significance=sig,
-                    threshold=threshold(N, p_extra),
-                    significant=bool(sig > threshold(N, p_extra)),
-                    own_evidence=False,
-                    own_evidence_reason="",
-                    _cv=cv,
-                )
+            r = ranking_entry(
+                c,
+                chi2_cv=cv.chi2,
+                current_chi2_cv=cv_cur.chi2,
+                N=N,
+                added_parameters=cv.n_params - cv_cur.n_params,
+                gap=cv.gap,
             )
+            r["_cv"] = cv
+            ranking.append(r)
         ranking.sort(key=lambda r: r["score"])
-        by_name = {r["name"]: r for r in ranking}
-        # nested candidates: the richer one must be significant over the simpler one as well
-        for r in ranking:
-            simple = by_name.get(NESTS.get(r["name"], ""))
-            if r["significant"] and simple is not None and simple["significant"]:
-                dp = max(1, r["_cv"].n_params - simple["_cv"].n_params)
-                over = significance(simple["chi2_cv"], r["chi2_cv"], N)
-                if not over > threshold(N, dp):
-                    r["significant"] = False
-                    r["own_evidence_reason"] = (
-                        f"contains {simple['name']} and does not improve on it significantly "
-                        f"(χ² drop {over:.0f} against a threshold of {threshold(N, dp):.0f})"
-                    )
-        winner, rejected, fitted = None, [], None
-        for r in ranking:
-            if not r["significant"]:
-                if not r["own_evidence_reason"]:
-                    r["own_evidence_reason"] = (
-                        f"not significant: held-out χ² drop {r['significance']:.0f} against a "
-                        f"threshold of {r['threshold']:.0f}"
-                    )
-                continue
-            if winner is not None:
-                r["own_evidence_reason"] = "not checked: a better-scoring candidate was named"
-                continue
+        fitted = {}
+
+        def own(r, current=current, fitted=fitted):
             check()
-            name = r["name"]
-            new_effects = with_effect(current, name)
+            new_effects = with_effect(current, r["name"])
             vals = dict(r["_cv"].values)  # its fit to all data (cross_validate)
-            own_keys = [k for k in keys(new_effects) if k.startswith(name + ".")]
-            ok, why, _ = _check_own_evidence(prob, name, new_effects, vals, own_keys)
-            r["own_evidence"], r["own_evidence_reason"] = bool(ok), why
-            if ok:
-                winner, fitted = r, (new_effects, vals)
-            else:
-                rejected.append(dict(name=name, reason=why))
+            own_keys = [k for k in keys(new_effects) if k.startswith(r["name"] + ".")]
+            ok, why, _ = _check_own_evidence(prob, r["name"], new_effects, vals, own_keys)
+            fitted[r["name"]] = (new_effects, vals)
+            return ok, why
+
+        winner, rejected = decide(ranking, N, own, n_params=lambda r: r["_cv"].n_params)
         public_rank = [{k: v for k, v in r.items() if k != "_cv"} for r in ranking]
         if first_ranking is None:
             first_ranking = public_rank
-        st = dict(
-            step=step + 1,
+        st = step_record(
+            step + 1,
             model=["spring", *current],
-            gap_cv=cv_cur.gap,
-            chi2_cv=cv_cur.chi2,
-            reduced_chi2=cv_cur.chi2 / N,
+            current=dict(gap_cv=cv_cur.gap, chi2_cv=cv_cur.chi2),
+            N=N,
             localisation=loc,
-            ranking=public_rank,
+            ranking=ranking,
             skipped=skipped,
             rejected=rejected,
-            named=winner["name"] if winner else "none",
+            winner=winner,
         )
         if winner is None:
             steps.append(st)
             break
         name = winner["name"]
-        new_effects, new_values = fitted
+        new_effects, new_values = fitted[name]
         new_keys = [k for k in keys(new_effects) if k not in keys(current)]
         st["evidence"] = prob.evidence(name, current, cur_values, new_effects, new_values, loc)
         st["parameters"] = _intervals(prob, new_effects, new_values, new_keys)
