@@ -3,9 +3,9 @@
 import assert from 'node:assert/strict';
 import test from 'node:test';
 
-import { MODE_COLUMNS, modeLegend, modeRows, normalizeModes } from '../../frontend/js/figures/modes.js';
+import { ELEMENT_COLUMNS, elementAmplitudeRows, MODE_COLUMNS, modeLegend, modeRows, normalizeModes, steadyStateNote } from '../../frontend/js/figures/modes.js';
 import { normalizeCampbell, campbellFigure } from '../../frontend/js/figures/orders.js';
-import { frictionRequest, MODE_OPTIONS, modesRequest } from '../../frontend/js/views/modes.js';
+import { FRICTION_CHOICES, frictionRequest, MODE_OPTIONS, modesRequest } from '../../frontend/js/views/modes.js';
 import { campbellRequest, ORDER_OPTIONS } from '../../frontend/js/views/orders.js';
 
 const SERVER = {
@@ -59,4 +59,42 @@ test('Campbell: the modal-frequency grid is plotted and the axis says so', () =>
   assert.equal(c.crossings[0].frequency_Hz, 33.17);
   const fig = campbellFigure(c);
   assert.match(fig.layout.yaxis.title.text || fig.layout.yaxis.title, /modal frequency \|λ\|\/2π/);
+});
+
+const STEADY = {
+  ...SERVER, friction: 'equivalent', amplitudes_deg: { F1: 1e-7, F5: 3.18 },
+  steady_state: { speed_rpm: 1500, period_s: 0.02, measure: 'half-range', kind: 'periodic', converged: true, periods_integrated: 24.5,
+    elements: {
+      F1: { amplitude_deg: 1e-7, twist_deg: 30, half_range_deg: 0, first_harmonic_deg: 0, frequency_Hz: 50, mean_deg: 30, mid_deg: 30, capacity_Nm: 4, slip_speed_deg_per_s: 1, stuck: true },
+      F5: { amplitude_deg: 3.18, twist_deg: 120, half_range_deg: 3.18, first_harmonic_deg: 3.05, frequency_Hz: 50, mean_deg: 119, mid_deg: 120, capacity_Nm: 4, slip_speed_deg_per_s: 900, stuck: false },
+    } },
+};
+
+test('amplitude from the operating point: one friction choice, sent as equivalent + steady-state, in both views', () => {
+  assert.ok(FRICTION_CHOICES.some(([v, label]) => v === 'steady-state' && /operating point/.test(label)));
+  assert.deepEqual(frictionRequest({ friction: 'steady-state', amplitude: 5 }), { friction: 'equivalent', amplitude_source: 'steady-state' },
+    'no amplitude_deg: the server refuses both together');
+  const model = { preset: 'driveline-4cyl', parameters: { throttle: 0.2 } };
+  assert.deepEqual(modesRequest(model, { speed: 1200, friction: 'steady-state', amplitude: 10 }),
+    { model, speed_rpm: 1200, friction: 'equivalent', amplitude_source: 'steady-state' });
+  const body = campbellRequest(model, { nmin: 800, nmax: 3000, points: 24, orders: [2], friction: 'steady-state', amplitude: 10 });
+  assert.equal(body.amplitude_source, 'steady-state');
+  assert.equal(body.amplitude_deg, undefined);
+});
+
+test('per-element amplitude table: the amplitude used, its measures and the stuck state', () => {
+  const m = normalizeModes(STEADY);
+  const rows = elementAmplitudeRows(m);
+  assert.deepEqual(rows.map((r) => r.element), ['F1', 'F5']);
+  assert.equal(rows[1].amplitude_deg, 3.18);
+  assert.equal(rows[1].first_harmonic_deg, 3.05);
+  assert.match(rows[0].state, /stuck/);
+  assert.match(rows[1].state, /describing function/);
+  assert.deepEqual(Object.keys(rows[0]).sort(), ELEMENT_COLUMNS.map((c) => c.key).sort());
+  assert.match(steadyStateNote(m.steady_state), /half the peak-to-peak twist .* 1500 rpm — periodic/);
+  // given amplitudes: the table shows them as given; stuck/sliding: no table
+  const given = elementAmplitudeRows(normalizeModes({ ...SERVER, friction: 'equivalent', amplitudes_deg: { F1: 10 } }));
+  assert.deepEqual(given.map((r) => [r.element, r.amplitude_deg, r.state]), [['F1', 10, 'given']]);
+  assert.deepEqual(elementAmplitudeRows(normalizeModes(SERVER)), []);
+  assert.equal(steadyStateNote(null), '');
 });

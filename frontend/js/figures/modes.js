@@ -42,7 +42,45 @@ export function normalizeModes(result) {
       shape: peak > 0 ? shape.map((v) => (sgn * v) / peak) : shape.slice(),
     };
   });
-  return { nodes, modes, friction: result.friction ?? null, amplitudes_deg: result.amplitudes_deg ?? null };
+  return { nodes, modes, friction: result.friction ?? null, amplitudes_deg: result.amplitudes_deg ?? null, steady_state: result.steady_state ?? null };
+}
+
+/** Columns of the per-element amplitude table (friction: equivalent): what each describing function used. */
+export const ELEMENT_COLUMNS = [
+  { key: 'element', label: 'element', unit: '' },
+  { key: 'amplitude_deg', label: 'amplitude used', unit: '°' },
+  { key: 'half_range_deg', label: 'half peak-to-peak', unit: '°' },
+  { key: 'first_harmonic_deg', label: 'largest harmonic', unit: '°' },
+  { key: 'frequency_Hz', label: 'at', unit: 'Hz' },
+  { key: 'twist_deg', label: 'mean twist used', unit: '°' },
+  { key: 'state', label: 'state', unit: '' },
+];
+
+/**
+ * One row per friction/clearance element: the amplitude the linearisation used and, for amplitudes
+ * from the operating point's steady state, the half peak-to-peak twist, its largest harmonic, the mean
+ * twist, and whether a Coulomb element was held stuck (it never left its Karnopp band). [] without
+ * amplitudes (friction stuck or sliding).
+ */
+export function elementAmplitudeRows({ amplitudes_deg: amps, steady_state: ss }) {
+  if (!amps) return [];
+  const els = (ss && ss.elements) || {};
+  return Object.keys(amps).map((name) => {
+    const e = els[name];
+    if (!e) return { element: name, amplitude_deg: num(amps[name]), half_range_deg: null, first_harmonic_deg: null, frequency_Hz: null, twist_deg: null, state: 'given' };
+    return {
+      element: name, amplitude_deg: num(e.amplitude_deg), half_range_deg: num(e.half_range_deg), first_harmonic_deg: num(e.first_harmonic_deg),
+      frequency_Hz: num(e.frequency_Hz), twist_deg: num(e.twist_deg), state: e.stuck ? 'stuck (Karnopp band)' : 'describing function',
+    };
+  });
+}
+
+/** One sentence on where steady-state amplitudes came from; '' when they were given. */
+export function steadyStateNote(ss) {
+  if (!ss) return '';
+  const how = ss.measure === 'first-harmonic' ? 'the largest harmonic of each element\'s twist' : 'half the peak-to-peak twist of each element';
+  const kind = ss.kind === 'periodic' ? 'periodic' : `${ss.kind} (not one periodic cycle: the amplitudes are those of its last period)`;
+  return `Amplitudes from the operating point: ${how} in the steady state at ${formatNumber(ss.speed_rpm, 4)} rpm — ${kind}, found in ${formatNumber(ss.periods_integrated, 3)} forcing periods of ${formatNumber(ss.period_s * 1000, 3)} ms.`;
 }
 
 /** Legend text of a mode: modal and damped frequency and damping ratio. */

@@ -1,13 +1,14 @@
 // Mode shapes (POST /api/modes): natural frequencies and shapes of the linearised model at a speed,
 // recomputed as the sliders move. The friction state is a control: stuck, sliding (the default: with
 // friction stuck the arc-spring DMF shows only its quasi-rigid mode, never the DMF resonance) or the
-// equivalent linearisation at a twist amplitude (describing functions).
+// equivalent linearisation (describing functions) at a twist amplitude given here or at each element's
+// own amplitude in the periodic steady state of the operating point (the panel's preset, loads and speed).
 
 import { isAbort } from '../api.js';
 import { DataTable, numberField, PlotPanel, selectField } from '../components.js';
 import { exportName } from '../csv.js';
 import { h } from '../dom.js';
-import { MODE_COLUMNS, modeRows, modeShapeFigure, normalizeModes } from '../figures/modes.js';
+import { ELEMENT_COLUMNS, elementAmplitudeRows, MODE_COLUMNS, modeRows, modeShapeFigure, normalizeModes, steadyStateNote } from '../figures/modes.js';
 import { debouncedCompute, scaffold } from './common.js';
 import { formatNumber, preferredUnit } from '../units.js';
 
@@ -26,12 +27,18 @@ export const FRICTION_CHOICES = [
   ['sliding', 'sliding (viscous part only)'],
   ['stuck', 'stuck (friction contacts locked)'],
   ['equivalent', 'equivalent at a twist amplitude'],
+  ['steady-state', 'equivalent, amplitude from the operating point'],
 ];
-export const FRICTION_HELP = 'equivalent: each friction, contact, stop and backlash element by its describing function at the twist amplitude across it';
+export const FRICTION_HELP = "equivalent: each friction, contact, stop and backlash element by its describing function at the twist amplitude across it — one amplitude given here, or each element's own half peak-to-peak twist in the periodic steady state of the operating point (the preset's excitation and loads at this speed)";
 
-/** The friction part of a modes/Campbell request: friction, and amplitude_deg for 'equivalent'. */
+/**
+ * The friction part of a modes/Campbell request: friction, and amplitude_deg for 'equivalent';
+ * 'steady-state' is friction 'equivalent' with amplitude_source 'steady-state' (the server takes
+ * each element's amplitude from the operating point's periodic steady state).
+ */
 export function frictionRequest(o) {
   const friction = FRICTION_CHOICES.some(([v]) => v === o.friction) ? o.friction : 'sliding';
+  if (friction === 'steady-state') return { friction: 'equivalent', amplitude_source: 'steady-state' };
   return friction === 'equivalent' ? { friction, amplitude_deg: o.amplitude } : { friction };
 }
 
@@ -44,6 +51,9 @@ export function mountModesView(root, ctx) {
   const o = v.opts;
   const plot = new PlotPanel({ title: 'Mode shapes', exportName: () => exportName('modes', ctx.presetName(), '').replace(/\.$/, ''), height: 400 });
   const table = new DataTable({ caption: 'Natural frequencies: modal |λ|/2π, damped Im λ/2π (free decay), undamped (K, M alone); order-2 resonance speed from the modal frequency', exportName: () => exportName('modes-table', ctx.presetName(), '').replace(/\.$/, '') });
+  const elements = new DataTable({ caption: 'Twist amplitude per friction/clearance element (friction: equivalent)', exportName: () => exportName('modes-amplitudes', ctx.presetName(), '').replace(/\.$/, '') });
+  elements.el.classList.add('element-amplitudes');
+  const ssNote = h('p.note.steady-state-note');
   let modes = { nodes: [], modes: [] };
   let stale = true;
   const amplitudeField = numberField({ label: 'twist amplitude', unit: '°', field: 'amplitude_deg', value: o.amplitude, min: 0.01, max: 180, help: 'across each friction/clearance element (friction: equivalent)', onChange: (x) => { v.setOpt('amplitude', x); if (o.friction === 'equivalent') { run(); run.flush(); } } });
@@ -62,21 +72,27 @@ export function mountModesView(root, ctx) {
     if (follow) speedField.setValue(panelSpeed());
     const c = preferredUnit('rpm');
     const at = `${formatNumber(speed() * c.factor, 4)} ${c.unit}`;
-    v.setOperatingPoint(follow ? `Modes at ${at}: the panel's speed (linearised about the static equilibrium under the mean loads).`
-      : `Modes at ${at}: this view's speed${panelSpeed() !== null ? ` — the panel's speed (${formatNumber(panelSpeed() * c.factor, 4)} ${c.unit}) is not used` : ''}.`);
+    const ss = o.friction === 'steady-state' ? ' Friction and clearance elements at their own twist amplitudes in the periodic steady state of this operating point (the panel\'s excitation and loads).' : '';
+    v.setOperatingPoint((follow ? `Modes at ${at}: the panel's speed (linearised about the static equilibrium under the mean loads).`
+      : `Modes at ${at}: this view's speed${panelSpeed() !== null ? ` — the panel's speed (${formatNumber(panelSpeed() * c.factor, 4)} ${c.unit}) is not used` : ''}.`) + ss);
   }
   v.controls.append(
     followField,
     speedField,
-    selectField({ label: 'friction', field: 'friction', value: o.friction, choices: FRICTION_CHOICES, help: FRICTION_HELP, onChange: (x) => { v.setOpt('friction', x); syncAmplitude(); run(); run.flush(); } }),
+    selectField({ label: 'friction', field: 'friction', value: o.friction, choices: FRICTION_CHOICES, help: FRICTION_HELP, onChange: (x) => { v.setOpt('friction', x); syncAmplitude(); syncSpeed(); run(); run.flush(); } }),
     amplitudeField,
     selectField({ label: 'rigid-body mode', field: 'rigid', value: o.rigid ? '1' : '0', choices: [['0', 'hidden'], ['1', 'shown']], onChange: (x) => { v.setOpt('rigid', x === '1'); draw(); } }),
   );
-  v.body.append(h('div.plot-grid.two', {}, plot.el, table.el));
+  v.body.append(h('div.plot-grid.two', {}, plot.el, h('div.modes-tables', {}, table.el, ssNote, elements.el)));
 
   function draw() {
     plot.render(modeShapeFigure(modes, { showRigid: o.rigid }));
     table.render(MODE_COLUMNS, modeRows(modes));
+    const rows = elementAmplitudeRows(modes);
+    elements.el.hidden = rows.length === 0;
+    elements.render(ELEMENT_COLUMNS, rows);
+    ssNote.textContent = steadyStateNote(modes.steady_state);
+    ssNote.hidden = !modes.steady_state;
   }
 
   async function compute() {
