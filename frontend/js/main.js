@@ -5,7 +5,8 @@ import { clearToken, getToken, mountSignIn } from './session.js';
 import { h } from './dom.js';
 import { overridesOf } from './sliders.js';
 import { allowPlotly, loadPlotly } from './plotly-loader.js';
-import { decodeState, defaultOptions, encodeState } from './state.js';
+import { decodeState, encodeState, optionsFrom } from './state.js';
+import { REOPEN_OPTIONS_KEY } from './workspaces.js';
 import { setUnitPrefs, UNIT_CHOICES, unitPrefs } from './units.js';
 import { CALIBRATION_OPTIONS, mountCalibrationView } from './views/calibration.js';
 import { DIAGNOSIS_OPTIONS, mountDiagnosisView } from './views/diagnosis.js';
@@ -44,14 +45,26 @@ const SCHEMAS = Object.fromEntries(Object.entries(VIEWS).map(([k, v]) => [k, v[2
 const perf = (globalThis.__dmf = globalThis.__dmf || { timings: [], marks: {} });
 function mark(name) { if (!(name in perf.marks)) { perf.marks[name] = performance.now(); try { performance.mark(`dmf:${name}`); } catch { /* old browsers */ } } }
 
+/** Every view's options of a workspace being reopened (workspaces.js reopen), taken once. */
+function takeReopenedOptions() {
+  try {
+    const raw = sessionStorage.getItem(REOPEN_OPTIONS_KEY);
+    sessionStorage.removeItem(REOPEN_OPTIONS_KEY);
+    const v = raw ? JSON.parse(raw) : null;
+    return v && typeof v === 'object' ? v : {};
+  } catch { return {}; }
+}
+
 function boot(api, presetsEarly = null) {
   const initial = decodeState(location.hash, SCHEMAS, DEFAULT_VIEW);
+  const reopened = takeReopenedOptions();
   const app = {
     view: initial.view,
     presets: [],
     presetName: initial.preset,
     values: {},
-    options: Object.fromEntries(Object.keys(VIEWS).map((k) => [k, k === initial.view ? initial.options : defaultOptions(SCHEMAS[k])])),
+    // the open view's options come from the link; the others from a reopened workspace, or their defaults
+    options: Object.fromEntries(Object.keys(VIEWS).map((k) => [k, k === initial.view ? initial.options : optionsFrom(reopened[k], SCHEMAS[k])])),
     pendingParams: initial.params,
     jobKinds: null,
     mounted: {},
@@ -255,7 +268,7 @@ function boot(api, presetsEarly = null) {
 
   loadPlotly().then(() => mark('plotly')).catch(() => {});
 
-  globalThis.__dmf.app = { ctx, show, state: () => ({ view: app.view, preset: app.presetName, params: ctx.overrides(), options: app.options[app.view] }) };
+  globalThis.__dmf.app = { ctx, show, views: Object.keys(VIEWS), state: () => ({ view: app.view, preset: app.presetName, params: ctx.overrides(), options: app.options[app.view] }) };
 }
 
 const ENDED = 'dmflab.signin-message';

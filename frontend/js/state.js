@@ -85,3 +85,26 @@ export function decodeState(hash, schemas = {}, fallbackView = 'model') {
   }
   return state;
 }
+
+// what a stored option must be to be taken back (a workspace saved by an older dashboard may differ)
+const VALID = {
+  num: (v) => typeof v === 'number' && Number.isFinite(v),
+  nums: (v) => Array.isArray(v) && v.every((x) => typeof x === 'number' && Number.isFinite(x)),
+  str: (v) => typeof v === 'string',
+  strs: (v) => Array.isArray(v) && v.every((x) => typeof x === 'string'),
+  bool: (v) => typeof v === 'boolean',
+};
+
+/**
+ * A view's options from stored ones (a saved workspace): the schema's defaults, overwritten by every stored
+ * value of the right type; unknown keys and values of another type are dropped.
+ */
+export function optionsFrom(stored, schema = {}) {
+  const out = defaultOptions(schema);
+  if (!stored || typeof stored !== 'object') return out;
+  for (const [k, spec] of Object.entries(schema)) {
+    const v = stored[k];
+    if (v !== undefined && VALID[spec.type] && VALID[spec.type](v)) out[k] = Array.isArray(v) ? [...v] : v;
+  }
+  return out;
+}

@@ -1,8 +1,8 @@
 // Saved workspaces on the server (/api/workspaces): the preset, its parameter overrides, the open view and
 // every view's options, the datasets in use and the pins. Saving reads the running dashboard
-// (globalThis.__dmf.app, set by main.js); reopening writes the pins, keeps the views' options for the
-// next start (sessionStorage) and opens the workspace's link, so the dashboard starts from it exactly as
-// from a pasted link.
+// (globalThis.__dmf.app, set by main.js); reopening writes the pins, keeps every view's options for the
+// next start (sessionStorage, REOPEN_OPTIONS_KEY) and opens the workspace's link, so the dashboard starts
+// from it as from a pasted link with the other views' options restored as well.
 
 import { clear, h } from './dom.js';
 
@@ -20,7 +20,7 @@ export function currentState(dmf = globalThis.__dmf?.app, { pins = [], views = [
   if (!dmf) throw new Error('the dashboard has not started yet');
   const s = dmf.state();
   const viewOptions = {};
-  for (const v of new Set([s.view, ...views])) {
+  for (const v of new Set([s.view, ...views, ...(dmf.views || [])])) {
     const o = dmf.ctx.options(v);
     if (o) viewOptions[v] = JSON.parse(JSON.stringify(o));
   }
@@ -60,12 +60,16 @@ export function workspaceHash(state) {
   return `#/${state.view || ''}${qs ? `?${qs}` : ''}`;
 }
 
+/** sessionStorage key of every view's options of a workspace being reopened (main.js reads it once at boot). */
+export const REOPEN_OPTIONS_KEY = 'dmflab.workspace.view-options.v1';
+
 /**
- * Reopen: the pins now, then the workspace's link (preset, parameters, the open view and its options).
- * The other views' saved options are kept in the workspace but not applied (they start at their defaults).
+ * Reopen: the pins now, every view's options for the next start (main.js takes them once, typed by each
+ * view's option schema), then the workspace's link (preset, parameters, the open view and its options).
  */
-export async function reopen(state, { navigate = (hash) => { location.hash = hash; location.reload(); } } = {}) {
+export async function reopen(state, { navigate = (hash) => { location.hash = hash; location.reload(); }, storage = globalThis.sessionStorage } = {}) {
   (await pinsApi()).setPins(Array.isArray(state.pins) ? state.pins : []);
+  try { storage?.setItem(REOPEN_OPTIONS_KEY, JSON.stringify(state.view_options || {})); } catch { /* storage off: the other views start at their defaults */ }
   try {
     globalThis.localStorage?.setItem(DATASETS_KEY, JSON.stringify({ datasets: state.datasets || [], columns: state.dataset_columns || {} }));
   } catch { /* storage off: the views' own dataset choice comes from the link */ }

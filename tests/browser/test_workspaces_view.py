@@ -28,6 +28,10 @@ def _panel(page, name):
 def test_save_and_reopen_a_workspace(dash, server):
     page = dash
     open_view(page, "stiffness", "preset=arc-spring-5-mass&p.speed=1500&p.c_spring=640&amplitudes=5,30")
+    # options of views that are not open: the observer's launch and the time view's duration
+    page.evaluate(
+        "() => { const c = window.__dmf.app.ctx; c.setOption('observer', 'from', 1100); c.setOption('time', 'duration', 0.3); }"
+    )
     pin_id = page.evaluate("""async () => { const m = await import('/js/pins.js');
         const p = m.makePin({ view: 'stiffness', label: 'baseline', preset: 'arc-spring-5-mass', values: { speed: 1500 },
                               options: { amplitudes: [5, 30] }, figures: [], table: null });
@@ -44,6 +48,7 @@ def test_save_and_reopen_a_workspace(dash, server):
     assert state["preset"] == "arc-spring-5-mass" and state["view"] == "stiffness"
     assert state["parameters"] == {"speed": 1500, "c_spring": 640}
     assert state["view_options"]["stiffness"]["amplitudes"] == [5, 30]
+    assert state["view_options"]["observer"]["from"] == 1100 and state["view_options"]["time"]["duration"] == 0.3
     assert [p["id"] for p in state["pins"]] == [pin_id]
 
     # somewhere else entirely, then reopen
@@ -57,6 +62,13 @@ def test_save_and_reopen_a_workspace(dash, server):
     assert now["view"] == "stiffness" and now["preset"] == "arc-spring-5-mass"
     assert now["params"] == {"speed": 1500, "c_spring": 640}
     assert now["options"]["amplitudes"] == [5, 30]
+    # every view's options, not only the open one's: the observer's field shows the saved launch speed
+    assert page.evaluate("() => window.__dmf.app.ctx.options('observer').from") == 1100
+    assert page.evaluate("() => window.__dmf.app.ctx.options('time').duration") == 0.3
+    page.evaluate("() => window.__dmf.app.show('observer', true)")
+    assert page.locator('.view-observer .field[data-field="from_rpm"] input').input_value() == "1100"
+    # taken once: a later reload starts the other views from their defaults again
+    assert page.evaluate("() => sessionStorage.getItem('dmflab.workspace.view-options.v1')") is None
     assert page.evaluate("async () => (await import('/js/pins.js')).getPins().map(p => p.label)") == ["baseline"]
     assert js_errors(page) == []
 
@@ -84,8 +96,11 @@ def test_double_click_runs_one_job_and_reload_reattaches(dash, server):
     page.click(".js-worktools-panel .close")
     # Run again after the reload: the same request follows the job already running, no new one
     page.locator(".view-time button.btn-primary", has_text="Run").first.click()
-    page.wait_for_function("(id) => (document.querySelector('.view-time .job') || {dataset: {}}).dataset.jobId === id",
-                           arg=job_id, timeout=30_000)
+    page.wait_for_function(
+        "(id) => (document.querySelector('.view-time .job') || {dataset: {}}).dataset.jobId === id",
+        arg=job_id,
+        timeout=30_000,
+    )
     assert _api(server, "/api/jobs?limit=200")["page"]["total"] == before + 1
     req = urllib.request.Request(f"{server.url}/api/jobs/{job_id}/cancel", method="POST")
     urllib.request.urlopen(req, timeout=30).read()

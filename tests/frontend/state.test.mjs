@@ -50,3 +50,12 @@ test('special characters in values survive', () => {
   assert.equal(s.preset, 'a b&c');
   assert.equal(s.options.dataset, 'x=y&z');
 });
+
+test('optionsFrom takes stored options of the right type and defaults the rest', async () => {
+  const { optionsFrom } = await import('../../frontend/js/state.js');
+  const schema = { from: { type: 'num', default: 900 }, speeds: { type: 'nums', default: [0] }, dataset: { type: 'str', default: '' }, on: { type: 'bool', default: false } };
+  const o = optionsFrom({ from: 1100, speeds: [0, 'x'], dataset: 'abc', on: 'yes', extra: 1 }, schema);
+  assert.deepEqual(o, { from: 1100, speeds: [0], dataset: 'abc', on: false });
+  assert.deepEqual(optionsFrom(null, schema), { from: 900, speeds: [0], dataset: '', on: false });
+  assert.deepEqual(optionsFrom({ from: Infinity }, schema).from, 900);
+});
