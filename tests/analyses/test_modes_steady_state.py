@@ -10,6 +10,8 @@ steady_state_amplitudes, modes_at_steady_state, campbell(amplitude_source="stead
   slipped natural frequencies.
 * driveline-4cyl: every element has its own amplitude (the arc spring's is three orders above the gear
   mesh's), each the half range of its twist in an independent simulation.
+* The LuGre describing function at a given frequency (quadrature of the kernel's own law, Stribeck rise
+  and σ1 included) against the kernel's simulated first harmonic.
 * The arc-spring preset with a large 2nd-order torque: a Coulomb element that never leaves its Karnopp
   band is held stuck, the others slide with amplitudes growing along the spring.
 """
@@ -210,3 +212,36 @@ def test_campbell_interpolates_between_the_solved_speeds():
     assert c.as_dict()["steady_states"][0]["elements"]["F5"]["amplitude_deg"] == pytest.approx(
         math.degrees(lo["F5"].amplitude)
     )
+
+
+LUGRE_STRIBECK = [
+    # (F_s/F_c = 1.2, σ1 > 0: what the closed form leaves out; 000 Table 2's σ0–σ2 ×3 sets, μ_s > μ_c)
+    dict(sigma0=1e5, sigma1=300.0, sigma2=0.5, mu_c=0.1, mu_s=0.12, v_s=0.01, radius=0.1, fn=1000.0),
+    dict(sigma0=3e5, sigma1=1050.0, sigma2=360.0, mu_c=0.08, mu_s=0.12, v_s=0.01, radius=0.191, fn=300.0),
+]
+
+
+@pytest.mark.parametrize("p", LUGRE_STRIBECK, ids=["stribeck", "heavy-duty-like"])
+def test_lugre_describing_function_with_stribeck_against_the_kernel(p):
+    """At 5 and 30 Hz and 0.002–0.2 rad: in-phase and quadrature parts within 1e-3 of the largest (the
+    simulated loop of the compiled kernel, last of 10–30 periods); the rate-independent closed form
+    misses by up to 48 % here (σ1's in-phase part grows with ω), so the frequency is what makes it exact."""
+    from test_modes_friction import _kernel_first_harmonic
+
+    from dmflab.analyses.linear import describing_function
+    from dmflab.models.elements import LuGreFriction
+
+    kw = {k: v for k, v in p.items() if k != "fn"}
+    e = LuGreFriction(name="l", a="a", b="ground", normal=NormalForce.constant(p["fn"]), **kw)
+    worst_closed = 0.0
+    for f in (5.0, 30.0):
+        for A in (0.002, 0.02, 0.2):
+            k1, k2, cap = _kernel_first_harmonic(e, A, f=f, periods=10 if A > 0.01 else 30)
+            q = describing_function(e, amplitude=A, capacity=cap, frequency=f)
+            c = describing_function(e, amplitude=A, capacity=cap)
+            scale = max(abs(k1), abs(k2))
+            w = 2 * math.pi * f
+            assert abs(q.stiffness - k1) < 1e-3 * scale, (f, A, "in phase")
+            assert abs(q.loss_stiffness + w * q.damping - k2) < 1e-3 * scale, (f, A, "quadrature")
+            worst_closed = max(worst_closed, abs(c.stiffness - k1) / scale)
+    assert worst_closed > 0.05

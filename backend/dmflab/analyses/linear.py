@@ -286,7 +286,8 @@ def _lugre_describing(k0: float, c1: float, capacity: float, amplitude: float) -
     x = X·cos u and the turning value ξm = tanh a; the first-harmonic integrals are ∫₀^π e^{a cos u}·cos u du
     = π·I1(a) and ∫₀^π e^{a cos u}·sin u du = 2·sinh(a)/a. The σ1·ż term's quadrature part gives c_eq
     (∫₀^π e^{a cos u}·sin²u du = π·I1(a)/a); its small in-phase part −(4σ1·r²·ω/(πa))·(1 − tanh(a)/a),
-    a stiffness proportional to ω, and the Stribeck rise F_s > F_c at low slip speed are left out.
+    a stiffness proportional to ω, and the Stribeck rise F_s > F_c at low slip speed are left out here
+    (`_lugre_first_harmonic` includes both, at a given frequency).
     Limits: a → 0 gives the presliding spring k0 with damping c1; a → ∞ Coulomb, k_loss → 4C/(πA)."""
     if capacity <= 0.0:
         return 0.0, 0.0, 0.0
@@ -299,6 +300,60 @@ def _lugre_describing(k0: float, c1: float, capacity: float, amplitude: float) -
     return k0 * s, c1 * s, 4 * capacity / (math.pi * amplitude) * (1 - math.tanh(a) / a)
 
 
+#: steps per period of the LuGre quadrature (`_lugre_first_harmonic`): the exponential midpoint rule is
+#: second order; 2048 steps put it within 1e-4 of the kernel's first harmonic on the test elements
+LUGRE_STEPS = 2048
+
+
+def _lugre_first_harmonic(
+    e: LuGreFriction, capacity: float, amplitude: float, frequency: float, n: int = LUGRE_STEPS
+) -> tuple[float, float]:
+    """In-phase and quadrature first harmonic (k1, k2) [N·m/rad] of the kernel's own LuGre law (000 eq 1,
+    `models.elements.LuGreFriction`) under the twist δ = A·sin θ, θ = ωt, ω = 2π·frequency, over its
+    periodic bristle cycle:
+
+        v = r·A·ω·cos θ,  dz/dθ = (v − σ0·|v|·z/g(v))/ω,  g(v) = F_c + (F_s − F_c)·exp(−(v/v_s)²)
+        T = r·(σ0·z + σ1·ż + σ2·v),  k1 = (1/πA)·∮T·sin θ dθ,  k2 = (1/πA)·∮T·cos θ dθ
+
+    with F_c = capacity/r, F_s = (μ_s/μ_c)·F_c (the kernel's cap F_s ≤ F_t, the tangential force a stuck
+    contact needs, is left out: it only acts near sticking) and g floored as the kernel floors it. The
+    bristle equation is linear in z: each step is solved exactly with v and g frozen at the step's
+    midpoint (exponential midpoint rule, stable for any σ0), and the periodic z(0) follows from one
+    period's map z_N = P·z_0 + Q as Q/(1 − P)."""
+    r, s0, s1, s2 = e.radius, e.sigma0, e.sigma1, e.sigma2
+    fc = capacity / r
+    fs = fc * (e.mu_s / e.mu_c) if e.mu_c > 0 else fc
+    gmin = 1e-3 * fc + s0 * 1e-6
+    w = 2 * math.pi * frequency
+    h = 2 * math.pi / n
+    th_mid = (np.arange(n) + 0.5) * h
+    v_mid = r * amplitude * w * np.cos(th_mid)
+    g_mid = np.maximum(fc + (fs - fc) * np.exp(-((v_mid / e.v_s) ** 2)), gmin)
+    q = s0 * np.abs(v_mid) / (w * g_mid)  # dz/dθ = p − q·z on each step
+    p = v_mid / w
+    decay = np.exp(-q * h)
+    gain = np.where(q * h > 1e-12, p * (1 - decay) / np.where(q > 0, q, 1.0), p * h)
+    z = np.empty(n + 1)
+
+    def sweep(z0):
+        z[0] = z0
+        for k in range(n):
+            z[k + 1] = decay[k] * z[k] + gain[k]
+
+    sweep(0.0)
+    P = float(np.exp(np.sum(np.log(np.maximum(decay, 1e-300)))))
+    sweep(z[n] / (1.0 - P) if P < 1.0 else z[n])
+    th = np.arange(n) * h
+    v = r * amplitude * w * np.cos(th)
+    g = np.maximum(fc + (fs - fc) * np.exp(-((v / e.v_s) ** 2)), gmin)
+    zn = z[:n]
+    zdot = v - s0 * np.abs(v) * zn / g
+    tq = r * (s0 * zn + s1 * zdot + s2 * v)
+    k1 = float(np.sum(tq * np.sin(th)) * h / (math.pi * amplitude))
+    k2 = float(np.sum(tq * np.cos(th)) * h / (math.pi * amplitude))
+    return k1, k2
+
+
 def _table_first_harmonic(e, d0: float, amplitude: float, n: int = 512) -> float:
     """(1/πA)·∫₀^{2π} T(δ0 + A·sin θ)·sin θ dθ by the periodic trapezoidal rule (spectrally accurate
     for the periodic integrand; the table's kinks cost O(1/n²))."""
@@ -307,14 +362,20 @@ def _table_first_harmonic(e, d0: float, amplitude: float, n: int = 512) -> float
     return float(np.sum(tq * np.sin(th)) * (2 / n) / amplitude)
 
 
-def describing_function(e, *, amplitude: float, twist: float = 0.0, capacity: float | None = None) -> EquivalentLinear:
+def describing_function(
+    e, *, amplitude: float, twist: float = 0.0, capacity: float | None = None, frequency: float | None = None
+) -> EquivalentLinear:
     """Describing function of a friction or clearance element at twist amplitude `amplitude` [rad]
     about the mean twist `twist` [rad]; `capacity` [N·m] the friction torque capacity at the operating
     point (μ·r·F_n; for LuGre F_c·r_f). Closed forms (`EquivalentLinear` states the convention):
 
     CoulombFriction   k_eq = 0,  k_loss = 4F/(πA)   (c_eq = 4F/(π·ω·A); the Karnopp band is ignored)
     JenkinsFriction   `_slip_describing`(k_j, F, A)
-    LuGreFriction     `_lugre_describing`(σ0·r_f², σ1·r_f², F_c·r_f, A) plus the viscous σ2·r_f²
+    LuGreFriction     `_lugre_describing`(σ0·r_f², σ1·r_f², F_c·r_f, A) plus the viscous σ2·r_f²;
+                      with `frequency` [Hz] (the element's own, e.g. from the steady state) the first
+                      harmonic of the full law, Stribeck rise F_s > F_c and the σ1 term's in-phase part
+                      included (`_lugre_first_harmonic`): k_eq = k1, c_eq as the closed form's, and
+                      k_loss = k2 − ω·c_eq, so that k_loss + ω·c_eq is exact at that frequency
     ContactSpring     k_eq = b·h((g − δ0)/A), c_eq = c·h(...)          (`ramp_fraction` h)
     EndStop           k_eq = k_s·[h((θ_s − δ0)/A) + h((θ_s + δ0)/A)], c_eq likewise with c_s
     Backlash          its sharp limit: k·[h((g − δ0)/A) + h((g + δ0)/A)] (the arctangent rounding of
@@ -336,7 +397,13 @@ def describing_function(e, *, amplitude: float, twist: float = 0.0, capacity: fl
         return EquivalentLinear(k, 0.0, kl)
     if isinstance(e, LuGreFriction):
         k, c, kl = _lugre_describing(e.sigma0 * e.radius**2, e.sigma1 * e.radius**2, float(capacity or 0.0), A)
-        return EquivalentLinear(k, c + e.sigma2 * e.radius**2, kl)
+        c += e.sigma2 * e.radius**2
+        if frequency is not None and float(capacity or 0.0) > 0.0:
+            if not (math.isfinite(frequency) and frequency > 0):
+                raise ParameterError("frequency", "must be a finite frequency > 0 [Hz]", frequency)
+            k1, k2 = _lugre_first_harmonic(e, float(capacity), A, float(frequency))
+            return EquivalentLinear(k1, c, max(k2 - 2 * math.pi * frequency * c, 0.0))
+        return EquivalentLinear(k, c, kl)
     if isinstance(e, ContactSpring):
         f = h((e.gap - d0) / A)
         return EquivalentLinear(e.stiffness * f, e.damping * f, 0.0)
@@ -388,11 +455,13 @@ def _equivalent_model(
     twists=None,
     capacities=None,
     stuck=(),
+    frequencies=None,
 ):
     """The model with friction and clearance elements replaced by their describing functions at the
     operating point: (model, [(a, b, k_loss)], {name: amplitude [rad]}). `twists` [rad] and
     `capacities` [N·m] per element name replace the operating point's mean twist δ0 and friction
-    capacity (the steady state's own, `steady_state_amplitudes`); Coulomb elements named in `stuck` stay
+    capacity (the steady state's own, `steady_state_amplitudes`); `frequencies` [Hz] per element give
+    the rate-dependent LuGre law its own frequency (`describing_function`); Coulomb elements named in `stuck` stay
     as they are and are held stuck (as friction="stuck" holds them): one that never leaves its Karnopp
     band has no slip amplitude, and its describing function's limit A → 0 is a rigid connection, which a
     loss stiffness 4F/(πA) → ∞ cannot represent."""
@@ -432,7 +501,8 @@ def _equivalent_model(
         cap = float(sig[cols.index(f"{e.name}.capacity")]) if isinstance(e, FRICTION_TYPES) else None
         if cap is not None and capacities and e.name in capacities:
             cap = float(capacities[e.name])
-        eq = describing_function(e, amplitude=A, twist=d0, capacity=cap)
+        f = (frequencies or {}).get(e.name)
+        eq = describing_function(e, amplitude=A, twist=d0, capacity=cap, frequency=f if f else None)
         out.append(Spring(name=e.name, a=e.a, b=e.b, ratio=e.ratio, stiffness=max(eq.stiffness, 0.0), offset=d0))
         if eq.damping > 0:
             out.append(
@@ -556,6 +626,7 @@ def linearize(
     twists: dict[str, float] | None = None,
     capacities: dict[str, float] | None = None,
     stuck=(),
+    frequencies: dict[str, float] | None = None,
 ) -> LinearModel:
     """Linear model about an operating point (see the module docstring for the choices).
 
@@ -563,19 +634,30 @@ def linearize(
     friction and clearance element [rad]: `amplitudes` per element name, `amplitude` for the others;
     `twists` [rad] and `capacities` [N·m] per element optionally replace the static operating point's
     mean twist and friction capacity in the describing function, and the Coulomb elements named in
-    `stuck` are held stuck (`steady_state_amplitudes` gives all four from the periodic steady state)."""
+    `stuck` are held stuck; `frequencies` [Hz] per element evaluate the LuGre law (Stribeck rise, σ1)
+    at that frequency (`steady_state_amplitudes` gives all five from the periodic steady state)."""
     if friction not in FRICTION_STATES:
         raise ParameterError("friction", "must be 'stuck', 'sliding' or 'equivalent'", friction)
     if stiffness not in ("tangent", "secant"):
         raise ParameterError("stiffness", "must be 'tangent' or 'secant'", stiffness)
-    if friction != "equivalent" and (amplitude is not None or amplitudes or twists or capacities or stuck):
+    if friction != "equivalent" and (
+        amplitude is not None or amplitudes or twists or capacities or stuck or frequencies
+    ):
         raise ParameterError("amplitude", "a twist amplitude only applies to friction='equivalent'", amplitude)
     asm_full = assemble(model)
     y_model = operating_point(model) if y_op is None else np.asarray(y_op, float)
     losses, used = [], None
     if friction == "equivalent":
         lin_model, losses, used = _equivalent_model(
-            mean_load_model(model), y_model, asm_full, amplitude, amplitudes, twists, capacities, tuple(stuck)
+            mean_load_model(model),
+            y_model,
+            asm_full,
+            amplitude,
+            amplitudes,
+            twists,
+            capacities,
+            tuple(stuck),
+            frequencies,
         )
     else:
         lin_model = _friction_as_linear(mean_load_model(model), friction)
@@ -886,6 +968,11 @@ class OperatingAmplitudes:
         return {k: e.capacity for k, e in self.elements.items() if e.capacity is not None}
 
     @property
+    def frequencies(self) -> dict[str, float]:
+        """The frequency of each element's largest twist harmonic [Hz] (0 for an element at rest: left out)."""
+        return {k: e.frequency for k, e in self.elements.items() if e.frequency > 0}
+
+    @property
     def stuck(self) -> tuple[str, ...]:
         return tuple(k for k, e in self.elements.items() if e.stuck)
 
@@ -1080,6 +1167,7 @@ def modes_at_steady_state(
         twists=op.twists,
         capacities=op.capacities,
         stuck=op.stuck,
+        frequencies=op.frequencies,
     )
     return dataclasses.replace(modes(lin, f_max=f_max), steady_state=op)
 
@@ -1088,7 +1176,7 @@ def _interpolated_operating(ops, speed: float) -> dict:
     """linearize keywords (amplitudes, twists, capacities, stuck) at `speed` [rad/s] from the operating
     amplitudes solved at other speeds: linear in speed between the two neighbours, constant beyond."""
     sp = np.array([op.speed for op in ops])
-    out = dict(amplitudes={}, twists={}, capacities={}, stuck=())
+    out = dict(amplitudes={}, twists={}, capacities={}, stuck=(), frequencies={})
     nearest = ops[int(np.argmin(np.abs(sp - speed)))]
     stuck = []
     for n in ops[0].elements:
@@ -1099,6 +1187,9 @@ def _interpolated_operating(ops, speed: float) -> dict:
             out["capacities"][n] = float(np.interp(speed, sp, [op.elements[n].capacity for op in ops]))
         if nearest.elements[n].stuck:
             stuck.append(n)
+        f = float(np.interp(speed, sp, [op.elements[n].frequency for op in ops]))
+        if f > 0:
+            out["frequencies"][n] = f
     out["stuck"] = tuple(stuck)
     return out
 
