@@ -67,7 +67,13 @@ export function mountWorktools({ api = createClient({ getToken: () => getToken()
     reportBtn.disabled = true;
     try { reportBtn.dataset.file = await exportReport(api); reportBtn.title = `Saved ${reportBtn.dataset.file}`; } catch (err) { reportBtn.title = `The report could not be written: ${err.message}`; reportBtn.dataset.error = err.message; } finally { reportBtn.disabled = false; }
   });
-  bar.append(reportBtn);
+  // the same report over every view that has a result (report.js collectReport scope 'all')
+  const reportAllBtn = h('button.btn.btn-small.js-report-all', { type: 'button', title: 'Save every view with a result in one self-contained HTML file' }, 'Report (all)');
+  reportAllBtn.addEventListener('click', async () => {
+    reportAllBtn.disabled = true;
+    try { reportAllBtn.dataset.file = await exportReport(api, { scope: 'all' }); reportAllBtn.title = `Saved ${reportAllBtn.dataset.file}`; } catch (err) { reportAllBtn.title = `The report could not be written: ${err.message}`; reportAllBtn.dataset.error = err.message; } finally { reportAllBtn.disabled = false; }
+  });
+  bar.append(reportBtn, reportAllBtn);
   doc.addEventListener('keydown', (ev) => { if (ev.key === 'Escape' && open) close(); });
   const top = doc.querySelector('.topbar') || doc.body;
   const anchor = top.querySelector('.js-server');
