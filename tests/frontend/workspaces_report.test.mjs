@@ -73,7 +73,8 @@ test('the report inlines its figures and library without breaking out of <script
   // only the two script elements of the file close
   assert.equal(html.match(/<\/script>/g).length, 2);
   assert.match(html, /DMF Lab 1\.2\.3/);
-  assert.match(html, /<tr class="changed"><td>c_spring<\/td><td class="num">600<\/td><td>N·m\/rad<\/td><td class="num">500<\/td>/);
+  // the source's value and unit, then the value in the switch's unit (none given here), then the preset's
+  assert.match(html, /<tr class="changed"><td>c_spring<\/td><td class="num">600<\/td><td>N·m\/rad<\/td><td class="num"><\/td><td class="num">500<\/td>/);
   assert.match(html, /000, Table 1/);
   assert.match(html, /DMF Lab — &lt;arc&gt;/);
   assert.ok(!/src="http|href="http/.test(html), 'no external resource');
@@ -118,4 +119,24 @@ test('the per-test picker splits rows by the test column and the overlay uses th
   assert.deepEqual([tr.x, tr.y], [[2, 3], [5, 15]]);
   assert.match(tr.name, /run 2.*T \[N·m\] over twist \[deg\]/);
   assert.throws(() => measuredTrace({ ...ds, channels: {} }, data, { x: 'angle', y: 'torque' }), /no angle column/);
+});
+
+test('a report of several views has one section each, their figures numbered across the file', () => {
+  const fig = (n) => ({ title: n, data: [{ x: [1], y: [2], name: n }], layout: {} });
+  const report = {
+    title: 'all', version: '1', created: 'now', preset: { name: 'p', title: '', source: '' }, unitsText: 'units switch: angles in rad',
+    parameters: [{ name: 'c_spring', value: 500, default: 500, unit: 'N·m/rad', converted: '8.727 N·m/°', source: 's', description: '' }],
+    sections: [
+      { view: 'hysteresis', viewTitle: 'Hysteresis', options: {}, figures: [fig('a'), fig('b')], tables: [] },
+      { view: 'modes', viewTitle: 'Modes', options: { speed: 2000 }, operating: 'Modes at 2000 rpm', figures: [fig('c')], tables: ['<table><tbody><tr><td>1</td></tr></tbody></table>'] },
+    ],
+  };
+  const html = reportHtml(report, '');
+  assert.equal(html.match(/<section class="report-view"/g).length, 2);
+  assert.match(html, /<h2>Modes<\/h2>\n<p class="meta">Modes at 2000 rpm<\/p>/);
+  assert.match(html, /id="fig2"/);
+  assert.match(html, /<td class="num">8\.727 N·m\/°<\/td>/);
+  assert.match(html, /value \(units switch: angles in rad\)/);
+  const json = html.slice(html.indexOf('var FIGURES = ') + 14, html.indexOf(';\nFIGURES.forEach'));
+  assert.deepEqual(JSON.parse(json).map((f) => f.data[0].name), ['a', 'b', 'c']);
 });
