@@ -6,6 +6,8 @@ Figures reproduced with the `arc-spring-5-mass` preset (Table I; 5 masses, 6 seg
   Fig 11  a few load changes at about 2200 rpm (engine and clutch torque steps)       simulate
   Fig 12  small displacement cycles at different torques (pretwists) and speeds       hysteresis_loop
   Fig 13  engine launch observed by the linear torque observer of eqs 18a–d           launch_demo
+and one DMF Lab finding that is not in the paper:
+  coexisting steady loops at ±5°, 20 Hz, standstill (the free angle)               coexisting_loops
 
     .venv/bin/python examples/paper_001.py [--fast] [--out artifacts/gallery]
 """
@@ -16,7 +18,7 @@ import numpy as np
 from _gallery import DEG, RPM, Figure, Gallery, Panel, parse_args
 
 import dmflab
-from dmflab.analyses.hysteresis import hysteresis_loop
+from dmflab.analyses.hysteresis import coexisting_loops, hysteresis_loop
 from dmflab.analyses.observer import launch_demo
 from dmflab.models.excitations import OrderTorque, SpeedControl, TorqueSeries
 
@@ -267,6 +269,57 @@ def fig13(g: Gallery):
     g.number("001.fig13.degrades_at_high_speed", bool(errs[-1] > errs[0]), relative_errors=errs)
 
 
+def coexisting_free_angle(g: Gallery):
+    """DMF Lab's own finding (not 001's): the steady rig loops at ±5°, 20 Hz, standstill that the
+    multi-start search (analyses/coexisting.py) reaches from its 12 starts (docs/coexisting-solutions.md)."""
+    model = dmflab.build_preset(PRESET)
+    amp, freq = 5.0, 20.0
+    loops = coexisting_loops(model, amplitude=amp * DEG, frequency=freq, speed=0.0)
+    p = Panel("steady loops of 12 starts, same drive (standstill)", TWIST, "transmitted torque [N·m]")
+    kd = []
+    for i, lp in enumerate(loops):
+        k = lp.metrics.dynamic_stiffness * DEG
+        kd.append(k)
+        st = "stable" if lp.stable else ("unstable" if lp.stable is False else "stability not computed")
+        fam = f", {lp.neutral}×μ=1" if lp.neutral else ""
+        p.add(
+            f"{i + 1}: k_dyn {k:.2f} N·m/°, ψ {lp.metrics.lag_angle / DEG:.1f}°, {st}{fam}",
+            np.append(lp.twist, lp.twist[0]) / DEG,
+            np.append(lp.torque, lp.torque[0]),
+        )
+    g.add(
+        Figure(
+            id="001-coexisting-free-angle",
+            paper="001",
+            paper_figure="DMF Lab finding",
+            title="Coexisting loops, ±5°, 20 Hz",
+            caption="Not a figure of the paper: DMF Lab's own finding with the 001 preset. The same ±5°, 20 Hz "
+            "drive ends on different steady loops depending on the start: the spring masses stick in the channel "
+            "for the whole cycle (Floquet multipliers 0) and a stuck mass can sit anywhere in the free play "
+            "(multipliers exactly 1), so the steady states form a family. Where the spring sits decides whether "
+            "a spring end reaches a stopper during the stroke — whether the spring carries torque (k_dyn up to "
+            "~1.3 N·m/°) or only the sealing friction does (k_dyn 0, lag 90°). A single sweep returns one member "
+            "of the family, chosen by its history; the honest answer is the range (docs/coexisting-solutions.md).",
+            source="DMF Lab (multi-start search over the free angle and friction states); preset from 001 Table I",
+            preset=PRESET,
+            parameters={},
+            analysis="coexisting_loops",
+            panels=[p],
+            open_view="frequency-response",
+            open_options={"la": amp, "lf": freq, "ls": 0},
+            notes="DMF Lab's own finding, not a number of the paper.",
+        )
+    )
+    g.number(
+        "001.coexisting.loops_5deg_20Hz",
+        len(loops),
+        k_dyn_Nm_per_deg=kd,
+        stable=[lp.stable for lp in loops],
+        neutral=[lp.neutral for lp in loops],
+    )
+    g.number("001.coexisting.k_dyn_range_Nm_per_deg", [min(kd), max(kd)])
+
+
 def main(argv=None):
     args = parse_args(__doc__.splitlines()[0], argv)
     g = Gallery("001", "Arc-spring DMF and torque observer (Schaper et al.)", args)
@@ -275,6 +328,7 @@ def main(argv=None):
     fig11(g)
     fig12(g)
     fig13(g)
+    coexisting_free_angle(g)
     return g.write()
 
 
