@@ -39,7 +39,8 @@ LONG_SIM = {"model": {"preset": "driveline-4cyl"}, "duration_s": 300, "output_st
 #: datasets, restart after SIGKILL, owner isolation and tokens, names/quota/retention/pagination,
 #: workspaces). The whole API suite twice would add more than the CI budget allows; test_db_faults
 #: starts its own PostgreSQL outage and test_migrations has both backends of its own.
-POSTGRES_MODULES = {"test_jobs", "test_datasets", "test_restart", "test_security", "test_http_limits", "test_workspaces"}
+POSTGRES_MODULES = {"test_jobs", "test_datasets", "test_restart", "test_security", "test_http_limits", "test_workspaces",
+                    "test_token_limits"}
 
 
 def pytest_generate_tests(metafunc):
