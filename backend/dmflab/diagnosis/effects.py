@@ -639,15 +639,19 @@ def _presliding_element(effects, p, k, tc):
     )
 
 
-def _rigid_friction_elements(effects, p, k, tc):
-    """Coulomb's jump (Karnopp band V_MIN) per friction effect; stiction as LuGre of pre-sliding twist PRESLIDE."""
+def rigid_friction_elements(effects, p, k, tc, *, spring="spring", v_min=V_MIN, prefix=""):
+    """Coulomb's jump (Karnopp band v_min [rad/s]) per friction effect between "primary" and
+    "secondary"; stiction as LuGre of pre-sliding twist PRESLIDE. k [N·m/rad]: the rate of the
+    element `spring` whose torque presses the angle-dependent friction; tc [N·m]: the Coulomb level
+    (stiction's sliding level). prefix: of the element names (the order-track diagnosis adds these to
+    a preset's DMF, diagnosis/orders.py)."""
     a, b = "primary", "secondary"
     els = []
     if "stiction" in effects:
         fs = tc + p["stiction.breakaway_excess_Nm"]
         els.append(
             LuGreFriction(
-                name="coulomb",
+                name=prefix + "coulomb",
                 a=a,
                 b=b,
                 sigma0=max(fs, 1e-9) / PRESLIDE,
@@ -661,32 +665,32 @@ def _rigid_friction_elements(effects, p, k, tc):
             )
         )
     elif "coulomb_friction" in effects:
-        els.append(CoulombFriction.constant_torque(name="coulomb", a=a, b=b, torque=tc, v_min=V_MIN))
+        els.append(CoulombFriction.constant_torque(name=prefix + "coulomb", a=a, b=b, torque=tc, v_min=v_min))
     if "centrifugal_friction" in effects:
         els.append(
             CoulombFriction(
-                name="centrifugal",
+                name=prefix + "centrifugal",
                 a=a,
                 b=b,
                 mu=1.0,
                 radius=1.0,
-                v_min=V_MIN,
+                v_min=v_min,
                 normal=NormalForce(mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000**2, radius=1.0),
             )
         )
     if "angle_dependent_friction" in effects:
         els.append(
             CoulombFriction(
-                name="angle_friction",
+                name=prefix + "angle_friction",
                 a=a,
                 b=b,
                 mu=1.0,
                 radius=1.0,
-                v_min=V_MIN,
+                v_min=v_min,
                 normal=NormalForce(
                     taps=(
                         SpringTap(
-                            element="spring",
+                            element=spring,
                             kind="linear",
                             factor=(p["angle_dependent_friction.p1_Nm_per_deg"] / DEG) / k,
                         ),
@@ -739,7 +743,7 @@ def rig_model(effects, p: dict, *, name: str = "diagnosis-rig", band_low: float 
     if "friction.compliance_deg_per_Nm" in p and any(e in effects for e in FRICTION_EFFECTS):
         els.append(_presliding_element(effects, p, k, tc))
     else:
-        els += _rigid_friction_elements(effects, p, k, tc)
+        els += rigid_friction_elements(effects, p, k, tc)
     if "fractional_damping" in effects:
         els.append(
             FractionalDamper(
