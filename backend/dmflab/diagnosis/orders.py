@@ -76,7 +76,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from .effects import DEG, EFFECTS, OMEGA_1000, PRESLIDE, RPM, VOCABULARY
+from .effects import DEG, EFFECTS, RPM, VOCABULARY, rigid_friction_elements
 from .fitting import fit_multistart
 from .measurements import read_order_tracks
 
@@ -93,6 +93,11 @@ ORDER_CANDIDATES = (
     "stiction",
     "fractional_damping",
 )
+#: the parameter of each friction effect at whose value 0 it vanishes (no element is added)
+VANISHING_KEY = {
+    "centrifugal_friction": "centrifugal_friction.torque_at_1000rpm_Nm",
+    "angle_dependent_friction": "angle_dependent_friction.p1_Nm_per_deg",
+}
 #: the preset's DMF: its two sides, its arc spring and hysteresis elements, the parameters behind them
 DMF = dict(a="primary", b="secondary", spring="arc_spring", k_soft="k1_arc", t_hyst="T_hyst")
 #: Stribeck speeds [°/s] and fractional orders [-] scanned (the shape parameters of stiction and fractional damping)
@@ -115,11 +120,7 @@ def dmf_elements(effects, p, *, values=None, band=(1.0, 500.0)):
     replaces the preset's Coulomb hysteresis: override T_hyst = 0). band [Hz]: where the fractional
     damper's (iω)^β is fitted (the data's forcing frequencies)."""
     from ..models import (
-        CoulombFriction,
         FractionalDamper,
-        LuGreFriction,
-        NormalForce,
-        SpringTap,
         StagedSpring,
         ViscousDamper,
     )
@@ -140,66 +141,29 @@ def dmf_elements(effects, p, *, values=None, band=(1.0, 500.0)):
         )
     if "viscous_damping" in effects and p.get("viscous_damping.damping_Nms_per_deg", 0.0) > 0:
         els.append(ViscousDamper(name="diag_viscous", a=a, b=b, damping=p["viscous_damping.damping_Nms_per_deg"] / DEG))
-    if "coulomb_friction" in effects and p.get("coulomb_friction.torque_Nm", 0.0) > 0:
-        els.append(
-            CoulombFriction.constant_torque(
-                name="diag_friction", a=a, b=b, torque=p["coulomb_friction.torque_Nm"], v_min=0.05
-            )
-        )
-    if "centrifugal_friction" in effects and p.get("centrifugal_friction.torque_at_1000rpm_Nm", 0.0) > 0:
-        # normal force m·r·Ω² with Ω the DMF's mean speed: T = T_1000·(Ω / 1000 rpm)²
-        els.append(
-            CoulombFriction(
-                name="diag_centrifugal",
-                a=a,
-                b=b,
-                mu=1.0,
-                radius=1.0,
-                v_min=0.05,
-                normal=NormalForce(mass=p["centrifugal_friction.torque_at_1000rpm_Nm"] / OMEGA_1000**2, radius=1.0),
-            )
-        )
-    if "angle_dependent_friction" in effects and p.get("angle_dependent_friction.p1_Nm_per_deg", 0.0) > 0:
-        k1 = float(values[DMF["k_soft"]])
-        els.append(
-            CoulombFriction(
-                name="diag_angle_friction",
-                a=a,
-                b=b,
-                mu=1.0,
-                radius=1.0,
-                v_min=0.05,
-                normal=NormalForce(
-                    taps=(
-                        SpringTap(
-                            element=DMF["spring"],
-                            kind="linear",
-                            factor=p["angle_dependent_friction.p1_Nm_per_deg"] / k1,
-                        ),
-                    )
-                ),
-            )
-        )
+    # the friction effects are the rig's elements (effects.rigid_friction_elements) on the DMF: the
+    # angle-dependent friction presses with the arc spring's torque, T_f = (p1/k1)·|T_arc| = p1·|θ| on
+    # the soft stage; an element whose defining value is 0 is left out (the current model itself)
+    fr = {e for e in ("centrifugal_friction", "angle_dependent_friction") if e in effects}
+    fr = {e for e in fr if p.get(VANISHING_KEY[e], 0.0) > 0}
     if "stiction" in effects:
+        # stiction's LuGre element carries the preset's hysteresis T_hyst as its sliding level
+        fr.add("stiction")
         tc = float(values[DMF["t_hyst"]])
-        fs = tc + max(0.0, p.get("stiction.breakaway_excess_Nm", 0.0))
-        vs = p.get("stiction.stribeck_speed_deg_s", STRIBECK_SCAN[0]) * DEG
-        els.append(
-            LuGreFriction(
-                name="diag_lugre",
-                a=a,
-                b=b,
-                sigma0=fs / PRESLIDE,
-                sigma1=0.0,
-                sigma2=0.0,
-                mu_c=tc / fs,
-                mu_s=1.0,
-                v_s=vs,
-                radius=1.0,
-                normal=NormalForce(bias=fs),
-            )
-        )
+        p = {
+            **p,
+            "stiction.breakaway_excess_Nm": max(0.0, p.get("stiction.breakaway_excess_Nm", 0.0)),
+            "stiction.stribeck_speed_deg_s": p.get("stiction.stribeck_speed_deg_s", STRIBECK_SCAN[0]),
+        }
         changes[DMF["t_hyst"]] = 0.0
+    elif "coulomb_friction" in effects and p.get("coulomb_friction.torque_Nm", 0.0) > 0:
+        fr.add("coulomb_friction")
+        tc = p["coulomb_friction.torque_Nm"]
+    else:
+        tc = 0.0
+    if fr:
+        k1 = float(values[DMF["k_soft"]]) / DEG if "angle_dependent_friction" in fr else 1.0
+        els += rigid_friction_elements(fr, p, k1, tc, spring=DMF["spring"], v_min=0.05, prefix="diag_")
     if "fractional_damping" in effects and p.get("fractional_damping.coefficient_1Hz_Nm_per_deg", 0.0) > 0:
         beta = p["fractional_damping.order"]
         els.append(
