@@ -73,8 +73,23 @@ def summary(values):
     }
 
 
+# what a first load waits for (Resource and Navigation Timing, ms from navigation start): the HTML, the
+# module graph (main.js and the last module to arrive), the sign-in check and the presets, plotly.js
+BREAKDOWN = """() => {
+  const nav = performance.getEntriesByType('navigation')[0];
+  const res = performance.getEntriesByType('resource');
+  const end = (re) => { const e = res.filter(r => re.test(r.name)); return e.length ? Math.max(...e.map(r => r.responseEnd)) : null; };
+  const start = (re) => { const e = res.filter(r => re.test(r.name)); return e.length ? Math.min(...e.map(r => r.startTime)) : null; };
+  return { html: nav.responseEnd, dom_content_loaded: nav.domContentLoadedEventEnd,
+           modules_done: end(/\/js\/.*\.js$/), presets_sent: start(/\/api\/presets$/), presets_done: end(/\/api\/presets$/),
+           whoami_done: end(/\/api\/whoami$/), plotly_done: end(/plotly.*\.js$/),
+           first_hysteresis_sent: start(/\/api\/hysteresis$/), first_hysteresis_done: end(/\/api\/hysteresis$/) };
+}"""
+
+
 def measure_loads(browser, url, n):
     ready, first_plot, load_event = [], [], []
+    parts = {}
     for _ in range(n):
         ctx = browser.new_context(viewport={"width": 1366, "height": 768})
         page = ctx.new_page()
@@ -86,8 +101,16 @@ def measure_loads(browser, url, n):
         ready.append(marks["ready"])
         first_plot.append(marks["first-hysteresis"])
         load_event.append(nav["loadEventEnd"])
+        for k, v in page.evaluate(BREAKDOWN).items():
+            if v is not None:
+                parts.setdefault(k, []).append(v)
         ctx.close()
-    return {"ready": summary(ready), "first_hysteresis_plot": summary(first_plot), "load_event": summary(load_event)}
+    return {
+        "ready": summary(ready),
+        "first_hysteresis_plot": summary(first_plot),
+        "load_event": summary(load_event),
+        "breakdown_median_ms": {k: round(statistics.median(v), 1) for k, v in parts.items()},
+    }
 
 
 def measure_moves(browser, url, moves, speeds, start="preset"):
@@ -123,7 +146,9 @@ def measure_moves(browser, url, moves, speeds, start="preset"):
     # server and the loopback cost; the rest of move_to_plot is the page's own work (event, URL, Plotly)
     round_trips = page.evaluate(
         "(n) => performance.getEntriesByType('resource').filter(e => e.name.endsWith('/api/hysteresis'))"
-        ".slice(-n).map(e => e.responseEnd - e.startTime)", moves)
+        ".slice(-n).map(e => e.responseEnd - e.startTime)",
+        moves,
+    )
     ctx.close()
     return {
         "move_to_plot": summary(samples),
@@ -151,6 +176,7 @@ def main(argv=None):
 
     from playwright.sync_api import sync_playwright
 
+    load_start = [round(x, 2) for x in os.getloadavg()]
     t = time.perf_counter()
     server = start_server()
     startup = time.perf_counter() - t
@@ -175,6 +201,7 @@ def main(argv=None):
         "server_start_s": round(startup, 1),
         "cpus": os.cpu_count(),
         "load_average_1_5_15": load_avg,
+        "load_average_at_start": load_start,
         "speeds_rpm": args.speeds,
         "slider_start": args.start,
         "first_load": loads,
@@ -182,11 +209,18 @@ def main(argv=None):
         # issue 7 set 200 ms and 2 s; issue 17 item 10 tightened them to 100 ms and 500 ms (ready)
         "targets": {"slider_move_p95_ms": 100, "first_load_ready_ms": 500},
     }
-    print(f"chromium {version}; server up in {startup:.1f} s; load average {load_avg} on {os.cpu_count()} cores")
+    print(
+        f"chromium {version}; server up in {startup:.1f} s; load average {load_start} at the start, {load_avg} at "
+        f"the end, on {os.cpu_count()} cores"
+    )
     print(
         f"first load (fresh context, n={args.loads}): ready {loads['ready']['median_ms']} ms median / {loads['ready']['max_ms']} max; "
         f"first hysteresis plot {loads['first_hysteresis_plot']['median_ms']} ms median / {loads['first_hysteresis_plot']['max_ms']} max; "
         f"load event {loads['load_event']['median_ms']} ms"
+    )
+    print(
+        "  first load, what it waits for (medians, ms from navigation start): "
+        + ", ".join(f"{k} {v}" for k, v in loads["breakdown_median_ms"].items())
     )
     m = moves["move_to_plot"]
     r = moves["request_and_render"]
@@ -196,8 +230,10 @@ def main(argv=None):
     )
     rt = moves.get("http_round_trip")
     if rt:
-        print(f"  of which the HTTP round trip of /api/hysteresis: median {rt['median_ms']} ms, p95 {rt['p95_ms']} ms "
-              f"(the page's own share: median {round(m['median_ms'] - rt['median_ms'], 1)} ms)")
+        print(
+            f"  of which the HTTP round trip of /api/hysteresis: median {rt['median_ms']} ms, p95 {rt['p95_ms']} ms "
+            f"(the page's own share: median {round(m['median_ms'] - rt['median_ms'], 1)} ms)"
+        )
     if args.json:
         pathlib.Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         pathlib.Path(args.json).write_text(json.dumps(out, indent=2) + "\n")

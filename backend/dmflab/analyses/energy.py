@@ -158,9 +158,12 @@ def _cardan_rate(asm: AssembledModel, k: int, e, t: np.ndarray, phi_a: np.ndarra
 #: the adaptive quadrature starts from this many samples per period and doubles them (at most 2**17)
 ADAPTIVE_START = 4096
 #: accept the trapezoid sums at N samples when they differ from those at N/2 by at most this fraction of the
-#: largest input or dissipation: the trapezoid's error is O(h²), so the N-sample sums are then within about
-#: a third of that (Richardson), ≪ the 0.5 % closure that every preset must meet
-ADAPTIVE_TOL = 1e-4
+#: largest input or dissipation. The trapezoid's error is O(h²) where the powers are smooth (the N-sample
+#: sums then lie within about a third of the difference, Richardson) and O(h) across friction's stick–slip
+#: jumps (within about the difference: arc-spring-5-mass on the rig at 2000 rpm halves its difference with
+#: each doubling, 2.7e-4 → 1.4e-4 → 6.8e-5 from 8192 to 32768 samples). A tenth of the 0.5 % closure every
+#: preset must meet: a group's energy is reported to ±0.05 % of the largest term
+ADAPTIVE_TOL = 5e-4
 
 
 def energy_balance(
