@@ -39,7 +39,7 @@ PLOT = ".view-hysteresis .plot-hysteresis .plot"
 # installed once per page: times every keydown on a slider and the redraw that follows it
 PROBE = (
     """() => {
-  const plot = document.querySelector('%s');
+  const plot = document.querySelector('PLOT_SELECTOR');
   window.__bench = { t0: null, samples: [] };
   document.addEventListener('keydown', (ev) => {
     if (ev.target && ev.target.type === 'range') window.__bench.t0 = performance.now();
@@ -50,8 +50,7 @@ PROBE = (
     requestAnimationFrame(() => { window.__bench.samples.push(performance.now() - t0); window.__bench.t0 = null; });
   }).observe(plot, { attributes: true, attributeFilter: ['data-revision'] });
 }"""
-    % PLOT
-)
+).replace("PLOT_SELECTOR", PLOT)
 
 
 def percentile(values, q):
@@ -140,7 +139,7 @@ def measure_moves(browser, url, moves, speeds, start="preset"):
     samples = page.evaluate("() => window.__bench.samples")
     value = page.locator('.model-panel .param[data-param="c_spring"] input[type=number]').input_value()
     server_times = page.evaluate(
-        "() => window.__dmf.timings.filter(t => t.name === 'hysteresis').slice(-%d).map(t => t.ms)" % moves
+        "(n) => window.__dmf.timings.filter(t => t.name === 'hysteresis').slice(-n).map(t => t.ms)", moves
     )
     # the HTTP round trip of each move's request (Resource Timing: request start -> last byte): what the
     # server and the loopback cost; the rest of move_to_plot is the page's own work (event, URL, Plotly)
