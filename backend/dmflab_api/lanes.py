@@ -40,6 +40,8 @@ PRESET_FACTOR = {"arc-spring-5-mass": 1.0, "equivalent-fractional": 2.0, "drivel
 # own heavy-duty and slow arc-spring loops as too heavy (10.6 and 12 s estimated), and a refused request
 # never runs, so the average could not learn it back
 PRIOR_S_PER_UNIT = {"hysteresis": 0.1, "simulate": 0.05, "campbell": 0.05, "modes": 0.1, "back-calculation": 0.2}
+#: a hysteresis loop without the energy balance, relative to one with it
+HYSTERESIS_NO_ENERGY = 0.5
 #: weight of a new observation in the learned seconds per unit
 LEARN = 0.3
 
@@ -57,6 +59,10 @@ def units(name: str, req) -> float:
             # settling to a steady loop takes a few periods; a period is 1/f long; large amplitudes
             # and many samples per period cost a little more (measured: f 1 → 0.05 Hz: 0.4 → 3.0 s)
             per_loop += (1.0 + 2.0 * req.frequency_Hz ** -0.7) * (1.0 + a / 180.0) * (1.0 + req.samples / 8192.0)
+        # without the energy balance a loop is about half the work (benchmarks/bench_loop_energy_share.py:
+        # the balance period made the dashboard's two loops 2.1× dearer); the prior was taken with it
+        if not getattr(req, "energy_balance", True):
+            per_loop *= HYSTERESIS_NO_ENERGY
         return per_loop * len(req.speeds_rpm)
     if name == "simulate":
         step = req.output_step_s if req.output_step_s is not None else req.duration_s / 1000
