@@ -30,6 +30,7 @@ and the undamped frequencies √μ/2π of the generalised eigenproblem K·φ = �
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -79,9 +80,9 @@ def mean_load_model(model: Model) -> Model:
         if isinstance(t, OrderTorque):
             torques.append(ConstantTorque(node=t.node, torque=t.mean))
         elif isinstance(t, EngineTorque):
-            ks, ga, gb, ma, mb = t.fourier_series()
+            g0, m0 = _engine_mean_parts(t)
             w = model.speed_ratios()[t.node] * model.speed
-            torques.append(ConstantTorque(node=t.node, torque=float(ga[0] + w * w * ma[0])))
+            torques.append(ConstantTorque(node=t.node, torque=g0 + w * w * m0))
         elif isinstance(t, TorqueSeries):
             torques.append(ConstantTorque(node=t.node, torque=float(np.mean(t.torque))))
         elif isinstance(t, HarmonicTorque):
@@ -90,6 +91,15 @@ def mean_load_model(model: Model) -> Model:
             torques.append(t)
     motions = [PrescribedMotion(node=m.node, offset=m.offset) for m in model.motions]
     return model.replace(torques=tuple(torques), motions=tuple(motions), speed_ramp=0.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _engine_mean_parts(t: EngineTorque) -> tuple[float, float]:
+    """Mean gas torque [N·m] and mean mass-torque coefficient [N·m·s²/rad²] of an engine excitation (the
+    0th coefficients of its Fourier series, T̄ = g0 + ω²·m0). Cached: the series costs ~0.1 s (2880 crank
+    angles per cylinder curve) and a Campbell diagram linearises the same engine at every speed."""
+    ks, ga, gb, ma, mb = t.fourier_series()
+    return float(ga[0]), float(ma[0])
 
 
 def _without_friction(model: Model) -> Model:
