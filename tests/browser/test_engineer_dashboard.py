@@ -12,7 +12,6 @@ import math
 import pathlib
 
 import pytest
-
 from browser_helpers import HYST_PLOT, js_errors, open_view, revision, traces, wait_job, wait_revision, wait_traces
 
 DOCS = pathlib.Path(__file__).resolve().parents[2] / "docs" / "screenshots"
@@ -50,11 +49,15 @@ def _check_readable(page, where: str) -> int:
             # an axis without a title or without "[unit]" cannot be pasted into a report
             assert t["title"], f"{where} {p['panel']}: {t['axis']} has no title"
             if t["category"]:
-                continue   # names (the inertias of a mode shape) have no unit
-            assert "[" in t["title"] and t["title"].rstrip().endswith("]"), f"{where} {p['panel']}: '{t['title']}' has no unit"
+                continue  # names (the inertias of a mode shape) have no unit
+            assert "[" in t["title"] and t["title"].rstrip().endswith("]"), (
+                f"{where} {p['panel']}: '{t['title']}' has no unit"
+            )
         if p["legend"]:
             for a in p["areas"]:
-                assert _overlap(p["legend"], a) < 1.0, f"{where} {p['panel']}: the legend {p['legend']} covers the data area {a}"
+                assert _overlap(p["legend"], a) < 1.0, (
+                    f"{where} {p['panel']}: the legend {p['legend']} covers the data area {a}"
+                )
     return len(plots)
 
 
@@ -65,7 +68,7 @@ def test_plots_are_readable_at_laptop_and_desktop_size(dash):
         dash.set_viewport_size({"width": width, "height": height})
         open_view(dash, "hysteresis", "preset=arc-spring-5-mass")
         wait_traces(dash, HYST_PLOT, 2)
-        dash.wait_for_timeout(300)   # the resize after showing a view
+        dash.wait_for_timeout(300)  # the resize after showing a view
         counted += _check_readable(dash, f"hysteresis {width}×{height}")
         open_view(dash, "modes", "preset=arc-spring-5-mass")
         wait_traces(dash, MODES_PLOT, 1)
@@ -79,7 +82,10 @@ def test_plots_are_readable_at_laptop_and_desktop_size(dash):
             dash.wait_for_timeout(300)
             counted += _check_readable(dash, f"time {width}×{height}")
         open_view(dash, "orders", "preset=arc-spring-5-mass")
-        dash.wait_for_function("() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }", timeout=60_000)
+        dash.wait_for_function(
+            "() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }",
+            timeout=60_000,
+        )
         dash.wait_for_timeout(300)
         counted += _check_readable(dash, f"orders {width}×{height}")
         open_view(dash, "hysteresis", "preset=arc-spring-5-mass")
@@ -117,7 +123,9 @@ def test_units_switch_converts_plots_tables_and_inputs(dash):
     open_view(dash, "hysteresis", "speeds=0&amplitudes=40")
     wait_traces(dash, HYST_PLOT, 1)
     deg = traces(dash, HYST_PLOT)[0]
-    k_deg = dash.evaluate("() => document.querySelector('.view-hysteresis .table-panel').__table.rows[0].complex_stiffness_Nm_per_deg")
+    k_deg = dash.evaluate(
+        "() => document.querySelector('.view-hysteresis .table-panel').__table.rows[0].complex_stiffness_Nm_per_deg"
+    )
     rev = revision(dash, HYST_PLOT)
     dash.select_option(".js-units-angle", "rad")
     dash.select_option(".js-units-speed", "Hz")
@@ -130,17 +138,24 @@ def test_units_switch_converts_plots_tables_and_inputs(dash):
     assert rad["y"] == pytest.approx(deg["y"])
     head = dash.locator(".view-hysteresis .table-panel").first.locator("thead").inner_text()
     assert "N·m/rad" in head and "N·m/°" not in head
-    k_rad = dash.evaluate("() => document.querySelector('.view-hysteresis .table-panel').__table.rows[0].complex_stiffness_Nm_per_deg")
+    k_rad = dash.evaluate(
+        "() => document.querySelector('.view-hysteresis .table-panel').__table.rows[0].complex_stiffness_Nm_per_deg"
+    )
     assert k_rad == pytest.approx(k_deg * 180 / math.pi, rel=1e-12)
     # inputs: the amplitude box now reads radians, the speeds box Hz; typing in them still means the same loop
     amp = dash.locator('.view-hysteresis .field[data-field="amplitudes_deg"]')
     assert "[rad]" in amp.locator(".field-label").inner_text()
     assert float(amp.locator("input").input_value()) == pytest.approx(math.radians(40), rel=1e-5)
     sent = []
-    dash.on("request", lambda r: sent.append(json.loads(r.post_data)) if r.url.endswith("/api/hysteresis") and r.method == "POST" else None)
+    dash.on(
+        "request",
+        lambda r: (
+            sent.append(json.loads(r.post_data)) if r.url.endswith("/api/hysteresis") and r.method == "POST" else None
+        ),
+    )
     rev = revision(dash, HYST_PLOT)
     speeds = dash.locator('.view-hysteresis .field[data-field="speeds_rpm"] input')
-    speeds.fill("25")        # 25 rev/s
+    speeds.fill("25")  # 25 rev/s
     speeds.press("Enter")
     wait_revision(dash, HYST_PLOT, rev)
     assert sent and sent[-1]["speeds_rpm"] == [pytest.approx(1500)]
@@ -151,7 +166,7 @@ def test_units_switch_converts_plots_tables_and_inputs(dash):
     head = csv_text.splitlines()[0]
     assert "twist θ [rad]" in head and "[°]" not in head, head
     twist = [float(r.split(",")[0]) for r in csv_text.splitlines()[1:] if r.split(",")[0]]
-    assert max(twist) == pytest.approx(math.radians(40), rel=1e-6)   # ±40° written in radians
+    assert max(twist) == pytest.approx(math.radians(40), rel=1e-6)  # ±40° written in radians
     with dash.expect_download() as dl:
         dash.locator(".view-hysteresis .table-panel").first.locator("button", has_text="CSV").click()
     table_csv = pathlib.Path(dl.value.path()).read_text()
@@ -164,7 +179,8 @@ def test_units_switch_converts_plots_tables_and_inputs(dash):
 
 
 def test_pin_compare_and_keep_across_reload(dash):
-    open_view(dash, "hysteresis", "preset=arc-spring-5-mass&speeds=0")
+    # energy=1: the energy table is shown too, so the view has two tables to compare
+    open_view(dash, "hysteresis", "preset=arc-spring-5-mass&speeds=0&energy=1")
     wait_traces(dash, HYST_PLOT, 1)
     dash.evaluate("() => localStorage.removeItem('dmflab.pins.v1')")
     dash.locator(".view-hysteresis .js-pin").click()
@@ -178,7 +194,9 @@ def test_pin_compare_and_keep_across_reload(dash):
     box.press("Enter")
     wait_revision(dash, HYST_PLOT, rev)
     dash.wait_for_function(f"() => document.querySelector('{HYST_PLOT}').data.some(t => t.meta && t.meta.pin)")
-    tr = dash.evaluate(f"() => document.querySelector('{HYST_PLOT}').data.map(t => ({{name: t.name, pin: !!(t.meta && t.meta.pin), y: Array.from(t.y)}}))")
+    tr = dash.evaluate(
+        f"() => document.querySelector('{HYST_PLOT}').data.map(t => ({{name: t.name, pin: !!(t.meta && t.meta.pin), y: Array.from(t.y)}}))"
+    )
     overlay = [t for t in tr if t["pin"]]
     current = [t for t in tr if not t["pin"]]
     assert len(overlay) == 1 and overlay[0]["name"].startswith("Pin 1")
@@ -188,10 +206,26 @@ def test_pin_compare_and_keep_across_reload(dash):
     dash.wait_for_function("() => document.querySelector('.view-hysteresis .pin-compare').textContent.includes('700')")
     rows = diff.locator("table").first.locator("tbody tr").all_inner_texts()
     assert any("c_spring" in r and "500" in r and "700" in r for r in rows), rows
-    # the key metrics: a stiffer spring gives a larger |k_T| than the pinned loop's
-    metrics = diff.locator("table").last.locator("tbody tr").all_inner_texts()
+    # the key metrics of every table of the view: the loop metrics and the energy per period
+    dash.wait_for_function("() => document.querySelectorAll('.view-hysteresis .pin-compare .pin-table').length === 2")
+    captions = diff.locator(".pin-table").evaluate_all("els => els.map(e => e.dataset.caption)")
+    assert captions[0] == "Loop metrics" and captions[1].startswith("Energy per period"), captions
+    # a stiffer spring gives a larger |k_T| than the pinned loop's
+    metrics = diff.locator(".pin-table").first.locator("tbody tr").all_inner_texts()
     k_row = [r for r in metrics if "|k_T|" in r]
     assert k_row and not k_row[0].split("\t")[-2].startswith("-"), metrics
+    assert "N·m/°" in k_row[0]
+    k_deg = float(k_row[0].split("\t")[-3])
+    # the units switch: the comparison's metrics follow it (N·m/° → N·m/rad, ×180/π)
+    dash.select_option(".js-units-angle", "rad")
+    dash.wait_for_function(
+        "() => document.querySelector('.view-hysteresis .pin-compare .pin-table').textContent.includes('N·m/rad')"
+    )
+    k_row = [r for r in diff.locator(".pin-table").first.locator("tbody tr").all_inner_texts() if "|k_T|" in r]
+    assert float(k_row[0].split("\t")[-3]) == pytest.approx(
+        k_deg * 180 / math.pi, rel=2e-3
+    )  # 4 significant digits shown
+    dash.select_option(".js-units-angle", "°")
     dash.set_viewport_size({"width": 1920, "height": 1080})
     dash.locator(".view-hysteresis .pins").scroll_into_view_if_needed()
     dash.wait_for_timeout(300)
@@ -200,7 +234,9 @@ def test_pin_compare_and_keep_across_reload(dash):
     # reload: the pin is still there and still overlaid
     dash.reload()
     dash.wait_for_function("() => window.__dmf && window.__dmf.marks && window.__dmf.marks.ready")
-    dash.wait_for_function(f"() => (document.querySelector('{HYST_PLOT}').data || []).some(t => t.meta && t.meta.pin)", timeout=30_000)
+    dash.wait_for_function(
+        f"() => (document.querySelector('{HYST_PLOT}').data || []).some(t => t.meta && t.meta.pin)", timeout=30_000
+    )
     assert dash.locator(".view-hysteresis .pin-list li").count() == 1
     dash.locator(".view-hysteresis .pin-list li button", has_text="Remove").click()
     assert dash.evaluate("() => JSON.parse(localStorage.getItem('dmflab.pins.v1'))") == []
@@ -209,7 +245,10 @@ def test_pin_compare_and_keep_across_reload(dash):
 
 def _post(server, path, body):
     import urllib.request
-    req = urllib.request.Request(server.url + path, data=json.dumps(body).encode(), headers={"Content-Type": "application/json"})
+
+    req = urllib.request.Request(
+        server.url + path, data=json.dumps(body).encode(), headers={"Content-Type": "application/json"}
+    )
     with urllib.request.urlopen(req, timeout=60) as r:
         return json.loads(r.read())
 
@@ -220,11 +259,22 @@ def test_the_rig_ignores_what_the_hysteresis_view_marks_as_not_used(server):
     # (speed, T_mean, T_2, kp_load, ki_load) leaves the loop identical — bit for bit
     body = {"speeds_rpm": [2000], "amplitudes_deg": [30], "frequency_Hz": 1.0, "samples": 64}
     base = _post(server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters": {}}, **body})
-    moved = _post(server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters":
-                  {"speed": 3000, "T_mean": 180, "T_2": 80, "kp_load": 5, "ki_load": 50}}, **body})
+    moved = _post(
+        server,
+        "/api/hysteresis",
+        {
+            "model": {
+                "preset": "arc-spring-5-mass",
+                "parameters": {"speed": 3000, "T_mean": 180, "T_2": 80, "kp_load": 5, "ki_load": 50},
+            },
+            **body,
+        },
+    )
     assert moved["loops"][0]["torque_Nm"] == base["loops"][0]["torque_Nm"]
     # and a parameter it does not mark (the spring) does change it
-    stiff = _post(server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters": {"c_spring": 700}}, **body})
+    stiff = _post(
+        server, "/api/hysteresis", {"model": {"preset": "arc-spring-5-mass", "parameters": {"c_spring": 700}}, **body}
+    )
     assert stiff["loops"][0]["torque_Nm"] != base["loops"][0]["torque_Nm"]
 
 
@@ -245,7 +295,12 @@ def test_a_parameter_the_view_does_not_use_recomputes_nothing(dash):
     # the Modes view follows the panel's speed and says so
     open_view(dash, "modes", "preset=arc-spring-5-mass&p.speed=1250")
     bodies = []
-    dash.on("request", lambda r: bodies.append(json.loads(r.post_data)) if r.url.endswith("/api/modes") and r.method == "POST" else None)
+    dash.on(
+        "request",
+        lambda r: (
+            bodies.append(json.loads(r.post_data)) if r.url.endswith("/api/modes") and r.method == "POST" else None
+        ),
+    )
     dash.wait_for_function("() => document.querySelector('.view-modes .operating-point').textContent.includes('1250')")
     assert "panel's speed" in dash.locator(".view-modes .operating-point").inner_text()
     box = dash.locator('.model-panel .param[data-param="speed"] input[type=number]')
@@ -278,12 +333,28 @@ def test_a_refused_heavy_request_runs_as_a_job_with_progress(dash):
     """422 too-much-work with a job_route (backend/dmflab_api/lanes.py): the same body goes to the job."""
     open_view(dash, "hysteresis", "speeds=0")
     wait_traces(dash, HYST_PLOT, 1)
-    problem = {"type": "https://dmflab.dev/problems/too-much-work", "title": "Analysis too heavy for a synchronous answer",
-               "status": 422, "detail": "estimated 12 s of computation; synchronous answers take at most 8 s; submit it as a job: POST /api/jobs/hysteresis",
-               "estimated_s": 12.0, "max_s": 8.0, "job_route": "/api/jobs/hysteresis"}
-    dash.route("**/api/hysteresis", lambda route: route.fulfill(status=422, content_type="application/problem+json", body=json.dumps(problem)))
+    problem = {
+        "type": "https://dmflab.dev/problems/too-much-work",
+        "title": "Analysis too heavy for a synchronous answer",
+        "status": 422,
+        "detail": "estimated 12 s of computation; synchronous answers take at most 8 s; submit it as a job: POST /api/jobs/hysteresis",
+        "estimated_s": 12.0,
+        "max_s": 8.0,
+        "job_route": "/api/jobs/hysteresis",
+    }
+    dash.route(
+        "**/api/hysteresis",
+        lambda route: route.fulfill(status=422, content_type="application/problem+json", body=json.dumps(problem)),
+    )
     jobs = []
-    dash.on("request", lambda r: jobs.append(json.loads(r.post_data)) if r.url.endswith("/api/jobs/hysteresis") and r.method == "POST" else None)
+    dash.on(
+        "request",
+        lambda r: (
+            jobs.append(json.loads(r.post_data))
+            if r.url.endswith("/api/jobs/hysteresis") and r.method == "POST"
+            else None
+        ),
+    )
     rev = revision(dash, HYST_PLOT)
     box = dash.locator('.view-hysteresis .field[data-field="amplitudes_deg"] input')
     box.fill("25")
@@ -291,7 +362,7 @@ def test_a_refused_heavy_request_runs_as_a_job_with_progress(dash):
     wait_revision(dash, HYST_PLOT, rev, timeout=60_000)
     assert len(jobs) == 1 and jobs[0]["amplitudes_deg"] == [25]
     (loop,) = traces(dash, HYST_PLOT)
-    assert max(loop["x"]) == pytest.approx(25, rel=1e-6)   # the job's loop: ±25° of twist
+    assert max(loop["x"]) == pytest.approx(25, rel=1e-6)  # the job's loop: ±25° of twist
     assert dash.locator(".view-hysteresis .message").is_hidden()
     dash.unroute("**/api/hysteresis")
 
@@ -302,7 +373,11 @@ def test_layout_tabs_panel_and_phone(dash):
         open_view(dash, "gallery")
         for tab in dash.locator(".js-tabs [role=tab]").all():
             b = tab.bounding_box()
-            assert b and b["x"] >= 0 and b["x"] + b["width"] <= width and b["y"] + b["height"] <= height, (tab.inner_text(), b, width)
+            assert b and b["x"] >= 0 and b["x"] + b["width"] <= width and b["y"] + b["height"] <= height, (
+                tab.inner_text(),
+                b,
+                width,
+            )
     # keyboard: the tabs are reachable by Tab and switch with the arrow keys
     dash.locator(".js-tabs [role=tab][aria-selected=true]").focus()
     dash.keyboard.press("ArrowRight")
@@ -335,12 +410,18 @@ def test_a_preset_whose_campbell_cannot_be_computed_says_why_and_what_to_choose(
     # heavy-duty-rig: no static equilibrium at some speeds of the grid (the free secondary on stiff contacts)
     open_view(dash, "orders", "preset=heavy-duty-rig")
     note = dash.locator(".view-orders .plot-panel").nth(1).locator(".plot-note")
-    dash.wait_for_function("() => { const n = document.querySelectorAll('.view-orders .plot-panel')[1].querySelector('.plot-note'); return n && !n.hidden && n.textContent.length > 0; }", timeout=60_000)
+    dash.wait_for_function(
+        "() => { const n = document.querySelectorAll('.view-orders .plot-panel')[1].querySelector('.plot-note'); return n && !n.hidden && n.textContent.length > 0; }",
+        timeout=60_000,
+    )
     text = note.inner_text()
     assert "static equilibrium" in text and "heavy-duty-sliding-shoe" in text and "/api/" not in text
     # the suggested preset draws its Campbell diagram (its estimate is no longer scaled as if it integrated)
     open_view(dash, "orders", "preset=heavy-duty-sliding-shoe")
-    dash.wait_for_function("() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }", timeout=60_000)
+    dash.wait_for_function(
+        "() => { const el = document.querySelectorAll('.view-orders .plot')[1]; return el && el.data && el.data.length > 0; }",
+        timeout=60_000,
+    )
     assert dash.locator(".view-orders .message[role=alert]").is_hidden()
 
 
@@ -350,7 +431,10 @@ def test_frequency_response_plot_is_readable_at_laptop_size(dash):
     open_view(dash, "frequency-response", "preset=duffing")
     dash.locator(".view-frequency-response button", has_text="Run continuation").click()
     wait_job(dash, ".view-frequency-response .job", "succeeded", timeout=60_000)
-    dash.wait_for_function("() => (document.querySelector('.view-frequency-response .plot').data || []).some(t => t.meta && t.meta.folds)", timeout=30_000)
+    dash.wait_for_function(
+        "() => (document.querySelector('.view-frequency-response .plot').data || []).some(t => t.meta && t.meta.folds)",
+        timeout=30_000,
+    )
     dash.wait_for_timeout(300)
     assert _check_readable(dash, "frequency response 1366×768") == 1
     assert js_errors(dash) == []

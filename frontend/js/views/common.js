@@ -7,7 +7,7 @@ import { MessageBox, selectField, setFieldError, setOverlayProvider, showApiErro
 import { clear, h, nextId } from '../dom.js';
 import { addPin, comparisonElement, makePin, onPinsChange, overlayTraces, pinnableTraces, pinsOf, removePin, updatePin } from '../pins.js';
 import { debounce } from '../timing.js';
-import { formatNumber, preferredUnit } from '../units.js';
+import { formatNumber, onUnitsChange, preferredUnit } from '../units.js';
 import { bareName, DATASETS_CHANGED, guessRoles, headerColumns, mappingProblem, measuredName, REQUIRED, ROLES, selectTest, testColumn, testsOf, testText } from '../datasetPicker.js';
 
 /** The view a plot panel sits in ("hysteresis" for a panel inside section.view-hysteresis) and its index there. */
@@ -21,7 +21,9 @@ function panelPlace(panel) {
 setOverlayProvider((panel) => { const at = panelPlace(panel); return at ? overlayTraces(at.view, at.index) : []; });
 
 const panelsOf = (root) => [...root.querySelectorAll('.plot-panel')].map((el) => el.__panel).filter(Boolean);
-const firstTable = (root) => { const t = (root.querySelector('.table-panel') || {}).__table; return t && t.source ? { caption: t.caption, columns: t.source[0], rows: t.source[1] } : null; };
+/** Every filled table of a view, in engineering units (as the view built it): what a pin keeps and compares. */
+const viewTables = (root) => [...root.querySelectorAll('.table-panel')].map((el) => el.__table)
+  .filter((t) => t && t.source && !t.el.closest('[hidden]:not(.view)')).map((t) => ({ caption: t.caption, columns: t.source[0], rows: t.source[1] }));
 
 /** Dataset kinds: the diagnosis core's measurement kinds plus time series (docs/api.md, "Datasets"). */
 export const DATASET_KINDS = ['torsion_rig', 'dynamic_stiffness', 'order_tracks', 'time_series'];
@@ -67,19 +69,20 @@ export function scaffold(root, ctx, name, { title, help = '' }) {
       return h('li.pin', { dataset: { pin: p.id } }, h('label.check', {}, overlay, ` ${p.label}`), h('span.muted', { text: ` ${p.preset} · ${new Date(p.created).toLocaleTimeString()}` }), cmp, del);
     });
     const pin = list.find((p) => p.id === comparing);
-    pinsBox.append(h('h3.plot-title', { text: 'Pinned results (dashed grey in the plots)' }), h('ul.pin-list', {}, rows), comparisonElement(pin, currentState(), firstTable(root)));
+    pinsBox.append(h('h3.plot-title', { text: 'Pinned results (dashed grey in the plots)' }), h('ul.pin-list', {}, rows), comparisonElement(pin, currentState(), viewTables(root)));
   }
   onPinsChange(() => { renderPins(); for (const p of panelsOf(root)) p.refresh(); });
   // the comparison follows the current result and parameters
   root.addEventListener('dmf:table', () => { if (!pinsBox.hidden) renderPins(); });
   document.addEventListener('dmf:model', () => { if (!pinsBox.hidden) renderPins(); });
+  onUnitsChange(() => { if (!pinsBox.hidden) renderPins(); });
 
   pinBtn.addEventListener('click', () => {
     const panels = panelsOf(root);
     if (!panels.some((p) => p.source && (p.source.data || []).length)) { box.show('Nothing to pin yet: wait for a result.', 'info'); return; }
     const n = pinsOf(name).length + 1;
     const pin = addPin(makePin({ view: name, label: `Pin ${n}`, ...currentState(),
-      figures: panels.map((p) => ({ title: p.title, traces: pinnableTraces(p.source) })), table: firstTable(root) }));
+      figures: panels.map((p) => ({ title: p.title, traces: pinnableTraces(p.source) })), tables: viewTables(root) }));
     comparing = pin.id;
     renderPins();
   });
