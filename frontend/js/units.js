@@ -192,3 +192,20 @@ export function splitAxisTitle(text) {
   const m = /^(.*)\s\[([^\]]*)\]\s*$/.exec(String(text ?? ''));
   return m ? { label: m[1], unit: m[2] } : { label: String(text ?? ''), unit: '' };
 }
+
+/**
+ * A value typed in the switch's unit `from`, taken back to the parameter's unit `to`: ° ↔ rad (π/180),
+ * N·m/° ↔ N·m/rad (180/π), Hz (rev/s) → rpm (×60). The product is rounded to 12 significant digits so
+ * that the float noise of the factor (25 Hz → 1500.0000000000002) does not reach the request.
+ */
+export function toSourceUnit(x, from, to) {
+  const a = canonicalUnit(from);
+  const b = canonicalUnit(to);
+  let f;
+  if (a === b) f = 1;
+  else if (a === 'Hz' && b === 'rpm') f = 60;
+  else if (a === 'Hz/s' && b === 'rpm/s') f = 60;
+  else f = conversionFactor(a, b);
+  const v = x * f;
+  return v === 0 || !Number.isFinite(v) ? v : Number(v.toPrecision(12));
+}

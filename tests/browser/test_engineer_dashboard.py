@@ -175,6 +175,18 @@ def test_units_switch_converts_plots_tables_and_inputs(dash):
     dash.screenshot(path=str(DOCS / "units-switch-rad-Hz.png"))
     dash.select_option(".js-units-angle", "°")
     dash.select_option(".js-units-speed", "rpm")
+    # the panel: c_spring's source unit is N·m/rad; under ° it is also shown, and typed, in N·m/°
+    alt = dash.locator('.model-panel .param[data-param="c_spring"] .param-alt-input')
+    assert alt.is_visible() and float(alt.input_value()) == pytest.approx(500 * math.pi / 180, rel=1e-5)
+    rev = revision(dash, HYST_PLOT)
+    alt.fill("10")
+    alt.press("Enter")
+    wait_revision(dash, HYST_PLOT, rev)
+    # 10 N·m/° = 572.957795131 N·m/rad, the request in the source's unit
+    assert sent[-1]["model"]["parameters"]["c_spring"] == pytest.approx(10 * 180 / math.pi, rel=1e-11)
+    box = dash.locator('.model-panel .param[data-param="c_spring"] input[type=number]')
+    assert float(box.input_value()) == pytest.approx(10 * 180 / math.pi, rel=1e-11)
+    dash.locator('.model-panel .param[data-param="c_spring"] .param-reset').click()
     assert js_errors(dash) == []
 
 

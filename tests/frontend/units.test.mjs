@@ -64,3 +64,13 @@ test('lists of numbers: commas, spaces, semicolons; a bad item is named', () => 
   assert.deepEqual(parseNumberList(''), []);
   assert.throws(() => parseNumberList('10, abc'), /"abc" is not a number/);
 });
+
+test('a value typed in the switch unit goes back exactly to the source unit', async () => {
+  const { toSourceUnit } = await import('../../frontend/js/units.js');
+  assert.equal(toSourceUnit(25, 'Hz', 'rpm'), 1500);
+  assert.equal(toSourceUnit(500 * Math.PI / 180, 'N·m/°', 'N·m/rad'), 500);   // 8.7266… N·m/° is 500 N·m/rad
+  assert.equal(toSourceUnit(Math.PI, 'rad', '°'), 180);
+  assert.equal(toSourceUnit(90, '°', 'rad'), Number((Math.PI / 2).toPrecision(12)));
+  assert.equal(toSourceUnit(7, 'rpm', 'rpm'), 7);
+  assert.throws(() => toSourceUnit(1, 'N·m', 'rpm'), /cannot convert/);
+});

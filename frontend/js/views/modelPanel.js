@@ -3,7 +3,7 @@
 
 import { clear, h, nextId } from '../dom.js';
 import { checkValue, groupParameters, sliderScale } from '../sliders.js';
-import { formatNumber, onUnitsChange, preferredUnit } from '../units.js';
+import { formatNumber, onUnitsChange, preferredUnit, toSourceUnit } from '../units.js';
 
 export function mountModelPanel(root, ctx) {
   const list = h('div.param-groups');
@@ -39,13 +39,30 @@ export function mountModelPanel(root, ctx) {
     const err = h('div.field-error', { id: errId, 'aria-live': 'polite' });
     const outside = h('div.field-warn', { hidden: true });
     // the parameter keeps the unit of its source (a paper's table); under the units switch its value is
-    // also read out in the switch's unit (c_spring 500 N·m/rad = 8.727 N·m/°)
-    const alt = h('span.param-alt', { 'aria-live': 'off' });
+    // also shown, and can be typed, in the switch's unit (c_spring 500 N·m/rad = 8.727 N·m/°): a typed
+    // value goes back to the source's unit (units.js toSourceUnit) before it reaches the request
+    const altInput = h('input.input.param-alt-input', { type: 'text', inputmode: 'decimal', size: 7, dataset: { param: p.name } });
+    const altUnit = h('span.param-alt-unit');
+    const alt = h('span.param-alt', { hidden: true }, '= ', altInput, ' ', altUnit);
     let current = value;
     const showAlt = () => {
       const c = preferredUnit(p.unit);
-      alt.textContent = c.unit !== p.unit && c.factor !== 1 ? `= ${formatNumber(current * c.factor, 4)} ${c.unit}` : '';
+      const on = c.unit !== p.unit && c.factor !== 1;
+      alt.hidden = !on;
+      if (!on) return;
+      altUnit.textContent = c.unit;
+      altInput.setAttribute('aria-label', `${p.name} value [${c.unit}]`);
+      if (document.activeElement !== altInput) altInput.value = formatNumber(current * c.factor, 6);
     };
+    const typedAlt = () => {
+      const c = preferredUnit(p.unit);
+      const x = Number(String(altInput.value).trim().replace(',', '.'));
+      if (altInput.value.trim() === '' || !Number.isFinite(x)) { showError(`must be a finite number [${c.unit}]`); return; }
+      setValue(toSourceUnit(x, c.unit, p.unit));
+      altInput.value = formatNumber(current * c.factor, 6);
+    };
+    altInput.addEventListener('change', typedAlt);
+    altInput.addEventListener('keydown', (ev) => { if (ev.key === 'Enter') { ev.preventDefault(); typedAlt(); } });
     showAlt();
     altUpdaters.add(showAlt);
     const row = h('div.param', { dataset: { param: p.name } },
