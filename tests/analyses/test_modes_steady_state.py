@@ -183,6 +183,8 @@ def test_forcing_period_and_errors():
         campbell(m, np.array([1000, 2000]) * RPM, friction="sliding", amplitude_source="steady-state")
     with pytest.raises(ParameterError, match="not both"):
         campbell(m, np.array([1000, 2000]) * RPM, friction="equivalent", amplitude=0.1, amplitude_source="steady-state")
+    with pytest.raises(ParameterError, match="at 0 rpm"):
+        campbell(m, np.array([0.0, 1000.0]) * RPM, friction="equivalent", amplitude_source="steady-state")
     with pytest.raises(ParameterError, match="Coulomb"):
         linearize(m, friction="equivalent", amplitude=0.1, stuck=("seal_typo",))
 

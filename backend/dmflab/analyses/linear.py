@@ -1307,7 +1307,12 @@ def campbell(
         solved = np.unique(np.round(np.linspace(0, speeds.size - 1, n_ss)).astype(int))
         ops, y0 = [], None
         for i, j in enumerate(solved):
-            op = steady_state_amplitudes(model.with_speed(float(speeds[j])), measure=measure, y0=y0, cancel=cancel)
+            try:
+                op = steady_state_amplitudes(model.with_speed(float(speeds[j])), measure=measure, y0=y0, cancel=cancel)
+            except ParameterError as exc:
+                if exc.parameter != "speed_rpm":
+                    raise
+                raise ParameterError("speeds", f"at {speeds[j] * 30 / np.pi:.4g} rpm: {exc.rule}", speeds[j]) from None
             y0 = op.final_state if op.kind == "periodic" else None
             ops.append(op)
             if progress is not None:
