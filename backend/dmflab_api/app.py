@@ -35,9 +35,13 @@ Engineering units at the edge, the unit in the field name (`speed_rpm`, `amplitu
 RFC 9457 `application/problem+json` naming the field and the rule."""
 
 
-def create_app(settings: Settings | None = None, *, warm_in_background: bool = False,
-               progress: Callable[[str], None] | None = None,
-               warmup: Callable[[], float] | None = None) -> FastAPI:
+def create_app(
+    settings: Settings | None = None,
+    *,
+    warm_in_background: bool = False,
+    progress: Callable[[str], None] | None = None,
+    warmup: Callable[[], float] | None = None,
+) -> FastAPI:
     """The DMF Lab app. `settings` default to the environment (Settings.from_env()).
 
     warm_in_background: serve at once and load the compiled kernels meanwhile (`dmflab serve`); else the
@@ -58,13 +62,15 @@ def create_app(settings: Settings | None = None, *, warm_in_background: bool = F
         # bounded synchronous work (lanes.py): cheap requests have workers of their own
         cheap_pool = IsolatedPool(settings.sync_cheap_workers)
         st.extras["cost"] = CostModel()
-        st.extras["lanes"] = {"cheap": Lane("cheap", cheap_pool, workers=settings.sync_cheap_workers,
-                                            queue=settings.sync_queue),
-                              "heavy": Lane("heavy", st.analysis_pool, workers=settings.analysis_workers,
-                                            queue=settings.sync_queue)}
+        st.extras["lanes"] = {
+            "cheap": Lane("cheap", cheap_pool, workers=settings.sync_cheap_workers, queue=settings.sync_queue),
+            "heavy": Lane("heavy", st.analysis_pool, workers=settings.analysis_workers, queue=settings.sync_queue),
+        }
         executor = await asyncio.to_thread(make_job_executor, settings)
         st.jobs = JobManager(settings, st.store, executor)
         await st.jobs.start()
+        # health answers from this prober's last look at the database (routes/health.py)
+        prober = asyncio.ensure_future(health.probe_loop(st))
         warm_task = None
         if settings.warmup and warm_in_background:
             # the server answers at once: /api/health says "starting" (kernels_warm false) and the dashboard
@@ -79,6 +85,7 @@ def create_app(settings: Settings | None = None, *, warm_in_background: bool = F
             yield
         finally:
             st.status = "shutting-down"
+            prober.cancel()
             if warm_task is not None and not warm_task.done():
                 warm_task.cancel()
             await st.jobs.stop()
@@ -87,20 +94,33 @@ def create_app(settings: Settings | None = None, *, warm_in_background: bool = F
             await asyncio.to_thread(executor.shutdown)
             st.store.dispose()
 
-    app = FastAPI(title="DMF Lab API", version=dmflab.__version__, description=DESCRIPTION, lifespan=lifespan,
-                  openapi_url="/openapi.json", docs_url="/docs", redoc_url=None)
+    app = FastAPI(
+        title="DMF Lab API",
+        version=dmflab.__version__,
+        description=DESCRIPTION,
+        lifespan=lifespan,
+        openapi_url="/openapi.json",
+        docs_url="/docs",
+        redoc_url=None,
+    )
     app.state.dmf = st
     handlers.install(app)
-    app.add_middleware(BodyLimitMiddleware, max_body=settings.max_body_kb * 1024,
-                       max_upload=settings.max_upload_mb * 1024 * 1024)
+    app.add_middleware(
+        BodyLimitMiddleware, max_body=settings.max_body_kb * 1024, max_upload=settings.max_upload_mb * 1024 * 1024
+    )
     if settings.cors_origins:
         # CORS is closed unless origins are configured (docs/security.md); bearer tokens, no cookies
         from fastapi.middleware.cors import CORSMiddleware
 
-        app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins), allow_credentials=False,
-                           allow_methods=["GET", "POST", "PUT", "PATCH", "DELETE"],
-                           allow_headers=["Authorization", "Content-Type", "Accept", "X-Request-ID"],
-                           expose_headers=["Location", "Retry-After", "X-Request-ID"], max_age=600)
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=list(settings.cors_origins),
+            allow_credentials=False,
+            allow_methods=["GET", "POST", "PUT", "PATCH", "DELETE"],
+            allow_headers=["Authorization", "Content-Type", "Accept", "X-Request-ID"],
+            expose_headers=["Location", "Retry-After", "X-Request-ID"],
+            max_age=600,
+        )
     # outermost: Host, Origin and authentication are checked before anything reads the body
     app.add_middleware(SecurityMiddleware, settings=settings, verifier=_oidc_verifier(settings))
 
@@ -123,14 +143,17 @@ def create_app(settings: Settings | None = None, *, warm_in_background: bool = F
 WARM_TICK_S = 10.0
 
 
-async def _warm(st: AppState, warm: Callable[[], float], pools: list, say: Callable[[str], None], *,
-                wait_workers: bool = True) -> None:
+async def _warm(
+    st: AppState, warm: Callable[[], float], pools: list, say: Callable[[str], None], *, wait_workers: bool = True
+) -> None:
     """Load the compiled kernels in this process (dmflab.warmup: numba's cache, or a compile on the first
     start), then start every pool's workers (each loads them too; `wait_workers`: until they are ready);
     `st` says "starting" until done."""
     t0 = time.perf_counter()
-    say("warming up: loading the compiled kernels (the first start compiles them, about 2 min; "
-        "the dashboard answers meanwhile and shows 'warming up')")
+    say(
+        "warming up: loading the compiled kernels (the first start compiles them, about 2 min; "
+        "the dashboard answers meanwhile and shows 'warming up')"
+    )
     task = asyncio.ensure_future(asyncio.to_thread(warm))
     while True:
         done, _ = await asyncio.wait({task}, timeout=WARM_TICK_S)
@@ -181,17 +204,28 @@ def _openapi_security(schema: dict, problem_ref: dict) -> None:
     """With authentication on: the bearer scheme, required by every operation but the health check,
     each of which may answer 401."""
     schema.setdefault("components", {}).setdefault("securitySchemes", {})["bearer"] = {
-        "type": "http", "scheme": "bearer",
-        "description": "an API token (`dmflab token create --user NAME`) or an OIDC access token"}
+        "type": "http",
+        "scheme": "bearer",
+        "description": "an API token (`dmflab token create --user NAME`) or an OIDC access token",
+    }
     for path, item in schema.get("paths", {}).items():
-        for method, op in item.items():
+        for _method, op in item.items():
             if path == "/api/health":
                 op["security"] = []
                 continue
             op["security"] = [{"bearer": []}]
             op.setdefault("responses", {})["401"] = {
                 "description": "Missing or invalid bearer token (WWW-Authenticate: Bearer)",
-                "content": {"application/problem+json": {"schema": problem_ref}}}
+                "content": {"application/problem+json": {"schema": problem_ref}},
+            }
+            # too many refused tokens from this address, or the per-user rate (docs/security.md)
+            op["responses"].setdefault(
+                "429",
+                {
+                    "description": "Too many requests (see Retry-After)",
+                    "content": {"application/problem+json": {"schema": problem_ref}},
+                },
+            )
 
 
 def _openapi(app: FastAPI) -> dict:

@@ -26,7 +26,7 @@ class Principal:
 
     user: str | None
     admin: bool = False
-    via: str = "none"            # none | token | oidc
+    via: str = "none"  # none | token | oidc
     token_id: str | None = None
 
     @property
@@ -52,28 +52,68 @@ def new_token() -> str:
 
 def check_user(name: str) -> str:
     if not isinstance(name, str) or not USER_RE.match(name):
-        raise ValueError(f"user {name!r}: 1 to 128 characters of letters, digits and . _ @ + - "
-                         "(starting with a letter or digit)")
+        raise ValueError(
+            f"user {name!r}: 1 to 128 characters of letters, digits and . _ @ + - (starting with a letter or digit)"
+        )
     return name
 
 
-def create_token(store, user: str, *, admin: bool = False, note: str = "") -> tuple[str, object]:
-    """A new token for `user`: returns (the token, shown once; its stored row)."""
+#: the longest lifetime `--expires-in` accepts [s] (ten years: beyond that, say "no expiry")
+MAX_LIFETIME_S = 10 * 366 * 86400.0
+_DURATION = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*([smhdw])\s*$")
+_UNIT_S = {"s": 1.0, "m": 60.0, "h": 3600.0, "d": 86400.0, "w": 7 * 86400.0}
+
+
+def parse_duration(text: str) -> dt.timedelta:
+    """A lifetime such as "30d", "12h", "90m", "2w" or "3600s" (a number and one unit: s, m, h, d, w)."""
+    m = _DURATION.match(text or "")
+    if not m:
+        raise ValueError(f"--expires-in {text!r}: a number and a unit s, m, h, d or w (e.g. 30d, 12h)")
+    seconds = float(m.group(1)) * _UNIT_S[m.group(2)]
+    if not 0 < seconds <= MAX_LIFETIME_S:
+        raise ValueError(f"--expires-in {text!r}: must be more than 0 s and at most 10 years")
+    return dt.timedelta(seconds=seconds)
+
+
+def create_token(
+    store, user: str, *, admin: bool = False, note: str = "", expires_in: dt.timedelta | None = None
+) -> tuple[str, object]:
+    """A new token for `user`: returns (the token, shown once; its stored row). `expires_in`: the token
+    is refused from now + expires_in on (None: it does not expire)."""
     check_user(user)
     token = new_token()
-    row = store.insert_token(id=secrets.token_hex(6), token_hash=hash_token(token), user=user, admin=bool(admin),
-                             note=note or "", created=dt.datetime.now(dt.timezone.utc), revoked=None)
+    now = dt.datetime.now(dt.UTC)
+    expires = now + expires_in if expires_in is not None else None
+    row = store.insert_token(
+        id=secrets.token_hex(6),
+        token_hash=hash_token(token),
+        user=user,
+        admin=bool(admin),
+        note=note or "",
+        created=now,
+        revoked=None,
+        expires=expires,
+    )
     return token, row
 
 
-def principal_for_token(store, token: str) -> Principal | None:
-    """The principal of a live API token, or None."""
+def check_token(store, token: str, *, now: dt.datetime | None = None) -> tuple[Principal | None, str | None]:
+    """(principal, None) for a live API token; else (None, why): "invalid" (unknown, revoked or
+    malformed) or "expired <ISO 8601 instant>"."""
     if not token.startswith(TOKEN_PREFIX) or len(token) > 200:
-        return None
+        return None, "invalid"
     row = store.token_by_hash(hash_token(token))
     if row is None:
-        return None
-    return Principal(user=row.user, admin=bool(row.admin), via="token", token_id=row.id)
+        return None, "invalid"
+    now = now or dt.datetime.now(dt.UTC)
+    if row.expires is not None and now >= row.expires:
+        return None, "expired " + row.expires.isoformat(timespec="seconds")
+    return Principal(user=row.user, admin=bool(row.admin), via="token", token_id=row.id), None
+
+
+def principal_for_token(store, token: str) -> Principal | None:
+    """The principal of a live API token (not revoked, not expired), or None."""
+    return check_token(store, token)[0]
 
 
 def principal(request) -> Principal:
@@ -86,8 +126,13 @@ def principal(request) -> Principal:
     if st is None or st.settings.auth_on:
         from .problems import ApiProblem
 
-        raise ApiProblem(401, "unauthorized", "Unauthorized", "a valid bearer token is required",
-                         headers={"WWW-Authenticate": 'Bearer realm="dmflab"'})
+        raise ApiProblem(
+            401,
+            "unauthorized",
+            "Unauthorized",
+            "a valid bearer token is required",
+            headers={"WWW-Authenticate": 'Bearer realm="dmflab"'},
+        )
     return ANONYMOUS
 
 

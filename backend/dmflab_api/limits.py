@@ -38,10 +38,16 @@ async def check_quota(st, incoming: int, owner: str | None = None) -> None:
         return
     used = await asyncio.to_thread(st.store.usage_bytes, owner)
     if used + incoming > quota:
-        raise ApiProblem(413, "quota-exceeded", "Storage quota exceeded",
-                         f"{used} bytes stored and {incoming} more would pass the quota of {quota} bytes; "
-                         "delete datasets or jobs first", errors=[{"field": "body", "rule": f"quota {quota} bytes"}],
-                         used_bytes=used, quota_bytes=quota)
+        raise ApiProblem(
+            413,
+            "quota-exceeded",
+            "Storage quota exceeded",
+            f"{used} bytes stored and {incoming} more would pass the quota of {quota} bytes; "
+            "delete datasets or jobs first",
+            errors=[{"field": "body", "rule": f"quota {quota} bytes"}],
+            used_bytes=used,
+            quota_bytes=quota,
+        )
 
 
 def check_csv_width(data: bytes, delimiter: str, max_columns: int) -> None:
@@ -54,5 +60,54 @@ def check_csv_width(data: bytes, delimiter: str, max_columns: int) -> None:
     n = first.count(delimiter.encode()) + 1
     if n > max_columns and first.count(b'"') == 0:
         rule = f"{n} columns; at most {max_columns} are accepted"
-        raise ApiProblem(422, "malformed-measurement", "Malformed measurement file", f"row 1: {rule}",
-                         errors=[{"field": "body.file", "rule": rule, "row": 1, "column": f"#{max_columns + 1}"}])
+        raise ApiProblem(
+            422,
+            "malformed-measurement",
+            "Malformed measurement file",
+            f"row 1: {rule}",
+            errors=[{"field": "body.file", "rule": rule, "row": 1, "column": f"#{max_columns + 1}"}],
+        )
+
+
+class SlidingWindow:
+    """At most `limit` events per key in any `window_s` seconds (a sliding log of event times).
+
+    `retry_after(key, now)` is 0 while the key may have another event, else the seconds until its
+    oldest event leaves the window. Memory is bounded: at most `max_keys` keys are kept (the least
+    recently active go first) and each keeps at most `limit` times. Single-threaded use (the event
+    loop); `now` is a monotonic clock [s]."""
+
+    def __init__(self, limit: int, window_s: float, *, max_keys: int = 10_000):
+        if limit < 1 or not window_s > 0:
+            raise ValueError(f"SlidingWindow: limit {limit} must be >= 1 and window_s {window_s} > 0")
+        self.limit = int(limit)
+        self.window_s = float(window_s)
+        self.max_keys = int(max_keys)
+        self._log: dict[str, list[float]] = {}
+
+    def _recent(self, key: str, now: float) -> list[float]:
+        times = self._log.get(key)
+        if not times:
+            return []
+        cut = now - self.window_s
+        while times and times[0] <= cut:
+            times.pop(0)
+        if not times:
+            del self._log[key]
+        return times
+
+    def retry_after(self, key: str, now: float) -> float:
+        times = self._recent(key, now)
+        if len(times) < self.limit:
+            return 0.0
+        return max(0.0, times[0] + self.window_s - now)
+
+    def record(self, key: str, now: float) -> None:
+        times = self._recent(key, now)
+        if not times:
+            if len(self._log) >= self.max_keys:
+                # dicts keep insertion order: drop the key whose log was started first
+                self._log.pop(next(iter(self._log)))
+            times = self._log[key] = []
+        times.append(now)
+        del times[: -self.limit]

@@ -10,6 +10,11 @@
 4. authentication (when on): `Authorization: Bearer <token>` with an API token or an OIDC JWT; without a
    valid one, 401 with `WWW-Authenticate: Bearer` on everything but GET /api/health and the dashboard's
    static files (which hold no data). The principal goes into the scope for the routes' ownership rule.
+   A remote address whose bearer tokens were refused `auth_fail_limit` times within `auth_fail_window_s`
+   gets 429 (Retry-After) for every bearer request until the oldest failure leaves the window; the token
+   is then not even looked up, so the limit bounds guesses, not just answers. Requests without a token,
+   and accepted ones, do not count. Optionally (`token_rate_per_min`) each user's requests are limited;
+5. the browser-safety headers of every answer (`SECURITY_HEADERS`, `csp_for`).
 """
 
 from __future__ import annotations
@@ -18,11 +23,13 @@ import asyncio
 import ipaddress
 import json
 import logging
+import math
 import re
 import secrets
 from urllib.parse import urlsplit
 
 from . import auth
+from .limits import SlidingWindow
 from .problems import PROBLEM_BASE, PROBLEM_JSON
 
 log = logging.getLogger("dmflab_api.security")
@@ -33,6 +40,37 @@ WILDCARD_BINDS = ("", "0.0.0.0", "::")
 UNSAFE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 _CLIENT_ID = re.compile(r"^[A-Za-z0-9._-]{8,64}$")
 _DEFAULT_PORT = {"http": 80, "https": 443, "ws": 80, "wss": 443}
+
+#: on every answer: no MIME sniffing (a JSON or CSV answer never runs as script or HTML), no Referer
+#: leaving the server (URLs carry dataset and job ids), no framing (clickjacking; X-Frame-Options for
+#: browsers older than CSP's frame-ancestors)
+SECURITY_HEADERS = (
+    (b"x-content-type-options", b"nosniff"),
+    (b"referrer-policy", b"no-referrer"),
+    (b"x-frame-options", b"DENY"),
+)
+#: the dashboard: its own files only. It has no inline script or style (index.html loads ES modules
+#: and one stylesheet; the scripts set styles through the CSSOM, `el.style.x = ...`, which CSP does not
+#: govern); plotly's image export uses data: and blob: images
+CSP_DASHBOARD = (
+    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
+    "font-src 'self'; connect-src 'self'; object-src 'none'; base-uri 'self'; form-action 'self'; "
+    "frame-ancestors 'none'"
+)
+#: API answers (JSON, CSV) are data, never a document: nothing may load from them
+CSP_API = "default-src 'none'; frame-ancestors 'none'; sandbox"
+#: FastAPI's /docs page is an inline script loading Swagger UI from a CDN (which this server does not
+#: reach offline): only framing is refused there, the page stays what FastAPI makes it
+CSP_DOCS = "frame-ancestors 'none'"
+
+
+def csp_for(path: str) -> bytes:
+    """The Content-Security-Policy of an answer at `path` (CSP Level 3, W3C)."""
+    if path in ("/docs", "/docs/oauth2-redirect", "/redoc"):
+        return CSP_DOCS.encode()
+    if path == "/api" or path.startswith("/api/") or path == "/openapi.json":
+        return CSP_API.encode()
+    return CSP_DASHBOARD.encode()
 
 
 def is_loopback(host: str | None) -> bool:
@@ -57,7 +95,7 @@ def split_host(value: str) -> tuple[str, int | None] | None:
         end = value.find("]")
         if end < 0:
             return None
-        name, rest = value[1:end], value[end + 1:]
+        name, rest = value[1:end], value[end + 1 :]
         if rest and not rest.startswith(":"):
             return None
         port = rest[1:] if rest else None
@@ -130,8 +168,11 @@ class HostPolicy:
 def _needs_auth(method: str, path: str) -> bool:
     if path == "/api/health" and method in ("GET", "HEAD"):
         return False
-    return path == "/api" or path.startswith("/api/") or path in ("/openapi.json", "/docs", "/docs/oauth2-redirect",
-                                                                   "/redoc")
+    return (
+        path == "/api"
+        or path.startswith("/api/")
+        or path in ("/openapi.json", "/docs", "/docs/oauth2-redirect", "/redoc")
+    )
 
 
 def problem_body(status: int, slug: str, title: str, detail: str, request_id: str | None, **extra) -> bytes:
@@ -147,7 +188,13 @@ class SecurityMiddleware:
         self.settings = settings
         self.policy = HostPolicy(settings)
         self.auth_on = settings.auth_on
-        self.verifier = verifier          # OIDC JWT verifier (auth_oidc.JwtVerifier) or None
+        self.verifier = verifier  # OIDC JWT verifier (auth_oidc.JwtVerifier) or None
+        fail_limit = int(getattr(settings, "auth_fail_limit", 0) or 0)
+        self.failures = (
+            SlidingWindow(fail_limit, float(settings.auth_fail_window_s)) if self.auth_on and fail_limit > 0 else None
+        )
+        per_min = int(getattr(settings, "token_rate_per_min", 0) or 0)
+        self.per_user = SlidingWindow(per_min, 60.0) if self.auth_on and per_min > 0 else None
 
     async def __call__(self, scope, receive, send):
         if scope["type"] not in ("http", "websocket"):
@@ -159,11 +206,15 @@ class SecurityMiddleware:
         rid = rid if _CLIENT_ID.match(rid) else secrets.token_hex(8)
         scope[REQUEST_ID_KEY] = rid
         rid_header = (b"x-request-id", rid.encode())
+        method = scope.get("method", "GET").upper()
+        path = scope.get("path", "")
+        fixed = (rid_header, *SECURITY_HEADERS, (b"content-security-policy", csp_for(path)))
+        replaced = {h[0] for h in fixed}
 
         async def send_with_id(msg):
             if msg["type"] == "http.response.start":
-                hs = [h for h in msg.get("headers", ()) if h[0].lower() != b"x-request-id"]
-                msg = {**msg, "headers": [*hs, rid_header]}
+                hs = [h for h in msg.get("headers", ()) if h[0].lower() not in replaced]
+                msg = {**msg, "headers": [*hs, *fixed]}
             await send(msg)
 
         async def refuse(status, slug, title, detail, extra_headers=(), **extra):
@@ -171,13 +222,19 @@ class SecurityMiddleware:
                 await send({"type": "websocket.close", "code": 1008})
                 return
             body = problem_body(status, slug, title, detail, rid, **extra)
-            await send({"type": "http.response.start", "status": status,
-                        "headers": [(b"content-type", PROBLEM_JSON.encode()), (b"content-length", str(len(body)).encode()),
-                                    rid_header, *extra_headers]})
+            await send(
+                {
+                    "type": "http.response.start",
+                    "status": status,
+                    "headers": [
+                        (b"content-type", PROBLEM_JSON.encode()),
+                        (b"content-length", str(len(body)).encode()),
+                        *fixed,
+                        *extra_headers,
+                    ],
+                }
+            )
             await send({"type": "http.response.body", "body": body})
-
-        method = scope.get("method", "GET").upper()
-        path = scope.get("path", "")
 
         # 2. Host
         raw_host = headers.get("host")
@@ -186,40 +243,103 @@ class SecurityMiddleware:
             return await refuse(400, "bad-host", "Bad Request", "missing or malformed Host header")
         if not self.policy.host_allowed(host[0]):
             log.warning("refused Host %r (%s %s) id=%s", raw_host[:100], method, path[:200], rid)
-            return await refuse(421, "unknown-host", "Misdirected Request",
-                                f"this server does not answer to the host name {host[0][:100]!r}; "
-                                "allowed names: the loopback names, the bind address and DMFLAB_ALLOWED_HOSTS")
+            return await refuse(
+                421,
+                "unknown-host",
+                "Misdirected Request",
+                f"this server does not answer to the host name {host[0][:100]!r}; "
+                "allowed names: the loopback names, the bind address and DMFLAB_ALLOWED_HOSTS",
+            )
 
         # 3. Origin
         origin = headers.get("origin")
-        if origin is not None and method in UNSAFE_METHODS and not self.policy.origin_allowed(
-                origin, host, scope.get("scheme", "http")):
+        if (
+            origin is not None
+            and method in UNSAFE_METHODS
+            and not self.policy.origin_allowed(origin, host, scope.get("scheme", "http"))
+        ):
             log.warning("refused Origin %r on %s %s id=%s", origin[:100], method, path[:200], rid)
-            return await refuse(403, "foreign-origin", "Forbidden",
-                                "a state-changing request from another origin is refused (Origin "
-                                f"{origin[:100]!r}); allowed: this server's own origin and DMFLAB_CORS_ORIGINS")
+            return await refuse(
+                403,
+                "foreign-origin",
+                "Forbidden",
+                "a state-changing request from another origin is refused (Origin "
+                f"{origin[:100]!r}); allowed: this server's own origin and DMFLAB_CORS_ORIGINS",
+            )
 
         # 4. authentication
         if self.auth_on:
-            preflight = (method == "OPTIONS" and origin is not None and "access-control-request-method" in headers
-                         and bool(self.policy.cors_origins))
-            principal, error = await self._authenticate(scope, headers.get("authorization"))
+            preflight = (
+                method == "OPTIONS"
+                and origin is not None
+                and "access-control-request-method" in headers
+                and bool(self.policy.cors_origins)
+            )
+            header = headers.get("authorization")
+            needs = _needs_auth(method, path) and not preflight
+            loop_now = asyncio.get_running_loop().time()
+            client = (scope.get("client") or ("unknown", 0))[0]
+            if header and needs and self.failures is not None:
+                wait = self.failures.retry_after(client, loop_now)
+                if wait > 0:
+                    ra = str(max(1, math.ceil(wait)))
+                    return await refuse(
+                        429,
+                        "too-many-failed-authentications",
+                        "Too Many Requests",
+                        f"{self.failures.limit} refused bearer tokens from this address within "
+                        f"{self.failures.window_s:g} s; retry in {ra} s",
+                        [(b"retry-after", ra.encode())],
+                    )
+            principal, error = await self._authenticate(scope, header)
             if principal is not None:
+                if needs and self.per_user is not None:
+                    key = principal.user or ""
+                    wait = self.per_user.retry_after(key, loop_now)
+                    if wait > 0:
+                        ra = str(max(1, math.ceil(wait)))
+                        return await refuse(
+                            429,
+                            "rate-limited",
+                            "Too Many Requests",
+                            f"more than {self.per_user.limit} requests per minute for user "
+                            f"{key!r} (DMFLAB_TOKEN_RATE_PER_MIN); retry in {ra} s",
+                            [(b"retry-after", ra.encode())],
+                        )
+                    self.per_user.record(key, loop_now)
                 scope[auth.SCOPE_KEY] = principal
-            elif _needs_auth(method, path) and not preflight:
+            elif needs:
                 if error == "unavailable":
-                    return await refuse(503, "auth-unavailable", "Service Unavailable",
-                                        "the token store cannot be read; retry", [(b"retry-after", b"2")])
+                    return await refuse(
+                        503,
+                        "auth-unavailable",
+                        "Service Unavailable",
+                        "the token store cannot be read; retry",
+                        [(b"retry-after", b"2")],
+                    )
+                if error and self.failures is not None:
+                    self.failures.record(client, loop_now)
                 challenge = 'Bearer realm="dmflab"' + (', error="invalid_token"' if error else "")
-                return await refuse(401, "unauthorized", "Unauthorized",
-                                    "a valid bearer token is required (Authorization: Bearer <token>; "
-                                    "`dmflab token create --user NAME` makes one)" if not error else
-                                    "the bearer token is invalid, expired or revoked",
-                                    [(b"www-authenticate", challenge.encode())])
+                if not error:
+                    detail = (
+                        "a valid bearer token is required (Authorization: Bearer <token>; "
+                        "`dmflab token create --user NAME` makes one)"
+                    )
+                elif error.startswith("expired "):
+                    detail = (
+                        f"the bearer token expired at {error.removeprefix('expired ')}; "
+                        "ask for a new one (`dmflab token create --user NAME --expires-in 30d`)"
+                    )
+                    challenge += ', error_description="the token expired"'
+                else:
+                    detail = "the bearer token is invalid, expired or revoked"
+                return await refuse(
+                    401, "unauthorized", "Unauthorized", detail, [(b"www-authenticate", challenge.encode())]
+                )
         return await self.app(scope, receive, send_with_id)
 
     async def _authenticate(self, scope, header: str | None):
-        """(principal, None) or (None, None: no credentials | "invalid" | "unavailable")."""
+        """(principal, None) or (None, None: no credentials | "invalid" | "expired <instant>" | "unavailable")."""
         if not header:
             return None, None
         scheme, _, token = header.strip().partition(" ")
@@ -231,11 +351,10 @@ class SecurityMiddleware:
             if st.store is None:
                 return None, "unavailable"
             try:
-                p = await asyncio.to_thread(auth.principal_for_token, st.store, token)
+                return await asyncio.to_thread(auth.check_token, st.store, token)
             except Exception:  # noqa: BLE001 - a database fault is not the client's: 503, details in the log
                 log.exception("token lookup failed id=%s", scope.get(REQUEST_ID_KEY))
                 return None, "unavailable"
-            return (p, None) if p is not None else (None, "invalid")
         if self.verifier is not None and token.count(".") == 2:
             p = await asyncio.to_thread(self.verifier.verify, token)
             return (p, None) if p is not None else (None, "invalid")

@@ -111,6 +111,10 @@ class Settings(BaseSettings):
     oidc_audience: str | None = None  # required `aud` of those JWTs
     oidc_user_claim: str = "sub"  # claim naming the user
     oidc_admin_claim: str | None = None  # "claim=value": a JWT whose claim holds (or lists) value is admin
+    # failed authentications (a bearer token refused) per remote address in auth_fail_window_s; beyond: 429
+    auth_fail_limit: Annotated[int, Ge(0), Le(1_000_000)] = 10  # 0: no limit
+    auth_fail_window_s: Annotated[float, Ge(1.0), Le(86400.0)] = 60.0  # the window of auth_fail_limit [s]
+    token_rate_per_min: Annotated[int, Ge(0), Le(1_000_000)] = 0  # requests per token (user) per minute; 0: none
 
     @classmethod
     def settings_customise_sources(

@@ -19,11 +19,21 @@ def _json_flag(p):
 def _token_args(p):
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     sub = p.add_subparsers(dest="token_command", required=True, metavar="{create,list,revoke}")
-    c = sub.add_parser("create", help="create a token for a user and print it (shown once)",
-                       description="Create an API token for USER and print it on stdout (only its hash is kept).")
+    c = sub.add_parser(
+        "create",
+        help="create a token for a user and print it (shown once)",
+        description="Create an API token for USER and print it on stdout (only its hash is kept).",
+    )
     c.add_argument("--user", required=True, help="the user the token acts as (letters, digits, . _ @ + -)")
     c.add_argument("--admin", action="store_true", help="the token sees and manages every user's data")
     c.add_argument("--note", default="", help="what the token is for (shown by `list`)")
+    c.add_argument(
+        "--expires-in",
+        default=None,
+        metavar="DURATION",
+        help="the token is refused after this long: a number and s, m, h, d or w (30d, 12h); "
+        "default: it does not expire",
+    )
     _json_flag(c)
     ls = sub.add_parser("list", help="list the tokens (never the tokens themselves)")
     ls.add_argument("--all", action="store_true", help="include revoked tokens")
@@ -46,9 +56,22 @@ def _store():
 
 
 def _row(t) -> dict:
-    return {"id": t.id, "user": t.user, "admin": bool(t.admin), "note": t.note or "",
-            "created": t.created.isoformat() if t.created else None,
-            "revoked": t.revoked.isoformat() if t.revoked else None}
+    return {
+        "id": t.id,
+        "user": t.user,
+        "admin": bool(t.admin),
+        "note": t.note or "",
+        "created": t.created.isoformat() if t.created else None,
+        "revoked": t.revoked.isoformat() if t.revoked else None,
+        "expires": t.expires.isoformat() if getattr(t, "expires", None) else None,
+        "expired": bool(getattr(t, "expires", None) and t.expires <= _now()),
+    }
+
+
+def _now():
+    import datetime as dt
+
+    return dt.datetime.now(dt.UTC)
 
 
 def _fail(msg: str):
@@ -57,12 +80,14 @@ def _fail(msg: str):
 
 
 def _token_run(args):
-    from .auth import check_user, create_token
+    from .auth import check_user, create_token, parse_duration
 
     cmd = args.token_command
+    lifetime = None
     if cmd == "create":
         try:
             check_user(args.user)
+            lifetime = parse_duration(args.expires_in) if args.expires_in is not None else None
         except ValueError as exc:
             _fail(str(exc))
     if cmd == "revoke" and (args.token_id is None) == (args.user is None):
@@ -70,21 +95,30 @@ def _token_run(args):
     store = _store()
     try:
         if cmd == "create":
-            token, row = create_token(store, args.user, admin=args.admin, note=args.note)
+            token, row = create_token(store, args.user, admin=args.admin, note=args.note, expires_in=lifetime)
             if args.json:
                 print(json.dumps({**_row(row), "token": token}))
             else:
                 print(token)
-                print(f"token {row.id} for user {row.user}{' (admin)' if row.admin else ''}: shown only now; "
-                      "send it as 'Authorization: Bearer <token>'", file=sys.stderr)
+                until = f", expires {row.expires.isoformat(timespec='seconds')}" if row.expires else ""
+                print(
+                    f"token {row.id} for user {row.user}{' (admin)' if row.admin else ''}{until}: shown only now; "
+                    "send it as 'Authorization: Bearer <token>'",
+                    file=sys.stderr,
+                )
         elif cmd == "list":
             rows = [_row(t) for t in store.list_tokens(include_revoked=args.all)]
             if args.json:
                 print(json.dumps({"tokens": rows}))
             else:
                 for t in rows:
-                    flags = ",".join(f for f, on in (("admin", t["admin"]), ("revoked", t["revoked"])) if on)
-                    print(f"{t['id']}  {t['user']:24s} {flags or '-':14s} {t['created']}  {t['note']}")
+                    flags = ",".join(
+                        f
+                        for f, on in (("admin", t["admin"]), ("revoked", t["revoked"]), ("expired", t["expired"]))
+                        if on
+                    )
+                    expires = f"expires {t['expires']}" if t["expires"] else "no expiry"
+                    print(f"{t['id']}  {t['user']:24s} {flags or '-':22s} {t['created']}  {expires}  {t['note']}")
                 if not rows:
                     print("no tokens", file=sys.stderr)
         else:

@@ -20,8 +20,8 @@ import sqlalchemy as sa
 
 from dmflab_api.storage.db import Base, Store
 
-HEAD = "0002"
-T0 = dt.datetime(2026, 12, 1, 12, 30, 15, 250000, tzinfo=dt.timezone.utc)
+HEAD = "0003"
+T0 = dt.datetime(2026, 12, 1, 12, 30, 15, 250000, tzinfo=dt.UTC)
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
@@ -42,15 +42,39 @@ def _diff(store: Store) -> list:
 
 
 def _fill(store: Store) -> None:
-    store.insert_job(id="j1", kind="simulate", status="succeeded", progress=1.0, message="done",
-                     params={"model": {"preset": "arc-spring-5-mass"}, "note": "Verdrehwinkel ±40°"},
-                     error=None, attempts=1, created=T0, started=T0, finished=T0 + dt.timedelta(seconds=3),
-                     owner="alice")
+    store.insert_job(
+        id="j1",
+        kind="simulate",
+        status="succeeded",
+        progress=1.0,
+        message="done",
+        params={"model": {"preset": "arc-spring-5-mass"}, "note": "Verdrehwinkel ±40°"},
+        error=None,
+        attempts=1,
+        created=T0,
+        started=T0,
+        finished=T0 + dt.timedelta(seconds=3),
+        owner="alice",
+    )
     store.put_result("j1", "/data/jobs/j1/result.json", 1234)
-    store.insert_dataset(id="d1", name="Prüfstand 1", kind="torsion_rig", format="csv", rows=3,
-                         columns=["t", "twist_deg"], units={"t": "s"}, channels={"angle": "twist_deg"},
-                         summary={"t": {"min": 0.0}}, path="/data/datasets/d1.npz", bytes=99, created=T0,
-                         csv_delimiter=";", csv_decimal=",", csv_unit_row=True, owner="alice")
+    store.insert_dataset(
+        id="d1",
+        name="Prüfstand 1",
+        kind="torsion_rig",
+        format="csv",
+        rows=3,
+        columns=["t", "twist_deg"],
+        units={"t": "s"},
+        channels={"angle": "twist_deg"},
+        summary={"t": {"min": 0.0}},
+        path="/data/datasets/d1.npz",
+        bytes=99,
+        created=T0,
+        csv_delimiter=";",
+        csv_decimal=",",
+        csv_unit_row=True,
+        owner="alice",
+    )
     store.insert_token(id="tok1", token_hash="ab" * 32, user="alice", admin=True, note="ci", created=T0)
 
 
@@ -60,8 +84,13 @@ def _check_filled(store: Store) -> None:
     assert job.created == T0 and job.finished - job.started == dt.timedelta(seconds=3)
     assert store.get_result("j1").bytes == 1234
     ds = store.get_dataset("d1")
-    assert (ds.name, ds.csv_delimiter, ds.csv_decimal, ds.csv_unit_row, ds.owner) == \
-        ("Prüfstand 1", ";", ",", True, "alice")
+    assert (ds.name, ds.csv_delimiter, ds.csv_decimal, ds.csv_unit_row, ds.owner) == (
+        "Prüfstand 1",
+        ";",
+        ",",
+        True,
+        "alice",
+    )
     assert store.token_by_hash("ab" * 32).user == "alice"
 
 
@@ -80,10 +109,11 @@ def test_head_revision_is_the_models_schema(db_url):
 
 def test_todays_pre_migration_database_is_upgraded_with_its_data(db_url):
     old = Store(db_url)
-    old._create_all_without_migrations()      # what the server did before migrations existed
+    old._create_all_without_migrations()  # what the server did before migrations existed
     _fill(old)
-    old.insert_workspace(id="w1", name="loops", state={"preset": "arc-spring-5-mass"}, bytes=30, created=T0,
-                         updated=T0, owner="alice")
+    old.insert_workspace(
+        id="w1", name="loops", state={"preset": "arc-spring-5-mass"}, bytes=30, created=T0, updated=T0, owner="alice"
+    )
     old.dispose()
     store = Store(db_url)
     try:
@@ -94,8 +124,16 @@ def test_todays_pre_migration_database_is_upgraded_with_its_data(db_url):
         _check_filled(store)
         assert store.get_workspace("w1").state == {"preset": "arc-spring-5-mass"}
         # the upgraded database takes new rows as a new one does
-        store.insert_job(id="j2", kind="hysteresis", status="queued", progress=0.0, message="", params={},
-                         attempts=0, created=T0 + dt.timedelta(days=1))
+        store.insert_job(
+            id="j2",
+            kind="hysteresis",
+            status="queued",
+            progress=0.0,
+            message="",
+            params={},
+            attempts=0,
+            created=T0 + dt.timedelta(days=1),
+        )
         assert [j.id for j in store.list_jobs()] == ["j2", "j1"]
     finally:
         store.dispose()
@@ -138,11 +176,16 @@ def test_first_release_database_is_upgraded(db_url):
         assert _diff(store) == []
         job, ds = store.get_job("old"), store.get_dataset("dold")
         assert (job.kind, job.params, job.owner) == ("sweep", {"speeds_rpm": [1000, 2000]}, None)
-        assert job.finished == dt.datetime(2026, 11, 1, 8, 0, 9, tzinfo=dt.timezone.utc)
+        assert job.finished == dt.datetime(2026, 11, 1, 8, 0, 9, tzinfo=dt.UTC)
         assert store.get_result("old").bytes == 77
         # the columns added since take their server defaults on the rows already there
-        assert (ds.name, ds.csv_delimiter, ds.csv_decimal, ds.csv_unit_row, ds.owner) == \
-            ("run-up.csv", ",", ".", False, None)
+        assert (ds.name, ds.csv_delimiter, ds.csv_decimal, ds.csv_unit_row, ds.owner) == (
+            "run-up.csv",
+            ",",
+            ".",
+            False,
+            None,
+        )
         # the tables added since exist and work
         _fill(store)
         _check_filled(store)

@@ -49,9 +49,20 @@ def make(idp, *, key="rsa", kid="rsa1", alg="RS256", **claims):
 
 @pytest.fixture(scope="module")
 def oidc_client(idp, tmp_path_factory):
-    s = Settings(data_dir=tmp_path_factory.mktemp("oidc"), workers=1, analysis_workers=1, warmup=False,
-                 auth="token", oidc_jwks=str(idp["jwks"]), oidc_issuer=ISS, oidc_audience=AUD,
-                 oidc_admin_claim="groups=dmflab-admins")
+    s = Settings(
+        data_dir=tmp_path_factory.mktemp("oidc"),
+        workers=1,
+        analysis_workers=1,
+        warmup=False,
+        auth="token",
+        oidc_jwks=str(idp["jwks"]),
+        oidc_issuer=ISS,
+        oidc_audience=AUD,
+        oidc_admin_claim="groups=dmflab-admins",
+        # the bad-token cases below are more than the default 10 refusals per address and
+        # minute, whose 429 is test_token_limits.py's subject, not this module's
+        auth_fail_limit=0,
+    )
     with TestClient(create_app(s), base_url="http://127.0.0.1") as c:
         yield c
 
@@ -76,8 +87,22 @@ def test_oidc_users_are_isolated(oidc_client, idp):
     assert_problem(oidc_client.get(r.headers["location"], headers=bob), 404)
 
 
-@pytest.mark.parametrize("case", ["expired", "audience", "issuer", "no-exp", "unknown-kid", "foreign-key",
-                                  "wrong-alg-for-key", "none", "hmac-confusion", "garbage", "empty-sub"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "expired",
+        "audience",
+        "issuer",
+        "no-exp",
+        "unknown-kid",
+        "foreign-key",
+        "wrong-alg-for-key",
+        "none",
+        "hmac-confusion",
+        "garbage",
+        "empty-sub",
+    ],
+)
 def test_bad_tokens_are_refused(oidc_client, idp, case):
     now = int(time.time())
     if case == "expired":
@@ -95,11 +120,15 @@ def test_bad_tokens_are_refused(oidc_client, idp, case):
     elif case == "wrong-alg-for-key":
         t = make(idp, alg="PS256")
     elif case == "none":
-        t = jwt.encode({"iss": ISS, "aud": AUD, "sub": "root", "exp": now + 300}, None, algorithm="none",
-                       headers={"kid": "rsa1"})
+        t = jwt.encode(
+            {"iss": ISS, "aud": AUD, "sub": "root", "exp": now + 300}, None, algorithm="none", headers={"kid": "rsa1"}
+        )
     elif case == "hmac-confusion":
-        pem = idp["rsa"].public_key().public_bytes(serialization.Encoding.PEM,
-                                                   serialization.PublicFormat.SubjectPublicKeyInfo)
+        pem = (
+            idp["rsa"]
+            .public_key()
+            .public_bytes(serialization.Encoding.PEM, serialization.PublicFormat.SubjectPublicKeyInfo)
+        )
         import base64
         import hashlib
         import hmac
@@ -127,7 +156,14 @@ def test_oidc_configuration_is_checked(idp, tmp_path):
         JwtVerifier(str(idp["jwks"]), issuer="", audience=AUD)
     with pytest.raises(ValueError, match="claim=value"):
         JwtVerifier(str(idp["jwks"]), issuer=ISS, audience=AUD, admin_claim="groups")
-    s = Settings.from_env({"DMFLAB_AUTH": "token", "DMFLAB_OIDC_JWKS": str(idp["jwks"]), "DMFLAB_OIDC_ISSUER": ISS,
-                           "DMFLAB_OIDC_AUDIENCE": AUD, "DMFLAB_OIDC_ADMIN_CLAIM": "roles=admin"})
+    s = Settings.from_env(
+        {
+            "DMFLAB_AUTH": "token",
+            "DMFLAB_OIDC_JWKS": str(idp["jwks"]),
+            "DMFLAB_OIDC_ISSUER": ISS,
+            "DMFLAB_OIDC_AUDIENCE": AUD,
+            "DMFLAB_OIDC_ADMIN_CLAIM": "roles=admin",
+        }
+    )
     v = JwtVerifier.from_settings(s)
     assert v.verify(make(idp, roles=["admin"])).admin and not v.verify(make(idp)).admin

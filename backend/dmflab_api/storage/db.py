@@ -7,17 +7,33 @@ import datetime as dt
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import (JSON, Boolean, DateTime, Float, ForeignKey, Integer, String, Text, TypeDecorator, create_engine,
-                        delete, event, false, inspect, select, update)
-from sqlalchemy.schema import CreateColumn
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    String,
+    Text,
+    TypeDecorator,
+    create_engine,
+    delete,
+    event,
+    false,
+    inspect,
+    select,
+    update,
+)
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+from sqlalchemy.schema import CreateColumn
 
 RUNNING_STATES = ("queued", "running")
 FINISHED_STATES = ("succeeded", "failed", "cancelled")
 
 
 def utcnow() -> dt.datetime:
-    return dt.datetime.now(dt.timezone.utc)
+    return dt.datetime.now(dt.UTC)
 
 
 class UTCDateTime(TypeDecorator):
@@ -28,14 +44,14 @@ class UTCDateTime(TypeDecorator):
 
     def process_bind_param(self, value, dialect):
         if value is not None and value.tzinfo is not None:
-            value = value.astimezone(dt.timezone.utc)
+            value = value.astimezone(dt.UTC)
             if dialect.name == "sqlite":
                 value = value.replace(tzinfo=None)
         return value
 
     def process_result_value(self, value, dialect):
         if value is not None and value.tzinfo is None:
-            value = value.replace(tzinfo=dt.timezone.utc)
+            value = value.replace(tzinfo=dt.UTC)
         return value
 
 
@@ -96,13 +112,15 @@ class TokenRow(Base):
     and lets every request be checked with one indexed lookup."""
 
     __tablename__ = "api_tokens"
-    id: Mapped[str] = mapped_column(String(16), primary_key=True)          # public handle (list, revoke)
+    id: Mapped[str] = mapped_column(String(16), primary_key=True)  # public handle (list, revoke)
     token_hash: Mapped[str] = mapped_column(String(64), unique=True, index=True)
     user: Mapped[str] = mapped_column(String(128), index=True)
     admin: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
     note: Mapped[str] = mapped_column(Text, default="", server_default="")
     created: Mapped[dt.datetime] = mapped_column(UTCDateTime)
     revoked: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
+    # after this instant the token is refused (None: it does not expire; migrations/versions/0003)
+    expires: Mapped[dt.datetime | None] = mapped_column(UTCDateTime, nullable=True)
 
 
 class WorkspaceRow(Base):
@@ -126,8 +144,14 @@ MIGRATION_LOCK_KEY = 0x646D666C
 
 #: columns added after the first release, for SQLite without Alembic: (table, column) added to an
 #: older database (with Alembic, migrations/versions/0001_baseline.py adopts it)
-ADDED_COLUMNS = (("datasets", "csv_delimiter"), ("datasets", "csv_decimal"), ("datasets", "csv_unit_row"),
-                 ("jobs", "owner"), ("datasets", "owner"))
+ADDED_COLUMNS = (
+    ("datasets", "csv_delimiter"),
+    ("datasets", "csv_decimal"),
+    ("datasets", "csv_unit_row"),
+    ("jobs", "owner"),
+    ("datasets", "owner"),
+    ("api_tokens", "expires"),
+)
 #: indexes on added columns (create_all makes the indexes of new tables only)
 ADDED_INDEXES = (("ix_jobs_owner", "jobs", "owner"), ("ix_datasets_owner", "datasets", "owner"))
 
@@ -155,6 +179,7 @@ class Store:
             kwargs["connect_args"] = {"check_same_thread": False, "timeout": busy_timeout_s}
         self.engine = create_engine(url, **kwargs)
         if sqlite:
+
             @event.listens_for(self.engine, "connect")
             def _pragmas(dbapi_conn, _record):
                 cur = dbapi_conn.cursor()
@@ -163,6 +188,7 @@ class Store:
                 # WAL + NORMAL survives a killed process (only an OS crash may drop the last commits)
                 cur.execute("PRAGMA synchronous=NORMAL")
                 cur.close()
+
         self._session = sessionmaker(self.engine, expire_on_commit=False)
 
     def create_all(self) -> None:
@@ -178,8 +204,10 @@ class Store:
             from alembic.config import Config
         except ImportError:
             if not self.url.startswith("sqlite"):
-                raise RuntimeError(f"database {self.engine.url.get_backend_name()}: schema migrations need "
-                                   "Alembic — pip install 'dmflab[postgres]'") from None
+                raise RuntimeError(
+                    f"database {self.engine.url.get_backend_name()}: schema migrations need "
+                    "Alembic — pip install 'dmflab[postgres]'"
+                ) from None
             self._create_all_without_migrations()
             return
         cfg = Config()
@@ -256,8 +284,11 @@ class Store:
         with self._session.begin() as s:
             ids = list(s.scalars(select(JobRow.id).where(JobRow.status.in_(RUNNING_STATES))).all())
             if ids:
-                s.execute(update(JobRow).where(JobRow.id.in_(ids)).values(
-                    status="failed", finished=utcnow(), error=reason_problem, message=reason_problem["detail"]))
+                s.execute(
+                    update(JobRow)
+                    .where(JobRow.id.in_(ids))
+                    .values(status="failed", finished=utcnow(), error=reason_problem, message=reason_problem["detail"])
+                )
             return ids
 
     def put_result(self, job_id: str, path: str, nbytes: int, media_type: str = "application/json") -> None:
@@ -366,13 +397,17 @@ class Store:
     def fail_jobs(self, ids: list[str], reason_problem: dict) -> int:
         """Mark these jobs failed if they are still queued/running (a finished record is left alone)."""
         with self._session.begin() as s:
-            return s.execute(update(JobRow).where(JobRow.id.in_(ids), JobRow.status.in_(RUNNING_STATES)).values(
-                status="failed", finished=utcnow(), error=reason_problem, message=reason_problem["detail"])).rowcount
+            return s.execute(
+                update(JobRow)
+                .where(JobRow.id.in_(ids), JobRow.status.in_(RUNNING_STATES))
+                .values(status="failed", finished=utcnow(), error=reason_problem, message=reason_problem["detail"])
+            ).rowcount
 
     def finished_job_ids_before(self, cutoff: dt.datetime) -> list[str]:
         with self._session() as s:
-            return list(s.scalars(select(JobRow.id).where(JobRow.status.in_(FINISHED_STATES),
-                                                          JobRow.finished < cutoff)).all())
+            return list(
+                s.scalars(select(JobRow.id).where(JobRow.status.in_(FINISHED_STATES), JobRow.finished < cutoff)).all()
+            )
 
     def ping(self, timeout_s: float = 1.0) -> None:
         """Raise unless the database takes a write now: SQLite — the write lock within `timeout_s`
@@ -399,10 +434,12 @@ class Store:
             return Snapshot(row)
 
     def token_by_hash(self, token_hash: str) -> Snapshot | None:
-        """The live (not revoked) token with this hash."""
+        """The token with this hash that is not revoked (an expired one included: the caller says why
+        it is refused)."""
         with self._session() as s:
-            row = s.scalars(select(TokenRow).where(TokenRow.token_hash == token_hash,
-                                                   TokenRow.revoked.is_(None))).first()
+            row = s.scalars(
+                select(TokenRow).where(TokenRow.token_hash == token_hash, TokenRow.revoked.is_(None))
+            ).first()
             return Snapshot(row) if row is not None else None
 
     def list_tokens(self, *, include_revoked: bool = False) -> list[Snapshot]:
@@ -423,4 +460,15 @@ class Store:
             return ids
 
 
-__all__ = ["Store", "JobRow", "ResultRow", "DatasetRow", "TokenRow", "WorkspaceRow", "utcnow", "RUNNING_STATES", "FINISHED_STATES", "Session"]
+__all__ = [
+    "Store",
+    "JobRow",
+    "ResultRow",
+    "DatasetRow",
+    "TokenRow",
+    "WorkspaceRow",
+    "utcnow",
+    "RUNNING_STATES",
+    "FINISHED_STATES",
+    "Session",
+]
