@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
 
@@ -106,29 +106,60 @@ def _preset_spec_model(preset):
     fields = {}
     for p in preset.parameters:
         b = hard_bounds(p)
-        desc = (f"{p.description} [{p.unit}], plausible range {p.low:g} … {p.high:g}, accepted "
-                f"{_range_text(**b)}; default {p.value:g} ({p.source})")
+        desc = (
+            f"{p.description} [{p.unit}], plausible range {p.low:g} … {p.high:g}, accepted "
+            f"{_range_text(**b)}; default {p.value:g} ({p.source})"
+        )
         fields[p.name] = (float, Field(None, description=desc, strict=True, allow_inf_nan=False, **b))
-    params = create_model(f"{_camel(preset.name)}Parameters", __base__=Schema,
-                          __doc__=f"Parameters of preset {preset.name!r} in their own units; omitted ones keep "
-                                  "the preset value.", **fields)
-    spec = create_model(f"{_camel(preset.name)}ModelSpec", __base__=Schema,
-                        __doc__=f"{preset.title} ({preset.source}).",
-                        preset=(Literal[preset.name], Field(..., description="preset name (GET /api/presets)")),
-                        parameters=(params, Field(default_factory=params,
-                                                  description="parameter overrides, each in its own unit")))
+    params = create_model(
+        f"{_camel(preset.name)}Parameters",
+        __base__=Schema,
+        __doc__=f"Parameters of preset {preset.name!r} in their own units; omitted ones keep the preset value.",
+        **fields,
+    )
+    spec = create_model(
+        f"{_camel(preset.name)}ModelSpec",
+        __base__=Schema,
+        __doc__=f"{preset.title} ({preset.source}).",
+        preset=(Literal[preset.name], Field(..., description="preset name (GET /api/presets)")),
+        parameters=(params, Field(default_factory=params, description="parameter overrides, each in its own unit")),
+    )
     return spec
 
 
 PRESET_SPECS = {name: _preset_spec_model(p) for name, p in PRESETS.items()}
 
+
 #: {"preset": name, "parameters": {...}}, validated against that preset's parameters
-ModelSpec = Annotated[Union[tuple(PRESET_SPECS.values())], Field(discriminator="preset")]  # type: ignore[valid-type]
+def _union(types):
+    """X | Y | … of `types` (written out: `Union[tuple]` is what a linter's rewrite breaks)."""
+    import functools
+    import operator
+
+    return functools.reduce(operator.or_, types)
+
+
+ModelSpec = Annotated[_union(PRESET_SPECS.values()), Field(discriminator="preset")]  # type: ignore[valid-type]
+
+
+def model_spec_of(names) -> object:
+    """A ModelSpec accepting only the presets `names` (in their order): the published schema then states
+    which presets an analysis is defined for (a `oneOf` with a discriminator) instead of a rule in words."""
+    specs = tuple(PRESET_SPECS[n] for n in names)
+    if len(specs) == 1:
+        return specs[0]
+    return Annotated[_union(specs), Field(discriminator="preset")]  # type: ignore[valid-type]
+
 
 SIGNAL_PATTERN = r"^[A-Za-z0-9_]{1,64}\.(angle|speed|acceleration|torque|twist|twist_rate|capacity|state)$"
-SignalName = Annotated[str, Field(pattern=SIGNAL_PATTERN, max_length=80,
-                                  description="<node>.angle|speed|acceleration|torque or "
-                                              "<element>.torque|twist|twist_rate|capacity|state")]
+SignalName = Annotated[
+    str,
+    Field(
+        pattern=SIGNAL_PATTERN,
+        max_length=80,
+        description="<node>.angle|speed|acceleration|torque or <element>.torque|twist|twist_rate|capacity|state",
+    ),
+]
 
 
 class Problem(Out):
@@ -139,7 +170,9 @@ class Problem(Out):
     title: str
     status: int = Field(..., description="HTTP status code [-], range 400 … 599")
     detail: str = ""
-    errors: list[dict] = Field(default_factory=list, description="offending fields: {field, rule} (row, column for data)")
+    errors: list[dict] = Field(
+        default_factory=list, description="offending fields: {field, rule} (row, column for data)"
+    )
 
 
 class Page(Out):

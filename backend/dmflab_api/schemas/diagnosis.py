@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
 from dmflab.diagnosis import VOCABULARY
 
@@ -20,19 +20,40 @@ class DiagnoseRequest(Schema):
     or CSV text (`csv`) in one of the formats of docs/diagnosis.md: torsion-rig tests
     (test_id,speed_rpm,pretwist_deg,amplitude_deg,frequency_Hz,time_s,angle_deg,torque_Nm), a dynamic
     stiffness table (frequency_Hz,pretwist_deg,amplitude_deg,k_dyn_Nm_per_deg,lag_deg) or order tracks
-    (load,signal,order,speed_rpm,amplitude)."""
+    (load,signal,order,speed_rpm,amplitude). Exactly one of `dataset` and `csv` is given (a string; null
+    counts as not given)."""
 
-    model: ModelSpec | None = Field(None, description="preset the order tracks are compared with (its name is "
-                                                      "used; rig tests and stiffness tables are fitted with the "
-                                                      "workflow's own spring + effects model)")
+    # "exactly one of dataset and csv" in JSON Schema: each branch holds when its field is present as a
+    # string, and oneOf requires exactly one branch (null is "not given", as the validator reads it)
+    model_config = ConfigDict(
+        json_schema_extra={
+            "oneOf": [
+                {"required": ["dataset"], "properties": {"dataset": {"type": "string"}}},
+                {"required": ["csv"], "properties": {"csv": {"type": "string"}}},
+            ]
+        }
+    )
+
+    model: ModelSpec | None = Field(
+        None,
+        description="preset the order tracks are compared with (its name is "
+        "used; rig tests and stiffness tables are fitted with the "
+        "workflow's own spring + effects model)",
+    )
     dataset: str | None = Field(None, pattern=r"^[0-9a-f]{1,64}$", description="id of an uploaded dataset")
     csv: str | None = Field(None, min_length=10, max_length=1_500_000, description="the measurement as CSV text")
     kind: Literal["torsion_rig", "dynamic_stiffness", "order_tracks"] | None = Field(
-        None, description="measurement type (default: from the header)")
-    baseline: list[Effect] = Field([], max_length=8, description="effects the model already has "
-                                                                 "(default: a linear spring only)")
-    candidates: list[Effect] | None = Field(None, min_length=1, max_length=len(VOCABULARY),
-                                            description="effects to consider (default: the whole vocabulary)")
+        None, description="measurement type (default: from the header)"
+    )
+    baseline: list[Effect] = Field(
+        [], max_length=8, description="effects the model already has (default: a linear spring only)"
+    )
+    candidates: list[Effect] | None = Field(
+        None,
+        min_length=1,
+        max_length=len(VOCABULARY),
+        description="effects to consider (default: the whole vocabulary)",
+    )
     max_steps: Integer = integer("effects named one after another at most", "-", 2, ge=1, le=4)
     folds: Integer = integer("cross-validation folds", "-", 4, ge=2, le=10)
     bins: Integer = integer("phase bins per loop (a multiple of 4)", "-", 64, ge=16, le=256, multiple_of=4)
@@ -66,6 +87,8 @@ class EffectInfo(Out):
 class DiagnosisVocabularyResponse(Out):
     effects: list[EffectInfo] = Field(..., description="every effect the diagnosis can name or take as baseline")
     kinds: list[str] = Field(..., description="measurement kinds of the diagnosis (the dataset kinds it reads)")
-    order_track_presets: list[str] = Field(..., description="presets order tracks can be diagnosed against "
-                                                            "(`model.preset`; they have a throttle parameter)")
+    order_track_presets: list[str] = Field(
+        ...,
+        description="presets order tracks can be diagnosed against (`model.preset`; they have a throttle parameter)",
+    )
     default_order_track_preset: str | None
