@@ -25,6 +25,11 @@ slowed by the heavy ones; 429 counted apart.
 
     python benchmarks/bench_load.py --clients 8 --heavy-clients 24 --seconds 60
 
+Health is also timed by a separate prober process (`health-probe`: GET /api/health every 50 ms, one
+connection): the mixed clients share one Python process whose event loop is busy with 32 clients'
+answers, so their health latency includes time the answer waited in the client; the prober's does
+not. Both are printed; the target applies to both.
+
 Issue 18 item 6: `--database-url postgresql+psycopg://USER@127.0.0.1:PORT/DB` runs the server on that
 database (DMFLAB_DATABASE_URL; default: SQLite in the temporary data directory). The JSON records which.
 """
@@ -190,6 +195,30 @@ async def run(url, clients, seconds, heavy=0):
     return stats
 
 
+PROBE = """
+import json, sys, time, httpx
+url, until = sys.argv[1], float(sys.argv[2])
+ms = []
+with httpx.Client(base_url=url, timeout=30.0) as cx:
+    while time.time() < until:
+        t0 = time.perf_counter()
+        try:
+            code = cx.get("/api/health").status_code
+        except Exception:
+            code = -1
+        ms.append(((time.perf_counter() - t0) * 1e3, code))
+        time.sleep(0.05)
+json.dump(ms, sys.stdout)
+"""
+
+
+def start_probe(url: str, seconds: float) -> subprocess.Popen:
+    """The health prober: a process of its own, so that its timings hold no client-side waiting."""
+    return subprocess.Popen(
+        [sys.executable, "-c", PROBE, url, str(time.time() + seconds)], stdout=subprocess.PIPE, text=True
+    )
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--clients", type=int, default=50)
@@ -198,7 +227,7 @@ def main():
     ap.add_argument("--heavy-clients", type=int, default=0, help="clients sending heavy hysteresis")
     ap.add_argument("--database-url", default=None, help="server database (DMFLAB_DATABASE_URL); default SQLite")
     args = ap.parse_args()
-    load_before = os.getloadavg()   # other work on the machine, before the server starts
+    load_before = os.getloadavg()  # other work on the machine, before the server starts
     port = free_port()
     data = tempfile.mkdtemp(prefix="dmflab-load-")
     env = dict(os.environ, DMFLAB_DATA_DIR=data)
@@ -219,7 +248,13 @@ def main():
             except Exception:  # noqa: BLE001 - not up yet
                 pass
             time.sleep(0.5)
+        else:
+            raise SystemExit(f"the server at {url} did not become ready (kernels warm) within 120 s")
+        probe = start_probe(url, args.seconds)
         stats = asyncio.run(run(url, args.clients, args.seconds, args.heavy_clients))
+        probed = json.loads(probe.communicate(timeout=120)[0] or "[]")
+        for ms, code in probed:
+            _record(stats, "health-probe", code, ms)
     finally:
         proc.terminate()
         proc.wait(timeout=30)
