@@ -9,7 +9,10 @@ on one core), medians of repeated warm runs (numba kernels compiled by a first, 
 2. the same with 1 and 9 harmonics (the cost of the harmonics);
 3. a plain 200-point up-sweep (Newton per frequency, warm-started; Hill stability per point);
 4. the heavy-duty 2nd-order resonance (speed continuation 300–700 rpm): harmonic balance refuses the
-   friction / contact model (non-smooth), so this script reports the refusal instead of a time.
+   friction / contact model (non-smooth), so this script reports the refusal instead of a time;
+5. a Jenkins-element (friction) oscillator, Caughey's bilinear hysteresis (tests/analyses/
+   test_continuation_jenkins.py), 20–40 Hz with 1 and 5 harmonics: AFT with the slider's return map
+   on 512 samples and a differenced Jacobian, against the Duffing 1-harmonic branch of the same run.
 """
 
 from __future__ import annotations
@@ -32,6 +35,20 @@ from dmflab.models import build_preset  # noqa: E402
 def _branch(model, H, step_max=0.03):
     return frequency_response(model, signal="rotor.angle", from_hz=25, to_hz=45, n_harmonics=H, max_points=200,
                               step_max=step_max)
+
+
+def caughey_model():
+    """Caughey's bilinear hysteretic oscillator: J = 0.01 kg·m², k_p = 200 N·m/rad ∥ Jenkins k_j = 200 N·m/rad,
+    T_y = 2 N·m, c = 0.1 N·m·s/rad, F = 1 N·m (the test's case)."""
+    from dmflab.models.elements import JenkinsFriction, NormalForce, Spring, ViscousDamper
+    from dmflab.models.excitations import HarmonicTorque
+    from dmflab.models.network import Inertia, Model
+    return Model(name="caughey", inertias=(Inertia(name="mass", inertia=0.01),),
+                 elements=(Spring(name="spring", a="mass", b="ground", stiffness=200.0),
+                           JenkinsFriction(name="slider", a="mass", b="ground", stiffness=200.0, mu=1.0, radius=1.0,
+                                           normal=NormalForce(bias=2.0)),
+                           ViscousDamper(name="damper", a="mass", b="ground", damping=0.1)),
+                 torques=(HarmonicTorque(node="mass", amplitude=1.0, frequency=20.0),), speed=0.0)
 
 
 def main(argv=None):
@@ -63,6 +80,16 @@ def main(argv=None):
     except ModelError as exc:
         out["heavy_duty"] = f"refused: {exc}"
         print(f"heavy-duty speed continuation: refused — {exc}")
+    jm = caughey_model()
+    frequency_response(jm, signal="mass.angle", from_hz=20, to_hz=40, n_harmonics=1, max_points=5)   # compile
+    for H in (1, 5):
+        t, r = timed(lambda H=H: frequency_response(jm, signal="mass.angle", from_hz=20, to_hz=40, n_harmonics=H,
+                                                    max_points=200), args.repeat)
+        b = r.branches[0]
+        out[f"jenkins_H{H}"] = {"median_s": t, "points": int(b.values.size), "ratio_to_duffing_H1":
+                                t / out["branch_H1"]["median_s"]}
+        print(f"Jenkins (Caughey) branch 20–40 Hz, H = {H}: {b.values.size} points in {t * 1e3:.0f} ms "
+              f"(median of {args.repeat}); {t / out['branch_H1']['median_s']:.1f}× the duffing H = 1 branch")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)
