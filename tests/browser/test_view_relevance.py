@@ -14,11 +14,14 @@ no Run pressed) and draws its result.
 from __future__ import annotations
 
 import json
+import pathlib
 import time
 import urllib.request
 
 import pytest
 from browser_helpers import js_errors, open_view, wait_job
+
+SHOTS = pathlib.Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(300)]
 
@@ -33,17 +36,16 @@ def _post(server, path, body):
         return json.loads(r.read())
 
 
-def _job(server, kind, body, timeout=120.0):
-    """Submit a job and return its result (the job API the views use)."""
-    rec = _post(server, f"/api/jobs/{kind}", body)
+def _result(server, job_id, timeout=120.0):
+    """The result of a job once it has finished (the job API the views use)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        st = json.loads(server.get(f"/api/jobs/{rec['id']}"))
+        st = json.loads(server.get(f"/api/jobs/{job_id}"))
         if st["status"] in ("succeeded", "failed", "cancelled"):
-            assert st["status"] == "succeeded", (body, st)
-            return json.loads(server.get(f"/api/jobs/{rec['id']}/result"))
+            assert st["status"] == "succeeded", st
+            return json.loads(server.get(f"/api/jobs/{job_id}/result"))
         time.sleep(0.1)
-    raise AssertionError(f"{kind} job did not finish in {timeout} s")
+    raise AssertionError(f"job {job_id} did not finish in {timeout} s")
 
 
 def _strip_timing(res):
@@ -79,6 +81,7 @@ def _marked(dash):
     return dash.evaluate(IGNORED)
 
 
+@pytest.mark.slow
 def test_job_views_mark_only_what_their_result_does_not_depend_on(dash, server):
     # Torque observer: the launch replaces the model's torques and speed (analyses/observer.py launch_demo)
     open_view(dash, "observer", "preset=arc-spring-5-mass")
@@ -92,44 +95,31 @@ def test_job_views_mark_only_what_their_result_does_not_depend_on(dash, server):
     box.press("Enter")
     dash.wait_for_timeout(300)
     assert sent == []
-    meta = _params(server, "arc-spring-5-mass")
-    body = {"from_rpm": 900, "to_rpm": 1500, "duration_s": 0.6, "engine_torque_Nm": 150, "max_samples": 300}
-    base = _job(server, "observer", {"model": {"preset": "arc-spring-5-mass", "parameters": {}}, **body})
-    moved = _job(
-        server, "observer", {"model": {"preset": "arc-spring-5-mass", "parameters": _moved(meta, marked)}, **body}
-    )
-    assert _strip_timing(moved) == _strip_timing(base)
-    control = _job(
-        server, "observer", {"model": {"preset": "arc-spring-5-mass", "parameters": {"c_spring": 700}}, **body}
-    )
-    assert control["est_clutch_Nm"] != base["est_clutch_Nm"]
+    arc = _params(server, "arc-spring-5-mass")
+    drv = _params(server, "driveline-4cyl")
+    cases = []  # (what, kind, bodies [preset values, marked moved, control moved or None])
+
+    def case(what, kind, preset, meta, marked, control, body):
+        ps = [{}, _moved(meta, marked)] + ([control] if control else [])
+        cases.append((what, kind, [{"model": {"preset": preset, "parameters": p}, **body} for p in ps]))
+
+    obs = {"from_rpm": 900, "to_rpm": 1500, "duration_s": 0.6, "engine_torque_Nm": 150, "max_samples": 300}
+    case("observer", "observer", "arc-spring-5-mass", arc, marked, {"c_spring": 700}, obs)
 
     # Engine start on driveline-4cyl: from rest, gearbox in neutral (analyses/engine_start.py start_model)
     open_view(dash, "start", "preset=driveline-4cyl")
     marked = _marked(dash)
     assert {"speed", "throttle", "k_mesh", "J_rig", "imep_factor_2"} <= set(marked)
     assert not {"k1_arc", "J_primary", "k_clutch", "full_load_imep", "engine_friction"} & set(marked)
-    meta = _params(server, "driveline-4cyl")
-    body = {"case": "start", "duration_s": 0.3, "output_step_s": 2e-3}
-    base = _job(server, "engine-start", {"model": {"preset": "driveline-4cyl", "parameters": {}}, **body})
-    moved = _job(
-        server, "engine-start", {"model": {"preset": "driveline-4cyl", "parameters": _moved(meta, marked)}, **body}
-    )
-    assert _strip_timing(moved) == _strip_timing(base)
-    control = _job(
-        server, "engine-start", {"model": {"preset": "driveline-4cyl", "parameters": {"k_clutch": 8000}}, **body}
-    )
-    assert control["twist_deg"] != base["twist_deg"]
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    dash.screenshot(path=str(SHOTS / "unused-parameters-engine-start.png"))
+    start = {"case": "start", "duration_s": 0.3, "output_step_s": 2e-3}
+    case("engine start, driveline-4cyl", "engine-start", "driveline-4cyl", drv, marked, {"k_clutch": 8000}, start)
     # and on arc-spring-5-mass (its excitation group)
     open_view(dash, "start", "preset=arc-spring-5-mass")
     marked = _marked(dash)
     assert marked == sorted(["T_2", "T_mean", "kp_load", "ki_load", "speed"])
-    meta = _params(server, "arc-spring-5-mass")
-    base = _job(server, "engine-start", {"model": {"preset": "arc-spring-5-mass", "parameters": {}}, **body})
-    moved = _job(
-        server, "engine-start", {"model": {"preset": "arc-spring-5-mass", "parameters": _moved(meta, marked)}, **body}
-    )
-    assert _strip_timing(moved) == _strip_timing(base)
+    case("engine start, arc-spring-5-mass", "engine-start", "arc-spring-5-mass", arc, marked, None, start)
 
     # Parameter study, a grid over c_spring at 2000 rpm: the factor and the speed come from the view
     open_view(dash, "study", "preset=arc-spring-5-mass&design=grid&params=c_spring&levels=c_spring=400:650&speed=2000")
@@ -137,23 +127,12 @@ def test_job_views_mark_only_what_their_result_does_not_depend_on(dash, server):
     marked = _marked(dash)
     assert marked == ["c_spring", "speed"]
     assert "set by the design" in dash.locator(".view-study .operating-point").inner_text()
-    meta = _params(server, "arc-spring-5-mass")
-    study = {
+    grid = {
         "design": "grid",
         "factors": [{"name": "c_spring", "values": [400, 650]}],
         "response": {"analysis": "modes", "n_modes": 3, "f_max_Hz": 150, "speed_rpm": 2000},
     }
-    base = _job(server, "parameter-study", {"model": {"preset": "arc-spring-5-mass", "parameters": {}}, **study})
-    moved = _job(
-        server,
-        "parameter-study",
-        {"model": {"preset": "arc-spring-5-mass", "parameters": _moved(meta, marked)}, **study},
-    )
-    assert _strip_timing(moved) == _strip_timing(base)
-    control = _job(
-        server, "parameter-study", {"model": {"preset": "arc-spring-5-mass", "parameters": {"J_sec": 0.02}}, **study}
-    )
-    assert control["responses"] != base["responses"]
+    case("grid study", "parameter-study", "arc-spring-5-mass", arc, marked, {"J_sec": 0.02}, grid)
     # one at a time: its nominal run is the model's value, so the factor is not marked
     open_view(dash, "study", "preset=arc-spring-5-mass&design=one-at-a-time&params=c_spring&levels=c_spring=400:650")
     dash.wait_for_function(
@@ -176,18 +155,18 @@ def test_job_views_mark_only_what_their_result_does_not_depend_on(dash, server):
         "k_ds_right",
         "J_rig",
     }
-    meta = _params(server, "driveline-4cyl")
     t2 = {"design": "table-2", "static_load_Nm": 100, "response": {"analysis": "modes", "n_modes": 4, "f_max_Hz": 150}}
-    base = _job(server, "parameter-study", {"model": {"preset": "driveline-4cyl", "parameters": {}}, **t2})
-    moved = _job(
-        server, "parameter-study", {"model": {"preset": "driveline-4cyl", "parameters": _moved(meta, marked)}, **t2}
-    )
-    # `overrides` echoes the model's values per run; the responses and effects are the result
-    assert moved["responses"] == base["responses"] and moved["main_effects"] == base["main_effects"]
-    control = _job(
-        server, "parameter-study", {"model": {"preset": "driveline-4cyl", "parameters": {"J_secondary": 0.09}}, **t2}
-    )
-    assert control["responses"] != base["responses"]
+    case("003 Table 2", "parameter-study", "driveline-4cyl", drv, marked, {"J_secondary": 0.09}, t2)
+
+    # each case's runs side by side (the server's workers run them together; it queues a few per user)
+    for what, kind, bodies in cases:
+        res = [_result(server, i) for i in [_post(server, f"/api/jobs/{kind}", b)["id"] for b in bodies]]
+        if kind == "parameter-study":
+            # a study's `overrides` echoes the model's values per run; the responses and effects are the result
+            res = [{k: r.get(k) for k in ("responses", "main_effects", "response_names")} for r in res]
+        assert _strip_timing(res[1]) == _strip_timing(res[0]), f"{what}: a marked parameter changed the result"
+        if len(res) > 2:
+            assert _strip_timing(res[2]) != _strip_timing(res[0]), f"{what}: the control did not change the result"
 
     # Time simulation: the model as the panel sets it — nothing marked, the panel's speed named
     open_view(dash, "time", "preset=arc-spring-5-mass&p.speed=1250")
@@ -198,6 +177,7 @@ def test_job_views_mark_only_what_their_result_does_not_depend_on(dash, server):
     assert js_errors(dash) == []
 
 
+@pytest.mark.slow
 def test_a_running_job_is_followed_again_after_a_reload(dash, server):
     open_view(dash, "observer", "preset=arc-spring-5-mass&from=900&to=3000&duration=8")
     dash.evaluate("() => localStorage.removeItem('dmflab.jobs.inflight.v1')")
