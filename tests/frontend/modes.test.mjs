@@ -5,7 +5,7 @@ import test from 'node:test';
 
 import { ELEMENT_COLUMNS, elementAmplitudeRows, MODE_COLUMNS, modeLegend, modeRows, normalizeModes, steadyStateNote } from '../../frontend/js/figures/modes.js';
 import { normalizeCampbell, campbellFigure } from '../../frontend/js/figures/orders.js';
-import { FRICTION_CHOICES, frictionRequest, MODE_OPTIONS, modesRequest } from '../../frontend/js/views/modes.js';
+import { campbellSteadyNote, FRICTION_CHOICES, frictionRequest, MODE_OPTIONS, modesRequest } from '../../frontend/js/views/modes.js';
 import { campbellRequest, ORDER_OPTIONS } from '../../frontend/js/views/orders.js';
 
 const SERVER = {
@@ -97,4 +97,12 @@ test('per-element amplitude table: the amplitude used, its measures and the stuc
   assert.deepEqual(given.map((r) => [r.element, r.amplitude_deg, r.state]), [['F1', 10, 'given']]);
   assert.deepEqual(elementAmplitudeRows(normalizeModes(SERVER)), []);
   assert.equal(steadyStateNote(null), '');
+});
+
+test('Campbell note: the solved speeds with their largest amplitude, nothing for given amplitudes', () => {
+  const note = campbellSteadyNote([STEADY.steady_state, { ...STEADY.steady_state, speed_rpm: 3000, kind: 'irregular' }]);
+  assert.match(note, /steady states at 1500 rpm \(F5 3\.18°\), 3000 rpm \(F5 3\.18°, irregular\)/);
+  assert.match(note, /interpolated linearly in speed/);
+  assert.equal(campbellSteadyNote(null), '');
+  assert.equal(campbellSteadyNote([]), '');
 });

@@ -42,6 +42,22 @@ export function frictionRequest(o) {
   return friction === 'equivalent' ? { friction, amplitude_deg: o.amplitude } : { friction };
 }
 
+/**
+ * The Campbell diagram's note for amplitudes from the operating point: the speeds whose steady state
+ * was solved (the server interpolates the amplitudes between them) and each one's largest amplitude;
+ * '' when the amplitudes were given.
+ */
+export function campbellSteadyNote(steadyStates) {
+  if (!Array.isArray(steadyStates) || steadyStates.length === 0) return '';
+  const parts = steadyStates.map((ss) => {
+    const els = Object.entries(ss.elements || {});
+    const top = els.reduce((a, b) => (b[1].amplitude_deg > a[1].amplitude_deg ? b : a), els[0] || ['', { amplitude_deg: null }]);
+    const kind = ss.kind === 'periodic' ? '' : `, ${ss.kind}`;
+    return `${formatNumber(ss.speed_rpm, 4)} rpm (${top[0] ? `${top[0]} ${formatNumber(top[1].amplitude_deg, 3)}°` : 'no element'}${kind})`;
+  });
+  return `Amplitudes from the operating point: steady states at ${parts.join(', ')}; each element's amplitude is interpolated linearly in speed between them.`;
+}
+
 export function modesRequest(model, o, speed = o.speed) {
   return { model, speed_rpm: speed, ...frictionRequest(o) };
 }
