@@ -11,7 +11,7 @@ import { frequencyGrid } from '../figures/stiffness.js';
 import { emptyFigure } from '../figures/common.js';
 import { DatasetPicker, debouncedCompute, scaffold, speedsText } from './common.js';
 import { engineeringUnit, measuredOrderTracks, roleColumn, runUpOrders } from '../datasetPicker.js';
-import { FRICTION_CHOICES, FRICTION_HELP, frictionRequest } from './modes.js';
+import { campbellSteadyNote, FRICTION_CHOICES, FRICTION_HELP, frictionRequest } from './modes.js';
 
 const emptyFigureFor = (x, y = 'order amplitude') => emptyFigure('', { x, y });
 
@@ -207,7 +207,7 @@ export function mountOrdersView(root, ctx) {
       const res = await v.slot.run((signal) => ctx.api.campbell(body, { signal }));
       campbell = normalizeCampbell(res, o.orders);
       stale = false;
-      campbellPlot.showNote('');
+      campbellPlot.showNote(campbellSteadyNote(res && res.steady_states));
       await campbellPlot.render(campbellFigure(campbell));
       campbellPlot.setBusy(false);
     } catch (err) {
