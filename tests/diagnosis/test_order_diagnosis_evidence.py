@@ -262,13 +262,14 @@ def test_stage_and_centrifugal_friction_are_named_in_two_steps(stage_and_centrif
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "the naming rule, not identifiability (measured 2026-12-18, docs/diagnosis.md 'Order tracks'): on "
-    "the 16 amplitudes the exact in-sample profile (stage stiffness and damping refitted on the core, "
+    "not named by the workflow although identifiable (measured 2026-12-18, docs/diagnosis.md 'Order "
+    "tracks'): the exact in-sample profile (stage stiffness and damping refitted on the core, "
     "benchmarks/bench_diagnosis_orders_profile.py) is χ² 16.0 at p1 = 0 and 4.1 at p1 = 0.3 N·m/° "
-    "(k2 40.1, c_dmf 2.94, T_hyst 8.11 — the truth), a likelihood-ratio 11.9 > 3.84: p1 is identified. "
-    "But a candidate is named only for a held-out χ² drop above ln(N)·p + 4·√(2N) = 25.4 at N = 16, "
-    "more than the stage-only model's whole held-out χ² (17.1, its T_hyst 11.2 standing in for p1·|θ|), "
-    "so no second effect can be significant on this plan."))
+    "(k2 40.1, c_dmf 2.94, T_hyst 8.11 — the truth), a likelihood ratio of 11.9 > 3.84. Two causes: "
+    "(1) step 2 keeps the stage's stiffness at its step-1 fit, where it took up the friction's growth "
+    "with load (45 instead of 40 N·m/°; 43.7 at 1 % noise, where p1 then screens at a χ² drop of "
+    "0.002); (2) the naming threshold ln(N)·p + 4·√(2N) = 25.4 at N = 16 exceeds the stage-only "
+    "model's whole held-out χ² (17.1), so no second effect can be significant on this plan."))
 def test_two_hidden_effects_are_both_named(pool):
     """A hidden stage (40 N·m/° beyond 13°) and angle-dependent friction (p1 = 0.3 N·m/°) at once
     (2 % noise, seed 7, the plan of test_order_tracks_name_hidden_dmf_effects): the stage is named
