@@ -156,4 +156,6 @@ def test_campbell_amplitude_from_the_operating_point(dash, server):
     dash.wait_for_function("() => location.hash.includes('friction=steady-state')")
     tracks = [t for t in traces(dash, CAMPBELL_PLOT) if not t["name"].startswith(("order", "resonance"))]
     assert tracks and any(any(y is not None for y in t["y"]) for t in tracks)
+    note = dash.locator(".view-orders .plot-grid > div:not(.plot-panel) .plot-note")
+    assert "steady states at" in note.inner_text() and note.inner_text().count(" rpm (") == 3
     assert js_errors(dash) == []
