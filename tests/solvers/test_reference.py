@@ -56,10 +56,7 @@ def test_trajectories_agree_with_solve_ivp(name):
     names = np.array(res.state_names)[keep]
     assert np.max(p99) < 5e-3, dict(zip(names, p99))
     assert np.max(rel) < 2e-2, dict(zip(names, rel.max(axis=0)))
-    # the same number of contact impacts on both paths (the kernel also logs friction mode events)
-    from dmflab.solvers.simulate import integrate
-    asm = assemble(model)
-    _, _, st, _ = integrate(asm, asm.y0, 0.0, duration, t, rtol=rtol, event_log=10_000)
-    rigid = {e.name for e in model.elements if type(e).__name__ == "ContactSpring"}
-    impacts = sum(1 for _, name, mode in st.event_log if name in rigid and mode == 0)
+    # the same number of contact impacts on both paths (a rebounding contact stays open, so the
+    # event log, which records mode changes, does not list every impact: count them in the stats)
+    impacts = res.stats.impacts
     assert abs(info["impacts"] - impacts) <= max(2, 0.1 * impacts)

@@ -317,10 +317,11 @@ def assemble(model: Model) -> AssembledModel:
                 # Kelvin–Voigt contact rebounds with its coefficient of restitution (contact_restitution)
                 inv = inv_j(e.a) + inv_j(e.b)
                 zeta = e.damping * math.sqrt(inv) / (2.0 * math.sqrt(e.stiffness)) if inv > 0 and e.stiffness > 0 else 0.0
-                # [.., e, lowest bounce speed ε/τ, 1/sqrt(b·J_eff): lift-off speed per N·m of pressing torque]
+                # [.., e, lowest bounce speed ε/τ, 1/sqrt(b·J_eff): lift-off speed per N·m of pressing torque,
+                #  1/J_eff: pressing acceleration per N·m (the Zeno limit of kernel.apply_impacts)]
                 lift = 1.0 / math.sqrt(e.stiffness / inv) if inv > 0 and e.stiffness > 0 else 0.0
                 typ, params = L.ET_RIGID, [r, e.gap, e.settle_time, e.capture, contact_restitution(zeta),
-                                           e.capture / e.settle_time, lift]
+                                           e.capture / e.settle_time, lift, inv]
                 rates.append(2.0 / e.settle_time)
             elif isinstance(e, ContactSpring):
                 typ, params = L.ET_CONTACT, [r, e.stiffness, e.gap, e.damping]

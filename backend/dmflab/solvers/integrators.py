@@ -82,6 +82,14 @@ def _n_constraints(ip):
 
 
 @njit(cache=True, inline="always")
+def _modes_at(t, y, ip, fp, work, scratch, locked, nat):
+    """nat = the natural modes at (t, y) given the modes locked for this step (kernel.natural_modes)."""
+    for e in range(locked.size):
+        nat[e] = locked[e]
+    natural_modes(t, y, ip, fp, work, scratch, nat)
+
+
+@njit(cache=True, inline="always")
 def _stage_violation(work, viol, theta):
     """Keep the smallest stage θ at which a locked evaluation flagged a mode violation."""
     if work[work.size - 2] > 0.5:
@@ -273,7 +281,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             th_end = 1.0
             event = 0
             if has_modes:
-                natural_modes(tnew, ynew, ip, fp, work, scratch, nat)
+                _modes_at(tnew, ynew, ip, fp, work, scratch, locked, nat)
                 nfev += 1
                 event = mode_event(ip, locked, nat)
             th_hi = 1.0
@@ -290,7 +298,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 # a locked evaluation inside the step left its mode (a brief slip, stick or contact
                 # that is over by the step's end): look at the natural modes there
                 _dense_dopri(r1, r2, r3, r4, r5, viol, tmp)
-                natural_modes(t + viol * h, tmp, ip, fp, work, scratch, nat)
+                _modes_at(t + viol * h, tmp, ip, fp, work, scratch, locked, nat)
                 nfev += 1
                 event = mode_event(ip, locked, nat)
                 th_hi = viol
@@ -309,7 +317,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_dopri(r1, r2, r3, r4, r5, mid, tmp)
-                    natural_modes(t + mid * h, tmp, ip, fp, work, scratch, nat)
+                    _modes_at(t + mid * h, tmp, ip, fp, work, scratch, locked, nat)
                     nfev += 1
                     if mode_event(ip, locked, nat):
                         hi = mid
@@ -337,11 +345,11 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 nevent += 1
                 # a located event that cut the step to under 1 % counts towards chattering
                 nchain = nchain + 1 if th_end < 0.01 else 0
-                natural_modes(t, y, ip, fp, work, scratch, nat)
+                _modes_at(t, y, ip, fp, work, scratch, locked, nat)
                 if mode_event(ip, locked, nat) == 1:   # a contact closed: impact with restitution
                     rigid_gaps(ip, fp, work, xg)
                     apply_impacts(t, y, ip, fp, work, xg, k2, stats)
-                    natural_modes(t, y, ip, fp, work, scratch, nat)
+                    _modes_at(t, y, ip, fp, work, scratch, locked, nat)
                     nfev += 2
                 _log_events(evlog, stats, t, locked, nat)
                 for e in range(ne):
@@ -610,7 +618,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             th_end = 1.0
             event = 0
             if has_modes:
-                natural_modes(tnew, ynew, ip, fp, work, scratch, nat)
+                _modes_at(tnew, ynew, ip, fp, work, scratch, locked, nat)
                 nfev += 1
                 event = mode_event(ip, locked, nat)
             th_hi = 1.0
@@ -620,7 +628,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                     c4[i] = _RH31 * k1[i] + _RH32 * k2[i] + _RH33 * k3[i] + _RH34 * k4[i] + _RH35 * k5[i]
             if not event and viol < 1.5:
                 _dense_rodas(y, ynew, c3, c4, viol, tmp)
-                natural_modes(t + viol * h, tmp, ip, fp, work, scratch, nat)
+                _modes_at(t + viol * h, tmp, ip, fp, work, scratch, locked, nat)
                 nfev += 1
                 event = mode_event(ip, locked, nat)
                 th_hi = viol
@@ -635,7 +643,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                         break
                     mid = 0.5 * (lo + hi)
                     _dense_rodas(y, ynew, c3, c4, mid, tmp)
-                    natural_modes(t + mid * h, tmp, ip, fp, work, scratch, nat)
+                    _modes_at(t + mid * h, tmp, ip, fp, work, scratch, locked, nat)
                     nfev += 1
                     if mode_event(ip, locked, nat):
                         hi = mid
@@ -663,11 +671,11 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             if event:
                 nevent += 1
                 nchain = nchain + 1 if th_end < 0.01 else 0
-                natural_modes(t, y, ip, fp, work, scratch, nat)
+                _modes_at(t, y, ip, fp, work, scratch, locked, nat)
                 if mode_event(ip, locked, nat) == 1:   # a contact closed: impact with restitution
                     rigid_gaps(ip, fp, work, xg)
                     apply_impacts(t, y, ip, fp, work, xg, fu, stats)
-                    natural_modes(t, y, ip, fp, work, scratch, nat)
+                    _modes_at(t, y, ip, fp, work, scratch, locked, nat)
                     nfev += 2
                 _log_events(evlog, stats, t, locked, nat)
             if has_modes:

@@ -298,6 +298,18 @@ def _j_eff(ip, fp, work, node_i, node_f, na, nb):
     return ja * jb / (ja + jb)
 
 
+@njit(cache=True, inline="always")
+def _rigid_rebounding(fp, off, d, dd):
+    """A rigid contact (record at fp[off]: [ratio, g, τ, ε, e, ε/τ, ...]) inside its capture band
+    δ ≥ g − ε but separating faster than half its lowest bounce speed ε/τ: it has just rebounded.
+    Such a contact stays open (kernel.natural_modes): were it closed, the stabilisation
+    −(2δ̇/τ + (δ − g)/τ²) would push on it until it leaves the band, a force jump that the step
+    control resolves only with ~10 rejected steps per impact. The rule applies only to a contact
+    that was open before the evaluation (natural_modes, a locked-open contact in _constraints), so a
+    resting contact settling inside its band is never affected."""
+    return d - fp[off + 1] >= -fp[off + 3] and dd < -0.5 * fp[off + 5]
+
+
 @njit(cache=True)
 def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alpha):
     """Karnopp friction (elements.CoulombFriction) and rigid contacts (elements.ContactSpring, rigid)
@@ -389,7 +401,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                 cand = abs(dd) < fp[off + 2]
         else:
             closed = d - fp[off + 1] >= -fp[off + 3]
-            if lk > 0.5 and closed:
+            if lk > 0.5 and closed and not _rigid_rebounding(fp, off, d, dd):
                 work[o_viol] = 1.0               # a locked-open contact closes here
             cand = closed and not (pa and pb) and lk < 0.5
         if cand:
@@ -627,8 +639,10 @@ def rigid_gaps(ip, fp, work, x):
 @njit(cache=True)
 def natural_modes(t, y, ip, fp, work, dy, modes):
     """Constraint modes the model takes by itself at (t, y), without locks (the locks are cleared):
-    rigid contact 1 = open (x < 0), 0 = closed; Coulomb friction 1 = stuck, 2 = sliding +,
-    3 = sliding −; 0 for every other element. Leaves `work` holding this unlocked evaluation."""
+    rigid contact 1 = open (x < 0, or open before and rebounding out of its capture band, see
+    _rigid_rebounding), 0 = closed; Coulomb friction 1 = stuck, 2 = sliding +, 3 = sliding −; 0 for
+    every other element. On entry `modes` holds the modes locked for the step (the "before"). Leaves
+    `work` holding this unlocked evaluation."""
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
     el_i = ip[H_ELEM_OFF]
@@ -645,7 +659,13 @@ def natural_modes(t, y, ip, fp, work, dy, modes):
         typ = ip[rec]
         if typ == ET_RIGID:
             off = ip[rec + 4]
-            modes[e] = 1.0 if work[o_ed + e] - fp[off + 1] + fp[off + 3] < 0.0 else 0.0
+            d = work[o_ed + e]
+            if d - fp[off + 1] + fp[off + 3] < 0.0:
+                modes[e] = 1.0
+            elif modes[e] == 1.0 and _rigid_rebounding(fp, off, d, work[o_edd + e]):
+                modes[e] = 1.0   # open before and rebounding out of the capture band: still open
+            else:
+                modes[e] = 0.0
         elif typ == ET_COULOMB:
             na = ip[rec + 1]
             nb = ip[rec + 2]
@@ -893,6 +913,20 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
                 v_lift = fp[off + 5]
                 if t_c[e] * fp[off + 6] > v_lift:
                     v_lift = t_c[e] * fp[off + 6]
+                # Zeno limit: under a pressing acceleration a = T_c/J_eff a rebound at e·v flies
+                # 2·e·v/a, the next impact is at e·v again, so the whole remaining bounce sequence
+                # lasts Σ 2·eᵏ·v/a = 2·e·v/(a·(1 − e)) and ends at rest, having dissipated ½·J_eff·v²
+                # (the pressing torque's work over each up-and-down flight is zero): exactly the loss
+                # of the plastic impact. A sequence that would be over within the contact's settle
+                # time τ — the time over which its own stabilisation settles a closing contact, the
+                # resolution of the rigid model — is therefore replaced by the plastic impact at its
+                # start, a difference confined to that window (a property of the contact, not of the
+                # step size, so the results converge with the tolerance).
+                ee = fp[off + 4]
+                if ee < 1.0 and t_c[e] > 0.0:
+                    v_zeno = t_c[e] * fp[off + 7] * (1.0 - ee) * fp[off + 2] / (2.0 * ee) if ee > 0.0 else 0.0
+                    if v_zeno > v_lift:
+                        v_lift = v_zeno
                 if wv[na] - vb > v_lift:
                     r = rep[na]
                     if ecl[r] < 0.0 or fp[off + 4] < ecl[r]:

@@ -461,6 +461,24 @@ class ReferenceRHS:
         d = phi[e.a] - (0.0 if e.b == GROUND else phi[e.b])
         return d - e.gap + e.capture
 
+    def contact_rebounding(self, name, t, y):
+        """Rigid contact `name` inside its capture band but separating faster than ½·ε/τ: it has just
+        rebounded and stays open (kernel._rigid_rebounding)."""
+        if self.contact_gap(name, t, y) < 0.0:
+            return False
+        m = self.model
+        om = m.speed + m.speed_ramp * t
+        th = m.speed * t + 0.5 * m.speed_ramp * t * t
+        e = self._by_name[name]
+
+        def speed(n):
+            if n in self.motion:
+                return self._motion(self.motion[n], t, th, om, m.speed_ramp, self.ratio[n])[1]
+            return y[self.nf + self.free.index(n)]
+
+        rate = speed(e.a) - (-self.ratio[e.a] * om if e.b == GROUND else speed(e.b))
+        return rate < -0.5 * e.capture / e.settle_time
+
     def _restitution_factors(self, t, y, closed, w, om, sol, bi):
         """1 + e per free body of the closed contacts: bodies joined by closed contacts share the
         smallest e of those that lift off again (Poisson's hypothesis, as the kernel), 0 if none. A
@@ -491,6 +509,11 @@ class ReferenceRHS:
             zeta = e.damping * math.sqrt(inv) / (2.0 * math.sqrt(e.stiffness)) if inv > 0 and e.stiffness > 0 else 0.0
             vb = -self.ratio[e.a] * om if e.b == GROUND else w[e.b]
             lift = t_c[e.name] * math.sqrt(inv / e.stiffness) if inv > 0 and e.stiffness > 0 else 0.0
+            res = contact_restitution(zeta)
+            if 0.0 < res < 1.0 and t_c[e.name] > 0.0:
+                # the Zeno limit: the rest of the bounce sequence, 2·e·v/(a·(1 − e)) with a = T_c/J_eff,
+                # would be over within the settle time τ (kernel.apply_impacts)
+                lift = max(lift, t_c[e.name] * inv * (1.0 - res) * e.settle_time / (2.0 * res))
             if w[e.a] - vb > max(e.capture / e.settle_time, lift):
                 r = find(e.a)
                 e_of[r] = min(e_of.get(r, 1.0), contact_restitution(zeta))
@@ -577,7 +600,11 @@ def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | No
             filled[sel] = True
 
     def closed_locked(t, yy):
-        return [n for n in f.locked if f.contact_gap(n, t, yy) >= 0.0]
+        return [n for n in f.locked if f.contact_gap(n, t, yy) >= 0.0 and not f.contact_rebounding(n, t, yy)]
+
+    def still_open(t, yy, was_locked):
+        return {n for n in rigid if f.contact_gap(n, t, yy) < 0.0
+                or (n in was_locked and f.contact_rebounding(n, t, yy))}
 
     t = 0.0
     if t_eval.size and t_eval[0] <= t:
@@ -605,15 +632,16 @@ def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | No
             emit(dense, t_old, hi)
             y_e = dense(hi)
             names = closed_locked(hi, y_e)
+            was_locked = set(f.locked)
             f.locked -= set(names)
             y_e = f.impact(hi, y_e, closing=names[0] if names else None)
             impacts += 1
             nfev += solver.nfev
-            f.locked = {n for n in rigid if f.contact_gap(n, hi, y_e) < 0.0}
+            f.locked = still_open(hi, y_e, was_locked)
             solver = solvers[method](f, hi, y_e, duration, rtol=rtol, atol=atol, max_step=max_step)
             continue
         emit(dense, t_old, t_new)
-        f.locked = {n for n in rigid if f.contact_gap(n, t_new, solver.y) < 0.0}
+        f.locked = still_open(t_new, solver.y, f.locked)
     nfev += solver.nfev
     if not np.all(filled):
         raise RuntimeError("reference integration did not reach every output time")
