@@ -33,7 +33,13 @@ ANGLE_SCALE = 1e-2      # [rad]   typical vibration angle: atol = rtol × scale
 SPEED_SCALE = 1.0       # [rad/s]
 ANGLE_LIMIT = 1e6       # [rad]   beyond this the state has diverged
 SPEED_LIMIT = 1e5       # [rad/s]
-RIGID_CONTACT_RATE = 2 * math.pi * 10e3   # contacts with a faster contact mode become constraints
+# Contacts with a faster contact mode become constraints with impacts. This switch is an
+# implementation choice for speed, not a second contact law: the rigid contact rebounds with the
+# compliant contact's e(ζ) (contact_restitution) and ends a bounce sequence where the compliant one
+# does, so results are continuous across it (tests/solvers/test_contact_law.py: drive work within
+# 0.5 % at b = 1.0e8 compliant vs 1.2e8 and 3e9 rigid, and the rigid vs compliant integration of the
+# same 3e9 contacts); integrating a 50–70 kHz contact mode explicitly would cost ~10× the steps.
+RIGID_CONTACT_RATE = 2 * math.pi * 10e3   # [rad/s]
 
 
 def contact_restitution(zeta: float) -> float:
