@@ -1168,9 +1168,13 @@ def modes_at_steady_state(
     twist amplitude in the periodic steady state of the operating point (`steady_state_amplitudes`):
     friction="equivalent" with per-element amplitudes, mean twists and friction capacities of that
     steady state. The result's `steady_state` reports the amplitudes used and how they were found."""
+    # the static operating point first: a model without one (a free rigid-body mode under a net mean
+    # torque) is refused before the integration, not after it
+    y_op = operating_point(model)
     op = steady_state_amplitudes(model, measure=measure, tol=tol, y0=y0, cancel=cancel)
     lin = linearize(
         model,
+        y_op=y_op,
         friction="equivalent",
         stiffness=stiffness,
         amplitudes=op.amplitudes,
