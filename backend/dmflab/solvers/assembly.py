@@ -38,7 +38,8 @@ SPEED_LIMIT = 1e5       # [rad/s]
 # compliant contact's e(ζ) (contact_restitution) and ends a bounce sequence where the compliant one
 # does, so results are continuous across it (tests/solvers/test_contact_law.py: drive work within
 # 0.5 % at b = 1.0e8 compliant vs 1.2e8 and 3e9 rigid, and the rigid vs compliant integration of the
-# same 3e9 contacts); integrating a 50–70 kHz contact mode explicitly would cost ~10× the steps.
+# same 3e9 contacts); a compliant 50–70 kHz contact mode would instead need the implicit method
+# (simulate.STIFF_RATE) and steps that follow the contact's oscillation.
 RIGID_CONTACT_RATE = 2 * math.pi * 10e3   # [rad/s]
 
 
