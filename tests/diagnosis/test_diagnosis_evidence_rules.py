@@ -36,7 +36,7 @@ def test_profile_interval_at_a_bound_is_finite_and_reaches_it():
     bounds = {"a": (-10, 10), "b": (0.0, 10)}
     A = np.column_stack([np.ones_like(X), X])
     a, b = np.linalg.lstsq(A, y, rcond=None)[0]
-    if b < 0:                                 # the constrained optimum sits on the bound
+    if b < 0:  # the constrained optimum sits on the bound
         a, b = float(np.mean(y)), 0.0
     se, chi2, s2 = wald(res, {"a": a, "b": b}, bounds)
     tab = interval_table(res, {"a": a, "b": b}, bounds, ["b"], units={"b": "-"})["b"]
@@ -55,10 +55,14 @@ def _p(value, lo, hi, unit=""):
 
 
 def test_own_evidence_rules():
-    ok, why = own_evidence("stiction", {"stiction.breakaway_excess_Nm": _p(0.4, -0.1, 0.9, "N·m"),
-                                        "stiction.stribeck_speed_deg_s": _p(5, 1, 9)})
+    ok, why = own_evidence(
+        "stiction",
+        {"stiction.breakaway_excess_Nm": _p(0.4, -0.1, 0.9, "N·m"), "stiction.stribeck_speed_deg_s": _p(5, 1, 9)},
+    )
     assert not ok and "includes 0" in why
-    assert own_evidence("stiction", {"stiction.breakaway_excess_Nm": _p(4, 3, 5), "stiction.stribeck_speed_deg_s": _p(5, 1, 9)})[0]
+    assert own_evidence(
+        "stiction", {"stiction.breakaway_excess_Nm": _p(4, 3, 5), "stiction.stribeck_speed_deg_s": _p(5, 1, 9)}
+    )[0]
     frac = {"fractional_damping.coefficient_1Hz_Nm_per_deg": _p(0.5, 0.4, 0.6)}
     ok, why = own_evidence("fractional_damping", {**frac, "fractional_damping.order": _p(0.95, 0.85, 1.05)})
     assert not ok and "viscous" in why
@@ -76,11 +80,18 @@ def test_own_evidence_rules():
 
 def test_verdict_rule():
     N = 1000
-    assert chi2_limit(N) == pytest.approx(1.5)           # 4·√(2/N) = 0.18 < 0.5
+    assert chi2_limit(N) == pytest.approx(1.5)  # 4·√(2/N) = 0.18 < 0.5
     v = verdict_for(reduced_chi2=1.1, N=N, named=True, gap_after=0.01, gap_noise=0.009)
     assert v["status"] == "explained" and "Explained" in v["text"]
-    v = verdict_for(reduced_chi2=30.0, N=N, named=True, gap_after=0.05, gap_noise=0.01,
-                    worst_tests=[dict(name="T03", reduced_chi2=80.0, gap=0.1)], worst_regions=[dict(name="mid_twist", gap=0.2)])
+    v = verdict_for(
+        reduced_chi2=30.0,
+        N=N,
+        named=True,
+        gap_after=0.05,
+        gap_noise=0.01,
+        worst_tests=[dict(name="T03", reduced_chi2=80.0, gap=0.1)],
+        worst_regions=[dict(name="mid_twist", gap=0.2)],
+    )
     assert v["status"] == "partly explained" and "T03" in v["text"] and "mid_twist" in v["text"]
     assert verdict_for(reduced_chi2=30.0, N=N, named=False, gap_after=0.05, gap_noise=0.01)["status"] == "not explained"
 
@@ -101,7 +112,7 @@ def _rig_csv(*, drift=0.0, spike_rows=(), offset=0.0, f=1.0, n=640, cycles=4, se
 def test_reader_removes_drift_and_spikes():
     """Drift fitted with the periodic part (0.05 N·m/s back to within 0.01), spikes of 20σ left out,
     and the bins of the faulty record equal the clean record's to within their noise. (A spike on the
-    sample next to a rigid Coulomb jump is not isolated from the jump's own residual and stays in.)"""
+    sample next to a rigid Coulomb jump: tests/diagnosis/test_diagnosis_spikes.py.)"""
     clean = read_rig_tests(_rig_csv()).tests[0]
     bad = read_rig_tests(_rig_csv(drift=0.05, spike_rows=(60, 200, 417))).tests[0]
     assert bad.drift == pytest.approx(0.05, abs=0.01) and abs(clean.drift) < 0.01

@@ -98,6 +98,99 @@ def _median5(y):
     return np.median(np.stack([pad[i : i + n] for i in range(5)]), axis=0)
 
 
+#: samples on each side that predict a sample in phase order (`phase_spikes`): on the independent
+#: generator's noise-free loops (every effect, presliding 0.05–0.3°) the better side's prediction is
+#: off by at most 0.66 N·m with 4 (1.1 N·m with 6), against 8σ = 2 N·m at σ = 0.25 N·m
+PHASE_NEIGHBOURS = 4
+
+
+#: phases closer than this [cycles] are one point of the loop: samples of different cycles at the
+#: same phase (whole samples per cycle), apart only by the time stamps' rounding
+PHASE_SAME = 1e-4
+
+
+def _one_sided_deviation(y: np.ndarray, x: np.ndarray, w: int) -> np.ndarray:
+    """For a periodic sequence y(x), x sorted in [0, 1): y_i minus the straight line fitted to its w
+    predecessors, minus the one fitted to its w successors, and minus the cubic through its two
+    neighbours on each side (ends wrap); the smallest in size.
+    A side whose w samples share one phase (other cycles' samples at one point of the loop) predicts
+    their mean at that phase only, and nothing elsewhere; a sample no side predicts deviates by 0."""
+    n = y.size
+    yp = np.concatenate([y[-w:], y, y[:w]])
+    xp = np.concatenate([x[-w:] - 1.0, x, x[:w] + 1.0])
+    best = np.full(n, np.inf)
+    for side in (-1, 1):
+        X = np.stack([xp[w + side * k : w + side * k + n] for k in range(1, w + 1)])
+        Y = np.stack([yp[w + side * k : w + side * k + n] for k in range(1, w + 1)])
+        xm, ym = X.mean(axis=0), Y.mean(axis=0)
+        one = np.ptp(X, axis=0) < PHASE_SAME
+        sxx = np.sum((X - xm) ** 2, axis=0)
+        slope = np.where(one, 0.0, np.sum((X - xm) * (Y - ym), axis=0) / np.where(one, 1.0, sxx))
+        d = y - (ym + slope * (x - xm))
+        d = np.where(one & (np.abs(x - xm) >= PHASE_SAME), np.inf, d)
+        best = np.where(np.abs(d) < np.abs(best), d, best)
+    # and the cubic through the two samples on each side (exact for a cubic; noise weights
+    # (−1, 4, 4, −1)/6): a steep smooth stretch — a stiff presliding transition sampled by a few
+    # phases — curves too much for either side's line; steps and kinks are left to the lines
+    x2 = np.concatenate([x[-2:] - 1.0, x, x[:2] + 1.0])
+    y2 = np.concatenate([y[-2:], y, y[:2]])
+    xs = [x2[k : k + n] for k in (0, 1, 3, 4)]
+    ys = [y2[k : k + n] for k in (0, 1, 3, 4)]
+    distinct = np.min(np.diff(np.stack(xs[:2] + [x] + xs[2:]), axis=0), axis=0) >= PHASE_SAME
+    pred = np.zeros(n)
+    for a in range(4):  # Lagrange interpolation at x through the four neighbours
+        L = np.ones(n)
+        for b in range(4):
+            if b != a:
+                L = L * (x - xs[b]) / np.where(distinct, xs[a] - xs[b], 1.0)
+        pred = pred + L * ys[a]
+    d = np.where(distinct, y - pred, np.inf)
+    best = np.where(np.abs(d) < np.abs(best), d, best)
+    return np.where(np.isfinite(best), best, 0.0)
+
+
+def phase_spikes(torque: np.ndarray, phase: np.ndarray, sigma: float, floor: float = 0.0) -> np.ndarray:
+    """Mask of single-sample outliers judged against their neighbours in cycle phase.
+
+    The samples of all recorded cycles are sorted by phase φ ∈ [0, 1): a steady loop is then one
+    periodic function of φ sampled densely (other cycles fill in between a cycle's own samples). Each
+    sample is compared with the straight line through its PHASE_NEIGHBOURS predecessors in phase and
+    with the one through its successors, and the smaller deviation counts. A step (a rigid friction
+    jump at a reversal) or a kink (the end of presliding, a clearance or a stage) has one side on
+    the sample's own smooth piece, so it leaves no deviation; a spike deviates from both sides. A
+    sample is a spike when that deviation exceeds max(SPIKE_SIGMAS·σ, floor). The deviation of a
+    noise-only sample has σ·√(1 + 1/w + ((w+1)/2)²/Σ(k − (w+1)/2)²) = 1.58σ for w = 4.
+    Unlike `spikes` on the residual of a Fourier fit in time order, this judge is not confused next
+    to a jump, where the truncated series' ringing makes the neighbours' residuals as large as a spike.
+
+    torque: drift-free torque [N·m]; phase: cycle phase of each sample [-]; sigma: the torque noise
+    [N·m]. Returns the mask in the samples' own (time) order."""
+    y = np.asarray(torque, float)
+    w = PHASE_NEIGHBOURS
+    if y.size < 2 * w + 1:
+        return np.zeros(y.size, bool)
+    order = np.argsort(np.asarray(phase, float), kind="stable")
+    ys, xs = y[order], np.asarray(phase, float)[order]
+    lim = max(SPIKE_SIGMAS * float(sigma), floor)
+    cand = np.flatnonzero(np.abs(_one_sided_deviation(ys, xs, w)) > lim)
+    out = np.zeros(y.size, bool)
+    if cand.size == 0 or ys.size - cand.size < 2 * w + 1:
+        return out
+    # a spike inside a neighbour's window moves that neighbour's line by up to the spike itself (the
+    # nearest point's weight in a 4-point extrapolation is 1): each candidate is judged again among
+    # the samples that are not candidates, so only the spike stays
+    rest = np.ones(ys.size, bool)
+    rest[cand] = False
+    yr, xr = ys[rest], xs[rest]
+    hit = np.zeros(ys.size, bool)
+    for c in cand:
+        at = int(np.searchsorted(xr, xs[c], side="right"))
+        d = _one_sided_deviation(np.insert(yr, at, ys[c]), np.insert(xr, at, xs[c]), w)[at]
+        hit[c] = abs(d) > lim
+    out[order] = hit
+    return out
+
+
 def spikes(residual: np.ndarray, floor: float = 0.0) -> np.ndarray:
     """Mask of single-sample outliers in time order, from a signal's residual about its fitted periodic
     part; σ is the residual's robust_noise; deviations under `floor` never count."""
@@ -302,7 +395,13 @@ def _reduce_test(tid, c, rows, bins, noise_harmonics) -> RigTest:
     B = np.column_stack(basis + [tc])
     coef = _lsq(B, tq)
     res_t = tq - B @ coef
-    spike = spikes(res_t, floor=SPIKE_FLOOR * float(np.ptp(tq)))
+    # a torque spike is judged against the drift-free torque of its neighbours in phase (other cycles
+    # at the same point of the loop), not against the Fourier residual in time order: next to a
+    # friction jump that residual rings as much as a spike, so a spike beside the jump stayed in and
+    # the jump's own sample was taken out instead (`phase_spikes`)
+    floor_t = SPIKE_FLOOR * float(np.ptp(tq))
+    sig_t = robust_noise(res_t[np.argsort(phase, kind="stable")])
+    spike = phase_spikes(tq - coef[-1] * tc, phase, sig_t, floor=floor_t)
     if spike.any():
         n_out += int(spike.sum())
         ok = ~spike
