@@ -94,6 +94,8 @@ def test_coulomb_amplitude_and_describing_function_from_the_steady_state():
     assert lin.H[0, 0] == pytest.approx(4 * F / (math.pi * a_sim), rel=2e-3)
     r = modes_at_steady_state(m)
     assert r.amplitudes == {"f": pytest.approx(a_sim, rel=2e-3)} and r.steady_state.measure == "half-range"
+    fh = steady_state_amplitudes(m, measure="first-harmonic").elements["f"]
+    assert fh.amplitude == pytest.approx(e.first_harmonic, rel=1e-3) and fh.twist == pytest.approx(fh.mean)
 
 
 def test_jenkins_resonance_peak_is_the_equivalent_linear_modal_frequency():
