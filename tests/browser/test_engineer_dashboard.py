@@ -241,7 +241,7 @@ def test_pin_compare_and_keep_across_reload(dash):
     dash.set_viewport_size({"width": 1920, "height": 1080})
     dash.locator(".view-hysteresis .pins").scroll_into_view_if_needed()
     dash.wait_for_timeout(300)
-    dash.screenshot(path=str(DOCS / "pin-compare-1920x1080.png"))
+    dash.locator(".view-hysteresis .pins").screenshot(path=str(DOCS / "pin-compare-1920x1080.png"))
     dash.set_viewport_size({"width": 1366, "height": 768})
     # reload: the pin is still there and still overlaid
     dash.reload()

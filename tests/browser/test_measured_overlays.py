@@ -205,8 +205,9 @@ def test_text_test_labels_and_a_thinned_dataset_say_what_they_are(dash, tmp_path
     # the overlay is the warm test's rows only (its speeds 1000…1099 rpm; the cold test's start at 2000)
     m = [t for t in _measured(page, TIME_PLOT) if "bench-cases" in t["name"]][0]
     assert m["n"] > 1000 and 1000 <= min(m["y"]) and max(m["y"]) <= 1099
-    page.locator(".view-time .dataset-picker").scroll_into_view_if_needed()
-    page.screenshot(path=str(SHOTS / "measured-text-tests-thinned.png"))
+    picker = page.locator(".view-time .dataset-picker")
+    picker.scroll_into_view_if_needed()
+    picker.screenshot(path=str(SHOTS / "measured-text-tests-thinned.png"))
     # a dataset within the limit: no warning
     page.select_option('.view-time select[data-field="dataset"]', "")
     assert warn.is_hidden()

@@ -112,7 +112,10 @@ def test_job_views_mark_only_what_their_result_does_not_depend_on(dash, server):
     assert {"speed", "throttle", "k_mesh", "J_rig", "imep_factor_2"} <= set(marked)
     assert not {"k1_arc", "J_primary", "k_clutch", "full_load_imep", "engine_friction"} & set(marked)
     SHOTS.mkdir(parents=True, exist_ok=True)
-    dash.screenshot(path=str(SHOTS / "unused-parameters-engine-start.png"))
+    # the panel's dimmed rows and the view's operating point
+    dash.screenshot(
+        path=str(SHOTS / "unused-parameters-engine-start.png"), clip={"x": 0, "y": 0, "width": 1366, "height": 380}
+    )
     start = {"case": "start", "duration_s": 0.3, "output_step_s": 2e-3}
     case("engine start, driveline-4cyl", "engine-start", "driveline-4cyl", drv, marked, {"k_clutch": 8000}, start)
     # and on arc-spring-5-mass (its excitation group)
