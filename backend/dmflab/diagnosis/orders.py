@@ -13,7 +13,8 @@ stiffer at one load only, so a hidden stiffening stage stays in the residual (a 
 as 003's `stiff_scale` would absorb it). The preset's gap before and after this calibration is
 reported (`baseline_calibration`); the candidates are ranked against the calibrated baseline.
 
-(c) Candidates are elements added between the DMF's primary and secondary (`dmf_elements`):
+(c) Candidates are elements added between the DMF's primary and secondary (`dmf_elements`; the
+friction elements are the rig's, effects.rigid_friction_elements):
 stiffening_stage, centrifugal_friction, angle_dependent_friction (friction ∝ the arc spring's torque),
 stiction (the DMF's Coulomb hysteresis becomes LuGre friction, 000 eq 1) and fractional_damping
 (002 eq 18). viscous_damping and coulomb_friction would add a second element in parallel to the
@@ -46,11 +47,14 @@ profile likelihood on the surface — the damping refitted (linear, bounded) at 
 PROFILE_RISE·max(1, reduced χ²) — and the scanned shape parameters (knee, Stribeck speed, order) get
 their interval from the profile χ² over the scan (fractional order 1 is the current model with its
 c_dmf refitted, i.e. viscous damping; stiction at ΔT = 0 is the Coulomb hysteresis). Significant
-candidates that fail are listed in the step's `rejected`. The named candidate's surface is then
-recentred: core nodes at its optimum and ± half its interval with the damping as fitted with it, and
-∂ln A/∂damping there (the first surfaces carry the damping through the baseline's Jacobian), and it is
-cross-validated and judged again on that surface, until the damping stops moving (at most 3 passes);
-the next step uses that Jacobian.
+candidates that fail are listed in the step's `rejected`. Before the decision every candidate that
+could be named (held-out significance at least half its threshold) has its surface recentred: core
+nodes at its optimum and ± half its interval with the damping as fitted with it, and ∂ln A/∂damping
+there (a surface carries the damping through the Jacobian of the model it was built on, which a
+second effect — the damping moving back from where the first step put it — leaves far behind), and
+it is cross-validated and judged again on that surface, until the damping stops moving (at most 3
+passes); the next step uses the winner's Jacobian. The decision itself is the common workflow's
+(workflow.ranking_entry, workflow.decide, workflow.step_record).
 
 (e) A second step (max_steps, default 2): with the named effect in the model (exact, at its fitted
 values; the damping refitted), every other candidate is screened by adding its first-step surface
