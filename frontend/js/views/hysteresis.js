@@ -64,12 +64,13 @@ export function mountHysteresisView(root, ctx) {
   v.controls.append(h('div.field', { dataset: { field: 'energy_balance' } }, h('span.field-label', { text: 'energy balance' }),
     h('label.check', {}, energyBox, ' per element group (one more period per loop)')));
   v.body.append(h('div.plot-grid', {}, plot.el), table.el, energyTable.el);
-  function showEnergy() { energyTable.el.hidden = !o.energy; }
+  function showEnergy() { energyTable.el.hidden = !o.energy; if (!o.energy) energyTable.render(ENERGY_COLUMNS, []); }
   showEnergy();
 
   function tables() {
     table.render(METRIC_COLUMNS, loopMetricsRows(loops));
-    energyTable.render(ENERGY_COLUMNS, energyBalanceRows(loops));
+    // a hidden table is not built on every move (the loops then carry no balance anyway)
+    if (o.energy) energyTable.render(ENERGY_COLUMNS, energyBalanceRows(loops));
   }
 
   function draw() {
