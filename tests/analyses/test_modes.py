@@ -13,21 +13,30 @@ from dmflab.models import Inertia, Model, PendulumAbsorber, PrescribedMotion, Sp
 
 def test_two_inertia_closed_form():
     J1, J2, k = 0.1, 0.05, 500.0
-    m = Model(name="2", inertias=(Inertia(name="a", inertia=J1), Inertia(name="b", inertia=J2)),
-              elements=(Spring(name="k", a="a", b="b", stiffness=k),))
+    m = Model(
+        name="2",
+        inertias=(Inertia(name="a", inertia=J1), Inertia(name="b", inertia=J2)),
+        elements=(Spring(name="k", a="a", b="b", stiffness=k),),
+    )
     r = modes(linearize(m))
     assert r.modal_frequencies.size == 1
     assert r.modal_frequencies[0] == pytest.approx(math.sqrt(k * (1 / J1 + 1 / J2)) / (2 * math.pi), rel=1e-6)
     shape = r.shapes[0]
-    assert shape[1] / shape[0] == pytest.approx(-J1 / J2, rel=1e-6)   # momentum: J1·x1 + J2·x2 = 0
+    assert shape[1] / shape[0] == pytest.approx(-J1 / J2, rel=1e-6)  # momentum: J1·x1 + J2·x2 = 0
 
 
 def test_three_dof_against_scipy_and_damping():
     J = np.array([1.0, 2.0, 0.5])
     k1, k2, c = 1000.0, 3000.0, 2.0
-    m = Model(name="3", inertias=tuple(Inertia(name=n, inertia=j) for n, j in zip("abc", J)),
-              elements=(Spring(name="k1", a="a", b="b", stiffness=k1), Spring(name="k2", a="b", b="c", stiffness=k2),
-                        ViscousDamper(name="d", a="b", b="c", damping=c)))
+    m = Model(
+        name="3",
+        inertias=tuple(Inertia(name=n, inertia=j) for n, j in zip("abc", J)),
+        elements=(
+            Spring(name="k1", a="a", b="b", stiffness=k1),
+            Spring(name="k2", a="b", b="c", stiffness=k2),
+            ViscousDamper(name="d", a="b", b="c", damping=c),
+        ),
+    )
     r = modes(linearize(m))
     K = np.array([[k1, -k1, 0], [-k1, k1 + k2, -k2], [0, -k2, k2]])
     C = np.array([[0, 0, 0], [0, c, -c], [0, -c, c]])
@@ -38,18 +47,28 @@ def test_three_dof_against_scipy_and_damping():
     lam = np.linalg.eigvals(A)
     lam = lam[lam.imag > 1e-6]
     np.testing.assert_allclose(np.sort(np.abs(lam)) / (2 * np.pi), r.modal_frequencies, rtol=1e-6)
-    np.testing.assert_allclose(np.sort(-lam.real / np.abs(lam))[::-1][: r.modal_frequencies.size].min(),
-                               r.damping_ratios.min(), rtol=1e-5)
+    np.testing.assert_allclose(
+        np.sort(-lam.real / np.abs(lam))[::-1][: r.modal_frequencies.size].min(), r.damping_ratios.min(), rtol=1e-5
+    )
 
 
 def test_campbell_tracks_an_order_tuned_absorber():
     """An order-2 absorber on a held carrier has its mode at exactly 2·Ω: the track follows it and
     crosses the order-2 line everywhere (frequency = 2·speed/2π)."""
-    m = Model(name="cpva", inertias=(Inertia(name="carrier", inertia=1.0), Inertia(name="abs", inertia=0.01),
-                                     Inertia(name="rotor", inertia=0.2)),
-              elements=(PendulumAbsorber(name="p", a="carrier", b="abs", order=2.0),
-                        Spring(name="shaft", a="carrier", b="rotor", stiffness=2e5)),
-              motions=(PrescribedMotion(node="carrier"),), speed=100.0)
+    m = Model(
+        name="cpva",
+        inertias=(
+            Inertia(name="carrier", inertia=1.0),
+            Inertia(name="abs", inertia=0.01),
+            Inertia(name="rotor", inertia=0.2),
+        ),
+        elements=(
+            PendulumAbsorber(name="p", a="carrier", b="abs", order=2.0),
+            Spring(name="shaft", a="carrier", b="rotor", stiffness=2e5),
+        ),
+        motions=(PrescribedMotion(node="carrier"),),
+        speed=100.0,
+    )
     speeds = np.linspace(100, 400, 7)
     c = campbell(m, speeds, orders=(2.0,), f_max=500)
     k = int(np.nanargmin(np.abs(c.modal_frequencies[0] - 2 * speeds[0] / (2 * np.pi))))
@@ -75,8 +94,8 @@ def test_driveline_fundamental_below_800_rpm_in_every_order():
         r = modes(linearize(model, friction=friction), f_max=300)
         light = r.modal_frequencies[r.damping_ratios < 0.2]
         f1 = light.min()
-        assert f1 * 60 / 2 < 800      # crossing of order 2 [rpm]
-        assert f1 * 60 < 800          # and of order 1
+        assert f1 * 60 / 2 < 800  # crossing of order 2 [rpm]
+        assert f1 * 60 < 800  # and of order 1
 
 
 def test_operating_point_of_a_wound_up_chain_and_of_an_unrestrained_one():
@@ -87,15 +106,24 @@ def test_operating_point_of_a_wound_up_chain_and_of_an_unrestrained_one():
     from dmflab.errors import ModelError
     from dmflab.models.excitations import ConstantTorque
 
-    held = Model(name="held", inertias=(Inertia(name="base", inertia=1.0), Inertia(name="a", inertia=0.1),
-                                        Inertia(name="b", inertia=0.2)),
-                 elements=(Spring(name="k1", a="base", b="a", stiffness=1000.0),
-                           Spring(name="k2", a="a", b="b", stiffness=500.0)),
-                 motions=(PrescribedMotion(node="base"),), torques=(ConstantTorque(node="b", torque=50.0),))
+    held = Model(
+        name="held",
+        inertias=(Inertia(name="base", inertia=1.0), Inertia(name="a", inertia=0.1), Inertia(name="b", inertia=0.2)),
+        elements=(
+            Spring(name="k1", a="base", b="a", stiffness=1000.0),
+            Spring(name="k2", a="a", b="b", stiffness=500.0),
+        ),
+        motions=(PrescribedMotion(node="base"),),
+        torques=(ConstantTorque(node="b", torque=50.0),),
+    )
     y = operating_point(held)
     # angles of the free nodes a, b: T/k1 and T/k1 + T/k2
     assert y[0] == pytest.approx(50.0 / 1000.0, rel=1e-9) and y[1] == pytest.approx(50.0 / 1000 + 50.0 / 500, rel=1e-9)
-    free = Model(name="free", inertias=(Inertia(name="a", inertia=0.1), Inertia(name="b", inertia=0.2)),
-                 elements=(Spring(name="k", a="a", b="b", stiffness=500.0),), torques=(ConstantTorque(node="b", torque=50.0),))
+    free = Model(
+        name="free",
+        inertias=(Inertia(name="a", inertia=0.1), Inertia(name="b", inertia=0.2)),
+        elements=(Spring(name="k", a="a", b="b", stiffness=500.0),),
+        torques=(ConstantTorque(node="b", torque=50.0),),
+    )
     with pytest.raises(ModelError, match="equilibrium"):
         operating_point(free)

@@ -12,7 +12,6 @@ import re
 import urllib.request
 
 import pytest
-
 from browser_helpers import js_errors, layout, open_view, revision, set_field, traces, wait_revision, wait_traces
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(300)]
@@ -24,8 +23,9 @@ ARC = {"preset": "arc-spring-5-mass", "parameters": {}}
 
 
 def _post(server, path: str, body: dict) -> dict:
-    req = urllib.request.Request(server.url + path, data=json.dumps(body).encode(),
-                                 headers={"Content-Type": "application/json"})
+    req = urllib.request.Request(
+        server.url + path, data=json.dumps(body).encode(), headers={"Content-Type": "application/json"}
+    )
     return json.loads(urllib.request.urlopen(req, timeout=120).read())
 
 
@@ -46,7 +46,11 @@ def test_modes_view_friction_control_and_the_arc_spring_dmf_mode(dash, server):
     sel = dash.locator('.view-modes .field[data-field="friction"] select')
     assert sel.count() == 1 and sel.input_value() == "sliding"
     assert {o for o in sel.locator("option").evaluate_all("els => els.map(e => e.value)")} == {
-        "stuck", "sliding", "equivalent", "steady-state"}
+        "stuck",
+        "sliding",
+        "equivalent",
+        "steady-state",
+    }
     assert dash.locator('.view-modes .field[data-field="amplitude_deg"]').is_hidden()
 
     heads, rows = _table(dash)
@@ -54,7 +58,7 @@ def test_modes_view_friction_control_and_the_arc_spring_dmf_mode(dash, server):
     assert "modal |λ|/2π" in joined and "damped Im λ/2π" in joined and "undamped (K, M)" in joined
     col = next(i for i, h in enumerate(heads) if h.startswith("modal"))
     modal = [float(r[col].replace(",", "")) for r in rows]
-    assert any(30 <= f <= 35 for f in modal), modal                     # the DMF mode, 32.9 Hz
+    assert any(30 <= f <= 35 for f in modal), modal  # the DMF mode, 32.9 Hz
     ref = _post(server, "/api/modes", {"model": ARC, "speed_rpm": 2000, "friction": "sliding"})
     assert len(rows) == len(ref["modes"])
     names = [t["name"] for t in traces(dash, MODES_PLOT)]
@@ -85,7 +89,7 @@ def test_modes_view_friction_control_and_the_arc_spring_dmf_mode(dash, server):
     sel.select_option("sliding")
     wait_revision(dash, MODES_PLOT, rev)
     dash.set_viewport_size({"width": 1600, "height": 900})
-    dash.wait_for_timeout(500)   # plotly's resize
+    dash.wait_for_timeout(500)  # plotly's resize
     dash.evaluate("() => window.scrollTo(0, 0)")
     out = ROOT / "docs" / "screenshots"
     out.mkdir(parents=True, exist_ok=True)
@@ -124,8 +128,16 @@ def test_modes_view_amplitude_from_the_operating_point(dash, server):
     dash.wait_for_selector(f"{table} tbody tr")
     heads, rows = _rows(dash, table)
     assert heads[0] == "element" and heads[1].startswith("amplitude used")
-    ref = _post(server, "/api/modes", {"model": {"preset": "driveline-4cyl", "parameters": {}}, "speed_rpm": 1200,
-                                       "friction": "equivalent", "amplitude_source": "steady-state"})
+    ref = _post(
+        server,
+        "/api/modes",
+        {
+            "model": {"preset": "driveline-4cyl", "parameters": {}},
+            "speed_rpm": 1200,
+            "friction": "equivalent",
+            "amplitude_source": "steady-state",
+        },
+    )
     shown = {r[0]: float(r[1].replace(",", "")) for r in rows}
     assert set(shown) == set(ref["amplitudes_deg"]) == {"arc_spring", "dmf_hysteresis", "gear_mesh", "final_drive"}
     for name, a in ref["amplitudes_deg"].items():
@@ -137,7 +149,7 @@ def test_modes_view_amplitude_from_the_operating_point(dash, server):
     assert len(modes_rows) == len(ref["modes"])
     dash.wait_for_function("() => location.hash.includes('friction=steady-state')")
     dash.set_viewport_size({"width": 1600, "height": 900})
-    dash.wait_for_timeout(500)   # plotly's resize
+    dash.wait_for_timeout(500)  # plotly's resize
     dash.evaluate("() => window.scrollTo(0, 0)")
     out = ROOT / "docs" / "screenshots"
     out.mkdir(parents=True, exist_ok=True)
