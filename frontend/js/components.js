@@ -39,7 +39,9 @@ export class PlotPanel {
     this.showLegend = true;
     this.title = title;
     this.revision = 0;
-    this.plot = h('div.plot', { role: 'img', 'aria-label': title || 'plot', style: `height:${height}px` });
+    this.plot = h('div.plot', { role: 'img', 'aria-label': title || 'plot' });
+    // through the CSSOM: a style attribute is inline style, which the dashboard's CSP (style-src 'self') blocks
+    this.plot.style.height = `${height}px`;
     this.plot.__panel = this;
     this.note = h('div.plot-note', { hidden: true });
     this.busy = h('div.plot-busy', { hidden: true, 'aria-hidden': 'true' });
