@@ -931,41 +931,6 @@ def diagnose_order_tracks(
                 final.append(surf)
         return final
 
-    def track_stats(pred):
-        """per track (load, signal, order): held-out reduced χ² and gap; per speed third: gap."""
-        e = np.exp(pred) / data.amplitude - 1.0
-        r2 = ((pred - y) / sig) ** 2
-        worst = []
-        for load in np.unique(data.load):
-            for s in dict.fromkeys(data.signal[data.load == load].tolist()):
-                for o in np.unique(data.order[(data.load == load) & (data.signal == s)]):
-                    m = (data.load == load) & (data.signal == s) & (data.order == o)
-                    worst.append(
-                        dict(
-                            name=f"{s} order {o:g} at load {load:g}",
-                            reduced_chi2=float(np.mean(r2[m])),
-                            gap=float(np.sqrt(np.mean(e[m] ** 2))),
-                        )
-                    )
-        worst.sort(key=lambda t: -t["reduced_chi2"])
-        lo_s, hi_s = float(speeds.min()), float(speeds.max())
-        edges = [lo_s + (hi_s - lo_s) * i / 3.0 for i in range(4)]
-        regions = []
-        for i, nm in enumerate(("low", "mid", "high")):
-            m = (data.speed_rpm >= edges[i]) & (
-                (data.speed_rpm < edges[i + 1]) if i < 2 else (data.speed_rpm <= edges[3])
-            )
-            if m.any():
-                regions.append(
-                    dict(
-                        name=f"{nm} speeds {edges[i]:.0f}–{edges[i + 1]:.0f} rpm",
-                        gap=float(np.sqrt(np.mean(e[m] ** 2))),
-                        reduced_chi2=float(np.mean(r2[m])),
-                    )
-                )
-        regions.sort(key=lambda r: -r["gap"])
-        return worst, regions
-
     first_domain = {}
 
     def cv_entry(surf, cur):
@@ -1340,7 +1305,7 @@ def diagnose_order_tracks(
     listed = [f"{r['name']} ({r['reason']})" for r in not_ranked if "candidates option" not in r["reason"]]
     if listed:
         evidence.append("Not ranked: " + "; ".join(listed) + ".")
-    worst_tests, worst_regions = track_stats(fin_pred)
+    worst_tests, worst_regions = _track_stats(data, y, sig, fin_pred)
     verdict = verdict_for(
         reduced_chi2=chi_after / n,
         N=n,
@@ -1355,50 +1320,8 @@ def diagnose_order_tracks(
     if added and len(steps) > len(added):
         verdict["reduced_chi2_named_fixed"] = steps[-1]["chi2_cv"] / n
     evidence.append(verdict["text"])
-    tests = []
-    for load in np.unique(data.load):
-        m = data.load == load
-
-        def rms(e, mm):
-            return float(np.sqrt(np.mean(e[mm] ** 2)))
-
-        tests.append(
-            dict(
-                name=f"load {load:g}",
-                load=float(load),
-                mean_dmf_twist_deg=twist.get(float(load)),
-                gap_preset=rms(g_pre_rows, m),
-                gap_before=rms(g0_rows, m),
-                gap_after=rms(rows_after, m),
-                unit="relative amplitude error",
-                regions=[
-                    dict(
-                        name=f"{s} order {o:g}",
-                        gap_preset=rms(g_pre_rows, m & (data.signal == s) & (data.order == o)),
-                        gap_before=rms(g0_rows, m & (data.signal == s) & (data.order == o)),
-                        gap_after=rms(rows_after, m & (data.signal == s) & (data.order == o)),
-                    )
-                    for s in dict.fromkeys(data.signal[m].tolist())
-                    for o in np.unique(data.order[m])
-                ],
-            )
-        )
-    comps = []
-    for load in np.unique(data.load):
-        for s in dict.fromkeys(data.signal[data.load == load].tolist()):
-            for o in np.unique(data.order[(data.load == load) & (data.signal == s)]):
-                m = np.nonzero((data.load == load) & (data.signal == s) & (data.order == o))[0]
-                m = m[np.argsort(data.speed_rpm[m])]
-                x = data.speed_rpm[m].tolist()
-                comps.append(
-                    dict(
-                        name=f"{s} order {o:g} at load {load:g}",
-                        measured=dict(x=x, y=data.amplitude[m].tolist()),
-                        before=dict(x=x, y=A0[m].tolist()),
-                        after=dict(x=x, y=A_after[m].tolist()),
-                        preset=dict(x=x, y=A_pre[m].tolist()),
-                    )
-                )
+    tests = _per_load_tests(data, twist, g_pre_rows, g0_rows, rows_after)
+    comps = _comparisons(data, A_pre, A0, A_after)
     missing = added[0] if added else "none"
     calib = dict(
         parameters=base_params,
@@ -1465,6 +1388,99 @@ def diagnose_order_tracks(
             verdict_detail=verdict,
         ),
     )
+
+
+def _per_load_tests(data, twist, g_pre_rows, g0_rows, rows_after):
+    """The report's `tests`: per load the RMS relative amplitude error of the preset, the calibrated
+    baseline (held out) and the final model (held out), and per track (signal, order) likewise."""
+    tests = []
+    for load in np.unique(data.load):
+        m = data.load == load
+
+        def rms(e, mm):
+            return float(np.sqrt(np.mean(e[mm] ** 2)))
+
+        tests.append(
+            dict(
+                name=f"load {load:g}",
+                load=float(load),
+                mean_dmf_twist_deg=twist.get(float(load)),
+                gap_preset=rms(g_pre_rows, m),
+                gap_before=rms(g0_rows, m),
+                gap_after=rms(rows_after, m),
+                unit="relative amplitude error",
+                regions=[
+                    dict(
+                        name=f"{s} order {o:g}",
+                        gap_preset=rms(g_pre_rows, m & (data.signal == s) & (data.order == o)),
+                        gap_before=rms(g0_rows, m & (data.signal == s) & (data.order == o)),
+                        gap_after=rms(rows_after, m & (data.signal == s) & (data.order == o)),
+                    )
+                    for s in dict.fromkeys(data.signal[m].tolist())
+                    for o in np.unique(data.order[m])
+                ],
+            )
+        )
+    return tests
+
+
+def _comparisons(data, A_pre, A0, A_after):
+    """The report's `comparisons`: measured, calibrated baseline, final model and preset amplitudes
+    per track (signal, order, load) against speed [rpm]."""
+    comps = []
+    for load in np.unique(data.load):
+        for s in dict.fromkeys(data.signal[data.load == load].tolist()):
+            for o in np.unique(data.order[(data.load == load) & (data.signal == s)]):
+                m = np.nonzero((data.load == load) & (data.signal == s) & (data.order == o))[0]
+                m = m[np.argsort(data.speed_rpm[m])]
+                x = data.speed_rpm[m].tolist()
+                comps.append(
+                    dict(
+                        name=f"{s} order {o:g} at load {load:g}",
+                        measured=dict(x=x, y=data.amplitude[m].tolist()),
+                        before=dict(x=x, y=A0[m].tolist()),
+                        after=dict(x=x, y=A_after[m].tolist()),
+                        preset=dict(x=x, y=A_pre[m].tolist()),
+                    )
+                )
+    return comps
+
+
+def _track_stats(data, y, sig, pred):
+    """Per track (load, signal, order): held-out reduced χ² and gap of the log-amplitudes `pred`
+    against the measured y (σ: relative noise); per third of the speed range: the gap — the verdict's
+    worst "tests" and "loop regions"."""
+    speeds = np.unique(data.speed_rpm)
+    e = np.exp(pred) / data.amplitude - 1.0
+    r2 = ((pred - y) / sig) ** 2
+    worst = []
+    for load in np.unique(data.load):
+        for s in dict.fromkeys(data.signal[data.load == load].tolist()):
+            for o in np.unique(data.order[(data.load == load) & (data.signal == s)]):
+                m = (data.load == load) & (data.signal == s) & (data.order == o)
+                worst.append(
+                    dict(
+                        name=f"{s} order {o:g} at load {load:g}",
+                        reduced_chi2=float(np.mean(r2[m])),
+                        gap=float(np.sqrt(np.mean(e[m] ** 2))),
+                    )
+                )
+    worst.sort(key=lambda t: -t["reduced_chi2"])
+    lo_s, hi_s = float(speeds.min()), float(speeds.max())
+    edges = [lo_s + (hi_s - lo_s) * i / 3.0 for i in range(4)]
+    regions = []
+    for i, nm in enumerate(("low", "mid", "high")):
+        m = (data.speed_rpm >= edges[i]) & ((data.speed_rpm < edges[i + 1]) if i < 2 else (data.speed_rpm <= edges[3]))
+        if m.any():
+            regions.append(
+                dict(
+                    name=f"{nm} speeds {edges[i]:.0f}–{edges[i + 1]:.0f} rpm",
+                    gap=float(np.sqrt(np.mean(e[m] ** 2))),
+                    reduced_chi2=float(np.mean(r2[m])),
+                )
+            )
+    regions.sort(key=lambda r: -r["gap"])
+    return worst, regions
 
 
 def _scan_of(key):
