@@ -137,7 +137,8 @@ def test_shipped_example_names_the_stage_on_its_own_evidence(shipped):
     assert lo < truth["values"]["stiffening_stage.knee_deg"] < hi
     assert d["steps"][0]["gap_cv_after"] <= 0.5 * d["gap_before"]
     assert rep.gap_after <= 0.5 * rep.gap_before and rep.extras["gap_after_exact"] <= 0.5 * rep.gap_before
-    assert len(d["steps"]) == 2 or d["effects_added"] == ["stiffening_stage"]
+    # nothing spurious after it: the second step looks and names none
+    assert d["effects_added"] == ["stiffening_stage"] and d["steps"][-1]["named"] == "none", _why(d)
 
 
 @pytest.mark.slow
