@@ -60,13 +60,23 @@ def test_scan_interval_interpolates_to_the_rejected_neighbour_or_ends_at_the_lim
     excluding both 0 and 1; accepted at 0.3 too → it extends to the limit 0 (a spring: not excluded)."""
     lo, hi = _scan_interval([(0.3, 20.0), (0.7, 10.0), (1.0, 30.0)], 0.7, 15.0, (0.0, 1.0))
     assert lo == pytest.approx(0.3 + 0.4 * 0.5) and hi == pytest.approx(0.7 + 0.3 * 0.25)
-    ok, why = own_evidence("fractional_damping", {"fractional_damping.coefficient_1Hz_Nm_per_deg": dict(value=1.0, ci95=[0.5, 1.5]),
-                                                  "fractional_damping.order": dict(value=0.7, ci95=[lo, hi])})
+    ok, why = own_evidence(
+        "fractional_damping",
+        {
+            "fractional_damping.coefficient_1Hz_Nm_per_deg": dict(value=1.0, ci95=[0.5, 1.5]),
+            "fractional_damping.order": dict(value=0.7, ci95=[lo, hi]),
+        },
+    )
     assert ok, why
     lo, hi = _scan_interval([(0.3, 12.0), (0.7, 10.0), (1.0, 30.0)], 0.7, 15.0, (0.0, 1.0))
     assert lo == 0.0 and 0.7 < hi < 1.0
-    ok, why = own_evidence("fractional_damping", {"fractional_damping.coefficient_1Hz_Nm_per_deg": dict(value=1.0, ci95=[0.5, 1.5]),
-                                                  "fractional_damping.order": dict(value=0.7, ci95=[lo, hi])})
+    ok, why = own_evidence(
+        "fractional_damping",
+        {
+            "fractional_damping.coefficient_1Hz_Nm_per_deg": dict(value=1.0, ci95=[0.5, 1.5]),
+            "fractional_damping.order": dict(value=0.7, ci95=[lo, hi]),
+        },
+    )
     assert not ok and "a spring" in why
 
 
@@ -87,9 +97,25 @@ def _diagnose(pool, text_or_path, **kw):
 
 
 def _why(d):
-    return [(st["step"], st["named"], st["rejected"],
-             [(r["name"], round(r["gap"], 4), round(r["significance"], 1), round(r["threshold"], 1), r["own_evidence"],
-               r["own_evidence_reason"]) for r in st["ranking"]]) for st in d["steps"]]
+    return [
+        (
+            st["step"],
+            st["named"],
+            st["rejected"],
+            [
+                (
+                    r["name"],
+                    round(r["gap"], 4),
+                    round(r["significance"], 1),
+                    round(r["threshold"], 1),
+                    r["own_evidence"],
+                    r["own_evidence_reason"],
+                )
+                for r in st["ranking"]
+            ],
+        )
+        for st in d["steps"]
+    ]
 
 
 def _check_report_shape(d):
@@ -107,7 +133,9 @@ def _check_report_shape(d):
     # every named parameter: a finite stderr and 95 % interval, and what kind of interval it is
     for k, p in d["parameters"].items():
         assert p["stderr"] is not None and math.isfinite(p["stderr"]), (k, p)
-        assert all(v is not None and math.isfinite(v) for v in p["ci95"]) and p["ci95"][0] <= p["value"] <= p["ci95"][1], (k, p)
+        assert (
+            all(v is not None and math.isfinite(v) for v in p["ci95"]) and p["ci95"][0] <= p["value"] <= p["ci95"][1]
+        ), (k, p)
         assert p["interval"] in ("wald", "profile"), (k, p)
     assert list(d["effects_added"]) == [st["named"] for st in d["steps"] if st["named"] != "none"]
 
@@ -132,7 +160,9 @@ def test_shipped_example_names_the_stage_on_its_own_evidence(shipped):
     st = next(r for r in d["steps"][0]["ranking"] if r["name"] == "stiffening_stage")
     assert st["own_evidence"] and st["significant"]
     k = d["parameters"]["stiffening_stage.stiffness_Nm_per_deg"]
-    assert k["ci95"][0] > 0 and k["value"] == pytest.approx(truth["values"]["stiffening_stage.stiffness_Nm_per_deg"], rel=0.15)
+    assert k["ci95"][0] > 0 and k["value"] == pytest.approx(
+        truth["values"]["stiffening_stage.stiffness_Nm_per_deg"], rel=0.15
+    )
     lo, hi = d["parameters"]["stiffening_stage.knee_deg"]["ci95"]
     assert lo < truth["values"]["stiffening_stage.knee_deg"] < hi
     assert d["steps"][0]["gap_cv_after"] <= 0.5 * d["gap_before"]
@@ -156,7 +186,13 @@ def test_shipped_example_calibrates_the_damping_and_lists_every_effect(shipped):
     ranked = {r["name"] for r in d["ranking"]}
     skipped = {r["name"]: r["reason"] for r in d["not_ranked"]}
     assert ranked | set(skipped) == set(VOCABULARY) and not ranked & set(skipped)
-    assert {"stiffening_stage", "centrifugal_friction", "angle_dependent_friction", "stiction", "fractional_damping"} <= ranked
+    assert {
+        "stiffening_stage",
+        "centrifugal_friction",
+        "angle_dependent_friction",
+        "stiction",
+        "fractional_damping",
+    } <= ranked
     assert "c_dmf" in skipped["viscous_damping"] and "zero" in skipped["clearance"]
 
 
@@ -165,8 +201,9 @@ def randomised_null(pool):
     rng = np.random.default_rng(33)
     truth = {"c_dmf": 3.0 * float(rng.uniform(0.6, 1.6)), "T_hyst": 8.0 * float(rng.uniform(0.6, 1.6))}
     # a hidden angle-dependent friction at its vanishing value p1 = 0, i.e. no such element
-    text = simulate_order_tracks(seed=33, overrides=truth,
-                                 hidden={"angle_dependent_friction": {"angle_dependent_friction.p1_Nm_per_deg": 0.0}})
+    text = simulate_order_tracks(
+        seed=33, overrides=truth, hidden={"angle_dependent_friction": {"angle_dependent_friction.p1_Nm_per_deg": 0.0}}
+    )
     rep, d = _diagnose(pool, text)
     return rep, d, truth
 
@@ -203,7 +240,9 @@ ORDER_HIDDEN = {
 # is named first in both two-effect cases below, where its value is checked)
 @pytest.fixture(scope="module", params=["centrifugal_friction", "angle_dependent_friction"])
 def one_hidden(request, pool):
-    return request.param, *_diagnose(pool, simulate_order_tracks(hidden={request.param: ORDER_HIDDEN[request.param]}, seed=7))
+    return request.param, *_diagnose(
+        pool, simulate_order_tracks(hidden={request.param: ORDER_HIDDEN[request.param]}, seed=7)
+    )
 
 
 @pytest.mark.slow
@@ -221,14 +260,18 @@ def test_order_tracks_name_hidden_dmf_effects(one_hidden):
         assert rep.parameters[key]["value"] == pytest.approx(ORDER_HIDDEN[hidden][key], rel=0.15)
 
 
-TWO_HIDDEN = {"stiffening_stage": ORDER_HIDDEN["stiffening_stage"],
-              "angle_dependent_friction": ORDER_HIDDEN["angle_dependent_friction"]}
+TWO_HIDDEN = {
+    "stiffening_stage": ORDER_HIDDEN["stiffening_stage"],
+    "angle_dependent_friction": ORDER_HIDDEN["angle_dependent_friction"],
+}
 
 
 @pytest.fixture(scope="module")
 def stage_and_centrifugal(pool):
-    hidden = {"stiffening_stage": ORDER_HIDDEN["stiffening_stage"],
-              "centrifugal_friction": ORDER_HIDDEN["centrifugal_friction"]}
+    hidden = {
+        "stiffening_stage": ORDER_HIDDEN["stiffening_stage"],
+        "centrifugal_friction": ORDER_HIDDEN["centrifugal_friction"],
+    }
     return _diagnose(pool, simulate_order_tracks(hidden=hidden, seed=7))
 
 
@@ -262,15 +305,19 @@ def test_stage_and_centrifugal_friction_are_named_in_two_steps(stage_and_centrif
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "not named by the workflow although identifiable (measured 2026-12-18, docs/diagnosis.md 'Order "
-    "tracks'): the exact in-sample profile (stage stiffness and damping refitted on the core, "
-    "benchmarks/bench_diagnosis_orders_profile.py) is χ² 16.0 at p1 = 0 and 4.1 at p1 = 0.3 N·m/° "
-    "(k2 40.1, c_dmf 2.94, T_hyst 8.11 — the truth), a likelihood ratio of 11.9 > 3.84. Two causes: "
-    "(1) step 2 keeps the stage's stiffness at its step-1 fit, where it took up the friction's growth "
-    "with load (45 instead of 40 N·m/°; 43.7 at 1 % noise, where p1 then screens at a χ² drop of "
-    "0.002); (2) the naming threshold ln(N)·p + 4·√(2N) = 25.4 at N = 16 exceeds the stage-only "
-    "model's whole held-out χ² (17.1), so no second effect can be significant on this plan."))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "not named by the workflow although identifiable (measured 2026-12-18, docs/diagnosis.md 'Order "
+        "tracks'): the exact in-sample profile (stage stiffness and damping refitted on the core, "
+        "benchmarks/bench_diagnosis_orders_profile.py) is χ² 16.0 at p1 = 0 and 4.1 at p1 = 0.3 N·m/° "
+        "(k2 40.1, c_dmf 2.94, T_hyst 8.11 — the truth), a likelihood ratio of 11.9 > 3.84. Two causes: "
+        "(1) step 2 keeps the stage's stiffness at its step-1 fit, where it took up the friction's growth "
+        "with load (45 instead of 40 N·m/°; 43.7 at 1 % noise, where p1 then screens at a χ² drop of "
+        "0.002); (2) the naming threshold ln(N)·p + 4·√(2N) = 25.4 at N = 16 exceeds the stage-only "
+        "model's whole held-out χ² (17.1), so no second effect can be significant on this plan."
+    ),
+)
 def test_two_hidden_effects_are_both_named(pool):
     """A hidden stage (40 N·m/° beyond 13°) and angle-dependent friction (p1 = 0.3 N·m/°) at once
     (2 % noise, seed 7, the plan of test_order_tracks_name_hidden_dmf_effects): the stage is named
