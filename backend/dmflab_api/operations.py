@@ -5,6 +5,7 @@ They run in worker processes (never on the event loop)."""
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -75,11 +76,15 @@ def run_hysteresis(req, progress=None, cancel=None) -> dict:
     preset, model, cases = mappers.hysteresis_cases(req)
     if cancel is not None and cancel():
         raise Cancelled("hysteresis cancelled")
-    loops = hysteresis_loops(model, [dict(kw, energy=req.energy_balance) for kw, _ in cases], progress=progress,
-                             cancel=cancel)
     kw = cases[0][0]
     overrides = {k: v for k, v in req.model.parameters.model_dump(exclude_unset=True).items() if v is not None}
-    unused = rig_unused_parameters(preset, overrides, driven=kw["driven"], held=kw["held"])
+    # the check rebuilds the preset once per inertia parameter (0.4 s on driveline-4cyl, whose build
+    # computes the engine's curves): on its own thread, beside the loops' GIL-free integrations
+    with ThreadPoolExecutor(1) as pool:
+        unused_f = pool.submit(rig_unused_parameters, preset, overrides, driven=kw["driven"], held=kw["held"])
+        loops = hysteresis_loops(model, [dict(kw, energy=req.energy_balance) for kw, _ in cases], progress=progress,
+                                 cancel=cancel)
+        unused = unused_f.result()
     return {"model": preset.name, "loops": [mappers.loop_response(loop, echo) for loop, (_, echo) in zip(loops, cases)],
             "unused_parameters": list(unused)}
 
