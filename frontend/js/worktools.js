@@ -9,17 +9,7 @@ import { exportReport } from './report.js';
 import { getToken } from './session.js';
 import { mountWorkspaces } from './workspaces.js';
 
-const STYLE = `
-.worktools{display:flex;gap:4px;align-items:center;margin-left:8px}
-.worktools-panel{position:fixed;z-index:50;top:52px;right:12px;width:min(720px,calc(100vw - 24px));max-height:calc(100vh - 130px);overflow:auto;
-  background:#fff;border:1px solid #d0d7de;border-radius:6px;box-shadow:0 8px 24px rgba(0,0,0,.15);padding:8px 14px 14px}
-.worktools-panel h3{margin:6px 0 8px;font-size:16px}
-.worktools-panel .close{position:absolute;top:6px;right:8px}
-.ws-list{list-style:none;padding:0;margin:6px 0}.ws-list li{padding:4px 0;border-bottom:1px solid #eaeef2;display:flex;gap:6px;align-items:center;flex-wrap:wrap}
-.ws-list .ws-name{font-weight:600}.ws-save,.ds-upload{display:flex;gap:6px;flex-wrap:wrap;align-items:center}
-.ds-roles{display:flex;gap:8px;flex-wrap:wrap;margin:6px 0}
-.worktools-panel table{border-collapse:collapse;width:100%}.worktools-panel td,.worktools-panel th{border-bottom:1px solid #eaeef2;padding:3px 6px;text-align:left}
-`;
+// its styles are in css/app.css ("Top-bar tools"): the server's Content-Security-Policy refuses inline <style>
 
 const PANELS = {
   workspaces: ['Workspaces', (el, api, views) => mountWorkspaces(el, api, { views })],
@@ -29,7 +19,6 @@ const PANELS = {
 
 export function mountWorktools({ api = createClient({ getToken: () => getToken() }), doc = document } = {}) {
   if (doc.querySelector('.js-worktools')) return null;
-  doc.head.append(h('style', {}, STYLE));
   const bar = h('div.worktools.js-worktools', { role: 'toolbar', 'aria-label': 'workspaces, jobs, datasets and report' });
   const panel = h('section.worktools-panel.js-worktools-panel', { hidden: true, 'aria-live': 'polite' });
   const body = h('div');
