@@ -49,13 +49,20 @@ SECURITY_HEADERS = (
     (b"referrer-policy", b"no-referrer"),
     (b"x-frame-options", b"DENY"),
 )
-#: the dashboard: its own files only. It has no inline script or style (index.html loads ES modules
-#: and one stylesheet; the scripts set styles through the CSSOM, `el.style.x = ...`, which CSP does not
-#: govern); plotly's image export uses data: and blob: images
+#: the dashboard: its own files only. It has no inline script or <style> (index.html loads ES modules
+#: and one stylesheet; its scripts set styles through the CSSOM, `el.style.x = ...`, which CSP does not
+#: govern). plotly.js, though, writes `style` attributes (d3's attr("style", ...) on its SVG), which
+#: a plain style-src 'self' refuses (the browser tests saw every plot's legend and axes refused):
+#: style-src-attr (CSP Level 3) allows inline style *attributes* only — no <style> element, no
+#: stylesheet from elsewhere, no script — and an attribute can load nothing the img-src and font-src
+#: lists do not allow. plotly also appends one *empty* <style> element and fills it through the CSSOM
+#: (insertRule, allowed): the hash of the empty string admits that element and no other content.
+#: plotly's image export uses data: and blob: images.
+EMPTY_STYLE_HASH = "'sha256-47DEQpj8HBSa+/TImW+5JCeuQeRkm5NMpJWZG3hSuFU='"
 CSP_DASHBOARD = (
-    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
-    "font-src 'self'; connect-src 'self'; object-src 'none'; base-uri 'self'; form-action 'self'; "
-    "frame-ancestors 'none'"
+    f"default-src 'self'; script-src 'self'; style-src 'self' {EMPTY_STYLE_HASH}; style-src-attr 'unsafe-inline'; "
+    "img-src 'self' data: blob:; font-src 'self'; connect-src 'self'; object-src 'none'; base-uri 'self'; "
+    "form-action 'self'; frame-ancestors 'none'"
 )
 #: API answers (JSON, CSV) are data, never a document: nothing may load from them
 CSP_API = "default-src 'none'; frame-ancestors 'none'; sandbox"

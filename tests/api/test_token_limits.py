@@ -4,7 +4,9 @@ rate, and the browser-safety headers (docs/security.md). Runs on SQLite and on a
 
 from __future__ import annotations
 
+import base64
 import datetime as dt
+import hashlib
 import json
 import re
 import time
@@ -186,8 +188,14 @@ def test_security_headers_on_dashboard_api_and_refusals(limited):
             assert csp["default-src"] == ["'none'"]
         else:
             assert csp["default-src"] == ["'self'"] and csp["script-src"] == ["'self'"]
-            assert csp["style-src"] == ["'self'"] and csp["object-src"] == ["'none'"]
-            assert not any("unsafe" in v or v == "*" for vs in csp.values() for v in vs)
+            # 'self' and the hash of the empty string (plotly's empty <style>, filled through the CSSOM)
+            empty = "'sha256-" + base64.b64encode(hashlib.sha256(b"").digest()).decode() + "'"
+            assert csp["style-src"] == ["'self'", empty] and csp["object-src"] == ["'none'"]
+            # the one relaxation: inline style attributes (plotly writes them); scripts, <style> elements
+            # and everything else stay 'self' or 'none'
+            assert csp["style-src-attr"] == ["'unsafe-inline'"]
+            rest = {k: v for k, v in csp.items() if k != "style-src-attr"}
+            assert not any("unsafe" in v or v == "*" for vs in rest.values() for v in vs)
 
 
 class _Inline(HTMLParser):
