@@ -132,6 +132,7 @@ def test_driveline_under_engine_torque_closes_with_the_pendulum(absorber):
     assert 0.0 < eb.groups["other"] < 0.1 * eb.input_work
 
 
+@pytest.mark.slow
 def test_adaptive_quadrature_matches_the_densest_trapezoid():
     """The default sampling stops doubling when the trapezoid sums at N and N/2 agree within
     ADAPTIVE_TOL (step halving); the result must agree with the trapezoid on all 2**17 outputs of
