@@ -33,8 +33,9 @@ from dmflab.models import build_preset  # noqa: E402
 
 
 def _branch(model, H, step_max=0.03):
-    return frequency_response(model, signal="rotor.angle", from_hz=25, to_hz=45, n_harmonics=H, max_points=200,
-                              step_max=step_max)
+    return frequency_response(
+        model, signal="rotor.angle", from_hz=25, to_hz=45, n_harmonics=H, max_points=200, step_max=step_max
+    )
 
 
 def caughey_model():
@@ -43,12 +44,20 @@ def caughey_model():
     from dmflab.models.elements import JenkinsFriction, NormalForce, Spring, ViscousDamper
     from dmflab.models.excitations import HarmonicTorque
     from dmflab.models.network import Inertia, Model
-    return Model(name="caughey", inertias=(Inertia(name="mass", inertia=0.01),),
-                 elements=(Spring(name="spring", a="mass", b="ground", stiffness=200.0),
-                           JenkinsFriction(name="slider", a="mass", b="ground", stiffness=200.0, mu=1.0, radius=1.0,
-                                           normal=NormalForce(bias=2.0)),
-                           ViscousDamper(name="damper", a="mass", b="ground", damping=0.1)),
-                 torques=(HarmonicTorque(node="mass", amplitude=1.0, frequency=20.0),), speed=0.0)
+
+    return Model(
+        name="caughey",
+        inertias=(Inertia(name="mass", inertia=0.01),),
+        elements=(
+            Spring(name="spring", a="mass", b="ground", stiffness=200.0),
+            JenkinsFriction(
+                name="slider", a="mass", b="ground", stiffness=200.0, mu=1.0, radius=1.0, normal=NormalForce(bias=2.0)
+            ),
+            ViscousDamper(name="damper", a="mass", b="ground", damping=0.1),
+        ),
+        torques=(HarmonicTorque(node="mass", amplitude=1.0, frequency=20.0),),
+        speed=0.0,
+    )
 
 
 def main(argv=None):
@@ -58,19 +67,28 @@ def main(argv=None):
     args = ap.parse_args(argv)
     model = build_preset("duffing")
     out = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(), "repeat": args.repeat}
-    _branch(model, 5)   # compile and warm
+    _branch(model, 5)  # compile and warm
 
     for H in (5, 1, 9):
         t, r = timed(lambda H=H: _branch(model, H), args.repeat)
         b = r.branches[0]
-        out[f"branch_H{H}"] = {"median_s": t, "points": int(b.values.size), "stop_reason": b.stop_reason,
-                               "last_Hz": float(b.values[-1]), "folds_Hz": [f.frequency_Hz for f in b.folds]}
-        print(f"duffing branch, H = {H}: {b.values.size} points in {t * 1e3:.0f} ms (median of {args.repeat}); "
-              f"ends at {b.values[-1]:.2f} Hz ({b.stop_reason}); folds at "
-              + ", ".join(f"{f.frequency_Hz:.3f} Hz" for f in b.folds))
+        out[f"branch_H{H}"] = {
+            "median_s": t,
+            "points": int(b.values.size),
+            "stop_reason": b.stop_reason,
+            "last_Hz": float(b.values[-1]),
+            "folds_Hz": [f.frequency_Hz for f in b.folds],
+        }
+        print(
+            f"duffing branch, H = {H}: {b.values.size} points in {t * 1e3:.0f} ms (median of {args.repeat}); "
+            f"ends at {b.values[-1]:.2f} Hz ({b.stop_reason}); folds at "
+            + ", ".join(f"{f.frequency_Hz:.3f} Hz" for f in b.folds)
+        )
 
-    t, r = timed(lambda: frequency_response(model, signal="rotor.angle", from_hz=25, to_hz=45, continuation=False,
-                                            n_sweep=200), args.repeat)
+    t, r = timed(
+        lambda: frequency_response(model, signal="rotor.angle", from_hz=25, to_hz=45, continuation=False, n_sweep=200),
+        args.repeat,
+    )
     out["sweep_200"] = {"median_s": t}
     print(f"duffing plain up-sweep, 200 points, H = 5: {t * 1e3:.0f} ms (median of {args.repeat})")
 
@@ -81,15 +99,24 @@ def main(argv=None):
         out["heavy_duty"] = f"refused: {exc}"
         print(f"heavy-duty speed continuation: refused — {exc}")
     jm = caughey_model()
-    frequency_response(jm, signal="mass.angle", from_hz=20, to_hz=40, n_harmonics=1, max_points=5)   # compile
+    frequency_response(jm, signal="mass.angle", from_hz=20, to_hz=40, n_harmonics=1, max_points=5)  # compile
     for H in (1, 5):
-        t, r = timed(lambda H=H: frequency_response(jm, signal="mass.angle", from_hz=20, to_hz=40, n_harmonics=H,
-                                                    max_points=200), args.repeat)
+        t, r = timed(
+            lambda H=H: frequency_response(
+                jm, signal="mass.angle", from_hz=20, to_hz=40, n_harmonics=H, max_points=200
+            ),
+            args.repeat,
+        )
         b = r.branches[0]
-        out[f"jenkins_H{H}"] = {"median_s": t, "points": int(b.values.size), "ratio_to_duffing_H1":
-                                t / out["branch_H1"]["median_s"]}
-        print(f"Jenkins (Caughey) branch 20–40 Hz, H = {H}: {b.values.size} points in {t * 1e3:.0f} ms "
-              f"(median of {args.repeat}); {t / out['branch_H1']['median_s']:.1f}× the duffing H = 1 branch")
+        out[f"jenkins_H{H}"] = {
+            "median_s": t,
+            "points": int(b.values.size),
+            "ratio_to_duffing_H1": t / out["branch_H1"]["median_s"],
+        }
+        print(
+            f"Jenkins (Caughey) branch 20–40 Hz, H = {H}: {b.values.size} points in {t * 1e3:.0f} ms "
+            f"(median of {args.repeat}); {t / out['branch_H1']['median_s']:.1f}× the duffing H = 1 branch"
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)
