@@ -248,7 +248,9 @@ def rig_loop(
 
 
 def _balance_rtol(ss: SteadyState, rtol: float) -> float:
-    # the balance period at the steady state's final rtol (tightened on a noise floor), at most 1e-6
+    # the balance period at the steady state's final rtol (tightened on a noise floor), at most 1e-6: at the
+    # loops' own 2e-5 the fractional damper's internal states move the drive work of 002 at 47 Hz, 3.5° by
+    # 0.15 % (26.100 → 26.140 J; 0.1 % at 30 Hz) while arc-spring and heavy-duty move by < 2e-5
     r = ss.rtol if ss.rtol is not None else rtol
     return min(r, 1e-6)
 
