@@ -25,7 +25,8 @@ import numpy as np
 from numba import njit
 
 from .kernel import apply_impacts, apply_locks, clear_locks, mode_event, natural_modes, rhs, rigid_gaps
-from .layout import (ELEM_ISTRIDE, ET_COULOMB, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, NODE_SCRATCH, S_BADSTATE, S_H, S_NCHATTER, S_NEVENT, S_NFEV, S_NJAC,
+from .layout import freeze_offset, violation_offset
+from .layout import (ELEM_ISTRIDE, ET_COULOMB, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, S_BADSTATE, S_H, S_NCHATTER, S_NEVENT, S_NFEV, S_NJAC,
                      S_NLOG, S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS, ST_OK, ST_STEPSIZE)
 
 #: consecutive located mode events, each cutting its step to < 1 %, after which a step is taken whole
@@ -90,10 +91,22 @@ def _modes_at(t, y, ip, fp, work, scratch, locked, nat):
 
 
 @njit(cache=True, inline="always")
-def _stage_violation(work, viol, theta):
+def _violation_at(ip):
+    """Offset of the "violation" flag in `work` (layout.violation_offset)."""
+    return violation_offset(ip[H_NNODE], ip[H_NELEM])
+
+
+@njit(cache=True, inline="always")
+def _freeze_at(ip):
+    """Offset of the "freeze" flag in `work` (layout.freeze_offset)."""
+    return freeze_offset(ip[H_NNODE], ip[H_NELEM])
+
+
+@njit(cache=True, inline="always")
+def _stage_violation(work, o_viol, viol, theta):
     """Keep the smallest stage θ at which a locked evaluation flagged a mode violation."""
-    if work[work.size - 2] > 0.5:
-        work[work.size - 2] = 0.0
+    if work[o_viol] > 0.5:
+        work[o_viol] = 0.0
         if theta < viol:
             return theta
     return viol
@@ -199,6 +212,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     r4 = np.empty(n)
     r5 = np.empty(n)
     ne = ip[H_NELEM]
+    o_viol = _violation_at(ip)
     locked = np.zeros(ne)   # constraint modes locked for the current step (kernel.natural_modes)
     nat = np.zeros(ne)
     xg = np.ones(ne)
@@ -241,31 +255,31 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         if land and iout < nout and t + 1.01 * h >= t_out[iout] > t:
             h = t_out[iout] - t   # land on the output: stiff states are exact only at step ends
         viol = 2.0   # θ of the first stage whose locked evaluation flagged a mode violation
-        work[work.size - 2] = 0.0
+        work[o_viol] = 0.0
         for i in range(n):
             tmp[i] = y[i] + h * _A21 * k1[i]
         rhs(t + _C2 * h, tmp, ip, fp, work, k2)
-        viol = _stage_violation(work, viol, _C2)
+        viol = _stage_violation(work, o_viol, viol, _C2)
         for i in range(n):
             tmp[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
         rhs(t + _C3 * h, tmp, ip, fp, work, k3)
-        viol = _stage_violation(work, viol, _C3)
+        viol = _stage_violation(work, o_viol, viol, _C3)
         for i in range(n):
             tmp[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
         rhs(t + _C4 * h, tmp, ip, fp, work, k4)
-        viol = _stage_violation(work, viol, _C4)
+        viol = _stage_violation(work, o_viol, viol, _C4)
         for i in range(n):
             tmp[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
         rhs(t + _C5 * h, tmp, ip, fp, work, k5)
-        viol = _stage_violation(work, viol, _C5)
+        viol = _stage_violation(work, o_viol, viol, _C5)
         for i in range(n):
             tmp[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
         rhs(t + h, tmp, ip, fp, work, k6)
-        viol = _stage_violation(work, viol, 1.0)
+        viol = _stage_violation(work, o_viol, viol, 1.0)
         for i in range(n):
             ynew[i] = y[i] + h * (_A71 * k1[i] + _A73 * k3[i] + _A74 * k4[i] + _A75 * k5[i] + _A76 * k6[i])
         rhs(t + h, ynew, ip, fp, work, k7)
-        viol = _stage_violation(work, viol, 1.0)
+        viol = _stage_violation(work, o_viol, viol, 1.0)
         nfev += 6
         for i in range(n):
             err[i] = h * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
@@ -451,7 +465,8 @@ def jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, ftmp):
     # freeze the constraint modes (stick/slip, contact open/closed) of the base point: a Jacobian
     # across a mode switch would be meaningless
     rhs(t, y, ip, fp, work, ftmp)
-    work[work.size - 1] = 1.0
+    o_freeze = _freeze_at(ip)
+    work[o_freeze] = 1.0
     for j in range(n):
         d = math.sqrt(_UROUND) * max(abs(y[j]), scale[j])
         tmp[j] = y[j] + d
@@ -460,7 +475,7 @@ def jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, ftmp):
         for i in range(n):
             jac[i, j] = (ftmp[i] - f0[i]) / d
         tmp[j] = y[j]
-    work[work.size - 1] = 0.0
+    work[o_freeze] = 0.0
 
 
 @njit(cache=True, nogil=True)
@@ -490,6 +505,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     for i in range(n):
         scale[i] = max(atol[i] / rtol, 1e-10)
     ne = ip[H_NELEM]
+    o_viol = _violation_at(ip)
     locked = np.zeros(ne)   # constraint modes locked for the current step (kernel.natural_modes)
     nat = np.zeros(ne)
     xg = np.ones(ne)
@@ -538,9 +554,9 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, fu)
             dt = math.sqrt(_UROUND) * max(abs(t), 1e-5)
             rhs(t, y, ip, fp, work, fu)
-            work[work.size - 1] = 1.0
+            work[_freeze_at(ip)] = 1.0
             rhs(t + dt, y, ip, fp, work, ft)
-            work[work.size - 1] = 0.0
+            work[_freeze_at(ip)] = 0.0
             for i in range(n):
                 ft[i] = (ft[i] - f0[i]) / dt
             nfev += n + 3
@@ -560,7 +576,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
             continue
         # stage 1
         viol = 2.0
-        work[work.size - 2] = 0.0
+        work[o_viol] = 0.0
         for i in range(n):
             k1[i] = f0[i] + h * _RD1 * ft[i]
         _lu_solve(mat, piv, k1, n)
@@ -568,7 +584,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA21 * k1[i]
         rhs(t + _RCC2 * h, u, ip, fp, work, fu)
-        viol = _stage_violation(work, viol, _RCC2)
+        viol = _stage_violation(work, o_viol, viol, _RCC2)
         for i in range(n):
             k2[i] = fu[i] + _RC21 * k1[i] / h + h * _RD2 * ft[i]
         _lu_solve(mat, piv, k2, n)
@@ -576,7 +592,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA31 * k1[i] + _RA32 * k2[i]
         rhs(t + _RCC3 * h, u, ip, fp, work, fu)
-        viol = _stage_violation(work, viol, _RCC3)
+        viol = _stage_violation(work, o_viol, viol, _RCC3)
         for i in range(n):
             k3[i] = fu[i] + (_RC31 * k1[i] + _RC32 * k2[i]) / h + h * _RD3 * ft[i]
         _lu_solve(mat, piv, k3, n)
@@ -584,7 +600,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA41 * k1[i] + _RA42 * k2[i] + _RA43 * k3[i]
         rhs(t + _RCC4 * h, u, ip, fp, work, fu)
-        viol = _stage_violation(work, viol, _RCC4)
+        viol = _stage_violation(work, o_viol, viol, _RCC4)
         for i in range(n):
             k4[i] = fu[i] + (_RC41 * k1[i] + _RC42 * k2[i] + _RC43 * k3[i]) / h + h * _RD4 * ft[i]
         _lu_solve(mat, piv, k4, n)
@@ -592,7 +608,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         for i in range(n):
             u[i] = y[i] + _RA51 * k1[i] + _RA52 * k2[i] + _RA53 * k3[i] + _RA54 * k4[i]
         rhs(t + h, u, ip, fp, work, fu)
-        viol = _stage_violation(work, viol, 1.0)
+        viol = _stage_violation(work, o_viol, viol, 1.0)
         for i in range(n):
             k5[i] = fu[i] + (_RC51 * k1[i] + _RC52 * k2[i] + _RC53 * k3[i] + _RC54 * k4[i]) / h
         _lu_solve(mat, piv, k5, n)

@@ -19,13 +19,18 @@ from .layout import (
     ET_FRACTIONAL, ET_JENKINS, ET_LUGRE, ET_RIGID, ET_SPRING, ET_STAGED, ET_TABLE, ET_VISCOUS, F_ALPHA,
     F_NODE_OFF, F_OMEGA0, F_THETA0, H_ELEM_OFF, H_NCOULOMB0, H_MOTION_OFF, H_NELEM, H_NFREE, H_NMOTION, H_NNODE,
     H_NODE_OFF, H_NPASS1, H_NTORQUE, H_TORQUE_OFF, MC_CARDAN, MC_HARMONIC, MC_ORDER, MC_SERIES,
-    MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, NODE_SCRATCH, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
+    MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
     TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
 )
 from .layout import F_CENTRIFUGAL_ABS, TQ_ENGINE_START
 from .layout import CP_CIRCULAR, ET_CPVA, H_NCPVA
 from .layout import S_IMPACT_LOSS, S_IMPULSE_WORK, S_NIMPACT
 from .layout import ET_POLY, TQ_HARMONIC
+from .layout import (
+    added_inertia_offset, aux_offset, elem_torque_offset, flag_offset, lock_offset, node_acc_offset,
+    node_angle_offset, node_speed_offset, node_torque_offset, scratch_offset, status_offset, tag_offset,
+    twist_offset, twist_rate_offset, violation_offset,
+)
 
 _PI = math.pi
 
@@ -179,9 +184,7 @@ def _normal_force(fp, off, work, o_et, o_ed, omega_node):
 @njit(cache=True, inline="always")
 def _added_inertia_off(ip):
     """Offset of the per-node added inertia in `work` (layout.added_inertia_offset)."""
-    nn = ip[H_NNODE]
-    ne = ip[H_NELEM]
-    return 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 3 * ne
+    return added_inertia_offset(ip[H_NNODE], ip[H_NELEM])
 
 
 @njit(cache=True, inline="always")
@@ -331,15 +334,15 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     Status per element: 0 sliding/open, 1 candidate, 2/3 broken away (±capacity), 4 released contact.
     Tree tag per element: 0 not in a tree, 1 tree edge, 2 chord.
     """
-    o_phi = 0
-    o_w = nn
-    o_acc = 2 * nn
-    o_T = 3 * nn
-    o_et = 4 * nn
-    o_ed = o_et + ne
-    o_edd = o_ed + ne
-    o_aux = o_edd + ne
-    o_s = o_aux + 2 * ne
+    o_phi = node_angle_offset(nn, ne)
+    o_w = node_speed_offset(nn, ne)
+    o_acc = node_acc_offset(nn, ne)
+    o_T = node_torque_offset(nn, ne)
+    o_et = elem_torque_offset(nn, ne)
+    o_ed = twist_offset(nn, ne)
+    o_edd = twist_rate_offset(nn, ne)
+    o_aux = aux_offset(nn, ne)
+    o_s = scratch_offset(nn, ne)
     n1 = nn + 1
     o_F = o_s               # effective torque on each body
     o_par = o_s + n1        # union-find parent
@@ -351,11 +354,11 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     o_rp = o_s + 7 * n1     # per representative: the root is prescribed/ground
     o_on = o_s + 8 * n1     # breadth-first order: node
     o_oe = o_s + 9 * n1     # breadth-first order: edge that reached it
-    o_st = o_s + NODE_SCRATCH * n1
-    o_tg = o_st + ne
-    o_lock = o_tg + ne
-    o_flag = o_aux + ne
-    o_viol = o_lock + ne + nn   # layout.violation_offset (after the added inertias); freeze follows
+    o_st = status_offset(nn, ne)
+    o_tg = tag_offset(nn, ne)
+    o_lock = lock_offset(nn, ne)
+    o_flag = flag_offset(nn, ne)
+    o_viol = violation_offset(nn, ne)   # the freeze flag follows it
     frozen = work[o_viol + 1] > 0.5
     n_cand = 0
     for e in range(ncoul0, ne):
@@ -626,7 +629,7 @@ def rigid_gaps(ip, fp, work, x):
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
     el_i = ip[H_ELEM_OFF]
-    o_ed = 4 * nn + ne
+    o_ed = twist_offset(nn, ne)
     for e in range(ne):
         rec = el_i + ELEM_ISTRIDE * e
         if ip[rec] == ET_RIGID:
@@ -647,10 +650,10 @@ def natural_modes(t, y, ip, fp, work, dy, modes):
     ne = ip[H_NELEM]
     el_i = ip[H_ELEM_OFF]
     node_i = ip[H_NODE_OFF]
-    o_lock = 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 2 * ne
-    o_st = o_lock - 2 * ne
-    o_ed = 4 * nn + ne
-    o_edd = o_ed + ne
+    o_lock = lock_offset(nn, ne)
+    o_st = status_offset(nn, ne)
+    o_ed = twist_offset(nn, ne)
+    o_edd = twist_rate_offset(nn, ne)
     for e in range(ne):
         work[o_lock + e] = 0.0
     rhs(t, y, ip, fp, work, dy)
@@ -689,7 +692,7 @@ def apply_locks(ip, work, modes):
     """Lock the constraint modes for the coming step (see natural_modes for the codes)."""
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
-    o_lock = 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 2 * ne
+    o_lock = lock_offset(nn, ne)
     for e in range(ne):
         work[o_lock + e] = modes[e]
 
@@ -698,7 +701,7 @@ def apply_locks(ip, work, modes):
 def clear_locks(ip, work):
     nn = ip[H_NNODE]
     ne = ip[H_NELEM]
-    o_lock = 4 * nn + 5 * ne + NODE_SCRATCH * (nn + 1) + 2 * ne
+    o_lock = lock_offset(nn, ne)
     for e in range(ne):
         work[o_lock + e] = 0.0
 
@@ -740,10 +743,10 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
     node_f = int(fp[F_NODE_OFF])
     el_i = ip[H_ELEM_OFF]
     o_w = nn
-    o_imp = 4 * nn + 3 * ne   # aux region: impulses
-    o_et = 4 * nn             # element torques (the lift-off probe's pressing torques)
+    o_imp = aux_offset(nn, ne)          # aux region: impulses
+    o_et = elem_torque_offset(nn, ne)   # element torques (the lift-off probe's pressing torques)
     n1 = nn + 1
-    o_s = 4 * nn + 5 * ne
+    o_s = scratch_offset(nn, ne)
     o_P = o_s            # momentum of each body
     o_par = o_s + n1
     o_deg = o_s + 2 * n1
@@ -751,8 +754,8 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
     o_J = o_s + 4 * n1
     o_v = o_s + 5 * n1    # cluster speed
     o_pre = o_s + 6 * n1
-    o_st = o_s + NODE_SCRATCH * n1
-    o_tg = o_st + ne
+    o_st = status_offset(nn, ne)
+    o_tg = tag_offset(nn, ne)
     omega = fp[F_OMEGA0] + fp[F_ALPHA] * t
     rhs(t, y, ip, fp, work, dy)  # speeds of the prescribed bodies
     n_cand = 0
@@ -885,7 +888,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
                 cand[e] = work[o_st + e]
                 impc[e] = work[o_imp + e]
             # probe: the plastic state with these contacts closed gives their pressing torques
-            o_lock = o_st + 2 * ne
+            o_lock = lock_offset(nn, ne)
             lk = np.empty(ne)
             yp = y.copy()
             for i in range(nn):
@@ -997,15 +1000,15 @@ def rhs(t, y, ip, fp, work, dy):
     ncoul0 = ip[H_NCOULOMB0]
     node_i = ip[H_NODE_OFF]
     node_f = int(fp[F_NODE_OFF])
-    o_phi = 0
-    o_w = nn
-    o_acc = 2 * nn
-    o_T = 3 * nn
-    o_et = 4 * nn
-    o_ed = o_et + ne
-    o_edd = o_ed + ne
-    o_aux = o_edd + ne
-    o_flag = o_aux + ne
+    o_phi = node_angle_offset(nn, ne)
+    o_w = node_speed_offset(nn, ne)
+    o_acc = node_acc_offset(nn, ne)
+    o_T = node_torque_offset(nn, ne)
+    o_et = elem_torque_offset(nn, ne)
+    o_ed = twist_offset(nn, ne)
+    o_edd = twist_rate_offset(nn, ne)
+    o_aux = aux_offset(nn, ne)
+    o_flag = flag_offset(nn, ne)
     ncpva = ip[H_NCPVA]
     o_add = _added_inertia_off(ip)
     if ncpva > 0:
@@ -1405,11 +1408,12 @@ def evaluate_samples(ts, ys, ip, fp, work, out):
         t = ts[s]
         rhs(t, ys[s], ip, fp, work, dy)
         omega = fp[F_OMEGA0] + fp[F_ALPHA] * t
+        # signal columns: the node and element regions of `work` in their order, absolute speeds
         for i in range(nn):
-            out[s, i] = work[i]
-            out[s, nn + i] = fp[node_f + NODE_FSTRIDE * i + 1] * omega + work[nn + i]
-            out[s, 2 * nn + i] = work[2 * nn + i]
-            out[s, 3 * nn + i] = work[3 * nn + i]
-        base = 4 * nn
-        for k in range(5 * ne):
-            out[s, base + k] = work[base + k]
+            out[s, i] = work[node_angle_offset(nn, ne) + i]
+            out[s, nn + i] = fp[node_f + NODE_FSTRIDE * i + 1] * omega + work[node_speed_offset(nn, ne) + i]
+            out[s, 2 * nn + i] = work[node_acc_offset(nn, ne) + i]
+            out[s, 3 * nn + i] = work[node_torque_offset(nn, ne) + i]
+        base = elem_torque_offset(nn, ne)
+        for k in range(5 * ne):   # element torque, twist, twist rate, aux, flag
+            out[s, 4 * nn + k] = work[base + k]

@@ -1,8 +1,11 @@
 """Layout constants shared by the assembly (Python) and the compiled kernel (numba).
 
-The assembled model is two flat arrays: an int64 "program" `ip` and a float64 parameter block `fp`.
+The assembled model is two flat arrays: an int64 "program" `ip` and a float64 parameter block `fp`,
+and the kernel works in one float64 scratch array `work`, whose regions are named below.
 Keeping the layout in one place lets both sides agree without passing dozens of arrays.
 """
+
+from numba import njit
 
 # ---- ip header
 H_NNODE, H_NFREE, H_NEXTRA, H_NELEM, H_NMOTION, H_NTORQUE = 0, 1, 2, 3, 4, 5
@@ -55,8 +58,107 @@ N_STATS = 13
 
 NODE_SCRATCH = 10   # floats of constraint-solver scratch per node (ground included)
 
+# ---- the work array: named regions, in order (per node: nn floats, per element: ne floats)
+#   node angle φ, node speed φ̇ (deviation), node acceleration φ̈, node torque       4 × nn
+#   element torque T, twist δ, twist rate δ̇, aux (friction capacity / impulse), flag 5 × ne
+#   constraint-solver scratch                                           NODE_SCRATCH × (nn + 1)
+#   element constraint status, tree tag, lock                                        3 × ne
+#   node added inertia (centrifugal pendulums)                                         nn
+#   "violation" flag, "freeze" flag                                                     2
+# Every offset is a function of (nn, ne), compiled so that the kernel and the integrators use the
+# same definitions as the assembly and the analyses (the functions are callable from Python too).
 
-def work_size(n_nodes: int, n_elem: int) -> int:
+
+@njit(cache=True, inline="always")
+def node_angle_offset(nn, ne):
+    return 0
+
+
+@njit(cache=True, inline="always")
+def node_speed_offset(nn, ne):
+    return nn
+
+
+@njit(cache=True, inline="always")
+def node_acc_offset(nn, ne):
+    return 2 * nn
+
+
+@njit(cache=True, inline="always")
+def node_torque_offset(nn, ne):
+    return 3 * nn
+
+
+@njit(cache=True, inline="always")
+def elem_torque_offset(nn, ne):
+    return 4 * nn
+
+
+@njit(cache=True, inline="always")
+def twist_offset(nn, ne):
+    return 4 * nn + ne
+
+
+@njit(cache=True, inline="always")
+def twist_rate_offset(nn, ne):
+    return 4 * nn + 2 * ne
+
+
+@njit(cache=True, inline="always")
+def aux_offset(nn, ne):
+    """Per element: the friction capacity in rhs, the impulse in apply_impacts."""
+    return 4 * nn + 3 * ne
+
+
+@njit(cache=True, inline="always")
+def flag_offset(nn, ne):
+    return 4 * nn + 4 * ne
+
+
+@njit(cache=True, inline="always")
+def scratch_offset(nn, ne):
+    """NODE_SCRATCH blocks of nn + 1 floats (ground last) for the constraint and impact solvers."""
+    return 4 * nn + 5 * ne
+
+
+@njit(cache=True, inline="always")
+def status_offset(nn, ne):
+    """Per element its constraint status (kernel._constraints)."""
+    return scratch_offset(nn, ne) + NODE_SCRATCH * (nn + 1)
+
+
+@njit(cache=True, inline="always")
+def tag_offset(nn, ne):
+    """Per element its spanning-tree tag (kernel._constraints, kernel.apply_impacts)."""
+    return status_offset(nn, ne) + ne
+
+
+@njit(cache=True, inline="always")
+def lock_offset(nn, ne):
+    """Per element the mode locked for the current step (kernel.apply_locks)."""
+    return status_offset(nn, ne) + 2 * ne
+
+
+@njit(cache=True, inline="always")
+def added_inertia_offset(nn, ne):
+    """Per node the inertia the centrifugal pendulums add to it at this state, m·G'²/4 [kg·m²]."""
+    return lock_offset(nn, ne) + ne
+
+
+@njit(cache=True, inline="always")
+def violation_offset(nn, ne):
+    """The "violation" flag (see work_size)."""
+    return added_inertia_offset(nn, ne) + nn
+
+
+@njit(cache=True, inline="always")
+def freeze_offset(nn, ne):
+    """The "freeze" flag (see work_size), the last float of the work array."""
+    return violation_offset(nn, ne) + 1
+
+
+@njit(cache=True, inline="always")
+def work_size(nn, ne):
     """Scratch floats the kernel needs: node φ, φ̇, φ̈, torque; element T, δ, δ̇, aux, flag; the
     constraint solver's scratch (NODE_SCRATCH per node incl. ground); per element its constraint
     status, tree tag and lock (1 = a rigid contact that was open at the start of the step may not
@@ -64,29 +166,18 @@ def work_size(n_nodes: int, n_elem: int) -> int:
     centrifugal pendulums add to it (written only when the model has some); then the "violation"
     flag (set by a locked evaluation whose state would leave a locked mode: the integrator then checks
     the natural modes there) and last the "freeze" flag (1 = reuse the constraint modes of the
-    previous call, for Jacobians). The integrators address the two flags from the end of the array
-    (work.size − 2, work.size − 1)."""
-    return freeze_offset(n_nodes, n_elem) + 1
+    previous call, for Jacobians)."""
+    return freeze_offset(nn, ne) + 1
 
 
-def status_offset(n_nodes: int, n_elem: int) -> int:
-    return 4 * n_nodes + 5 * n_elem + NODE_SCRATCH * (n_nodes + 1)
-
-
-def lock_offset(n_nodes: int, n_elem: int) -> int:
-    return status_offset(n_nodes, n_elem) + 2 * n_elem
-
-
-def added_inertia_offset(n_nodes: int, n_elem: int) -> int:
-    """Per node the inertia the centrifugal pendulums add to it at this state, m·G'²/4 [kg·m²]."""
-    return lock_offset(n_nodes, n_elem) + n_elem
-
-
-def violation_offset(n_nodes: int, n_elem: int) -> int:
-    """The "violation" flag (see work_size)."""
-    return added_inertia_offset(n_nodes, n_elem) + n_nodes
-
-
-def freeze_offset(n_nodes: int, n_elem: int) -> int:
-    """The "freeze" flag (see work_size), the last float of the work array."""
-    return violation_offset(n_nodes, n_elem) + 1
+def work_regions(nn: int, ne: int) -> list[tuple[str, int, int]]:
+    """(name, offset, length) of every region of the work array, in order (for tests and docs)."""
+    per_node = ("node_angle", "node_speed", "node_acc", "node_torque")
+    per_elem = ("elem_torque", "twist", "twist_rate", "aux", "flag")
+    fns = {n: globals()[f"{n}_offset"] for n in per_node + per_elem}
+    out = [(n, int(fns[n](nn, ne)), nn) for n in per_node] + [(n, int(fns[n](nn, ne)), ne) for n in per_elem]
+    out += [("scratch", int(scratch_offset(nn, ne)), NODE_SCRATCH * (nn + 1)),
+            ("status", int(status_offset(nn, ne)), ne), ("tag", int(tag_offset(nn, ne)), ne),
+            ("lock", int(lock_offset(nn, ne)), ne), ("added_inertia", int(added_inertia_offset(nn, ne)), nn),
+            ("violation", int(violation_offset(nn, ne)), 1), ("freeze", int(freeze_offset(nn, ne)), 1)]
+    return out
