@@ -24,7 +24,7 @@ def test_with_motions_equals_a_full_assembly():
         quick, full = with_motions(asm0, rig), assemble(rig)
         assert np.array_equal(quick.fp, full.fp) and np.array_equal(quick.ip, full.ip), name
         assert quick.model == full.model
-        assert not np.array_equal(quick.fp, asm0.fp)      # the record did change (asm0 is untouched)
+        assert not np.array_equal(quick.fp, asm0.fp)  # the record did change (asm0 is untouched)
 
 
 def test_with_motions_reassembles_when_more_than_the_motions_differs():
@@ -32,8 +32,7 @@ def test_with_motions_reassembles_when_more_than_the_motions_differs():
     asm0 = assemble(_rig(model, amplitude=3 * DEG, frequency=2.0))
     stiffer = build_preset("equivalent-fractional", {"k_e": 2 * get_preset("equivalent-fractional").defaults()["k_e"]})
     # another element parameter, and a motion without its harmonic component (amplitude 0)
-    for rig in (_rig(stiffer, amplitude=3 * DEG, frequency=4.0),
-                _rig(model, amplitude=0.0, frequency=4.0)):
+    for rig in (_rig(stiffer, amplitude=3 * DEG, frequency=4.0), _rig(model, amplitude=0.0, frequency=4.0)):
         quick, full = with_motions(asm0, rig), assemble(rig)
         assert np.array_equal(quick.fp, full.fp) and np.array_equal(quick.ip, full.ip)
         assert quick.model == rig

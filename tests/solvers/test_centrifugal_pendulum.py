@@ -14,21 +14,35 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
-from dmflab.models import (CentrifugalPendulum, CoulombFriction, Inertia, Model, OrderMotion, PendulumAbsorber,
-                           PrescribedMotion, Spring, ViscousDamper)
+from dmflab.models import (
+    CentrifugalPendulum,
+    CoulombFriction,
+    Inertia,
+    Model,
+    OrderMotion,
+    PendulumAbsorber,
+    PrescribedMotion,
+    Spring,
+    ViscousDamper,
+)
 from dmflab.solvers.assembly import assemble
 from dmflab.solvers.kernel import rhs
 from dmflab.solvers.reference import ReferenceRHS
 from dmflab.solvers.simulate import simulate
 
-OMEGA = 200.0      # carrier speed [rad/s]
+OMEGA = 200.0  # carrier speed [rad/s]
 R0, N, MASS = 0.08, 2.0, 0.5
 
 
 def _held(path, **kw):
     e = CentrifugalPendulum(name="p", a="carrier", mass=MASS, radius=R0, order=N, path=path, **kw)
-    m = Model(name="held", inertias=(Inertia(name="carrier", inertia=0.05),), elements=(e,),
-              motions=(PrescribedMotion(node="carrier"),), speed=OMEGA)
+    m = Model(
+        name="held",
+        inertias=(Inertia(name="carrier", inertia=0.05),),
+        elements=(e,),
+        motions=(PrescribedMotion(node="carrier"),),
+        speed=OMEGA,
+    )
     return e, assemble(m)
 
 
@@ -67,14 +81,20 @@ def test_circular_order_falls_with_amplitude(phi0_deg):
     e, res = _swing("circular", phi0, 0.25, travel=math.radians(80.0))
     order = 2 * math.pi / (_period(res.time, res.signal("p.twist")) * OMEGA)
     closed = N * math.pi / (2 * ellipk(math.sin(phi0 / 2) ** 2))
-    sol = solve_ivp(lambda t, z: [z[1], -(e.pivot_radius / e.length) * OMEGA ** 2 * math.sin(z[0])],
-                    (0, 0.25), [phi0, 0.0], rtol=1e-11, atol=1e-12, dense_output=True)
+    sol = solve_ivp(
+        lambda t, z: [z[1], -(e.pivot_radius / e.length) * OMEGA**2 * math.sin(z[0])],
+        (0, 0.25),
+        [phi0, 0.0],
+        rtol=1e-11,
+        atol=1e-12,
+        dense_output=True,
+    )
     tt = np.linspace(0, 0.25, 20001)
     independent = 2 * math.pi / (_period(tt, sol.sol(tt)[0]) * OMEGA)
     assert order == pytest.approx(closed, rel=2e-5)
     assert order == pytest.approx(independent, rel=2e-5)
     # the softening is real: ≈ φ0²/16 to leading order (0.8 % at 20°, 3 % at 40°, 7 % at 60°)
-    assert order < N * (1 - 0.9 * phi0 ** 2 / 16)
+    assert order < N * (1 - 0.9 * phi0**2 / 16)
 
 
 @pytest.mark.parametrize("phi0_deg", [10.0, 40.0, 55.0])
@@ -91,9 +111,8 @@ def test_epicycloid_order_constant(phi0_deg):
 def test_free_carrier_conserves_momentum_and_energy(path):
     """Carrier + pendulum, no external torque, no damping: H = J·θ̇ + m·(G·θ̇ + h·ṡ) and
     E = ½J·θ̇² + ½m·(ṡ² + G·θ̇² + 2h·θ̇·ṡ) stay constant while the swing trades speed with the carrier."""
-    J = 0.004   # a light carrier, so that the exchange is large (its speed varies by several %)
-    e = CentrifugalPendulum(name="p", a="carrier", mass=MASS, radius=R0, order=N, path=path,
-                            travel=math.radians(60.0))
+    J = 0.004  # a light carrier, so that the exchange is large (its speed varies by several %)
+    e = CentrifugalPendulum(name="p", a="carrier", mass=MASS, radius=R0, order=N, path=path, travel=math.radians(60.0))
     m = Model(name="free", inertias=(Inertia(name="carrier", inertia=J),), elements=(e,), speed=OMEGA)
     asm = assemble(m)
     y0 = asm.y0.copy()
@@ -104,7 +123,7 @@ def test_free_carrier_conserves_momentum_and_energy(path):
     sd = res.states[:, asm.state_index("p.arc_rate")]
     G, _, h, _ = np.array([e.path_terms(x) for x in s]).T
     H = J * w + MASS * (G * w + h * sd)
-    E = 0.5 * J * w ** 2 + 0.5 * MASS * (sd ** 2 + G * w ** 2 + 2 * h * w * sd)
+    E = 0.5 * J * w**2 + 0.5 * MASS * (sd**2 + G * w**2 + 2 * h * w * sd)
     assert np.ptp(w) / OMEGA > 0.02
     assert np.ptp(H) / abs(H[0]) < 1e-7
     assert np.ptp(E) / E[0] < 1e-7
@@ -135,15 +154,23 @@ def _pair(absorber, amplitude):
     """Primary prescribed with an order-2 fluctuation, spring + damper to the carrier, absorber on it."""
     J_a = 0.05
     inert = [Inertia(name="primary", inertia=0.2), Inertia(name="carrier", inertia=J_a)]
-    els = [Spring(name="k", a="primary", b="carrier", stiffness=800.0),
-           ViscousDamper(name="c", a="primary", b="carrier", damping=0.5)]
+    els = [
+        Spring(name="k", a="primary", b="carrier", stiffness=800.0),
+        ViscousDamper(name="c", a="primary", b="carrier", damping=0.5),
+    ]
     if absorber == "linear":
-        inert.append(Inertia(name="abs", inertia=MASS * R0 ** 2))
+        inert.append(Inertia(name="abs", inertia=MASS * R0**2))
         els.append(PendulumAbsorber(name="p", a="carrier", b="abs", order=N))
     else:
         els.append(CentrifugalPendulum(name="p", a="carrier", mass=MASS, radius=R0, order=N, path=absorber))
-    return Model(name="pair", inertias=tuple(inert), elements=tuple(els), speed=OMEGA, root="primary",
-                 motions=(PrescribedMotion(node="primary", components=(OrderMotion(order=2.1, amplitude=amplitude),)),))
+    return Model(
+        name="pair",
+        inertias=tuple(inert),
+        elements=tuple(els),
+        speed=OMEGA,
+        root="primary",
+        motions=(PrescribedMotion(node="primary", components=(OrderMotion(order=2.1, amplitude=amplitude),)),),
+    )
 
 
 @pytest.mark.parametrize("path", ["circular", "epicycloid"])
@@ -164,13 +191,28 @@ def test_small_swing_limit_is_the_linear_absorber(path):
 def test_kernel_matches_reference_with_friction_cluster(path):
     """Kernel and plain-Python reference agree, also where the carrier is in a stuck Karnopp cluster
     (the pendulum's added inertia enters the cluster's inertia) and beyond a stop."""
-    e = CentrifugalPendulum(name="p", a="carrier", mass=MASS, radius=R0, order=N, path=path, damping=0.3,
-                            friction=2.0, travel=math.radians(40.0))
-    m = Model(name="cl", inertias=(Inertia(name="primary", inertia=0.2), Inertia(name="carrier", inertia=0.05)),
-              elements=(Spring(name="k", a="primary", b="carrier", stiffness=800.0),
-                        CoulombFriction.constant_torque(name="f", a="primary", b="carrier", torque=50.0, v_min=0.05),
-                        e),
-              speed=OMEGA, root="primary")
+    e = CentrifugalPendulum(
+        name="p",
+        a="carrier",
+        mass=MASS,
+        radius=R0,
+        order=N,
+        path=path,
+        damping=0.3,
+        friction=2.0,
+        travel=math.radians(40.0),
+    )
+    m = Model(
+        name="cl",
+        inertias=(Inertia(name="primary", inertia=0.2), Inertia(name="carrier", inertia=0.05)),
+        elements=(
+            Spring(name="k", a="primary", b="carrier", stiffness=800.0),
+            CoulombFriction.constant_torque(name="f", a="primary", b="carrier", torque=50.0, v_min=0.05),
+            e,
+        ),
+        speed=OMEGA,
+        root="primary",
+    )
     asm = assemble(m)
     ref = ReferenceRHS(m, asm)
     rng = np.random.default_rng(3)
@@ -181,7 +223,7 @@ def test_kernel_matches_reference_with_friction_cluster(path):
         y[ia] = rng.uniform(-1.2, 1.2) * e.stop_arc
         y[isd] = rng.normal() * 2.0
         if k % 2:
-            y[asm.state_index("carrier.speed")] = y[asm.state_index("primary.speed")] + 0.01   # stuck
+            y[asm.state_index("carrier.speed")] = y[asm.state_index("primary.speed")] + 0.01  # stuck
         dk = np.zeros(asm.n_state)
         rhs(0.01, y, asm.ip, asm.fp, work, dk)
         dr = ref(0.01, y)
@@ -191,6 +233,7 @@ def test_kernel_matches_reference_with_friction_cluster(path):
 def test_linearised_modes_reduce_to_the_linear_absorber():
     """Linearised at s = 0 the nonlinear absorber gives the linear absorber's modes."""
     from dmflab.analyses.linear import linearize, modes
+
     lin = modes(linearize(_pair("linear", 0.0)))
     non = modes(linearize(_pair("circular", 0.0)))
     assert non.modal_frequencies == pytest.approx(lin.modal_frequencies, rel=1e-5)
@@ -198,14 +241,17 @@ def test_linearised_modes_reduce_to_the_linear_absorber():
 
 def test_harmonic_balance_refuses_clearly():
     from dmflab.analyses.harmonic_balance import supports_harmonic_balance
+
     assert not supports_harmonic_balance(assemble(_pair("circular", 1e-4)))
 
 
 def test_validation():
     from dmflab.errors import ParameterError
+
     with pytest.raises(ParameterError):
-        CentrifugalPendulum(name="p", a="c", mass=1.0, radius=0.08, order=2.0, path="epicycloid",
-                            travel=math.radians(64.0))   # the cusp is at 64.1° for n = 2 (stops 5 % inside)
+        CentrifugalPendulum(
+            name="p", a="c", mass=1.0, radius=0.08, order=2.0, path="epicycloid", travel=math.radians(64.0)
+        )  # the cusp is at 64.1° for n = 2 (stops 5 % inside)
     with pytest.raises(ParameterError):
         CentrifugalPendulum(name="p", a="c", b="d", mass=1.0, radius=0.08, order=2.0)
     with pytest.raises(ParameterError):

@@ -28,8 +28,11 @@ ZETAS = (0.05, 0.3, 1 / math.sqrt(2), 1.0, 2.0)
 def _drop(zeta, rigid, *, J=0.03, b=1e6, v0=1.0):
     """A body at speed v0 hitting a stop (ground) with a Kelvin–Voigt contact of damping ratio ζ."""
     c = 2 * zeta * math.sqrt(b * J)
-    m = Model(name="drop", inertias=(Inertia(name="m", inertia=J),),
-              elements=(ContactSpring(name="stop", a="m", b=GROUND, stiffness=b, damping=c, rigid=rigid),))
+    m = Model(
+        name="drop",
+        inertias=(Inertia(name="m", inertia=J),),
+        elements=(ContactSpring(name="stop", a="m", b=GROUND, stiffness=b, damping=c, rigid=rigid),),
+    )
     return simulate(m, duration=0.05, initial_state=np.array([-0.01, v0]), rtol=1e-9, n_output=11)
 
 
@@ -39,7 +42,7 @@ def test_restitution_closed_form_limits():
     assert contact_restitution(1.0 - 1e-5) == pytest.approx(math.exp(-2.0), rel=1e-4)
     assert contact_restitution(1.0 + 1e-5) == pytest.approx(math.exp(-2.0), rel=1e-4)
     # the clipped dashpot never sticks: e → 1/(4ζ²), not 0
-    assert contact_restitution(100.0) == pytest.approx(1 / (4 * 100.0 ** 2), rel=2e-3)
+    assert contact_restitution(100.0) == pytest.approx(1 / (4 * 100.0**2), rel=2e-3)
     z = np.linspace(0.0, 3.0, 61)
     e = [contact_restitution(x) for x in z]
     assert np.all(np.diff(e) < 0)
@@ -71,8 +74,11 @@ def test_two_free_bodies_conserve_momentum_and_restitute():
     j1, j2, b, zeta = 0.02, 0.05, 1e9, 0.2
     jeff = j1 * j2 / (j1 + j2)
     c = 2 * zeta * math.sqrt(b * jeff)
-    m = Model(name="pair", inertias=(Inertia(name="a", inertia=j1), Inertia(name="b", inertia=j2)),
-              elements=(ContactSpring(name="c", a="a", b="b", stiffness=b, damping=c, gap=0.01),))
+    m = Model(
+        name="pair",
+        inertias=(Inertia(name="a", inertia=j1), Inertia(name="b", inertia=j2)),
+        elements=(ContactSpring(name="c", a="a", b="b", stiffness=b, damping=c, gap=0.01),),
+    )
     asm = assemble(m)
     assert asm.ip[asm.ip[L.H_ELEM_OFF]] == L.ET_RIGID
     r = simulate(asm, duration=0.05, initial_state=np.array([0.0, 0.0, 1.0, 0.0]), rtol=1e-9, n_output=5)
@@ -86,16 +92,23 @@ def test_two_free_bodies_conserve_momentum_and_restitute():
 def _heavy(b, zeta, rigid=None):
     m = build_preset("heavy-duty-sliding-shoe", {"b_1": b, "b_5": b, "zeta_contact": zeta})
     if rigid is not None:
-        m = dataclasses.replace(m, elements=tuple(dataclasses.replace(e, rigid=rigid) if isinstance(e, ContactSpring)
-                                                  else e for e in m.elements))
+        m = dataclasses.replace(
+            m,
+            elements=tuple(
+                dataclasses.replace(e, rigid=rigid) if isinstance(e, ContactSpring) else e for e in m.elements
+            ),
+        )
     return m
 
 
 def _is_rigid(model):
     asm = assemble(model)
     off = asm.ip[L.H_ELEM_OFF]
-    return {asm.element_names[k]: int(asm.ip[off + L.ELEM_ISTRIDE * k]) == L.ET_RIGID
-            for k in range(len(asm.element_names)) if asm.element_names[k].startswith("b")}
+    return {
+        asm.element_names[k]: int(asm.ip[off + L.ELEM_ISTRIDE * k]) == L.ET_RIGID
+        for k in range(len(asm.element_names))
+        if asm.element_names[k].startswith("b")
+    }
 
 
 def test_heavy_duty_drive_work_continuous_across_the_old_switch():
@@ -103,7 +116,7 @@ def test_heavy_duty_drive_work_continuous_across_the_old_switch():
     and above it (rigid, b = 1.2e8 and 3e9) agree to 0.5 % at ζ = 0.3 (measured: 20.49 / 20.55 /
     20.55 J; before, the rigid side had plastic impacts whatever ζ)."""
     j1, jp = 0.0297, 1.8
-    b_switch = RIGID_CONTACT_RATE ** 2 / (1 / j1 + 1 / jp)
+    b_switch = RIGID_CONTACT_RATE**2 / (1 / j1 + 1 / jp)
     assert 1.0e8 < b_switch < 1.2e8
     works = {}
     for b in (1.0e8, 1.2e8, 3e9):

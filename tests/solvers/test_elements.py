@@ -6,8 +6,19 @@ import math
 import numpy as np
 import pytest
 
-from dmflab.models import (Backlash, CardanJoint, ContactSpring, EndStop, FractionalDamper, Harmonic, Inertia, Model,
-                           PendulumAbsorber, PrescribedMotion, Spring, StagedSpring, TabulatedSpring)
+from dmflab.models import (
+    Backlash,
+    ContactSpring,
+    EndStop,
+    FractionalDamper,
+    Harmonic,
+    Inertia,
+    Model,
+    PendulumAbsorber,
+    PrescribedMotion,
+    StagedSpring,
+    TabulatedSpring,
+)
 from dmflab.models.excitations import CardanMotion
 from dmflab.solvers.assembly import assemble, fractional_fit_error
 from dmflab.solvers.kernel import cardan_error
@@ -17,9 +28,15 @@ from dmflab.solvers.simulate import simulate
 def quasi_static_torque(element, twist):
     """Torque of `element` between a prescribed node and ground-held node for a list of twists."""
     nodes = (Inertia(name="a", inertia=1.0), Inertia(name="b", inertia=1.0))
-    m = Model(name="qs", inertias=nodes, elements=(element,),
-              motions=(PrescribedMotion(node="a", components=(Harmonic(amplitude=2.0, frequency=1e-3),)),
-                       PrescribedMotion(node="b")))
+    m = Model(
+        name="qs",
+        inertias=nodes,
+        elements=(element,),
+        motions=(
+            PrescribedMotion(node="a", components=(Harmonic(amplitude=2.0, frequency=1e-3),)),
+            PrescribedMotion(node="b"),
+        ),
+    )
     from dmflab.solvers.simulate import sample_signals
 
     asm = assemble(m)
@@ -94,8 +111,12 @@ def test_cardan_error_is_second_order_with_beta_squared_amplitude():
 def test_cardan_motion_drives_second_order_speed():
     beta = math.radians(10)
     om = 100.0
-    m = Model(name="uj", inertias=(Inertia(name="out", inertia=1.0),),
-              motions=(PrescribedMotion(node="out", components=(CardanMotion(joint_angle=beta),)),), speed=om)
+    m = Model(
+        name="uj",
+        inertias=(Inertia(name="out", inertia=1.0),),
+        motions=(PrescribedMotion(node="out", components=(CardanMotion(joint_angle=beta),)),),
+        speed=om,
+    )
     res = simulate(m, duration=2 * math.pi / om, n_output=721)
     w = res.speed("out")
     assert w.max() == pytest.approx(om / math.cos(beta), rel=1e-9)
@@ -111,26 +132,35 @@ def test_fractional_fit_on_band(order):
 def test_fractional_damper_steady_state_matches_complex_stiffness():
     """b·D^β of θ0 sin ωt in steady state is b·ω^β·θ0·sin(ωt + βπ/2) (time domain vs (iω)^β)."""
     b, beta, f, a0 = 0.12, 1.9, 8.0, 0.01
-    m = Model(name="fd", inertias=(Inertia(name="a", inertia=1.0), Inertia(name="b", inertia=1.0)),
-              elements=(FractionalDamper(name="fd", a="a", b="b", coefficient=b, order=beta),),
-              motions=(PrescribedMotion(node="a", components=(Harmonic(amplitude=a0, frequency=f),)),
-                       PrescribedMotion(node="b")))
+    m = Model(
+        name="fd",
+        inertias=(Inertia(name="a", inertia=1.0), Inertia(name="b", inertia=1.0)),
+        elements=(FractionalDamper(name="fd", a="a", b="b", coefficient=b, order=beta),),
+        motions=(
+            PrescribedMotion(node="a", components=(Harmonic(amplitude=a0, frequency=f),)),
+            PrescribedMotion(node="b"),
+        ),
+    )
     # the slowest pole (2π·0.005 Hz) forgets the start-up over its memory; run a few periods
     # past many time constants of the dominant poles, compare the last period
     res = simulate(m, duration=40.0, output_step=1 / (f * 200))
     w = 2 * math.pi * f
     tail = res.time > 40.0 - 1 / f
     T = res.torque("fd")[tail]
-    exact = b * w ** beta * a0 * np.sin(w * res.time[tail] + beta * math.pi / 2)
+    exact = b * w**beta * a0 * np.sin(w * res.time[tail] + beta * math.pi / 2)
     assert np.max(np.abs(T - exact)) < 5e-3 * np.max(np.abs(exact))
 
 
 def test_pendulum_absorber_tuned_order():
     """Linearised CPVA: natural frequency n·Ω on a carrier held at speed Ω."""
     om, n = 200.0, 2.0
-    m = Model(name="cpva", inertias=(Inertia(name="carrier", inertia=1.0), Inertia(name="abs", inertia=0.01, angle0=1e-3)),
-              elements=(PendulumAbsorber(name="p", a="carrier", b="abs", order=n),),
-              motions=(PrescribedMotion(node="carrier"),), speed=om)
+    m = Model(
+        name="cpva",
+        inertias=(Inertia(name="carrier", inertia=1.0), Inertia(name="abs", inertia=0.01, angle0=1e-3)),
+        elements=(PendulumAbsorber(name="p", a="carrier", b="abs", order=n),),
+        motions=(PrescribedMotion(node="carrier"),),
+        speed=om,
+    )
     res = simulate(m, duration=0.2, rtol=1e-10, n_output=4001)
     x = res.angle("abs")
     spec = np.abs(np.fft.rfft(x - x.mean()))

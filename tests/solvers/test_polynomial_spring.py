@@ -15,19 +15,23 @@ POLY = PolynomialSpring(name="poly", a="a", b="b", k1=300.0, k2=-2.0e3, k3=5.0e5
 
 
 def _chain(poly=POLY):
-    return Model(name="poly-chain",
-                 inertias=(Inertia(name="a", inertia=0.02, angle0=0.03), Inertia(name="b", inertia=0.01)),
-                 elements=(poly, Spring(name="ground_spring", a="b", b="ground", stiffness=200.0)), speed=0.0)
+    return Model(
+        name="poly-chain",
+        inertias=(Inertia(name="a", inertia=0.02, angle0=0.03), Inertia(name="b", inertia=0.01)),
+        elements=(poly, Spring(name="ground_spring", a="b", b="ground", stiffness=200.0)),
+        speed=0.0,
+    )
 
 
 def test_torque_tangent_and_potential_are_consistent():
     """k_t = dT/dδ and T = dV/dδ (central differences, error O(h²) ≈ 1e-10 relative)."""
     h = 1e-6
     for d in (-0.08, -0.01, 0.0, 0.02, 0.1):
-        assert POLY.torque(d) == pytest.approx(300 * d - 2e3 * d ** 2 + 5e5 * d ** 3, rel=1e-14, abs=1e-14)
+        assert POLY.torque(d) == pytest.approx(300 * d - 2e3 * d**2 + 5e5 * d**3, rel=1e-14, abs=1e-14)
         assert POLY.tangent_stiffness(d) == pytest.approx((POLY.torque(d + h) - POLY.torque(d - h)) / (2 * h), rel=1e-7)
-        assert POLY.torque(d) == pytest.approx((POLY.potential_energy(d + h) - POLY.potential_energy(d - h)) / (2 * h),
-                                               rel=1e-7, abs=1e-9)
+        assert POLY.torque(d) == pytest.approx(
+            (POLY.potential_energy(d + h) - POLY.potential_energy(d - h)) / (2 * h), rel=1e-7, abs=1e-9
+        )
 
 
 def test_kernel_equals_reference_at_random_states():
@@ -56,12 +60,16 @@ def test_undamped_chain_conserves_energy():
     res = simulate(model, duration=0.5, n_output=501, rtol=1e-10)
     y = res.states
     d = y[:, 0] / 1.5 - y[:, 1]
-    E = 0.5 * 0.02 * y[:, 2] ** 2 + 0.5 * 0.01 * y[:, 3] ** 2 + np.array([POLY.potential_energy(x) for x in d]) \
+    E = (
+        0.5 * 0.02 * y[:, 2] ** 2
+        + 0.5 * 0.01 * y[:, 3] ** 2
+        + np.array([POLY.potential_energy(x) for x in d])
         + 0.5 * 200.0 * y[:, 1] ** 2
+    )
     assert E[0] > 0.01 * np.max(0.5 * 0.02 * y[:, 2] ** 2)
     assert np.max(np.abs(E - E[0])) < 1e-6 * E[0]
     # the cubic term matters at this amplitude: |k3·δ³| reaches a good part of |k1·δ|
-    assert np.max(np.abs(5e5 * d ** 3)) > 0.3 * np.max(np.abs(300 * d))
+    assert np.max(np.abs(5e5 * d**3)) > 0.3 * np.max(np.abs(300 * d))
 
 
 def test_bad_coefficients_are_named():

@@ -46,8 +46,9 @@ def test_trajectories_agree_with_solve_ivp(name):
     t = np.linspace(0, duration, 401)
     rtol = RTOL.get(name, 1e-8)
     res = simulate(model, duration=duration, n_output=401, rtol=rtol)
-    _, y_ref, info = simulate_reference(model, duration=duration, t_eval=t, rtol=rtol,
-                                        method=REF_METHOD.get(name, "RK45"))
+    _, y_ref, info = simulate_reference(
+        model, duration=duration, t_eval=t, rtol=rtol, method=REF_METHOD.get(name, "RK45")
+    )
     assert y_ref.shape == res.states.shape
     span = np.ptp(res.states, axis=0)
     keep = span > 1e-9
