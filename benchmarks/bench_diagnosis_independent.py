@@ -1,7 +1,7 @@
 """Issue 14 item 6: the discrepancy workflow on torsion-rig data from an independent generator.
 
     python benchmarks/bench_diagnosis_independent.py [--workers 2] [--cases a,b] [--noise 0.25]
-        [--json benchmarks/results/diagnosis_independent.json]
+        [--json benchmarks/results/diagnosis_independent.json] [--floor-only]
 
 Datasets: tests/diagnosis/independent_rig.py (shares no code with dmflab: its own Jenkins / Dahl /
 LuGre friction with presliding compliance, fractional steady state, an out-of-vocabulary
@@ -15,7 +15,10 @@ sharing the cores).
 "Named right" (independent_rig.named_right): set(effects_added) == set(hidden); "none" for the null
 cases; for the out-of-vocabulary case a verdict that is not "explained". Summary: named right k/n,
 worst gap_after/gap_before over datasets with something hidden (target ≤ 0.5), median and max wall
-time per dataset (target ≤ 30 s on one core).
+time per dataset (target ≤ 30 s on one core). Each row also has misfit_above_noise_before/after =
+sqrt(max(0, gap² − gap_noise²)), the misfit the noise floor does not account for. --floor-only diagnoses
+nothing and prints each dataset's realised noise floor: the gap a perfect model (the generator's own
+noise-free torque) shows on it, against gap_noise, its expectation.
 """
 
 from __future__ import annotations
@@ -46,6 +49,40 @@ def _status(verdict):
     if isinstance(verdict, dict):
         return verdict.get("status")
     return verdict
+
+
+def _above(gap: float, noise: float) -> float:
+    """sqrt(max(0, gap² − noise²)): the part of a gap the noise floor does not account for."""
+    return max(0.0, gap * gap - noise * noise) ** 0.5
+
+
+def realised_floor(name: str, noise: float) -> dict:
+    """The gap a perfect model shows on this very dataset: the generator's file without the torque
+    noise (same rows, angles, offsets, drift, spikes; independent_rig.rig_csv noise_free) read like the
+    measurement, against the measurement's bins, each test's offset projected out as in the workflow.
+    gap_noise is its expectation from the estimated σ; the two differ by the noise's own scatter.
+    Tests whose bins hold different samples (a spike found in one file only) are left out."""
+    import numpy as np
+
+    from dmflab.diagnosis.measurements import read_rig_tests
+    from dmflab.diagnosis.rig import RigProblem, noise_gap
+
+    text, truth = rig.rig_case(name, noise_Nm=noise, noise_free=True)
+    meas = RigProblem(read_rig_tests(text))
+    quiet = read_rig_tests(truth["noise_free_csv"])
+    same = np.array([np.array_equal(q.counts, c) for q, c in zip(quiet.tests, meas.counts)])
+    c = meas.counts[same]
+    d = np.array([q.torque_bins for q in quiet.tests])[same] - meas.T[same]
+    d = d - (np.sum(c * d, axis=1) / np.sum(c, axis=1))[:, None]
+    g = np.sqrt(np.sum(c * d * d, axis=1) / np.sum(c, axis=1)) / meas.half[same]
+    gn = noise_gap(meas)[1][same]
+    return dict(
+        case=name,
+        noise_Nm=noise,
+        tests_compared=int(same.sum()),
+        gap_noise_realised=float(np.sqrt(np.mean(g * g))),
+        gap_noise_expected=float(np.sqrt(np.mean(gn * gn))),
+    )
 
 
 def run_one(name: str, noise: float) -> dict:
@@ -95,6 +132,10 @@ def run_one(name: str, noise: float) -> dict:
         gap_after=ga,
         gap_noise=float(d["gap_noise"]),
         ratio=ga / gb if gb > 0 else float("nan"),
+        # the misfit above the noise floor, sqrt(gap² − gap_noise²) (0 at or below it), next to the raw
+        # ratio: a model that reaches the noise floor cannot bring the raw ratio below gap_noise/gap_before
+        misfit_above_noise_before=_above(gb, float(d["gap_noise"])),
+        misfit_above_noise_after=_above(ga, float(d["gap_noise"])),
         wall_s=wall,
         cpu_s=cpu,
         rows=text.count("\n") - 1,
@@ -113,7 +154,8 @@ def line(r: dict) -> str:
     return (
         f"{r['case']:42s} σ {r['noise_Nm']:.2f}  hidden {hidden:40s} named {named:40s} "
         f"{'ok ' if r['right'] else 'BAD'} verdict {str(r['verdict']):16s} gap {r['gap_before']:6.2%} -> "
-        f"{r['gap_after']:6.2%}  ratio {r['ratio']:.2f}  {r['wall_s']:6.1f} s wall {r['cpu_s']:6.1f} s CPU"
+        f"{r['gap_after']:6.2%} (noise {r['gap_noise']:6.3%}, above it {r['misfit_above_noise_after']:6.3%})  "
+        f"ratio {r['ratio']:.2f}  {r['wall_s']:6.1f} s wall {r['cpu_s']:6.1f} s CPU"
     )
 
 
@@ -146,6 +188,11 @@ def main():
     ap.add_argument("--cases", default=None, help="comma-separated case names (default: all of CASES)")
     ap.add_argument("--noise", default=None, help="comma-separated torque noise levels [N·m] (default 0.25,0.5)")
     ap.add_argument("--json", default=None)
+    ap.add_argument(
+        "--floor-only",
+        action="store_true",
+        help="no diagnosis: print each dataset's realised noise floor (the gap of a perfect model) and gap_noise",
+    )
     args = ap.parse_args()
     names = args.cases.split(",") if args.cases else list(rig.CASES)
     unknown = [n for n in names if n not in rig.CASES]
@@ -153,6 +200,15 @@ def main():
         ap.error(f"unknown case(s) {unknown}; known: {', '.join(rig.CASES)}")
     noises = [float(x) for x in args.noise.split(",")] if args.noise else list(rig.NOISE_LEVELS)
     jobs = [(n, s) for n in names for s in noises]
+    if args.floor_only:
+        for n, s in jobs:
+            f = realised_floor(n, s)
+            print(
+                f"{n:42s} σ {s:.2f}  realised noise floor {f['gap_noise_realised']:7.4%}  gap_noise "
+                f"{f['gap_noise_expected']:7.4%}  ({f['tests_compared']} tests)",
+                flush=True,
+            )
+        return
     t_all = time.perf_counter()
     rows = []
     order = {j: i for i, j in enumerate(jobs)}

@@ -112,14 +112,22 @@ import numpy as np
 #: (pretwist °, amplitude °, frequency Hz, recorded cycles)
 CONDITIONS = ((0.0, 10.0, 1.0, 4), (0.0, 4.0, 1.0, 4), (0.0, 10.0, 5.0, 12), (12.0, 8.0, 2.0, 6))
 SPEEDS_RPM = (0.0, 1000.0, 2000.0, 3000.0)
-SAMPLES = 640                 # per test before dropping (≥ 400; the reader needs ≥ 256)
-SUBSTEPS = 40                 # internal friction steps per output sample (≥ 20)
+SAMPLES = 640  # per test before dropping (≥ 400; the reader needs ≥ 256)
+SUBSTEPS = 40  # internal friction steps per output sample (≥ 20)
 WARMUP_CYCLES = 4.0
-NOISE_LEVELS = (0.25, 0.5)    # torque noise σ [N·m]
-ANGLE_NOISE = {0.25: 0.01, 0.5: 0.02}   # angle noise σ [°] paired with the torque noise
+NOISE_LEVELS = (0.25, 0.5)  # torque noise σ [N·m]
+ANGLE_NOISE = {0.25: 0.01, 0.5: 0.02}  # angle noise σ [°] paired with the torque noise
 HEADER = "test_id,speed_rpm,pretwist_deg,amplitude_deg,frequency_Hz,time_s,angle_deg,torque_Nm"
-VOCABULARY = ("viscous_damping", "coulomb_friction", "centrifugal_friction", "angle_dependent_friction",
-              "clearance", "stiffening_stage", "stiction", "fractional_damping")
+VOCABULARY = (
+    "viscous_damping",
+    "coulomb_friction",
+    "centrifugal_friction",
+    "angle_dependent_friction",
+    "clearance",
+    "stiffening_stage",
+    "stiction",
+    "fractional_damping",
+)
 
 
 def test_plan():
@@ -127,21 +135,29 @@ def test_plan():
     return [(n, th, a, f, cyc) for n in SPEEDS_RPM for (th, a, f, cyc) in CONDITIONS]
 
 
-test_plan.__test__ = False    # not a pytest test despite its name
+test_plan.__test__ = False  # not a pytest test despite its name
 
 
 # ------------------------------------------------------------------------------------------- physics
 def friction_capacity(values: dict, theta, speed_rpm):
     """T_cap = T_c + T_1000·(n/1000)² + p1·|θ| [N·m] for twist θ [°] and speed n [rpm] (arrays broadcast)."""
-    cap = (values.get("coulomb_friction.torque_Nm", 0.0)
-           + values.get("centrifugal_friction.torque_at_1000rpm_Nm", 0.0) * (np.asarray(speed_rpm) / 1000.0) ** 2
-           + values.get("angle_dependent_friction.p1_Nm_per_deg", 0.0) * np.abs(theta))
+    cap = (
+        values.get("coulomb_friction.torque_Nm", 0.0)
+        + values.get("centrifugal_friction.torque_at_1000rpm_Nm", 0.0) * (np.asarray(speed_rpm) / 1000.0) ** 2
+        + values.get("angle_dependent_friction.p1_Nm_per_deg", 0.0) * np.abs(theta)
+    )
     return cap
 
 
 def has_friction(values: dict) -> bool:
-    return any(values.get(k, 0.0) > 0 for k in ("coulomb_friction.torque_Nm", "centrifugal_friction.torque_at_1000rpm_Nm",
-                                               "angle_dependent_friction.p1_Nm_per_deg"))
+    return any(
+        values.get(k, 0.0) > 0
+        for k in (
+            "coulomb_friction.torque_Nm",
+            "centrifugal_friction.torque_at_1000rpm_Nm",
+            "angle_dependent_friction.p1_Nm_per_deg",
+        )
+    )
 
 
 def stick_stiffness(values: dict) -> float:
@@ -182,7 +198,7 @@ def step_friction(theta, dt, *, law: str, capacity, k_s, breakaway_Nm=0.0, strib
         s_all = np.sign(d)
         if law == "lugre":
             v = d / dt
-            g_all = cap_mid + dT * np.exp(-(v / vs) ** 2)
+            g_all = cap_mid + dT * np.exp(-((v / vs) ** 2))
         else:
             g_all = cap_mid
         decay = np.exp(-k_s * np.abs(d) / g_all)
@@ -197,8 +213,9 @@ def step_friction(theta, dt, *, law: str, capacity, k_s, breakaway_Nm=0.0, strib
 
 def spring_torque(values: dict, theta, frequency_Hz):
     """Spring (with clearance, frequency-dependent rate) plus stage torque [N·m] at twist θ [°]."""
-    k = values["spring.stiffness_Nm_per_deg"] * (1.0 + values.get("frequency_dependent_rate.a_per_ln_Hz", 0.0)
-                                                 * np.log(np.asarray(frequency_Hz, dtype=float)))
+    k = values["spring.stiffness_Nm_per_deg"] * (
+        1.0 + values.get("frequency_dependent_rate.a_per_ln_Hz", 0.0) * np.log(np.asarray(frequency_Hz, dtype=float))
+    )
     g = values.get("clearance.clearance_deg", 0.0)
     s = np.sign(theta) * np.maximum(0.0, np.abs(theta) - g) if g > 0 else theta
     T = k * s
@@ -215,8 +232,17 @@ def fractional_coefficient(values: dict) -> float:
     return values["fractional_damping.coefficient_1Hz_Nm_per_deg"] / (2 * math.pi) ** beta
 
 
-def held_side_torques(values: dict, *, law: str, conditions, phases, n_samples: int, substeps: int = SUBSTEPS,
-                      warmup_cycles: float = WARMUP_CYCLES, parts: bool = False):
+def held_side_torques(
+    values: dict,
+    *,
+    law: str,
+    conditions,
+    phases,
+    n_samples: int,
+    substeps: int = SUBSTEPS,
+    warmup_cycles: float = WARMUP_CYCLES,
+    parts: bool = False,
+):
     """Held-side torque of m tests stepped side by side.
 
     conditions: [(speed rpm, pretwist °, amplitude °, frequency Hz, recorded cycles)] (m rows);
@@ -229,7 +255,7 @@ def held_side_torques(values: dict, *, law: str, conditions, phases, n_samples: 
     n_rpm, pre, amp, f, cyc = cond.T
     phases = np.asarray(phases, dtype=float)
     dt = cyc / (f * n_samples)
-    warm = int(math.ceil(np.max(warmup_cycles / (f * dt))))        # samples of warm-up (common to all tests)
+    warm = int(math.ceil(np.max(warmup_cycles / (f * dt))))  # samples of warm-up (common to all tests)
     w = 2 * math.pi * f
     t = np.arange(n_samples)[None, :] * dt[:, None]
     ph = w[:, None] * t + phases[:, None]
@@ -239,21 +265,29 @@ def held_side_torques(values: dict, *, law: str, conditions, phases, n_samples: 
     el["viscous"] = values.get("viscous_damping.damping_Nms_per_deg", 0.0) * rate
     if "fractional_damping.order" in values:
         beta = values["fractional_damping.order"]
-        el["fractional"] = fractional_coefficient(values) * w[:, None] ** beta * amp[:, None] * np.sin(ph + beta * math.pi / 2)
+        el["fractional"] = (
+            fractional_coefficient(values) * w[:, None] ** beta * amp[:, None] * np.sin(ph + beta * math.pi / 2)
+        )
     else:
         el["fractional"] = np.zeros_like(theta)
     if has_friction(values):
-        j = np.arange(-warm * substeps, n_samples * substeps) / substeps        # fine grid in sample units
-        tf = j[:, None] * dt[None, :]                                            # (steps+1, m)
+        j = np.arange(-warm * substeps, n_samples * substeps) / substeps  # fine grid in sample units
+        tf = j[:, None] * dt[None, :]  # (steps+1, m)
         th_f = pre[None, :] + amp[None, :] * np.sin(w[None, :] * tf + phases[None, :])
         cap = friction_capacity(values, th_f, n_rpm[None, :])
         if law == "lugre":
-            Tf = step_friction(th_f, dt / substeps, law="lugre", capacity=cap, k_s=stick_stiffness(values),
-                               breakaway_Nm=values["stiction.breakaway_excess_Nm"],
-                               stribeck_deg_s=values["stiction.stribeck_speed_deg_s"])
+            Tf = step_friction(
+                th_f,
+                dt / substeps,
+                law="lugre",
+                capacity=cap,
+                k_s=stick_stiffness(values),
+                breakaway_Nm=values["stiction.breakaway_excess_Nm"],
+                stribeck_deg_s=values["stiction.stribeck_speed_deg_s"],
+            )
         else:
             Tf = step_friction(th_f, dt / substeps, law=law, capacity=cap, k_s=stick_stiffness(values))
-        el["friction"] = Tf[warm * substeps::substeps].T
+        el["friction"] = Tf[warm * substeps :: substeps].T
     else:
         el["friction"] = np.zeros_like(theta)
     T = el["spring"] + el["viscous"] + el["fractional"] + el["friction"]
@@ -265,10 +299,11 @@ def held_side_torques(values: dict, *, law: str, conditions, phases, n_samples: 
 class Case:
     """One catalogue entry: hidden effects, the baseline the workflow is given, the friction law, the
     sensor nuisances switched on, and the seed of its parameter draw."""
+
     name: str
     hidden: tuple
     baseline: tuple
-    law: str                                   # jenkins | dahl | lugre (stiction)
+    law: str  # jenkins | dahl | lugre (stiction)
     seed: int
     nuisance: dict = field(default_factory=dict)
     out_of_vocabulary: bool = False
@@ -282,19 +317,22 @@ def draw_values(effects, rng: np.random.Generator, *, out_of_vocabulary: bool = 
     """Parameters of a spring plus `effects` (vocabulary names) drawn within the module's ranges."""
     k = _u(rng, 8.0, 15.0)
     tc = _u(rng, 5.0, 15.0)
-    full = {"spring.stiffness_Nm_per_deg": k, "coulomb_friction.torque_Nm": tc,
-            "friction.presliding_deg": _u(rng, 0.05, 0.3),
-            # c·ω·A at the fastest test (10° at 5 Hz) = 3–8 N·m
-            "viscous_damping.damping_Nms_per_deg": _u(rng, 3.0, 8.0) / (2 * math.pi * 5.0 * 10.0),
-            "centrifugal_friction.torque_at_1000rpm_Nm": _u(rng, 1.0, 3.0),
-            "angle_dependent_friction.p1_Nm_per_deg": _u(rng, 0.3, 1.0),
-            "clearance.clearance_deg": _u(rng, 0.5, 2.0),
-            "stiffening_stage.stiffness_Nm_per_deg": _u(rng, 0.5, 1.5) * k,
-            "stiffening_stage.knee_deg": _u(rng, 6.0, 10.0),
-            "stiction.breakaway_excess_Nm": _u(rng, 0.3, 0.8) * tc,
-            "stiction.stribeck_speed_deg_s": _u(rng, 2.0, 10.0)}
+    full = {
+        "spring.stiffness_Nm_per_deg": k,
+        "coulomb_friction.torque_Nm": tc,
+        "friction.presliding_deg": _u(rng, 0.05, 0.3),
+        # c·ω·A at the fastest test (10° at 5 Hz) = 3–8 N·m
+        "viscous_damping.damping_Nms_per_deg": _u(rng, 3.0, 8.0) / (2 * math.pi * 5.0 * 10.0),
+        "centrifugal_friction.torque_at_1000rpm_Nm": _u(rng, 1.0, 3.0),
+        "angle_dependent_friction.p1_Nm_per_deg": _u(rng, 0.3, 1.0),
+        "clearance.clearance_deg": _u(rng, 0.5, 2.0),
+        "stiffening_stage.stiffness_Nm_per_deg": _u(rng, 0.5, 1.5) * k,
+        "stiffening_stage.knee_deg": _u(rng, 6.0, 10.0),
+        "stiction.breakaway_excess_Nm": _u(rng, 0.3, 0.8) * tc,
+        "stiction.stribeck_speed_deg_s": _u(rng, 2.0, 10.0),
+    }
     beta = _u(rng, 0.3, 0.7)
-    loss = _u(rng, 3.0, 8.0)                    # quadrature torque at 1 Hz, 10° [N·m]
+    loss = _u(rng, 3.0, 8.0)  # quadrature torque at 1 Hz, 10° [N·m]
     b = loss / ((2 * math.pi) ** beta * 10.0 * math.sin(beta * math.pi / 2))
     full["fractional_damping.order"] = beta
     full["fractional_damping.coefficient_1Hz_Nm_per_deg"] = b * (2 * math.pi) ** beta
@@ -315,34 +353,58 @@ def draw_values(effects, rng: np.random.Generator, *, out_of_vocabulary: bool = 
 
 def _case(name, hidden, baseline, law, seed, **nuisance):
     oov = nuisance.pop("out_of_vocabulary", False)
-    return Case(name=name, hidden=tuple(hidden), baseline=tuple(baseline), law=law, seed=seed, nuisance=nuisance,
-                out_of_vocabulary=oov)
+    return Case(
+        name=name,
+        hidden=tuple(hidden),
+        baseline=tuple(baseline),
+        law=law,
+        seed=seed,
+        nuisance=nuisance,
+        out_of_vocabulary=oov,
+    )
 
 
 _CF = ("coulomb_friction",)
 #: The catalogue: every vocabulary effect alone, four pairs, three null cases, one out-of-vocabulary case.
 #: Jenkins and Dahl alternate (stiction is the LuGre law); angle offset, outliers and dropped samples
 #: are switched on in some cases.
-CASES = {c.name: c for c in [
-    _case("coulomb_friction", ["coulomb_friction"], ["viscous_damping"], "jenkins", 101, outliers=3),
-    _case("viscous_damping", ["viscous_damping"], _CF, "dahl", 102, dropped=5),
-    _case("centrifugal_friction", ["centrifugal_friction"], _CF, "jenkins", 103, angle_offset_deg=True),
-    _case("angle_dependent_friction", ["angle_dependent_friction"], _CF, "dahl", 104, outliers=3, dropped=5),
-    _case("clearance", ["clearance"], _CF, "jenkins", 105),
-    _case("stiffening_stage", ["stiffening_stage"], _CF, "dahl", 106, angle_offset_deg=True, outliers=3),
-    _case("stiction", ["stiction"], _CF, "lugre", 107, dropped=5),
-    _case("fractional_damping", ["fractional_damping"], _CF, "jenkins", 108, outliers=3),
-    _case("clearance+centrifugal_friction", ["clearance", "centrifugal_friction"], _CF, "dahl", 201, dropped=5),
-    _case("stiffening_stage+angle_dependent_friction", ["stiffening_stage", "angle_dependent_friction"], _CF,
-          "jenkins", 202, outliers=3),
-    _case("viscous_damping+centrifugal_friction", ["viscous_damping", "centrifugal_friction"], _CF, "dahl", 203,
-          angle_offset_deg=True),
-    _case("clearance+stiffening_stage", ["clearance", "stiffening_stage"], _CF, "jenkins", 204, dropped=5, outliers=3),
-    _case("null-viscous+coulomb", [], ["viscous_damping", "coulomb_friction"], "dahl", 301, outliers=3),
-    _case("null-coulomb", [], _CF, "jenkins", 302, dropped=5),
-    _case("null-coulomb-offset-drift", [], _CF, "dahl", 303, torque_offset_Nm=1.0, torque_drift_Nm_per_s=0.05),
-    _case("out-of-vocabulary-rate", [], _CF, "jenkins", 401, out_of_vocabulary=True, outliers=3),
-]}
+CASES = {
+    c.name: c
+    for c in [
+        _case("coulomb_friction", ["coulomb_friction"], ["viscous_damping"], "jenkins", 101, outliers=3),
+        _case("viscous_damping", ["viscous_damping"], _CF, "dahl", 102, dropped=5),
+        _case("centrifugal_friction", ["centrifugal_friction"], _CF, "jenkins", 103, angle_offset_deg=True),
+        _case("angle_dependent_friction", ["angle_dependent_friction"], _CF, "dahl", 104, outliers=3, dropped=5),
+        _case("clearance", ["clearance"], _CF, "jenkins", 105),
+        _case("stiffening_stage", ["stiffening_stage"], _CF, "dahl", 106, angle_offset_deg=True, outliers=3),
+        _case("stiction", ["stiction"], _CF, "lugre", 107, dropped=5),
+        _case("fractional_damping", ["fractional_damping"], _CF, "jenkins", 108, outliers=3),
+        _case("clearance+centrifugal_friction", ["clearance", "centrifugal_friction"], _CF, "dahl", 201, dropped=5),
+        _case(
+            "stiffening_stage+angle_dependent_friction",
+            ["stiffening_stage", "angle_dependent_friction"],
+            _CF,
+            "jenkins",
+            202,
+            outliers=3,
+        ),
+        _case(
+            "viscous_damping+centrifugal_friction",
+            ["viscous_damping", "centrifugal_friction"],
+            _CF,
+            "dahl",
+            203,
+            angle_offset_deg=True,
+        ),
+        _case(
+            "clearance+stiffening_stage", ["clearance", "stiffening_stage"], _CF, "jenkins", 204, dropped=5, outliers=3
+        ),
+        _case("null-viscous+coulomb", [], ["viscous_damping", "coulomb_friction"], "dahl", 301, outliers=3),
+        _case("null-coulomb", [], _CF, "jenkins", 302, dropped=5),
+        _case("null-coulomb-offset-drift", [], _CF, "dahl", 303, torque_offset_Nm=1.0, torque_drift_Nm_per_s=0.05),
+        _case("out-of-vocabulary-rate", [], _CF, "jenkins", 401, out_of_vocabulary=True, outliers=3),
+    ]
+}
 
 
 def case_nuisance(case: Case, rng: np.random.Generator, noise_Nm: float) -> dict:
@@ -351,63 +413,110 @@ def case_nuisance(case: Case, rng: np.random.Generator, noise_Nm: float) -> dict
     ang = 0.0
     if n.get("angle_offset_deg"):
         ang = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 0.15))
-    return dict(torque_offset_Nm=float(n.get("torque_offset_Nm", 0.0)),
-                torque_drift_Nm_per_s=float(n.get("torque_drift_Nm_per_s", 0.0)),
-                drift_clock=n.get("drift_clock", "test"), angle_offset_deg=ang,
-                torque_noise_Nm=float(noise_Nm), angle_noise_deg=ANGLE_NOISE.get(noise_Nm, 0.02),
-                outliers_per_test=int(n.get("outliers", 0)), dropped_per_test=int(n.get("dropped", 0)))
+    return dict(
+        torque_offset_Nm=float(n.get("torque_offset_Nm", 0.0)),
+        torque_drift_Nm_per_s=float(n.get("torque_drift_Nm_per_s", 0.0)),
+        drift_clock=n.get("drift_clock", "test"),
+        angle_offset_deg=ang,
+        torque_noise_Nm=float(noise_Nm),
+        angle_noise_deg=ANGLE_NOISE.get(noise_Nm, 0.02),
+        outliers_per_test=int(n.get("outliers", 0)),
+        dropped_per_test=int(n.get("dropped", 0)),
+    )
 
 
-def rig_csv(values: dict, *, law: str, nuisance: dict, rng: np.random.Generator, plan=None, samples: int = SAMPLES,
-            substeps: int = SUBSTEPS) -> str:
-    """CSV text (format (i)) of the tests in `plan` (default test_plan()) with the given sensors."""
+def rig_csv(
+    values: dict,
+    *,
+    law: str,
+    nuisance: dict,
+    rng: np.random.Generator,
+    plan=None,
+    samples: int = SAMPLES,
+    substeps: int = SUBSTEPS,
+    noise_free: bool = False,
+):
+    """CSV text (format (i)) of the tests in `plan` (default test_plan()) with the given sensors.
+
+    With noise_free=True also the same file without the torque noise (same rows, times, measured
+    angles, offsets, drift and spikes; the random draws are the same, so the first text is unchanged):
+    what a perfect model of the torque would read, for the realised noise floor of a benchmark."""
     plan = test_plan() if plan is None else plan
     phases = rng.uniform(0.0, 2 * math.pi, len(plan))
-    t, theta, T = held_side_torques(values, law=law, conditions=plan, phases=phases, n_samples=samples,
-                                    substeps=substeps)
+    t, theta, T = held_side_torques(
+        values, law=law, conditions=plan, phases=phases, n_samples=samples, substeps=substeps
+    )
     sig = nuisance.get("torque_noise_Nm", 0.0)
     out = io.StringIO()
     out.write(HEADER + "\n")
+    quiet = io.StringIO()
+    quiet.write(HEADER + "\n")
     clock = 0.0
     for i, (n_rpm, pre, amp, f, _) in enumerate(plan):
         ti = t[i]
         tq = T[i] + nuisance.get("torque_offset_Nm", 0.0)
         drift_t = ti + clock if nuisance.get("drift_clock", "test") == "global" else ti
         tq = tq + nuisance.get("torque_drift_Nm_per_s", 0.0) * drift_t
-        tq = tq + sig * rng.standard_normal(ti.size)
-        ang = theta[i] + nuisance.get("angle_offset_deg", 0.0) + nuisance.get("angle_noise_deg", 0.0) * rng.standard_normal(ti.size)
+        noise = sig * rng.standard_normal(ti.size)
+        tq = tq + noise
+        ang = (
+            theta[i]
+            + nuisance.get("angle_offset_deg", 0.0)
+            + nuisance.get("angle_noise_deg", 0.0) * rng.standard_normal(ti.size)
+        )
         keep = np.ones(ti.size, dtype=bool)
         n_drop = nuisance.get("dropped_per_test", 0)
         if n_drop:
             keep[rng.choice(np.arange(1, ti.size - 1), n_drop, replace=False)] = False
         n_out = nuisance.get("outliers_per_test", 0)
-        if n_out and sig > 0:                        # on rows that are kept: n_out spikes per test in the file
+        if n_out and sig > 0:  # on rows that are kept: n_out spikes per test in the file
             j = rng.choice(np.flatnonzero(keep), n_out, replace=False)
             tq[j] += rng.choice([-1.0, 1.0], n_out) * rng.uniform(10.0, 20.0, n_out) * sig
         time_col = ti + clock if nuisance.get("drift_clock", "test") == "global" else ti
         tid = f"t{i + 1:02d}"
         for tt, a, q in zip(time_col[keep], ang[keep], tq[keep]):
             out.write(f"{tid},{n_rpm:g},{pre:g},{amp:g},{f:g},{tt:.6f},{a:.5f},{q:.4f}\n")
+        if noise_free:
+            for tt, a, q in zip(time_col[keep], ang[keep], (tq - noise)[keep]):
+                quiet.write(f"{tid},{n_rpm:g},{pre:g},{amp:g},{f:g},{tt:.6f},{a:.5f},{q:.4f}\n")
         clock += ti[-1] + (ti[1] - ti[0]) + 5.0
-    return out.getvalue()
+    return (out.getvalue(), quiet.getvalue()) if noise_free else out.getvalue()
 
 
-def rig_case(case, *, noise_Nm: float = 0.25, samples: int = SAMPLES, substeps: int = SUBSTEPS):
+def rig_case(
+    case, *, noise_Nm: float = 0.25, samples: int = SAMPLES, substeps: int = SUBSTEPS, noise_free: bool = False
+):
     """(csv_text, truth) of a catalogue case (name or Case) at torque noise σ = noise_Nm [N·m].
 
     The parameters depend on the case's seed only (the same at both noise levels); the noise, the
     start phases, the outliers and the dropped rows on (seed, noise). truth = {"case", "hidden",
-    "baseline", "values", "friction_law", "nuisance", "noise_Nm", "out_of_vocabulary"}.
+    "baseline", "values", "friction_law", "nuisance", "noise_Nm", "out_of_vocabulary"}; with
+    noise_free=True truth["noise_free_csv"] is the same file without the torque noise (rig_csv).
     """
     case = CASES[case] if isinstance(case, str) else case
-    values = draw_values(set(case.hidden) | set(case.baseline), np.random.default_rng(case.seed),
-                         out_of_vocabulary=case.out_of_vocabulary)
+    values = draw_values(
+        set(case.hidden) | set(case.baseline),
+        np.random.default_rng(case.seed),
+        out_of_vocabulary=case.out_of_vocabulary,
+    )
     rng = np.random.default_rng([case.seed, int(round(noise_Nm * 1000))])
     nuisance = case_nuisance(case, rng, noise_Nm)
-    text = rig_csv(values, law=case.law, nuisance=nuisance, rng=rng, samples=samples, substeps=substeps)
-    truth = dict(case=case.name, hidden=list(case.hidden), baseline=list(case.baseline), values=values,
-                 friction_law=case.law, nuisance=nuisance, noise_Nm=float(noise_Nm),
-                 out_of_vocabulary=case.out_of_vocabulary)
+    text = rig_csv(
+        values, law=case.law, nuisance=nuisance, rng=rng, samples=samples, substeps=substeps, noise_free=noise_free
+    )
+    text, quiet = text if noise_free else (text, None)
+    truth = dict(
+        case=case.name,
+        hidden=list(case.hidden),
+        baseline=list(case.baseline),
+        values=values,
+        friction_law=case.law,
+        nuisance=nuisance,
+        noise_Nm=float(noise_Nm),
+        out_of_vocabulary=case.out_of_vocabulary,
+    )
+    if noise_free:
+        truth["noise_free_csv"] = quiet
     return text, truth
 
 
