@@ -249,3 +249,40 @@ def test_lugre_describing_function_with_stribeck_against_the_kernel(p):
             assert abs(q.loss_stiffness + w * q.damping - k2) < 1e-3 * scale, (f, A, "quadrature")
             worst_closed = max(worst_closed, abs(c.stiffness - k1) / scale)
     assert worst_closed > 0.05
+
+
+def test_lugre_mode_at_a_given_amplitude_uses_the_law_at_its_own_frequency():
+    """One inertia on a spring with a LuGre contact (large σ1, F_s = 1.5·F_c) at a given amplitude: the
+    mode's frequency ω solves J·ω² = k + k1(ω) with k1 the in-phase first harmonic of the kernel's own
+    simulated loop at that frequency (an independent check of the fixed point), to 0.2 % (the 512-step
+    quadrature inside the fixed point); the rate-independent closed form misses it by > 1 %."""
+    from test_modes_friction import _kernel_first_harmonic
+
+    from dmflab.models.elements import LuGreFriction
+
+    J, k, A = 0.05, 2.0e4, 0.003
+    e = LuGreFriction(
+        name="l",
+        a="a",
+        b="ground",
+        sigma0=2e5,
+        sigma1=2000.0,
+        sigma2=5.0,
+        mu_c=0.1,
+        mu_s=0.15,
+        v_s=0.01,
+        radius=0.1,
+        normal=NormalForce.constant(800.0),
+    )
+    m = Model(
+        name="lugre-sdof",
+        inertias=(Inertia(name="a", inertia=J),),
+        elements=(Spring(name="k", a="a", b="ground", stiffness=k), e),
+    )
+    lin = linearize(m, friction="equivalent", amplitude=A)
+    assert len(lin.rate_terms) == 1
+    f = modes(lin).modal_frequencies[0]
+    k1, _, _ = _kernel_first_harmonic(e, A, f=f, periods=30)
+    assert J * (2 * math.pi * f) ** 2 == pytest.approx(k + k1, rel=2e-3)
+    closed = k + (lin.rate_terms[0][4].stiffness)
+    assert abs(J * (2 * math.pi * f) ** 2 / closed - 1) > 0.01

@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.optimize import least_squares, root
 
 from ..errors import ModelError, ParameterError
@@ -313,6 +314,44 @@ def _lugre_describing(k0: float, c1: float, capacity: float, amplitude: float) -
 #: steps per period of the LuGre quadrature (`_lugre_first_harmonic`): the exponential midpoint rule is
 #: second order; 2048 steps put it within 1e-4 of the kernel's first harmonic on the test elements
 LUGRE_STEPS = 2048
+#: inside the modes' fixed point (tens of evaluations per mode): 512 steps, 16× the error of 2048
+#: (second order), still ~1e-3 of the element's stiffness
+LUGRE_STEPS_FIXED_POINT = 512
+
+
+@njit(cache=True)
+def _lugre_harmonics(r, s0, s1, s2, fc, fs, vs, gmin, amplitude, w, n):  # pragma: no cover - compiled
+    """(k1, k2) of `_lugre_first_harmonic`, compiled: it runs inside the modes' fixed point, once per
+    LuGre element and iteration."""
+    h = 2 * math.pi / n
+    decay = np.empty(n)
+    gain = np.empty(n)
+    log_p = 0.0
+    for k in range(n):
+        v = r * amplitude * w * math.cos((k + 0.5) * h)
+        g = max(fc + (fs - fc) * math.exp(-((v / vs) ** 2)), gmin)
+        q = s0 * abs(v) / (w * g)  # dz/dθ = p − q·z on the step, p = v/ω
+        d = math.exp(-q * h)
+        decay[k] = d
+        gain[k] = v / w * (1 - d) / q if q * h > 1e-12 else v / w * h
+        log_p += -q * h
+    z = 0.0
+    for k in range(n):
+        z = decay[k] * z + gain[k]
+    p_map = math.exp(log_p)
+    z = z / (1.0 - p_map) if p_map < 1.0 else z  # the periodic start: z_N = P·z_0 + Q
+    k1 = 0.0
+    k2 = 0.0
+    for k in range(n):
+        th = k * h
+        v = r * amplitude * w * math.cos(th)
+        g = max(fc + (fs - fc) * math.exp(-((v / vs) ** 2)), gmin)
+        zdot = v - s0 * abs(v) * z / g
+        tq = r * (s0 * z + s1 * zdot + s2 * v)
+        k1 += tq * math.sin(th)
+        k2 += tq * math.cos(th)
+        z = decay[k] * z + gain[k]
+    return k1 * h / (math.pi * amplitude), k2 * h / (math.pi * amplitude)
 
 
 def _lugre_first_harmonic(
@@ -330,38 +369,22 @@ def _lugre_first_harmonic(
     bristle equation is linear in z: each step is solved exactly with v and g frozen at the step's
     midpoint (exponential midpoint rule, stable for any σ0), and the periodic z(0) follows from one
     period's map z_N = P·z_0 + Q as Q/(1 − P)."""
-    r, s0, s1, s2 = e.radius, e.sigma0, e.sigma1, e.sigma2
-    fc = capacity / r
+    fc = capacity / e.radius
     fs = fc * (e.mu_s / e.mu_c) if e.mu_c > 0 else fc
-    gmin = 1e-3 * fc + s0 * 1e-6
-    w = 2 * math.pi * frequency
-    h = 2 * math.pi / n
-    th_mid = (np.arange(n) + 0.5) * h
-    v_mid = r * amplitude * w * np.cos(th_mid)
-    g_mid = np.maximum(fc + (fs - fc) * np.exp(-((v_mid / e.v_s) ** 2)), gmin)
-    q = s0 * np.abs(v_mid) / (w * g_mid)  # dz/dθ = p − q·z on each step
-    p = v_mid / w
-    decay = np.exp(-q * h)
-    gain = np.where(q * h > 1e-12, p * (1 - decay) / np.where(q > 0, q, 1.0), p * h)
-    z = np.empty(n + 1)
-
-    def sweep(z0):
-        z[0] = z0
-        for k in range(n):
-            z[k + 1] = decay[k] * z[k] + gain[k]
-
-    sweep(0.0)
-    P = float(np.exp(np.sum(np.log(np.maximum(decay, 1e-300)))))
-    sweep(z[n] / (1.0 - P) if P < 1.0 else z[n])
-    th = np.arange(n) * h
-    v = r * amplitude * w * np.cos(th)
-    g = np.maximum(fc + (fs - fc) * np.exp(-((v / e.v_s) ** 2)), gmin)
-    zn = z[:n]
-    zdot = v - s0 * np.abs(v) * zn / g
-    tq = r * (s0 * zn + s1 * zdot + s2 * v)
-    k1 = float(np.sum(tq * np.sin(th)) * h / (math.pi * amplitude))
-    k2 = float(np.sum(tq * np.cos(th)) * h / (math.pi * amplitude))
-    return k1, k2
+    k1, k2 = _lugre_harmonics(
+        e.radius,
+        e.sigma0,
+        e.sigma1,
+        e.sigma2,
+        fc,
+        fs,
+        e.v_s,
+        1e-3 * fc + e.sigma0 * 1e-6,
+        float(amplitude),
+        2 * math.pi * float(frequency),
+        int(n),
+    )
+    return float(k1), float(k2)
 
 
 def _table_first_harmonic(e, d0: float, amplitude: float, n: int = 512) -> float:
@@ -494,7 +517,7 @@ def _equivalent_model(
         raise ParameterError("amplitude", "must be a finite twist amplitude > 0 [rad]", amplitude)
     sig = _signals_at(asm_full, y_full)
     cols = asm_full.signal_columns()
-    out, losses, used = [], [], {}
+    out, losses, used, rate = [], [], {}, []
     for e in model.elements:
         if e.name not in names or (isinstance(e, ContactSpring) and _is_constraint(asm_full, e.name)):
             out.append(e)
@@ -513,6 +536,9 @@ def _equivalent_model(
             cap = float(capacities[e.name])
         f = (frequencies or {}).get(e.name)
         eq = describing_function(e, amplitude=A, twist=d0, capacity=cap, frequency=f if f else None)
+        if isinstance(e, LuGreFriction) and not f and cap:
+            # rate-dependent (Stribeck, σ1): `modes` re-evaluates it at each mode's own frequency
+            rate.append((e.a, e.b, e.ratio, e, cap, A, eq))
         out.append(Spring(name=e.name, a=e.a, b=e.b, ratio=e.ratio, stiffness=max(eq.stiffness, 0.0), offset=d0))
         if eq.damping > 0:
             out.append(
@@ -520,7 +546,19 @@ def _equivalent_model(
             )
         if eq.loss_stiffness > 0:
             losses.append((e.a, e.b, e.ratio, eq.loss_stiffness))
-    return model.replace(elements=tuple(out)), losses, used
+    return model.replace(elements=tuple(out)), losses, used, rate
+
+
+def _twist_vector(a: str, b: str, r: float, free_nodes) -> np.ndarray:
+    """∂δ/∂θ of an element's twist δ = θ_a/r − θ_b over the free nodes' angles (prescribed and ground
+    nodes do not move)."""
+    g = np.zeros(len(free_nodes))
+    idx = {n: i for i, n in enumerate(free_nodes)}
+    if a in idx:
+        g[idx[a]] += 1.0 / r
+    if b in idx:
+        g[idx[b]] -= 1.0
+    return g
 
 
 def _loss_matrix(losses, free_nodes) -> np.ndarray:
@@ -558,6 +596,10 @@ class LinearModel:
     speed: float
     H: np.ndarray | None = None
     amplitudes: dict | None = None
+    # friction="equivalent", LuGre without a frequency of its own: (twist vector g over the free nodes,
+    # element, capacity [N·m], amplitude [rad], the closed form in A and H) — `_equivalent_eigen` adds
+    # the full law's first harmonic at each mode's frequency (Stribeck rise, σ1's in-phase part)
+    rate_terms: tuple = ()
 
     def as_dict(self):
         out = dict(
@@ -656,9 +698,9 @@ def linearize(
         raise ParameterError("amplitude", "a twist amplitude only applies to friction='equivalent'", amplitude)
     asm_full = assemble(model)
     y_model = operating_point(model) if y_op is None else np.asarray(y_op, float)
-    losses, used = [], None
+    losses, used, rate = [], None, []
     if friction == "equivalent":
-        lin_model, losses, used = _equivalent_model(
+        lin_model, losses, used, rate = _equivalent_model(
             mean_load_model(model),
             y_model,
             asm_full,
@@ -696,6 +738,9 @@ def linearize(
         speed=model.speed,
         H=H,
         amplitudes=used,
+        rate_terms=tuple(
+            (_twist_vector(a, b, r, asm.free_nodes), e, cap, amp, eq) for a, b, r, e, cap, amp, eq in rate
+        ),
     )
 
 
@@ -832,6 +877,12 @@ def _equivalent_eigen(lin: LinearModel, *, tol: float = 1e-9, max_iter: int = 60
         for _ in range(max_iter):
             A = lin.A.copy()
             A[nf : 2 * nf, nf : 2 * nf] -= MinvH / w
+            for g, e, cap, amp, eq in lin.rate_terms:
+                # the full LuGre law at this ω minus the closed form already in A and H
+                k1, k2 = _lugre_first_harmonic(e, cap, amp, w / (2 * math.pi), n=LUGRE_STEPS_FIXED_POINT)
+                G = np.linalg.solve(lin.M, np.outer(g, g))
+                A[nf : 2 * nf, :nf] -= (k1 - eq.stiffness) * G
+                A[nf : 2 * nf, nf : 2 * nf] -= (k2 - eq.loss_stiffness - w * eq.damping) / w * G
             lam, vec = _oscillatory(A)
             if lam.size == 0:
                 lam_k = None
@@ -863,7 +914,7 @@ def modes(lin: LinearModel, *, f_max: float | None = None) -> ModalResult:
     model (the definitions in `ModalResult`); f_max [Hz] drops modes whose modal (or undamped)
     frequency is above it."""
     nf = len(lin.free_nodes)
-    if lin.H is not None and np.any(lin.H):
+    if (lin.H is not None and np.any(lin.H)) or lin.rate_terms:
         lam, vec = _equivalent_eigen(lin)
     else:
         lam, vec = _oscillatory(lin.A)
