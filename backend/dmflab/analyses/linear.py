@@ -13,8 +13,12 @@ the non-linear springs is used. `linearize` states both:
   damper, 4·F/(π·A) as loss stiffness, i.e. c_eq = 4·F/(π·ω·A) at the mode's own frequency ω, plus for
   Jenkins and LuGre presliding an equivalent stiffness; backlash, compliant contacts, end stops, staged
   and tabulated springs their first-harmonic stiffness about the operating twist. `modes` then solves
-  each mode at its own frequency (fixed point ω = |λ|). Rigid (constraint) contacts and arc-spring end
-  segments keep their operating-point state.
+  each mode at its own frequency (fixed point ω = |λ|), LuGre with its full law at that ω (Stribeck rise
+  and σ1 included, `_lugre_first_harmonic`). Rigid (constraint) contacts and arc-spring end segments keep
+  their operating-point state. The amplitudes can come from the operating point's periodic steady state
+  instead (`steady_state_amplitudes`, `modes_at_steady_state`, campbell(amplitude_source="steady-state")):
+  each element at its own half peak-to-peak twist (or largest harmonic), mean twist, friction capacity
+  and frequency there; a Coulomb element that never leaves its Karnopp band is held stuck.
 * stiffness="tangent": dT/dδ of every spring at the operating twist; "secant": T(δ)/δ measured from
   zero twist (for a spring with its free length offset, from its free length).
 The operating point is the static equilibrium under the mean loads (excitations replaced by their
