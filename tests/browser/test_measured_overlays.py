@@ -176,6 +176,7 @@ def test_stiffness_view_reduces_measured_loops_per_frequency(dash, tmp_path):
     assert js_errors(page) == []
 
 
+@pytest.mark.slow
 def test_text_test_labels_and_a_thinned_dataset_say_what_they_are(dash, tmp_path):
     # a bench log with a text test column ("warm", "cold") and more rows than the overlay reads (the
     # pickers ask for 20 000): the tests are named by their text, and the view says the data is thinned
