@@ -18,21 +18,46 @@ from scipy.optimize import nnls
 
 from ..errors import ModelError
 from ..models.elements import (
-    GROUND, ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop,
-    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, PolynomialSpring, Spring, StagedSpring,
-    TabulatedSpring, ViscousDamper,
+    GROUND,
+    ArcSpringEnd,
+    Backlash,
+    CardanJoint,
+    CentrifugalPendulum,
+    ContactSpring,
+    CoulombFriction,
+    EndStop,
+    FractionalDamper,
+    JenkinsFriction,
+    LuGreFriction,
+    NormalForce,
+    PendulumAbsorber,
+    PolynomialSpring,
+    Spring,
+    StagedSpring,
+    TabulatedSpring,
+    ViscousDamper,
 )
 from ..models.excitations import (
-    CardanMotion, ConstantTorque, EngineTorque, Harmonic, HarmonicTorque, MotionSeries, OrderMotion, OrderTorque,
-    SpeedControl, SpeedLoad, StartingEngine, TorqueSeries,
+    CardanMotion,
+    ConstantTorque,
+    EngineTorque,
+    Harmonic,
+    HarmonicTorque,
+    MotionSeries,
+    OrderMotion,
+    OrderTorque,
+    SpeedControl,
+    SpeedLoad,
+    StartingEngine,
+    TorqueSeries,
 )
 from ..models.network import Model
 from . import layout as L
 
-ANGLE_SCALE = 1e-2      # [rad]   typical vibration angle: atol = rtol × scale
-SPEED_SCALE = 1.0       # [rad/s]
-ANGLE_LIMIT = 1e6       # [rad]   beyond this the state has diverged
-SPEED_LIMIT = 1e5       # [rad/s]
+ANGLE_SCALE = 1e-2  # [rad]   typical vibration angle: atol = rtol × scale
+SPEED_SCALE = 1.0  # [rad/s]
+ANGLE_LIMIT = 1e6  # [rad]   beyond this the state has diverged
+SPEED_LIMIT = 1e5  # [rad/s]
 # Contacts with a faster contact mode become constraints with impacts. This switch is an
 # implementation choice for speed, not a second contact law: the rigid contact rebounds with the
 # compliant contact's e(ζ) (contact_restitution) and ends a bounce sequence where the compliant one
@@ -40,7 +65,7 @@ SPEED_LIMIT = 1e5       # [rad/s]
 # 0.5 % at b = 1.0e8 compliant vs 1.2e8 and 3e9 rigid, and the rigid vs compliant integration of the
 # same 3e9 contacts); a compliant 50–70 kHz contact mode would instead need the implicit method
 # (simulate.STIFF_RATE) and steps that follow the contact's oscillation.
-RIGID_CONTACT_RATE = 2 * math.pi * 10e3   # [rad/s]
+RIGID_CONTACT_RATE = 2 * math.pi * 10e3  # [rad/s]
 
 
 def contact_restitution(zeta: float) -> float:
@@ -76,7 +101,7 @@ def fractional_fit(alpha: float, band_low: float, band_high: float, n_terms: int
     poles = 2 * np.pi * np.logspace(np.log10(band_low / 30), np.log10(band_high * 300), n_terms)
     w = 2 * np.pi * np.logspace(np.log10(band_low), np.log10(band_high), 40 * n_terms)
     s = 1j * w
-    target = s ** alpha
+    target = s**alpha
     basis = (s[:, None] / (s[:, None] + poles[None, :])) / target[:, None]
     a = np.vstack([basis.real, basis.imag])
     b = np.concatenate([np.ones(w.size), np.zeros(w.size)])
@@ -91,7 +116,7 @@ def fractional_fit_error(order: float, band_low: float, band_high: float, n_term
     w = 2 * np.pi * np.logspace(np.log10(band_low), np.log10(band_high), 400)
     s = 1j * w
     approx = sum(wk * s / (s + pk) for wk, pk in zip(weights, poles))
-    exact = s ** alpha
+    exact = s**alpha
     ratio = approx / exact
     return float(np.max(np.abs(np.abs(ratio) - 1))), float(np.max(np.abs(np.angle(ratio))))
 
@@ -108,13 +133,13 @@ class AssembledModel:
     fp: np.ndarray
     node_names: tuple[str, ...]
     free_nodes: tuple[str, ...]
-    element_names: tuple[str, ...]          # in kernel order
+    element_names: tuple[str, ...]  # in kernel order
     state_names: tuple[str, ...]
     state_scale: np.ndarray
     state_limit: np.ndarray
     y0: np.ndarray
     ratios: dict
-    stiffness_estimate: float               # largest natural rate of any element [rad/s]
+    stiffness_estimate: float  # largest natural rate of any element [rad/s]
     work_len: int
 
     @property
@@ -145,7 +170,7 @@ class AssembledModel:
             cols += [f"{e}.{q}" for e in self.element_names]
         return cols
 
-    def with_speed(self, speed: float, ramp: float | None = None) -> "AssembledModel":
+    def with_speed(self, speed: float, ramp: float | None = None) -> AssembledModel:
         """Same arrays with another reference speed (cheap: no re-assembly of the network)."""
         fp = self.fp.copy()
         fp[L.F_OMEGA0] = speed
@@ -170,7 +195,7 @@ def _motion_values(model: Model, m) -> list[float]:
     return [float(x) for x in vals]
 
 
-def with_motions(asm: "AssembledModel", model: Model) -> "AssembledModel":
+def with_motions(asm: AssembledModel, model: Model) -> AssembledModel:
     """`asm` for `model`, which must differ from asm.model only in its prescribed motions' parameters
     (a rig's frequency or amplitude along a sweep): the motion records of fp are re-packed and nothing
     else is rebuilt. Anything else that differs — another node prescribed, another kind or number of
@@ -179,19 +204,24 @@ def with_motions(asm: "AssembledModel", model: Model) -> "AssembledModel":
     same_structure = (
         len(old.motions) == len(model.motions)
         # same nodes and component kinds; a series is re-assembled (its length is part of the layout)
-        and all(a.node == b.node and [type(c) for c in a.components] == [type(c) for c in b.components]
-                and not any(isinstance(c, MotionSeries) for c in b.components)
-                for a, b in zip(old.motions, model.motions))
-        and all(getattr(old, f.name) == getattr(model, f.name) for f in dataclasses.fields(model)
-                if f.name != "motions"))
+        and all(
+            a.node == b.node
+            and [type(c) for c in a.components] == [type(c) for c in b.components]
+            and not any(isinstance(c, MotionSeries) for c in b.components)
+            for a, b in zip(old.motions, model.motions)
+        )
+        and all(
+            getattr(old, f.name) == getattr(model, f.name) for f in dataclasses.fields(model) if f.name != "motions"
+        )
+    )
     if not same_structure:
         return assemble(model)
     fp = asm.fp.copy()
     rec = int(asm.ip[L.H_MOTION_OFF])
-    for j, m in enumerate(model.motions):   # assemble() packs the motions in this order
+    for j, m in enumerate(model.motions):  # assemble() packs the motions in this order
         off = int(asm.ip[rec + L.MOTION_ISTRIDE * j + 2])
         vals = _motion_values(model, m)
-        fp[off:off + len(vals)] = vals
+        fp[off : off + len(vals)] = vals
     if not np.all(np.isfinite(fp)):
         raise ModelError("assembled parameters contain non-finite values")
     return _replace(asm, fp=fp, model=model)
@@ -264,7 +294,9 @@ def assemble(model: Model) -> AssembledModel:
             limit.append(1e3)
         elif isinstance(e, FractionalDamper):
             alpha = e.order - 1 if e.order > 1 else e.order
-            poles, _ = fractional_fit(alpha, e.band_low, e.band_high, e.n_terms) if alpha > 0 else ((1.0,) * e.n_terms, None)
+            poles, _ = (
+                fractional_fit(alpha, e.band_low, e.band_high, e.n_terms) if alpha > 0 else ((1.0,) * e.n_terms, None)
+            )
             u_scale = SPEED_SCALE if e.order > 1 else ANGLE_SCALE
             scale += [u_scale / max(p, 1e-6) for p in poles]
             limit += [1e12] * len(names)
@@ -287,7 +319,6 @@ def assemble(model: Model) -> AssembledModel:
     fvals: list[float] = []
     erecs: list[list[int]] = []
     for k, e in enumerate(ordered):
-        foff = None  # set below
         a = b = c = -1
         params: list[float]
         if isinstance(e, ArcSpringEnd):
@@ -323,12 +354,25 @@ def assemble(model: Model) -> AssembledModel:
                 # one contact law on both sides of RIGID_CONTACT_RATE: the rigid limit of the
                 # Kelvin–Voigt contact rebounds with its coefficient of restitution (contact_restitution)
                 inv = inv_j(e.a) + inv_j(e.b)
-                zeta = e.damping * math.sqrt(inv) / (2.0 * math.sqrt(e.stiffness)) if inv > 0 and e.stiffness > 0 else 0.0
+                zeta = (
+                    e.damping * math.sqrt(inv) / (2.0 * math.sqrt(e.stiffness)) if inv > 0 and e.stiffness > 0 else 0.0
+                )
                 # [.., e, lowest bounce speed ε/τ, 1/sqrt(b·J_eff): lift-off speed per N·m of pressing torque,
                 #  1/J_eff: pressing acceleration per N·m (the Zeno limit of kernel.apply_impacts)]
                 lift = 1.0 / math.sqrt(e.stiffness / inv) if inv > 0 and e.stiffness > 0 else 0.0
-                typ, params = L.ET_RIGID, [r, e.gap, e.settle_time, e.capture, contact_restitution(zeta),
-                                           e.capture / e.settle_time, lift, inv]
+                typ, params = (
+                    L.ET_RIGID,
+                    [
+                        r,
+                        e.gap,
+                        e.settle_time,
+                        e.capture,
+                        contact_restitution(zeta),
+                        e.capture / e.settle_time,
+                        lift,
+                        inv,
+                    ],
+                )
                 rates.append(2.0 / e.settle_time)
             elif isinstance(e, ContactSpring):
                 typ, params = L.ET_CONTACT, [r, e.stiffness, e.gap, e.damping]
@@ -358,30 +402,46 @@ def assemble(model: Model) -> AssembledModel:
                 add_rate(e.stiffness, e.a, e.b)
             elif isinstance(e, PendulumAbsorber):
                 typ = L.ET_ABSORBER
-                k2 = inertia[e.b] * e.order ** 2
+                k2 = inertia[e.b] * e.order**2
                 params = [r, k2, e.damping]
                 add_rate(k2 * (ratios[e.a] * max(abs(model.speed), 1.0)) ** 2, e.a, e.b)
             elif isinstance(e, CentrifugalPendulum):
                 typ = L.ET_CPVA
                 path = L.CP_CIRCULAR if e.path == "circular" else L.CP_EPICYCLOID
                 c_stop = 2.0 * e.stop_damping_ratio * math.sqrt(e.stop_stiffness * e.mass)
-                params = [r, float(path), e.mass, e.radius, e.order, e.stop_arc, e.damping, e.friction,
-                          e.friction_velocity, e.stop_stiffness, c_stop]
+                params = [
+                    r,
+                    float(path),
+                    e.mass,
+                    e.radius,
+                    e.order,
+                    e.stop_arc,
+                    e.damping,
+                    e.friction,
+                    e.friction_velocity,
+                    e.stop_stiffness,
+                    c_stop,
+                ]
                 rates.append(e.order * abs(ratios[e.a]) * max(abs(model.speed), 1.0))
                 rates.append(math.sqrt(e.stop_stiffness / e.mass))
                 rates.append((e.damping + e.friction / e.friction_velocity) / e.mass)
             elif isinstance(e, CoulombFriction):
                 typ = L.ET_COULOMB
-                params = [r, e.mu * e.radius, e.v_min, e.stick_time] + _pack_normal(e.normal, elem_pos, pass1_names, e.name)
+                params = [r, e.mu * e.radius, e.v_min, e.stick_time] + _pack_normal(
+                    e.normal, elem_pos, pass1_names, e.name
+                )
                 rates.append(1.0 / e.stick_time)
             elif isinstance(e, LuGreFriction):
                 typ = L.ET_LUGRE
-                params = [r, e.sigma0, e.sigma1, e.sigma2, e.mu_c, e.mu_s, e.v_s, e.radius] + \
-                    _pack_normal(e.normal, elem_pos, pass1_names, e.name)
-                add_rate(e.sigma0 * e.radius ** 2, e.a, e.b)
+                params = [r, e.sigma0, e.sigma1, e.sigma2, e.mu_c, e.mu_s, e.v_s, e.radius] + _pack_normal(
+                    e.normal, elem_pos, pass1_names, e.name
+                )
+                add_rate(e.sigma0 * e.radius**2, e.a, e.b)
             elif isinstance(e, JenkinsFriction):
                 typ = L.ET_JENKINS
-                params = [r, e.stiffness, e.mu * e.radius, e.stick_time] + _pack_normal(e.normal, elem_pos, pass1_names, e.name)
+                params = [r, e.stiffness, e.mu * e.radius, e.stick_time] + _pack_normal(
+                    e.normal, elem_pos, pass1_names, e.name
+                )
                 add_rate(e.stiffness, e.a, e.b)
             else:  # pragma: no cover - every element class is handled above
                 raise ModelError(f"element type {type(e).__name__} is not supported by the kernel")
@@ -421,11 +481,30 @@ def assemble(model: Model) -> AssembledModel:
         elif isinstance(tq, StartingEngine):
             kind = L.TQ_ENGINE_START
             sp = tq.series()
-            vals = ([float(len(sp.k))] + list(sp.mot_a) + list(sp.mot_b) + list(sp.comb_a) + list(sp.comb_b)
-                    + list(sp.mass_a) + list(sp.mass_b)
-                    + [tq.starter_stall_torque, tq.starter_free_speed, tq.starter_off_time, tq.fuel_on_time,
-                       tq.fuel_off_time, tq.idle_speed, tq.governor_gain, tq.feedforward_fuel(), tq.max_fuel,
-                       tq.friction_torque, tq.friction_viscous, tq.friction_smoothing, tq.starter_rise_time])
+            vals = (
+                [float(len(sp.k))]
+                + list(sp.mot_a)
+                + list(sp.mot_b)
+                + list(sp.comb_a)
+                + list(sp.comb_b)
+                + list(sp.mass_a)
+                + list(sp.mass_b)
+                + [
+                    tq.starter_stall_torque,
+                    tq.starter_free_speed,
+                    tq.starter_off_time,
+                    tq.fuel_on_time,
+                    tq.fuel_off_time,
+                    tq.idle_speed,
+                    tq.governor_gain,
+                    tq.feedforward_fuel(),
+                    tq.max_fuel,
+                    tq.friction_torque,
+                    tq.friction_viscous,
+                    tq.friction_smoothing,
+                    tq.starter_rise_time,
+                ]
+            )
             rates.append(tq.friction_torque / tq.friction_smoothing / inertia[tq.node])
         else:  # pragma: no cover
             raise ModelError(f"torque type {type(tq).__name__} is not supported by the kernel")
@@ -440,8 +519,14 @@ def assemble(model: Model) -> AssembledModel:
 
     # ---- int program
     nn, ne = len(node_names), len(ordered)
-    ip = np.zeros(L.IP_HEADER + L.NODE_ISTRIDE * nn + L.ELEM_ISTRIDE * ne + L.MOTION_ISTRIDE * len(mrecs)
-                  + L.TORQUE_ISTRIDE * len(trecs), dtype=np.int64)
+    ip = np.zeros(
+        L.IP_HEADER
+        + L.NODE_ISTRIDE * nn
+        + L.ELEM_ISTRIDE * ne
+        + L.MOTION_ISTRIDE * len(mrecs)
+        + L.TORQUE_ISTRIDE * len(trecs),
+        dtype=np.int64,
+    )
     ip[L.H_NNODE] = nn
     ip[L.H_NFREE] = nf
     ip[L.H_NEXTRA] = n_state - 2 * nf
@@ -462,19 +547,23 @@ def assemble(model: Model) -> AssembledModel:
     param_base = L.FP_HEADER + len(node_f)
     for rec in erecs:
         typ, a, b, c, _, soff, fo = rec
-        ip[p:p + L.ELEM_ISTRIDE] = (typ, a, b, c, param_base + fo, soff)
+        ip[p : p + L.ELEM_ISTRIDE] = (typ, a, b, c, param_base + fo, soff)
         p += L.ELEM_ISTRIDE
     ip[L.H_MOTION_OFF] = p
     for node, ncomp, fo in mrecs:
-        ip[p:p + L.MOTION_ISTRIDE] = (node, ncomp, param_base + fo)
+        ip[p : p + L.MOTION_ISTRIDE] = (node, ncomp, param_base + fo)
         p += L.MOTION_ISTRIDE
     ip[L.H_TORQUE_OFF] = p
     for kind, node, fo in trecs:
-        ip[p:p + L.TORQUE_ISTRIDE] = (kind, node, param_base + fo)
+        ip[p : p + L.TORQUE_ISTRIDE] = (kind, node, param_base + fo)
         p += L.TORQUE_ISTRIDE
 
-    fp = np.array([model.speed, model.speed_ramp, 0.0, float(node_foff),
-                   1.0 if model.centrifugal == "absolute" else 0.0] + node_f + fvals, dtype=float)
+    fp = np.array(
+        [model.speed, model.speed_ramp, 0.0, float(node_foff), 1.0 if model.centrifugal == "absolute" else 0.0]
+        + node_f
+        + fvals,
+        dtype=float,
+    )
     if not np.all(np.isfinite(fp)):
         raise ModelError("assembled parameters contain non-finite values")
 
@@ -483,8 +572,17 @@ def assemble(model: Model) -> AssembledModel:
         y0[i] = model.inertia(n).angle0
 
     return AssembledModel(
-        model=model, ip=ip, fp=fp, node_names=node_names, free_nodes=free,
-        element_names=tuple(e.name for e in ordered), state_names=tuple(state_names),
-        state_scale=np.array(scale, dtype=float), state_limit=np.array(limit, dtype=float), y0=y0,
-        ratios=ratios, stiffness_estimate=float(max(rates)), work_len=L.work_size(nn, ne),
+        model=model,
+        ip=ip,
+        fp=fp,
+        node_names=node_names,
+        free_nodes=free,
+        element_names=tuple(e.name for e in ordered),
+        state_names=tuple(state_names),
+        state_scale=np.array(scale, dtype=float),
+        state_limit=np.array(limit, dtype=float),
+        y0=y0,
+        ratios=ratios,
+        stiffness_estimate=float(max(rates)),
+        work_len=L.work_size(nn, ne),
     )

@@ -25,9 +25,30 @@ import numpy as np
 from numba import njit
 
 from .kernel import apply_impacts, apply_locks, clear_locks, mode_event, natural_modes, rhs, rigid_gaps
-from .layout import freeze_offset, violation_offset
-from .layout import (ELEM_ISTRIDE, ET_COULOMB, ET_RIGID, H_ELEM_OFF, H_NELEM, H_NNODE, S_BADSTATE, S_H, S_NCHATTER, S_NEVENT, S_NFEV, S_NJAC,
-                     S_NLOG, S_NREJ, S_NSTEP, S_T, ST_DIVERGED, ST_MAXSTEPS, ST_OK, ST_STEPSIZE)
+from .layout import (
+    ELEM_ISTRIDE,
+    ET_COULOMB,
+    ET_RIGID,
+    H_ELEM_OFF,
+    H_NELEM,
+    H_NNODE,
+    S_BADSTATE,
+    S_H,
+    S_NCHATTER,
+    S_NEVENT,
+    S_NFEV,
+    S_NJAC,
+    S_NLOG,
+    S_NREJ,
+    S_NSTEP,
+    S_T,
+    ST_DIVERGED,
+    ST_MAXSTEPS,
+    ST_OK,
+    ST_STEPSIZE,
+    freeze_offset,
+    violation_offset,
+)
 
 #: consecutive located mode events, each cutting its step to < 1 %, after which a step is taken whole
 #: with its modes switched at the end (chattering guard; IntegrationStats.chattering_steps counts them)
@@ -59,14 +80,29 @@ _RC21 = -5.6688
 _RC31, _RC32 = -2.430093356833875, -0.2063599157091915
 _RC41, _RC42, _RC43 = -0.1073529058151375, -9.594562251023355, -20.47028614809616
 _RC51, _RC52, _RC53, _RC54 = 7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160
-_RC61, _RC62, _RC63, _RC64, _RC65 = (8.083246795921522, -7.981132988064893, -31.52159432874371,
-                                     16.31930543123136, -6.058818238834054)
+_RC61, _RC62, _RC63, _RC64, _RC65 = (
+    8.083246795921522,
+    -7.981132988064893,
+    -31.52159432874371,
+    16.31930543123136,
+    -6.058818238834054,
+)
 _RCC2, _RCC3, _RCC4 = 0.386, 0.21, 0.63
 _RD1, _RD2, _RD3, _RD4 = 0.25, -0.1043, 0.1035, -0.03620000000000023
-_RH21, _RH22, _RH23, _RH24, _RH25 = (10.12623508344586, -7.487995877610167, -34.80091861555747,
-                                     -7.992771707568823, 1.025137723295662)
-_RH31, _RH32, _RH33, _RH34, _RH35 = (-0.6762803392801253, 6.087714651680015, 16.43084320892478,
-                                     24.76722511418386, -6.594389125716872)
+_RH21, _RH22, _RH23, _RH24, _RH25 = (
+    10.12623508344586,
+    -7.487995877610167,
+    -34.80091861555747,
+    -7.992771707568823,
+    1.025137723295662,
+)
+_RH31, _RH32, _RH33, _RH34, _RH35 = (
+    -0.6762803392801253,
+    6.087714651680015,
+    16.43084320892478,
+    24.76722511418386,
+    -6.594389125716872,
+)
 
 _UROUND = 2.220446049250313e-16
 
@@ -190,9 +226,8 @@ def _initial_step(ip, fp, work, t, y, f0, rtol, atol, hmax, tmp, f1):
     return min(100 * h0, h1, hmax)
 
 
-@njit(cache=True, nogil=True)   # releases the GIL: loops of one request run on threads
-def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land,
-           evlog):
+@njit(cache=True, nogil=True)  # releases the GIL: loops of one request run on threads
+def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land, evlog):
     """Integrate from t0 to t_end; y_out[j] = y(t_out[j]). Returns (status, y(t_reached))."""
     n = y0.size
     y = y0.copy()
@@ -213,17 +248,17 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
     r5 = np.empty(n)
     ne = ip[H_NELEM]
     o_viol = _violation_at(ip)
-    locked = np.zeros(ne)   # constraint modes locked for the current step (kernel.natural_modes)
+    locked = np.zeros(ne)  # constraint modes locked for the current step (kernel.natural_modes)
     nat = np.zeros(ne)
     xg = np.ones(ne)
     scratch = np.empty(n)
     has_modes = _n_constraints(ip) > 0
     nevent = 0
-    nchain = 0     # consecutive located events that cut their step short
+    nchain = 0  # consecutive located events that cut their step short
     # events are located to a fraction 10·rtol of the step (at least 0.1 ns): a timing error δθ·h
     # perturbs the state by about δθ times the step's own change, below the local error allowed
     ev_theta = 10.0 * rtol
-    nforced = 0    # steps taken whole because of chattering
+    nforced = 0  # steps taken whole because of chattering
     t = t0
     nfev = 1
     if has_modes:
@@ -253,8 +288,8 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         if t + h >= t_end or t + 1.01 * h >= t_end:
             h = t_end - t
         if land and iout < nout and t + 1.01 * h >= t_out[iout] > t:
-            h = t_out[iout] - t   # land on the output: stiff states are exact only at step ends
-        viol = 2.0   # θ of the first stage whose locked evaluation flagged a mode violation
+            h = t_out[iout] - t  # land on the output: stiff states are exact only at step ends
+        viol = 2.0  # θ of the first stage whose locked evaluation flagged a mode violation
         work[o_viol] = 0.0
         for i in range(n):
             tmp[i] = y[i] + h * _A21 * k1[i]
@@ -360,7 +395,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 # a located event that cut the step to under 1 % counts towards chattering
                 nchain = nchain + 1 if th_end < 0.01 else 0
                 _modes_at(t, y, ip, fp, work, scratch, locked, nat)
-                if mode_event(ip, locked, nat) == 1:   # a contact closed: impact with restitution
+                if mode_event(ip, locked, nat) == 1:  # a contact closed: impact with restitution
                     rigid_gaps(ip, fp, work, xg)
                     apply_impacts(t, y, ip, fp, work, xg, k2, stats)
                     _modes_at(t, y, ip, fp, work, scratch, locked, nat)
@@ -378,8 +413,8 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 apply_locks(ip, work, locked)
             nstep += 1
             if not fixed:
-                fac11 = en ** 0.17 if en > 0 else 0.0
-                fac = fac11 / facold ** 0.04
+                fac11 = en**0.17 if en > 0 else 0.0
+                fac = fac11 / facold**0.04
                 fac = max(0.1, min(5.0, fac / 0.9)) if fac11 > 0 else 0.1
                 hnew = h / fac
                 if last_rejected:
@@ -388,7 +423,7 @@ def dopri5(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 h = min(hnew, hmax)
             last_rejected = False
         else:
-            fac11 = en ** 0.17
+            fac11 = en**0.17
             h = h / min(5.0, fac11 / 0.9)
             nrej += 1
             last_rejected = True
@@ -479,8 +514,7 @@ def jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, ftmp):
 
 
 @njit(cache=True, nogil=True)
-def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land,
-           evlog):
+def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, fixed, y_out, stats, ylim, land, evlog):
     """Integrate with RODAS from t0 to t_end; same contract as dopri5."""
     n = y0.size
     y = y0.copy()
@@ -506,17 +540,17 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         scale[i] = max(atol[i] / rtol, 1e-10)
     ne = ip[H_NELEM]
     o_viol = _violation_at(ip)
-    locked = np.zeros(ne)   # constraint modes locked for the current step (kernel.natural_modes)
+    locked = np.zeros(ne)  # constraint modes locked for the current step (kernel.natural_modes)
     nat = np.zeros(ne)
     xg = np.ones(ne)
     scratch = np.empty(n)
     has_modes = _n_constraints(ip) > 0
     nevent = 0
-    nchain = 0     # consecutive located events that cut their step short
+    nchain = 0  # consecutive located events that cut their step short
     # events are located to a fraction 10·rtol of the step (at least 0.1 ns): a timing error δθ·h
     # perturbs the state by about δθ times the step's own change, below the local error allowed
     ev_theta = 10.0 * rtol
-    nforced = 0    # steps taken whole because of chattering
+    nforced = 0  # steps taken whole because of chattering
     t = t0
     nfev = 1
     if has_modes:
@@ -549,7 +583,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
         if t + h >= t_end or t + 1.01 * h >= t_end:
             h = t_end - t
         if land and iout < nout and t + 1.01 * h >= t_out[iout] > t:
-            h = t_out[iout] - t   # land on the output: stiff states are exact only at step ends
+            h = t_out[iout] - t  # land on the output: stiff states are exact only at step ends
         if need_jac:
             jacobian_fd(ip, fp, work, t, y, f0, scale, jac, tmp, fu)
             dt = math.sqrt(_UROUND) * max(abs(t), 1e-5)
@@ -649,7 +683,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 event = mode_event(ip, locked, nat)
                 th_hi = viol
             if event and nchain >= CHATTER_EVENTS:
-                nchain = -1     # chattering: the step is taken whole (see dopri5)
+                nchain = -1  # chattering: the step is taken whole (see dopri5)
                 nforced += 1
             elif event:
                 lo = 0.0
@@ -688,7 +722,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 nevent += 1
                 nchain = nchain + 1 if th_end < 0.01 else 0
                 _modes_at(t, y, ip, fp, work, scratch, locked, nat)
-                if mode_event(ip, locked, nat) == 1:   # a contact closed: impact with restitution
+                if mode_event(ip, locked, nat) == 1:  # a contact closed: impact with restitution
                     rigid_gaps(ip, fp, work, xg)
                     apply_impacts(t, y, ip, fp, work, xg, fu, stats)
                     _modes_at(t, y, ip, fp, work, scratch, locked, nat)
@@ -718,7 +752,7 @@ def rodas4(ip, fp, work, t0, t_end, y0, t_out, rtol, atol, h0, hmax, max_steps, 
                 h = min(hnew, hmax)
             last_rejected = False
         else:
-            fac = max(0.2, min(6.0, (en ** 0.25) / 0.9))
+            fac = max(0.2, min(6.0, (en**0.25) / 0.9))
             h = h / fac
             nrej += 1
             last_rejected = True

@@ -15,21 +15,71 @@ import numpy as np
 from numba import njit
 
 from .layout import (
-    ELEM_ISTRIDE, ET_ABSORBER, ET_ARCEND, ET_BACKLASH, ET_CARDAN, ET_CONTACT, ET_COULOMB, ET_ENDSTOP,
-    ET_FRACTIONAL, ET_JENKINS, ET_LUGRE, ET_RIGID, ET_SPRING, ET_STAGED, ET_TABLE, ET_VISCOUS, F_ALPHA,
-    F_NODE_OFF, F_OMEGA0, F_THETA0, H_ELEM_OFF, H_NCOULOMB0, H_MOTION_OFF, H_NELEM, H_NFREE, H_NMOTION, H_NNODE,
-    H_NODE_OFF, H_NPASS1, H_NTORQUE, H_TORQUE_OFF, MC_CARDAN, MC_HARMONIC, MC_ORDER, MC_SERIES,
-    MOTION_ISTRIDE, NODE_FSTRIDE, NODE_ISTRIDE, TORQUE_ISTRIDE, TQ_CONST, TQ_ENGINE, TQ_ORDERS,
-    TQ_SERIES, TQ_SPEEDCTRL, TQ_SPEEDLOAD,
-)
-from .layout import F_CENTRIFUGAL_ABS, TQ_ENGINE_START
-from .layout import CP_CIRCULAR, ET_CPVA, H_NCPVA
-from .layout import S_IMPACT_LOSS, S_IMPULSE_WORK, S_NIMPACT
-from .layout import ET_POLY, TQ_HARMONIC
-from .layout import (
-    added_inertia_offset, aux_offset, elem_torque_offset, flag_offset, lock_offset, node_acc_offset,
-    node_angle_offset, node_speed_offset, node_torque_offset, scratch_offset, status_offset, tag_offset,
-    twist_offset, twist_rate_offset, violation_offset,
+    CP_CIRCULAR,
+    ELEM_ISTRIDE,
+    ET_ARCEND,
+    ET_BACKLASH,
+    ET_CARDAN,
+    ET_CONTACT,
+    ET_COULOMB,
+    ET_CPVA,
+    ET_ENDSTOP,
+    ET_FRACTIONAL,
+    ET_LUGRE,
+    ET_POLY,
+    ET_RIGID,
+    ET_SPRING,
+    ET_STAGED,
+    ET_TABLE,
+    ET_VISCOUS,
+    F_ALPHA,
+    F_CENTRIFUGAL_ABS,
+    F_NODE_OFF,
+    F_OMEGA0,
+    F_THETA0,
+    H_ELEM_OFF,
+    H_MOTION_OFF,
+    H_NCOULOMB0,
+    H_NCPVA,
+    H_NELEM,
+    H_NFREE,
+    H_NNODE,
+    H_NODE_OFF,
+    H_NPASS1,
+    H_NTORQUE,
+    H_TORQUE_OFF,
+    MC_CARDAN,
+    MC_HARMONIC,
+    MC_ORDER,
+    MOTION_ISTRIDE,
+    NODE_FSTRIDE,
+    NODE_ISTRIDE,
+    S_IMPACT_LOSS,
+    S_IMPULSE_WORK,
+    S_NIMPACT,
+    TORQUE_ISTRIDE,
+    TQ_CONST,
+    TQ_ENGINE_START,
+    TQ_HARMONIC,
+    TQ_ORDERS,
+    TQ_SERIES,
+    TQ_SPEEDCTRL,
+    TQ_SPEEDLOAD,
+    added_inertia_offset,
+    aux_offset,
+    elem_torque_offset,
+    flag_offset,
+    lock_offset,
+    node_acc_offset,
+    node_angle_offset,
+    node_speed_offset,
+    node_torque_offset,
+    scratch_offset,
+    status_offset,
+    tag_offset,
+    twist_offset,
+    twist_rate_offset,
+    violation_offset,
 )
 
 _PI = math.pi
@@ -143,9 +193,9 @@ def _motion(fp, foff, ncomp, t, theta_ref, omega, alpha, ratio):
             p += 3
         else:  # MC_SERIES
             n = int(fp[p + 1])
-            ts = fp[p + 2:p + 2 + n]
-            ys = fp[p + 2 + n:p + 2 + 2 * n]
-            vs = fp[p + 2 + 2 * n:p + 2 + 3 * n]
+            ts = fp[p + 2 : p + 2 + n]
+            ys = fp[p + 2 + n : p + 2 + 2 * n]
+            vs = fp[p + 2 + 2 * n : p + 2 + 3 * n]
             val, d1, d2 = _hermite(t, ts, ys, vs, n)
             phi += val
             dphi += d1
@@ -171,7 +221,7 @@ def _normal_force(fp, off, work, o_et, o_ed, omega_node):
             r = fp[base + 3]
             nw = fp[base + 4]
             x = -work[o_ed + k] / (2.0 * nw)
-            if abs(x) < 0.2:   # 2n·sin(span/2n) by its series: error below 3e-9 relative, 5× cheaper
+            if abs(x) < 0.2:  # 2n·sin(span/2n) by its series: error below 3e-9 relative, 5× cheaper
                 x2 = x * x
                 sx = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)))
             else:
@@ -211,7 +261,7 @@ def _cpva_path(fp, off, s):
         return R * R + ell * ell + 2.0 * R * ell * c, -2.0 * R * sn, ell + R * c, -R / ell * sn
     q = n2 * (1.0 + n2)
     h2 = r0 * r0 - q * s * s
-    if h2 <= 0.0:   # beyond the cusp the path does not exist; the validated stops keep s well inside
+    if h2 <= 0.0:  # beyond the cusp the path does not exist; the validated stops keep s well inside
         return r0 * r0 - n2 * s * s, -2.0 * n2 * s, 0.0, 0.0
     h = math.sqrt(h2)
     return r0 * r0 - n2 * s * s, -2.0 * n2 * s, h, -q * s / h
@@ -344,21 +394,21 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
     o_aux = aux_offset(nn, ne)
     o_s = scratch_offset(nn, ne)
     n1 = nn + 1
-    o_F = o_s               # effective torque on each body
-    o_par = o_s + n1        # union-find parent
-    o_in = o_s + 2 * n1     # body touched by a tree edge
-    o_off = o_s + 3 * n1    # acceleration offset from the cluster root
-    o_kn = o_s + 4 * n1     # reached by the breadth-first order
-    o_ac = o_s + 5 * n1     # per cluster representative: root acceleration
-    o_rn = o_s + 6 * n1     # per representative: root node + 1 (0: none yet)
-    o_rp = o_s + 7 * n1     # per representative: the root is prescribed/ground
-    o_on = o_s + 8 * n1     # breadth-first order: node
-    o_oe = o_s + 9 * n1     # breadth-first order: edge that reached it
+    o_F = o_s  # effective torque on each body
+    o_par = o_s + n1  # union-find parent
+    o_in = o_s + 2 * n1  # body touched by a tree edge
+    o_off = o_s + 3 * n1  # acceleration offset from the cluster root
+    o_kn = o_s + 4 * n1  # reached by the breadth-first order
+    o_ac = o_s + 5 * n1  # per cluster representative: root acceleration
+    o_rn = o_s + 6 * n1  # per representative: root node + 1 (0: none yet)
+    o_rp = o_s + 7 * n1  # per representative: the root is prescribed/ground
+    o_on = o_s + 8 * n1  # breadth-first order: node
+    o_oe = o_s + 9 * n1  # breadth-first order: edge that reached it
     o_st = status_offset(nn, ne)
     o_tg = tag_offset(nn, ne)
     o_lock = lock_offset(nn, ne)
     o_flag = flag_offset(nn, ne)
-    o_viol = violation_offset(nn, ne)   # the freeze flag follows it
+    o_viol = violation_offset(nn, ne)  # the freeze flag follows it
     frozen = work[o_viol + 1] > 0.5
     n_cand = 0
     for e in range(ncoul0, ne):
@@ -393,9 +443,9 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             if pa and pb:
                 cand = False
             elif lk == 1.0:
-                cand = True                      # locked stuck for this step
+                cand = True  # locked stuck for this step
             elif lk == 2.0 or lk == 3.0:
-                work[o_st + e] = lk              # locked sliding at ±capacity for this step
+                work[o_st + e] = lk  # locked sliding at ±capacity for this step
                 # the state would enter the stick band or reverse: the integrator must look here
                 if abs(dd) < fp[off + 2] or (lk == 2.0 and dd < 0.0) or (lk == 3.0 and dd > 0.0):
                     work[o_viol] = 1.0
@@ -405,7 +455,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
         else:
             closed = d - fp[off + 1] >= -fp[off + 3]
             if lk > 0.5 and closed and not _rigid_rebounding(fp, off, d, dd):
-                work[o_viol] = 1.0               # a locked-open contact closes here
+                work[o_viol] = 1.0  # a locked-open contact closes here
             cand = closed and not (pa and pb) and lk < 0.5
         if cand:
             work[o_st + e] = 1.0
@@ -434,7 +484,7 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             if st == 0.0:
                 vmin = fp[off + 2]
                 if abs(dd) < vmin:
-                    tq = cap * dd / vmin   # both sides prescribed: the motion is imposed anyway
+                    tq = cap * dd / vmin  # both sides prescribed: the motion is imposed anyway
                 else:
                     tq = cap * _sign(dd)
             elif st == 2.0:
@@ -558,8 +608,9 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
                 rec = el_i + ELEM_ISTRIDE * e
                 na = ip[rec + 1]
                 nb = ip[rec + 2]
-                work[o_et + e] = _pair_need(ip, fp, work, node_i, node_f, na, nb,
-                                            fp[node_f + NODE_FSTRIDE * na + 1], alpha, o_F, o_acc)
+                work[o_et + e] = _pair_need(
+                    ip, fp, work, node_i, node_f, na, nb, fp[node_f + NODE_FSTRIDE * na + 1], alpha, o_F, o_acc
+                )
                 continue
             rec = el_i + ELEM_ISTRIDE * e
             na = ip[rec + 1]
@@ -568,10 +619,10 @@ def _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alph
             a_k = work[o_ac + _find(work, o_par, k)] + work[o_off + k]
             resid = work[o_F + k] - _inertia(ip, fp, work, node_f, k) * a_k
             if na == k:
-                tq = resid          # −T on a
+                tq = resid  # −T on a
                 work[o_F + bi] += tq
             else:
-                tq = -resid         # +T on b
+                tq = -resid  # +T on b
                 work[o_F + na] += resid
             work[o_F + k] -= resid
             work[o_et + e] = tq
@@ -666,7 +717,7 @@ def natural_modes(t, y, ip, fp, work, dy, modes):
             if d - fp[off + 1] + fp[off + 3] < 0.0:
                 modes[e] = 1.0
             elif modes[e] == 1.0 and _rigid_rebounding(fp, off, d, work[o_edd + e]):
-                modes[e] = 1.0   # open before and rebounding out of the capture band: still open
+                modes[e] = 1.0  # open before and rebounding out of the capture band: still open
             else:
                 modes[e] = 0.0
         elif typ == ET_COULOMB:
@@ -743,16 +794,16 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
     node_f = int(fp[F_NODE_OFF])
     el_i = ip[H_ELEM_OFF]
     o_w = nn
-    o_imp = aux_offset(nn, ne)          # aux region: impulses
-    o_et = elem_torque_offset(nn, ne)   # element torques (the lift-off probe's pressing torques)
+    o_imp = aux_offset(nn, ne)  # aux region: impulses
+    o_et = elem_torque_offset(nn, ne)  # element torques (the lift-off probe's pressing torques)
     n1 = nn + 1
     o_s = scratch_offset(nn, ne)
-    o_P = o_s            # momentum of each body
+    o_P = o_s  # momentum of each body
     o_par = o_s + n1
     o_deg = o_s + 2 * n1
-    o_in = o_s + 3 * n1   # body belongs to a cluster
+    o_in = o_s + 3 * n1  # body belongs to a cluster
     o_J = o_s + 4 * n1
-    o_v = o_s + 5 * n1    # cluster speed
+    o_v = o_s + 5 * n1  # cluster speed
     o_pre = o_s + 6 * n1
     o_st = status_offset(nn, ne)
     o_tg = tag_offset(nn, ne)
@@ -842,11 +893,11 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
                     v_c = work[o_v + _find(work, o_par, k)]
                     resid = work[o_P + k] - _inertia(ip, fp, work, node_f, k) * v_c
                     if na == k:
-                        imp = resid          # −imp on a
+                        imp = resid  # −imp on a
                         other = bi
                         work[o_P + bi] += imp
                     else:
-                        imp = -resid         # +imp on b
+                        imp = -resid  # +imp on b
                         other = na
                         work[o_P + na] += resid
                     work[o_P + k] -= resid
@@ -859,7 +910,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
         changed = False
         for e in range(ne):
             if work[o_st + e] == 1.0 and work[o_imp + e] < 0.0:
-                work[o_st + e] = 0.0   # would pull: this contact opens
+                work[o_st + e] = 0.0  # would pull: this contact opens
                 n_cand -= 1
                 changed = True
         if not changed:
@@ -1065,7 +1116,7 @@ def rhs(t, y, ip, fp, work, dy):
             tq = fp[off + 2] - fp[off] * work[o_w + node] - fp[off + 1] * (phi - fp[off + 3])
         elif kind == TQ_SERIES:
             n = int(fp[off])
-            tq = _linear(t, fp[off + 1:off + 1 + n], fp[off + 1 + n:off + 1 + 2 * n], n)
+            tq = _linear(t, fp[off + 1 : off + 1 + n], fp[off + 1 + n : off + 1 + 2 * n], n)
         elif kind == TQ_ENGINE_START:
             # excitations.StartingEngine: motored + u·combustion + ω²·mass series, starter, friction
             theta = ratio * theta_ref + phi
@@ -1194,7 +1245,7 @@ def rhs(t, y, ip, fp, work, dy):
         else:
             d = (ratio_a * theta_ref + work[o_phi + na]) / r
             dd = (ratio_a * omega + work[o_w + na]) / r
-        ta_factor = 1.0 / r   # torque on a is −T·ta_factor
+        ta_factor = 1.0 / r  # torque on a is −T·ta_factor
 
         if e < npass1:
             if typ == ET_SPRING:
@@ -1255,8 +1306,8 @@ def rhs(t, y, ip, fp, work, dy):
                 flag = engage
             elif typ == ET_TABLE:
                 n = int(fp[off + 1])
-                xs = fp[off + 2:off + 2 + n]
-                ys = fp[off + 2 + n:off + 2 + 2 * n]
+                xs = fp[off + 2 : off + 2 + n]
+                ys = fp[off + 2 + n : off + 2 + 2 * n]
                 if d <= xs[0]:
                     tq = ys[0] + (ys[1] - ys[0]) / (xs[1] - xs[0]) * (d - xs[0])
                 elif d >= xs[n - 1]:
@@ -1308,14 +1359,14 @@ def rhs(t, y, ip, fp, work, dy):
                 fc = fp[off + 4] * fn
                 fs = fp[off + 5] * fn
                 both_prescribed = ip[node_i + NODE_ISTRIDE * na] < 0 and (nb < 0 or ip[node_i + NODE_ISTRIDE * nb] < 0)
-                if not both_prescribed:   # F_s = min(μ_s·F_n, F_t); F_t is undefined for a driven contact
+                if not both_prescribed:  # F_s = min(μ_s·F_n, F_t); F_t is undefined for a driven contact
                     ft = abs(t_need) / rf
                     if ft < fs:
                         fs = ft
                 vt = rf * dd
                 vr = vt / fp[off + 6]
                 g = fc + (fs - fc) * math.exp(-vr * vr)
-                gmin = 1e-3 * fc + s0 * 1e-6   # bristle deflection floor 1 µm
+                gmin = 1e-3 * fc + s0 * 1e-6  # bristle deflection floor 1 µm
                 if g < gmin:
                     g = gmin
                 z = y[soff]
@@ -1357,40 +1408,48 @@ def rhs(t, y, ip, fp, work, dy):
     if ncoul0 < ne:
         _constraints(ip, fp, work, nn, ne, ncoul0, node_i, node_f, el_i, omega, alpha)
 
-    # ---- accelerations of the free nodes (rotating frame: −n·α)
+    _node_accelerations(y, ip, fp, work, dy, nn, nf, node_i, node_f, o_T, o_acc, alpha)
+    if ncpva > 0:
+        _cpva_reactions(y, ip, fp, work, dy, npass1, el_i, node_f, o_w, o_acc, o_et, o_T, omega, alpha)
+
+
+@njit(cache=True, inline="always")
+def _node_accelerations(y, ip, fp, work, dy, nn, nf, node_i, node_f, o_T, o_acc, alpha):
+    """Accelerations of the free nodes in the rotating frame, φ̈ = T/J − n·α [rad/s²], J including
+    the pendulums' added inertia (_inertia); dy gets φ̇ and φ̈."""
     for i in range(nn):
         fi = ip[node_i + NODE_ISTRIDE * i]
         if fi >= 0:
             ratio = fp[node_f + NODE_FSTRIDE * i + 1]
-            ji = fp[node_f + NODE_FSTRIDE * i]
-            if ncpva > 0:
-                ji += work[o_add + i]
-            acc = work[o_T + i] / ji - ratio * alpha
+            acc = work[o_T + i] / _inertia(ip, fp, work, node_f, i) - ratio * alpha
             work[o_acc + i] = acc
             dy[fi] = y[nf + fi]
             dy[nf + fi] = acc
 
-    # ---- centrifugal pendulums: s̈ from the carrier's acceleration; the added-inertia torque m·G'²/4·θ̈
-    # joins the element torque (then the whole reaction) and leaves the node torque (then J_a·θ̈)
-    if ncpva > 0:
-        for e in range(npass1):
-            rec = el_i + ELEM_ISTRIDE * e
-            if ip[rec] != ET_CPVA:
-                continue
-            na = ip[rec + 1]
-            off = ip[rec + 4]
-            soff = ip[rec + 5]
-            ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
-            w_a = ratio_a * omega + work[o_w + na]
-            th_dd = work[o_acc + na] + ratio_a * alpha
-            sp = y[soff]
-            _, g1, h, _ = _cpva_path(fp, off, sp)
-            m = fp[off + 2]
-            q, _ = _cpva_force(fp, off, sp, y[soff + 1])
-            dy[soff + 1] = q / m - h * th_dd + 0.5 * g1 * w_a * w_a
-            extra = 0.25 * m * g1 * g1 * th_dd
-            work[o_et + e] += extra
-            work[o_T + na] -= extra
+
+@njit(cache=True, inline="always")
+def _cpva_reactions(y, ip, fp, work, dy, npass1, el_i, node_f, o_w, o_acc, o_et, o_T, omega, alpha):
+    """Centrifugal pendulums (003 §2): s̈ from the carrier's acceleration θ̈ and speed θ̇,
+    s̈ = Q/m − h·θ̈ + ½·G'·θ̇²; the added-inertia torque m·G'²/4·θ̈ joins the element torque (then the
+    whole reaction) and leaves the node torque (then J_a·θ̈) [rad/s², N·m]."""
+    for e in range(npass1):
+        rec = el_i + ELEM_ISTRIDE * e
+        if ip[rec] != ET_CPVA:
+            continue
+        na = ip[rec + 1]
+        off = ip[rec + 4]
+        soff = ip[rec + 5]
+        ratio_a = fp[node_f + NODE_FSTRIDE * na + 1]
+        w_a = ratio_a * omega + work[o_w + na]
+        th_dd = work[o_acc + na] + ratio_a * alpha
+        sp = y[soff]
+        _, g1, h, _ = _cpva_path(fp, off, sp)
+        m = fp[off + 2]
+        q, _ = _cpva_force(fp, off, sp, y[soff + 1])
+        dy[soff + 1] = q / m - h * th_dd + 0.5 * g1 * w_a * w_a
+        extra = 0.25 * m * g1 * g1 * th_dd
+        work[o_et + e] += extra
+        work[o_T + na] -= extra
 
 
 @njit(cache=True, nogil=True)
@@ -1415,5 +1474,5 @@ def evaluate_samples(ts, ys, ip, fp, work, out):
             out[s, 2 * nn + i] = work[node_acc_offset(nn, ne) + i]
             out[s, 3 * nn + i] = work[node_torque_offset(nn, ne) + i]
         base = elem_torque_offset(nn, ne)
-        for k in range(5 * ne):   # element torque, twist, twist rate, aux, flag
+        for k in range(5 * ne):  # element torque, twist, twist rate, aux, flag
             out[s, 4 * nn + k] = work[base + k]

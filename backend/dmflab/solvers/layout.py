@@ -10,26 +10,26 @@ from numba import njit
 # ---- ip header
 H_NNODE, H_NFREE, H_NEXTRA, H_NELEM, H_NMOTION, H_NTORQUE = 0, 1, 2, 3, 4, 5
 H_NODE_OFF, H_ELEM_OFF, H_MOTION_OFF, H_TORQUE_OFF, H_NPASS1, H_NSTATE = 6, 7, 8, 9, 10, 11
-H_NCOULOMB0 = 12   # first constraint element (Karnopp friction, rigid contact); LuGre/Jenkins before
-H_NCPVA = 13       # number of centrifugal pendulums (0: no added inertia anywhere, the kernel skips it)
+H_NCOULOMB0 = 12  # first constraint element (Karnopp friction, rigid contact); LuGre/Jenkins before
+H_NCPVA = 13  # number of centrifugal pendulums (0: no added inertia anywhere, the kernel skips it)
 IP_HEADER = 14
 
 # ---- fp header
 F_OMEGA0, F_ALPHA, F_THETA0, F_NODE_OFF = 0, 1, 2, 3
-F_CENTRIFUGAL_ABS = 4   # 1: friction normal forces from the node's absolute speed (Model.centrifugal)
+F_CENTRIFUGAL_ABS = 4  # 1: friction normal forces from the node's absolute speed (Model.centrifugal)
 FP_HEADER = 5
 
-NODE_ISTRIDE = 2     # [free index or -1, motion index or -1]
-NODE_FSTRIDE = 2     # [J, ratio]
-ELEM_ISTRIDE = 6     # [type, a, b, c, foff, soff]
-MOTION_ISTRIDE = 3   # [node, n components, foff]
-TORQUE_ISTRIDE = 3   # [type, node, foff]
+NODE_ISTRIDE = 2  # [free index or -1, motion index or -1]
+NODE_FSTRIDE = 2  # [J, ratio]
+ELEM_ISTRIDE = 6  # [type, a, b, c, foff, soff]
+MOTION_ISTRIDE = 3  # [node, n components, foff]
+TORQUE_ISTRIDE = 3  # [type, node, foff]
 
 # ---- element types (pass 1: no dependence on other torques; pass 2: friction)
 ET_SPRING, ET_STAGED, ET_CONTACT, ET_ENDSTOP, ET_BACKLASH, ET_TABLE = 1, 2, 3, 4, 5, 6
 ET_ARCEND, ET_VISCOUS, ET_FRACTIONAL, ET_CARDAN, ET_ABSORBER = 7, 8, 9, 10, 11
-ET_CPVA = 12   # elements.CentrifugalPendulum: states s, ṡ at soff; adds inertia to node a
-ET_POLY = 13   # elements.PolynomialSpring: fp record [ratio, k1, k2, k3]
+ET_CPVA = 12  # elements.CentrifugalPendulum: states s, ṡ at soff; adds inertia to node a
+ET_POLY = 13  # elements.PolynomialSpring: fp record [ratio, k1, k2, k3]
 ET_COULOMB, ET_LUGRE, ET_JENKINS, ET_RIGID = 20, 21, 22, 23
 FIRST_PASS2_TYPE = 20
 
@@ -42,7 +42,7 @@ MC_HARMONIC, MC_ORDER, MC_CARDAN, MC_SERIES = 1, 2, 3, 4
 # ---- torque excitation kinds
 TQ_CONST, TQ_ORDERS, TQ_SPEEDLOAD, TQ_SPEEDCTRL, TQ_SERIES, TQ_ENGINE = 1, 2, 3, 4, 5, 6
 TQ_ENGINE_START = 7
-TQ_HARMONIC = 8       # excitations.HarmonicTorque: fp record [mean, amplitude, frequency [Hz], phase]   # excitations.StartingEngine: engine series by part + starter, governor, friction
+TQ_HARMONIC = 8  # excitations.HarmonicTorque: fp record [mean, amplitude, frequency [Hz], phase]   # excitations.StartingEngine: engine series by part + starter, governor, friction
 
 # ---- integrator status codes
 ST_OK, ST_MAXSTEPS, ST_DIVERGED, ST_STEPSIZE = 0, 2, 3, 4
@@ -56,7 +56,7 @@ S_IMPACT_LOSS, S_IMPULSE_WORK, S_NIMPACT = 10, 11, 12
 N_STATS = 13
 
 
-NODE_SCRATCH = 10   # floats of constraint-solver scratch per node (ground included)
+NODE_SCRATCH = 10  # floats of constraint-solver scratch per node (ground included)
 
 # ---- the work array: named regions, in order (per node: nn floats, per element: ne floats)
 #   node angle φ, node speed φ̇ (deviation), node acceleration φ̈, node torque       4 × nn
@@ -176,8 +176,13 @@ def work_regions(nn: int, ne: int) -> list[tuple[str, int, int]]:
     per_elem = ("elem_torque", "twist", "twist_rate", "aux", "flag")
     fns = {n: globals()[f"{n}_offset"] for n in per_node + per_elem}
     out = [(n, int(fns[n](nn, ne)), nn) for n in per_node] + [(n, int(fns[n](nn, ne)), ne) for n in per_elem]
-    out += [("scratch", int(scratch_offset(nn, ne)), NODE_SCRATCH * (nn + 1)),
-            ("status", int(status_offset(nn, ne)), ne), ("tag", int(tag_offset(nn, ne)), ne),
-            ("lock", int(lock_offset(nn, ne)), ne), ("added_inertia", int(added_inertia_offset(nn, ne)), nn),
-            ("violation", int(violation_offset(nn, ne)), 1), ("freeze", int(freeze_offset(nn, ne)), 1)]
+    out += [
+        ("scratch", int(scratch_offset(nn, ne)), NODE_SCRATCH * (nn + 1)),
+        ("status", int(status_offset(nn, ne)), ne),
+        ("tag", int(tag_offset(nn, ne)), ne),
+        ("lock", int(lock_offset(nn, ne)), ne),
+        ("added_inertia", int(added_inertia_offset(nn, ne)), nn),
+        ("violation", int(violation_offset(nn, ne)), 1),
+        ("freeze", int(freeze_offset(nn, ne)), 1),
+    ]
     return out

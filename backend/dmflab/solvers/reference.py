@@ -15,13 +15,37 @@ import math
 import numpy as np
 
 from ..models.elements import (
-    GROUND, ArcSpringEnd, Backlash, CardanJoint, CentrifugalPendulum, ContactSpring, CoulombFriction, EndStop,
-    FractionalDamper, JenkinsFriction, LuGreFriction, NormalForce, PendulumAbsorber, PolynomialSpring, Spring, StagedSpring,
-    TabulatedSpring, ViscousDamper,
+    GROUND,
+    ArcSpringEnd,
+    Backlash,
+    CardanJoint,
+    CentrifugalPendulum,
+    ContactSpring,
+    CoulombFriction,
+    EndStop,
+    FractionalDamper,
+    LuGreFriction,
+    NormalForce,
+    PendulumAbsorber,
+    PolynomialSpring,
+    Spring,
+    StagedSpring,
+    TabulatedSpring,
+    ViscousDamper,
 )
 from ..models.excitations import (
-    CardanMotion, ConstantTorque, EngineTorque, Harmonic, HarmonicTorque, MotionSeries, OrderMotion, OrderTorque, SpeedControl,
-    SpeedLoad, StartingEngine, TorqueSeries,
+    CardanMotion,
+    ConstantTorque,
+    EngineTorque,
+    Harmonic,
+    HarmonicTorque,
+    MotionSeries,
+    OrderMotion,
+    OrderTorque,
+    SpeedControl,
+    SpeedLoad,
+    StartingEngine,
+    TorqueSeries,
 )
 from ..models.network import Model
 from .assembly import RIGID_CONTACT_RATE, AssembledModel, assemble, contact_restitution, fractional_fit
@@ -32,7 +56,7 @@ def _cardan(theta, beta):
     sb2 = math.sin(beta) ** 2
     e = math.atan2(s * c * (1 - cb), cb * c * c + s * s)
     den = 1 - sb2 * c * c
-    return e, cb / den - 1, -2 * cb * sb2 * s * c / den ** 2
+    return e, cb / den - 1, -2 * cb * sb2 * s * c / den**2
 
 
 def _ramp(x):
@@ -54,7 +78,7 @@ class ReferenceRHS:
         self.nf = len(self.free)
         # extra-state offsets by element name, from the shared layout
         self.soff = {}
-        for i, name in enumerate(self.asm.state_names[2 * self.nf:]):
+        for i, name in enumerate(self.asm.state_names[2 * self.nf :]):
             el = name.rsplit(".", 1)[0]
             self.soff.setdefault(el, 2 * self.nf + i)
         self.elements = list(model.elements)
@@ -65,7 +89,7 @@ class ReferenceRHS:
                 self.frac[e.name] = fractional_fit(alpha, e.band_low, e.band_high, e.n_terms)
         self.engine = {id(t): t.fourier_series() for t in model.torques if isinstance(t, EngineTorque)}
         self.rigid = {e.name for e in self.elements if isinstance(e, ContactSpring) and self._is_rigid(e)}
-        self.locked: set[str] = set()     # rigid contacts open at the segment start (close by event only)
+        self.locked: set[str] = set()  # rigid contacts open at the segment start (close by event only)
         self._by_name = {e.name: e for e in self.elements}
         self.last_torque = {}
         self.last_kin = ({}, {})
@@ -155,7 +179,7 @@ class ReferenceRHS:
                 k, ga, gb, ma, mb = self.engine[id(tq)]
                 theta = r * th + phi[n]
                 c, s = np.cos(k * theta / 2), np.sin(k * theta / 2)
-                val = float(np.dot(ga + w_abs ** 2 * ma, c) + np.dot(gb + w_abs ** 2 * mb, s))
+                val = float(np.dot(ga + w_abs**2 * ma, c) + np.dot(gb + w_abs**2 * mb, s))
             elif isinstance(tq, StartingEngine):
                 val = float(tq.torque(t, r * th + phi[n], w_abs))
             else:
@@ -215,7 +239,7 @@ class ReferenceRHS:
             if isinstance(e, Spring):
                 val = e.stiffness * (d - e.offset)
             elif isinstance(e, PolynomialSpring):
-                val = e.k1 * d + e.k2 * d ** 2 + e.k3 * d ** 3
+                val = e.k1 * d + e.k2 * d**2 + e.k3 * d**3
             elif isinstance(e, ViscousDamper):
                 val = e.damping * dd
             elif isinstance(e, StagedSpring):
@@ -235,10 +259,12 @@ class ReferenceRHS:
             elif isinstance(e, Backlash):
                 g, s = e.half_gap, e.sharpness
 
-                def rho(x):
+                def rho(x, s=s, g=g):  # bound now: the closure is called within this iteration only
                     return x * (0.5 + math.atan(s * x / g) / math.pi)
 
-                val = e.stiffness * (rho(d - g) - rho(-d - g)) + e.damping * dd * (0.5 + math.atan(s * (abs(d) - g) / g) / math.pi)
+                val = e.stiffness * (rho(d - g) - rho(-d - g)) + e.damping * dd * (
+                    0.5 + math.atan(s * (abs(d) - g) / g) / math.pi
+                )
             elif isinstance(e, TabulatedSpring):
                 x, yv = e.twist, e.torque
                 if d <= x[0]:
@@ -267,7 +293,7 @@ class ReferenceRHS:
                 fa = 1 + e1
             elif isinstance(e, PendulumAbsorber):
                 w_a = self.ratio[a] * om + w[a]
-                val = self.J[b] * e.order ** 2 * w_a ** 2 * d + e.damping * dd
+                val = self.J[b] * e.order**2 * w_a**2 * d + e.damping * dd
             else:
                 raise TypeError(type(e))
             torque[a] -= val * fa
@@ -279,7 +305,7 @@ class ReferenceRHS:
 
         def normal_force(nf: NormalForce, node):
             w_n = self.ratio[node] * om + (w[node] if m.centrifugal == "absolute" else 0.0)
-            f = nf.bias + nf.mass * nf.radius * w_n ** 2
+            f = nf.bias + nf.mass * nf.radius * w_n**2
             for tap in nf.taps:
                 T = spring_T[tap.element]
                 if tap.kind == "linear":
@@ -323,7 +349,7 @@ class ReferenceRHS:
                 if not (is_presc(e.a) and is_presc(e.b)):
                     fs = min(fs, abs(pair_need(e.a, e.b)) / e.radius)
                 vt = e.radius * dd
-                g = max(fc + (fs - fc) * math.exp(-(vt / e.v_s) ** 2), 1e-3 * fc + e.sigma0 * 1e-6)
+                g = max(fc + (fs - fc) * math.exp(-((vt / e.v_s) ** 2)), 1e-3 * fc + e.sigma0 * 1e-6)
                 o = self.soff[e.name]
                 z = y[o]
                 zdot = vt - e.sigma0 * abs(vt) * z / g
@@ -371,7 +397,11 @@ class ReferenceRHS:
                 if st in ("open", "released"):
                     val = 0.0
                 elif st == "slide":
-                    val = cap * dd / e.v_min if (is_presc(e.a) and is_presc(e.b) and abs(dd) < e.v_min) else cap * np.sign(dd)
+                    val = (
+                        cap * dd / e.v_min
+                        if (is_presc(e.a) and is_presc(e.b) and abs(dd) < e.v_min)
+                        else cap * np.sign(dd)
+                    )
                 else:
                     val = cap if st == "+cap" else -cap
                 result[e.name] = val
@@ -394,12 +424,12 @@ class ReferenceRHS:
                 if isinstance(e, CoulombFriction):
                     target = -dd / e.stick_time
                 else:
-                    target = -(2 * dd / e.settle_time + (d - e.gap) / e.settle_time ** 2)
+                    target = -(2 * dd / e.settle_time + (d - e.gap) / e.settle_time**2)
                 row = nb + c
                 rhs_v[row] = target
                 # J a = F + Σ G λ; λ acts +on b, −on a;   a_a − a_b = target
                 if e.a in bi:
-                    K[bi[e.a], row] = 1.0    # moved to the left side: J a − G λ = F  ⇒ −(−1) = +1 on a
+                    K[bi[e.a], row] = 1.0  # moved to the left side: J a − G λ = F  ⇒ −(−1) = +1 on a
                     K[row, bi[e.a]] = 1.0
                 else:
                     rhs_v[row] -= abs_acc(e.a)
@@ -487,8 +517,10 @@ class ReferenceRHS:
         yp = np.array(y, dtype=float)
         for n, k in bi.items():
             yp[self.nf + self.free.index(n)] = sol[k]
-        inv_j = {e.name: sum(1.0 / self.last_inertia[n] for n in (e.a, e.b) if n != GROUND and n not in self.motion)
-                 for e in closed}
+        inv_j = {
+            e.name: sum(1.0 / self.last_inertia[n] for n in (e.a, e.b) if n != GROUND and n not in self.motion)
+            for e in closed
+        }
         saved = self.locked
         self.locked = saved - {e.name for e in closed}
         self(t, yp)
@@ -528,9 +560,12 @@ class ReferenceRHS:
         phi, w = self.last_kin
         om = self.model.speed + self.model.speed_ramp * t
         rig = [e for e in self.elements if e.name in self.rigid]
-        closed = [e for e in rig if (e.name == closing or phi[e.a] - (0.0 if e.b == GROUND else phi[e.b]) - e.gap
-                                     + e.capture >= 0.0)
-                  and not ((e.b == GROUND or e.b in self.motion) and e.a in self.motion)]
+        closed = [
+            e
+            for e in rig
+            if (e.name == closing or phi[e.a] - (0.0 if e.b == GROUND else phi[e.b]) - e.gap + e.capture >= 0.0)
+            and not ((e.b == GROUND or e.b in self.motion) and e.a in self.motion)
+        ]
         y = np.array(y, dtype=float)
         while closed:
             bodies = sorted({n for e in closed for n in (e.a, e.b) if n != GROUND and n not in self.motion})
@@ -556,7 +591,7 @@ class ReferenceRHS:
             imp = sol[nb:]
             if np.all(imp >= -1e-14):
                 q = self._restitution_factors(t, y, closed, w, om, sol, bi)
-                for e in self.elements:   # a pendulum keeps its momentum m·(ṡ + h·θ̇) through the impact
+                for e in self.elements:  # a pendulum keeps its momentum m·(ṡ + h·θ̇) through the impact
                     if isinstance(e, CentrifugalPendulum) and e.a in bi:
                         o = self.soff[e.name]
                         y[o + 1] -= e.path_terms(y[o])[2] * q[e.a] * (sol[bi[e.a]] - w[e.a])
@@ -567,8 +602,17 @@ class ReferenceRHS:
         return y
 
 
-def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | None = None, method: str = "RK45",
-                       rtol: float = 1e-6, atol=None, y0=None, max_step: float = np.inf):
+def simulate_reference(
+    model: Model,
+    *,
+    duration: float,
+    t_eval: np.ndarray | None = None,
+    method: str = "RK45",
+    rtol: float = 1e-6,
+    atol=None,
+    y0=None,
+    max_step: float = np.inf,
+):
     """Integrate `model` with one of scipy's solve_ivp solvers (RK45, DOP853, Radau, BDF, LSODA) on
     the plain-Python RHS, step by step through scipy's OdeSolver interface: returns (t, Y, info).
 
@@ -603,8 +647,9 @@ def simulate_reference(model: Model, *, duration: float, t_eval: np.ndarray | No
         return [n for n in f.locked if f.contact_gap(n, t, yy) >= 0.0 and not f.contact_rebounding(n, t, yy)]
 
     def still_open(t, yy, was_locked):
-        return {n for n in rigid if f.contact_gap(n, t, yy) < 0.0
-                or (n in was_locked and f.contact_rebounding(n, t, yy))}
+        return {
+            n for n in rigid if f.contact_gap(n, t, yy) < 0.0 or (n in was_locked and f.contact_rebounding(n, t, yy))
+        }
 
     t = 0.0
     if t_eval.size and t_eval[0] <= t:

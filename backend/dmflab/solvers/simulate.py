@@ -9,8 +9,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -40,18 +40,27 @@ class IntegrationStats:
     rhs_evaluations: int
     jacobians: int
     wall_time: float  # [s]
-    events: int = 0   # located mode events: contact closings (impacts), friction stick/slip changes
+    events: int = 0  # located mode events: contact closings (impacts), friction stick/slip changes
     event_log: tuple = ()  # (time [s], element, new mode) when asked for with event_log=N
     chattering_steps: int = 0  # steps taken whole because located events chattered (integrators.CHATTER_EVENTS)
-    impacts: int = 0           # rigid-contact impacts (kernel.apply_impacts)
-    impact_loss: float = 0.0   # energy the impacts dissipated, Σ p·(δ̇⁻ + δ̇⁺)/2 [J]
+    impacts: int = 0  # rigid-contact impacts (kernel.apply_impacts)
+    impact_loss: float = 0.0  # energy the impacts dissipated, Σ p·(δ̇⁻ + δ̇⁺)/2 [J]
     impulse_work: float = 0.0  # work of the impulses on prescribed nodes and the ground (rotating frame) [J]
 
     def as_dict(self):
-        return dict(method=self.method, steps=self.steps, rejected=self.rejected,
-                    rhs_evaluations=self.rhs_evaluations, jacobians=self.jacobians, wall_time_s=self.wall_time,
-                    events=self.events, chattering_steps=self.chattering_steps, impacts=self.impacts,
-                    impact_loss_J=self.impact_loss, impulse_work_J=self.impulse_work)
+        return dict(
+            method=self.method,
+            steps=self.steps,
+            rejected=self.rejected,
+            rhs_evaluations=self.rhs_evaluations,
+            jacobians=self.jacobians,
+            wall_time_s=self.wall_time,
+            events=self.events,
+            chattering_steps=self.chattering_steps,
+            impacts=self.impacts,
+            impact_loss_J=self.impact_loss,
+            impulse_work_J=self.impulse_work,
+        )
 
 
 @dataclass(frozen=True)
@@ -80,8 +89,9 @@ class SimulationResult:
         try:
             return self.signals[:, self._index[name]]
         except KeyError:
-            raise ParameterError("signal", f"unknown signal {name!r}; e.g. {', '.join(self.signal_names[:6])}, ...",
-                                 name) from None
+            raise ParameterError(
+                "signal", f"unknown signal {name!r}; e.g. {', '.join(self.signal_names[:6])}, ...", name
+            ) from None
 
     def angle(self, node):
         return self.signal(f"{node}.angle")
@@ -107,9 +117,12 @@ class SimulationResult:
 
     def to_dict(self, signals: list[str] | None = None, *, include_states: bool = False):
         names = list(self.signal_names) if signals is None else list(signals)
-        out = {"model": self.model_name, "time_s": self.time.tolist(),
-               "signals": {n: self.signal(n).tolist() for n in names},
-               "stats": self.stats.as_dict()}
+        out = {
+            "model": self.model_name,
+            "time_s": self.time.tolist(),
+            "signals": {n: self.signal(n).tolist() for n in names},
+            "stats": self.stats.as_dict(),
+        }
         if include_states:
             out["states"] = {n: self.states[:, i].tolist() for i, n in enumerate(self.state_names)}
         return out
@@ -123,11 +136,27 @@ def choose_method(asm: AssembledModel, method: str) -> str:
     return "rodas4" if asm.stiffness_estimate > STIFF_RATE else "dopri5"
 
 
-def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_out: np.ndarray, *,
-              method: str = "auto", rtol: float = 1e-6, atol: np.ndarray | float | None = None,
-              max_step: float | None = None, fixed_step: float | None = None, max_steps: int = 50_000_000,
-              h0: float = 0.0, progress: ProgressFn | None = None, cancel=None, chunks: int | None = None,
-              work: np.ndarray | None = None, land_on_output: bool | None = None, event_log: int = 0):
+def integrate(
+    asm: AssembledModel,
+    y0: np.ndarray,
+    t0: float,
+    t_end: float,
+    t_out: np.ndarray,
+    *,
+    method: str = "auto",
+    rtol: float = 1e-6,
+    atol: np.ndarray | float | None = None,
+    max_step: float | None = None,
+    fixed_step: float | None = None,
+    max_steps: int = 50_000_000,
+    h0: float = 0.0,
+    progress: ProgressFn | None = None,
+    cancel=None,
+    chunks: int | None = None,
+    work: np.ndarray | None = None,
+    land_on_output: bool | None = None,
+    event_log: int = 0,
+):
     """Low-level integration of an assembled model: returns (y_out, y_final, stats, h_last).
 
     Raises SimulationDiverged / StepSizeTooSmall / Cancelled; never returns non-finite numbers."""
@@ -167,8 +196,26 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
         hi = np.searchsorted(t_out, tb, side="right") if c < want_chunks - 1 else t_out.size
         sub_t = t_out[lo:hi]
         sub_y = np.zeros((sub_t.size, n))
-        status, y = kernel(asm.ip, asm.fp, work, ta, tb, y, sub_t, rtol, atol_v, h, hmax, max_steps, fixed,
-                           sub_y, stats, asm.state_limit, land, evlog)
+        status, y = kernel(
+            asm.ip,
+            asm.fp,
+            work,
+            ta,
+            tb,
+            y,
+            sub_t,
+            rtol,
+            atol_v,
+            h,
+            hmax,
+            max_steps,
+            fixed,
+            sub_y,
+            stats,
+            asm.state_limit,
+            land,
+            evlog,
+        )
         if sub_t.size:
             y_out[lo:hi] = sub_y
         lo = hi
@@ -183,15 +230,27 @@ def integrate(asm: AssembledModel, y0: np.ndarray, t0: float, t_end: float, t_ou
         if cancel is not None and _cancelled(cancel):
             raise Cancelled("simulation cancelled")
     wall = _time.perf_counter() - started
-    st = IntegrationStats(method=method, steps=int(stats[L.S_NSTEP]), rejected=int(stats[L.S_NREJ]),
-                          rhs_evaluations=int(stats[L.S_NFEV]), jacobians=int(stats[L.S_NJAC]), wall_time=wall,
-                          events=int(stats[L.S_NEVENT]), chattering_steps=int(stats[L.S_NCHATTER]),
-                          impacts=int(stats[L.S_NIMPACT]), impact_loss=float(stats[L.S_IMPACT_LOSS]),
-                          impulse_work=float(stats[L.S_IMPULSE_WORK]))
+    st = IntegrationStats(
+        method=method,
+        steps=int(stats[L.S_NSTEP]),
+        rejected=int(stats[L.S_NREJ]),
+        rhs_evaluations=int(stats[L.S_NFEV]),
+        jacobians=int(stats[L.S_NJAC]),
+        wall_time=wall,
+        events=int(stats[L.S_NEVENT]),
+        chattering_steps=int(stats[L.S_NCHATTER]),
+        impacts=int(stats[L.S_NIMPACT]),
+        impact_loss=float(stats[L.S_IMPACT_LOSS]),
+        impulse_work=float(stats[L.S_IMPULSE_WORK]),
+    )
     if event_log:
         n_log = min(int(stats[L.S_NLOG]), evlog.shape[0])
-        st = dataclasses.replace(st, event_log=tuple(
-            (float(evlog[k, 0]), asm.element_names[int(evlog[k, 1])], int(evlog[k, 2])) for k in range(n_log)))
+        st = dataclasses.replace(
+            st,
+            event_log=tuple(
+                (float(evlog[k, 0]), asm.element_names[int(evlog[k, 1])], int(evlog[k, 2])) for k in range(n_log)
+            ),
+        )
     return y_out, y, st, float(stats[L.S_H])
 
 
@@ -203,7 +262,9 @@ def _cancelled(cancel) -> bool:
 
 
 def _check_tolerances(rtol, atol, max_step, fixed_step, t0, t_end):
-    if not (isinstance(rtol, (int, float)) and not isinstance(rtol, bool) and math.isfinite(rtol) and 1e-13 <= rtol <= 0.1):
+    if not (
+        isinstance(rtol, (int, float)) and not isinstance(rtol, bool) and math.isfinite(rtol) and 1e-13 <= rtol <= 0.1
+    ):
         raise ParameterError("rtol", "must be a number in [1e-13, 0.1]", rtol)
     if atol is not None and not np.all(np.isfinite(np.asarray(atol, float)) & (np.asarray(atol, float) > 0)):
         raise ParameterError("atol", "must be positive and finite", atol)
@@ -224,12 +285,16 @@ def _raise_status(status, stats, asm, method):
         name = asm.state_names[i] if 0 <= i < len(asm.state_names) else f"state {i}"
         raise SimulationDiverged(t, f"{name} left its finite range (non-finite or |value| > {asm.state_limit[i]:g})")
     if status == L.ST_STEPSIZE:
-        raise StepSizeTooSmall(f"{method}: step size fell below 1e-14·t at t = {t:.6g} s "
-                               "(a discontinuity the error control cannot resolve, or a stiff model "
-                               "on the explicit method: try method='rodas4')")
+        raise StepSizeTooSmall(
+            f"{method}: step size fell below 1e-14·t at t = {t:.6g} s "
+            "(a discontinuity the error control cannot resolve, or a stiff model "
+            "on the explicit method: try method='rodas4')"
+        )
     if status == L.ST_MAXSTEPS:
-        raise SimulationError(f"{method}: too many steps before t = {t:.6g} s (raise max_steps or use the "
-                              "implicit method for stiff models)")
+        raise SimulationError(
+            f"{method}: too many steps before t = {t:.6g} s (raise max_steps or use the "
+            "implicit method for stiff models)"
+        )
     raise SimulationError(f"integrator status {status}")
 
 
@@ -257,11 +322,22 @@ def sample_signals(asm: AssembledModel, t: np.ndarray, y: np.ndarray) -> np.ndar
     return out
 
 
-def simulate(model: Model | AssembledModel, *, duration: float, t_start: float = 0.0,
-             initial_state: np.ndarray | None = None, output_step: float | None = None,
-             n_output: int | None = None, method: str = "auto", rtol: float = 1e-6, atol=None,
-             max_step: float | None = None, fixed_step: float | None = None,
-             progress: ProgressFn | None = None, cancel=None) -> SimulationResult:
+def simulate(
+    model: Model | AssembledModel,
+    *,
+    duration: float,
+    t_start: float = 0.0,
+    initial_state: np.ndarray | None = None,
+    output_step: float | None = None,
+    n_output: int | None = None,
+    method: str = "auto",
+    rtol: float = 1e-6,
+    atol=None,
+    max_step: float | None = None,
+    fixed_step: float | None = None,
+    progress: ProgressFn | None = None,
+    cancel=None,
+) -> SimulationResult:
     """Simulate `model` for `duration` [s] from `t_start` [s].
 
     method: "dopri5" (explicit, adaptive), "rodas4" (implicit Rosenbrock, adaptive; for stiff contacts
@@ -270,15 +346,39 @@ def simulate(model: Model | AssembledModel, *, duration: float, t_start: float =
     mean speed everywhere). Output every output_step [s] (or n_output samples; default 1001 samples).
     """
     asm = model if isinstance(model, AssembledModel) else assemble(model)
-    if not (isinstance(duration, (int, float)) and not isinstance(duration, bool) and math.isfinite(duration)
-            and duration > 0):
+    if not (
+        isinstance(duration, (int, float))
+        and not isinstance(duration, bool)
+        and math.isfinite(duration)
+        and duration > 0
+    ):
         raise ParameterError("duration", "must be a positive finite number of seconds", duration)
     t0 = float(t_start)
     t_end = t0 + float(duration)
     t_out = output_times(t0, t_end, output_step, n_output)
     y0 = asm.y0 if initial_state is None else np.asarray(initial_state, float)
-    y_out, y_fin, st, _ = integrate(asm, y0, t0, t_end, t_out, method=method, rtol=rtol, atol=atol,
-                                    max_step=max_step, fixed_step=fixed_step, progress=progress, cancel=cancel)
+    y_out, y_fin, st, _ = integrate(
+        asm,
+        y0,
+        t0,
+        t_end,
+        t_out,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+        fixed_step=fixed_step,
+        progress=progress,
+        cancel=cancel,
+    )
     sig = sample_signals(asm, t_out, y_out)
-    return SimulationResult(model_name=asm.model.name, time=t_out, states=y_out, state_names=asm.state_names,
-                            signals=sig, signal_names=tuple(asm.signal_columns()), stats=st, final_state=y_fin)
+    return SimulationResult(
+        model_name=asm.model.name,
+        time=t_out,
+        states=y_out,
+        state_names=asm.state_names,
+        signals=sig,
+        signal_names=tuple(asm.signal_columns()),
+        stats=st,
+        final_state=y_fin,
+    )
