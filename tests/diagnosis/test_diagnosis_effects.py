@@ -7,22 +7,56 @@ import numpy as np
 import pytest
 
 from dmflab.analyses.hysteresis import loop_metrics
-from dmflab.diagnosis.effects import (DEG, ISSUE_VOCABULARY, RPM, VOCABULARY, RigGrid, core_rig_torque, parse_effects,
-                                      rig_model, rig_torque)
+from dmflab.diagnosis.effects import (
+    DEG,
+    ISSUE_VOCABULARY,
+    RPM,
+    VOCABULARY,
+    RigGrid,
+    core_rig_torque,
+    parse_effects,
+    rig_model,
+    rig_torque,
+)
 from dmflab.errors import ParameterError
 
-P = {"spring.stiffness_Nm_per_deg": 8.0, "viscous_damping.damping_Nms_per_deg": 0.05, "coulomb_friction.torque_Nm": 10.0,
-     "centrifugal_friction.torque_at_1000rpm_Nm": 3.0, "angle_dependent_friction.p1_Nm_per_deg": 0.6,
-     "clearance.clearance_deg": 1.5, "stiffening_stage.stiffness_Nm_per_deg": 15.0, "stiffening_stage.knee_deg": 12.0,
-     "stiction.breakaway_excess_Nm": 6.0, "stiction.stribeck_speed_deg_s": 8.0,
-     "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.8, "fractional_damping.order": 0.4,
-     "spring_mass.inertia_kgm2": 0.05}
+P = {
+    "spring.stiffness_Nm_per_deg": 8.0,
+    "viscous_damping.damping_Nms_per_deg": 0.05,
+    "coulomb_friction.torque_Nm": 10.0,
+    "centrifugal_friction.torque_at_1000rpm_Nm": 3.0,
+    "angle_dependent_friction.p1_Nm_per_deg": 0.6,
+    "clearance.clearance_deg": 1.5,
+    "stiffening_stage.stiffness_Nm_per_deg": 15.0,
+    "stiffening_stage.knee_deg": 12.0,
+    "stiction.breakaway_excess_Nm": 6.0,
+    "stiction.stribeck_speed_deg_s": 8.0,
+    "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.8,
+    "fractional_damping.order": 0.4,
+    "spring_mass.inertia_kgm2": 0.05,
+}
 
-CASES = [(), ("viscous_damping",), ("coulomb_friction",), ("centrifugal_friction",), ("angle_dependent_friction",),
-         ("clearance", "coulomb_friction"), ("stiffening_stage",), ("coulomb_friction", "stiction"),
-         ("fractional_damping",), ("coulomb_friction", "angle_dependent_friction", "centrifugal_friction", "clearance",
-                                   "stiffening_stage", "viscous_damping"),
-         ("spring_mass",), ("angle_dependent_friction", "coulomb_friction", "spring_mass")]
+CASES = [
+    (),
+    ("viscous_damping",),
+    ("coulomb_friction",),
+    ("centrifugal_friction",),
+    ("angle_dependent_friction",),
+    ("clearance", "coulomb_friction"),
+    ("stiffening_stage",),
+    ("coulomb_friction", "stiction"),
+    ("fractional_damping",),
+    (
+        "coulomb_friction",
+        "angle_dependent_friction",
+        "centrifugal_friction",
+        "clearance",
+        "stiffening_stage",
+        "viscous_damping",
+    ),
+    ("spring_mass",),
+    ("angle_dependent_friction", "coulomb_friction", "spring_mass"),
+]
 
 
 @pytest.mark.parametrize("effects", CASES, ids=lambda e: "+".join(e) or "spring")
@@ -34,11 +68,12 @@ def test_rig_torque_matches_core(effects, cond):
     5e-4 of the torque half range (LuGre with 2 substeps per phase: 2e-4 measured; everything else
     to rounding), 20× below the 1 % noise of the synthetic data."""
     th0, a, f, rpm = cond
-    m = 512     # the workflow's grid: 64 phase bins × 8
+    m = 512  # the workflow's grid: 64 phase bins × 8
     g = RigGrid.build(pretwist=[th0 * DEG], amplitude=[a * DEG], frequency=[f], speed=[rpm * RPM], m=m)
     fast = rig_torque(effects, P, g)[0]
-    ph, core = core_rig_torque(rig_model(effects, P), pretwist=th0 * DEG, amplitude=a * DEG, frequency=f,
-                               speed=rpm * RPM, samples=2 * m)
+    ph, core = core_rig_torque(
+        rig_model(effects, P), pretwist=th0 * DEG, amplitude=a * DEG, frequency=f, speed=rpm * RPM, samples=2 * m
+    )
     assert np.allclose(ph[1::2][:m], g.phase, atol=1e-9)
     scale = 0.5 * np.ptp(fast)
     assert np.max(np.abs(core[1::2][:m] - fast)) < 5e-4 * scale
@@ -61,13 +96,21 @@ def test_dynamic_metrics_match_loop_metrics():
 
 
 def test_vocabulary_and_parsing():
-    assert ISSUE_VOCABULARY == ("viscous_damping", "coulomb_friction", "centrifugal_friction", "angle_dependent_friction",
-                                "clearance", "stiffening_stage", "stiction", "fractional_damping")
+    assert ISSUE_VOCABULARY == (
+        "viscous_damping",
+        "coulomb_friction",
+        "centrifugal_friction",
+        "angle_dependent_friction",
+        "clearance",
+        "stiffening_stage",
+        "stiction",
+        "fractional_damping",
+    )
     assert VOCABULARY[:8] == ISSUE_VOCABULARY and "spring_mass" in VOCABULARY
     with pytest.raises(ParameterError, match="not combined"):
         parse_effects("spring_mass,clearance")
     assert parse_effects("") == ()
-    assert parse_effects("stiction") == ("coulomb_friction", "stiction")      # stiction builds on Coulomb friction
+    assert parse_effects("stiction") == ("coulomb_friction", "stiction")  # stiction builds on Coulomb friction
     assert parse_effects(" viscous_damping ,coulomb_friction") == ("viscous_damping", "coulomb_friction")
     with pytest.raises(ParameterError, match="unknown effect 'backlash'"):
         parse_effects("backlash")
@@ -76,11 +119,14 @@ def test_vocabulary_and_parsing():
 def test_fractional_closed_form_is_002_steady_state():
     """D^β of A·sin ωt in the steady state is A·ω^β·sin(ωt + βπ/2) (002 eqs 18–20)."""
     g = RigGrid.build(pretwist=[0.0], amplitude=[0.1], frequency=[2.0], speed=[0.0], m=64)
-    p = {"spring.stiffness_Nm_per_deg": 1e-9, "fractional_damping.coefficient_1Hz_Nm_per_deg": 2.0 * DEG * (2 * math.pi) ** 0.5,
-         "fractional_damping.order": 0.5}
+    p = {
+        "spring.stiffness_Nm_per_deg": 1e-9,
+        "fractional_damping.coefficient_1Hz_Nm_per_deg": 2.0 * DEG * (2 * math.pi) ** 0.5,
+        "fractional_damping.order": 0.5,
+    }
     T = rig_torque(("fractional_damping",), p, g)[0]
     w = 4 * math.pi
-    assert np.allclose(T, 2.0 * w ** 0.5 * 0.1 * np.sin(2 * math.pi * g.phase + math.pi / 4), atol=1e-9)
+    assert np.allclose(T, 2.0 * w**0.5 * 0.1 * np.sin(2 * math.pi * g.phase + math.pi / 4), atol=1e-9)
 
 
 # ------------------------------------------------------------------ presliding friction
@@ -88,9 +134,15 @@ PRE = dict(P, **{"friction.compliance_deg_per_Nm": 0.01})
 
 
 @pytest.mark.parametrize("alpha", [1.0, 0.0], ids=["dahl-lugre", "jenkins"])
-@pytest.mark.parametrize("effects", [("coulomb_friction",), ("coulomb_friction", "centrifugal_friction"),
-                                     ("coulomb_friction", "angle_dependent_friction", "centrifugal_friction")],
-                         ids=lambda e: "+".join(e))
+@pytest.mark.parametrize(
+    "effects",
+    [
+        ("coulomb_friction",),
+        ("coulomb_friction", "centrifugal_friction"),
+        ("coulomb_friction", "angle_dependent_friction", "centrifugal_friction"),
+    ],
+    ids=lambda e: "+".join(e),
+)
 def test_presliding_friction_matches_core(effects, alpha):
     """Dahl's law in the fast evaluation against the core's elements of the same law: α = 1 is
     LuGreFriction with σ1 = σ2 = 0, α = 0 JenkinsFriction (one element carrying the whole capacity).
@@ -98,14 +150,17 @@ def test_presliding_friction_matches_core(effects, alpha):
     keeps its sign over the loop, hence the pretwisted condition for the angle-dependent case.
     Tolerance 1e-3 of the torque half range (measured: ≤ 1.2e-4; Jenkins' capacity-drop relaxation
     with τ = 0.1 ms in the core against an instant one here)."""
-    conds = [(15.0, 6.0, 3.0, 3000.0)] + ([(0.0, 10.0, 1.0, 2000.0)] if "angle_dependent_friction" not in effects else [])
+    conds = [(15.0, 6.0, 3.0, 3000.0)] + (
+        [(0.0, 10.0, 1.0, 2000.0)] if "angle_dependent_friction" not in effects else []
+    )
     p = dict(PRE, **{"friction.dahl_exponent": alpha})
     for th0, a, f, rpm in conds:
         m = 512
         g = RigGrid.build(pretwist=[th0 * DEG], amplitude=[a * DEG], frequency=[f], speed=[rpm * RPM], m=m)
         fast = rig_torque(effects, p, g)[0]
-        ph, core = core_rig_torque(rig_model(effects, p), pretwist=th0 * DEG, amplitude=a * DEG, frequency=f,
-                                   speed=rpm * RPM, samples=2 * m)
+        ph, core = core_rig_torque(
+            rig_model(effects, p), pretwist=th0 * DEG, amplitude=a * DEG, frequency=f, speed=rpm * RPM, samples=2 * m
+        )
         assert np.max(np.abs(core[1::2][:m] - fast)) < 1e-3 * 0.5 * np.ptp(fast)
 
 
@@ -115,15 +170,25 @@ def test_stiction_with_presliding_matches_core():
     m = 512
     g = RigGrid.build(pretwist=[0.0], amplitude=[10.0 * DEG], frequency=[1.0], speed=[0.0], m=m)
     fast = rig_torque(("coulomb_friction", "stiction"), p, g)[0]
-    ph, core = core_rig_torque(rig_model(("coulomb_friction", "stiction"), p), pretwist=0.0, amplitude=10.0 * DEG,
-                               frequency=1.0, speed=0.0, samples=2 * m)
+    ph, core = core_rig_torque(
+        rig_model(("coulomb_friction", "stiction"), p),
+        pretwist=0.0,
+        amplitude=10.0 * DEG,
+        frequency=1.0,
+        speed=0.0,
+        samples=2 * m,
+    )
     assert np.max(np.abs(core[1::2][:m] - fast)) < 1e-3 * 0.5 * np.ptp(fast)
 
 
 def _friction_only(alpha, compliance, amp_deg=1.0, tc=10.0, m=2048):
     g = RigGrid.build(pretwist=[0.0], amplitude=[amp_deg * DEG], frequency=[1.0], speed=[0.0], m=m)
-    p = {"spring.stiffness_Nm_per_deg": 0.0, "coulomb_friction.torque_Nm": tc,
-         "friction.compliance_deg_per_Nm": compliance, "friction.dahl_exponent": alpha}
+    p = {
+        "spring.stiffness_Nm_per_deg": 0.0,
+        "coulomb_friction.torque_Nm": tc,
+        "friction.compliance_deg_per_Nm": compliance,
+        "friction.dahl_exponent": alpha,
+    }
     return g, rig_torque(("coulomb_friction",), p, g)[0]
 
 
@@ -131,7 +196,7 @@ def test_dahl_peak_friction_closed_form():
     """Dahl, α = 1, constant capacity g, sinusoid of amplitude A: on the periodic loop the friction at
     the twist extreme is g·tanh(A/(C·g)) (from T(θ_min) = −T(θ_max) and the exponential approach)."""
     g, T = _friction_only(1.0, 0.05)
-    j = int(np.argmin(np.abs(g.phase - 0.25)))      # the grid phase nearest the upper extreme
+    j = int(np.argmin(np.abs(g.phase - 0.25)))  # the grid phase nearest the upper extreme
     assert T[j] == pytest.approx(10.0 * math.tanh(1.0 / (0.05 * 10.0)), rel=2e-5)
 
 

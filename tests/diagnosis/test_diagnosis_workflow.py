@@ -20,15 +20,21 @@ from dmflab.errors import Cancelled
 
 def check_named(rep, truth):
     hidden = truth["hidden"]
-    assert rep.missing_effect == hidden, (rep.missing_effect, [(r["name"], r["gap"], r["significance"]) for r in rep.ranking])
+    assert rep.missing_effect == hidden, (
+        rep.missing_effect,
+        [(r["name"], r["gap"], r["significance"]) for r in rep.ranking],
+    )
     if hidden == "none":
         assert rep.effects_added == () and rep.gap_after == rep.gap_before
         return
-    assert rep.effects_added == (hidden,), rep.effects_added          # nothing spurious added after it
+    assert rep.effects_added == (hidden,), rep.effects_added  # nothing spurious added after it
     # the gap at least halves — or ends at the noise floor: with the friction's presliding compliance
     # in the baseline a hidden stiction leaves little above the noise to remove
     assert rep.gap_after <= 0.5 * rep.gap_before or rep.gap_after <= 1.1 * rep.gap_noise, (
-        rep.gap_before, rep.gap_after, rep.gap_noise)
+        rep.gap_before,
+        rep.gap_after,
+        rep.gap_noise,
+    )
     for k, v in truth["values"].items():
         if k.startswith(hidden + "."):
             got = rep.parameters[k]
@@ -40,14 +46,16 @@ def check_named(rep, truth):
 @pytest.fixture(scope="module")
 def centrifugal_report():
     text, base, truth = hidden_rig_dataset("centrifugal_friction", seed=11, samples=400)
-    rep = diagnose(text, baseline=base, candidates=["centrifugal_friction", "viscous_damping", "angle_dependent_friction"])
+    rep = diagnose(
+        text, baseline=base, candidates=["centrifugal_friction", "viscous_damping", "angle_dependent_friction"]
+    )
     return rep, truth
 
 
 def test_names_hidden_centrifugal_friction(centrifugal_report):
     rep, truth = centrifugal_report
     check_named(rep, truth)
-    assert rep.gap_after < 1.5 * rep.gap_noise                           # down to what the noise allows
+    assert rep.gap_after < 1.5 * rep.gap_noise  # down to what the noise allows
     assert "speed squared" in " ".join(rep.evidence)
     assert rep.ranking[0]["name"] == "centrifugal_friction" and rep.ranking[0]["significant"]
 
@@ -63,8 +71,17 @@ def test_report_shape_for_api_and_dashboard(centrifugal_report):
     """The keys frontend/README.md ("Diagnosis") reads, and the CLI keys of issue 5 item 4."""
     rep, _ = centrifugal_report
     d = json.loads(json.dumps(rep.as_dict()))
-    for key in ("missing_effect", "gap_before", "gap_after", "parameters", "ranking", "evidence", "tests", "effect",
-                "comparisons"):
+    for key in (
+        "missing_effect",
+        "gap_before",
+        "gap_after",
+        "parameters",
+        "ranking",
+        "evidence",
+        "tests",
+        "effect",
+        "comparisons",
+    ):
         assert key in d
     assert isinstance(d["evidence"], str) and d["effect"]["evidence"] and d["effect"]["name"] == "centrifugal_friction"
     p = d["parameters"]["centrifugal_friction.torque_at_1000rpm_Nm"]
@@ -93,8 +110,18 @@ def test_cli_json(tmp_path):
     path.write_text(text)
     buf = io.StringIO()
     with redirect_stdout(buf):
-        code = main(["diagnose", str(path), "--baseline", "", "--candidates", "coulomb_friction,viscous_damping",
-                     "--json", "--no-curves"])
+        code = main(
+            [
+                "diagnose",
+                str(path),
+                "--baseline",
+                "",
+                "--candidates",
+                "coulomb_friction,viscous_damping",
+                "--json",
+                "--no-curves",
+            ]
+        )
     assert code == 0
     out = json.loads(buf.getvalue())
     assert out["missing_effect"] == "coulomb_friction" and out["gap_after"] <= 0.5 * out["gap_before"]
@@ -114,7 +141,9 @@ def test_cli_json(tmp_path):
 @pytest.mark.parametrize("hidden", list(ISSUE_VOCABULARY) + list(NULL_CASES))
 def test_rig_names_every_hidden_effect(hidden):
     """Every vocabulary effect hidden in a 16-test, 10,000-row rig dataset, whole vocabulary as candidates."""
-    text, base, truth = hidden_rig_dataset(hidden, seed=100 + ISSUE_VOCABULARY.index(hidden) if hidden in ISSUE_VOCABULARY else 200)
+    text, base, truth = hidden_rig_dataset(
+        hidden, seed=100 + ISSUE_VOCABULARY.index(hidden) if hidden in ISSUE_VOCABULARY else 200
+    )
     rep = diagnose(text, baseline=base)
     check_named(rep, truth)
 
@@ -134,6 +163,7 @@ def test_dynamic_stiffness_names_hidden_effect(hidden):
 @pytest.mark.slow
 def test_shipped_examples_are_diagnosed(tmp_path):
     import pathlib
+
     here = pathlib.Path(__file__).resolve().parents[2] / "examples" / "diagnosis"
     for name in ("rig_tests_hidden_effect", "dynamic_stiffness_hidden_effect"):
         truth = json.loads((here / f"{name}.truth.json").read_text())

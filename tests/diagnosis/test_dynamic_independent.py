@@ -11,14 +11,14 @@ Two replicate rows per condition with 1 % noise on k_dyn and 0.3° on the lag (a
 
 import math
 
+import independent_rig as rig
 import numpy as np
 import pytest
 
-import independent_rig as rig
 from dmflab.diagnosis import diagnose
 
 FREQUENCIES = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
-LOOPS = ((0.0, 5.0), (0.0, 10.0), (10.0, 5.0))          # (pretwist °, amplitude °): up to 15° of twist
+LOOPS = ((0.0, 5.0), (0.0, 10.0), (10.0, 5.0))  # (pretwist °, amplitude °): up to 15° of twist
 
 
 def loop_k_lag(theta, torque):
@@ -26,7 +26,7 @@ def loop_k_lag(theta, torque):
     th = np.append(theta, theta[0])
     tq = np.append(torque, torque[0])
     area = abs(float(np.sum(0.5 * (tq[1:] + tq[:-1]) * np.diff(th))))
-    cycles = 2.0          # the generator records two cycles below
+    cycles = 2.0  # the generator records two cycles below
     area /= cycles
     t0, th0 = 0.5 * np.ptp(torque), 0.5 * np.ptp(theta)
     psi = math.asin(min(1.0, area / (math.pi * th0 * t0)))
@@ -41,8 +41,10 @@ def table_csv(values, *, law, seed, k_noise=0.01, lag_noise_deg=0.3, replicates=
     for i, (_, th0, a, f, _) in enumerate(conds):
         k, lag = loop_k_lag(theta[i], T[i])
         for _ in range(replicates):
-            lines.append(f"{f:g},{th0:g},{a:g},{k * (1 + rng.normal(0, k_noise)):.5f},"
-                         f"{max(0.0, lag + rng.normal(0, lag_noise_deg)):.4f}")
+            lines.append(
+                f"{f:g},{th0:g},{a:g},{k * (1 + rng.normal(0, k_noise)):.5f},"
+                f"{max(0.0, lag + rng.normal(0, lag_noise_deg)):.4f}"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -62,9 +64,15 @@ def test_loop_k_lag_of_a_kelvin_voigt_loop():
 def test_table_names_two_hidden_effects():
     """A hidden stiffening stage and fractional damping on a Coulomb baseline: both named, one per
     step, the gap at least halved, the verdict at the noise."""
-    v = {"spring.stiffness_Nm_per_deg": 9.0, "coulomb_friction.torque_Nm": 8.0, "friction.presliding_deg": 0.1,
-         "stiffening_stage.stiffness_Nm_per_deg": 9.0, "stiffening_stage.knee_deg": 9.0,
-         "fractional_damping.order": 0.5, "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.6}
+    v = {
+        "spring.stiffness_Nm_per_deg": 9.0,
+        "coulomb_friction.torque_Nm": 8.0,
+        "friction.presliding_deg": 0.1,
+        "stiffening_stage.stiffness_Nm_per_deg": 9.0,
+        "stiffening_stage.knee_deg": 9.0,
+        "fractional_damping.order": 0.5,
+        "fractional_damping.coefficient_1Hz_Nm_per_deg": 0.6,
+    }
     rep = diagnose(table_csv(v, law="jenkins", seed=3), baseline="coulomb_friction")
     d = rep.as_dict()
     assert d["kind"] == "dynamic_stiffness"
@@ -79,8 +87,12 @@ def test_table_names_two_hidden_effects():
 def test_table_out_of_vocabulary_rate_is_not_explained():
     """A lossless rate growing with ln f (no vocabulary entry has it): whatever is named, the verdict
     must not claim the table is explained."""
-    v = {"spring.stiffness_Nm_per_deg": 9.0, "coulomb_friction.torque_Nm": 8.0, "friction.presliding_deg": 0.1,
-         "frequency_dependent_rate.a_per_ln_Hz": 0.08}
+    v = {
+        "spring.stiffness_Nm_per_deg": 9.0,
+        "coulomb_friction.torque_Nm": 8.0,
+        "friction.presliding_deg": 0.1,
+        "frequency_dependent_rate.a_per_ln_Hz": 0.08,
+    }
     rep = diagnose(table_csv(v, law="dahl", seed=4), baseline="coulomb_friction")
     d = rep.as_dict()
     assert d["verdict"] in ("partly explained", "not explained"), d["verdict_detail"]["text"]

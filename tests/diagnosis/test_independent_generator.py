@@ -45,7 +45,9 @@ def test_generator_imports_nothing_from_dmflab():
             assert node.level == 0, "relative import in the generator"
             mods.append(node.module or "")
         elif isinstance(node, ast.Call) and getattr(node.func, "id", getattr(node.func, "attr", "")) in (
-                "__import__", "import_module"):
+            "__import__",
+            "import_module",
+        ):
             raise AssertionError("dynamic import in the generator")
     assert mods and not [m for m in mods if m.split(".")[0] == "dmflab" or m.split(".")[0] == "dmflab_api"], mods
     assert set(m.split(".")[0] for m in mods) <= {"__future__", "io", "math", "dataclasses", "numpy", "scipy"}, mods
@@ -60,7 +62,7 @@ def test_jenkins_loop_area(A, Tc, ks):
     points: relative error ~ (2π/n)²/8 over a reversal — 1e-4 at 2000 points per cycle (tolerance 1e-3)."""
     _, th, _, dt = sinusoid(A, 1.0, 2.0, 2000)
     Tf = rig.step_friction(th, dt, law="jenkins", capacity=Tc, k_s=ks)
-    last = slice(2000, None)                        # the second cycle: on the periodic loop
+    last = slice(2000, None)  # the second cycle: on the periodic loop
     assert loop_area(th[last], Tf[last]) == pytest.approx(4 * Tc * (A - Tc / ks), rel=1e-3)
     assert np.max(np.abs(Tf)) == pytest.approx(Tc, rel=1e-12)
 
@@ -86,10 +88,10 @@ def test_dahl_loop_peak(A, Tc, sigma):
     after 11 half cycles it is below 1e-11."""
     _, th, _, dt = sinusoid(A, 1.0, 6.0, 4000)
     Tf = rig.step_friction(th, dt, law="dahl", capacity=Tc, k_s=sigma)
-    i_peak = 5 * 4000 + 1000                          # θ = +A in the sixth cycle
+    i_peak = 5 * 4000 + 1000  # θ = +A in the sixth cycle
     assert th[i_peak] == pytest.approx(A, rel=1e-12)
     assert Tf[i_peak] == pytest.approx(Tc * math.tanh(A * sigma / Tc), rel=1e-5)
-    assert np.max(Tf[5 * 4000:]) == pytest.approx(Tc * math.tanh(A * sigma / Tc), rel=1e-5)
+    assert np.max(Tf[5 * 4000 :]) == pytest.approx(Tc * math.tanh(A * sigma / Tc), rel=1e-5)
 
 
 def test_lugre_without_breakaway_is_dahl():
@@ -128,9 +130,9 @@ def test_lugre_breakaway_peak_at_a_slow_reversal():
     Tc, dT, vs = 10.0, 6.0, 4.0
     _, th, _, dt = sinusoid(4.0, 1.0, 2.0, 160 * 64)
     T = rig.step_friction(th, dt, law="lugre", capacity=Tc, k_s=200.0, breakaway_Nm=dT, stribeck_deg_s=vs)
-    last = T[160 * 64:]
+    last = T[160 * 64 :]
     assert np.max(last) > Tc + 0.3 * dT
-    i_fast = 160 * 64 + 160 * 64 // 2                  # θ̇ at its most negative: sliding at g ≈ T_c
+    i_fast = 160 * 64 + 160 * 64 // 2  # θ̇ at its most negative: sliding at g ≈ T_c
     assert T[i_fast] == pytest.approx(-Tc, rel=1e-3)
     _, th5, _, dt5 = sinusoid(10.0, 5.0, 2.0, 160 * 64)
     T5 = rig.step_friction(th5, dt5, law="lugre", capacity=Tc, k_s=100.0, breakaway_Nm=dT, stribeck_deg_s=vs)
@@ -145,8 +147,8 @@ def test_viscous_loop_area():
     t, th, T = rig.held_side_torques(vals, law="jenkins", conditions=[(0, 0, A, f, 1)], phases=[0.3], n_samples=400)
     w = 2 * math.pi * f
     rate = A * w * np.cos(w * t[0] + 0.3)
-    area = float(np.sum(T[0] * rate) * (t[0, 1] - t[0, 0]))   # ∮T·θ̇ dt: the rectangle rule is exact for trig polynomials
-    assert area == pytest.approx(math.pi * c * w * A ** 2, rel=1e-9)
+    area = float(np.sum(T[0] * rate) * (t[0, 1] - t[0, 0]))  # ∮T·θ̇ dt: the rectangle rule is exact for trig polynomials
+    assert area == pytest.approx(math.pi * c * w * A**2, rel=1e-9)
 
 
 def test_fractional_damper_loss_and_in_phase_part():
@@ -154,22 +156,29 @@ def test_fractional_damper_loss_and_in_phase_part():
     π·b·ω^β·A²·sin(βπ/2) and the in-phase amplitude b·ω^β·A·cos(βπ/2) (Fourier projections; exact for
     a whole number of periods, tolerance 1e-9)."""
     beta, c1, A, f = 0.5, 0.6, 10.0, 2.0
-    vals = {"spring.stiffness_Nm_per_deg": 0.0, "fractional_damping.order": beta,
-            "fractional_damping.coefficient_1Hz_Nm_per_deg": c1}
+    vals = {
+        "spring.stiffness_Nm_per_deg": 0.0,
+        "fractional_damping.order": beta,
+        "fractional_damping.coefficient_1Hz_Nm_per_deg": c1,
+    }
     t, th, T = rig.held_side_torques(vals, law="jenkins", conditions=[(0, 0, A, f, 2)], phases=[0.0], n_samples=800)
     w = 2 * math.pi * f
     b = c1 / (2 * math.pi) ** beta
     s, c = np.sin(w * t[0]), np.cos(w * t[0])
-    assert 2 * np.mean(T[0] * s) == pytest.approx(b * w ** beta * A * math.cos(beta * math.pi / 2), rel=1e-9)
-    assert 2 * np.mean(T[0] * c) == pytest.approx(b * w ** beta * A * math.sin(beta * math.pi / 2), rel=1e-9)
-    assert abs(c1 * A - b * (2 * math.pi) ** beta * A) < 1e-12          # |b(iω)^β| at 1 Hz is the coefficient
+    assert 2 * np.mean(T[0] * s) == pytest.approx(b * w**beta * A * math.cos(beta * math.pi / 2), rel=1e-9)
+    assert 2 * np.mean(T[0] * c) == pytest.approx(b * w**beta * A * math.sin(beta * math.pi / 2), rel=1e-9)
+    assert abs(c1 * A - b * (2 * math.pi) ** beta * A) < 1e-12  # |b(iω)^β| at 1 Hz is the coefficient
 
 
 def test_springs_clearance_stage_and_frequency_dependent_rate():
     """Elastic parts at given twists: free play, second stage, k(f) = k·(1 + a·ln f) (lossless: zero
     loop area to rounding)."""
-    vals = {"spring.stiffness_Nm_per_deg": 10.0, "clearance.clearance_deg": 1.0,
-            "stiffening_stage.stiffness_Nm_per_deg": 5.0, "stiffening_stage.knee_deg": 8.0}
+    vals = {
+        "spring.stiffness_Nm_per_deg": 10.0,
+        "clearance.clearance_deg": 1.0,
+        "stiffening_stage.stiffness_Nm_per_deg": 5.0,
+        "stiffening_stage.knee_deg": 8.0,
+    }
     th = np.array([-12.0, -0.5, 0.0, 0.9, 3.0, 12.0])
     assert rig.spring_torque(vals, th, 1.0) == pytest.approx([-110 - 20, 0, 0, 0, 20, 110 + 20])
     oov = {"spring.stiffness_Nm_per_deg": 10.0, "frequency_dependent_rate.a_per_ln_Hz": 0.08}
@@ -182,10 +191,12 @@ def test_springs_clearance_stage_and_frequency_dependent_rate():
 def test_record_is_periodic(law):
     """After the warm-up the recorded cycles repeat: first and last recorded cycle of a 1 Hz test agree
     (160 samples per cycle) to 1e-6 N·m — the angle-dependent capacity and the centrifugal part included."""
-    vals = rig.draw_values(["coulomb_friction", "angle_dependent_friction", "centrifugal_friction", "stiction"],
-                           np.random.default_rng(5))
-    t, th, T = rig.held_side_torques(vals, law=law, conditions=[(2000, 0, 10, 1, 4), (0, 12, 8, 2, 6)],
-                                     phases=[0.7, 2.0], n_samples=640)
+    vals = rig.draw_values(
+        ["coulomb_friction", "angle_dependent_friction", "centrifugal_friction", "stiction"], np.random.default_rng(5)
+    )
+    t, th, T = rig.held_side_torques(
+        vals, law=law, conditions=[(2000, 0, 10, 1, 4), (0, 12, 8, 2, 6)], phases=[0.7, 2.0], n_samples=640
+    )
     assert np.max(np.abs(T[0, :160] - T[0, -160:])) < 1e-6
     # 2 Hz, 6 cycles in 640 samples: 3 cycles = 320 samples
     assert np.max(np.abs(T[1, :320] - T[1, 320:])) < 1e-6
@@ -207,8 +218,9 @@ def test_sensor_nuisances(clock):
     plan = rig.test_plan()
     base = dict(torque_offset_Nm=1.0, torque_drift_Nm_per_s=0.05, drift_clock=clock, angle_offset_deg=0.1)
     ids, tab = _table(rig.rig_csv(vals, law="dahl", nuisance=base, rng=np.random.default_rng(9), plan=plan))
-    t, th, T = rig.held_side_torques(vals, law="dahl", conditions=plan,
-                                     phases=np.random.default_rng(9).uniform(0, 2 * math.pi, 16), n_samples=640)
+    t, th, T = rig.held_side_torques(
+        vals, law="dahl", conditions=plan, phases=np.random.default_rng(9).uniform(0, 2 * math.pi, 16), n_samples=640
+    )
     clock0 = 0.0
     for i in range(16):
         sel = tab[ids == f"t{i + 1:02d}"]
@@ -226,11 +238,11 @@ def test_sensor_nuisances(clock):
     for i in range(16):
         sel = tab[ids == f"t{i + 1:02d}"]
         assert sel.shape[0] == 635
-        idx = np.rint((sel[:, 4] - sel[0, 4]) / (t[i, 1] - t[i, 0])).astype(int)     # the rows kept
+        idx = np.rint((sel[:, 4] - sel[0, 4]) / (t[i, 1] - t[i, 0])).astype(int)  # the rows kept
         assert np.unique(idx).size == 635 and idx[-1] == 639
         dev = sel[:, 6] - (T[i][idx] + 1.0 + 0.05 * sel[:, 4])
-        assert np.count_nonzero(np.abs(dev) > 8 * 0.25) == 3          # 8σ: ~1e-15 chance per sample
-        assert np.std(dev[np.abs(dev) < 8 * 0.25]) == pytest.approx(0.25, rel=0.12)   # ~630 samples: ±3 %·4
+        assert np.count_nonzero(np.abs(dev) > 8 * 0.25) == 3  # 8σ: ~1e-15 chance per sample
+        assert np.std(dev[np.abs(dev) < 8 * 0.25]) == pytest.approx(0.25, rel=0.12)  # ~630 samples: ±3 %·4
 
 
 def test_catalogue_covers_the_brief():
@@ -251,12 +263,19 @@ def test_values_within_the_stated_ranges(name):
     _, truth = rig.rig_case(name, samples=400, substeps=2)
     v = truth["values"]
     k = v["spring.stiffness_Nm_per_deg"]
-    ranges = {"spring.stiffness_Nm_per_deg": (8, 15), "coulomb_friction.torque_Nm": (5, 15),
-              "friction.presliding_deg": (0.05, 0.3), "centrifugal_friction.torque_at_1000rpm_Nm": (1, 3),
-              "angle_dependent_friction.p1_Nm_per_deg": (0.3, 1.0), "clearance.clearance_deg": (0.5, 2.0),
-              "stiffening_stage.stiffness_Nm_per_deg": (0.5 * k, 1.5 * k), "stiffening_stage.knee_deg": (6, 10),
-              "stiction.stribeck_speed_deg_s": (2, 10), "fractional_damping.order": (0.3, 0.7),
-              "frequency_dependent_rate.a_per_ln_Hz": (0.05, 0.1)}
+    ranges = {
+        "spring.stiffness_Nm_per_deg": (8, 15),
+        "coulomb_friction.torque_Nm": (5, 15),
+        "friction.presliding_deg": (0.05, 0.3),
+        "centrifugal_friction.torque_at_1000rpm_Nm": (1, 3),
+        "angle_dependent_friction.p1_Nm_per_deg": (0.3, 1.0),
+        "clearance.clearance_deg": (0.5, 2.0),
+        "stiffening_stage.stiffness_Nm_per_deg": (0.5 * k, 1.5 * k),
+        "stiffening_stage.knee_deg": (6, 10),
+        "stiction.stribeck_speed_deg_s": (2, 10),
+        "fractional_damping.order": (0.3, 0.7),
+        "frequency_dependent_rate.a_per_ln_Hz": (0.05, 0.1),
+    }
     for key, (lo, hi) in ranges.items():
         if key in v:
             assert lo <= v[key] <= hi, (key, v[key])
@@ -272,8 +291,9 @@ def test_values_within_the_stated_ranges(name):
 
 
 # ------------------------------------------------------------------------------------- dmflab's reader
-@pytest.mark.parametrize("name,noise", [("stiffening_stage", 0.25), ("angle_dependent_friction", 0.5),
-                                        ("null-coulomb-offset-drift", 0.25)])
+@pytest.mark.parametrize(
+    "name,noise", [("stiffening_stage", 0.25), ("angle_dependent_friction", 0.5), ("null-coulomb-offset-drift", 0.25)]
+)
 def test_dmflab_reader_accepts_a_generated_dataset(name, noise):
     """16 tests with the stated conditions; the reader's fitted amplitude within 0.5 % of the stated
     one (angle noise ≤ 0.02° on ≥ 600 samples moves it by ~1e-3°); its mean twist the pretwist plus the
@@ -300,8 +320,11 @@ def test_dmflab_reader_noise_estimate():
     from dmflab.diagnosis.measurements import read_rig_tests
 
     text, truth = rig.rig_case("stiffening_stage", noise_Nm=0.25)
-    bad = [(t.test_id, round(t.torque_noise, 3)) for t in read_rig_tests(text).tests
-           if not 0.75 * 0.25 <= t.torque_noise <= 1.25 * 0.25]
+    bad = [
+        (t.test_id, round(t.torque_noise, 3))
+        for t in read_rig_tests(text).tests
+        if not 0.75 * 0.25 <= t.torque_noise <= 1.25 * 0.25
+    ]
     assert not bad, bad
 
 
@@ -315,8 +338,12 @@ def _diagnose(name, noise=0.25):
 
 
 def _why(d):
-    return (d["missing_effect"], d["effects_added"], d.get("verdict"),
-            [(r["name"], round(r["significance"], 1), round(r["threshold"], 1)) for r in d["ranking"]])
+    return (
+        d["missing_effect"],
+        d["effects_added"],
+        d.get("verdict"),
+        [(r["name"], round(r["significance"], 1), round(r["threshold"], 1)) for r in d["ranking"]],
+    )
 
 
 @pytest.mark.slow
