@@ -99,8 +99,9 @@ def _median5(y):
 
 
 #: samples on each side that predict a sample in phase order (`phase_spikes`): on the independent
-#: generator's noise-free loops (every effect, presliding 0.05–0.3°) the better side's prediction is
-#: off by at most 0.66 N·m with 4 (1.1 N·m with 6), against 8σ = 2 N·m at σ = 0.25 N·m
+#: generator's noise-free loops (all 32 datasets: every effect, presliding 0.05–0.3°) the best of the
+#: three predictions is off by at most 0.66 N·m with 4 (the lines alone with 6: 1.1 N·m), against
+#: 8σ = 2 N·m at σ = 0.25 N·m; more neighbours would cut the noise of the lines but curve more
 PHASE_NEIGHBOURS = 4
 
 
