@@ -774,6 +774,33 @@ def mode_event(ip, locked, modes):
     return ev
 
 
+@njit(cache=True, inline="always")
+def _lift_off_speed(fp, off, t_c):
+    """Closing speed [rad/s] above which a rigid contact (record at fp[off]: [ratio, g, τ, ε, e, ε/τ,
+    1/sqrt(b·J_eff), 1/J_eff]) pressed with T_c [N·m] after the plastic impact rebounds; below it the
+    impact stays plastic. The largest of: the lowest bounce speed ε/τ; T_c/sqrt(b·J_eff), below which
+    the compliant Kelvin–Voigt contact's oscillation about its static penetration T_c/b never reaches
+    zero force; and the Zeno limit below.
+
+    Zeno limit: under a pressing acceleration a = T_c/J_eff a rebound at e·v flies 2·e·v/a, the next
+    impact is at e·v again, so the whole remaining bounce sequence lasts Σ 2·eᵏ·v/a = 2·e·v/(a·(1 − e))
+    and ends at rest, having dissipated ½·J_eff·v² (the pressing torque's work over each up-and-down
+    flight is zero): exactly the loss of the plastic impact. A sequence that would be over within the
+    contact's settle time τ — the time over which its own stabilisation settles a closing contact, the
+    resolution of the rigid model — is therefore replaced by the plastic impact at its start, a
+    difference confined to that window (a property of the contact, not of the step size, so the
+    results converge with the tolerance)."""
+    v_lift = fp[off + 5]
+    if t_c * fp[off + 6] > v_lift:
+        v_lift = t_c * fp[off + 6]
+    ee = fp[off + 4]
+    if ee < 1.0 and t_c > 0.0:
+        v_zeno = t_c * fp[off + 7] * (1.0 - ee) * fp[off + 2] / (2.0 * ee) if ee > 0.0 else 0.0
+        if v_zeno > v_lift:
+            v_lift = v_zeno
+    return v_lift
+
+
 @njit(cache=True)
 def apply_impacts(t, y, ip, fp, work, x, dy, stats):
     """Impact of the rigid contacts closed at (t, y) (x[e] ≥ 0, see rigid_gaps), with the
@@ -964,23 +991,7 @@ def apply_impacts(t, y, ip, fp, work, x, dy, stats):
                 nb = ip[rec + 2]
                 off = ip[rec + 4]
                 vb = wv[nb] if nb >= 0 else -fp[node_f + NODE_FSTRIDE * na + 1] * omega
-                v_lift = fp[off + 5]
-                if t_c[e] * fp[off + 6] > v_lift:
-                    v_lift = t_c[e] * fp[off + 6]
-                # Zeno limit: under a pressing acceleration a = T_c/J_eff a rebound at e·v flies
-                # 2·e·v/a, the next impact is at e·v again, so the whole remaining bounce sequence
-                # lasts Σ 2·eᵏ·v/a = 2·e·v/(a·(1 − e)) and ends at rest, having dissipated ½·J_eff·v²
-                # (the pressing torque's work over each up-and-down flight is zero): exactly the loss
-                # of the plastic impact. A sequence that would be over within the contact's settle
-                # time τ — the time over which its own stabilisation settles a closing contact, the
-                # resolution of the rigid model — is therefore replaced by the plastic impact at its
-                # start, a difference confined to that window (a property of the contact, not of the
-                # step size, so the results converge with the tolerance).
-                ee = fp[off + 4]
-                if ee < 1.0 and t_c[e] > 0.0:
-                    v_zeno = t_c[e] * fp[off + 7] * (1.0 - ee) * fp[off + 2] / (2.0 * ee) if ee > 0.0 else 0.0
-                    if v_zeno > v_lift:
-                        v_lift = v_zeno
+                v_lift = _lift_off_speed(fp, off, t_c[e])
                 if wv[na] - vb > v_lift:
                     r = rep[na]
                     if ecl[r] < 0.0 or fp[off + 4] < ecl[r]:
