@@ -89,8 +89,8 @@ def test_every_sampled_result_reads_signals_the_same_way():
     )
     asm = assemble(model)
     ss = periodic_steady_state(asm, 0.5, tol=1e-6, samples=64)
-    simulate(asm, duration=0.5, output_step=0.5 / 64)
-    for result in (ss,):  # the simulation result joins when solvers/simulate.py uses SignalColumns
+    run = simulate(asm, duration=0.5, output_step=0.5 / 64)
+    for result in (ss, run):
         assert isinstance(result, SignalTable)
         assert np.array_equal(result.signal("m.angle"), result.signals[:, result.signal_names.index("m.angle")])
         with pytest.raises(ParameterError, match=r"unknown signal 'm\.angel'; available: .*m\.angle"):

@@ -10,12 +10,13 @@ import dataclasses
 import math
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled, ParameterError, SimulationDiverged, SimulationError, StepSizeTooSmall
+from ..errors import Cancelled, ParameterError, SimulationDiverged, SimulationError, StepSizeTooSmall, check_cancel
 from ..models.network import Model
+from ..signals import SignalColumns
 from . import layout as L
 from .assembly import AssembledModel, assemble
 from .integrators import dopri5, rodas4
@@ -64,7 +65,7 @@ class IntegrationStats:
 
 
 @dataclass(frozen=True)
-class SimulationResult:
+class SimulationResult(SignalColumns):
     """Time history of a simulation. `time` [s]; `states` rows per sample (see `state_names`);
     `signals` columns (see `signal_names`): for every node `<node>.angle` (deviation from the mean
     rotation) [rad], `.speed` (absolute) [rad/s], `.acceleration` [rad/s²], `.torque` (net torque on
@@ -80,18 +81,6 @@ class SimulationResult:
     signal_names: tuple[str, ...]
     stats: IntegrationStats
     final_state: np.ndarray
-    _index: dict = field(default_factory=dict, repr=False, compare=False)
-
-    def __post_init__(self):
-        self._index.update({n: i for i, n in enumerate(self.signal_names)})
-
-    def signal(self, name: str) -> np.ndarray:
-        try:
-            return self.signals[:, self._index[name]]
-        except KeyError:
-            raise ParameterError(
-                "signal", f"unknown signal {name!r}; e.g. {', '.join(self.signal_names[:6])}, ...", name
-            ) from None
 
     def angle(self, node):
         return self.signal(f"{node}.angle")
@@ -227,8 +216,7 @@ def integrate(
             ret = progress((c + 1) / want_chunks, f"simulated {tb - t0:.4g} of {t_end - t0:.4g} s")
             if ret is False:
                 raise Cancelled("simulation cancelled by the progress callback")
-        if cancel is not None and _cancelled(cancel):
-            raise Cancelled("simulation cancelled")
+        check_cancel(cancel, "simulation")
     wall = _time.perf_counter() - started
     st = IntegrationStats(
         method=method,
@@ -252,13 +240,6 @@ def integrate(
             ),
         )
     return y_out, y, st, float(stats[L.S_H])
-
-
-def _cancelled(cancel) -> bool:
-    if callable(cancel):
-        return bool(cancel())
-    is_set = getattr(cancel, "is_set", None)
-    return bool(is_set()) if is_set else False
 
 
 def _check_tolerances(rtol, atol, max_step, fixed_step, t0, t_end):
