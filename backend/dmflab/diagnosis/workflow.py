@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import Cancelled, is_cancelled
 from .effects import EFFECTS, FRICTION, NUISANCE, SPRING, VOCABULARY, effect, parse_effects
 from .measurements import RigDataset, detect_kind, read_rig_tests
 from .rig import RigProblem, _candidate_task, with_effect
@@ -104,17 +104,6 @@ UNITS = {}
 for _e in (SPRING, *EFFECTS.values(), FRICTION, NUISANCE):
     for _p in _e.params:
         UNITS[f"{_e.name}.{_p.name}"] = _p.unit
-
-
-def is_cancelled(cancel) -> bool:
-    """Has the caller asked to stop? cancel: None, a callable returning a truth value, or an event
-    (anything with is_set())."""
-    if cancel is None:
-        return False
-    if callable(cancel):
-        return bool(cancel())
-    is_set = getattr(cancel, "is_set", None)
-    return bool(is_set()) if is_set else False
 
 
 def threshold(N: int, p: int) -> float:
