@@ -298,6 +298,10 @@ def back_calculation_inputs(req):
                 np.asarray(units.rpm_to_rad_s(np.asarray(m.primary_speed_rpm, float))))
     elif req.speed_rpm is not None:
         model = model.with_speed(float(units.rpm_to_rad_s(req.speed_rpm)))
+    if meas is None and not model.speed > 0:
+        # the simulated steady state is one revolution long: no revolution at standstill
+        field = "body.speed_rpm" if req.speed_rpm is not None else "body.model.parameters.speed"
+        raise field_error(field, "must be > 0 to simulate the rig's steady state (or send a measurement)")
     return preset, model, rig, meas
 
 

@@ -159,3 +159,13 @@ def test_back_calculation_errors(client):
     assert_problem(client.post("/api/rig/back-calculation", json={"model": rig, "measurement": m}), 422,
                    "body.measurement.primary_speed_rpm.3")
     assert_problem(client.post("/api/rig/back-calculation", json={"model": rig, "harmonics": 0}), 422, "body.harmonics")
+
+
+def test_back_calculation_at_standstill_names_the_speed(client):
+    """A simulated back-calculation integrates one revolution: speed 0 is a 422 naming the speed, not a 500."""
+    r = client.post(
+        "/api/rig/back-calculation",
+        json={"model": {"preset": "heavy-duty-rig", "parameters": {"speed": 0}}, "harmonics": 4},
+    )
+    assert r.status_code == 422, r.text
+    assert r.json()["errors"][0]["field"] == "body.model.parameters.speed"
