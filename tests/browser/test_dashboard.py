@@ -28,11 +28,16 @@ def test_first_load_draws_loops_with_metrics(dash):
     assert lay["xaxis"]["title"]["text"] == "twist θ [°]"
     assert "[N·m]" in lay["yaxis"]["title"]["text"]
     # two tables: the loop metrics, one row per loop, and the energy balance (drive work and where
-    # it is dissipated), also one row per loop
+    # it is dissipated), one row per loop once asked for (it costs one more period per loop, so the
+    # first load leaves it off: test_hysteresis_relevance_energy.py)
     metrics, energy = dash.locator(".view-hysteresis .data-table").nth(0), dash.locator(".view-hysteresis .data-table").nth(1)
     assert metrics.locator("tbody tr").count() == 2
     assert "N·m/°" in metrics.locator("thead").inner_text()
-    assert energy.locator("tbody tr").count() == 2
+    dash.locator('.view-hysteresis .field[data-field="energy_balance"] input[type=checkbox]').check()
+    dash.wait_for_function(
+        "() => document.querySelectorAll('.view-hysteresis .data-table')[1]?.querySelectorAll('tbody tr').length === 2",
+        timeout=120_000,
+    )
     assert "drive work" in energy.inner_text().lower()
     # plotly comes from the server itself, pinned by version
     assert dash.evaluate("() => [...document.scripts].some(s => /vendor\\/plotly-cartesian-4\\.1\\.1\\.min\\.js$/.test(s.src))")
@@ -124,17 +129,18 @@ def test_url_state_is_shareable(dash):
 def test_server_validation_errors_appear_next_to_their_input(dash):
     open_view(dash, "hysteresis", "speeds=0")
     wait_traces(dash, HYST_PLOT, 1)
-    # a parameter value the server refuses: the rule appears in that parameter's row
-    num = dash.locator('.model-panel .param[data-param="J_pri"] input[type=number]')
+    # a parameter value the server refuses: the rule appears in that parameter's row (m_spring, a
+    # parameter the loop uses: the rig's inertias are "not used here" and send no request)
+    num = dash.locator('.model-panel .param[data-param="m_spring"] input[type=number]')
     num.fill("0.00001")
     num.press("Enter")
-    err = dash.locator('.model-panel .param[data-param="J_pri"] .field-error')
+    err = dash.locator('.model-panel .param[data-param="m_spring"] .field-error')
     err.wait_for(state="visible")
     assert re.search(r"must be", err.inner_text())
     assert num.get_attribute("aria-invalid") == "true"
-    num.fill("0.1")
+    num.fill("0.5")
     num.press("Enter")
-    dash.wait_for_function("() => !document.querySelector('.model-panel .param[data-param=\"J_pri\"]').classList.contains('has-error')")
+    dash.wait_for_function("() => !document.querySelector('.model-panel .param[data-param=\"m_spring\"]').classList.contains('has-error')")
     # a view option the server refuses: the rule appears under that option
     amp = dash.locator('.view-hysteresis .field[data-field="amplitudes_deg"] input')
     amp.fill("0")
