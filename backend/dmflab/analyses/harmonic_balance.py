@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ModelError, ParameterError
+from ..signals import SignalColumns
 from ..solvers import layout as L
 from ..solvers.assembly import AssembledModel
 from ..solvers.kernel import rhs
@@ -145,7 +146,7 @@ def _accelerations(ts, ys, ip, fp, work, out):
 
 
 @dataclass(frozen=True)
-class HarmonicBalanceResult:
+class HarmonicBalanceResult(SignalColumns):
     period: float
     n_harmonics: int
     coefficients: np.ndarray  # [n_free, 2H+1]: a0, a1, b1, ..., aH, bH
@@ -156,9 +157,6 @@ class HarmonicBalanceResult:
     states: np.ndarray
     signals: np.ndarray
     signal_names: tuple[str, ...]
-
-    def signal(self, name):
-        return self.signals[:, list(self.signal_names).index(name)]
 
 
 def _basis(n_samples, H, omega):

@@ -40,11 +40,12 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ParameterError, SimulationError
+from ..signals import SignalColumns
 from ..solvers.assembly import AssembledModel
 from ..solvers.simulate import integrate, sample_signals
 
@@ -55,7 +56,7 @@ REAL_TOL = 1e-6
 
 
 @dataclass(frozen=True)
-class PeriodicOrbit:
+class PeriodicOrbit(SignalColumns):
     """A periodic solution found by shooting: one orbit period (n_periods forcing periods), sampled.
 
     `y0` the state at t = 0 (phase 0 of the forcing) [SI state units]; `monodromy` M = ∂φ_NT/∂y0 at
@@ -79,17 +80,6 @@ class PeriodicOrbit:
     signals: np.ndarray
     signal_names: tuple[str, ...]
     method: str = "shooting"
-    _index: dict = field(default_factory=dict, repr=False, compare=False)
-
-    def __post_init__(self):
-        self._index.update({n: i for i, n in enumerate(self.signal_names)})
-
-    def signal(self, name: str) -> np.ndarray:
-        try:
-            return self.signals[:, self._index[name]]
-        except KeyError:
-            raise ParameterError("signal", f"unknown signal {name!r}; e.g. {', '.join(self.signal_names[:6])}, ...",
-                                 name) from None
 
     @property
     def spectral_radius(self) -> float:
