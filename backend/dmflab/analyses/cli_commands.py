@@ -8,9 +8,7 @@ import numpy as np
 
 from ..cli import add_model_args, model_from_args, register
 from ..errors import ParameterError
-
-DEG = math.pi / 180
-RPM = math.pi / 30
+from ..units import DEG, RPM
 
 
 def parse_values(text: str, name: str) -> np.ndarray:

@@ -3,14 +3,10 @@ frequency (analyses/coexisting.py, hysteresis.coexisting_loops), with stability 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..cli import add_model_args, model_from_args, register
-
-DEG = math.pi / 180
-RPM = math.pi / 30
+from ..units import DEG, RPM
 
 
 def _args(p):

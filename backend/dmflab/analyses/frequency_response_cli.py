@@ -20,9 +20,8 @@ import math
 
 from ..cli import add_model_args, model_from_args, register
 from ..errors import ParameterError
+from ..units import RPM
 from .frequency_response import frequency_response, frequency_response_json, is_order_excited
-
-RPM = math.pi / 30
 
 
 def _args(p):

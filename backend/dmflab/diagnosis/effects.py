@@ -51,9 +51,8 @@ from ..models import (
     StagedSpring,
     ViscousDamper,
 )
+from ..units import DEG, RPM
 
-DEG = math.pi / 180.0
-RPM = math.pi / 30.0
 OMEGA_1000 = 1000.0 * RPM
 #: LuGre pre-sliding twist (bristle deflection at breakaway) used for stiction [rad]: small enough that
 #: the loop corners are those of Coulomb friction, large enough to keep the bristle state resolvable
