@@ -107,6 +107,12 @@ def main():
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--ref-repeat", type=int, default=3)
     ap.add_argument("--json", default=None)
+    ap.add_argument(
+        "--duration",
+        type=float,
+        default=1.0,
+        help="simulated seconds per run (1.0 for the quoted figures; run_all --quick uses 0.05 to check it runs)",
+    )
     args = ap.parse_args()
     pin_one_core()
     warm = dmflab.warmup()
@@ -120,9 +126,9 @@ def main():
         ("heavy-duty-sliding-shoe", ["secondary.speed", "secondary.angle", "k3.torque", "k2.twist"]),
     ]
     for name, states in specs:
-        r = bench_model(name, states, args.repeat, args.ref_repeat)
+        r = bench_model(name, states, args.repeat, args.ref_repeat, duration=args.duration)
         results["benchmarks"].append(r)
-        print(f"\n{name}: one simulated second (medians of {args.repeat} runs, 1 core)")
+        print(f"\n{name}: {args.duration:g} simulated s (medians of {args.repeat} runs, 1 core)")
         print(
             f"  reference  solve_ivp RK45 rtol 1e-6: {r['reference']['wall_ms']:9.1f} ms   error {r['reference']['error']:.2e}"
         )

@@ -26,13 +26,17 @@ QUICK: dict[str, list[str]] = {
     "browser": ["--moves", "5", "--loads", "1"],
     "calibration": ["--repeat", "1"],
     "continuation": ["--repeat", "1"],
-    "core": ["--repeat", "1", "--ref-repeat", "1"],
+    "core": ["--repeat", "1", "--ref-repeat", "1", "--duration", "0.05"],
     "dask_sweep": ["--points", "40", "--repeats", "1"],
     "diagnosis": ["--repeat", "1", "--workers", "1"],
-    "diagnosis_independent": ["--noise", "0.5"],
+    "diagnosis_independent": ["--noise", "0.5", "--cases", "clearance"],
+    "diagnosis_orders_profile": ["--p1", "0.3", "--loads", "0.2"],
     "linear_fast_path": ["--repeat", "1", "--frequencies", "50"],
     "load": ["--clients", "5", "--seconds", "3"],
+    "loop_energy_share": ["--rounds", "1"],
+    "modes_steady_state": ["--rounds", "1"],
     "reader": ["--quick"],
+    "shooting": ["--repeat", "1", "--skip-heavy"],
 }
 
 
