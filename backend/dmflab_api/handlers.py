@@ -59,8 +59,19 @@ def _rule(err: dict) -> str:
     return msg.removeprefix("Value error, ")
 
 
+def _location(err: dict) -> tuple:
+    """The error's location; a discriminated union's refused tag is located at the tag field itself
+    (body.model.preset), where the client put the value, not at the union (body.model)."""
+    loc = tuple(err.get("loc", ()))
+    if err.get("type") in ("union_tag_invalid", "union_tag_not_found"):
+        tag = str((err.get("ctx") or {}).get("discriminator", "")).strip("'\"")
+        if tag.isidentifier():
+            loc = (*loc, tag)
+    return loc
+
+
 def validation_problem(errors) -> ApiProblem:
-    items = [{"field": _field(e.get("loc", ())), "rule": _rule(e)} for e in errors]
+    items = [{"field": _field(_location(e)), "rule": _rule(e)} for e in errors]
     detail = "; ".join(f"{i['field']}: {i['rule']}" for i in items[:5]) or "invalid request"
     return ApiProblem(422, "validation-error", "Invalid request", detail, errors=items)
 

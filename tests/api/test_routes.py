@@ -76,7 +76,7 @@ def test_simulate_defaults_to_preset_signals(client):
     ({"model": ARC, "duration_s": 1, "signals": ["primary.colour"]}, "body.signals.0"),
     ({"model": ARC, "duration_s": 1, "method": "euler"}, "body.method"),
     ({"model": ARC, "duration_s": 1, "rtol": 1.0}, "body.rtol"),
-    ({"model": {"preset": "nope"}, "duration_s": 1}, "body.model"),
+    ({"model": {"preset": "nope"}, "duration_s": 1}, "body.model.preset"),
     ({"model": {"preset": "arc-spring-5-mass", "parameters": {"J_pri": 0}}, "duration_s": 1},
      "body.model.parameters.J_pri"),
     ({"model": {"preset": "arc-spring-5-mass", "parameters": {"J_pri": 2.2e-313}}, "duration_s": 1},
