@@ -71,7 +71,7 @@ def test_parameter_study_validation(client):
     big = [{"name": f"p{i}", "low": 0, "high": 1} for i in range(9)]
     assert_problem(client.post("/api/jobs/parameter-study", json={**base, "factors": big}), 422, "body.factors")
     assert_problem(client.post("/api/jobs/parameter-study", json={**base, "response": {"analysis": "fft"}}), 422,
-                   "body.response")
+                   "body.response.analysis")
     rec = client.post("/api/jobs/parameter-study", json={**base, "factors": [{"name": "nope", "low": 1, "high": 2}]}).json()
     done = wait_job(client, rec["id"], 60)
     assert done["status"] == "failed" and done["error"]["errors"][0]["field"] == "body.factors.0.name"
